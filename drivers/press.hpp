@@ -1,0 +1,82 @@
+// The Press interface: how the run engine drives a frame, whatever carries the bytes.
+//
+// Lifecycle (after ros2_control's hardware interface):
+//   unconfigured --configure()--> configured --activate()--> active --deactivate()--> configured
+//   any state --fault--> failed (every call then returns a non-ok status; deactivate() still tries to make the
+//   frame safe)
+// configure() identifies the frame and tells it the specimen; activate() zeroes the frame clock, arms the limit
+// detectors and starts the sample stream; segments are queued and started only while active.
+//
+// Threading: one thread (the engine's) calls every method; none is re-entrant. poll() is the only call that
+// waits: it returns the samples and events that arrived, waiting at most `max_wait` of host time for the first.
+// A simulated press advances its virtual clock inside poll(), so pacing is the press's business.
+//
+// Errors: methods do not throw once configure() has succeeded; they return a PressStatus. configure() throws
+// PressError with context (what, which press) for a misconfiguration.
+#pragma once
+
+#include <chrono>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "drivers/frame_types.hpp"
+
+namespace pressrig {
+
+class PressError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class PressStatusCode {
+  ok,
+  not_active,      // call made in the wrong lifecycle state
+  rejected,        // the frame refused the command (reason in message)
+  link_lost,       // transport closed or timed out
+  protocol_error,  // a reply or sample that could not be parsed, or a sequence gap
+  frame_fault,     // the frame reported a fault / e-stop
+};
+
+struct PressStatus {
+  PressStatusCode code = PressStatusCode::ok;
+  std::string message;
+
+  bool ok() const { return code == PressStatusCode::ok; }
+  static PressStatus success() { return {}; }
+};
+
+std::string to_string(PressStatusCode);
+
+struct PollResult {
+  std::vector<frame::Sample> samples;
+  std::vector<frame::FrameEvent> events;
+  PressStatus status;
+};
+
+class Press {
+ public:
+  virtual ~Press() = default;
+
+  virtual void configure(const frame::SpecimenGeometry& specimen) = 0;
+  virtual const frame::FrameIdentity& identity() const = 0;
+  // A one-line human description of the press, recorded with the run ("sim: elastic specimen, seed 1").
+  virtual std::string description() const = 0;
+
+  virtual PressStatus activate(const std::vector<frame::LimitDetector>& limits) = 0;
+  virtual PressStatus deactivate() = 0;
+
+  // Segment queue. start() runs queued segments in order; hold() freezes the current setpoint (the segment's
+  // clock stops); resume() continues; stop() empties the queue and holds position.
+  virtual PressStatus queue(const frame::Segment& segment) = 0;
+  virtual PressStatus start() = 0;
+  virtual PressStatus hold() = 0;
+  virtual PressStatus resume() = 0;
+  virtual PressStatus stop() = 0;
+  virtual PressStatus estop() = 0;
+
+  // Appends to `out` what arrived; returns with out.status not ok if the link or frame failed.
+  virtual void poll(PollResult& out, std::chrono::milliseconds max_wait) = 0;
+};
+
+}  // namespace pressrig

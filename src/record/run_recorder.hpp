@@ -1,0 +1,89 @@
+// RunRecorder: writes one run to one HDF5 file (layout in docs/file-format.md).
+//
+// Lifecycle: create() makes the file, every dataset and the run attributes, then switches the file to SWMR
+// write mode, so readers may open it from then on; append() and add_event() queue records; finish() drains the
+// queue, closes SWMR mode and stamps the end status. Destroying an unfinished recorder finishes it with
+// status "failed" so no sample that reached it is lost.
+//
+// Threading: one producer thread (the engine's) calls every method. A writer thread owned by the recorder takes
+// records from a bounded queue, appends them in blocks and flushes at least once per second. append() blocks
+// only when the queue is full (the disk is slower than the run); it never throws. create() throws
+// RecorderError naming the file and what failed.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "protocol/stage_plan.hpp"
+
+namespace pressrig::record {
+
+class RecorderError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// One recorded sample, SI. `stress` is load / sample area, computed by the engine.
+struct RecordedSample {
+  double time = 0.0;      // s, frame clock
+  double position = 0.0;  // m
+  double load = 0.0;      // N
+  double stress = 0.0;    // Pa
+  double strain = 0.0;    // 1
+  double setpoint = 0.0;  // SI unit of the stage's control mode (see /plan control)
+  std::uint32_t stage = 0;
+  std::uint64_t sequence = 0;  // the frame's sequence number
+};
+
+// Kinds of run event; names as written in the file's events table.
+enum class EventKind : std::uint8_t {
+  run_start,
+  stage_start,
+  stage_end,
+  limit_trip,   // software limit (engine) or a frame limit detector
+  abort,        // operator interrupt
+  press_event,  // anything else the frame reported (specimen break, watchdog...)
+  error,
+  run_end,
+};
+
+struct RunEvent {
+  double time = 0.0;  // s, frame clock
+  EventKind kind = EventKind::error;
+  std::int32_t stage = -1;  // -1 when not tied to a stage
+  std::string message;      // truncated to 255 bytes in the file
+};
+
+// Run attributes written at create().
+struct RunMetadata {
+  std::string software_version;
+  std::string start_time_utc;  // ISO 8601, e.g. 2026-12-14T23:17:57Z
+  std::string press;           // Press::description()
+  std::string press_uri;       // "sim", "tcp://..."
+  std::string specimen_model;  // "elastic", "granular", "" for hardware
+  std::uint64_t seed = 0;
+  std::string speed;           // "max", "realtime", "10x"
+};
+
+enum class EndStatus : std::uint8_t { completed, aborted, limit_tripped, failed };
+
+std::string to_string(EventKind);
+std::string to_string(EndStatus);
+
+class RunRecorder {
+ public:
+  static std::unique_ptr<RunRecorder> create(const std::string& path, const protocol::StagePlan& plan,
+                                             const RunMetadata& meta);
+  virtual ~RunRecorder() = default;
+
+  virtual void append(const RecordedSample& sample) = 0;
+  virtual void add_event(const RunEvent& event) = 0;
+  // Returns false (and says why in `error`) if the file could not be completed; samples written so far stay.
+  virtual bool finish(EndStatus status, const std::string& message, std::string& error) = 0;
+
+  virtual std::uint64_t samples_written() const = 0;
+};
+
+}  // namespace pressrig::record

@@ -1,0 +1,7 @@
+include(GoogleTest)
+add_subdirectory(protocol)
+add_subdirectory(sim)
+add_subdirectory(record)
+add_subdirectory(analysis)
+add_subdirectory(engine)
+add_subdirectory(bench)
