@@ -26,6 +26,7 @@ include_directories(${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 
 add_subdirectory(drivers)
 add_subdirectory(sim)
+add_subdirectory(sim/dem)
 add_subdirectory(src)
 
 enable_testing()

@@ -1,1 +1,9 @@
-# filled in by its area
+configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.hpp @ONLY)
+
+add_library(pressrig_cmd_run STATIC cmd_run.cpp abort_signals.cpp)
+target_include_directories(pressrig_cmd_run PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(pressrig_cmd_run PUBLIC pressrig_engine pressrig_drivers pressrig_record pressrig_protocol)
+
+add_executable(pressrig main.cpp)
+target_link_libraries(pressrig PRIVATE pressrig_cmd_run pressrig_cmd_validate pressrig_cmd_inspect pressrig_cmd_analyze)
+set_target_properties(pressrig PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,1 +1,6 @@
-# filled in by its area
+add_library(pressrig_engine STATIC
+  acquisition_filter.cpp
+  limit_supervisor.cpp
+  run_engine.cpp
+  terminal_progress.cpp)
+target_link_libraries(pressrig_engine PUBLIC pressrig_protocol pressrig_frame_types spdlog::spdlog)

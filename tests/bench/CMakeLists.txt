@@ -1,1 +1,1 @@
-# filled in by its area
+# Benchmarks: executables that print figures; not registered with ctest. Each area adds its block.

@@ -1,1 +1,3 @@
-# filled in by its area
+add_executable(test_engine test_run_engine.cpp test_acquisition_filter.cpp)
+target_link_libraries(test_engine PRIVATE pressrig_engine GTest::gtest_main)
+gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 30)

@@ -1,0 +1,45 @@
+#include "cli/abort_signals.hpp"
+
+#include <csignal>
+#include <unistd.h>
+
+namespace pressrig::cli {
+
+namespace {
+
+std::atomic<bool>* abort_flag = nullptr;
+struct sigaction previous_int {};
+struct sigaction previous_term {};
+
+extern "C" void on_interrupt(int) {
+  if (abort_flag == nullptr) return;
+  const bool already = abort_flag->exchange(true);
+  // Only async-signal-safe calls here: write(2), not iostreams.
+  static const char first[] = "\npressrig: interrupt: ending the run safely (unloading)...\n";
+  static const char again[] = "\npressrig: still ending safely; the file is kept\n";
+  if (already) {
+    [[maybe_unused]] auto n = ::write(STDERR_FILENO, again, sizeof again - 1);
+  } else {
+    [[maybe_unused]] auto n = ::write(STDERR_FILENO, first, sizeof first - 1);
+  }
+}
+
+}  // namespace
+
+AbortSignals::AbortSignals(std::atomic<bool>& flag) {
+  abort_flag = &flag;
+  struct sigaction action {};
+  action.sa_handler = on_interrupt;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &action, &previous_int);
+  sigaction(SIGTERM, &action, &previous_term);
+}
+
+AbortSignals::~AbortSignals() {
+  sigaction(SIGINT, &previous_int, nullptr);
+  sigaction(SIGTERM, &previous_term, nullptr);
+  abort_flag = nullptr;
+}
+
+}  // namespace pressrig::cli

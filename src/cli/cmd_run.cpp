@@ -1,0 +1,283 @@
+// pressrig run: compile a protocol, run it on a press, record it to HDF5.
+#include <unistd.h>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include "cli/abort_signals.hpp"
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+#include "cli/recording_observer.hpp"
+#include "cli/version.hpp"
+#include "drivers/press_factory.hpp"
+#include "engine/run_engine.hpp"
+#include "engine/terminal_progress.hpp"
+#include "protocol/load_protocol.hpp"
+#include "record/run_recorder.hpp"
+
+namespace pressrig::cli {
+
+namespace {
+
+constexpr const char* run_usage =
+    "usage: pressrig run PROTOCOL [options]\n"
+    "\n"
+    "Runs a protocol file on a press and records the run to one HDF5 file.\n"
+    "\n"
+    "options:\n"
+    "  --press URI               sim (default: the embedded simulated press)\n"
+    "  --specimen MODEL          simulated specimen: granular (default) or elastic\n"
+    "  --specimen-param NAME=V   override a specimen model parameter (SI value), repeatable\n"
+    "  --seed N                  seed of the simulated press (default 1)\n"
+    "  --speed max|realtime|Fx   pace of the simulated press: as fast as it computes (default), real time,\n"
+    "                            or F times real time (e.g. 10x)\n"
+    "  --set NAME=VALUE          set a protocol parameter, e.g. --set confining=\"1 MPa\", repeatable\n"
+    "  --out FILE.h5             output file (default: PROTOCOL-STEM-<UTC time>.h5 in the current directory)\n"
+    "  --overwrite               replace FILE.h5 if it exists\n"
+    "  --quiet                   no progress display\n"
+    "  --verbose                 log the engine's decisions to stderr\n"
+    "\n"
+    "exit codes: 0 completed, 2 invalid protocol, 3 limit tripped, 4 press failure, 5 file error,\n"
+    "            64 bad option, 130 aborted by the operator\n";
+
+struct RunArgs {
+  std::string protocol;
+  std::string press = "sim";
+  std::string speed_text = "max";
+  std::string out;
+  bool overwrite = false;
+  bool quiet = false;
+  bool verbose = false;
+  bool help = false;
+  SimPressOptions sim;
+  std::map<std::string, std::string> parameters;
+};
+
+struct UsageError {
+  std::string message;
+};
+
+bool split_assignment(const std::string& text, std::string& name, std::string& value) {
+  const auto equals = text.find('=');
+  if (equals == std::string::npos || equals == 0) return false;
+  name = text.substr(0, equals);
+  value = text.substr(equals + 1);
+  return true;
+}
+
+double parse_speed(const std::string& text) {
+  if (text == "max") return 0.0;
+  if (text == "realtime") return 1.0;
+  if (text.size() >= 2 && text.back() == 'x') {
+    try {
+      std::size_t used = 0;
+      const double factor = std::stod(text.substr(0, text.size() - 1), &used);
+      if (used == text.size() - 1 && std::isfinite(factor) && factor > 0.0) return factor;
+    } catch (const std::exception&) {
+    }
+  }
+  throw UsageError{"--speed \"" + text + "\": expected max, realtime or a factor such as 10x"};
+}
+
+RunArgs parse_run_args(const Args& args) {
+  RunArgs parsed;
+  auto value_of = [&](std::size_t& i) -> const std::string& {
+    if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};
+    return args[++i];
+  };
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    std::string name, value;
+    if (arg == "--help" || arg == "-h") {
+      parsed.help = true;
+    } else if (arg == "--press") {
+      parsed.press = value_of(i);
+    } else if (arg == "--specimen") {
+      parsed.sim.specimen_model = value_of(i);
+    } else if (arg == "--specimen-param") {
+      const std::string& assignment = value_of(i);
+      if (!split_assignment(assignment, name, value))
+        throw UsageError{"--specimen-param \"" + assignment + "\": expected NAME=VALUE"};
+      try {
+        std::size_t used = 0;
+        const double number = std::stod(value, &used);
+        if (used != value.size() || !std::isfinite(number)) throw std::invalid_argument("junk");
+        parsed.sim.specimen_parameters[name] = number;
+      } catch (const std::exception&) {
+        throw UsageError{"--specimen-param " + name + ": \"" + value + "\" is not a number (SI value expected)"};
+      }
+    } else if (arg == "--seed") {
+      const std::string& text = value_of(i);
+      try {
+        std::size_t used = 0;
+        if (text.empty() || text[0] == '-') throw std::invalid_argument("negative");
+        parsed.sim.seed = std::stoull(text, &used);
+        if (used != text.size()) throw std::invalid_argument("junk");
+      } catch (const std::exception&) {
+        throw UsageError{"--seed \"" + text + "\": expected a non-negative integer"};
+      }
+    } else if (arg == "--speed") {
+      parsed.speed_text = value_of(i);
+      parsed.sim.speed = parse_speed(parsed.speed_text);
+    } else if (arg == "--set") {
+      const std::string& assignment = value_of(i);
+      if (!split_assignment(assignment, name, value))
+        throw UsageError{"--set \"" + assignment + "\": expected NAME=VALUE"};
+      parsed.parameters[name] = value;
+    } else if (arg == "--out") {
+      parsed.out = value_of(i);
+    } else if (arg == "--overwrite") {
+      parsed.overwrite = true;
+    } else if (arg == "--quiet") {
+      parsed.quiet = true;
+    } else if (arg == "--verbose") {
+      parsed.verbose = true;
+    } else if (arg.starts_with("-")) {
+      throw UsageError{"unknown option \"" + arg + "\""};
+    } else if (parsed.protocol.empty()) {
+      parsed.protocol = arg;
+    } else {
+      throw UsageError{"more than one protocol file given (\"" + parsed.protocol + "\", \"" + arg + "\")"};
+    }
+  }
+  if (!parsed.help && parsed.protocol.empty()) throw UsageError{"no protocol file given"};
+  return parsed;
+}
+
+std::string utc_now(const char* format) {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[64];
+  std::strftime(text, sizeof text, format, &utc);
+  return text;
+}
+
+int exit_code_for(record::EndStatus status) {
+  switch (status) {
+    case record::EndStatus::completed: return exit_ok;
+    case record::EndStatus::aborted: return exit_aborted;
+    case record::EndStatus::limit_tripped: return exit_limit_tripped;
+    case record::EndStatus::failed: return exit_press_failure;
+  }
+  return exit_internal_error;
+}
+
+}  // namespace
+
+int run_command(const Args& args, std::ostream& out, std::ostream& err) {
+  RunArgs parsed;
+  try {
+    parsed = parse_run_args(args);
+  } catch (const UsageError& error) {
+    err << "pressrig run: " << error.message << "\n\n" << run_usage;
+    return exit_usage;
+  }
+  if (parsed.help) {
+    out << run_usage;
+    return exit_ok;
+  }
+
+  protocol::StagePlan plan;
+  try {
+    protocol::LoadOptions options;
+    options.parameters = parsed.parameters;
+    plan = protocol::load_protocol(parsed.protocol, options);
+  } catch (const protocol::ProtocolIoError& error) {
+    err << "pressrig run: " << error.what() << '\n';
+    return exit_io_error;
+  } catch (const protocol::ProtocolError& error) {
+    err << protocol::format(error.diagnostics()) << '\n';
+    return exit_invalid_input;
+  }
+
+  if (parsed.out.empty()) {
+    parsed.out = std::filesystem::path(parsed.protocol).stem().string() + "-" + utc_now("%Y%m%dT%H%M%SZ") + ".h5";
+  }
+  if (!parsed.overwrite && std::filesystem::exists(parsed.out)) {
+    err << "pressrig run: " << parsed.out << " exists (use --overwrite to replace it)\n";
+    return exit_io_error;
+  }
+
+  auto logger = std::make_shared<spdlog::logger>("engine", std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+  logger->set_level(parsed.verbose ? spdlog::level::debug : spdlog::level::err);
+
+  std::unique_ptr<Press> press;
+  try {
+    press = open_press(parsed.press, parsed.sim);
+    // configure() runs again in the engine; doing it here first turns a bad specimen or URI into an input error
+    // before any file exists.
+    press->configure(plan.sample.geometry());
+  } catch (const PressError& error) {
+    err << "pressrig run: " << error.what() << '\n';
+    return parsed.press == "sim" ? exit_invalid_input : exit_press_failure;
+  }
+
+  record::RunMetadata meta;
+  meta.software_version = version;
+  meta.start_time_utc = utc_now("%Y-%m-%dT%H:%M:%SZ");
+  meta.press = press->description();
+  meta.press_uri = parsed.press;
+  meta.specimen_model = parsed.press == "sim" ? parsed.sim.specimen_model : "";
+  meta.seed = parsed.sim.seed;
+  meta.speed = parsed.speed_text;
+
+  std::unique_ptr<record::RunRecorder> recorder;
+  try {
+    recorder = record::RunRecorder::create(parsed.out, plan, meta);
+  } catch (const record::RecorderError& error) {
+    err << "pressrig run: " << error.what() << '\n';
+    return exit_io_error;
+  }
+
+  if (!parsed.quiet) {
+    out << "pressrig run: " << plan.name << " (" << plan.stages.size() << " stages, "
+        << engine::format_duration(plan.estimated_duration) << " of protocol time) on " << press->description()
+        << "\nrecording to " << parsed.out << '\n';
+  }
+
+  engine::RunEngine engine(plan, *press, logger);
+  RecordingObserver recording(*recorder);
+  engine.add_observer(recording);
+  std::optional<engine::TerminalProgress> progress;
+  if (!parsed.quiet) {
+    progress.emplace(out, &out == &std::cout && ::isatty(STDOUT_FILENO));
+    engine.add_observer(*progress);
+  }
+
+  std::atomic<bool> abort_requested{false};
+  engine::RunOutcome outcome;
+  {
+    AbortSignals signals(abort_requested);
+    try {
+      outcome = engine.run(abort_requested);
+    } catch (const PressError& error) {
+      outcome.status = record::EndStatus::failed;
+      outcome.message = error.what();
+    }
+  }
+  if (progress) progress->finish();
+
+  std::string finish_error;
+  const bool finished = recorder->finish(outcome.status, outcome.message, finish_error);
+  out << "pressrig run: " << record::to_string(outcome.status) << ": " << outcome.message << '\n'
+      << "  protocol time " << engine::format_duration(outcome.frame_time) << ", " << outcome.samples_kept
+      << " samples recorded to " << parsed.out << '\n';
+  if (!finished) {
+    err << "pressrig run: the file could not be completed: " << finish_error << '\n';
+    return exit_io_error;
+  }
+  return exit_code_for(outcome.status);
+}
+
+}  // namespace pressrig::cli

@@ -1,0 +1,54 @@
+// pressrig: experiment control and acquisition for servo presses. Dispatches to the subcommands.
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+#include "cli/version.hpp"
+
+namespace {
+
+void print_usage(std::ostream& out) {
+  out << "usage: pressrig <command> [options]\n"
+         "\n"
+         "commands:\n"
+         "  run PROTOCOL       run a protocol file on a press (default: the embedded simulated press)\n"
+         "  validate PROTOCOL  check a protocol file and show its stage plan (dry run)\n"
+         "  inspect FILE.h5    summarise a recorded run\n"
+         "  analyze FILE.h5    fit relaxations and compaction in a recorded run\n"
+         "\n"
+         "Each command takes --help. pressrig --version prints the version.\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace pressrig::cli;
+  if (argc < 2) {
+    print_usage(std::cerr);
+    return exit_usage;
+  }
+  const std::string command = argv[1];
+  const Args args(argv + 2, argv + argc);
+  try {
+    if (command == "run") return run_command(args, std::cout, std::cerr);
+    if (command == "validate") return validate_command(args, std::cout, std::cerr);
+    if (command == "inspect") return inspect_command(args, std::cout, std::cerr);
+    if (command == "analyze") return analyze_command(args, std::cout, std::cerr);
+    if (command == "--help" || command == "-h" || command == "help") {
+      print_usage(std::cout);
+      return exit_ok;
+    }
+    if (command == "--version") {
+      std::cout << "pressrig " << version << '\n';
+      return exit_ok;
+    }
+  } catch (const std::exception& error) {
+    std::cerr << "pressrig " << command << ": internal error: " << error.what() << '\n';
+    return exit_internal_error;
+  }
+  std::cerr << "pressrig: unknown command \"" << command << "\"\n\n";
+  print_usage(std::cerr);
+  return exit_usage;
+}

@@ -1,0 +1,327 @@
+#include "engine/run_engine.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <utility>
+
+#include "engine/acquisition_filter.hpp"
+#include "engine/limit_supervisor.hpp"
+
+namespace pressrig::engine {
+
+using record::EndStatus;
+using record::EventKind;
+
+RunEngine::RunEngine(const protocol::StagePlan& plan, Press& press, std::shared_ptr<spdlog::logger> logger,
+                     EngineOptions options)
+    : plan_(plan), press_(press), logger_(std::move(logger)), options_(options) {
+  if (!logger_) logger_ = spdlog::default_logger();
+}
+
+// One execution of the plan: the state that lives only while run() runs.
+class RunEngine::Session {
+ public:
+  Session(const RunEngine& engine, const std::atomic<bool>& abort_requested)
+      : engine_(engine),
+        plan_(engine.plan_),
+        press_(engine.press_),
+        log_(*engine.logger_),
+        abort_requested_(abort_requested),
+        supervisor_(plan_.limits) {}
+
+  RunOutcome run() {
+    press_.configure(plan_.sample.geometry());
+    const PressStatus activated = press_.activate(supervisor_.frame_detectors());
+    if (!activated.ok()) return fail_before_start("the press did not activate: " + activated.message);
+    emit(EventKind::run_start, 0.0, -1, "run started: " + plan_.name + " on " + press_.description());
+
+    for (const protocol::PlannedStage& stage : plan_.stages) {
+      const PressStatus queued = press_.queue(stage.segment);
+      if (!queued.ok()) return fail_before_start("stage " + stage.name + " was refused: " + queued.message);
+    }
+    if (const PressStatus started = press_.start(); !started.ok())
+      return fail_before_start("the press did not start: " + started.message);
+
+    last_sample_host_time_ = std::chrono::steady_clock::now();
+    PollResult polled;
+    while (phase_ != Phase::finished) {
+      polled.samples.clear();
+      polled.events.clear();
+      polled.status = PressStatus::success();
+      press_.poll(polled, engine_.options_.poll_wait);
+      dispatch(polled);
+      if (phase_ == Phase::finished) break;
+      if (!polled.status.ok()) {
+        fail("the press failed: " + to_string(polled.status.code) + ": " + polled.status.message);
+        break;
+      }
+      watch_link(polled);
+      if (phase_ == Phase::running && abort_requested_.load())
+        begin_safe_ending(EndStatus::aborted, EventKind::abort, "operator abort: ending safely");
+      publish_progress();
+    }
+
+    if (const PressStatus deactivated = press_.deactivate(); !deactivated.ok())
+      log_.warn("RunEngine: deactivate failed: {}", deactivated.message);
+    emit(EventKind::run_end, outcome_.frame_time, -1, record::to_string(outcome_.status) + ": " + outcome_.message);
+    return outcome_;
+  }
+
+ private:
+  enum class Phase { running, unloading, finished };
+
+  RunOutcome fail_before_start(std::string reason) {
+    outcome_.status = EndStatus::failed;
+    outcome_.message = std::move(reason);
+    emit(EventKind::error, 0.0, -1, outcome_.message);
+    press_.deactivate();
+    return outcome_;
+  }
+
+  // Samples and events of one poll, merged in frame-time order; an event goes before samples of the same time,
+  // so a stage has begun before its first sample is filtered.
+  void dispatch(const PollResult& polled) {
+    std::size_t s = 0, e = 0;
+    while (s < polled.samples.size() || e < polled.events.size()) {
+      const bool event_next =
+          e < polled.events.size() && (s >= polled.samples.size() || polled.events[e].time <= polled.samples[s].time);
+      if (event_next)
+        handle_event(polled.events[e++]);
+      else
+        handle_sample(polled.samples[s++]);
+    }
+  }
+
+  void handle_sample(const frame::Sample& sample) {
+    ++outcome_.samples_streamed;
+    outcome_.frame_time = sample.time;
+    last_sample_ = sample;
+    if (sample.tag != current_stage_) begin_stage(sample.tag, sample.time);
+
+    if (phase_ == Phase::running) {
+      if (auto trip = supervisor_.check(sample))
+        begin_safe_ending(EndStatus::limit_tripped, EventKind::limit_trip, "software limit: " + trip->what);
+    }
+    if (!filter_.keep(sample.time)) return;
+
+    record::RecordedSample kept;
+    kept.time = sample.time;
+    kept.position = sample.position;
+    kept.load = sample.load;
+    kept.stress = area_ > 0.0 ? sample.load / area_ : 0.0;
+    kept.strain = sample.strain;
+    kept.setpoint = sample.setpoint;
+    kept.stage = sample.tag;
+    kept.sequence = sample.sequence;
+    ++outcome_.samples_kept;
+    notify([&](RunObserver& o) { o.on_sample(kept); });
+  }
+
+  void handle_event(const frame::FrameEvent& event) {
+    using frame::FrameEventKind;
+    switch (event.kind) {
+      case FrameEventKind::segment_started:
+        begin_stage(event.tag, event.time);
+        emit(EventKind::stage_start, event.time, static_cast<std::int32_t>(event.tag), stage_label(event.tag));
+        break;
+      case FrameEventKind::segment_done: {
+        emit(EventKind::stage_end, event.time, static_cast<std::int32_t>(event.tag),
+             stage_label(event.tag) + " ended: " + to_string(event.segment_end));
+        if (event.tag == engine_.safe_ending_tag() && phase_ == Phase::unloading) {
+          phase_ = Phase::finished;
+        } else if (phase_ == Phase::running && event.tag < plan_.stages.size()) {
+          outcome_.stages_completed = event.tag + 1;
+          if (event.tag + 1 == plan_.stages.size()) {
+            outcome_.status = EndStatus::completed;
+            outcome_.message = "all " + std::to_string(plan_.stages.size()) + " stages completed";
+            phase_ = Phase::finished;
+          }
+        }
+        break;
+      }
+      case FrameEventKind::queue_empty:
+        break;
+      case FrameEventKind::limit_tripped:
+        begin_safe_ending(EndStatus::limit_tripped, EventKind::limit_trip,
+                          "frame limit detector " + std::to_string(event.limit_id) + " tripped" +
+                              (event.message.empty() ? "" : ": " + event.message));
+        break;
+      case FrameEventKind::specimen_break:
+        begin_safe_ending(EndStatus::failed, EventKind::press_event,
+                          "specimen break" + (event.message.empty() ? "" : ": " + event.message));
+        break;
+      case FrameEventKind::watchdog:
+      case FrameEventKind::estop:
+      case FrameEventKind::fault:
+        emit(EventKind::press_event, event.time, static_cast<std::int32_t>(event.tag),
+             to_string(event.kind) + (event.message.empty() ? "" : ": " + event.message));
+        fail("the frame reported " + to_string(event.kind) + (event.message.empty() ? "" : ": " + event.message));
+        break;
+    }
+  }
+
+  void begin_stage(std::uint32_t tag, double time) {
+    if (tag == current_stage_) return;
+    current_stage_ = tag;
+    stage_start_time_ = time;
+    protocol::Acquisition acquisition;  // the safe ending keeps every sample
+    if (tag < plan_.stages.size()) acquisition = plan_.stages[tag].acquisition;
+    filter_.begin_stage(acquisition, time);
+  }
+
+  // Stop what runs, then retract until the load is near zero; the same path for a limit trip and an abort.
+  void begin_safe_ending(EndStatus status, EventKind kind, std::string reason) {
+    if (phase_ != Phase::running) return;
+    outcome_.status = status;
+    outcome_.message = std::move(reason);
+    log_.warn("RunEngine: {}", outcome_.message);
+    emit(kind, outcome_.frame_time, static_cast<std::int32_t>(current_stage_), outcome_.message);
+
+    if (const PressStatus stopped = press_.stop(); !stopped.ok()) {
+      fail("could not stop the frame: " + stopped.message);
+      return;
+    }
+    frame::Segment unload;
+    unload.kind = frame::SegmentKind::ramp;
+    unload.mode = frame::ControlMode::position;
+    unload.target = -(std::abs(last_sample_.position) + 1e-3);  // back past the zero the frame started from
+    unload.target_is_relative = true;
+    unload.rate = engine_.options_.unload_rate;
+    unload.duration = engine_.options_.unload_timeout;
+    unload.until.push_back({frame::Channel::load, frame::Comparison::less_equal, unload_threshold()});
+    unload.stream_rate = 100.0;
+    unload.tag = engine_.safe_ending_tag();
+    const PressStatus queued = press_.queue(unload);
+    const PressStatus started = queued.ok() ? press_.start() : queued;
+    if (!started.ok()) {
+      fail("could not unload: " + started.message);
+      return;
+    }
+    emit(EventKind::stage_start, outcome_.frame_time, static_cast<std::int32_t>(unload.tag),
+         "safe ending: unloading");
+    phase_ = Phase::unloading;
+  }
+
+  double unload_threshold() const {
+    if (engine_.options_.unload_load > 0.0) return engine_.options_.unload_load;
+    const double max_load = plan_.limits.max_load;
+    return std::max(5.0, std::isfinite(max_load) && max_load > 0.0 ? 1e-3 * max_load : 0.0);
+  }
+
+  void fail(std::string reason) {
+    if (phase_ == Phase::finished) return;
+    // Keep the first reason: a limit trip that then loses the link is still, first, a limit trip.
+    if (phase_ == Phase::running || outcome_.message.empty()) outcome_.message = std::move(reason);
+    else outcome_.message += "; then " + reason;
+    outcome_.status = EndStatus::failed;
+    log_.error("RunEngine: {}", outcome_.message);
+    emit(EventKind::error, outcome_.frame_time, static_cast<std::int32_t>(current_stage_), outcome_.message);
+    press_.stop();
+    phase_ = Phase::finished;
+  }
+
+  void watch_link(const PollResult& polled) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!polled.samples.empty()) {
+      last_sample_host_time_ = now;
+      return;
+    }
+    const double silent = std::chrono::duration<double>(now - last_sample_host_time_).count();
+    if (silent > engine_.options_.link_silence_timeout)
+      fail("no sample from the press for " + std::to_string(silent) + " s");
+  }
+
+  void publish_progress() {
+    RunProgress progress;
+    progress.stage = current_stage_;
+    progress.stage_count = static_cast<std::uint32_t>(plan_.stages.size());
+    progress.elapsed = outcome_.frame_time;
+    progress.load = last_sample_.load;
+    progress.stress = area_ > 0.0 ? last_sample_.load / area_ : 0.0;
+    progress.strain = last_sample_.strain;
+    progress.position = last_sample_.position;
+    progress.stage_name = stage_label(current_stage_);
+    if (current_stage_ < plan_.stages.size()) {
+      const protocol::PlannedStage& stage = plan_.stages[current_stage_];
+      const double in_stage = outcome_.frame_time - stage_start_time_;
+      if (stage.segment.kind == frame::SegmentKind::sine && stage.segment.frequency > 0.0) {
+        progress.cycle_count = stage.segment.cycles;
+        progress.cycle = static_cast<std::uint64_t>(std::max(0.0, in_stage * stage.segment.frequency));
+        if (progress.cycle_count > 0 && progress.cycle > progress.cycle_count) progress.cycle = progress.cycle_count;
+      }
+      double remaining = 0.0;
+      bool lower_bound = false;
+      for (std::size_t i = current_stage_; i < plan_.stages.size(); ++i) {
+        const double estimate = plan_.stages[i].estimated_duration;
+        if (!std::isfinite(estimate)) {
+          lower_bound = true;
+          continue;
+        }
+        remaining += i == current_stage_ ? std::max(0.0, estimate - in_stage) : estimate;
+      }
+      progress.remaining = remaining;
+      progress.remaining_is_lower_bound = lower_bound;
+    }
+    notify([&](RunObserver& o) { o.on_progress(progress); });
+  }
+
+  std::string stage_label(std::uint32_t tag) const {
+    if (tag < plan_.stages.size())
+      return "stage " + std::to_string(tag + 1) + "/" + std::to_string(plan_.stages.size()) + " " +
+             plan_.stages[tag].name;
+    return "safe ending";
+  }
+
+  void emit(EventKind kind, double time, std::int32_t stage, std::string message) {
+    record::RunEvent event{time, kind, stage, std::move(message)};
+    notify([&](RunObserver& o) { o.on_event(event); });
+  }
+
+  template <typename Call>
+  void notify(Call&& call) {
+    for (RunObserver* observer : engine_.observers_) {
+      try {
+        call(*observer);
+      } catch (const std::exception& error) {
+        observer_failed(error.what());
+      } catch (...) {
+        observer_failed("unknown exception");
+      }
+    }
+  }
+
+  void observer_failed(const std::string& what) {
+    log_.error("RunEngine: an observer failed: {}", what);
+    if (observer_failed_) return;  // do not recurse through emit()
+    observer_failed_ = true;
+    if (phase_ == Phase::running)
+      begin_safe_ending(EndStatus::failed, EventKind::error, "internal error in an observer: " + what);
+  }
+
+  const RunEngine& engine_;
+  const protocol::StagePlan& plan_;
+  Press& press_;
+  spdlog::logger& log_;
+  const std::atomic<bool>& abort_requested_;
+  LimitSupervisor supervisor_;
+  AcquisitionFilter filter_;
+  double area_ = plan_.sample.area();
+
+  Phase phase_ = Phase::running;
+  RunOutcome outcome_;
+  frame::Sample last_sample_;
+  std::uint32_t current_stage_ = std::numeric_limits<std::uint32_t>::max();
+  double stage_start_time_ = 0.0;
+  std::chrono::steady_clock::time_point last_sample_host_time_;
+  bool observer_failed_ = false;
+};
+
+RunOutcome RunEngine::run(const std::atomic<bool>& abort_requested) {
+  Session session(*this, abort_requested);
+  return session.run();
+}
+
+}  // namespace pressrig::engine

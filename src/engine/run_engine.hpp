@@ -1,0 +1,71 @@
+// RunEngine: runs a compiled stage plan on a Press and reports what happens to its observers.
+//
+// Lifecycle: construct with the plan, a press (unconfigured) and a logger; attach observers; call run() once.
+// run() configures and activates the press, queues every stage's segment (so the frame runs them back to back
+// on its own clock, whatever the host's timing), starts, then polls until the last stage ends, a limit trips,
+// the operator aborts or the press fails. Every ending but success and press failure goes through the same safe
+// ending: stop the queue, unload by retracting until the load is near zero, deactivate.
+//
+// Threading: run() blocks the calling thread and makes every Press and observer call from it. The abort flag may
+// be set from any thread or a signal handler; the engine checks it after every poll. Only sample timestamps
+// (the frame's clock) define run time; the host clock is used for nothing but the poll timeout.
+//
+// Errors: configure-time problems (press misconfiguration) throw PressError out of run() before anything moved;
+// once the frame is active nothing throws: the outcome says how the run ended.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "drivers/press.hpp"
+#include "engine/run_observer.hpp"
+#include "protocol/stage_plan.hpp"
+
+namespace spdlog {
+class logger;
+}
+
+namespace pressrig::engine {
+
+struct RunOutcome {
+  record::EndStatus status = record::EndStatus::failed;
+  std::string message;       // why it ended, for the operator and the file
+  double frame_time = 0.0;   // s of protocol time run
+  std::uint64_t samples_kept = 0;
+  std::uint64_t samples_streamed = 0;
+  std::uint32_t stages_completed = 0;
+};
+
+struct EngineOptions {
+  std::chrono::milliseconds poll_wait{200};
+  double unload_rate = 0.5e-3;       // m/s crosshead retraction during a safe ending
+  double unload_load = 0.0;          // N; 0 = max(5 N, 0.1 % of the load limit)
+  double unload_timeout = 600.0;     // s of frame time allowed for the safe ending
+  double link_silence_timeout = 10.0;  // s of host time without a sample before the run fails
+};
+
+class RunEngine {
+ public:
+  RunEngine(const protocol::StagePlan& plan, Press& press, std::shared_ptr<spdlog::logger> logger,
+            EngineOptions options = {});
+
+  void add_observer(RunObserver& observer) { observers_.push_back(&observer); }
+
+  RunOutcome run(const std::atomic<bool>& abort_requested);
+
+  // The stage tag the engine gives its safe-ending unload segment: one past the plan's last stage.
+  std::uint32_t safe_ending_tag() const { return static_cast<std::uint32_t>(plan_.stages.size()); }
+
+ private:
+  class Session;
+
+  const protocol::StagePlan& plan_;
+  Press& press_;
+  std::shared_ptr<spdlog::logger> logger_;
+  EngineOptions options_;
+  std::vector<RunObserver*> observers_;
+};
+
+}  // namespace pressrig::engine

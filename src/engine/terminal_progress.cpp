@@ -1,0 +1,66 @@
+#include "engine/terminal_progress.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+
+namespace pressrig::engine {
+
+std::string format_duration(double seconds) {
+  if (!std::isfinite(seconds)) return "?";
+  char text[48];
+  if (seconds < 60.0) {
+    std::snprintf(text, sizeof text, "%.1f s", seconds);
+    return text;
+  }
+  const auto total = static_cast<long long>(std::llround(seconds));
+  std::snprintf(text, sizeof text, "%lld:%02lld:%02lld", total / 3600, (total / 60) % 60, total % 60);
+  return text;
+}
+
+TerminalProgress::TerminalProgress(std::ostream& out, bool interactive, double plain_interval)
+    : out_(out), interactive_(interactive), plain_interval_(plain_interval) {}
+
+TerminalProgress::~TerminalProgress() { finish(); }
+
+void TerminalProgress::finish() {
+  if (line_open_) {
+    out_ << "\r\033[2K" << std::flush;
+    line_open_ = false;
+  }
+}
+
+void TerminalProgress::on_event(const record::RunEvent& event) {
+  if (event.kind == record::EventKind::stage_end) return;  // the next stage_start says enough
+  finish();
+  out_ << "[" << format_duration(event.time) << "] " << record::to_string(event.kind) << ": " << event.message
+       << '\n';
+  last_draw_ = {};  // redraw the status at once
+}
+
+std::string TerminalProgress::status_line(const RunProgress& progress) const {
+  char text[256];
+  std::string cycles;
+  if (progress.cycle_count > 0)
+    cycles = "  cycle " + std::to_string(progress.cycle) + "/" + std::to_string(progress.cycle_count);
+  std::snprintf(text, sizeof text, "%s%s  t %s  left %s%s  load %.4g kN  stress %.4g MPa", progress.stage_name.c_str(),
+                cycles.c_str(), format_duration(progress.elapsed).c_str(),
+                progress.remaining_is_lower_bound ? ">" : "", format_duration(progress.remaining).c_str(),
+                progress.load * 1e-3, progress.stress * 1e-6);
+  return text;
+}
+
+void TerminalProgress::on_progress(const RunProgress& progress) {
+  const auto now = std::chrono::steady_clock::now();
+  const auto interval = interactive_ ? std::chrono::duration<double>(0.2) : plain_interval_;
+  if (last_draw_ != std::chrono::steady_clock::time_point{} && now - last_draw_ < interval) return;
+  last_draw_ = now;
+  if (interactive_) {
+    out_ << "\r\033[2K" << status_line(progress) << std::flush;
+    line_open_ = true;
+  } else {
+    out_ << status_line(progress) << '\n';
+  }
+}
+
+}  // namespace pressrig::engine

@@ -1,0 +1,156 @@
+// ScriptedPress: a Press for engine tests that runs each queued segment as a straight line in time.
+//
+// Each segment lasts its `duration` (or 1 s when it has none), streams samples at its stream rate with the
+// load given by `load_at(time)`, and ends with segment_done. Faults are injected at chosen frame times: a lost
+// link, a frame fault event, a frame limit trip. It records every command it received, so tests can check the
+// engine's safe ending. Single-threaded, as the Press contract says.
+#pragma once
+
+#include <cmath>
+#include <deque>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "drivers/press.hpp"
+
+namespace pressrig::test {
+
+class ScriptedPress : public Press {
+ public:
+  std::function<double(double)> load_at = [](double) { return 100.0; };
+  double link_lost_at = INFINITY;
+  double fault_at = INFINITY;
+  double frame_limit_trip_at = INFINITY;
+  std::vector<std::string> commands;          // "activate", "queue ramp 3", "start", "stop", ...
+  std::vector<frame::Segment> queued;
+  std::vector<frame::LimitDetector> detectors;
+
+  void configure(const frame::SpecimenGeometry& geometry) override {
+    geometry_ = geometry;
+    commands.push_back("configure");
+  }
+  const frame::FrameIdentity& identity() const override { return identity_; }
+  std::string description() const override { return "scripted test press"; }
+
+  PressStatus activate(const std::vector<frame::LimitDetector>& limits) override {
+    detectors = limits;
+    commands.push_back("activate");
+    active_ = true;
+    return {};
+  }
+  PressStatus deactivate() override {
+    commands.push_back("deactivate");
+    active_ = false;
+    return {};
+  }
+  PressStatus queue(const frame::Segment& segment) override {
+    commands.push_back("queue " + frame::to_string(segment.kind) + " " + std::to_string(segment.tag));
+    queued.push_back(segment);
+    pending_.push_back(segment);
+    return {};
+  }
+  PressStatus start() override {
+    commands.push_back("start");
+    running_ = true;
+    return {};
+  }
+  PressStatus hold() override { return {}; }
+  PressStatus resume() override { return {}; }
+  PressStatus stop() override {
+    commands.push_back("stop");
+    pending_.clear();
+    in_segment_ = false;
+    return {};
+  }
+  PressStatus estop() override {
+    commands.push_back("estop");
+    return {};
+  }
+
+  void poll(PollResult& out, std::chrono::milliseconds) override {
+    if (link_lost_) {
+      out.status = {PressStatusCode::link_lost, "scripted link loss"};
+      return;
+    }
+    const double until = time_ + 0.5;
+    while (time_ < until) {
+      if (!in_segment_) {
+        if (pending_.empty() || !running_) {
+          advance_idle(out, until);
+          return;
+        }
+        current_ = pending_.front();
+        pending_.pop_front();
+        in_segment_ = true;
+        segment_end_ = time_ + (std::isfinite(current_.duration) ? current_.duration : 1.0);
+        out.events.push_back({frame::FrameEventKind::segment_started, time_, current_.tag});
+      }
+      const double dt = 1.0 / current_.stream_rate;
+      while (time_ < until && time_ < segment_end_ - 1e-12) {
+        if (inject(out)) return;
+        emit_sample(out, current_.tag);
+        time_ += dt;
+      }
+      if (time_ >= segment_end_ - 1e-12) {
+        frame::FrameEvent done{frame::FrameEventKind::segment_done, time_, current_.tag};
+        done.segment_end = frame::SegmentEnd::duration;
+        out.events.push_back(done);
+        in_segment_ = false;
+      }
+    }
+  }
+
+ private:
+  void advance_idle(PollResult& out, double until) {
+    while (time_ < until) {
+      if (inject(out)) return;
+      emit_sample(out, current_.tag);
+      time_ += 0.01;
+    }
+  }
+
+  bool inject(PollResult& out) {
+    if (time_ >= link_lost_at) {
+      link_lost_ = true;
+      out.status = {PressStatusCode::link_lost, "scripted link loss"};
+      return true;
+    }
+    if (time_ >= fault_at) {
+      fault_at = INFINITY;
+      out.events.push_back({frame::FrameEventKind::fault, time_, current_.tag, frame::SegmentEnd::stopped, 0,
+                            frame::no_value, "scripted amplifier fault"});
+    }
+    if (time_ >= frame_limit_trip_at) {
+      frame_limit_trip_at = INFINITY;
+      out.events.push_back({frame::FrameEventKind::limit_tripped, time_, current_.tag, frame::SegmentEnd::stopped, 1,
+                            load_at(time_), "load"});
+    }
+    return false;
+  }
+
+  void emit_sample(PollResult& out, std::uint32_t tag) {
+    frame::Sample sample;
+    sample.sequence = sequence_++;
+    sample.time = time_;
+    sample.load = load_at(time_);
+    sample.position = 1e-4 * time_;
+    sample.strain = sample.position / (geometry_.height > 0 ? geometry_.height : 1.0);
+    sample.tag = tag;
+    out.samples.push_back(sample);
+  }
+
+  frame::FrameIdentity identity_{"test", "scripted", "0", "0", 1e5, 0.1, 0.01, 1000, 1000};
+  frame::SpecimenGeometry geometry_;
+  std::deque<frame::Segment> pending_;
+  frame::Segment current_;
+  bool in_segment_ = false;
+  bool running_ = false;
+  bool active_ = false;
+  bool link_lost_ = false;
+  double time_ = 0.0;
+  double segment_end_ = 0.0;
+  std::uint64_t sequence_ = 0;
+};
+
+}  // namespace pressrig::test

@@ -1,0 +1,226 @@
+// The run engine against a scripted press: stage sequencing, acquisition, safe endings and failures.
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+
+#include "engine/run_engine.hpp"
+#include "scripted_press.hpp"
+
+namespace pressrig {
+namespace {
+
+using record::EndStatus;
+using record::EventKind;
+
+struct CollectingObserver : engine::RunObserver {
+  std::vector<record::RecordedSample> samples;
+  std::vector<record::RunEvent> events;
+  std::vector<engine::RunProgress> progress;
+  std::function<void(const record::RecordedSample&)> on_each_sample;
+
+  void on_sample(const record::RecordedSample& sample) override {
+    samples.push_back(sample);
+    if (on_each_sample) on_each_sample(sample);
+  }
+  void on_event(const record::RunEvent& event) override { events.push_back(event); }
+  void on_progress(const engine::RunProgress& p) override { progress.push_back(p); }
+
+  std::size_t count(EventKind kind) const {
+    return std::count_if(events.begin(), events.end(), [&](const auto& e) { return e.kind == kind; });
+  }
+};
+
+protocol::PlannedStage hold_stage(std::uint32_t index, double duration, double rate = 100.0) {
+  protocol::PlannedStage stage;
+  stage.index = index;
+  stage.name = "hold" + std::to_string(index);
+  stage.kind = protocol::StageKind::hold;
+  stage.segment.kind = frame::SegmentKind::hold;
+  stage.segment.duration = duration;
+  stage.segment.stream_rate = rate;
+  stage.segment.tag = index;
+  stage.acquisition.rate = rate;
+  stage.estimated_duration = duration;
+  return stage;
+}
+
+protocol::StagePlan plan_of(std::vector<protocol::PlannedStage> stages, double max_load = 1e4) {
+  protocol::StagePlan plan;
+  plan.name = "engine test";
+  plan.sample.cup_diameter = 0.0508;
+  plan.sample.height = 0.0762;
+  plan.limits.max_load = max_load;
+  plan.limits.max_stroke = 0.05;
+  plan.stages = std::move(stages);
+  return plan;
+}
+
+std::shared_ptr<spdlog::logger> test_logger(std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt>& sink) {
+  sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(64);
+  auto logger = std::make_shared<spdlog::logger>("engine-test", sink);
+  logger->set_level(spdlog::level::debug);
+  return logger;
+}
+
+struct EngineFixture : ::testing::Test {
+  test::ScriptedPress press;
+  CollectingObserver observer;
+  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink;
+  std::atomic<bool> abort_flag{false};
+
+  engine::RunOutcome run(const protocol::StagePlan& plan) {
+    engine::RunEngine engine(plan, press, test_logger(sink));
+    engine.add_observer(observer);
+    return engine.run(abort_flag);
+  }
+
+  bool queued_unload() const {
+    return std::any_of(press.queued.begin(), press.queued.end(), [](const frame::Segment& s) {
+      return s.kind == frame::SegmentKind::ramp && s.target_is_relative && s.target < 0 && !s.until.empty() &&
+             s.until[0].channel == frame::Channel::load && s.until[0].comparison == frame::Comparison::less_equal;
+    });
+  }
+};
+
+TEST_F(EngineFixture, RunsEveryStageInOrderAndCompletes) {
+  const auto plan = plan_of({hold_stage(0, 1.0), hold_stage(1, 2.0), hold_stage(2, 0.5)});
+  const auto outcome = run(plan);
+
+  EXPECT_EQ(outcome.status, EndStatus::completed) << outcome.message;
+  EXPECT_EQ(outcome.stages_completed, 3u);
+  EXPECT_EQ(observer.count(EventKind::stage_start), 3u);
+  EXPECT_EQ(observer.count(EventKind::stage_end), 3u);
+  EXPECT_EQ(observer.events.front().kind, EventKind::run_start);
+  EXPECT_EQ(observer.events.back().kind, EventKind::run_end);
+  // 100 Hz for 3.5 s of frame time.
+  EXPECT_NEAR(static_cast<double>(observer.samples.size()), 350.0, 3.0);
+  EXPECT_NEAR(outcome.frame_time, 3.5, 0.02);
+  // Stage tags never go backwards and the stress is load over the cup area.
+  for (std::size_t i = 1; i < observer.samples.size(); ++i) {
+    EXPECT_GE(observer.samples[i].stage, observer.samples[i - 1].stage);
+    EXPECT_GT(observer.samples[i].time, observer.samples[i - 1].time);
+  }
+  const double area = M_PI * 0.0508 * 0.0508 / 4;
+  EXPECT_NEAR(observer.samples[10].stress, 100.0 / area, 1e-6);
+
+  const std::vector<std::string> expected_start = {"configure", "activate", "queue hold 0", "queue hold 1",
+                                                   "queue hold 2", "start"};
+  ASSERT_GE(press.commands.size(), expected_start.size());
+  EXPECT_TRUE(std::equal(expected_start.begin(), expected_start.end(), press.commands.begin()));
+  EXPECT_EQ(press.commands.back(), "deactivate");
+  EXPECT_FALSE(queued_unload());
+}
+
+TEST_F(EngineFixture, ArmsFrameDetectorsFromTheSoftwareLimits) {
+  run(plan_of({hold_stage(0, 0.2)}, 2000.0));
+  ASSERT_FALSE(press.detectors.empty());
+  const auto& load = press.detectors.front();
+  EXPECT_EQ(load.channel, frame::Channel::load);
+  EXPECT_GT(load.upper, 2000.0);
+  EXPECT_LT(load.upper, 2200.0);
+  EXPECT_EQ(load.action, frame::LimitAction::unload);
+}
+
+TEST_F(EngineFixture, SoftwareLimitTripEndsSafelyAndIsRecorded) {
+  press.load_at = [](double t) { return 100.0 + 40.0 * t; };  // crosses 150 N at 1.25 s
+  const auto outcome = run(plan_of({hold_stage(0, 5.0), hold_stage(1, 5.0)}, 150.0));
+
+  EXPECT_EQ(outcome.status, EndStatus::limit_tripped);
+  EXPECT_NE(outcome.message.find("load"), std::string::npos) << outcome.message;
+  EXPECT_EQ(observer.count(EventKind::limit_trip), 1u);
+  const auto trip = std::find_if(observer.events.begin(), observer.events.end(),
+                                 [](const auto& e) { return e.kind == EventKind::limit_trip; });
+  EXPECT_NEAR(trip->time, 1.25, 0.02);
+  EXPECT_TRUE(queued_unload());
+  EXPECT_NE(std::find(press.commands.begin(), press.commands.end(), "stop"), press.commands.end());
+  EXPECT_EQ(press.commands.back(), "deactivate");
+  // The safe ending's samples are kept and tagged one past the last stage.
+  EXPECT_EQ(observer.samples.back().stage, 2u);
+}
+
+TEST_F(EngineFixture, FrameLimitTripEndsSafely) {
+  press.frame_limit_trip_at = 0.7;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::limit_tripped);
+  EXPECT_NE(outcome.message.find("frame limit detector"), std::string::npos) << outcome.message;
+  EXPECT_TRUE(queued_unload());
+}
+
+TEST_F(EngineFixture, OperatorAbortTakesTheSameSafeEnding) {
+  observer.on_each_sample = [&](const record::RecordedSample& s) {
+    if (s.time > 0.8) abort_flag = true;
+  };
+  const auto outcome = run(plan_of({hold_stage(0, 5.0), hold_stage(1, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::aborted);
+  EXPECT_EQ(observer.count(EventKind::abort), 1u);
+  EXPECT_TRUE(queued_unload());
+  EXPECT_LT(outcome.frame_time, 5.0 + 600.0 + 1.0);
+  EXPECT_EQ(observer.events.back().kind, EventKind::run_end);
+  EXPECT_EQ(press.commands.back(), "deactivate");
+}
+
+TEST_F(EngineFixture, LostLinkFailsTheRunAndKeepsTheSamplesBeforeIt) {
+  press.link_lost_at = 1.3;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("link lost"), std::string::npos) << outcome.message;
+  EXPECT_EQ(observer.count(EventKind::error), 1u);
+  EXPECT_NEAR(observer.samples.back().time, 1.29, 0.02);
+  EXPECT_FALSE(queued_unload());  // nothing can be commanded over a dead link
+}
+
+TEST_F(EngineFixture, FrameFaultFailsTheRun) {
+  press.fault_at = 0.4;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("amplifier fault"), std::string::npos) << outcome.message;
+  EXPECT_EQ(observer.count(EventKind::press_event), 1u);
+}
+
+TEST_F(EngineFixture, ObserverExceptionEndsTheRunSafelyInsteadOfEscaping) {
+  observer.on_each_sample = [](const record::RecordedSample& s) {
+    if (s.time > 0.5) throw std::runtime_error("disk on fire");
+  };
+  const auto outcome = run(plan_of({hold_stage(0, 3.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("disk on fire"), std::string::npos) << outcome.message;
+  EXPECT_TRUE(queued_unload());
+}
+
+TEST_F(EngineFixture, LogSpacedStageKeepsDenseEarlyAndSparseLateSamples) {
+  auto stage = hold_stage(0, 100.0, 1000.0);
+  stage.acquisition.log_spaced = true;
+  stage.acquisition.log_first = 1e-2;
+  stage.acquisition.log_per_decade = 10;
+  run(plan_of({stage}));
+  // One at the stage start plus one per instant from 10 ms to 100 s: 4 decades, 41 instants.
+  EXPECT_NEAR(static_cast<double>(observer.samples.size()), 42.0, 2.0);
+  ASSERT_GT(observer.samples.size(), 20u);
+  const double early_gap = observer.samples[3].time - observer.samples[2].time;
+  const double late_gap = observer.samples.back().time - observer.samples[observer.samples.size() - 2].time;
+  EXPECT_GT(late_gap, 100 * early_gap);
+}
+
+TEST_F(EngineFixture, ProgressCountsCyclesAndRemainingTime) {
+  auto cycle = hold_stage(0, 10.0);
+  cycle.kind = protocol::StageKind::cycle;
+  cycle.segment.kind = frame::SegmentKind::sine;
+  cycle.segment.frequency = 1.0;
+  cycle.segment.cycles = 10;
+  run(plan_of({cycle, hold_stage(1, 5.0)}));
+  ASSERT_GT(observer.progress.size(), 10u);
+  const auto mid = std::find_if(observer.progress.begin(), observer.progress.end(),
+                                [](const auto& p) { return p.elapsed >= 4.0; });
+  ASSERT_NE(mid, observer.progress.end());
+  EXPECT_EQ(mid->cycle_count, 10u);
+  EXPECT_NEAR(static_cast<double>(mid->cycle), mid->elapsed, 1.0);
+  EXPECT_NEAR(mid->remaining, 15.0 - mid->elapsed, 0.6);
+  EXPECT_EQ(mid->stage_count, 2u);
+}
+
+}  // namespace
+}  // namespace pressrig
