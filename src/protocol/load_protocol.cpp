@@ -1,0 +1,129 @@
+#include "protocol/load_protocol.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "protocol/compile.hpp"
+#include "protocol/field_reader.hpp"
+
+namespace pressrig::protocol {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr std::size_t max_extends_depth = 8;
+
+std::optional<std::string> read_text(const std::string& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) return std::nullopt;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return std::nullopt;
+  return text.str();
+}
+
+bool is_literal_char(char c) {
+  return std::isalnum(static_cast<unsigned char>(c)) || c == '+' || c == '-' || c == '.';
+}
+
+// nlohmann reports the position of the last character it read; an operator wants the start of the token
+// that was wrong ("bad" in `"name" "bad"`, `ten` in `"count": ten`).
+std::size_t start_of_bad_token(const std::string& text, std::size_t byte) {
+  if (text.empty()) return 0;
+  std::size_t last = std::min(byte > 0 ? byte - 1 : 0, text.size() - 1);
+  if (text[last] == '"' && last > 0) {
+    for (std::size_t i = last; i-- > 0;) {
+      if (text[i] == '"' && (i == 0 || text[i - 1] != '\\')) return i;
+      if (text[i] == '\n') break;
+    }
+    return last;
+  }
+  while (last > 0 && is_literal_char(text[last]) && is_literal_char(text[last - 1])) --last;
+  return last;
+}
+
+// Parses one file; syntax errors and duplicate keys go to `sink` with their line and column.
+bool parse_source(SourceFile& file, DiagnosticSink& sink) {
+  try {
+    file.document = json::parse(file.text);
+  } catch (const json::parse_error& problem) {
+    const TextLocation where = location_of_offset(file.text, start_of_bad_token(file.text, problem.byte));
+    std::string message = problem.what();
+    // nlohmann's text reads "[json.exception.parse_error.101] parse error at line 3, column 5: syntax error ..."
+    if (const auto colon = message.find(": "); colon != std::string::npos) message = message.substr(colon + 2);
+    sink.add({file.path, where.line, where.column, "", "JSON syntax error: " + message});
+    return false;
+  }
+  file.locator = JsonLocator::scan(file.text);
+  for (const auto& pointer : file.locator.duplicate_keys()) {
+    sink.error(file, pointer, "duplicate key; each key may appear once in an object");
+  }
+  return true;
+}
+
+// Follows `extends` from chain.back(), appending each base file; returns false after reporting a problem.
+bool follow_extends(std::vector<SourceFile>& chain, DiagnosticSink& sink) {
+  while (true) {
+    const SourceFile& current = chain.back();
+    if (!current.document.is_object() || !current.document.contains("extends")) return true;
+    const json& extends = current.document.at("extends");
+    if (!extends.is_string() || extends.get<std::string>().empty()) {
+      sink.error(current, "/extends", "expected the path of the protocol file this one extends, got " +
+                                          quoted(extends));
+      return false;
+    }
+    const auto base_path =
+        (std::filesystem::path(current.path).parent_path() / extends.get<std::string>()).lexically_normal();
+    for (const SourceFile& earlier : chain) {
+      if (std::filesystem::path(earlier.path).lexically_normal() == base_path) {
+        sink.error(current, "/extends", std::string("\"").append(base_path.string()).append("\" is already in the extends chain (a cycle)"));
+        return false;
+      }
+    }
+    if (chain.size() > max_extends_depth) {
+      sink.error(current, "/extends", "more than " + std::to_string(max_extends_depth) + " levels of extends");
+      return false;
+    }
+    auto text = read_text(base_path.string());
+    if (!text) {
+      sink.error(current, "/extends", "cannot read \"" + base_path.string() + "\"");
+      return false;
+    }
+    SourceFile base{base_path.string(), std::move(*text), {}, {}};
+    const bool parsed = parse_source(base, sink);
+    chain.push_back(std::move(base));
+    if (!parsed) return false;
+  }
+}
+
+}  // namespace
+
+StagePlan load_protocol_text(const std::string& text, const std::string& path, const LoadOptions& options) {
+  DiagnosticSink sink;
+  std::vector<SourceFile> chain;
+  chain.push_back({path, text, {}, {}});
+  if (!parse_source(chain.back(), sink) || !follow_extends(chain, sink)) throw ProtocolError(sink.take());
+  try {
+    auto plan = compile_protocol(chain, options);
+    if (!sink.empty()) throw ProtocolError(sink.take());  // duplicate keys
+    return plan;
+  } catch (const ProtocolError& compile_problems) {
+    auto all = sink.take();
+    all.insert(all.end(), compile_problems.diagnostics().begin(), compile_problems.diagnostics().end());
+    throw ProtocolError(std::move(all));
+  }
+}
+
+StagePlan load_protocol(const std::string& path, const LoadOptions& options) {
+  auto text = read_text(path);
+  if (!text) throw ProtocolIoError("cannot read protocol file \"" + path + "\"");
+  return load_protocol_text(*text, path, options);
+}
+
+}  // namespace pressrig::protocol

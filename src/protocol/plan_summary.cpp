@@ -1,0 +1,111 @@
+#include "protocol/plan_summary.hpp"
+
+#include <cmath>
+#include <ostream>
+
+#include "drivers/frame_types.hpp"
+#include "protocol/display.hpp"
+
+namespace pressrig::protocol {
+
+namespace {
+
+std::string show_condition(const frame::ChannelCondition& condition, double area) {
+  const std::string comparison = condition.comparison == frame::Comparison::greater_equal ? " >= " : " <= ";
+  switch (condition.channel) {
+    case frame::Channel::position: return "position" + comparison + show_position(condition.threshold);
+    case frame::Channel::strain: return "strain" + comparison + show_strain(condition.threshold);
+    case frame::Channel::load:
+      return "load" + comparison + show_load(condition.threshold) + " (stress " +
+             show_stress(condition.threshold / area) + ")";
+    case frame::Channel::time: break;
+  }
+  return "time" + comparison + show_duration(condition.threshold);
+}
+
+std::string stage_figures(const PlannedStage& stage, double area) {
+  const frame::Segment& s = stage.segment;
+  std::string figures;
+  const auto add = [&figures](const std::string& text) { figures += (figures.empty() ? "" : ", ") + text; };
+  switch (stage.kind) {
+    case StageKind::ramp:
+    case StageKind::step:
+      if (!std::isnan(s.target)) {
+        add(std::string(s.target_is_relative ? "by " : "to ") + show_setpoint(stage.control, s.target, area));
+      }
+      if (!std::isnan(s.rate)) add("at " + show_rate(stage.control, s.rate, area));
+      break;
+    case StageKind::cycle:
+      add("mean " + show_setpoint(stage.control, s.mean, area));
+      add("amplitude " + show_setpoint(stage.control, s.amplitude, area));
+      add(show_frequency(s.frequency));
+      if (s.cycles > 0) add(std::to_string(s.cycles) + " cycles");
+      break;
+    case StageKind::hold: break;
+  }
+  if (!std::isnan(s.duration)) {
+    const bool only_end = stage.kind == StageKind::hold && s.until.empty();
+    add((only_end ? "for " : "for at most ") + show_duration(s.duration));
+  }
+  for (const auto& condition : s.until) add("until " + show_condition(condition, area));
+  if (stage.acquisition.log_spaced) {
+    add("log-spaced sampling from " + show_number(stage.acquisition.log_first) + " s, " +
+        std::to_string(stage.acquisition.log_per_decade) + "/decade");
+  } else {
+    add("sampling " + show_frequency(stage.acquisition.rate));
+  }
+  return figures;
+}
+
+}  // namespace
+
+void print_plan_summary(const StagePlan& plan, std::ostream& out) {
+  const double area = plan.sample.area();
+  out << "protocol  " << plan.name << "\n";
+  if (!plan.description.empty()) out << "          " << plan.description << "\n";
+  out << "source    " << plan.source_path << " (sha256 " << plan.source_sha256 << ")\n";
+  out << "sample    cup " << show_position(plan.sample.cup_diameter) << " diameter, fill height "
+      << show_position(plan.sample.height) << ", area " << show_number(area * 1e4) << " cm^2";
+  const double phi = plan.sample.volume_fraction(plan.sample.height);
+  if (std::isfinite(phi)) out << ", volume fraction " << show_number(phi);
+  out << "\n";
+  out << "stages    " << plan.stages.size() << "\n";
+  for (const auto& stage : plan.stages) {
+    out << "  " << stage.index << "  " << stage.name << "  " << to_string(stage.kind) << " " << to_string(stage.control)
+        << "  " << stage_figures(stage, area) << "  [~" << show_duration(stage.estimated_duration) << "]\n";
+  }
+  std::size_t unknown = 0;
+  for (const auto& stage : plan.stages) unknown += std::isfinite(stage.estimated_duration) ? 0 : 1;
+  out << "duration  " << show_duration(plan.estimated_duration);
+  if (unknown > 0) out << " plus " << unknown << " stage(s) whose length depends on the specimen";
+  out << "\n";
+  out << "peak      load " << show_load(plan.peak_load) << " (stress " << show_stress(plan.peak_load / area)
+      << ") of limit " << show_load(plan.limits.max_load) << " (" << show_stress(plan.limits.max_load / area)
+      << ")\n";
+  out << "limits    stroke " << show_position(plan.limits.max_stroke) << ", speed "
+      << show_speed(plan.limits.max_rate) << "\n";
+}
+
+nlohmann::json plan_summary_json(const StagePlan& plan) {
+  nlohmann::json stages = nlohmann::json::array();
+  for (const auto& stage : plan.stages) {
+    const double duration = stage.estimated_duration;
+    stages.push_back({{"index", stage.index},
+                      {"name", stage.name},
+                      {"kind", to_string(stage.kind)},
+                      {"control", to_string(stage.control)},
+                      {"mode", frame::to_string(stage.segment.mode)},
+                      {"pointer", stage.source_pointer},
+                      {"estimated_duration_s", std::isfinite(duration) ? nlohmann::json(duration) : nlohmann::json()}});
+  }
+  return {{"name", plan.name},
+          {"source", plan.source_path},
+          {"sha256", plan.source_sha256},
+          {"stages", stages},
+          {"estimated_duration_s", plan.estimated_duration},
+          {"peak_load_N", plan.peak_load},
+          {"max_load_N", plan.limits.max_load},
+          {"area_m2", plan.sample.area()}};
+}
+
+}  // namespace pressrig::protocol

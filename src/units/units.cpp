@@ -1,0 +1,243 @@
+#include "units/units.hpp"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <optional>
+#include <string>
+
+namespace pressrig::units {
+
+Dimension operator*(Dimension a, Dimension b) { return {a.m + b.m, a.kg + b.kg, a.s + b.s}; }
+Dimension operator/(Dimension a, Dimension b) { return {a.m - b.m, a.kg - b.kg, a.s - b.s}; }
+
+namespace {
+
+struct UnitSymbol {
+  std::string_view symbol;
+  double factor;  // SI value of one unit
+  Dimension dimension;
+  bool takes_prefix;
+};
+
+constexpr std::array<UnitSymbol, 8> unit_symbols{{
+    {"m", 1.0, dims::length, true},
+    {"g", 1e-3, dims::mass, true},
+    {"s", 1.0, dims::time, true},
+    {"N", 1.0, dims::force, true},
+    {"Pa", 1.0, dims::stress, true},
+    {"Hz", 1.0, dims::frequency, true},
+    {"min", 60.0, dims::time, false},
+    {"h", 3600.0, dims::time, false},
+}};
+
+struct Prefix {
+  std::string_view text;
+  double factor;
+};
+
+constexpr std::array<Prefix, 10> prefixes{{
+    {"n", 1e-9},
+    {"u", 1e-6},
+    {"\xC2\xB5", 1e-6},  // micro sign
+    {"\xCE\xBC", 1e-6},  // greek small mu
+    {"m", 1e-3},
+    {"c", 1e-2},
+    {"k", 1e3},
+    {"M", 1e6},
+    {"G", 1e9},
+    {"", 1.0},
+}};
+
+struct Term {
+  double factor = 1.0;
+  Dimension dimension;
+};
+
+[[noreturn]] void fail(std::string_view text, const std::string& what) {
+  throw UnitError("\"" + std::string(text) + "\": " + what);
+}
+
+Dimension power(Dimension d, int exponent) { return {d.m * exponent, d.kg * exponent, d.s * exponent}; }
+
+std::optional<Term> lookup_symbol(std::string_view word) {
+  for (const auto& unit : unit_symbols) {
+    if (unit.symbol == word) return Term{unit.factor, unit.dimension};
+  }
+  for (const auto& prefix : prefixes) {
+    if (prefix.text.empty() || !word.starts_with(prefix.text)) continue;
+    const auto rest = word.substr(prefix.text.size());
+    for (const auto& unit : unit_symbols) {
+      if (unit.takes_prefix && unit.symbol == rest) return Term{prefix.factor * unit.factor, unit.dimension};
+    }
+  }
+  return std::nullopt;
+}
+
+bool is_letter(char c) {
+  const auto byte = static_cast<unsigned char>(c);
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || byte >= 0x80;  // UTF-8 bytes for µ/μ
+}
+
+bool is_digit(char c) { return c >= '0' && c <= '9'; }
+
+// Parses the unit expression after the number; `whole` is the original text for messages.
+class UnitExpressionParser {
+ public:
+  UnitExpressionParser(std::string_view units, std::string_view whole) : units_(units), whole_(whole) {}
+
+  Term parse() {
+    Term result;
+    if (units_.starts_with("1") && units_.size() > 1 && units_[1] == '/') {
+      pos_ = 1;  // "1/s"
+    } else {
+      result = parse_product();
+    }
+    if (pos_ < units_.size() && units_[pos_] == '/') {
+      ++pos_;
+      const Term denominator = parse_product();
+      result.factor /= denominator.factor;
+      result.dimension = result.dimension / denominator.dimension;
+    }
+    if (pos_ < units_.size()) {
+      if (units_[pos_] == '/') fail(whole_, "more than one '/' in the unit");
+      fail(whole_, "unexpected '" + std::string(1, units_[pos_]) + "' in the unit \"" + std::string(units_) + "\"");
+    }
+    return result;
+  }
+
+ private:
+  Term parse_product() {
+    Term product = parse_term();
+    while (pos_ < units_.size() && (units_[pos_] == '*' || units_[pos_] == '.')) {
+      ++pos_;
+      const Term next = parse_term();
+      product.factor *= next.factor;
+      product.dimension = product.dimension * next.dimension;
+    }
+    return product;
+  }
+
+  Term parse_term() {
+    const std::size_t start = pos_;
+    while (pos_ < units_.size() && is_letter(units_[pos_])) ++pos_;
+    const auto word = units_.substr(start, pos_ - start);
+    if (word.empty()) fail(whole_, "expected a unit symbol at \"" + std::string(units_.substr(start)) + "\"");
+    auto term = lookup_symbol(word);
+    if (!term) fail(whole_, "unknown unit \"" + std::string(word) + "\"");
+    const int exponent = parse_exponent();
+    term->factor = std::pow(term->factor, exponent);
+    term->dimension = power(term->dimension, exponent);
+    return *term;
+  }
+
+  int parse_exponent() {
+    const bool caret = pos_ < units_.size() && units_[pos_] == '^';
+    if (caret) ++pos_;
+    const bool negative = pos_ < units_.size() && units_[pos_] == '-';
+    if (negative) ++pos_;
+    const std::size_t start = pos_;
+    while (pos_ < units_.size() && is_digit(units_[pos_])) ++pos_;
+    if (pos_ == start) {
+      if (caret || negative) fail(whole_, "missing exponent digits after '^'");
+      return 1;
+    }
+    int exponent = 0;
+    std::from_chars(units_.data() + start, units_.data() + pos_, exponent);
+    if (exponent == 0 || exponent > 9) fail(whole_, "unit exponent must be 1 to 9");
+    return negative ? -exponent : exponent;
+  }
+
+  std::string_view units_;
+  std::string_view whole_;
+  std::size_t pos_ = 0;
+};
+
+std::string_view trim(std::string_view text) {
+  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
+  while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.remove_suffix(1);
+  return text;
+}
+
+}  // namespace
+
+Quantity parse_quantity(std::string_view text) {
+  const auto trimmed = trim(text);
+  if (trimmed.empty()) fail(text, "empty quantity");
+  std::string_view number_text = trimmed;
+  if (number_text.front() == '+') number_text.remove_prefix(1);
+  if (number_text.empty() || !(is_digit(number_text.front()) || number_text.front() == '.' ||
+                               number_text.front() == '-')) {
+    fail(text, "expected a number first");
+  }
+  double value = 0.0;
+  const auto [end, error] = std::from_chars(number_text.data(), number_text.data() + number_text.size(), value);
+  if (error != std::errc{}) fail(text, "expected a number first");
+  if (!std::isfinite(value)) fail(text, "the number must be finite");
+  auto units = std::string_view(end, static_cast<std::size_t>(number_text.data() + number_text.size() - end));
+  const bool separated = !units.empty() && (units.front() == ' ' || units.front() == '\t');
+  units = trim(units);
+  if (units.empty()) return {value, dims::dimensionless};
+  if (!separated && !is_letter(units.front())) {
+    fail(text, "unexpected '" + std::string(1, units.front()) + "' after the number");
+  }
+  const Term term = UnitExpressionParser(units, text).parse();
+  return {value * term.factor, term.dimension};
+}
+
+double parse_as(std::string_view text, Dimension expected) {
+  const Quantity quantity = parse_quantity(text);
+  if (quantity.dimension != expected) {
+    throw UnitError("expected " + describe(expected) + ", got " + describe(quantity.dimension) + " in \"" +
+                    std::string(text) + "\"");
+  }
+  return quantity.value;
+}
+
+std::string si_unit(Dimension d) {
+  struct Named {
+    Dimension dimension;
+    const char* unit;
+  };
+  static constexpr std::array<Named, 12> named{{
+      {dims::dimensionless, "1"}, {dims::length, "m"},      {dims::mass, "kg"},
+      {dims::time, "s"},          {dims::area, "m^2"},       {dims::velocity, "m/s"},
+      {dims::frequency, "1/s"},   {dims::force, "N"},        {dims::force_rate, "N/s"},
+      {dims::stress, "Pa"},       {dims::stress_rate, "Pa/s"}, {dims::density, "kg/m^3"},
+  }};
+  for (const auto& entry : named) {
+    if (entry.dimension == d) return entry.unit;
+  }
+  std::string out;
+  const auto append = [&out](const char* base, int exponent) {
+    if (exponent == 0) return;
+    if (!out.empty()) out += '*';
+    out += base;
+    if (exponent != 1) out.append("^").append(std::to_string(exponent));
+  };
+  append("m", d.m);
+  append("kg", d.kg);
+  append("s", d.s);
+  return out;
+}
+
+std::string describe(Dimension d) {
+  struct Noun {
+    Dimension dimension;
+    const char* noun;
+  };
+  static constexpr std::array<Noun, 12> nouns{{
+      {dims::dimensionless, "a dimensionless number"}, {dims::length, "a length"},
+      {dims::mass, "a mass"},                          {dims::time, "a time"},
+      {dims::area, "an area"},                         {dims::velocity, "a speed"},
+      {dims::frequency, "a frequency or rate"},        {dims::force, "a force"},
+      {dims::force_rate, "a force rate"},              {dims::stress, "a stress"},
+      {dims::stress_rate, "a stress rate"},            {dims::density, "a density"},
+  }};
+  for (const auto& entry : nouns) {
+    if (entry.dimension == d) return std::string(entry.noun) + " (" + si_unit(d) + ")";
+  }
+  return "a quantity in " + si_unit(d);
+}
+
+}  // namespace pressrig::units

@@ -1,0 +1,385 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <string>
+
+#include "protocol/load_protocol.hpp"
+#include "protocol/sha256.hpp"
+
+namespace {
+
+using namespace pressrig::protocol;
+using pressrig::frame::Channel;
+using pressrig::frame::ControlMode;
+using pressrig::frame::SegmentKind;
+
+const double cup_area = std::numbers::pi * 0.0508 * 0.0508 / 4.0;
+
+// A valid protocol around the given stages; `extra` adds top-level members (with a trailing comma).
+std::string protocol_with(const std::string& stages, const std::string& extra = "") {
+  return R"({
+  "format": "pressrig-protocol/1",
+  "name": "test",
+  )" + extra + R"(
+  "sample": {"cup_diameter": "5.08 cm", "height": "7.62 cm", "grain_diameter": "355 um", "mass": "0.232 kg",
+             "material": {"name": "glass", "density": "2500 kg/m3"}},
+  "limits": {"max_load": "300 kN", "max_stress": "10 MPa", "max_stroke": "20 mm", "max_rate": "60 mm/min"},
+  "stages": )" + stages + "\n}\n";
+}
+
+StagePlan compile(const std::string& text, const LoadOptions& options = {}) {
+  return load_protocol_text(text, "test.json", options);
+}
+
+std::vector<Diagnostic> problems(const std::string& text, const LoadOptions& options = {}) {
+  try {
+    compile(text, options);
+  } catch (const ProtocolError& error) {
+    return error.diagnostics();
+  }
+  ADD_FAILURE() << "the protocol compiled";
+  return {};
+}
+
+bool has_problem(const std::vector<Diagnostic>& diagnostics, const std::string& pointer, const std::string& fragment) {
+  for (const auto& d : diagnostics) {
+    if (d.pointer == pointer && d.message.find(fragment) != std::string::npos) return true;
+  }
+  return false;
+}
+
+std::string all_messages(const std::vector<Diagnostic>& diagnostics) { return format(diagnostics); }
+
+TEST(Compile, SampleGivesAreaVolumeFractionAndGeometry) {
+  const auto plan = compile(protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])"));
+  EXPECT_NEAR(plan.sample.area(), cup_area, 1e-12);
+  EXPECT_NEAR(plan.sample.area() * 1e4, 20.27, 0.01);
+  EXPECT_NEAR(plan.sample.volume_fraction(0.0762), 0.60, 0.005);
+  EXPECT_GT(plan.sample.volume_fraction(0.0750), plan.sample.volume_fraction(0.0762));
+  EXPECT_EQ(plan.sample.material, "glass");
+  EXPECT_DOUBLE_EQ(plan.sample.geometry().height, 0.0762);
+  EXPECT_DOUBLE_EQ(plan.sample.geometry().grain_diameter, 355e-6);
+}
+
+TEST(Compile, MaxLoadIsTheTighterOfLoadAndStressLimits) {
+  const auto plan = compile(protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])"));
+  EXPECT_NEAR(plan.limits.max_load, 10e6 * cup_area, 1e-6);
+  EXPECT_DOUBLE_EQ(plan.limits.max_stroke, 0.02);
+  EXPECT_NEAR(plan.limits.max_rate, 1e-3, 1e-15);
+}
+
+TEST(Compile, MapsStageKindsAndControlsToSegments) {
+  const auto plan = compile(protocol_with(R"([
+    {"name": "r", "kind": "ramp", "control": "position", "to": "1 mm", "rate": "1 mm/min"},
+    {"name": "h", "kind": "hold", "control": "load", "duration": "5 s"},
+    {"name": "c", "kind": "cycle", "control": "load", "mean": "500 N", "amplitude": "100 N", "frequency": "2 Hz",
+     "count": 7},
+    {"name": "s", "kind": "step", "control": "strain", "to": "2e-3", "rate": "1e-3 1/s"}])"));
+  ASSERT_EQ(plan.stages.size(), 4u);
+  EXPECT_EQ(plan.stages[0].segment.kind, SegmentKind::ramp);
+  EXPECT_EQ(plan.stages[0].segment.mode, ControlMode::position);
+  EXPECT_DOUBLE_EQ(plan.stages[0].segment.target, 1e-3);
+  EXPECT_NEAR(plan.stages[0].segment.rate, 1e-3 / 60, 1e-15);
+  EXPECT_EQ(plan.stages[1].segment.kind, SegmentKind::hold);
+  EXPECT_EQ(plan.stages[1].segment.mode, ControlMode::load);
+  EXPECT_EQ(plan.stages[2].segment.kind, SegmentKind::sine);
+  EXPECT_EQ(plan.stages[2].segment.cycles, 7u);
+  EXPECT_DOUBLE_EQ(plan.stages[2].segment.frequency, 2.0);
+  EXPECT_EQ(plan.stages[3].segment.kind, SegmentKind::step);
+  EXPECT_EQ(plan.stages[3].segment.mode, ControlMode::strain);
+  EXPECT_DOUBLE_EQ(plan.stages[3].segment.rate, 1e-3);
+  for (std::uint32_t i = 0; i < plan.stages.size(); ++i) {
+    EXPECT_EQ(plan.stages[i].index, i);
+    EXPECT_EQ(plan.stages[i].segment.tag, i);
+    EXPECT_EQ(plan.stages[i].source_pointer, "/stages/" + std::to_string(i));
+  }
+}
+
+TEST(Compile, StressControlRunsAsLoadWithTheSampleArea) {
+  const auto plan = compile(protocol_with(R"([
+    {"kind": "cycle", "control": "stress", "mean": "1 MPa", "amplitude": "0.5 MPa", "frequency": "1 Hz",
+     "count": 3},
+    {"name": "down", "kind": "ramp", "control": "stress", "to": "0.1 MPa", "rate": "0.01 MPa/s",
+     "until": "stress <= 0.2 MPa"}])"));
+  const auto& cycle = plan.stages[0];
+  EXPECT_EQ(cycle.control, StageControl::stress);
+  EXPECT_EQ(cycle.segment.mode, ControlMode::load);
+  EXPECT_NEAR(cycle.segment.mean, 1e6 * cup_area, 1e-9);
+  EXPECT_NEAR(cycle.segment.amplitude, 0.5e6 * cup_area, 1e-9);
+  const auto& ramp = plan.stages[1];
+  EXPECT_NEAR(ramp.segment.target, 0.1e6 * cup_area, 1e-9);
+  EXPECT_NEAR(ramp.segment.rate, 0.01e6 * cup_area, 1e-9);
+  ASSERT_EQ(ramp.segment.until.size(), 1u);
+  EXPECT_EQ(ramp.segment.until[0].channel, Channel::load);
+  EXPECT_NEAR(ramp.segment.until[0].threshold, 0.2e6 * cup_area, 1e-9);
+}
+
+TEST(Compile, EstimatesDurations) {
+  const auto plan = compile(protocol_with(R"([
+    {"name": "load", "kind": "ramp", "control": "load", "to": "1000 N", "rate": "20 N/s"},
+    {"name": "hold", "kind": "hold", "control": "load", "duration": "1 min"},
+    {"name": "cycle", "kind": "cycle", "control": "load", "mean": "1000 N", "amplitude": "500 N",
+     "frequency": "2 Hz", "count": 100},
+    {"name": "unload", "kind": "ramp", "control": "load", "to": "200 N", "rate": "40 N/s"},
+    {"name": "approach", "kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "load >= 2 kN"},
+    {"name": "step", "kind": "step", "control": "strain", "by": "1.76e-3", "rate": "9.8e-3 1/s"},
+    {"name": "absolute", "kind": "step", "control": "position", "to": "1 mm", "rate": "1 mm/min"}])"));
+  EXPECT_DOUBLE_EQ(plan.stages[0].estimated_duration, 50.0);   // from the unloaded start
+  EXPECT_DOUBLE_EQ(plan.stages[1].estimated_duration, 60.0);
+  EXPECT_DOUBLE_EQ(plan.stages[2].estimated_duration, 50.0);   // count / frequency
+  EXPECT_DOUBLE_EQ(plan.stages[3].estimated_duration, 20.0);   // whole cycles end at the mean, 1000 N
+  EXPECT_TRUE(std::isnan(plan.stages[4].estimated_duration));  // depends on the specimen
+  EXPECT_NEAR(plan.stages[5].estimated_duration, 1.76e-3 / 9.8e-3, 1e-12);
+  EXPECT_TRUE(std::isnan(plan.stages[6].estimated_duration));  // start position unknown
+  EXPECT_NEAR(plan.estimated_duration, 50 + 60 + 50 + 20 + 1.76e-3 / 9.8e-3, 1e-9);
+}
+
+TEST(Compile, DurationCapsTheEstimate) {
+  const auto plan = compile(protocol_with(R"([
+    {"kind": "ramp", "control": "load", "to": "1000 N", "rate": "1 N/s", "duration": "10 s"}])"));
+  EXPECT_DOUBLE_EQ(plan.stages[0].estimated_duration, 10.0);
+}
+
+TEST(Compile, PeakLoadCoversTargetsCyclesAndConditions) {
+  const auto plan = compile(protocol_with(R"([
+    {"name": "a", "kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "stress >= 1 MPa"},
+    {"name": "b", "kind": "cycle", "control": "stress", "mean": "2 MPa", "amplitude": "1.5 MPa",
+     "frequency": "1 Hz", "count": 2},
+    {"name": "c", "kind": "step", "control": "load", "to": "100 N", "rate": "10 N/s"}])"));
+  EXPECT_NEAR(plan.peak_load, 3.5e6 * cup_area, 1e-6);
+}
+
+TEST(Compile, RelativeStepsCheckTheAbsoluteTargetWhenTheStartIsKnown) {
+  const auto ok = compile(protocol_with(R"([
+    {"name": "up", "kind": "step", "control": "load", "to": "19 kN", "rate": "1 kN/s"},
+    {"name": "more", "kind": "step", "control": "load", "by": "1 kN", "rate": "1 kN/s"}])"));
+  EXPECT_TRUE(ok.stages[1].segment.target_is_relative);
+  EXPECT_DOUBLE_EQ(ok.stages[1].segment.target, 1000.0);
+  EXPECT_DOUBLE_EQ(ok.stages[1].estimated_duration, 1.0);
+  EXPECT_NEAR(ok.peak_load, 20000.0, 1e-9);
+
+  const auto too_far = problems(protocol_with(R"([
+    {"name": "up", "kind": "step", "control": "load", "to": "19 kN", "rate": "1 kN/s"},
+    {"name": "more", "kind": "step", "control": "load", "by": "2 kN", "rate": "1 kN/s"}])"));
+  EXPECT_TRUE(has_problem(too_far, "/stages/1/by", "stage \"more\": target 21 kN is above the limit max load"))
+      << all_messages(too_far);
+}
+
+TEST(Compile, ReportsEveryLimitViolationWithTheStageNamed) {
+  const auto found = problems(protocol_with(R"([
+    {"name": "fast", "kind": "ramp", "control": "position", "rate": "2 mm/s", "until": "load >= 1 kN"},
+    {"name": "far", "kind": "step", "control": "position", "to": "30 mm", "rate": "1 mm/min"},
+    {"name": "heavy", "kind": "cycle", "control": "stress", "mean": "8 MPa", "amplitude": "4 MPa",
+     "frequency": "1 Hz", "count": 1},
+    {"name": "deep", "kind": "step", "control": "strain", "to": "0.5", "rate": "1e-4 1/s"}])"));
+  EXPECT_EQ(found.size(), 4u) << all_messages(found);
+  EXPECT_TRUE(has_problem(found, "/stages/0/rate", "stage \"fast\": rate 120 mm/min needs 120 mm/min, above"));
+  EXPECT_TRUE(has_problem(found, "/stages/1/to", "stage \"far\": target 30 mm is beyond the limit max stroke"));
+  EXPECT_TRUE(has_problem(found, "/stages/2/amplitude", "stage \"heavy\": the cycle's peak 12 MPa"));
+  EXPECT_TRUE(has_problem(found, "/stages/3/to", "stage \"deep\": target 0.5 needs 38.1 mm of travel"));
+}
+
+TEST(Compile, SweepExpandsStagesWithIndexedNames) {
+  const auto plan = compile(protocol_with(R"([
+    {"name": "start", "kind": "hold", "control": "load", "duration": "1 s"},
+    {"sweep": "ladder", "for": "mean", "values": ["0.5 MPa", "1 MPa", "2 MPa"], "stages": [
+      {"name": "approach", "kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "stress >= $mean"},
+      {"name": "oscillate", "kind": "cycle", "control": "stress", "mean": "$mean", "amplitude": "$mean",
+       "frequency": "1 Hz", "count": 10}]}])"));
+  ASSERT_EQ(plan.stages.size(), 7u);
+  EXPECT_EQ(plan.stages[1].name, "ladder[0]/approach");
+  EXPECT_EQ(plan.stages[4].name, "ladder[1]/oscillate");
+  EXPECT_EQ(plan.stages[6].name, "ladder[2]/oscillate");
+  EXPECT_EQ(plan.stages[6].source_pointer, "/stages/1/stages/1");
+  EXPECT_EQ(plan.stages[6].index, 6u);
+  const double means[] = {0.5e6, 1e6, 2e6};
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(plan.stages[1 + 2 * i].segment.until.at(0).threshold, means[i] * cup_area, 1e-9);
+    EXPECT_NEAR(plan.stages[2 + 2 * i].segment.mean, means[i] * cup_area, 1e-9);
+    EXPECT_NEAR(plan.stages[2 + 2 * i].segment.amplitude, means[i] * cup_area, 1e-9);
+  }
+}
+
+TEST(Compile, NestedSweepsComposeNames) {
+  const auto plan = compile(protocol_with(R"([
+    {"sweep": "outer", "for": "a", "values": ["1 s", "2 s"], "stages": [
+      {"sweep": "inner", "for": "b", "values": ["10 N", "20 N"], "stages": [
+        {"name": "h", "kind": "hold", "control": "load", "duration": "$a", "until": "load >= $b"}]}]}])"));
+  ASSERT_EQ(plan.stages.size(), 4u);
+  EXPECT_EQ(plan.stages[3].name, "outer[1]/inner[1]/h");
+  EXPECT_DOUBLE_EQ(plan.stages[2].segment.duration, 2.0);
+  EXPECT_DOUBLE_EQ(plan.stages[2].segment.until.at(0).threshold, 10.0);
+}
+
+TEST(Compile, SweepErrorsAreReportedOnce) {
+  const auto found = problems(protocol_with(R"([
+    {"sweep": "s", "for": "x", "values": ["1 s", "2 s", "3 s"], "stages": [
+      {"kind": "hold", "control": "load", "duration": "$x", "until": "load >= $x"}]}])"));
+  EXPECT_EQ(found.size(), 1u) << all_messages(found);
+  EXPECT_TRUE(has_problem(found, "/stages/0/stages/0/until", "expected a force (N), got a time (s)"));
+}
+
+const char* parametrised_stages = R"([
+    {"name": "confine", "kind": "ramp", "control": "position", "rate": "0.1 mm/min", "until": "stress >= $p"},
+    {"name": "cycle", "kind": "cycle", "control": "stress", "mean": "$p", "amplitude": "$p", "frequency": "1 Hz",
+     "count": "$n"}])";
+
+TEST(Compile, ParametersHaveDefaultsAndOverrides) {
+  const std::string text = protocol_with(parametrised_stages, R"("parameters": {"p": "4 MPa", "n": 3600},)");
+  const auto defaults = compile(text);
+  EXPECT_NEAR(defaults.stages[0].segment.until.at(0).threshold, 4e6 * cup_area, 1e-9);
+  EXPECT_EQ(defaults.stages[1].segment.cycles, 3600u);
+
+  LoadOptions options;
+  options.parameters["p"] = "1 MPa";
+  options.parameters["n"] = "20";
+  const auto overridden = compile(text, options);
+  EXPECT_NEAR(overridden.stages[0].segment.until.at(0).threshold, 1e6 * cup_area, 1e-9);
+  EXPECT_NEAR(overridden.stages[1].segment.mean, 1e6 * cup_area, 1e-9);
+  EXPECT_EQ(overridden.stages[1].segment.cycles, 20u);
+}
+
+TEST(Compile, RejectsOverridesOfUndeclaredParameters) {
+  const std::string text = protocol_with(parametrised_stages, R"("parameters": {"p": "4 MPa", "n": 3600},)");
+  LoadOptions options;
+  options.parameters["pressure"] = "1 MPa";
+  const auto found = problems(text, options);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0].file, "--set pressure");
+  EXPECT_NE(found[0].message.find("known: n, p"), std::string::npos) << found[0].message;
+}
+
+TEST(Compile, BadOverrideIsReportedWhereItIsUsed) {
+  const std::string text = protocol_with(parametrised_stages, R"("parameters": {"p": "4 MPa", "n": 3600},)");
+  LoadOptions options;
+  options.parameters["p"] = "1 mm";
+  const auto found = problems(text, options);
+  EXPECT_TRUE(has_problem(found, "/stages/1/mean", "from $p = \"1 mm\", set on the command line"))
+      << all_messages(found);
+}
+
+TEST(Compile, UnsignedRateOnlyWithATarget) {
+  const auto plan = compile(protocol_with(R"([
+    {"name": "back", "kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "load <= 5 N"}])"));
+  EXPECT_LT(plan.stages[0].segment.rate, 0.0);
+  const auto found = problems(protocol_with(R"([
+    {"name": "back", "kind": "ramp", "control": "position", "to": "1 mm", "rate": "-1 mm/min"}])"));
+  EXPECT_TRUE(has_problem(found, "/stages/0/rate", "the rate must be positive"));
+}
+
+TEST(Compile, AcquisitionDefaultsAndLogSpacing) {
+  const auto plan = compile(protocol_with(R"([
+    {"kind": "hold", "control": "load", "duration": "1 s"},
+    {"name": "fast", "kind": "hold", "control": "load", "duration": "1 s", "acquisition": {"rate": "50 Hz"}},
+    {"name": "relax", "kind": "hold", "control": "strain", "duration": "1000 s",
+     "acquisition": {"log": {"first": "2 ms", "per_decade": 15}}}])",
+                                          R"("acquisition": {"rate": "20 Hz"},)"));
+  EXPECT_DOUBLE_EQ(plan.stages[0].segment.stream_rate, 20.0);
+  EXPECT_FALSE(plan.stages[0].acquisition.log_spaced);
+  EXPECT_DOUBLE_EQ(plan.stages[1].segment.stream_rate, 50.0);
+  EXPECT_TRUE(plan.stages[2].acquisition.log_spaced);
+  EXPECT_DOUBLE_EQ(plan.stages[2].acquisition.log_first, 2e-3);
+  EXPECT_EQ(plan.stages[2].acquisition.log_per_decade, 15);
+  EXPECT_DOUBLE_EQ(plan.stages[2].segment.stream_rate, 1000.0);
+}
+
+TEST(Compile, RecordsTheSourceAndItsDigest) {
+  const std::string text = protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])");
+  const auto plan = compile(text);
+  EXPECT_EQ(plan.source_text, text);
+  EXPECT_EQ(plan.source_path, "test.json");
+  EXPECT_EQ(plan.source_sha256, sha256_hex(text));
+  EXPECT_EQ(plan.name, "test");
+}
+
+TEST(Compile, CollectsEveryProblemNotJustTheFirst) {
+  const auto found = problems(protocol_with(R"([
+    {"kind": "hold", "control": "load", "duraton": "1 s"},
+    {"kind": "ramp", "control": "strain", "rate": "5 mm", "until": "strain >= 1e-3"},
+    {"kind": "cycle", "control": "load", "mean": "1 kN", "frequency": "1 Hz", "count": 0}])"));
+  EXPECT_TRUE(has_problem(found, "/stages/0/duraton", "unknown key \"duraton\""));
+  EXPECT_TRUE(has_problem(found, "/stages/0", "a hold needs an end"));
+  EXPECT_TRUE(has_problem(found, "/stages/1/rate", "expected a strain rate (1/s), got \"5 mm\""));
+  EXPECT_TRUE(has_problem(found, "/stages/2", "missing required key \"amplitude\""));
+  EXPECT_TRUE(has_problem(found, "/stages/2/count", "expected a positive whole number"));
+}
+
+TEST(Compile, DiagnosticsCarryLineAndColumn) {
+  const std::string text = protocol_with("[\n    {\"kind\": \"hold\", \"control\": \"load\", \"duration\": \"1 m\"}]");
+  const auto found = problems(text);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0].line, 9);
+  EXPECT_EQ(found[0].column, 53);
+  EXPECT_EQ(format(found[0]), "test.json:9:53: /stages/0/duration: " + found[0].message);
+}
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name)
+      : path_(std::filesystem::temp_directory_path() / ("pressrig-protocol-" + name + "-" +
+                                                        std::to_string(reinterpret_cast<std::uintptr_t>(this)))) {
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(path_ / name) << text;
+    return (path_ / name).string();
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+TEST(Extends, ChildOverridesParametersAndNameOfItsBase) {
+  TempDir dir("extends");
+  dir.write("base.json", protocol_with(parametrised_stages, R"("parameters": {"p": "4 MPa", "n": 3600},)"));
+  const auto child = dir.write("child.json", R"({"format": "pressrig-protocol/1", "extends": "base.json",
+    "name": "child", "parameters": {"n": 10}})");
+  const auto plan = load_protocol(child);
+  EXPECT_EQ(plan.name, "child");
+  EXPECT_EQ(plan.stages[1].segment.cycles, 10u);
+  EXPECT_NEAR(plan.stages[1].segment.mean, 4e6 * cup_area, 1e-9);
+  EXPECT_EQ(plan.source_path, child);
+
+  LoadOptions options;
+  options.parameters["p"] = "0.1 MPa";  // declared by the base, set through the child
+  EXPECT_NEAR(load_protocol(child, options).stages[1].segment.mean, 0.1e6 * cup_area, 1e-9);
+}
+
+TEST(Extends, ProblemsInTheBaseNameTheBaseFile) {
+  TempDir dir("extends-bad");
+  const auto base = dir.write("base.json", protocol_with(parametrised_stages, R"("parameters": {"p": "4 MPa", "n": 3600},)"));
+  const auto child = dir.write("child.json", R"({"format": "pressrig-protocol/1", "extends": "base.json",
+    "parameters": {"p": "4 mm"}})");
+  try {
+    load_protocol(child);
+    FAIL();
+  } catch (const ProtocolError& error) {
+    ASSERT_FALSE(error.diagnostics().empty());
+    EXPECT_EQ(error.diagnostics()[0].file, base);
+    EXPECT_NE(error.diagnostics()[0].message.find("parameter of " + child), std::string::npos)
+        << format(error.diagnostics());
+  }
+}
+
+TEST(Extends, DetectsCycles) {
+  TempDir dir("extends-cycle");
+  dir.write("a.json", R"({"format": "pressrig-protocol/1", "extends": "b.json"})");
+  const auto b = dir.write("b.json", R"({"format": "pressrig-protocol/1", "extends": "a.json"})");
+  try {
+    load_protocol(b);
+    FAIL();
+  } catch (const ProtocolError& error) {
+    EXPECT_NE(format(error.diagnostics()).find("(a cycle)"), std::string::npos) << format(error.diagnostics());
+  }
+}
+
+TEST(LoadProtocol, UnreadableFileIsAnIoError) {
+  EXPECT_THROW(load_protocol("/nonexistent/protocol.json"), ProtocolIoError);
+  EXPECT_THROW(load_protocol(std::filesystem::temp_directory_path().string()), ProtocolIoError);
+}
+
+}  // namespace

@@ -1,0 +1,71 @@
+#include <gtest/gtest.h>
+
+#include "protocol/json_locator.hpp"
+
+namespace {
+
+using pressrig::protocol::JsonLocator;
+using pressrig::protocol::location_of_offset;
+using pressrig::protocol::pointer_token;
+
+constexpr const char* text =
+    "{\n"
+    "  \"a\": 1,\n"
+    "  \"list\": [10, {\"x/y\": \"v\", \"t~\": true}],\n"
+    "  \"nested\": {\n"
+    "    \"deep\": [\n"
+    "      null\n"
+    "    ]\n"
+    "  },\n"
+    "  \"esc\\\"aped\": \"\\u00e9\\\"\", \"after\": -2.5e3\n"
+    "}\n";
+
+TEST(JsonLocator, FindsEveryValue) {
+  const auto locator = JsonLocator::scan(text);
+  EXPECT_EQ(locator.find("").line, 1);
+  EXPECT_EQ(locator.find("").column, 1);
+  EXPECT_EQ(locator.find("/a").line, 2);
+  EXPECT_EQ(locator.find("/a").column, 8);
+  EXPECT_EQ(locator.find("/list").column, 11);
+  EXPECT_EQ(locator.find("/list/0").column, 12);
+  EXPECT_EQ(locator.find("/list/1").column, 16);
+  EXPECT_EQ(locator.find("/list/1/x~1y").column, 24);
+  EXPECT_EQ(locator.find("/list/1/t~0").column, 35);
+  EXPECT_EQ(locator.find("/nested/deep/0").line, 6);
+  EXPECT_EQ(locator.find("/nested/deep/0").column, 7);
+  EXPECT_EQ(locator.find("/esc\"aped").line, 9);
+  EXPECT_EQ(locator.find("/esc\"aped").column, 16);
+  EXPECT_EQ(locator.find("/after").column, 37);
+}
+
+TEST(JsonLocator, FallsBackToNearestAncestor) {
+  const auto locator = JsonLocator::scan(text);
+  EXPECT_EQ(locator.find("/nested/missing/7").line, 4);
+  EXPECT_EQ(locator.find("/nested/missing/7").column, 13);
+}
+
+TEST(JsonLocator, CountsCharactersNotBytes) {
+  const auto locator = JsonLocator::scan("{\"\xC2\xB5\": \"\xC2\xB5m\", \"b\": 2}");
+  EXPECT_EQ(locator.find("/b").column, 18);
+}
+
+TEST(JsonLocator, ReportsDuplicateKeys) {
+  const auto locator = JsonLocator::scan("{\"a\": 1, \"b\": {\"c\": 1, \"c\": 2}, \"a\": 3}");
+  ASSERT_EQ(locator.duplicate_keys().size(), 2u);
+  EXPECT_EQ(locator.duplicate_keys()[0], "/b/c");
+  EXPECT_EQ(locator.duplicate_keys()[1], "/a");
+}
+
+TEST(JsonLocator, SurvivesTruncatedText) {
+  const auto locator = JsonLocator::scan("{\"a\": [1, 2");
+  EXPECT_EQ(locator.find("/a/1").column, 11);
+}
+
+TEST(LocationOfOffset, CountsLinesAndColumns) {
+  EXPECT_EQ(location_of_offset("ab\ncd", 4).line, 2);
+  EXPECT_EQ(location_of_offset("ab\ncd", 4).column, 2);
+}
+
+TEST(PointerToken, EscapesTildeAndSlash) { EXPECT_EQ(pointer_token("a/b~c"), "a~1b~0c"); }
+
+}  // namespace

@@ -1,0 +1,94 @@
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+
+namespace {
+
+using pressrig::cli::validate_command;
+namespace cli = pressrig::cli;
+
+std::string shipped(const std::string& name) { return std::string(PRESSRIG_SOURCE_DIR) + "/protocols/" + name; }
+
+struct Result {
+  int code;
+  std::string out;
+  std::string err;
+};
+
+Result run(const cli::Args& args) {
+  std::ostringstream out, err;
+  const int code = validate_command(args, out, err);
+  return {code, out.str(), err.str()};
+}
+
+TEST(ValidateCommand, PrintsTheDryRunSummary) {
+  const auto r = run({shipped("relaxation-fast.json")});
+  EXPECT_EQ(r.code, cli::exit_ok) << r.err;
+  EXPECT_NE(r.out.find("  2  step  step strain  by 0.00176, at 0.0098 1/s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("log-spaced sampling"), std::string::npos);
+  EXPECT_NE(r.out.find("duration  0:17:40"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("peak      load 8.107 kN (stress 4 MPa) of limit 20.27 kN (10 MPa)"), std::string::npos)
+      << r.out;
+}
+
+TEST(ValidateCommand, SetOverridesAParameter) {
+  const auto r = run({shipped("relaxation-fast.json"), "--set", "confining=1 MPa"});
+  EXPECT_EQ(r.code, cli::exit_ok) << r.err;
+  EXPECT_NE(r.out.find("until load >= 2.027 kN (stress 1 MPa)"), std::string::npos) << r.out;
+  const auto joined = run({"--set=confining=0.1 MPa", shipped("relaxation-fast.json")});
+  EXPECT_EQ(joined.code, cli::exit_ok) << joined.err;
+  EXPECT_NE(joined.out.find("(stress 0.1 MPa)"), std::string::npos) << joined.out;
+}
+
+TEST(ValidateCommand, UnknownParameterIsInvalidInput) {
+  const auto r = run({shipped("relaxation-fast.json"), "--set", "confinement=1 MPa"});
+  EXPECT_EQ(r.code, cli::exit_invalid_input);
+  EXPECT_NE(r.err.find("--set confinement: no such parameter"), std::string::npos) << r.err;
+}
+
+TEST(ValidateCommand, BadFlagsAreUsageErrors) {
+  EXPECT_EQ(run({}).code, cli::exit_usage);
+  EXPECT_EQ(run({"--frobnicate", shipped("smoke.json")}).code, cli::exit_usage);
+  EXPECT_EQ(run({shipped("smoke.json"), "--set"}).code, cli::exit_usage);
+  EXPECT_EQ(run({shipped("smoke.json"), "--set", "novalue"}).code, cli::exit_usage);
+  EXPECT_EQ(run({shipped("smoke.json"), shipped("smoke.json")}).code, cli::exit_usage);
+  const auto r = run({"--bogus"});
+  EXPECT_NE(r.err.find("unknown option \"--bogus\""), std::string::npos);
+  EXPECT_NE(r.err.find("usage: pressrig validate"), std::string::npos);
+}
+
+TEST(ValidateCommand, HelpPrintsUsage) {
+  const auto r = run({"--help"});
+  EXPECT_EQ(r.code, cli::exit_ok);
+  EXPECT_NE(r.out.find("usage: pressrig validate FILE"), std::string::npos);
+}
+
+TEST(ValidateCommand, UnreadableFileIsAnIoError) {
+  const auto r = run({"/nonexistent/dir/protocol.json"});
+  EXPECT_EQ(r.code, cli::exit_io_error);
+  EXPECT_NE(r.err.find("cannot read protocol file"), std::string::npos);
+}
+
+TEST(ValidateCommand, JsonOutputForValidAndInvalidFiles) {
+  const auto valid = run({shipped("smoke.json"), "--json"});
+  EXPECT_EQ(valid.code, cli::exit_ok);
+  const auto report = nlohmann::json::parse(valid.out);
+  EXPECT_TRUE(report.at("valid").get<bool>());
+  EXPECT_EQ(report.at("stages").size(), 7u);
+  EXPECT_EQ(report.at("sha256").get<std::string>().size(), 64u);
+
+  const auto invalid =
+      run({std::string(PRESSRIG_SOURCE_DIR) + "/tests/protocol/malformed/rate-wrong-dimension.json", "--json"});
+  EXPECT_EQ(invalid.code, cli::exit_invalid_input);
+  const auto problems = nlohmann::json::parse(invalid.out);
+  EXPECT_FALSE(problems.at("valid").get<bool>());
+  ASSERT_EQ(problems.at("diagnostics").size(), 1u);
+  EXPECT_EQ(problems.at("diagnostics")[0].at("pointer"), "/stages/3/rate");
+}
+
+}  // namespace
