@@ -1,8 +1,7 @@
 include(GoogleTest)
-add_subdirectory(protocol)
-add_subdirectory(sim)
-add_subdirectory(record)
-add_subdirectory(analysis)
-add_subdirectory(engine)
-add_subdirectory(dem)
+# Test suites by area; set PRESSRIG_TEST_AREAS to build a subset (e.g. -DPRESSRIG_TEST_AREAS="engine;cli").
+set(PRESSRIG_TEST_AREAS protocol sim record analysis engine dem cli CACHE STRING "test areas to build")
+foreach(area IN LISTS PRESSRIG_TEST_AREAS)
+  add_subdirectory(${area})
+endforeach()
 add_subdirectory(bench)

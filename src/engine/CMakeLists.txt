@@ -3,4 +3,4 @@ add_library(pressrig_engine STATIC
   limit_supervisor.cpp
   run_engine.cpp
   terminal_progress.cpp)
-target_link_libraries(pressrig_engine PUBLIC pressrig_protocol pressrig_frame_types spdlog::spdlog)
+target_link_libraries(pressrig_engine PUBLIC pressrig_protocol pressrig_record pressrig_frame_types spdlog::spdlog)

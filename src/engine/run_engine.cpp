@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <optional>
 #include <utility>
 
 #include "engine/acquisition_filter.hpp"
@@ -105,19 +106,34 @@ class RunEngine::Session {
       if (auto trip = supervisor_.check(sample))
         begin_safe_ending(EndStatus::limit_tripped, EventKind::limit_trip, "software limit: " + trip->what);
     }
-    if (!filter_.keep(sample.time)) return;
+    record::RecordedSample converted;
+    converted.time = sample.time;
+    converted.position = sample.position;
+    converted.load = sample.load;
+    converted.stress = area_ > 0.0 ? sample.load / area_ : 0.0;
+    converted.strain = sample.strain;
+    converted.setpoint = sample.setpoint;
+    converted.stage = sample.tag;
+    converted.sequence = sample.sequence;
+    if (!filter_.keep(sample.time)) {
+      // A thinned stage still ends on its last sample, so its span in the file is the stage's span.
+      unkept_tail_ = converted;
+      return;
+    }
+    unkept_tail_.reset();
+    keep(converted);
+  }
 
-    record::RecordedSample kept;
-    kept.time = sample.time;
-    kept.position = sample.position;
-    kept.load = sample.load;
-    kept.stress = area_ > 0.0 ? sample.load / area_ : 0.0;
-    kept.strain = sample.strain;
-    kept.setpoint = sample.setpoint;
-    kept.stage = sample.tag;
-    kept.sequence = sample.sequence;
+  void keep(const record::RecordedSample& sample) {
     ++outcome_.samples_kept;
-    notify([&](RunObserver& o) { o.on_sample(kept); });
+    notify([&](RunObserver& o) { o.on_sample(sample); });
+  }
+
+  void flush_unkept_tail() {
+    if (!unkept_tail_) return;
+    const record::RecordedSample tail = *unkept_tail_;
+    unkept_tail_.reset();
+    keep(tail);
   }
 
   void handle_event(const frame::FrameEvent& event) {
@@ -128,6 +144,7 @@ class RunEngine::Session {
         emit(EventKind::stage_start, event.time, static_cast<std::int32_t>(event.tag), stage_label(event.tag));
         break;
       case FrameEventKind::segment_done: {
+        if (event.tag == current_stage_) flush_unkept_tail();
         emit(EventKind::stage_end, event.time, static_cast<std::int32_t>(event.tag),
              stage_label(event.tag) + " ended: " + to_string(event.segment_end));
         if (event.tag == engine_.safe_ending_tag() && phase_ == Phase::unloading) {
@@ -165,6 +182,7 @@ class RunEngine::Session {
 
   void begin_stage(std::uint32_t tag, double time) {
     if (tag == current_stage_) return;
+    flush_unkept_tail();
     current_stage_ = tag;
     stage_start_time_ = time;
     protocol::Acquisition acquisition;  // the safe ending keeps every sample
@@ -317,6 +335,7 @@ class RunEngine::Session {
   double stage_start_time_ = 0.0;
   std::chrono::steady_clock::time_point last_sample_host_time_;
   bool observer_failed_ = false;
+  std::optional<record::RecordedSample> unkept_tail_;  // last sample the filter dropped in the current stage
 };
 
 RunOutcome RunEngine::run(const std::atomic<bool>& abort_requested) {

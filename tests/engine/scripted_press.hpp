@@ -84,7 +84,7 @@ class ScriptedPress : public Press {
         pending_.pop_front();
         in_segment_ = true;
         segment_end_ = time_ + (std::isfinite(current_.duration) ? current_.duration : 1.0);
-        out.events.push_back({frame::FrameEventKind::segment_started, time_, current_.tag});
+        out.events.push_back(make_event(frame::FrameEventKind::segment_started));
       }
       const double dt = 1.0 / current_.stream_rate;
       while (time_ < until && time_ < segment_end_ - 1e-12) {
@@ -93,7 +93,7 @@ class ScriptedPress : public Press {
         time_ += dt;
       }
       if (time_ >= segment_end_ - 1e-12) {
-        frame::FrameEvent done{frame::FrameEventKind::segment_done, time_, current_.tag};
+        frame::FrameEvent done = make_event(frame::FrameEventKind::segment_done);
         done.segment_end = frame::SegmentEnd::duration;
         out.events.push_back(done);
         in_segment_ = false;
@@ -102,6 +102,14 @@ class ScriptedPress : public Press {
   }
 
  private:
+  frame::FrameEvent make_event(frame::FrameEventKind kind) const {
+    frame::FrameEvent event;
+    event.kind = kind;
+    event.time = time_;
+    event.tag = current_.tag;
+    return event;
+  }
+
   void advance_idle(PollResult& out, double until) {
     while (time_ < until) {
       if (inject(out)) return;
@@ -118,13 +126,17 @@ class ScriptedPress : public Press {
     }
     if (time_ >= fault_at) {
       fault_at = INFINITY;
-      out.events.push_back({frame::FrameEventKind::fault, time_, current_.tag, frame::SegmentEnd::stopped, 0,
-                            frame::no_value, "scripted amplifier fault"});
+      frame::FrameEvent fault = make_event(frame::FrameEventKind::fault);
+      fault.message = "scripted amplifier fault";
+      out.events.push_back(fault);
     }
     if (time_ >= frame_limit_trip_at) {
       frame_limit_trip_at = INFINITY;
-      out.events.push_back({frame::FrameEventKind::limit_tripped, time_, current_.tag, frame::SegmentEnd::stopped, 1,
-                            load_at(time_), "load"});
+      frame::FrameEvent trip = make_event(frame::FrameEventKind::limit_tripped);
+      trip.limit_id = 1;
+      trip.value = load_at(time_);
+      trip.message = "load";
+      out.events.push_back(trip);
     }
     return false;
   }

@@ -197,11 +197,14 @@ TEST_F(EngineFixture, LogSpacedStageKeepsDenseEarlyAndSparseLateSamples) {
   stage.acquisition.log_first = 1e-2;
   stage.acquisition.log_per_decade = 10;
   run(plan_of({stage}));
-  // One at the stage start plus one per instant from 10 ms to 100 s: 4 decades, 41 instants.
-  EXPECT_NEAR(static_cast<double>(observer.samples.size()), 42.0, 2.0);
+  // One at the stage start, one per instant from 10 ms to 100 s (4 decades, 41 instants), the last one.
+  EXPECT_NEAR(static_cast<double>(observer.samples.size()), 43.0, 2.0);
   ASSERT_GT(observer.samples.size(), 20u);
+  // The stage's last streamed sample is kept too, so the recorded span is the stage's span.
+  EXPECT_NEAR(observer.samples.back().time, 100.0, 0.002);
   const double early_gap = observer.samples[3].time - observer.samples[2].time;
-  const double late_gap = observer.samples.back().time - observer.samples[observer.samples.size() - 2].time;
+  const std::size_t n = observer.samples.size();
+  const double late_gap = observer.samples[n - 3].time - observer.samples[n - 4].time;
   EXPECT_GT(late_gap, 100 * early_gap);
 }
 
