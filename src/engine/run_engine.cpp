@@ -226,7 +226,7 @@ class RunEngine::Session {
   double unload_threshold() const {
     if (engine_.options_.unload_load > 0.0) return engine_.options_.unload_load;
     const double max_load = plan_.limits.max_load;
-    return std::max(5.0, std::isfinite(max_load) && max_load > 0.0 ? 1e-3 * max_load : 0.0);
+    return std::max(5.0, std::isfinite(max_load) && max_load > 0.0 ? 1e-4 * max_load : 0.0);
   }
 
   void fail(std::string reason) {

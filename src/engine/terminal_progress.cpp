@@ -33,8 +33,10 @@ void TerminalProgress::finish() {
 void TerminalProgress::on_event(const record::RunEvent& event) {
   if (event.kind == record::EventKind::stage_end) return;  // the next stage_start says enough
   finish();
+  // Flushed at once: an operator (or a script tailing a log) must see a limit trip or a stage change when it
+  // happens, not when a buffer fills.
   out_ << "[" << format_duration(event.time) << "] " << record::to_string(event.kind) << ": " << event.message
-       << '\n';
+       << std::endl;
   last_draw_ = {};  // redraw the status at once
 }
 

@@ -1,0 +1,177 @@
+// End-to-end: the pressrig executable as an operator runs it, including interrupts and kill -9.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+
+#include "record/run_file.hpp"
+#include "subprocess.hpp"
+
+namespace pressrig {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_process;
+
+const std::string exe = PRESSRIG_EXE;
+const std::string source_dir = PRESSRIG_SOURCE_DIR;
+const std::string test_protocols = source_dir + "/tests/cli/protocols/";
+
+struct CliTest : ::testing::Test {
+  fs::path dir;
+  void SetUp() override {
+    dir = fs::temp_directory_path() /
+          ("pressrig-cli-" + std::to_string(::getpid()) + "-" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  std::string out(const std::string& name) const { return (dir / name).string(); }
+};
+
+TEST_F(CliTest, TopLevelHelpVersionAndUnknownCommand) {
+  EXPECT_EQ(run_process(exe, {"--help"}).exit_code, 0);
+  const auto version = run_process(exe, {"--version"});
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_NE(version.out.find("pressrig "), std::string::npos);
+  const auto unknown = run_process(exe, {"frobnicate"});
+  EXPECT_EQ(unknown.exit_code, 64);
+  EXPECT_NE(unknown.err.find("unknown command \"frobnicate\""), std::string::npos) << unknown.err;
+  EXPECT_EQ(run_process(exe, {}).exit_code, 64);
+}
+
+TEST_F(CliTest, EverySubcommandHasHelp) {
+  for (const std::string command : {"run", "validate", "inspect", "analyze"}) {
+    const auto help = run_process(exe, {command, "--help"});
+    EXPECT_EQ(help.exit_code, 0) << command;
+    EXPECT_NE(help.out.find("usage: pressrig " + command), std::string::npos) << command << ": " << help.out;
+  }
+}
+
+TEST_F(CliTest, RunRejectsBadFlagsNamingThem) {
+  const std::string smoke = source_dir + "/protocols/smoke.json";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"run"}, "no protocol file"},
+      {{"run", smoke, "--speed", "fast"}, "--speed \"fast\""},
+      {{"run", smoke, "--speed", "-3x"}, "--speed \"-3x\""},
+      {{"run", smoke, "--seed", "-1"}, "--seed \"-1\""},
+      {{"run", smoke, "--seed", "12abc"}, "--seed \"12abc\""},
+      {{"run", smoke, "--bogus"}, "unknown option \"--bogus\""},
+      {{"run", smoke, "--set", "confining"}, "--set \"confining\""},
+      {{"run", smoke, "--specimen-param", "tau1=soon"}, "--specimen-param tau1"},
+      {{"run", smoke, "--out"}, "--out needs a value"},
+      {{"run", smoke, smoke}, "more than one protocol"},
+  };
+  for (const auto& [args, message] : cases) {
+    const auto result = run_process(exe, args);
+    EXPECT_EQ(result.exit_code, 64) << message;
+    EXPECT_NE(result.err.find(message), std::string::npos) << "expected \"" << message << "\" in: " << result.err;
+  }
+}
+
+TEST_F(CliTest, SmokeRunCompletesAndTheFileSaysSo) {
+  const std::string file = out("smoke.h5");
+  const auto run = run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file, "--seed", "3"});
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_NE(run.out.find("completed"), std::string::npos);
+
+  const auto runfile = record::RunFile::open(file);
+  EXPECT_EQ(runfile.attribute("end_status"), "completed");
+  EXPECT_EQ(runfile.attribute("seed"), "3");
+  EXPECT_EQ(runfile.attribute("specimen_model"), "granular");
+  EXPECT_GT(runfile.samples().size(), 500u);
+  EXPECT_EQ(runfile.plan().size(), 7u);
+
+  EXPECT_EQ(run_process(exe, {"inspect", file}).exit_code, 0);
+  EXPECT_EQ(run_process(exe, {"analyze", file}).exit_code, 0);
+
+  // The same file again without --overwrite is refused, with it replaced.
+  const auto again = run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file});
+  EXPECT_EQ(again.exit_code, 5);
+  EXPECT_NE(again.err.find("--overwrite"), std::string::npos) << again.err;
+  EXPECT_EQ(run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file, "--overwrite", "--quiet"})
+                .exit_code,
+            0);
+}
+
+TEST_F(CliTest, InvalidProtocolGivesItsPlaceAndExitTwo) {
+  const auto result = run_process(exe, {"run", test_protocols + "bad-rate.json", "--out", out("x.h5")});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(result.err.find("bad-rate.json:7:"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("/stages/0/rate"), std::string::npos) << result.err;
+  EXPECT_FALSE(fs::exists(out("x.h5")));  // nothing ran, no file
+}
+
+TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
+  EXPECT_EQ(run_process(exe, {"run", out("nope.json")}).exit_code, 5);
+  const auto unwritable =
+      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", out("no/such/dir/x.h5")});
+  EXPECT_EQ(unwritable.exit_code, 5);
+  EXPECT_NE(unwritable.err.find("no/such/dir/x.h5"), std::string::npos) << unwritable.err;
+}
+
+TEST_F(CliTest, UnknownSpecimenModelIsAnInputError) {
+  const auto result =
+      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--specimen", "jelly", "--out", out("x.h5")});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(result.err.find("jelly"), std::string::npos) << result.err;
+  const auto bad_param = run_process(
+      exe, {"run", source_dir + "/protocols/smoke.json", "--specimen-param", "no_such=1", "--out", out("y.h5")});
+  EXPECT_EQ(bad_param.exit_code, 2);
+  EXPECT_NE(bad_param.err.find("no_such"), std::string::npos) << bad_param.err;
+}
+
+TEST_F(CliTest, LimitTripEndsSafelyWithExitThree) {
+  const std::string file = out("trip.h5");
+  const auto run = run_process(exe, {"run", test_protocols + "limit-trip.json", "--specimen", "elastic", "--out", file});
+  EXPECT_EQ(run.exit_code, 3) << run.out << run.err;
+  const auto runfile = record::RunFile::open(file);
+  EXPECT_EQ(runfile.attribute("end_status"), "limit_tripped");
+  const auto& events = runfile.events();
+  EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const auto& e) { return e.kind == "limit_trip"; }));
+  EXPECT_LT(runfile.samples().load.back(), 10.0);  // unloaded
+}
+
+TEST_F(CliTest, InterruptEndsSafelyAndKeepsACompleteFile) {
+  const std::string file = out("interrupted.h5");
+  const auto run = run_process(exe,
+                               {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file, "--seed", "2"},
+                               SIGINT, "stage 2/2", std::chrono::milliseconds(300));
+  EXPECT_EQ(run.exit_code, 130) << run.out << run.err;
+  EXPECT_NE(run.err.find("ending the run safely"), std::string::npos) << run.err;
+  const auto runfile = record::RunFile::open(file);
+  EXPECT_EQ(runfile.attribute("end_status"), "aborted");
+  const auto& events = runfile.events();
+  EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const auto& e) { return e.kind == "abort"; }));
+  EXPECT_EQ(events.back().kind, "run_end");
+  const auto& samples = runfile.samples();
+  ASSERT_GT(samples.size(), 10u);
+  EXPECT_LT(samples.load.back(), 10.0);      // the safe ending unloaded the specimen
+  EXPECT_EQ(samples.stage.back(), 2u);        // and its samples carry the safe-ending tag
+}
+
+TEST_F(CliTest, KillNineLeavesAReadableFile) {
+  const std::string file = out("killed.h5");
+  const auto run = run_process(exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file},
+                               SIGKILL, "stage 2/2", std::chrono::milliseconds(2500));
+  EXPECT_EQ(run.signal, SIGKILL);
+  const auto runfile = record::RunFile::open(file);
+  EXPECT_EQ(runfile.attribute("end_status"), "running");  // the writer never finished: an interrupted run
+  const auto& samples = runfile.samples();
+  // 2.5 s of host time at 20x is 50 s of protocol time; the recorder flushes every second, so at least the
+  // first ~30 s are in the file.
+  ASSERT_GT(samples.size(), 1000u);
+  EXPECT_GT(samples.time.back(), 30.0);
+  EXPECT_TRUE(std::is_sorted(samples.time.begin(), samples.time.end()));
+  const auto inspect = run_process(exe, {"inspect", file});
+  EXPECT_EQ(inspect.exit_code, 0);
+  std::string said = inspect.out + inspect.err;
+  std::transform(said.begin(), said.end(), said.begin(), [](unsigned char c) { return std::tolower(c); });
+  EXPECT_NE(said.find("interrupted"), std::string::npos) << said;
+}
+
+}  // namespace
+}  // namespace pressrig
