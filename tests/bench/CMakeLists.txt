@@ -1,1 +1,20 @@
 # Benchmarks: executables that print figures; not registered with ctest. Each area adds its block.
+# --- record bench begin ---
+add_executable(bench_record bench_record.cpp)
+target_link_libraries(bench_record PRIVATE pressrig_record)
+# --- record bench end ---
+# --- engine bench begin ---
+add_executable(bench_ladder bench_ladder.cpp)
+target_link_libraries(bench_ladder PRIVATE pressrig_engine pressrig_drivers pressrig_record pressrig_protocol)
+target_compile_definitions(bench_ladder PRIVATE PRESSRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# --- engine bench end ---
+# --- sim bench begin ---
+add_executable(bench_frame bench_frame.cpp)
+target_link_libraries(bench_frame PRIVATE pressrig_sim)
+# --- sim bench end ---
+# --- dem bench begin ---
+# bench_dem: pressrig's DEM core vs LAMMPS (if `lmp` is installed) on ../shared/bench/lammps/packed.data.
+# Run: bench_dem [packed.data] [steps] [lammps input]; prints pressure traces, particle-steps/s, ratios.
+add_executable(bench_dem bench_dem.cpp)
+target_link_libraries(bench_dem PRIVATE pressrig_dem)
+# --- dem bench end ---

@@ -1,0 +1,40 @@
+// Named, documented model parameters with defaults and validation, resolved once at construction.
+//
+// Used by the specimen factory to turn the operator's override map into checked values; the same
+// descriptions are what the CLI prints for `--list` style help. Configuration-time only: everything here may
+// throw std::invalid_argument naming the model and the parameter.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace pressrig::sim {
+
+enum class ParameterConstraint { positive, non_negative, unit_interval, at_least_one };
+
+struct ParameterSpec {
+  std::string name;
+  double default_value = 0.0;
+  std::string unit;  // "Pa", "s", "1", ...
+  std::string description;
+  ParameterConstraint constraint = ParameterConstraint::positive;
+};
+
+// A resolved parameter set: every spec'd name has a validated value.
+class ParameterValues {
+ public:
+  // Throws std::invalid_argument "<model>: unknown parameter 'x' (known: ...)" or "<model>: parameter 'x' = v
+  // must be ...".
+  ParameterValues(const std::string& model, const std::vector<ParameterSpec>& specs,
+                  const std::map<std::string, double>& overrides);
+
+  double operator[](const std::string& name) const;
+  const std::string& model() const { return model_; }
+
+ private:
+  std::string model_;
+  std::map<std::string, double> values_;
+};
+
+}  // namespace pressrig::sim

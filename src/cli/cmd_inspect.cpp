@@ -1,0 +1,188 @@
+// `pressrig inspect FILE.h5 [--json]`: summary of a run file, as text or JSON.
+#include <charconv>
+#include <cstdint>
+#include <cstdio>
+#include <exception>
+#include <ostream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+#include "record/run_file.hpp"
+#include "record/run_summary.hpp"
+
+namespace pressrig::cli {
+
+namespace {
+
+constexpr const char* usage_text =
+    "usage: pressrig inspect FILE.h5 [--json]\n"
+    "Summarizes a pressrig run file: protocol, times, end status (and whether the run was interrupted),\n"
+    "press, sample, samples per stage, events, load and stress ranges.\n"
+    "  --json   print the same as one JSON object\n"
+    "  --help   print this help\n";
+
+struct InspectOptions {
+  std::string path;
+  bool json = false;
+  bool help = false;
+};
+
+// Returns an error message, or "" when the arguments are usable.
+std::string parse(const Args& args, InspectOptions& options) {
+  for (const auto& arg : args) {
+    if (arg == "--json") {
+      options.json = true;
+    } else if (arg == "--help" || arg == "-h") {
+      options.help = true;
+    } else if (arg.size() > 1 && arg[0] == '-') {
+      return "unknown option '" + arg + "'";
+    } else if (!options.path.empty()) {
+      return "one run file expected, got '" + options.path + "' and '" + arg + "'";
+    } else {
+      options.path = arg;
+    }
+  }
+  if (options.path.empty() && !options.help) return "missing run file";
+  return "";
+}
+
+std::string number(double value, const char* unit) {
+  char text[48];
+  std::snprintf(text, sizeof text, "%.6g %s", value, unit);
+  return text;
+}
+
+std::string interruption_note() {
+  return "INTERRUPTED: end_status is still 'running' - the recorder never finished this file (the process "
+         "crashed or was killed, or it is still recording); the samples below are what reached the disk";
+}
+
+void print_text(const record::RunFile& run, const record::RunSummary& summary, std::ostream& out) {
+  const auto attribute = [&run](const char* name) { return run.attribute(name); };
+  out << "run file        " << run.path() << "\n"
+      << "protocol        " << attribute("protocol_name") << " (" << attribute("protocol_path") << ")\n"
+      << "protocol sha256 " << attribute("protocol_sha256") << "\n"
+      << "started         " << attribute("start_time_utc") << "\n";
+  if (summary.interrupted) {
+    out << "end status      " << interruption_note() << "\n";
+  } else {
+    out << "ended           " << attribute("end_time_utc") << "\n"
+        << "end status      " << summary.end_status;
+    if (!attribute("end_message").empty()) out << ": " << attribute("end_message");
+    out << "\n";
+  }
+  out << "press           " << attribute("press") << " (" << attribute("press_uri") << ")\n"
+      << "specimen model  " << attribute("specimen_model") << ", seed " << attribute("seed") << ", speed "
+      << attribute("speed") << "\n"
+      << "software        " << attribute("software_version") << "\n";
+
+  const auto& sample = run.sample();
+  out << "sample          " << sample.material << ": cup diameter " << number(sample.cup_diameter, "m")
+      << ", height " << number(sample.height, "m") << ", grain diameter " << number(sample.grain_diameter, "m")
+      << ", mass " << number(sample.mass, "kg") << ", density " << number(sample.density, "kg/m^3") << ", area "
+      << number(sample.area(), "m^2") << "\n";
+
+  out << "samples         " << summary.samples;
+  if (summary.samples > 0)
+    out << " from " << number(summary.first_time, "s") << " to " << number(summary.last_time, "s") << " (span "
+        << number(summary.last_time - summary.first_time, "s") << ")\n"
+        << "load            " << number(summary.min_load, "N") << " .. " << number(summary.max_load, "N") << "\n"
+        << "stress          " << number(summary.min_stress, "Pa") << " .. " << number(summary.max_stress, "Pa");
+  out << "\n";
+
+  out << "stages          " << run.plan().size() << " planned, " << summary.stages.size() << " with samples\n";
+  for (const auto& stage : summary.stages)
+    out << "  [" << stage.stage << "] " << (stage.name.empty() ? "(not in plan)" : stage.name) << ": "
+        << stage.samples << " samples, " << number(stage.first_time, "s") << " .. " << number(stage.last_time, "s")
+        << "\n";
+
+  out << "events          " << run.events().size() << "\n";
+  for (const auto& event : run.events()) {
+    out << "  " << number(event.time, "s") << "  " << event.kind;
+    if (event.stage >= 0) out << " [" << event.stage << "]";
+    if (!event.message.empty()) out << "  " << event.message;
+    out << "\n";
+  }
+}
+
+// Numeric attributes come back as decimal text; 0 when absent or not a number.
+template <typename Integer>
+Integer integer_attribute(const record::RunFile& run, const char* name) {
+  const std::string text = run.attribute(name);
+  Integer value = 0;
+  std::from_chars(text.data(), text.data() + text.size(), value);
+  return value;
+}
+
+nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& summary) {
+  using nlohmann::json;
+  json report;
+  report["file"] = run.path();
+  for (const char* name : {"format", "software_version", "start_time_utc", "end_time_utc", "end_message", "press",
+                           "press_uri", "specimen_model", "speed", "protocol_name", "protocol_path",
+                           "protocol_sha256"})
+    report[name] = run.attribute(name);
+  report["format_version"] = integer_attribute<std::int64_t>(run, "format_version");
+  report["seed"] = integer_attribute<std::uint64_t>(run, "seed");
+  report["end_status"] = summary.end_status;
+  report["interrupted"] = summary.interrupted;
+  const auto& sample = run.sample();
+  report["sample"] = {{"material", sample.material},       {"cup_diameter", sample.cup_diameter},
+                      {"height", sample.height},           {"grain_diameter", sample.grain_diameter},
+                      {"mass", sample.mass},               {"density", sample.density},
+                      {"area", sample.area()}};
+  report["samples"] = {{"count", summary.samples},
+                       {"first_time", summary.first_time},
+                       {"last_time", summary.last_time}};
+  report["load"] = {{"min", summary.min_load}, {"max", summary.max_load}, {"units", "N"}};
+  report["stress"] = {{"min", summary.min_stress}, {"max", summary.max_stress}, {"units", "Pa"}};
+  report["planned_stages"] = run.plan().size();
+  json stages = json::array();
+  for (const auto& stage : summary.stages)
+    stages.push_back({{"stage", stage.stage},
+                      {"name", stage.name},
+                      {"samples", stage.samples},
+                      {"first_time", stage.first_time},
+                      {"last_time", stage.last_time}});
+  report["stages"] = stages;
+  json events = json::array();
+  for (const auto& event : run.events())
+    events.push_back({{"time", event.time}, {"kind", event.kind}, {"stage", event.stage}, {"message", event.message}});
+  report["events"] = events;
+  return report;
+}
+
+}  // namespace
+
+int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
+  InspectOptions options;
+  if (const std::string problem = parse(args, options); !problem.empty()) {
+    err << "pressrig inspect: " << problem << "\n" << usage_text;
+    return exit_usage;
+  }
+  if (options.help) {
+    out << usage_text;
+    return exit_ok;
+  }
+  try {
+    const auto run = record::RunFile::open(options.path);
+    const auto summary = record::summarize(run);
+    if (options.json) {
+      out << to_json(run, summary).dump(2) << "\n";
+    } else {
+      print_text(run, summary, out);
+    }
+    if (summary.interrupted) err << "pressrig inspect: '" << options.path << "' is an interrupted run\n";
+    return exit_ok;
+  } catch (const record::RecorderError& error) {
+    err << "pressrig inspect: " << error.what() << "\n";
+    return exit_io_error;
+  } catch (const std::exception& error) {
+    err << "pressrig inspect: internal error reading '" << options.path << "': " << error.what() << "\n";
+    return exit_internal_error;
+  }
+}
+
+}  // namespace pressrig::cli

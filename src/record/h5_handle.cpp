@@ -1,0 +1,90 @@
+#include "record/h5_handle.hpp"
+
+#include "record/run_recorder.hpp"
+
+namespace pressrig::record::h5 {
+
+Handle& Handle::operator=(Handle&& other) noexcept {
+  if (this != &other) {
+    close();
+    id_ = other.id_;
+    closer_ = other.closer_;
+    other.id_ = H5I_INVALID_HID;
+  }
+  return *this;
+}
+
+herr_t Handle::close() {
+  herr_t status = 0;
+  if (id_ >= 0 && closer_ != nullptr) status = closer_(id_);
+  id_ = H5I_INVALID_HID;
+  return status;
+}
+
+void silence_error_printing() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+namespace {
+
+herr_t collect_description(unsigned depth, const H5E_error2_t* entry, void* client) {
+  auto& text = *static_cast<std::string*>(client);
+  if (depth > 0) text += "; ";
+  text += entry->desc != nullptr && entry->desc[0] != '\0' ? entry->desc : "(no description)";
+  if (entry->func_name != nullptr) {
+    text += " (in ";
+    text += entry->func_name;
+    text += ")";
+  }
+  return 0;
+}
+
+[[noreturn]] void fail(const std::string& context, const char* call) {
+  throw RecorderError(context + ": " + call + " failed: " + take_error_stack());
+}
+
+Handle checked(hid_t id, Handle::Closer closer, const std::string& context, const char* call) {
+  if (id < 0) fail(context, call);
+  return Handle(id, closer);
+}
+
+}  // namespace
+
+std::string take_error_stack() {
+  std::string text;
+  // Upward starts from the innermost function, which holds the concrete reason (errno text, missing object).
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, collect_description, &text);
+  H5Eclear2(H5E_DEFAULT);
+  return text.empty() ? "no HDF5 error detail" : text;
+}
+
+hid_t check(hid_t id, const std::string& context, const char* call) {
+  if (id < 0) fail(context, call);
+  return id;
+}
+
+void check_status(herr_t status, const std::string& context, const char* call) {
+  if (status < 0) fail(context, call);
+}
+
+Handle checked_file(hid_t id, const std::string& context, const char* call) {
+  return checked(id, H5Fclose, context, call);
+}
+Handle checked_group(hid_t id, const std::string& context, const char* call) {
+  return checked(id, H5Gclose, context, call);
+}
+Handle checked_dataset(hid_t id, const std::string& context, const char* call) {
+  return checked(id, H5Dclose, context, call);
+}
+Handle checked_dataspace(hid_t id, const std::string& context, const char* call) {
+  return checked(id, H5Sclose, context, call);
+}
+Handle checked_type(hid_t id, const std::string& context, const char* call) {
+  return checked(id, H5Tclose, context, call);
+}
+Handle checked_attribute(hid_t id, const std::string& context, const char* call) {
+  return checked(id, H5Aclose, context, call);
+}
+Handle checked_plist(hid_t id, const std::string& context, const char* call) {
+  return checked(id, H5Pclose, context, call);
+}
+
+}  // namespace pressrig::record::h5

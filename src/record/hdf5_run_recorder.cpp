@@ -1,0 +1,142 @@
+// RunRecorder's implementation: a producer-side block, the hand-off queue and the writer thread that owns the
+// HDF5 file between create() and finish().
+#include <atomic>
+#include <chrono>
+#include <ctime>
+#include <thread>
+
+#include "record/run_file_writer.hpp"
+#include "record/run_recorder.hpp"
+#include "record/sample_handoff.hpp"
+
+namespace pressrig::record {
+
+namespace {
+
+// Writes reach readers and the disk at least this often; well under the one second the contract promises, so
+// a busy machine still keeps it.
+constexpr std::chrono::milliseconds flush_interval{250};
+constexpr std::size_t queue_blocks = 16;  // 16 x 16384 rows: ~15 MB buffered before append() waits
+
+std::string utc_now() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm parts{};
+  gmtime_r(&now, &parts);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &parts);
+  return text;
+}
+
+class Hdf5RunRecorder final : public RunRecorder {
+ public:
+  explicit Hdf5RunRecorder(std::unique_ptr<RunFileWriter> file)
+      : file_(std::move(file)), handoff_(queue_blocks, layout::sample_chunk_rows), block_(handoff_.acquire()) {
+    writer_ = std::thread([this] { write_loop(); });
+  }
+
+  ~Hdf5RunRecorder() override {
+    if (!finished_) {
+      std::string ignored;
+      finish(EndStatus::failed, "recorder destroyed before the run finished", ignored);
+    }
+  }
+
+  void append(const RecordedSample& sample) override {
+    if (finished_) return;
+    block_->push(sample);
+    if (block_->full()) hand_off_block();
+  }
+
+  void add_event(const RunEvent& event) override {
+    if (finished_) return;
+    handoff_.push(event);
+  }
+
+  bool finish(EndStatus status, const std::string& message, std::string& error) override {
+    if (finished_) {
+      error = "RunRecorder: finish() already called";
+      return false;
+    }
+    finished_ = true;
+    handoff_.push(std::move(block_));  // possibly empty: the writer just recycles it
+    handoff_.close();
+    writer_.join();
+
+    std::string end_status = to_string(status);
+    std::string end_message = message;
+    error.clear();
+    if (!write_error_.empty()) {
+      // The run's own ending is kept in the message; the file says it is incomplete.
+      end_status = to_string(EndStatus::failed);
+      end_message = "recording failed (run ended " + to_string(status) + ": " + message + "): " + write_error_;
+      error = write_error_;
+    }
+    std::string close_error;
+    const bool closed = file_->finish(end_status, end_message, utc_now(), !write_error_.empty(), close_error);
+    if (!closed) error += (error.empty() ? "" : "; ") + close_error;
+    return closed && write_error_.empty();
+  }
+
+  std::uint64_t samples_written() const override { return written_.load(std::memory_order_relaxed); }
+
+ private:
+  void hand_off_block() {
+    handoff_.push(std::move(block_));
+    block_ = handoff_.acquire();
+  }
+
+  // Runs on the writer thread. Blocks are written in serial order; the block the producer is still filling is
+  // written up to its published rows at every flush, so samples reach the file within a flush interval even
+  // when the producer is slow or stalls. After a write error the loop keeps draining the queue so append()
+  // never waits forever.
+  void write_loop() {
+    h5::silence_error_printing();
+    auto next_flush = std::chrono::steady_clock::now() + flush_interval;
+    for (;;) {
+      Handoff work = handoff_.take(next_flush);
+      for (auto& block : work.blocks) {
+        write_rows(*block, block->published());
+        ++next_serial_;
+        rows_taken_ = 0;
+        handoff_.recycle(std::move(block));
+      }
+      if (write_error_.empty()) file_->append(work.events, write_error_);
+      const auto now = std::chrono::steady_clock::now();
+      if (now >= next_flush || work.closed) {
+        const SampleBlock* filling = handoff_.filling();
+        if (!work.closed && filling != nullptr && filling->serial() == next_serial_)
+          write_rows(*filling, filling->published());
+        if (write_error_.empty()) file_->flush(write_error_);
+        next_flush = now + flush_interval;
+      }
+      if (work.closed) return;
+    }
+  }
+
+  // Writes rows [rows_taken_, end) of the block whose rows come next in the file.
+  void write_rows(const SampleBlock& block, std::size_t end) {
+    if (end <= rows_taken_) return;
+    if (write_error_.empty() && file_->append(block, rows_taken_, end - rows_taken_, write_error_))
+      written_.fetch_add(end - rows_taken_, std::memory_order_relaxed);
+    rows_taken_ = end;
+  }
+
+  std::unique_ptr<RunFileWriter> file_;
+  SampleHandoff handoff_;
+  std::unique_ptr<SampleBlock> block_;  // the producer's block being filled
+  std::atomic<std::uint64_t> written_{0};
+  std::string write_error_;  // writer thread's until it is joined
+  std::uint64_t next_serial_ = 0;  // writer thread: serial of the block whose rows come next
+  std::size_t rows_taken_ = 0;     // writer thread: rows of that block already in the file
+  bool finished_ = false;
+  std::thread writer_;
+};
+
+}  // namespace
+
+std::unique_ptr<RunRecorder> RunRecorder::create(const std::string& path, const protocol::StagePlan& plan,
+                                                 const RunMetadata& meta) {
+  return std::make_unique<Hdf5RunRecorder>(RunFileWriter::create(path, plan, meta));
+}
+
+}  // namespace pressrig::record

@@ -1,0 +1,345 @@
+#include "record/run_file_writer.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+
+#include "record/h5_attributes.hpp"
+#include "record/superblock.hpp"
+
+namespace pressrig::record {
+
+namespace {
+
+using h5::check_status;
+using h5::Handle;
+
+void copy_fixed(char* destination, std::size_t bytes, const std::string& text) {
+  const std::string fitted = h5::truncate_utf8(text, bytes - 1);
+  std::memset(destination, 0, bytes);
+  std::memcpy(destination, fitted.data(), fitted.size());
+}
+
+void write_scalar(hid_t group, const char* name, double value, const char* units, const std::string& context) {
+  const std::string where = context + " dataset '" + name + "'";
+  Handle space = h5::checked_dataspace(H5Screate(H5S_SCALAR), where, "H5Screate");
+  Handle dataset = h5::checked_dataset(
+      H5Dcreate2(group, name, H5T_NATIVE_DOUBLE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), where,
+      "H5Dcreate2");
+  check_status(H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value), where,
+               "H5Dwrite");
+  h5::write_string_attribute(dataset.get(), "units", units, where);
+}
+
+void write_root_attributes(hid_t file, const protocol::StagePlan& plan, const RunMetadata& meta,
+                           const std::string& context) {
+  h5::write_string_attribute(file, "format", layout::format_name, context);
+  h5::write_int64_attribute(file, "format_version", layout::format_version, context);
+  h5::write_string_attribute(file, "software_version", meta.software_version, context);
+  h5::write_string_attribute(file, "start_time_utc", meta.start_time_utc, context);
+  h5::write_string_attribute(file, "press", meta.press, context);
+  h5::write_string_attribute(file, "press_uri", meta.press_uri, context);
+  h5::write_string_attribute(file, "specimen_model", meta.specimen_model, context);
+  h5::write_uint64_attribute(file, "seed", meta.seed, context);
+  h5::write_string_attribute(file, "speed", meta.speed, context);
+  h5::write_string_attribute(file, "protocol_name", plan.name, context);
+  h5::write_string_attribute(file, "protocol_path", plan.source_path, context);
+  h5::write_string_attribute(file, "protocol_text", plan.source_text, context);
+  h5::write_string_attribute(file, "protocol_sha256", plan.source_sha256, context);
+  // Created now with room for their final values: SWMR write mode forbids creating attributes later.
+  h5::write_fixed_string_attribute(file, "end_status", layout::running_status, layout::end_status_bytes, context);
+  h5::write_fixed_string_attribute(file, "end_message", "", layout::end_message_bytes, context);
+  h5::write_fixed_string_attribute(file, "end_time_utc", "", layout::end_time_bytes, context);
+}
+
+void write_sample_group(hid_t file, const protocol::Sample& sample, const std::string& context) {
+  const std::string where = context + " group '/sample'";
+  Handle group = h5::checked_group(H5Gcreate2(file, layout::sample_group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                                   where, "H5Gcreate2");
+  h5::write_string_attribute(group.get(), "NX_class", "NXsample", where);
+  h5::write_string_attribute(group.get(), "material", sample.material, where);
+  write_scalar(group.get(), "cup_diameter", sample.cup_diameter, "m", where);
+  write_scalar(group.get(), "height", sample.height, "m", where);
+  write_scalar(group.get(), "grain_diameter", sample.grain_diameter, "m", where);
+  write_scalar(group.get(), "mass", sample.mass, "kg", where);
+  write_scalar(group.get(), "density", sample.density, "kg/m^3", where);
+  write_scalar(group.get(), "area", sample.area(), "m^2", where);
+}
+
+layout::PlanRecord plan_record(const protocol::PlannedStage& stage) {
+  layout::PlanRecord row{};
+  row.index = stage.index;
+  copy_fixed(row.name, sizeof row.name, stage.name);
+  copy_fixed(row.kind, sizeof row.kind, protocol::to_string(stage.kind));
+  copy_fixed(row.control, sizeof row.control, protocol::to_string(stage.control));
+  row.target = stage.segment.target;
+  row.rate = stage.segment.rate;
+  row.mean = stage.segment.mean;
+  row.amplitude = stage.segment.amplitude;
+  row.frequency = stage.segment.frequency;
+  row.cycles = stage.segment.cycles;
+  row.duration = stage.segment.duration;
+  return row;
+}
+
+void write_plan(hid_t file, const protocol::StagePlan& plan, const std::string& context) {
+  const std::string where = context + " dataset '/plan'";
+  std::vector<layout::PlanRecord> rows;
+  rows.reserve(plan.stages.size());
+  for (const auto& stage : plan.stages) rows.push_back(plan_record(stage));
+  const hsize_t size = rows.size();
+  Handle type = layout::plan_type();
+  Handle space = h5::checked_dataspace(H5Screate_simple(1, &size, nullptr), where, "H5Screate_simple");
+  Handle dataset = h5::checked_dataset(
+      H5Dcreate2(file, layout::plan_dataset, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), where,
+      "H5Dcreate2");
+  if (!rows.empty())
+    check_status(H5Dwrite(dataset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()), where, "H5Dwrite");
+  const char* mode_units = "unit of the frame mode the stage runs in: m (position), N (load and stress: stress "
+                           "targets are converted to load with the sample area), 1 (strain); NaN when unused";
+  h5::write_string_attribute(dataset.get(), "description", "one row per stage of the compiled plan", where);
+  h5::write_string_attribute(dataset.get(), "target_units", mode_units, where);
+  h5::write_string_attribute(dataset.get(), "mean_units", mode_units, where);
+  h5::write_string_attribute(dataset.get(), "amplitude_units", mode_units, where);
+  h5::write_string_attribute(dataset.get(), "rate_units", "frame mode unit per second: m/s, N/s or 1/s", where);
+  h5::write_string_attribute(dataset.get(), "frequency_units", "Hz", where);
+  h5::write_string_attribute(dataset.get(), "cycles_units", "1 (0 = bounded by duration or conditions only)", where);
+  h5::write_string_attribute(dataset.get(), "duration_units", "s (NaN = no time bound)", where);
+}
+
+Handle create_extendible(hid_t location, const char* name, hid_t type, hsize_t chunk_rows, const void* fill,
+                         const std::string& where) {
+  const hsize_t initial = 0;
+  const hsize_t unlimited = H5S_UNLIMITED;
+  Handle space = h5::checked_dataspace(H5Screate_simple(1, &initial, &unlimited), where, "H5Screate_simple");
+  Handle properties = h5::checked_plist(H5Pcreate(H5P_DATASET_CREATE), where, "H5Pcreate");
+  check_status(H5Pset_chunk(properties.get(), 1, &chunk_rows), where, "H5Pset_chunk");
+  if (fill != nullptr) check_status(H5Pset_fill_value(properties.get(), type, fill), where, "H5Pset_fill_value");
+  return h5::checked_dataset(H5Dcreate2(location, name, type, space.get(), H5P_DEFAULT, properties.get(), H5P_DEFAULT),
+                             where, "H5Dcreate2");
+}
+
+const void* fill_value(layout::ColumnType type) {
+  static const double nan = std::numeric_limits<double>::quiet_NaN();
+  static const std::uint32_t stage = layout::unwritten_stage;
+  static const std::uint64_t sequence = layout::unwritten_sequence;
+  switch (type) {
+    case layout::ColumnType::float64: return &nan;
+    case layout::ColumnType::uint32: return &stage;
+    case layout::ColumnType::uint64: return &sequence;
+  }
+  return nullptr;
+}
+
+void extend_and_write(hid_t dataset, hid_t type, std::uint64_t first_row, std::size_t count, const void* data,
+                      const std::string& where) {
+  const hsize_t new_size = first_row + count;
+  check_status(H5Dset_extent(dataset, &new_size), where, "H5Dset_extent");
+  Handle file_space = h5::checked_dataspace(H5Dget_space(dataset), where, "H5Dget_space");
+  const hsize_t start = first_row;
+  const hsize_t rows = count;
+  check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &start, nullptr, &rows, nullptr), where,
+               "H5Sselect_hyperslab");
+  Handle memory_space = h5::checked_dataspace(H5Screate_simple(1, &rows, nullptr), where, "H5Screate_simple");
+  check_status(H5Dwrite(dataset, type, memory_space.get(), file_space.get(), H5P_DEFAULT, data), where, "H5Dwrite");
+}
+
+const void* column_data(const SampleBlock& block, std::size_t column, std::size_t first) {
+  switch (column) {
+    case 0: return block.time() + first;
+    case 1: return block.position() + first;
+    case 2: return block.load() + first;
+    case 3: return block.stress() + first;
+    case 4: return block.strain() + first;
+    case 5: return block.setpoint() + first;
+    case 6: return block.stage() + first;
+    default: return block.sequence() + first;
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<RunFileWriter> RunFileWriter::create(const std::string& path, const protocol::StagePlan& plan,
+                                                     const RunMetadata& meta) {
+  h5::silence_error_printing();
+  const std::string context = "RunRecorder: run file '" + path + "'";
+  std::unique_ptr<RunFileWriter> writer(new RunFileWriter(path));
+
+  Handle access = h5::checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
+  check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), context,
+               "H5Pset_libver_bounds");
+  writer->file_ = h5::checked_file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()), context,
+                                   "H5Fcreate");
+  const hid_t file = writer->file_.get();
+  write_root_attributes(file, plan, meta, context);
+  write_sample_group(file, plan.sample, context);
+  write_plan(file, plan, context);
+
+  const std::string data_where = context + " group '/data'";
+  Handle data = h5::checked_group(H5Gcreate2(file, layout::data_group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                                  data_where, "H5Gcreate2");
+  h5::write_string_attribute(data.get(), "NX_class", "NXdata", data_where);
+  h5::write_string_attribute(data.get(), "signal", "load", data_where);
+  h5::write_string_attribute(data.get(), "axes", "time", data_where);
+  for (std::size_t i = 0; i < layout::column_count; ++i) {
+    const auto& column = layout::columns[i];
+    const std::string where = context + " dataset '/data/" + column.name + "'";
+    writer->columns_[i] = create_extendible(data.get(), column.name, layout::native_type(column.type),
+                                            layout::sample_chunk_rows, fill_value(column.type), where);
+    h5::write_string_attribute(writer->columns_[i].get(), "units", column.units, where);
+    h5::write_string_attribute(writer->columns_[i].get(), "long_name", column.long_name, where);
+  }
+
+  const std::string events_where = context + " dataset '/events'";
+  Handle event_type = layout::event_type();
+  writer->events_ = create_extendible(file, "events", event_type.get(), layout::event_chunk_rows, nullptr,
+                                      events_where);
+  h5::write_string_attribute(writer->events_.get(), "time_units", "s", events_where);
+  h5::write_string_attribute(writer->events_.get(), "description",
+                             "run events: kind is run_start, stage_start, stage_end, limit_trip, abort, "
+                             "press_event, error or run_end; stage is -1 when not tied to a stage",
+                             events_where);
+
+  check_status(H5Fstart_swmr_write(file), context, "H5Fstart_swmr_write");
+  return writer;
+}
+
+void RunFileWriter::append_columns(const SampleBlock& block, std::size_t first, std::size_t count) {
+  // Time goes last: a reader that sees a row's time has the best chance of seeing the rest of the row too.
+  for (std::size_t step = 0; step < layout::column_count; ++step) {
+    const std::size_t i = (step + 1) % layout::column_count;
+    const auto& column = layout::columns[i];
+    extend_and_write(columns_[i].get(), layout::native_type(column.type), rows_, count,
+                     column_data(block, i, first), "run file '" + path_ + "' dataset '/data/" + column.name + "'");
+  }
+  rows_ += count;
+}
+
+bool RunFileWriter::append(const SampleBlock& block, std::size_t first, std::size_t count, std::string& error) {
+  if (count == 0) return true;
+  try {
+    append_columns(block, first, count);
+    return true;
+  } catch (const RecorderError& failure) {
+    error = failure.what();
+    return false;
+  }
+}
+
+void RunFileWriter::append_event_rows(const std::vector<RunEvent>& events) {
+  std::vector<layout::EventRecord> rows(events.size());
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    rows[i].time = events[i].time;
+    copy_fixed(rows[i].kind, sizeof rows[i].kind, to_string(events[i].kind));
+    rows[i].stage = events[i].stage;
+    copy_fixed(rows[i].message, sizeof rows[i].message, events[i].message);
+  }
+  Handle type = layout::event_type();
+  extend_and_write(events_.get(), type.get(), event_rows_, rows.size(), rows.data(),
+                   "run file '" + path_ + "' dataset '/events'");
+  event_rows_ += rows.size();
+}
+
+bool RunFileWriter::append(const std::vector<RunEvent>& events, std::string& error) {
+  if (events.empty()) return true;
+  try {
+    append_event_rows(events);
+    return true;
+  } catch (const RecorderError& failure) {
+    error = failure.what();
+    return false;
+  }
+}
+
+bool RunFileWriter::flush(std::string& error) {
+  for (const auto& column : columns_) {
+    if (H5Dflush(column.get()) < 0) {
+      error = "run file '" + path_ + "': H5Dflush failed: " + h5::take_error_stack();
+      return false;
+    }
+  }
+  if (H5Dflush(events_.get()) < 0) {
+    error = "run file '" + path_ + "': H5Dflush of '/events' failed: " + h5::take_error_stack();
+    return false;
+  }
+  durable_rows_ = rows_;
+  durable_event_rows_ = event_rows_;
+  return true;
+}
+
+void RunFileWriter::cut_to_durable_rows(std::string& error) {
+  const hsize_t rows = durable_rows_;
+  const hsize_t events = durable_event_rows_;
+  bool ok = true;
+  for (const auto& column : columns_) ok = H5Dset_extent(column.get(), &rows) >= 0 && ok;
+  ok = H5Dset_extent(events_.get(), &events) >= 0 && ok;
+  if (!ok) {
+    if (!error.empty()) error += "; ";
+    error += "run file '" + path_ + "': could not cut the datasets back to the last flush: " + h5::take_error_stack();
+  }
+}
+
+namespace {
+
+// A write that failed for lack of space leaves the file shorter than the space HDF5 allocated in it, and HDF5
+// refuses to open such a file ("truncated file"). Extending it (sparsely: no disk blocks needed) makes it
+// readable; the rows beyond the last flush were cut from the datasets, so the zeros there are never read.
+void extend_to_allocation(const std::string& path, std::string& error) {
+  std::error_code failure;
+  const auto size = std::filesystem::file_size(path, failure);
+  const std::uint64_t allocated = superblock_end_of_file(path);
+  if (failure || size >= allocated) return;
+  std::filesystem::resize_file(path, allocated, failure);
+  if (failure) {
+    if (!error.empty()) error += "; ";
+    error += "run file '" + path + "' is " + std::to_string(size) + " bytes but HDF5 allocated " +
+             std::to_string(allocated) + " (" + failure.message() + "); once there is room, `truncate -s " +
+             std::to_string(allocated) + "` on it makes it readable";
+  }
+}
+
+}  // namespace
+
+void RunFileWriter::write_end_attributes(const std::string& end_status, const std::string& end_message,
+                                         const std::string& end_time_utc) {
+  const std::string context = "run file '" + path_ + "'";
+  const hid_t file = file_.get();
+  h5::rewrite_fixed_string_attribute(file, "end_message", end_message, context);
+  h5::rewrite_fixed_string_attribute(file, "end_time_utc", end_time_utc, context);
+  // The status goes last: a file that says "completed" has its message and time too.
+  h5::rewrite_fixed_string_attribute(file, "end_status", end_status, context);
+}
+
+bool RunFileWriter::finish(const std::string& end_status, const std::string& end_message,
+                           const std::string& end_time_utc, bool recording_failed, std::string& error) {
+  h5::silence_error_printing();
+  if (!file_.valid()) {
+    error = "run file '" + path_ + "': already closed";
+    return false;
+  }
+  bool ok = true;
+  if (recording_failed) {
+    cut_to_durable_rows(error);
+  } else {
+    ok = flush(error);
+  }
+  try {
+    write_end_attributes(end_status, end_message, end_time_utc);
+  } catch (const RecorderError& failure) {
+    if (!error.empty()) error += "; ";
+    error += failure.what();
+    ok = false;
+  }
+  for (auto& column : columns_) column.close();
+  events_.close();
+  if (file_.close() < 0) {
+    if (!error.empty()) error += "; ";
+    error += "run file '" + path_ + "': H5Fclose failed: " + h5::take_error_stack();
+    ok = false;
+  }
+  if (recording_failed) extend_to_allocation(path_, error);
+  return ok && !recording_failed;
+}
+
+}  // namespace pressrig::record

@@ -1,0 +1,14 @@
+// Private to pressrig_record: reads the one superblock field HDF5's API cannot give for a file it refuses to
+// open. Stateless; any thread.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace pressrig::record {
+
+// The end-of-file address stored in the superblock of a run file (the space HDF5 allocated in it, in bytes);
+// 0 when the file is unreadable or not a version 2/3 superblock with 8-byte offsets.
+std::uint64_t superblock_end_of_file(const std::string& path);
+
+}  // namespace pressrig::record

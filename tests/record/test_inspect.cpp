@@ -1,0 +1,147 @@
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "child_writer.hpp"
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+
+namespace pressrig::cli {
+namespace {
+
+using record::testing::ScratchDirectory;
+using record::testing::synthetic_sample;
+
+struct Outcome {
+  int code;
+  std::string out;
+  std::string err;
+};
+
+Outcome inspect(const Args& args) {
+  std::ostringstream out, err;
+  const int code = inspect_command(args, out, err);
+  return {code, out.str(), err.str()};
+}
+
+// 3000 samples: 1000 in each of stages 0, 1, 2 (see synthetic_sample), and two events.
+std::string write_completed_run(const ScratchDirectory& scratch) {
+  const std::string path = scratch.file("completed.h5");
+  auto recorder =
+      record::RunRecorder::create(path, record::testing::compaction_plan(), record::testing::run_metadata());
+  recorder->add_event({0.0, record::EventKind::run_start, -1, "go"});
+  for (std::uint64_t i = 0; i < 3000; ++i) recorder->append(synthetic_sample(i));
+  recorder->add_event({2.999, record::EventKind::run_end, -1, "done"});
+  std::string error;
+  EXPECT_TRUE(recorder->finish(record::EndStatus::completed, "all stages done", error)) << error;
+  return path;
+}
+
+TEST(InspectCommand, SummarizesACompletedRunAsText) {
+  ScratchDirectory scratch;
+  const std::string path = write_completed_run(scratch);
+  const Outcome result = inspect({path});
+  ASSERT_EQ(result.code, exit_ok) << result.err;
+  EXPECT_NE(result.out.find("compaction-test"), std::string::npos);
+  EXPECT_NE(result.out.find(record::testing::compaction_plan().source_sha256), std::string::npos);
+  EXPECT_NE(result.out.find("completed: all stages done"), std::string::npos);
+  EXPECT_NE(result.out.find("sim: elastic specimen, seed 42"), std::string::npos);
+  EXPECT_NE(result.out.find("seed 18446744073709551557"), std::string::npos);
+  EXPECT_NE(result.out.find("glass beads"), std::string::npos);
+  EXPECT_NE(result.out.find("samples         3000 from 0 s to 2.999 s"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("[1] ladder[0]/oscillate: 1000 samples, 1 s .. 1.999 s"), std::string::npos)
+      << result.out;
+  EXPECT_NE(result.out.find("run_end  done"), std::string::npos) << result.out;
+  EXPECT_EQ(result.out.find("INTERRUPTED"), std::string::npos);
+}
+
+TEST(InspectCommand, JsonCarriesTheSameSummary) {
+  ScratchDirectory scratch;
+  const std::string path = write_completed_run(scratch);
+  const Outcome result = inspect({"--json", path});
+  ASSERT_EQ(result.code, exit_ok) << result.err;
+  const auto report = nlohmann::json::parse(result.out);
+  EXPECT_EQ(report["protocol_name"], "compaction-test");
+  EXPECT_EQ(report["end_status"], "completed");
+  EXPECT_EQ(report["interrupted"], false);
+  EXPECT_EQ(report["seed"].get<std::uint64_t>(), 18446744073709551557ULL);
+  EXPECT_EQ(report["format_version"], 1);
+  EXPECT_EQ(report["samples"]["count"], 3000);
+  EXPECT_EQ(report["samples"]["last_time"].get<double>(), synthetic_sample(2999).time);
+  ASSERT_EQ(report["stages"].size(), 3u);
+  EXPECT_EQ(report["stages"][2]["name"], "relax");
+  EXPECT_EQ(report["stages"][2]["samples"], 1000);
+  ASSERT_EQ(report["events"].size(), 2u);
+  EXPECT_EQ(report["events"][0]["kind"], "run_start");
+
+  double min_load = synthetic_sample(0).load, max_load = min_load;
+  for (std::uint64_t i = 0; i < 3000; ++i) {
+    min_load = std::min(min_load, synthetic_sample(i).load);
+    max_load = std::max(max_load, synthetic_sample(i).load);
+  }
+  EXPECT_EQ(report["load"]["min"].get<double>(), min_load);
+  EXPECT_EQ(report["load"]["max"].get<double>(), max_load);
+  EXPECT_EQ(report["sample"]["cup_diameter"].get<double>(), 0.0508);
+}
+
+TEST(InspectCommand, SaysClearlyThatAKilledRunIsInterrupted) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("interrupted.h5");
+  ASSERT_TRUE(record::testing::make_interrupted_run(path, 2000));
+
+  const Outcome text = inspect({path});
+  ASSERT_EQ(text.code, exit_ok) << text.err;
+  EXPECT_NE(text.out.find("INTERRUPTED"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("samples         2000"), std::string::npos) << text.out;
+  EXPECT_NE(text.err.find("interrupted"), std::string::npos);
+
+  const auto report = nlohmann::json::parse(inspect({path, "--json"}).out);
+  EXPECT_EQ(report["interrupted"], true);
+  EXPECT_EQ(report["end_status"], "running");
+  EXPECT_EQ(report["samples"]["count"], 2000);
+}
+
+TEST(InspectCommand, AFileThatIsNotHdf5IsAnIoError) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("notes.h5");
+  std::ofstream(path) << "plain text\n";
+  const Outcome result = inspect({path});
+  EXPECT_EQ(result.code, exit_io_error);
+  EXPECT_NE(result.err.find(path), std::string::npos);
+  EXPECT_NE(result.err.find("not a readable HDF5 file"), std::string::npos) << result.err;
+}
+
+TEST(InspectCommand, AnHdf5FileOfAnotherKindIsAnIoError) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("other.h5");
+  const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  H5Fclose(file);
+  const Outcome result = inspect({path});
+  EXPECT_EQ(result.code, exit_io_error);
+  EXPECT_NE(result.err.find("not a pressrig run file"), std::string::npos) << result.err;
+}
+
+TEST(InspectCommand, AMissingFileIsAnIoErrorNamingIt) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("absent.h5");
+  const Outcome result = inspect({path});
+  EXPECT_EQ(result.code, exit_io_error);
+  EXPECT_NE(result.err.find(path), std::string::npos);
+  EXPECT_NE(result.err.find("no such file"), std::string::npos);
+}
+
+TEST(InspectCommand, BadArgumentsAreUsageErrorsAndHelpSucceeds) {
+  EXPECT_EQ(inspect({}).code, exit_usage);
+  EXPECT_EQ(inspect({"--yaml", "run.h5"}).code, exit_usage);
+  EXPECT_EQ(inspect({"a.h5", "b.h5"}).code, exit_usage);
+  const Outcome help = inspect({"--help"});
+  EXPECT_EQ(help.code, exit_ok);
+  EXPECT_NE(help.out.find("usage: pressrig inspect"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pressrig::cli

@@ -1,0 +1,108 @@
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "record/run_file.hpp"
+#include "record_fixtures.hpp"
+
+namespace pressrig::record {
+namespace {
+
+using testing::ScratchDirectory;
+using testing::synthetic_sample;
+
+constexpr std::uint64_t samples = 400'000;  // 22 MB of samples against a 4 MB cap
+constexpr std::uint64_t flushed_before_full = 20'000;  // 1.1 MB
+constexpr int finish_reported_failure = 0;  // exit codes of the child
+constexpr int finish_claimed_success = 10;
+constexpr int create_failed = 11;
+
+// A disk that fills up mid-run, in a child process: the file size is capped (RLIMIT_FSIZE) right after create(),
+// so the writer's HDF5 writes start failing while the run keeps appending. With `room_at_finish` the cap is lifted
+// before finish(), as if space had been freed. The child writes finish()'s error message to `error_path`.
+int record_onto_a_full_disk(const std::string& path, const std::string& error_path, bool room_at_finish) {
+  const pid_t pid = fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    signal(SIGXFSZ, SIG_IGN);  // writes past the cap fail with EFBIG instead of killing the process
+    try {
+      auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+      const rlimit cap{4'000'000, RLIM_INFINITY};
+      setrlimit(RLIMIT_FSIZE, &cap);
+      // The first samples fit under the cap and are flushed (the recorder flushes every 0.25 s) before the rest.
+      for (std::uint64_t i = 0; i < flushed_before_full; ++i) recorder->append(synthetic_sample(i));
+      std::this_thread::sleep_for(std::chrono::milliseconds(800));
+      for (std::uint64_t i = flushed_before_full; i < samples; ++i) recorder->append(synthetic_sample(i));
+      if (room_at_finish) {
+        const rlimit lifted{RLIM_INFINITY, RLIM_INFINITY};
+        setrlimit(RLIMIT_FSIZE, &lifted);
+      }
+      std::string error;
+      const bool ok = recorder->finish(EndStatus::completed, "all stages done", error);
+      const rlimit lifted{RLIM_INFINITY, RLIM_INFINITY};
+      setrlimit(RLIMIT_FSIZE, &lifted);
+      std::ofstream(error_path) << error;
+      _exit(!ok && !error.empty() ? finish_reported_failure : finish_claimed_success);
+    } catch (...) {
+      _exit(create_failed);
+    }
+  }
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) return -1;
+  return WEXITSTATUS(status);
+}
+
+std::string read_text(const std::string& path) {
+  std::ostringstream text;
+  text << std::ifstream(path).rdbuf();
+  return text.str();
+}
+
+void expect_failed_run_with_consistent_prefix(const std::string& path) {
+  const RunFile run = RunFile::open(path);
+  EXPECT_EQ(run.attribute("end_status"), "failed");
+  EXPECT_EQ(run.attribute("end_message").rfind("recording failed (run ended completed: all stages done): ", 0), 0u)
+      << run.attribute("end_message");
+  EXPECT_GE(run.samples().size(), flushed_before_full);
+  EXPECT_LT(run.samples().size(), samples);
+  for (std::size_t row = 0; row < run.samples().size(); ++row) {
+    ASSERT_EQ(run.samples().sequence[row], synthetic_sample(row).sequence) << "row " << row;
+    ASSERT_EQ(run.samples().time[row], synthetic_sample(row).time) << "row " << row;
+  }
+}
+
+TEST(RunRecorderFailure, AFullDiskMakesFinishFailAndKeepsTheFlushedSamplesReadable) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("full.h5");
+  ASSERT_EQ(record_onto_a_full_disk(path, scratch.file("error.txt"), true), finish_reported_failure);
+  EXPECT_NE(read_text(scratch.file("error.txt")).find(path), std::string::npos);
+  expect_failed_run_with_consistent_prefix(path);
+}
+
+TEST(RunRecorderFailure, ADiskStillFullAtFinishIsReportedWithTheRepairThatMakesTheFileReadable) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("still-full.h5");
+  ASSERT_EQ(record_onto_a_full_disk(path, scratch.file("error.txt"), false), finish_reported_failure);
+  const std::string error = read_text(scratch.file("error.txt"));
+  std::smatch repair;
+  ASSERT_TRUE(std::regex_search(error, repair, std::regex("truncate -s ([0-9]+)"))) << error;
+  try {
+    RunFile::open(path);
+    FAIL() << "opened a truncated file";
+  } catch (const RecorderError& failure) {
+    EXPECT_NE(std::string(failure.what()).find(repair[0].str()), std::string::npos) << failure.what();
+  }
+
+  std::filesystem::resize_file(path, std::stoull(repair[1].str()));  // the repair the message asks for
+  expect_failed_run_with_consistent_prefix(path);
+}
+
+}  // namespace
+}  // namespace pressrig::record

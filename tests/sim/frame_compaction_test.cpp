@@ -1,0 +1,49 @@
+// Compaction seen through the frame: load-controlled 1 Hz cycling between 0 and 2 kN (0-1 MPa on the cup),
+// the paper's compaction stage shortened to 300 cycles.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "frame_test_support.hpp"
+
+namespace pressrig::sim {
+namespace {
+
+using frame::ControlMode;
+using testing::Recording;
+
+TEST(FrameCompaction, CycleAveragedStrainGrowsLogarithmically) {
+  auto frame = testing::make_frame("granular");
+  ASSERT_TRUE(frame->activate({}).accepted);
+  constexpr int cycles = 300;
+  testing::run_segments(*frame, {testing::ramp(ControlMode::load, 1013.0, 200.0, 20.0),
+                                 testing::sine(ControlMode::load, 1013.0, 1013.0, 1.0, cycles, 20.0)});
+  Recording recording;
+  testing::run_for(*frame, 6.0 + cycles, recording);
+  const auto done = recording.of_kind(frame::FrameEventKind::segment_done);
+  ASSERT_EQ(done.size(), 2u);
+  EXPECT_EQ(done[1].segment_end, frame::SegmentEnd::cycles);
+
+  // Window average over each cycle (20 samples): the height falls as this strain grows.
+  const double start = done[0].time;
+  std::vector<double> averaged(cycles, 0.0);
+  for (const auto& s : recording.between(start, start + cycles)) {
+    const auto cycle = static_cast<std::size_t>(std::ceil(s.time - start)) - 1;
+    if (cycle < averaged.size()) averaged[cycle] += s.strain / 20.0;
+  }
+  for (int n = 1; n < cycles; ++n) EXPECT_GT(averaged[n], averaged[n - 1] - 2e-7) << n;
+  // Equal steps per decade at long times, and larger ones per e-fold at first.
+  const double decade_late = averaged[299] - averaged[29];
+  const double decade_mid = averaged[29] - averaged[2];
+  EXPECT_GT(decade_late, 0.0);
+  EXPECT_NEAR(decade_late / std::log(10.0), 1e-3, 0.25e-3) << "the law's e_c";
+  EXPECT_NEAR(decade_mid / decade_late, 1.0, 0.5);
+  const double first_cycle_gain = averaged[1] - averaged[0];
+  EXPECT_GT(first_cycle_gain, (averaged[299] - averaged[298]) * 20.0);
+  // The specimen is denser now.
+  EXPECT_GT(frame->specimen().volume_fraction(), 0.6);
+}
+
+}  // namespace
+}  // namespace pressrig::sim

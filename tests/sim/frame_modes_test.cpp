@@ -1,0 +1,103 @@
+// Every segment kind in every control mode reaches or holds its setpoint, on an elastic column preloaded to
+// 2 kN. Tolerances per mode: position 0.5 um, load 5 N (noise 0.5 N rms), strain 2e-6 (noise 1e-7 rms).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <tuple>
+
+#include "frame_test_support.hpp"
+
+namespace pressrig::sim {
+namespace {
+
+using frame::ControlMode;
+using frame::FrameEventKind;
+using frame::SegmentKind;
+using testing::Recording;
+
+struct ModeScale {
+  double excursion;  // how far the segment moves the setpoint
+  double tolerance;  // settled |measured - setpoint|
+};
+
+ModeScale scale_of(ControlMode mode) {
+  switch (mode) {
+    case ControlMode::position: return {20e-6, 0.5e-6};
+    case ControlMode::load: return {500.0, 5.0};
+    case ControlMode::strain: return {2e-4, 2e-6};
+  }
+  return {};
+}
+
+double channel(const frame::Sample& s, ControlMode mode) {
+  return mode == ControlMode::position ? s.position : mode == ControlMode::load ? s.load : s.strain;
+}
+
+class FrameModes : public ::testing::TestWithParam<std::tuple<ControlMode, SegmentKind>> {};
+
+TEST_P(FrameModes, ReachesOrHoldsTheSetpoint) {
+  const auto [mode, kind] = GetParam();
+  const auto scale = scale_of(mode);
+  auto frame = testing::make_frame();
+  ASSERT_TRUE(frame->activate({}).accepted);
+  frame::Segment segment;
+  segment.kind = kind;
+  segment.mode = mode;
+  segment.stream_rate = 1000.0;
+  segment.tag = 9;
+  switch (kind) {
+    case SegmentKind::ramp:
+    case SegmentKind::step:
+      segment.target = scale.excursion;
+      segment.target_is_relative = true;
+      segment.rate = scale.excursion / 0.5;
+      break;
+    case SegmentKind::hold: segment.duration = 0.5; break;
+    case SegmentKind::sine:
+      segment.amplitude = scale.excursion;
+      segment.frequency = 2.0;
+      segment.cycles = 2;
+      break;
+  }
+  testing::run_segments(*frame, {testing::ramp(ControlMode::load, 2000.0, 4000.0),
+                                 testing::hold(ControlMode::load, 0.5), segment,
+                                 testing::hold(mode, 0.3, 1000.0, 10)});
+  Recording recording;
+  testing::run_for(*frame, 2.5, recording);
+  const auto started = recording.of_kind(FrameEventKind::segment_started);
+  const auto done = recording.of_kind(FrameEventKind::segment_done);
+  ASSERT_EQ(done.size(), 4u);
+  const auto expected_end = kind == SegmentKind::sine   ? frame::SegmentEnd::cycles
+                            : kind == SegmentKind::hold ? frame::SegmentEnd::duration
+                                                        : frame::SegmentEnd::target_reached;
+  EXPECT_EQ(done[2].segment_end, expected_end);
+  EXPECT_EQ(done[2].tag, 9u);
+  EXPECT_NEAR(done[2].time - started[2].time, kind == SegmentKind::sine ? 1.0 : 0.5, 1e-9);
+
+  const auto running = recording.between(started[2].time + 0.02, done[2].time);
+  ASSERT_FALSE(running.empty());
+  for (const auto& s : running)
+    ASSERT_NEAR(channel(s, mode), s.setpoint, scale.tolerance + 0.02 * scale.excursion) << s.time;
+  // The relative target is resolved against where the segment started (the measured value, bumpless).
+  const auto at_start = recording.between(started[2].time - 0.0005, started[2].time + 0.0005);
+  ASSERT_EQ(at_start.size(), 1u);
+  const double start_value = channel(at_start.front(), mode);
+  const double final_setpoint = recording.samples.back().setpoint;
+  if (kind == SegmentKind::ramp || kind == SegmentKind::step) {
+    EXPECT_NEAR(final_setpoint - start_value, scale.excursion, scale.tolerance);
+  }
+  for (const auto& s : recording.between(done[2].time + 0.05, done[3].time))
+    ASSERT_NEAR(channel(s, mode), final_setpoint, scale.tolerance) << s.time;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    AllKindsAllModes, FrameModes,
+    ::testing::Combine(::testing::Values(ControlMode::position, ControlMode::load, ControlMode::strain),
+                       ::testing::Values(SegmentKind::ramp, SegmentKind::hold, SegmentKind::sine,
+                                         SegmentKind::step)),
+    [](const auto& info) {
+      return frame::to_string(std::get<0>(info.param)) + "_" + frame::to_string(std::get<1>(info.param));
+    });
+
+}  // namespace
+}  // namespace pressrig::sim
