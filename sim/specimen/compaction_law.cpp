@@ -17,8 +17,10 @@ void CompactionLaw::raise_history(double stress) {
 }
 
 double CompactionLaw::update(double skeleton_stress) {
-  const double travel = std::abs(skeleton_stress - last_stress_);
-  last_stress_ = skeleton_stress;
+  const double played = std::clamp(played_stress_, skeleton_stress - parameters_.travel_threshold,
+                                   skeleton_stress + parameters_.travel_threshold);
+  const double travel = std::abs(played - played_stress_);
+  played_stress_ = played;
   if (skeleton_stress > history_max_) raise_history(skeleton_stress);
   if (travel == 0.0) return plastic_strain();
 

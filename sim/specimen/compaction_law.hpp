@@ -1,7 +1,10 @@
 // CompactionLaw: the permanent (plastic) strain a granular column accumulates under stress excursions.
 //
-// Driving variable: the skeleton-stress travel xi = integral |ds| (Pa). Every excursion, whether a cycle, a
-// ramp or a release, shakes the packing; quiet holds do not compact it.
+// Driving variable: the skeleton-stress travel xi = integral |dp| (Pa) of the stress seen through a play
+// (backlash) of half-width w: p follows s only once s is more than w away from it. Every excursion, whether a
+// cycle, a ramp or a release, shakes the packing; quiet holds do not compact it, and neither does the servo's
+// jitter around a held setpoint, whose travel (summed over 1e6 ticks of a relaxation hold) would otherwise
+// compact a packing as much as a real excursion.
 //
 // Irreversible part e_i: an activated, log-time approach to an equilibrium set by the highest stress the
 // packing has ever carried, s_hist:
@@ -32,6 +35,7 @@ struct CompactionParameters {
   double reversible_strain = 6e-3;     // D_rev
   double reversible_stress = 2e6;      // s_rev, Pa
   double reversible_rate = 2e-8;       // k_r, 1/Pa
+  double travel_threshold = 2e4;       // w, Pa: stress jitter below it does not compact
 };
 
 class CompactionLaw {
@@ -55,7 +59,7 @@ class CompactionLaw {
   double activation_ = 1.0;       // u = exp(-(e_eq - e_i)/e_c), in (0, 1]
   double history_max_ = 0.0;
   double history_saturation_ = 1.0;  // exp(-s_hist / s_irr)
-  double last_stress_ = 0.0;
+  double played_stress_ = 0.0;  // p: the skeleton stress seen through the play
 };
 
 }  // namespace pressrig::sim

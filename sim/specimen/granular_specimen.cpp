@@ -11,7 +11,7 @@ RelaxationLaw relaxation_law(const ParameterValues& p) {
 
 CompactionParameters compaction_parameters(const ParameterValues& p) {
   return {p["compaction_log_strain"], p["compaction_rate"], p["irreversible_strain"], p["irreversible_stress"],
-          p["reversible_strain"],     p["reversible_stress"], p["reversible_rate"]};
+          p["reversible_strain"],     p["reversible_stress"], p["reversible_rate"], p["travel_threshold"]};
 }
 
 }  // namespace
@@ -36,6 +36,8 @@ const std::vector<ParameterSpec>& granular_specimen_parameters() {
       {"reversible_strain", 6e-3, "1", "compaction: reversible strain scale (D_rev)", C::non_negative},
       {"reversible_stress", 2e6, "Pa", "compaction: stress scale of the reversible branch", C::positive},
       {"reversible_rate", 2e-8, "1/Pa", "compaction: reversible relaxation per stress travel (0: none)",
+       C::non_negative},
+      {"travel_threshold", 2e4, "Pa", "compaction: play half-width; stress jitter below it does not compact",
        C::non_negative},
   };
   return specs;

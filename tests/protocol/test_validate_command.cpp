@@ -29,20 +29,20 @@ Result run(const cli::Args& args) {
 TEST(ValidateCommand, PrintsTheDryRunSummary) {
   const auto r = run({shipped("relaxation-fast.json")});
   EXPECT_EQ(r.code, cli::exit_ok) << r.err;
-  EXPECT_NE(r.out.find("  2  step  step strain  by 0.00176, at 0.0098 1/s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  3  step  step strain  by 0.00176, at 0.0098 1/s"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("log-spaced sampling"), std::string::npos);
-  EXPECT_NE(r.out.find("duration  0:17:40"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("peak      load 8.107 kN (stress 4 MPa) of limit 20.27 kN (10 MPa)"), std::string::npos)
+  EXPECT_NE(r.out.find("duration  0:53:20"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("peak      load 16.21 kN (stress 8 MPa) of limit 20.27 kN (10 MPa)"), std::string::npos)
       << r.out;
 }
 
 TEST(ValidateCommand, SetOverridesAParameter) {
   const auto r = run({shipped("relaxation-fast.json"), "--set", "confining=1 MPa"});
   EXPECT_EQ(r.code, cli::exit_ok) << r.err;
-  EXPECT_NE(r.out.find("until load >= 2.027 kN (stress 1 MPa)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("to 1 MPa (2.027 kN)"), std::string::npos) << r.out;
   const auto joined = run({"--set=confining=0.1 MPa", shipped("relaxation-fast.json")});
   EXPECT_EQ(joined.code, cli::exit_ok) << joined.err;
-  EXPECT_NE(joined.out.find("(stress 0.1 MPa)"), std::string::npos) << joined.out;
+  EXPECT_NE(joined.out.find("to 0.1 MPa (202.7 N)"), std::string::npos) << joined.out;
 }
 
 TEST(ValidateCommand, UnknownParameterIsInvalidInput) {

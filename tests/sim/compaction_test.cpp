@@ -116,3 +116,44 @@ TEST(CompactionLaw, DisabledRatesLeaveNoPlasticStrain) {
 
 }  // namespace
 }  // namespace pressrig::sim
+
+namespace pressrig::sim {
+namespace {
+
+// A held setpoint is never perfectly still: the servo jitters the stress around it every tick. Summed over
+// the 1e6 ticks of a relaxation hold that jitter travels as far as a compaction stage; the play must keep it
+// from compacting the packing, while an excursion larger than the play still does.
+TEST(CompactionLaw, ServoJitterAroundAHeldStressDoesNotCompact) {
+  CompactionParameters parameters;  // defaults: play half-width 20 kPa
+  CompactionLaw law(parameters);
+  for (int i = 1; i <= 1000; ++i) law.update(4e6 * i / 1000.0);  // a loose packing confined to 4 MPa
+  std::uint64_t state = 12345;
+  auto jitter = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return (static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5) * 2e4;  // +-10 kPa
+  };
+  // The ramp left the played stress w below 4 MPa; the first jitter peaks take up that slack.
+  for (int tick = 0; tick < 1000; ++tick) law.update(4e6 + jitter());
+  const double confined = law.plastic_strain();
+  for (int tick = 0; tick < 1000000; ++tick) law.update(4e6 + jitter());
+  EXPECT_NEAR(law.plastic_strain(), confined, 1e-12);
+
+  for (int cycle = 0; cycle < 10; ++cycle) {
+    law.update(4e6 + 1e5);
+    law.update(4e6 - 1e5);
+  }
+  EXPECT_GT(law.plastic_strain(), confined + 1e-6);
+}
+
+TEST(CompactionLaw, WithoutThePlayJitterWouldCompact) {
+  CompactionParameters parameters;
+  parameters.travel_threshold = 0.0;
+  CompactionLaw law(parameters);
+  for (int i = 1; i <= 1000; ++i) law.update(4e6 * i / 1000.0);
+  const double confined = law.plastic_strain();
+  for (int tick = 0; tick < 100000; ++tick) law.update(4e6 + (tick % 2 ? 5e3 : -5e3));
+  EXPECT_GT(law.plastic_strain(), confined + 1e-5);
+}
+
+}  // namespace
+}  // namespace pressrig::sim
