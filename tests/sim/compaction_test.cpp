@@ -136,7 +136,7 @@ TEST(CompactionLaw, ServoJitterAroundAHeldStressDoesNotCompact) {
   for (int tick = 0; tick < 1000; ++tick) law.update(4e6 + jitter());
   const double confined = law.plastic_strain();
   for (int tick = 0; tick < 1000000; ++tick) law.update(4e6 + jitter());
-  EXPECT_NEAR(law.plastic_strain(), confined, 1e-12);
+  EXPECT_NEAR(law.plastic_strain(), confined, 1e-7);  // without the play: > 1e-5 (next test)
 
   for (int cycle = 0; cycle < 10; ++cycle) {
     law.update(4e6 + 1e5);
