@@ -1,0 +1,128 @@
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+
+#include "analysis/analysis_report.hpp"
+
+namespace pressrig::analysis {
+namespace {
+
+// printf-style formatting (g++ 12 has no <format>); NaN prints as "n/a".
+template <typename... Values>
+std::string format(const char* pattern, Values... values) {
+  char buffer[256];
+  std::snprintf(buffer, sizeof buffer, pattern, values...);
+  return buffer;
+}
+
+std::string value(double x, const char* pattern = "%.4g") {
+  return std::isnan(x) ? "n/a" : format(pattern, x);
+}
+
+std::string estimate(const Estimate& e, const char* pattern = "%.4g") {
+  return value(e.value, pattern) + " +- " + value(e.standard_error, "%.2g");
+}
+
+std::string quoted(const std::string& name) {
+  return name.empty() ? "" : " \"" + name + "\"";
+}
+
+void write_relaxations(std::ostream& out, const RunAnalysis& analysis) {
+  if (analysis.relaxations.empty()) return;
+  out << "\nRelaxation holds: Ds(t)/Ds(0) = A + B exp(-t/tau1) - C ln t, t in s from the end of the step\n";
+  for (const RelaxationResult& r : analysis.relaxations) {
+    const RelaxationFit& f = r.fit;
+    out << "  stage " << r.hold_stage << quoted(r.name) << " after step stage " << r.step_stage
+        << ": baseline " << value(r.baseline_stress * 1e-6) << " MPa, Ds(0) " << value(r.step_stress * 1e-6)
+        << " MPa, step strain " << value(r.step_strain, "%.3g") << " in " << value(r.step_duration, "%.3g")
+        << " s\n";
+    out << "    fit " << to_string(f.status) << ": ";
+    if (f.status == RelaxationFitStatus::ok || f.status == RelaxationFitStatus::log_only) {
+      out << "A = " << estimate(f.A);
+      if (f.exponential_resolved) out << "  B = " << estimate(f.B);
+      out << "  C = " << estimate(f.C, "%.3g");
+      if (f.exponential_resolved) out << "  tau1 = " << estimate(f.tau1, "%.3g") << " s";
+      out << "\n";
+      out << "    rms " << value(f.residual_rms, "%.2g") << ", " << f.points << " log-spaced points from "
+          << f.usable_samples << " samples (" << f.early_samples
+          << " during the step left out), t = " << value(f.t_first, "%.3g") << " .. "
+          << value(f.t_last, "%.4g") << " s\n";
+    } else {
+      out << "no fit\n";
+    }
+    if (!f.message.empty()) out << "    " << f.message << "\n";
+  }
+}
+
+void write_compactions(std::ostream& out, const RunAnalysis& analysis) {
+  if (analysis.compactions.empty()) return;
+  out << "\nCycle stages: cycle-averaged height h = h1 - b ln t, t in s from the stage start\n";
+  for (const CompactionResult& c : analysis.compactions) {
+    out << "  stage " << c.stage << quoted(c.name) << ": " << c.control << " amplitude ";
+    if (!std::isnan(c.stress_amplitude)) {
+      out << value(c.stress_amplitude * 1e-6) << " MPa";
+    } else {
+      out << value(c.amplitude) << (c.control == "position" ? " m" : "");
+    }
+    out << ", " << value(c.frequency) << " Hz, " << c.height.t.size() << " cycle averages over "
+        << value(c.duration) << " s\n";
+    const LogSlope& s = c.slope;
+    if (s.status == LogSlopeStatus::ok) {
+      out << "    b = " << estimate(s.slope, "%.4g") << " m per e-fold of time (strain "
+          << estimate(c.strain_slope, "%.4g")
+          << " per e-fold), h1 = " << value(s.intercept.value * 1e3, "%.6g") << " mm\n";
+      out << "    window t = " << value(s.window_start) << " .. " << value(s.window_end)
+          << " s (t >= " << value(100.0 * s.window_start / c.duration, "%.3g") << "% of the stage), "
+          << s.points << " points, rms " << value(s.residual_rms, "%.2g") << " m\n";
+    } else {
+      out << "    no slope: " << s.message << "\n";
+    }
+  }
+}
+
+void write_releases(std::ostream& out, const RunAnalysis& analysis) {
+  if (analysis.releases.empty()) return;
+  out << "\nReleases: height = fill height * (1 - strain), mean of the last 10 samples of the release or of "
+         "the ~0-load settle after it\n";
+  for (const ReleaseResult& r : analysis.releases) {
+    out << "  stage " << r.stage << quoted(r.name) << " after cycle stage " << r.cycle_stage << " (amplitude "
+        << (std::isnan(r.cycle_stress_amplitude) ? value(r.cycle_amplitude)
+                                                 : value(r.cycle_stress_amplitude * 1e-6) + " MPa")
+        << ")" << (r.height_stage != r.stage ? ", at the end of stage " + std::to_string(r.height_stage) : "")
+        << ": final load " << value(r.final_load, "%.3g") << " N, height "
+        << value(r.final_height * 1e3, "%.5g") << " mm, volume fraction "
+        << (std::isnan(r.volume_fraction) ? std::string("n/a (sample mass or density unknown)")
+                                          : value(r.volume_fraction, "%.4f"))
+        << "\n";
+  }
+  if (analysis.releases.size() < 2) return;
+  out << "\nVolume fraction vs amplitude (ladder, in run order)\n";
+  out << "  cycle stage  amplitude (MPa)  volume fraction  height (mm)\n";
+  for (const ReleaseResult& r : analysis.releases) {
+    out << format("  %11u  %15s  %15s  %11s\n", r.cycle_stage, value(r.cycle_stress_amplitude * 1e-6).c_str(),
+                  value(r.volume_fraction, "%.4f").c_str(), value(r.final_height * 1e3, "%.5g").c_str());
+  }
+}
+
+}  // namespace
+
+void write_text_report(std::ostream& out, const RunAnalysis& analysis, const SampleDescription& sample,
+                       const std::string& path) {
+  out << "Analysis of " << path << "\n";
+  out << "  sample: fill height " << value(sample.height * 1e3) << " mm, cup diameter "
+      << value(sample.cup_diameter * 1e3) << " mm, mass " << value(sample.mass) << " kg, grain density "
+      << value(sample.density) << " kg/m^3\n";
+  if (analysis.empty()) {
+    out << "Nothing to analyse: no relaxation hold (strain hold after a strain step), cycle stage or release "
+           "in this run.\n";
+  }
+  write_relaxations(out, analysis);
+  write_compactions(out, analysis);
+  write_releases(out, analysis);
+  if (!analysis.notes.empty()) {
+    out << "\nNotes\n";
+    for (const std::string& note : analysis.notes) out << "  " << note << "\n";
+  }
+}
+
+}  // namespace pressrig::analysis

@@ -1,0 +1,210 @@
+#include "analysis/relaxation_fit.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "analysis/levenberg_marquardt.hpp"
+#include "analysis/log_binning.hpp"
+
+namespace pressrig::analysis {
+namespace {
+
+struct Series {
+  Eigen::VectorXd t, y;
+};
+
+struct LinearFit {
+  Eigen::VectorXd coefficients;
+  double cost = std::numeric_limits<double>::infinity();
+  bool valid = false;
+};
+
+LinearFit linear_least_squares(const Eigen::MatrixXd& design, const Eigen::VectorXd& y) {
+  LinearFit fit;
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(design);
+  if (qr.rank() < design.cols()) return fit;
+  fit.coefficients = qr.solve(y);
+  fit.cost = (design * fit.coefficients - y).squaredNorm();
+  fit.valid = fit.coefficients.allFinite() && std::isfinite(fit.cost);
+  return fit;
+}
+
+// y = A - C ln t: linear; columns (1, -ln t).
+Eigen::MatrixXd log_design(const Eigen::VectorXd& t) {
+  Eigen::MatrixXd design(t.size(), 2);
+  design.col(0).setOnes();
+  design.col(1) = -t.array().log();
+  return design;
+}
+
+Eigen::MatrixXd three_term_design(const Eigen::VectorXd& t, double tau) {
+  Eigen::MatrixXd design(t.size(), 3);
+  design.col(0).setOnes();
+  design.col(1) = (-t.array() / tau).exp();
+  design.col(2) = -t.array().log();
+  return design;
+}
+
+// Parameters (A, B, C, ln tau1): ln tau1 keeps tau1 positive and makes the problem better scaled.
+void evaluate_model(const Series& s, const Eigen::VectorXd& p, Eigen::VectorXd& residual,
+                    Eigen::MatrixXd& jacobian) {
+  const double tau = std::exp(p(3));
+  const Eigen::ArrayXd decay = (-s.t.array() / tau).exp();
+  const Eigen::ArrayXd log_t = s.t.array().log();
+  residual = (p(0) + p(1) * decay - p(2) * log_t).matrix() - s.y;
+  jacobian.resize(s.t.size(), 4);
+  jacobian.col(0).setOnes();
+  jacobian.col(1) = decay.matrix();
+  jacobian.col(2) = (-log_t).matrix();
+  jacobian.col(3) = (p(1) * decay * s.t.array() / tau).matrix();
+}
+
+double rms(double cost, Eigen::Index n) {
+  return std::sqrt(cost / static_cast<double>(n));
+}
+
+void fit_log_only(const Series& s, RelaxationFit& fit, const std::string& why) {
+  const Eigen::MatrixXd design = log_design(s.t);
+  const LinearFit linear = linear_least_squares(design, s.y);
+  if (!linear.valid) {
+    fit.status = RelaxationFitStatus::degenerate;
+    fit.message = "the points do not constrain A - C ln t (fewer than two distinct times)";
+    return;
+  }
+  const Eigen::VectorXd errors = standard_errors(design, linear.cost);
+  fit.status = RelaxationFitStatus::log_only;
+  fit.exponential_resolved = false;
+  fit.A = {linear.coefficients(0), errors(0)};
+  fit.C = {linear.coefficients(1), errors(1)};
+  fit.B = {};
+  fit.tau1 = {};
+  fit.residual_rms = rms(linear.cost, s.t.size());
+  fit.message = why + "; fitted A - C ln t instead";
+}
+
+// Start for LM: the tau1 on a log grid over the data's time range whose linear (A, B, C) fit is best.
+bool grid_start(const Series& s, int grid_points, Eigen::VectorXd& start) {
+  const double lo = std::log(s.t.minCoeff());
+  const double hi = std::log(s.t.maxCoeff());
+  double best_cost = std::numeric_limits<double>::infinity();
+  const int n = std::max(grid_points, 2);
+  for (int i = 0; i < n; ++i) {
+    const double tau = std::exp(lo + (hi - lo) * i / (n - 1));
+    const LinearFit linear = linear_least_squares(three_term_design(s.t, tau), s.y);
+    if (linear.valid && linear.cost < best_cost) {
+      best_cost = linear.cost;
+      start.resize(4);
+      start << linear.coefficients(0), linear.coefficients(1), linear.coefficients(2), std::log(tau);
+    }
+  }
+  return std::isfinite(best_cost);
+}
+
+std::string number(double value) {
+  std::ostringstream text;
+  text.precision(3);
+  text << value;
+  return text.str();
+}
+
+}  // namespace
+
+std::string to_string(RelaxationFitStatus status) {
+  switch (status) {
+    case RelaxationFitStatus::ok: return "ok";
+    case RelaxationFitStatus::log_only: return "log_only";
+    case RelaxationFitStatus::too_few_points: return "too_few_points";
+    case RelaxationFitStatus::degenerate: return "degenerate";
+  }
+  return "unknown";
+}
+
+double relaxation_model(double t, double A, double B, double C, double tau1) {
+  return A + B * std::exp(-t / tau1) - C * std::log(t);
+}
+
+RelaxationFit fit_relaxation(std::span<const double> t, std::span<const double> ratio,
+                             const RelaxationFitOptions& options) {
+  RelaxationFit fit;
+  const std::size_t n_input = std::min(t.size(), ratio.size());
+  std::size_t first_kept = 0;  // t is ascending: the early points are a prefix
+  for (std::size_t i = 0; i < n_input; ++i) {
+    const bool usable = t[i] > 0.0 && std::isfinite(t[i]) && std::isfinite(ratio[i]);
+    (usable ? fit.usable_samples : fit.rejected_samples) += 1;
+    if (t[i] < options.min_time) {
+      first_kept = i + 1;
+      if (usable) ++fit.early_samples;
+    }
+  }
+  const std::size_t kept = n_input - first_kept;
+  const BinnedSeries binned =
+      log_bin(t.subspan(first_kept, kept), ratio.subspan(first_kept, kept), options.bins_per_decade);
+  fit.points = binned.t.size();
+  if (fit.points < options.min_points_log || fit.points < 3) {
+    fit.status = RelaxationFitStatus::too_few_points;
+    std::ostringstream text;
+    text << "only " << fit.points << " log-spaced point(s) from " << fit.usable_samples
+         << " usable sample(s) (" << fit.rejected_samples << " rejected: NaN or t <= 0; " << fit.early_samples
+         << " before t = " << number(options.min_time) << " s); need at least "
+         << std::max<std::size_t>(options.min_points_log, 3);
+    fit.message = text.str();
+    return fit;
+  }
+  Series s;
+  s.t = Eigen::Map<const Eigen::VectorXd>(binned.t.data(), static_cast<Eigen::Index>(binned.t.size()));
+  s.y =
+      Eigen::Map<const Eigen::VectorXd>(binned.value.data(), static_cast<Eigen::Index>(binned.value.size()));
+  fit.t_first = s.t.minCoeff();
+  fit.t_last = s.t.maxCoeff();
+
+  if (fit.points < options.min_points_exponential) {
+    fit_log_only(s, fit, "too few points (" + std::to_string(fit.points) + ") for the four-parameter fit");
+    return fit;
+  }
+  Eigen::VectorXd start;
+  if (!grid_start(s, options.tau_grid_points, start)) {
+    fit_log_only(s, fit, "no start for the exponential term (the time range is too narrow)");
+    return fit;
+  }
+  const LmResult lm = levenberg_marquardt(
+      [&s](const Eigen::VectorXd& p, Eigen::VectorXd& r, Eigen::MatrixXd& j) { evaluate_model(s, p, r, j); },
+      start);
+  const Eigen::VectorXd errors = standard_errors(lm.jacobian, lm.cost);
+  const double B = lm.parameters(1);
+  const double tau = std::exp(lm.parameters(3));
+  const double tau_error = tau * errors(3);  // delta method from ln tau1
+
+  std::string why;
+  if (!lm.converged || !std::isfinite(lm.cost)) {
+    why = "the four-parameter fit did not converge";
+  } else if (!(B > options.min_significance * errors(1))) {
+    why = "exponential term not resolved: B = " + number(B) + " +- " + number(errors(1)) + " is within " +
+          number(options.min_significance) + " standard errors of 0";
+  } else if (!(fit.t_first <= options.max_first_time_over_tau * tau &&
+               fit.t_last >= options.min_last_time_over_tau * tau)) {
+    why = "exponential term not resolved: tau1 = " + number(tau) +
+          " s does not decay inside the fitted range " + number(fit.t_first) + " .. " + number(fit.t_last) +
+          " s (need t_first <= " + number(options.max_first_time_over_tau) +
+          " tau1 and t_last >= " + number(options.min_last_time_over_tau) + " tau1)";
+  } else if (!(tau_error < options.max_tau_relative_error * tau)) {
+    why = "exponential term not resolved: tau1 = " + number(tau) + " +- " + number(tau_error) +
+          " s is undetermined";
+  }
+  if (!why.empty()) {
+    fit_log_only(s, fit, why);
+    return fit;
+  }
+  fit.status = RelaxationFitStatus::ok;
+  fit.exponential_resolved = true;
+  fit.A = {lm.parameters(0), errors(0)};
+  fit.B = {B, errors(1)};
+  fit.C = {lm.parameters(2), errors(2)};
+  fit.tau1 = {tau, tau_error};
+  fit.residual_rms = rms(lm.cost, s.t.size());
+  return fit;
+}
+
+}  // namespace pressrig::analysis

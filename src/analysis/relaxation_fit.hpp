@@ -1,0 +1,76 @@
+// Fit of a stress-relaxation hold to Ds(t)/Ds(0) = A + B exp(-t/tau1) - C ln t (Brujic et al. 2005, eq. 2).
+//
+// Lifecycle: stateless pure functions, safe from any thread. t is in s from the end of the step strain, the
+// ratio is the differential stress over its value at the end of the step. Never throws: too few points,
+// non-finite data or a degenerate series give a status and a message instead.
+//
+// Method: the points are thinned to log-spaced bins (log_binning.hpp) so that each decade weighs the same;
+// a grid over tau1 with linear least squares in (A, B, C) gives the start; Levenberg-Marquardt refines
+// (A, B, C, ln tau1); standard errors come from the Jacobian at the optimum with the residual variance. When
+// the exponential is not resolved (a slow step: B ~ 0 or tau1 undetermined) the two-parameter A - C ln t fit
+// is reported instead, with status log_only and a message saying why.
+#pragma once
+
+#include <cstddef>
+#include <limits>
+#include <span>
+#include <string>
+
+namespace pressrig::analysis {
+
+inline constexpr double not_available = std::numeric_limits<double>::quiet_NaN();
+
+struct Estimate {
+  double value = not_available;
+  double standard_error = not_available;
+};
+
+enum class RelaxationFitStatus {
+  ok,              // four-parameter fit, exponential resolved
+  log_only,        // two-parameter A - C ln t fit; B and tau1 are not available
+  too_few_points,  // fewer than min_points_log usable points
+  degenerate,      // the points do not constrain even A and C (e.g. a single distinct time)
+};
+
+std::string to_string(RelaxationFitStatus);
+
+struct RelaxationFitOptions {
+  // Points with t < min_time are left out: right after a step of finite duration T the response still
+  // follows the ramp, not the step law (whose -C ln t diverges as t -> 0); analyze_run sets it to T.
+  double min_time = 0.0;  // s
+  int bins_per_decade = 20;
+  std::size_t min_points_exponential = 8;  // fewer binned points: only the log fit is tried
+  std::size_t min_points_log = 4;
+  // The exponential counts as resolved only when B > min_significance * se(B), se(tau1) <
+  // max_tau_relative_error * tau1, and it decays inside the hold: the first point is at most
+  // max_first_time_over_tau tau1 (the term is still visible there) and the last at least
+  // min_last_time_over_tau tau1 (it has died out, so it is not confused with a slow drift of the baseline).
+  double min_significance = 3.0;
+  double max_tau_relative_error = 0.5;
+  double max_first_time_over_tau = 3.0;
+  double min_last_time_over_tau = 5.0;
+  int tau_grid_points = 60;
+};
+
+struct RelaxationFit {
+  RelaxationFitStatus status = RelaxationFitStatus::too_few_points;
+  bool exponential_resolved = false;
+  Estimate A, B, C, tau1;               // tau1 in s; B and tau1 NaN unless exponential_resolved
+  double residual_rms = not_available;  // of the ratio over the fitted (binned) points
+  std::size_t points = 0;               // binned points fitted
+  std::size_t usable_samples = 0;       // input samples with finite values and t > 0
+  std::size_t rejected_samples = 0;     // input samples with NaN/inf or t <= 0
+  std::size_t early_samples = 0;        // usable samples left out because t < min_time
+  double t_first = not_available;       // s, first and last fitted time
+  double t_last = not_available;
+  std::string message;  // why the fallback or failure happened; empty when status is ok
+};
+
+// `t` ascending. Spans of unequal length are truncated to the shorter.
+RelaxationFit fit_relaxation(std::span<const double> t, std::span<const double> ratio,
+                             const RelaxationFitOptions& options = {});
+
+// The model, for plotting and for generating test data.
+double relaxation_model(double t, double A, double B, double C, double tau1);
+
+}  // namespace pressrig::analysis

@@ -1,0 +1,201 @@
+#include "analysis/run_analysis.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+namespace pressrig::analysis {
+namespace {
+
+struct SampleRange {
+  std::size_t first = 0;
+  std::size_t last = 0;  // inclusive
+};
+
+// Sample index ranges per stage tag: the first and last sample carrying it.
+std::map<std::uint32_t, SampleRange> stage_ranges(std::span<const std::uint32_t> stage, std::size_t n) {
+  std::map<std::uint32_t, SampleRange> ranges;
+  for (std::size_t i = 0; i < n; ++i) {
+    auto [it, inserted] = ranges.try_emplace(stage[i], SampleRange{i, i});
+    if (!inserted) it->second.last = i;
+  }
+  return ranges;
+}
+
+bool is(const StageRow& row, const char* kind, const char* control) {
+  return row.kind == kind && row.control == control;
+}
+
+bool is_force_control(const std::string& control) {
+  return control == "load" || control == "stress";
+}
+
+std::string stage_label(const StageRow& row) {
+  return "stage " + std::to_string(row.index) + (row.name.empty() ? "" : " (" + row.name + ")");
+}
+
+RelaxationResult analyze_relaxation(const RunInput& in, const StageRow& step, const StageRow& hold,
+                                    const SampleRange& step_range, const SampleRange& hold_range,
+                                    const AnalysisOptions& options) {
+  RelaxationResult result;
+  result.hold_stage = hold.index;
+  result.step_stage = step.index;
+  result.name = hold.name;
+  const std::size_t baseline_index = step_range.first - 1;  // caller ensures step_range.first > 0
+  result.baseline_stress = in.stress[baseline_index];
+  result.step_end_time = in.time[step_range.last];
+  result.step_stress = in.stress[step_range.last] - result.baseline_stress;
+  result.step_strain = in.strain[step_range.last] - in.strain[baseline_index];
+  if (!(std::abs(result.step_stress) > 0.0) || !std::isfinite(result.step_stress)) {
+    result.fit.status = RelaxationFitStatus::degenerate;
+    result.fit.message = "no stress step: Ds(0) is zero or not finite, so Ds(t)/Ds(0) is undefined";
+    return result;
+  }
+  const RelaxationSeries series =
+      relaxation_series(in.time, in.stress, result.baseline_stress, result.step_stress, result.step_end_time,
+                        hold_range.first, hold_range.last + 1);
+  result.step_duration = result.step_end_time - in.time[baseline_index];
+  RelaxationFitOptions fit_options = options.relaxation;
+  if (options.skip_step_duration && std::isfinite(result.step_duration)) {
+    fit_options.min_time = std::max(fit_options.min_time, result.step_duration);
+  }
+  result.fit = fit_relaxation(series.t, series.ratio, fit_options);
+  return result;
+}
+
+CompactionResult analyze_cycles(const RunInput& in, const StageRow& row, const SampleRange& range,
+                                const AnalysisOptions& options, std::vector<std::string>& notes) {
+  CompactionResult result;
+  result.stage = row.index;
+  result.name = row.name;
+  result.control = row.control;
+  result.mean = row.mean;
+  result.amplitude = row.amplitude;
+  result.frequency = row.frequency;
+  const double area = cylinder_area(in.sample.cup_diameter);
+  if (is_force_control(row.control) && area > 0.0) result.stress_amplitude = row.amplitude / area;
+
+  const std::size_t count = range.last - range.first + 1;
+  const auto time = in.time.subspan(range.first, count);
+  std::vector<double> height(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    height[i] = height_from_strain(in.strain[range.first + i], in.sample.height);
+  }
+  const double origin =
+      std::isfinite(row.start_time) && row.start_time <= time.front() ? row.start_time : time.front();
+  result.duration = time.back() - origin;
+  double window = 1.0 / row.frequency;
+  if (!(window > 0.0) || !std::isfinite(window)) {
+    window = result.duration / 100.0;
+    notes.push_back(stage_label(row) + ": no cycle frequency in the plan; averaged over 100 equal windows");
+  }
+  result.height = window_averages(time, height, origin, window);
+  result.slope = fit_log_slope(result.height.t, result.height.value,
+                               options.compaction_window_fraction * result.duration);
+  if (in.sample.height > 0.0) {
+    result.strain_slope = {result.slope.slope.value / in.sample.height,
+                           result.slope.slope.standard_error / in.sample.height};
+  }
+  return result;
+}
+
+double mean_height_of_last(const RunInput& in, const SampleRange& range, std::size_t samples) {
+  const std::size_t count = std::min(std::max<std::size_t>(samples, 1), range.last - range.first + 1);
+  double sum = 0.0;
+  for (std::size_t i = range.last + 1 - count; i <= range.last; ++i) sum += in.strain[i];
+  return height_from_strain(sum / static_cast<double>(count), in.sample.height);
+}
+
+}  // namespace
+
+RelaxationSeries relaxation_series(std::span<const double> time, std::span<const double> stress,
+                                   double baseline_stress, double step_stress, double step_end_time,
+                                   std::size_t hold_begin, std::size_t hold_end) {
+  RelaxationSeries series;
+  hold_end = std::min({hold_end, time.size(), stress.size()});
+  for (std::size_t i = hold_begin; i < hold_end; ++i) {
+    series.t.push_back(time[i] - step_end_time);
+    series.ratio.push_back((stress[i] - baseline_stress) / step_stress);
+  }
+  return series;
+}
+
+RunAnalysis analyze_run(const RunInput& in, const AnalysisOptions& options) {
+  RunAnalysis analysis;
+  const std::size_t n =
+      std::min({in.time.size(), in.load.size(), in.stress.size(), in.strain.size(), in.stage.size()});
+  const RunInput input{in.sample,          in.stages,          in.time.first(n), in.load.first(n),
+                       in.stress.first(n), in.strain.first(n), in.stage.first(n)};
+  const auto ranges = stage_ranges(input.stage, n);
+  auto range_of = [&ranges](const StageRow& row) -> const SampleRange* {
+    const auto it = ranges.find(row.index);
+    return it == ranges.end() ? nullptr : &it->second;
+  };
+  const auto& rows = input.stages;
+
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    if (!is(rows[i], "hold", "strain") || !is(rows[i - 1], "step", "strain")) continue;
+    const SampleRange* step = range_of(rows[i - 1]);
+    const SampleRange* hold = range_of(rows[i]);
+    if (step == nullptr || hold == nullptr) {
+      analysis.notes.push_back(stage_label(rows[i]) + ": relaxation hold without samples (run ended early?)");
+    } else if (step->first == 0) {
+      analysis.notes.push_back(stage_label(rows[i]) + ": no sample before the step, so no baseline stress");
+    } else {
+      analysis.relaxations.push_back(analyze_relaxation(input, rows[i - 1], rows[i], *step, *hold, options));
+    }
+  }
+
+  for (std::size_t c = 0; c < rows.size(); ++c) {
+    if (rows[c].kind != "cycle") continue;
+    const SampleRange* cycles = range_of(rows[c]);
+    if (cycles == nullptr) {
+      analysis.notes.push_back(stage_label(rows[c]) + ": cycle stage without samples (run ended early?)");
+      continue;
+    }
+    analysis.compactions.push_back(analyze_cycles(input, rows[c], *cycles, options, analysis.notes));
+
+    double peak_load = 0.0;
+    for (std::size_t i = cycles->first; i <= cycles->last; ++i) {
+      if (std::isfinite(input.load[i])) peak_load = std::max(peak_load, std::abs(input.load[i]));
+    }
+    const double near_zero = options.release_load_fraction * peak_load;
+    auto stays_near_zero = [&](const SampleRange& range) {
+      for (std::size_t i = range.first; i <= range.last; ++i) {
+        if (!(std::abs(input.load[i]) <= near_zero)) return false;
+      }
+      return true;
+    };
+    for (std::size_t j = c + 1; j < rows.size() && rows[j].kind != "cycle"; ++j) {
+      const bool load_path = is_force_control(rows[j].control) || rows[j].control == "position";
+      const SampleRange* release = range_of(rows[j]);
+      if (!load_path || release == nullptr) continue;
+      if (!(std::abs(input.load[release->last]) <= near_zero)) continue;
+      std::size_t height_row = j;
+      const SampleRange* height_range = release;
+      for (std::size_t k = j + 1; k < rows.size() && rows[k].kind != "cycle"; ++k) {
+        const SampleRange* next = range_of(rows[k]);
+        if (next == nullptr || !stays_near_zero(*next)) break;
+        height_row = k;
+        height_range = next;
+      }
+      ReleaseResult result;
+      result.stage = rows[j].index;
+      result.cycle_stage = rows[c].index;
+      result.height_stage = rows[height_row].index;
+      result.name = rows[j].name;
+      result.final_load = input.load[height_range->last];
+      result.final_height = mean_height_of_last(input, *height_range, options.release_average_samples);
+      const double area = cylinder_area(input.sample.cup_diameter);
+      result.volume_fraction =
+          volume_fraction(input.sample.mass, input.sample.density, area, result.final_height);
+      result.cycle_amplitude = rows[c].amplitude;
+      result.cycle_stress_amplitude = analysis.compactions.back().stress_amplitude;
+      analysis.releases.push_back(result);
+      break;
+    }
+  }
+  return analysis;
+}
+
+}  // namespace pressrig::analysis

@@ -1,0 +1,114 @@
+// `pressrig analyze FILE.h5 [--json]`: relaxation fits, compaction slopes and volume fractions of a run.
+#include <cstdint>
+#include <exception>
+#include <optional>
+#include <ostream>
+#include <string>
+
+#include "analysis/analysis_report.hpp"
+#include "analysis/run_analysis.hpp"
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+#include "record/run_file.hpp"
+
+namespace pressrig::cli {
+namespace {
+
+constexpr const char* usage =
+    "usage: pressrig analyze FILE.h5 [--json]\n"
+    "\n"
+    "Analyses a recorded run:\n"
+    "  relaxation holds (a strain hold right after a strain step): fit of\n"
+    "    Ds(t)/Ds(0) = A + B exp(-t/tau1) - C ln t  (t in s from the end of the step),\n"
+    "    or A - C ln t when the exponential is not resolved;\n"
+    "  cycle stages: slope b of the cycle-averaged height h = h1 - b ln t over t >= 10% of the stage;\n"
+    "  releases (the first load/stress/position stage after a cycle stage that ends near zero load):\n"
+    "    final height and volume fraction, and the volume fraction vs amplitude table of a ladder.\n"
+    "\n"
+    "  --json   print the results as JSON (SI units, named in the keys)\n"
+    "  --help   print this help\n"
+    "\n"
+    "Exit codes: 0 done (also when there is nothing to analyse), 5 file unreadable or not a run, 64 usage.\n";
+
+struct Options {
+  std::string path;
+  bool json = false;
+  bool help = false;
+};
+
+// Returns an empty string on success, else what is wrong with the arguments.
+std::string parse(const Args& args, Options& options) {
+  for (const std::string& arg : args) {
+    if (arg == "--json") {
+      options.json = true;
+    } else if (arg == "--help" || arg == "-h") {
+      options.help = true;
+    } else if (!arg.empty() && arg[0] == '-') {
+      return "unknown option '" + arg + "'";
+    } else if (!options.path.empty()) {
+      return "more than one file given ('" + options.path + "', '" + arg + "')";
+    } else {
+      options.path = arg;
+    }
+  }
+  if (options.path.empty() && !options.help) return "no run file given";
+  return {};
+}
+
+analysis::StageRow stage_row(const record::PlanRow& row) {
+  return {row.index, row.name,      row.kind,      row.control,
+          row.mean,  row.amplitude, row.frequency, analysis::not_available};
+}
+
+}  // namespace
+
+int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
+  Options options;
+  if (const std::string problem = parse(args, options); !problem.empty()) {
+    err << "pressrig analyze: " << problem << "\n" << usage;
+    return exit_usage;
+  }
+  if (options.help) {
+    out << usage;
+    return exit_ok;
+  }
+  try {
+    std::optional<record::RunFile> file;
+    try {
+      file.emplace(record::RunFile::open(options.path));
+    } catch (const std::exception& e) {
+      // RecorderError names the file and the object; other errors (HDF5, allocation) still mean unreadable.
+      err << "pressrig analyze: cannot read '" << options.path << "' as a run file: " << e.what() << "\n";
+      return exit_io_error;
+    }
+    const record::SampleColumns& columns = file->samples();
+    analysis::RunInput input;
+    const protocol::Sample& sample = file->sample();
+    input.sample = {sample.height, sample.cup_diameter, sample.mass, sample.density};
+    for (const record::PlanRow& row : file->plan()) input.stages.push_back(stage_row(row));
+    for (const record::EventRow& event : file->events()) {
+      if (event.kind != "stage_start") continue;
+      for (analysis::StageRow& row : input.stages) {
+        if (static_cast<std::int64_t>(row.index) == event.stage) row.start_time = event.time;
+      }
+    }
+    input.time = columns.time;
+    input.load = columns.load;
+    input.stress = columns.stress;
+    input.strain = columns.strain;
+    input.stage = columns.stage;
+
+    const analysis::RunAnalysis result = analysis::analyze_run(input);
+    if (options.json) {
+      out << analysis::to_json(result, input.sample, options.path).dump(2) << "\n";
+    } else {
+      analysis::write_text_report(out, result, input.sample, options.path);
+    }
+    return exit_ok;
+  } catch (const std::exception& e) {
+    err << "pressrig analyze: internal error analysing '" << options.path << "': " << e.what() << "\n";
+    return exit_internal_error;
+  }
+}
+
+}  // namespace pressrig::cli

@@ -1,0 +1,207 @@
+// `pressrig analyze` end to end: a run file written with RunRecorder, then the command's text and JSON.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "analysis/analysis_report.hpp"
+#include "analysis/relaxation_fit.hpp"
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+#include "record/run_recorder.hpp"
+
+namespace pressrig::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double fill_height = 0.0762;
+constexpr double diameter = 0.0508;
+const double area = std::numbers::pi * diameter * diameter / 4.0;
+
+class AnalyzeCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    directory_ =
+        fs::temp_directory_path() / ("pressrig_analyze_" + std::to_string(::getpid()) + "_" +
+                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(directory_);
+  }
+  void TearDown() override { fs::remove_all(directory_); }
+
+  std::string path(const std::string& name) const { return (directory_ / name).string(); }
+
+  int run(const Args& args) {
+    out_.str("");
+    err_.str("");
+    return analyze_command(args, out_, err_);
+  }
+
+  fs::path directory_;
+  std::ostringstream out_, err_;
+};
+
+protocol::PlannedStage stage(std::uint32_t index, const char* name, protocol::StageKind kind,
+                             protocol::StageControl control) {
+  protocol::PlannedStage s;
+  s.index = index;
+  s.name = name;
+  s.kind = kind;
+  s.control = control;
+  s.segment.tag = index;
+  return s;
+}
+
+// Cycles at 0.5 MPa, a release to zero, then a 0.18 s strain step and a log-spaced relaxation hold.
+void write_run(const std::string& file, bool with_analysable_stages) {
+  using protocol::StageControl;
+  using protocol::StageKind;
+  protocol::StagePlan plan;
+  plan.name = "analyze-test";
+  plan.sample.cup_diameter = diameter;
+  plan.sample.height = fill_height;
+  plan.sample.grain_diameter = 355e-6;
+  plan.sample.mass = 0.6 * 2500.0 * area * fill_height;
+  plan.sample.density = 2500.0;
+  auto cycle = stage(1, "oscillate", StageKind::cycle, StageControl::stress);
+  cycle.segment.kind = frame::SegmentKind::sine;
+  cycle.segment.mode = frame::ControlMode::load;
+  cycle.segment.mean = 0.5e6 * area;
+  cycle.segment.amplitude = 0.5e6 * area;
+  cycle.segment.frequency = 1.0;
+  if (with_analysable_stages) {
+    plan.stages = {stage(0, "load", StageKind::ramp, StageControl::stress), cycle,
+                   stage(2, "release", StageKind::ramp, StageControl::stress),
+                   stage(3, "step", StageKind::step, StageControl::strain),
+                   stage(4, "relax", StageKind::hold, StageControl::strain)};
+  } else {
+    plan.stages = {stage(0, "approach", StageKind::ramp, StageControl::position)};
+  }
+  record::RunMetadata meta;
+  meta.software_version = "test";
+  auto recorder = record::RunRecorder::create(file, plan, meta);
+  std::uint64_t sequence = 0;
+  double clock = 0.0;
+  auto add = [&](std::uint32_t tag, double dt, double stress, double strain) {
+    record::RecordedSample s;
+    clock += dt;
+    s.time = clock;
+    s.stress = stress;
+    s.load = stress * area;
+    s.strain = strain;
+    s.position = strain * fill_height;
+    s.stage = tag;
+    s.sequence = sequence++;
+    recorder->append(s);
+  };
+  for (int i = 0; i < 50; ++i) add(0, 0.1, 0.5e6 * (i + 1) / 50.0, 0.005);
+  if (with_analysable_stages) {
+    const double start = clock;
+    recorder->add_event({start, record::EventKind::stage_start, 1, "oscillate"});
+    for (int i = 0; i < 100 * 50; ++i) {
+      const double t = clock + 0.02 - start;
+      add(1, 0.02, 0.5e6 * (1 + std::sin(2 * std::numbers::pi * t)), 0.008 + 5e-5 * std::log(t));
+    }
+    for (int i = 0; i < 50; ++i) add(2, 0.1, 0.5e6 * (1.0 - (i + 1) / 50.0), 0.01);
+    for (int i = 0; i < 18; ++i) add(3, 0.01, 0.2e6 * (i + 1) / 18.0, 0.01 + 1.76e-3 * (i + 1) / 18.0);
+    const double step_end = clock;
+    for (int k = 0; k <= 100; ++k) {
+      const double t = 1e-2 * std::pow(10.0, k / 20.0);
+      add(4, step_end + t - clock, 0.2e6 * analysis::relaxation_model(t, 0.9, 0.09, 2e-3, 1.4), 0.01176);
+    }
+  }
+  std::string error;
+  ASSERT_TRUE(recorder->finish(record::EndStatus::completed, "", error)) << error;
+}
+
+TEST_F(AnalyzeCommand, HelpAndUsageErrors) {
+  EXPECT_EQ(run({"--help"}), exit_ok);
+  EXPECT_NE(out_.str().find("usage: pressrig analyze"), std::string::npos);
+  EXPECT_EQ(run({}), exit_usage);
+  EXPECT_NE(err_.str().find("no run file"), std::string::npos);
+  EXPECT_EQ(run({"a.h5", "--frobnicate"}), exit_usage);
+  EXPECT_NE(err_.str().find("--frobnicate"), std::string::npos);
+  EXPECT_EQ(run({"a.h5", "b.h5"}), exit_usage);
+}
+
+TEST_F(AnalyzeCommand, UnreadableFilesExitWithIoError) {
+  EXPECT_EQ(run({path("missing.h5")}), exit_io_error);
+  EXPECT_NE(err_.str().find("missing.h5"), std::string::npos);
+  std::ofstream(path("not-a-run.h5")) << "this is not HDF5\n";
+  EXPECT_EQ(run({path("not-a-run.h5")}), exit_io_error);
+  EXPECT_TRUE(out_.str().empty());
+  // A valid HDF5 file that is not a run file.
+  const hid_t empty = H5Fcreate(path("empty.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(empty, 0);
+  H5Fclose(empty);
+  EXPECT_EQ(run({path("empty.h5")}), exit_io_error);
+  EXPECT_NE(err_.str().find("empty.h5"), std::string::npos) << err_.str();
+}
+
+TEST_F(AnalyzeCommand, ReportsFitsSlopesAndVolumeFraction) {
+  write_run(path("run.h5"), true);
+  ASSERT_EQ(run({path("run.h5")}), exit_ok) << err_.str();
+  const std::string text = out_.str();
+  EXPECT_NE(text.find("Relaxation holds"), std::string::npos) << text;
+  EXPECT_NE(text.find("fit ok"), std::string::npos) << text;
+  EXPECT_NE(text.find("m per e-fold"), std::string::npos) << text;
+  EXPECT_NE(text.find("volume fraction 0.60"), std::string::npos) << text;  // 0.6 / (1 - 0.01) = 0.606
+
+  ASSERT_EQ(run({path("run.h5"), "--json"}), exit_ok) << err_.str();
+  const nlohmann::json json = nlohmann::json::parse(out_.str());
+  ASSERT_EQ(json["relaxations"].size(), 1u);
+  const auto& fit = json["relaxations"][0]["fit"];
+  EXPECT_EQ(fit["status"], "ok");
+  EXPECT_NEAR(fit["tau1_s"]["value"].get<double>(), 1.4, 1e-3);
+  EXPECT_NEAR(fit["C"]["value"].get<double>(), 2e-3, 1e-5);
+  ASSERT_EQ(json["compactions"].size(), 1u);
+  EXPECT_NEAR(json["compactions"][0]["log_slope"]["b_strain_per_efold"]["value"].get<double>(), 5e-5, 1e-6);
+  EXPECT_NEAR(json["compactions"][0]["duration_s"].get<double>(), 100.0, 1e-9);  // from the stage_start event
+  ASSERT_EQ(json["releases"].size(), 1u);
+  EXPECT_NEAR(json["releases"][0]["volume_fraction"].get<double>(), 0.6 / 0.99, 1e-6);
+  EXPECT_NEAR(json["volume_fraction_vs_amplitude"][0]["stress_amplitude_Pa"].get<double>(), 0.5e6, 1.0);
+}
+
+TEST_F(AnalyzeCommand, NothingToAnalyseIsNotAnError) {
+  write_run(path("plain.h5"), false);
+  ASSERT_EQ(run({path("plain.h5")}), exit_ok) << err_.str();
+  EXPECT_NE(out_.str().find("Nothing to analyse"), std::string::npos) << out_.str();
+  ASSERT_EQ(run({path("plain.h5"), "--json"}), exit_ok);
+  EXPECT_TRUE(nlohmann::json::parse(out_.str())["nothing_to_analyse"].get<bool>());
+}
+
+TEST(AnalysisReport, LadderTableListsEachRelease) {
+  analysis::RunAnalysis result;
+  for (int rung = 0; rung < 3; ++rung) {
+    analysis::ReleaseResult release;
+    release.stage = 3 * rung + 2;
+    release.cycle_stage = 3 * rung;
+    release.final_height = 0.075 - 0.001 * rung;
+    release.volume_fraction = 0.60 + 0.01 * rung;
+    release.cycle_stress_amplitude = 0.5e6 * (rung + 1);
+    result.releases.push_back(release);
+  }
+  std::ostringstream text;
+  analysis::write_text_report(text, result, {fill_height, diameter, 0.2, 2500.0}, "ladder.h5");
+  const std::string report = text.str();
+  ASSERT_NE(report.find("Volume fraction vs amplitude"), std::string::npos) << report;
+  const std::string table = report.substr(report.find("Volume fraction vs amplitude"));
+  EXPECT_NE(table.find("0.6000"), std::string::npos) << table;
+  EXPECT_NE(table.find("0.6200"), std::string::npos) << table;
+  EXPECT_LT(table.find("0.6000"), table.find("1.5")) << "rows in run order:\n" << table;
+
+  const nlohmann::json json = analysis::to_json(result, {fill_height, diameter, 0.2, 2500.0}, "ladder.h5");
+  ASSERT_EQ(json["volume_fraction_vs_amplitude"].size(), 3u);
+  EXPECT_DOUBLE_EQ(json["volume_fraction_vs_amplitude"][2]["stress_amplitude_Pa"].get<double>(), 1.5e6);
+  EXPECT_TRUE(json["releases"][0]["final_load_N"].is_null());  // NaN is written as null
+}
+
+}  // namespace
+}  // namespace pressrig::cli

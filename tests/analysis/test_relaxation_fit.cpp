@@ -1,0 +1,207 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "analysis/relaxation_fit.hpp"
+
+namespace pressrig::analysis {
+namespace {
+
+// The paper's 4 MPa fast-step values (Brujic et al. 2005, eq. 2).
+constexpr double true_A = 0.9, true_B = 0.09, true_C = 2e-3, true_tau1 = 1.4;
+
+struct Data {
+  std::vector<double> t, ratio;
+};
+
+// A hold as the recorder keeps it: log-spaced from 10 ms to 1000 s, 20 per decade.
+Data synthetic(unsigned seed, double noise, double B = true_B, double t_first = 1e-2) {
+  std::mt19937 random(seed);
+  std::normal_distribution<double> gauss(0.0, noise);
+  Data d;
+  for (double t = t_first; t <= 1000.0 * (1 + 1e-9); t *= std::pow(10.0, 1.0 / 20.0)) {
+    d.t.push_back(t);
+    d.ratio.push_back(relaxation_model(t, true_A, B, true_C, true_tau1) + gauss(random));
+  }
+  return d;
+}
+
+// Noise 1e-3 of Ds(0) is about what a 4 MPa relaxation on a load cell of 0.1% accuracy shows.
+TEST(RelaxationFit, RecoversGeneratingParameters) {
+  const Data d = synthetic(1, 1e-3);
+  const RelaxationFit fit = fit_relaxation(d.t, d.ratio);
+  ASSERT_EQ(fit.status, RelaxationFitStatus::ok) << fit.message;
+  EXPECT_TRUE(fit.exponential_resolved);
+  EXPECT_EQ(fit.points, d.t.size());
+  // Tolerances: about 5 standard errors at this noise (se(A) ~ 4e-4, se(B) ~ 7e-4, se(C) ~ 8e-5,
+  // se(tau1) ~ 0.015 s), so a biased fit fails while noise alone does not.
+  EXPECT_NEAR(fit.A.value, true_A, 2e-3);
+  EXPECT_NEAR(fit.B.value, true_B, 4e-3);
+  EXPECT_NEAR(fit.C.value, true_C, 4e-4);
+  EXPECT_NEAR(fit.tau1.value, true_tau1, 0.08);
+  EXPECT_NEAR(fit.residual_rms, 1e-3, 3e-4);
+  EXPECT_GT(fit.A.standard_error, 0.0);
+  EXPECT_GT(fit.tau1.standard_error, 0.0);
+}
+
+// The errors should cover the truth at about the normal rate: |estimate - truth| <= 2 se in ~95% of
+// seeds; require 80% over 40 seeds so a correct implementation fails with negligible probability while
+// errors off by a factor of two (coverage ~68%) fail.
+TEST(RelaxationFit, StandardErrorsCoverTheTruth) {
+  const int seeds = 40;
+  int covered_A = 0, covered_B = 0, covered_C = 0, covered_tau = 0;
+  for (int seed = 0; seed < seeds; ++seed) {
+    const Data d = synthetic(100 + seed, 2e-3);
+    const RelaxationFit fit = fit_relaxation(d.t, d.ratio);
+    ASSERT_EQ(fit.status, RelaxationFitStatus::ok) << "seed " << seed << ": " << fit.message;
+    covered_A += std::abs(fit.A.value - true_A) <= 2 * fit.A.standard_error;
+    covered_B += std::abs(fit.B.value - true_B) <= 2 * fit.B.standard_error;
+    covered_C += std::abs(fit.C.value - true_C) <= 2 * fit.C.standard_error;
+    covered_tau += std::abs(fit.tau1.value - true_tau1) <= 2 * fit.tau1.standard_error;
+  }
+  EXPECT_GE(covered_A, 32);
+  EXPECT_GE(covered_B, 32);
+  EXPECT_GE(covered_C, 32);
+  EXPECT_GE(covered_tau, 32);
+}
+
+TEST(RelaxationFit, UniformlySampledHoldIsThinnedToLogSpacing) {
+  std::mt19937 random(3);
+  std::normal_distribution<double> gauss(0.0, 1e-3);
+  std::vector<double> t, ratio;
+  for (int i = 1; i <= 30000; ++i) {  // 100 Hz for 300 s
+    t.push_back(0.01 * i);
+    ratio.push_back(relaxation_model(t.back(), true_A, true_B, true_C, true_tau1) + gauss(random));
+  }
+  const RelaxationFit fit = fit_relaxation(t, ratio);
+  ASSERT_EQ(fit.status, RelaxationFitStatus::ok) << fit.message;
+  EXPECT_EQ(fit.usable_samples, t.size());
+  EXPECT_LT(fit.points, 100u);  // 4.5 decades at 20 per decade
+  EXPECT_NEAR(fit.tau1.value, true_tau1, 0.1);
+  EXPECT_NEAR(fit.B.value, true_B, 4e-3);
+  EXPECT_NEAR(fit.C.value, true_C, 2e-4);
+}
+
+// A slow step: the exponential is over before the hold starts, only A - C ln t is left.
+TEST(RelaxationFit, SlowStepFallsBackToLogarithmicFit) {
+  const Data d = synthetic(5, 1e-3, /*B=*/0.0);
+  const RelaxationFit fit = fit_relaxation(d.t, d.ratio);
+  ASSERT_EQ(fit.status, RelaxationFitStatus::log_only);
+  EXPECT_FALSE(fit.exponential_resolved);
+  EXPECT_NE(fit.message.find("not resolved"), std::string::npos) << fit.message;
+  EXPECT_NEAR(fit.A.value, true_A, 1e-3);
+  EXPECT_NEAR(fit.C.value, true_C, 2e-4);
+  EXPECT_TRUE(std::isnan(fit.B.value));
+  EXPECT_TRUE(std::isnan(fit.tau1.value));
+}
+
+// The exponential is there but decays before the first point (data start at 30 s = 21 tau1).
+TEST(RelaxationFit, ExponentialBeforeTheFirstPointIsNotResolved) {
+  const Data d = synthetic(6, 1e-3, true_B, /*t_first=*/30.0);
+  const RelaxationFit fit = fit_relaxation(d.t, d.ratio);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::log_only) << fit.message;
+  EXPECT_NEAR(fit.C.value, true_C, 5e-4);
+}
+
+// During a finite step the response does not follow the step law; min_time leaves those points out.
+TEST(RelaxationFit, MinTimeLeavesOutTheStepsOwnDuration) {
+  Data d = synthetic(12, 1e-3);
+  std::size_t early = 0;
+  for (std::size_t i = 0; i < d.t.size(); ++i) {
+    if (d.t[i] < 0.18) {
+      d.ratio[i] = d.t[i] / 0.18;  // still rising, as during a step: nothing like the model
+      ++early;
+    }
+  }
+  RelaxationFitOptions options;
+  options.min_time = 0.18;
+  const RelaxationFit fit = fit_relaxation(d.t, d.ratio, options);
+  ASSERT_EQ(fit.status, RelaxationFitStatus::ok) << fit.message;
+  EXPECT_EQ(fit.early_samples, early);
+  EXPECT_GE(fit.t_first, 0.18);
+  EXPECT_NEAR(fit.tau1.value, true_tau1, 0.1);
+  EXPECT_NEAR(fit.C.value, true_C, 4e-4);
+  // Without min_time the ramp points bias the fit well beyond its errors.
+  const RelaxationFit biased = fit_relaxation(d.t, d.ratio);
+  EXPECT_GT(std::abs(biased.A.value - true_A), 5 * fit.A.standard_error);
+  EXPECT_GT(biased.residual_rms, 5 * fit.residual_rms);
+}
+
+// After a slow (21.6 s) step the hold may still show a slow drift (e.g. the confinement's own relaxation);
+// an "exponential" that has not died out by the end of the hold is not the fast mode.
+TEST(RelaxationFit, SlowDriftIsNotTakenForTheFastMode) {
+  std::mt19937 random(13);
+  std::normal_distribution<double> gauss(0.0, 1e-4);
+  std::vector<double> t, ratio;
+  for (double x = 22.0; x <= 1000.0; x *= std::pow(10.0, 1.0 / 20.0)) {
+    t.push_back(x);
+    ratio.push_back(relaxation_model(x, 0.99, 0.007, true_C, 580.0) + gauss(random));
+  }
+  const RelaxationFit fit = fit_relaxation(t, ratio);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::log_only);
+  EXPECT_NE(fit.message.find("does not decay"), std::string::npos) << fit.message;
+}
+
+TEST(RelaxationFit, TooFewPointsGiveAStatus) {
+  const std::vector<double> t{1.0, 2.0}, ratio{0.9, 0.89};
+  const RelaxationFit fit = fit_relaxation(t, ratio);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::too_few_points);
+  EXPECT_FALSE(fit.message.empty());
+  EXPECT_TRUE(std::isnan(fit.A.value));
+}
+
+TEST(RelaxationFit, EmptyInputGivesAStatus) {
+  const RelaxationFit fit = fit_relaxation({}, {});
+  EXPECT_EQ(fit.status, RelaxationFitStatus::too_few_points);
+  EXPECT_EQ(fit.points, 0u);
+}
+
+TEST(RelaxationFit, FewPointsFitOnlyTheLogarithm) {
+  const std::vector<double> t{1.0, 10.0, 100.0, 1000.0, 3000.0};
+  std::vector<double> ratio;
+  for (double x : t) ratio.push_back(0.9 - 2e-3 * std::log(x));
+  const RelaxationFit fit = fit_relaxation(t, ratio);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::log_only);
+  EXPECT_NE(fit.message.find("too few points"), std::string::npos) << fit.message;
+  EXPECT_NEAR(fit.C.value, 2e-3, 1e-9);
+}
+
+TEST(RelaxationFit, AllNaNIsRejectedNotFitted) {
+  std::vector<double> t{0.1, 1.0, 10.0, 100.0}, ratio(4, std::nan(""));
+  const RelaxationFit fit = fit_relaxation(t, ratio);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::too_few_points);
+  EXPECT_EQ(fit.rejected_samples, 4u);
+  EXPECT_NE(fit.message.find("rejected"), std::string::npos);
+}
+
+TEST(RelaxationFit, SomeNaNAndNonPositiveTimesAreSkipped) {
+  Data d = synthetic(8, 1e-3);
+  d.ratio[10] = std::nan("");
+  d.ratio[50] = std::numeric_limits<double>::infinity();
+  d.t.insert(d.t.begin(), {-0.5, 0.0});
+  d.ratio.insert(d.ratio.begin(), {1.0, 1.0});
+  const RelaxationFit fit = fit_relaxation(d.t, d.ratio);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::ok) << fit.message;
+  EXPECT_EQ(fit.rejected_samples, 4u);
+  EXPECT_NEAR(fit.tau1.value, true_tau1, 0.3);
+}
+
+TEST(RelaxationFit, FlatDataHasNoRelaxation) {
+  const Data shape = synthetic(9, 0.0);
+  const std::vector<double> flat(shape.t.size(), 1.0);
+  const RelaxationFit fit = fit_relaxation(shape.t, flat);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::log_only) << fit.message;
+  EXPECT_NEAR(fit.A.value, 1.0, 1e-12);
+  EXPECT_NEAR(fit.C.value, 0.0, 1e-12);
+}
+
+TEST(RelaxationFit, SingleDistinctTimeIsNotAFit) {
+  const std::vector<double> t(50, 2.0), ratio(50, 0.95);
+  const RelaxationFit fit = fit_relaxation(t, ratio);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::too_few_points);
+}
+
+}  // namespace
+}  // namespace pressrig::analysis

@@ -1,0 +1,215 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "analysis/run_analysis.hpp"
+
+namespace pressrig::analysis {
+namespace {
+
+constexpr double fill_height = 0.0762;
+constexpr double diameter = 0.0508;
+constexpr double density = 2500.0;
+constexpr double compaction_b = 4e-6;  // m per e-fold
+constexpr double released_strain = 0.012;
+constexpr double confinement = 4e6;  // Pa
+constexpr double step_stress = 0.2e6;
+
+double area() {
+  return std::numbers::pi * diameter * diameter / 4.0;
+}
+double fill_mass() {
+  return 0.60 * density * area() * fill_height;
+}
+
+// A recorded run built sample by sample: ramp, 1 Hz stress cycles, release, ramp to 4 MPa, strain hold,
+// fast strain step and the relaxation hold.
+struct SyntheticRun {
+  std::vector<StageRow> stages;
+  std::vector<double> time, load, stress, strain;
+  std::vector<std::uint32_t> stage;
+  double clock = 0.0;
+
+  void add(std::uint32_t tag, double dt, double stress_pa, double strain_value) {
+    clock += dt;
+    time.push_back(clock);
+    stress.push_back(stress_pa);
+    load.push_back(stress_pa * area());
+    strain.push_back(strain_value);
+    stage.push_back(tag);
+  }
+  RunInput input() const {
+    RunInput in;
+    in.sample = {fill_height, diameter, fill_mass(), density};
+    in.stages = stages;
+    in.time = time;
+    in.load = load;
+    in.stress = stress;
+    in.strain = strain;
+    in.stage = stage;
+    return in;
+  }
+};
+
+SyntheticRun ladder_and_relaxation() {
+  SyntheticRun run;
+  const double mean_load = 0.5e6 * area();
+  run.stages = {
+      {0, "load", "ramp", "stress"},    {1, "oscillate", "cycle", "stress", mean_load, mean_load, 1.0},
+      {2, "release", "ramp", "stress"}, {3, "confine", "ramp", "stress"},
+      {4, "settle", "hold", "strain"},  {5, "step", "step", "strain"},
+      {6, "relax", "hold", "strain"},
+  };
+  for (int i = 0; i < 100; ++i) run.add(0, 0.1, 0.5e6 * i / 99.0, 0.005 * i / 99.0);
+  const double cycle_start = run.clock;
+  run.stages[1].start_time = cycle_start;  // as the stage_start event gives it
+  const double strain_at_1s = 0.008;
+  for (int i = 0; i < 200 * 50; ++i) {
+    const double t = run.clock + 0.02 - cycle_start;  // time since the stage started
+    const double phase = std::sin(2 * std::numbers::pi * t);
+    run.add(1, 0.02, 0.5e6 * (1 + phase),
+            strain_at_1s + compaction_b / fill_height * std::log(t) + 1e-4 * phase);
+  }
+  for (int i = 0; i < 100; ++i) {
+    run.add(2, 0.1, 0.5e6 * (1.0 - (i + 1) / 100.0), i < 90 ? released_strain + 1e-4 : released_strain);
+  }
+  for (int i = 0; i < 100; ++i) run.add(3, 0.1, confinement * (i + 1) / 100.0, released_strain + 1e-3);
+  for (int i = 0; i < 10; ++i) run.add(4, 0.1, confinement, released_strain + 1e-3);
+  for (int i = 0; i < 18; ++i) run.add(5, 0.01, confinement + step_stress * (i + 1) / 18.0, 0.0);
+  const double step_end = run.clock;
+  for (int k = 0; k <= 100; ++k) {
+    const double t = 1e-2 * std::pow(10.0, k / 20.0);
+    run.clock = step_end + t;
+    run.time.push_back(run.clock);
+    const double s = confinement + step_stress * relaxation_model(t, 0.9, 0.09, 2e-3, 1.4);
+    run.stress.push_back(s);
+    run.load.push_back(s * area());
+    run.strain.push_back(released_strain + 2.76e-3);
+    run.stage.push_back(6);
+  }
+  return run;
+}
+
+TEST(RunAnalysis, FindsCyclesReleaseAndRelaxation) {
+  const SyntheticRun run = ladder_and_relaxation();
+  const RunAnalysis analysis = analyze_run(run.input());
+
+  ASSERT_EQ(analysis.compactions.size(), 1u);
+  const CompactionResult& cycles = analysis.compactions[0];
+  EXPECT_EQ(cycles.stage, 1u);
+  EXPECT_NEAR(cycles.duration, 200.0, 1e-9);
+  EXPECT_NEAR(cycles.stress_amplitude, 0.5e6, 1.0);
+  ASSERT_EQ(cycles.slope.status, LogSlopeStatus::ok);
+  EXPECT_NEAR(cycles.slope.window_start, 20.0, 1e-9);  // 10% of the stage
+  // Strain grows as +ln t so the height falls as -ln t: a positive slope, in m and in strain per e-fold.
+  EXPECT_NEAR(cycles.slope.slope.value, compaction_b, 0.01 * compaction_b);
+  EXPECT_NEAR(cycles.strain_slope.value, compaction_b / fill_height, 0.01 * compaction_b / fill_height);
+
+  ASSERT_EQ(analysis.releases.size(), 1u);
+  const ReleaseResult& release = analysis.releases[0];
+  EXPECT_EQ(release.stage, 2u);
+  EXPECT_EQ(release.cycle_stage, 1u);
+  EXPECT_EQ(release.height_stage, 2u);  // the next stage loads again: the release's own end
+  EXPECT_NEAR(release.final_height, fill_height * (1 - released_strain), 1e-12);
+  EXPECT_NEAR(release.volume_fraction, 0.60 / (1 - released_strain), 1e-9);
+  EXPECT_NEAR(release.cycle_stress_amplitude, 0.5e6, 1.0);
+
+  // Stage 4 is a strain hold after a ramp, not after a step: only stage 6 is a relaxation.
+  ASSERT_EQ(analysis.relaxations.size(), 1u);
+  const RelaxationResult& relax = analysis.relaxations[0];
+  EXPECT_EQ(relax.hold_stage, 6u);
+  EXPECT_EQ(relax.step_stage, 5u);
+  EXPECT_DOUBLE_EQ(relax.baseline_stress, confinement);
+  EXPECT_NEAR(relax.step_stress, step_stress, 1e-6);
+  ASSERT_EQ(relax.fit.status, RelaxationFitStatus::ok) << relax.fit.message;
+  EXPECT_NEAR(relax.fit.A.value, 0.9, 1e-6);
+  EXPECT_NEAR(relax.fit.B.value, 0.09, 1e-5);
+  EXPECT_NEAR(relax.fit.C.value, 2e-3, 1e-7);
+  EXPECT_NEAR(relax.fit.tau1.value, 1.4, 1e-4);
+}
+
+TEST(RunAnalysis, CyclesThatDoNotUnloadHaveNoRelease) {
+  SyntheticRun run = ladder_and_relaxation();
+  for (std::size_t i = 0; i < run.stage.size(); ++i) {
+    if (run.stage[i] == 2) run.load[i] = 0.4e6 * area();  // the "release" stops at 0.4 MPa
+  }
+  const RunAnalysis analysis = analyze_run(run.input());
+  EXPECT_EQ(analysis.compactions.size(), 1u);
+  EXPECT_TRUE(analysis.releases.empty());
+}
+
+TEST(RunAnalysis, FlatStepGivesAStatusNotAFit) {
+  SyntheticRun run = ladder_and_relaxation();
+  for (std::size_t i = 0; i < run.stage.size(); ++i) {
+    if (run.stage[i] >= 5) run.stress[i] = confinement;
+  }
+  const RunAnalysis analysis = analyze_run(run.input());
+  ASSERT_EQ(analysis.relaxations.size(), 1u);
+  EXPECT_EQ(analysis.relaxations[0].fit.status, RelaxationFitStatus::degenerate);
+  EXPECT_NE(analysis.relaxations[0].fit.message.find("Ds(0)"), std::string::npos);
+}
+
+TEST(RunAnalysis, RunEndedBeforeTheHoldIsNoted) {
+  SyntheticRun run = ladder_and_relaxation();
+  std::size_t keep = 0;
+  while (keep < run.stage.size() && run.stage[keep] != 6) ++keep;
+  run.time.resize(keep);
+  run.load.resize(keep);
+  run.stress.resize(keep);
+  run.strain.resize(keep);
+  run.stage.resize(keep);
+  const RunAnalysis analysis = analyze_run(run.input());
+  EXPECT_TRUE(analysis.relaxations.empty());
+  ASSERT_EQ(analysis.notes.size(), 1u);
+  EXPECT_NE(analysis.notes[0].find("stage 6"), std::string::npos);
+}
+
+// A ladder: cycles at two amplitudes, each followed by a hold at load, a release and a settle hold at ~0
+// (where the packing still creeps). One release per cycle stage, with its own cycle's amplitude, and the
+// height taken at the end of the settle hold (the paper's point D).
+TEST(RunAnalysis, LadderGivesOneReleasePerCycleStage) {
+  SyntheticRun run;
+  const double amplitudes[] = {0.5e6, 1e6};
+  const double released[] = {0.010, 0.013};
+  const double creep = 1e-4;
+  for (std::uint32_t rung = 0; rung < 2; ++rung) {
+    const double load = amplitudes[rung] * area();
+    const std::uint32_t base = 4 * rung;
+    run.stages.push_back({base, "oscillate", "cycle", "stress", load, load, 1.0});
+    run.stages.push_back({base + 1, "hold", "hold", "stress"});
+    run.stages.push_back({base + 2, "release", "ramp", "load"});
+    run.stages.push_back({base + 3, "settle", "hold", "load"});
+    for (int i = 0; i < 50 * 20; ++i) {
+      run.add(base, 0.02, amplitudes[rung] * (1 + std::sin(0.04 * std::numbers::pi * (i + 1))),
+              released[rung]);
+    }
+    for (int i = 0; i < 10; ++i) run.add(base + 1, 0.1, amplitudes[rung], released[rung]);
+    for (int i = 0; i < 20; ++i) run.add(base + 2, 0.1, amplitudes[rung] * (19 - i) / 20.0, released[rung]);
+    for (int i = 0; i < 20; ++i) run.add(base + 3, 0.1, 1e3, released[rung] + creep);
+  }
+  const RunAnalysis analysis = analyze_run(run.input());
+  ASSERT_EQ(analysis.compactions.size(), 2u);
+  ASSERT_EQ(analysis.releases.size(), 2u);
+  for (std::uint32_t rung = 0; rung < 2; ++rung) {
+    const ReleaseResult& release = analysis.releases[rung];
+    EXPECT_EQ(release.cycle_stage, 4 * rung);
+    EXPECT_EQ(release.stage, 4 * rung + 2);  // the hold at load does not end near zero load
+    EXPECT_EQ(release.height_stage, 4 * rung + 3);
+    EXPECT_NEAR(release.final_height, fill_height * (1 - released[rung] - creep), 1e-12);
+    EXPECT_NEAR(release.cycle_stress_amplitude, amplitudes[rung], 1e-6);
+    EXPECT_NEAR(release.volume_fraction, 0.60 / (1 - released[rung] - creep), 1e-9);
+  }
+}
+
+TEST(RunAnalysis, NothingToAnalyse) {
+  SyntheticRun run;
+  run.stages = {{0, "load", "ramp", "position"}, {1, "hold", "hold", "position"}};
+  for (int i = 0; i < 20; ++i) run.add(i < 10 ? 0 : 1, 0.1, 1e5, 1e-4);
+  EXPECT_TRUE(analyze_run(run.input()).empty());
+  EXPECT_TRUE(analyze_run(RunInput{}).empty());
+}
+
+}  // namespace
+}  // namespace pressrig::analysis
