@@ -94,7 +94,9 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, s
 
   out << "stages          " << run.plan().size() << " planned, " << summary.stages.size() << " with samples\n";
   for (const auto& stage : summary.stages)
-    out << "  [" << stage.stage << "] " << (stage.name.empty() ? "(not in plan)" : stage.name) << ": "
+    out << "  [" << stage.stage << "] " << (stage.stage == run.plan().size() ? "(safe ending: the engine's unload)"
+                                                                      : stage.name.empty() ? "(not in plan)"
+                                                                                           : stage.name) << ": "
         << stage.samples << " samples, " << number(stage.first_time, "s") << " .. " << number(stage.last_time, "s")
         << "\n";
 

@@ -218,9 +218,7 @@ class RunEngine::Session {
       fail("could not unload: " + started.message);
       return;
     }
-    emit(EventKind::stage_start, outcome_.frame_time, static_cast<std::int32_t>(unload.tag),
-         "safe ending: unloading");
-    phase_ = Phase::unloading;
+    phase_ = Phase::unloading;  // the frame's segment_started event records the unload's start
   }
 
   double unload_threshold() const {
@@ -290,7 +288,7 @@ class RunEngine::Session {
     if (tag < plan_.stages.size())
       return "stage " + std::to_string(tag + 1) + "/" + std::to_string(plan_.stages.size()) + " " +
              plan_.stages[tag].name;
-    return "safe ending";
+    return "safe ending (unload)";
   }
 
   void emit(EventKind kind, double time, std::int32_t stage, std::string message) {
