@@ -22,6 +22,7 @@
 #include "drivers/press_factory.hpp"
 #include "engine/run_engine.hpp"
 #include "engine/terminal_progress.hpp"
+#include "protocol/display.hpp"
 #include "protocol/load_protocol.hpp"
 #include "record/run_recorder.hpp"
 
@@ -242,7 +243,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
 
   if (!parsed.quiet) {
     out << "pressrig run: " << plan.name << " (" << plan.stages.size() << " stages, "
-        << engine::format_duration(plan.estimated_duration) << " of protocol time) on " << press->description()
+        << protocol::show_duration(plan.estimated_duration) << " of protocol time) on " << press->description()
         << "\nrecording to " << parsed.out << '\n';
   }
 
@@ -271,7 +272,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   std::string finish_error;
   const bool finished = recorder->finish(outcome.status, outcome.message, finish_error);
   out << "pressrig run: " << record::to_string(outcome.status) << ": " << outcome.message << '\n'
-      << "  protocol time " << engine::format_duration(outcome.frame_time) << ", " << outcome.samples_kept
+      << "  protocol time " << protocol::show_duration(outcome.frame_time) << ", " << outcome.samples_kept
       << " samples recorded to " << parsed.out << '\n';
   if (!finished) {
     err << "pressrig run: the file could not be completed: " << finish_error << '\n';

@@ -4,19 +4,9 @@
 #include <cstdio>
 #include <ostream>
 
-namespace pressrig::engine {
+#include "protocol/display.hpp"
 
-std::string format_duration(double seconds) {
-  if (!std::isfinite(seconds)) return "?";
-  char text[48];
-  if (seconds < 60.0) {
-    std::snprintf(text, sizeof text, "%.1f s", seconds);
-    return text;
-  }
-  const auto total = static_cast<long long>(std::llround(seconds));
-  std::snprintf(text, sizeof text, "%lld:%02lld:%02lld", total / 3600, (total / 60) % 60, total % 60);
-  return text;
-}
+namespace pressrig::engine {
 
 TerminalProgress::TerminalProgress(std::ostream& out, bool interactive, double plain_interval)
     : out_(out), interactive_(interactive), plain_interval_(plain_interval) {}
@@ -35,7 +25,7 @@ void TerminalProgress::on_event(const record::RunEvent& event) {
   finish();
   // Flushed at once: an operator (or a script tailing a log) must see a limit trip or a stage change when it
   // happens, not when a buffer fills.
-  out_ << "[" << format_duration(event.time) << "] " << record::to_string(event.kind) << ": " << event.message
+  out_ << "[" << protocol::show_duration(event.time) << "] " << record::to_string(event.kind) << ": " << event.message
        << std::endl;
   last_draw_ = {};  // redraw the status at once
 }
@@ -46,8 +36,8 @@ std::string TerminalProgress::status_line(const RunProgress& progress) const {
   if (progress.cycle_count > 0)
     cycles = "  cycle " + std::to_string(progress.cycle) + "/" + std::to_string(progress.cycle_count);
   std::snprintf(text, sizeof text, "%s%s  t %s  left %s%s  load %.4g kN  stress %.4g MPa", progress.stage_name.c_str(),
-                cycles.c_str(), format_duration(progress.elapsed).c_str(),
-                progress.remaining_is_lower_bound ? ">" : "", format_duration(progress.remaining).c_str(),
+                cycles.c_str(), protocol::show_duration(progress.elapsed).c_str(),
+                progress.remaining_is_lower_bound ? ">" : "", protocol::show_duration(progress.remaining).c_str(),
                 progress.load * 1e-3, progress.stress * 1e-6);
   return text;
 }

@@ -36,7 +36,4 @@ class TerminalProgress : public RunObserver {
   bool line_open_ = false;
 };
 
-// "1:02:03" (h:mm:ss) for a duration in seconds; "12.3 s" below a minute.
-std::string format_duration(double seconds);
-
 }  // namespace pressrig::engine
