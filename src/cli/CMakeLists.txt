@@ -4,6 +4,9 @@ add_library(pressrig_cmd_run STATIC cmd_run.cpp abort_signals.cpp)
 target_include_directories(pressrig_cmd_run PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(pressrig_cmd_run PUBLIC pressrig_engine pressrig_drivers pressrig_record pressrig_protocol)
 
+add_library(pressrig_cmd_sim STATIC cmd_sim.cpp)
+target_link_libraries(pressrig_cmd_sim PUBLIC pressrig_cmd_run pressrig_wire_listener pressrig_wire)
+
 add_executable(pressrig main.cpp)
-target_link_libraries(pressrig PRIVATE pressrig_cmd_run pressrig_cmd_validate pressrig_cmd_inspect pressrig_cmd_analyze)
+target_link_libraries(pressrig PRIVATE pressrig_cmd_run pressrig_cmd_validate pressrig_cmd_inspect pressrig_cmd_analyze pressrig_cmd_sim)
 set_target_properties(pressrig PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -214,11 +214,12 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   logger->set_level(parsed.verbose ? spdlog::level::debug : spdlog::level::err);
 
   std::unique_ptr<Press> press;
+  std::optional<engine::RunEngine> engine;
   try {
     press = open_press(parsed.press, parsed.sim);
-    // configure() runs again in the engine; doing it here first turns a bad specimen or URI into an input error
-    // before any file exists.
-    press->configure(plan.sample.geometry());
+    engine.emplace(plan, *press, logger);
+    // Before any file exists, so a bad specimen or an unreachable press leaves nothing behind.
+    engine->configure_press();
   } catch (const PressError& error) {
     err << "pressrig run: " << error.what() << '\n';
     return parsed.press == "sim" ? exit_invalid_input : exit_press_failure;
@@ -247,13 +248,12 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
         << "\nrecording to " << parsed.out << '\n';
   }
 
-  engine::RunEngine engine(plan, *press, logger);
   RecordingObserver recording(*recorder);
-  engine.add_observer(recording);
+  engine->add_observer(recording);
   std::optional<engine::TerminalProgress> progress;
   if (!parsed.quiet) {
     progress.emplace(out, &out == &std::cout && ::isatty(STDOUT_FILENO));
-    engine.add_observer(*progress);
+    engine->add_observer(*progress);
   }
 
   std::atomic<bool> abort_requested{false};
@@ -261,7 +261,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   {
     AbortSignals signals(abort_requested);
     try {
-      outcome = engine.run(abort_requested);
+      outcome = engine->run(abort_requested);
     } catch (const PressError& error) {
       outcome.status = record::EndStatus::failed;
       outcome.message = error.what();

@@ -14,5 +14,6 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err);
 int validate_command(const Args& args, std::ostream& out, std::ostream& err);
 int inspect_command(const Args& args, std::ostream& out, std::ostream& err);
 int analyze_command(const Args& args, std::ostream& out, std::ostream& err);
+int sim_command(const Args& args, std::ostream& out, std::ostream& err);
 
 }  // namespace pressrig::cli

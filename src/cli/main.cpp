@@ -17,6 +17,7 @@ void print_usage(std::ostream& out) {
          "  validate PROTOCOL  check a protocol file and show its stage plan (dry run)\n"
          "  inspect FILE.h5    summarise a recorded run\n"
          "  analyze FILE.h5    fit relaxations and compaction in a recorded run\n"
+         "  sim --listen URI   serve the simulated press over TCP or a pty (hardware-in-the-loop tests)\n"
          "\n"
          "Each command takes --help. pressrig --version prints the version.\n";
 }
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
     if (command == "validate") return validate_command(args, std::cout, std::cerr);
     if (command == "inspect") return inspect_command(args, std::cout, std::cerr);
     if (command == "analyze") return analyze_command(args, std::cout, std::cerr);
+    if (command == "sim") return sim_command(args, std::cout, std::cerr);
     if (command == "--help" || command == "-h" || command == "help") {
       print_usage(std::cout);
       return exit_ok;

@@ -34,7 +34,6 @@ class RunEngine::Session {
         supervisor_(plan_.limits) {}
 
   RunOutcome run() {
-    press_.configure(plan_.sample.geometry());
     const PressStatus activated = press_.activate(supervisor_.frame_detectors());
     if (!activated.ok()) return fail_before_start("the press did not activate: " + activated.message);
     emit(EventKind::run_start, 0.0, -1, "run started: " + plan_.name + " on " + press_.description());
@@ -336,7 +335,13 @@ class RunEngine::Session {
   std::optional<record::RecordedSample> unkept_tail_;  // last sample the filter dropped in the current stage
 };
 
+void RunEngine::configure_press() {
+  press_.configure(plan_.sample.geometry());
+  press_configured_ = true;
+}
+
 RunOutcome RunEngine::run(const std::atomic<bool>& abort_requested) {
+  if (!press_configured_) configure_press();
   Session session(*this, abort_requested);
   return session.run();
 }

@@ -53,6 +53,10 @@ class RunEngine {
 
   void add_observer(RunObserver& observer) { observers_.push_back(&observer); }
 
+  // Configures the press for the plan's specimen (throws PressError). run() does it when it has not been done;
+  // calling it first turns a bad specimen or press into an error before anything else is set up.
+  void configure_press();
+
   RunOutcome run(const std::atomic<bool>& abort_requested);
 
   // The stage tag the engine gives its safe-ending unload segment: one past the plan's last stage.
@@ -66,6 +70,7 @@ class RunEngine {
   std::shared_ptr<spdlog::logger> logger_;
   EngineOptions options_;
   std::vector<RunObserver*> observers_;
+  bool press_configured_ = false;
 };
 
 }  // namespace pressrig::engine

@@ -1,0 +1,206 @@
+// pressrig sim: the simulated press as a frame on a real wire (TCP or a pseudo-terminal), for
+// hardware-in-the-loop tests of the wire driver; with fault injection for testing how hosts cope.
+#include <atomic>
+#include <cmath>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <string>
+
+#include "cli/abort_signals.hpp"
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+#include "drivers/wire/frame_listener.hpp"
+#include "drivers/wire/wire_uri.hpp"
+#include "sim/wire_server/frame_session.hpp"
+
+namespace pressrig::cli {
+
+namespace {
+
+constexpr const char* sim_usage =
+    "usage: pressrig sim (--listen tcp://HOST:PORT | --pty PATH) [options]\n"
+    "\n"
+    "Serves the simulated press over the pressrig wire protocol (docs/wire-protocol.md), one host at a time,\n"
+    "until interrupted. Hosts connect with `pressrig run --press tcp://HOST:PORT` or `--press serial:PATH`.\n"
+    "\n"
+    "options:\n"
+    "  --listen tcp://HOST:PORT  listen on TCP (port 0: any free port; the URI is printed)\n"
+    "  --pty PATH                open a pseudo-terminal and link its slave at PATH\n"
+    "  --specimen MODEL          granular (default) or elastic\n"
+    "  --specimen-param NAME=V   override a specimen model parameter (SI value), repeatable\n"
+    "  --seed N                  seed of the simulated frame (default 1)\n"
+    "  --speed max|realtime|Fx   max (default): virtual clock run on the host's credit, lock-step;\n"
+    "                            realtime or F times real time: paced by the host clock\n"
+    "  --once                    exit when the first host is gone\n"
+    "\n"
+    "fault injection (times are frame times in s):\n"
+    "  --drop-after T            close the connection (hang up the pty) at T\n"
+    "  --corrupt-at T            corrupt one sample line at T (its checksum fails)\n"
+    "  --truncate-at T           cut one sample line in half at T\n"
+    "  --gap-at T                leave out one sample at T (a sequence gap)\n"
+    "  --stall-at T              stop the stream at T, keep the connection open\n"
+    "  --delay-replies S         hold every reply back S seconds of host time\n"
+    "  --trip-limit-at T         stop and report a limit trip (detector 0) at T\n"
+    "  --break-at T              stop and report a specimen break at T\n"
+    "\n"
+    "exit codes: 0 stopped, 2 bad specimen, 5 cannot listen, 64 bad option\n";
+
+struct UsageError {
+  std::string message;
+};
+
+double number_option(const std::string& flag, const std::string& text, bool allow_zero = true) {
+  try {
+    std::size_t used = 0;
+    const double value = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(value) && (value > 0.0 || (allow_zero && value == 0.0))) return value;
+  } catch (const std::exception&) {
+  }
+  throw UsageError{flag + " \"" + text + "\": expected a non-negative number"};
+}
+
+struct SimArgs {
+  std::string listen;
+  std::string pty;
+  bool once = false;
+  bool help = false;
+  sim::SessionOptions session;
+};
+
+SimArgs parse_sim_args(const Args& args) {
+  SimArgs parsed;
+  sim::FaultPlan& faults = parsed.session.faults;
+  const std::map<std::string, double*> fault_times{
+      {"--drop-after", &faults.drop_at},     {"--corrupt-at", &faults.corrupt_at},
+      {"--truncate-at", &faults.truncate_at}, {"--gap-at", &faults.gap_at},
+      {"--stall-at", &faults.stall_at},      {"--delay-replies", &faults.reply_delay},
+      {"--trip-limit-at", &faults.trip_limit_at}, {"--break-at", &faults.break_at}};
+  auto value_of = [&](std::size_t& i) -> const std::string& {
+    if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};
+    return args[++i];
+  };
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    if (arg == "--help" || arg == "-h") {
+      parsed.help = true;
+    } else if (arg == "--listen") {
+      parsed.listen = value_of(i);
+    } else if (arg == "--pty") {
+      parsed.pty = value_of(i);
+    } else if (arg == "--once") {
+      parsed.once = true;
+    } else if (arg == "--specimen") {
+      parsed.session.specimen_model = value_of(i);
+    } else if (arg == "--specimen-param") {
+      const std::string& assignment = value_of(i);
+      const auto equals = assignment.find('=');
+      if (equals == std::string::npos || equals == 0)
+        throw UsageError{"--specimen-param \"" + assignment + "\": expected NAME=VALUE"};
+      const std::string name = assignment.substr(0, equals);
+      try {
+        std::size_t used = 0;
+        const std::string value = assignment.substr(equals + 1);
+        const double number = std::stod(value, &used);
+        if (used != value.size() || !std::isfinite(number)) throw std::invalid_argument("junk");
+        parsed.session.specimen_parameters[name] = number;
+      } catch (const std::exception&) {
+        throw UsageError{"--specimen-param " + name + ": not a number (SI value expected)"};
+      }
+    } else if (arg == "--seed") {
+      const std::string& text = value_of(i);
+      try {
+        std::size_t used = 0;
+        if (text.empty() || text[0] == '-') throw std::invalid_argument("negative");
+        parsed.session.seed = std::stoull(text, &used);
+        if (used != text.size()) throw std::invalid_argument("junk");
+      } catch (const std::exception&) {
+        throw UsageError{"--seed \"" + text + "\": expected a non-negative integer"};
+      }
+    } else if (arg == "--speed") {
+      const std::string& text = value_of(i);
+      if (text == "max") parsed.session.speed = 0.0;
+      else if (text == "realtime") parsed.session.speed = 1.0;
+      else if (text.size() >= 2 && text.back() == 'x')
+        parsed.session.speed = number_option("--speed", text.substr(0, text.size() - 1), false);
+      else
+        throw UsageError{"--speed \"" + text + "\": expected max, realtime or a factor such as 10x"};
+    } else if (const auto fault = fault_times.find(arg); fault != fault_times.end()) {
+      *fault->second = number_option(arg, value_of(i));
+    } else {
+      throw UsageError{"unknown option \"" + arg + "\""};
+    }
+  }
+  if (!parsed.help && parsed.listen.empty() == parsed.pty.empty())
+    throw UsageError{"give exactly one of --listen tcp://HOST:PORT and --pty PATH"};
+  return parsed;
+}
+
+}  // namespace
+
+int sim_command(const Args& args, std::ostream& out, std::ostream& err) {
+  SimArgs parsed;
+  std::string host;
+  std::uint16_t port = 0;
+  try {
+    parsed = parse_sim_args(args);
+    if (!parsed.listen.empty()) {
+      const std::string& uri = parsed.listen;
+      const auto colon = uri.rfind(':');
+      if (!uri.starts_with("tcp://") || colon == std::string::npos || colon < 6)
+        throw UsageError{"--listen \"" + uri + "\": expected tcp://HOST:PORT"};
+      host = uri.substr(6, colon - 6);
+      const std::string port_text = uri.substr(colon + 1);
+      std::size_t used = 0;
+      unsigned long number = 0;
+      try {
+        number = std::stoul(port_text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (port_text.empty() || used != port_text.size() || number > 65535)
+        throw UsageError{"--listen \"" + uri + "\": the port must be 0..65535"};
+      port = static_cast<std::uint16_t>(number);
+    }
+  } catch (const UsageError& error) {
+    err << "pressrig sim: " << error.message << "\n\n" << sim_usage;
+    return exit_usage;
+  }
+  if (parsed.help) {
+    out << sim_usage;
+    return exit_ok;
+  }
+  try {
+    sim::FrameSession probe(parsed.session);  // a bad specimen or parameter is an input error, before listening
+  } catch (const std::invalid_argument& error) {
+    err << "pressrig sim: " << error.what() << '\n';
+    return exit_invalid_input;
+  }
+
+  std::mutex print;
+  wire::ListenerOptions options;
+  options.session = parsed.session;
+  options.once = parsed.once;
+  options.on_ready = [&](const std::string& uri) {
+    std::lock_guard lock(print);
+    out << "pressrig sim: listening on " << uri << std::endl;
+  };
+  options.on_note = [&](const std::string& note) {
+    std::lock_guard lock(print);
+    out << "pressrig sim: " << note << std::endl;
+  };
+  std::atomic<bool> stop{false};
+  AbortSignals signals(stop);
+  try {
+    if (!parsed.listen.empty())
+      wire::serve_tcp(host, port, options, stop);
+    else
+      wire::serve_pty(parsed.pty, options, stop);
+  } catch (const wire::ListenerError& error) {
+    err << "pressrig sim: " << error.what() << '\n';
+    return exit_io_error;
+  }
+  return exit_ok;
+}
+
+}  // namespace pressrig::cli
