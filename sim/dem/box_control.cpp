@@ -1,0 +1,46 @@
+#include "sim/dem/box_control.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "sim/dem/measurements.hpp"
+
+namespace pressrig::dem {
+
+void BoxControl::validate() const {
+  if (!(modulus > 0.0) || !(time_constant > 0.0) || !(max_strain_rate > 0.0))
+    throw std::invalid_argument("BoxControl: modulus, time constant and maximum strain rate must be positive");
+  for (const auto& a : axes)
+    if (!std::isfinite(a.strain_rate) || !std::isfinite(a.target_stress))
+      throw std::invalid_argument("BoxControl: strain rates and target stresses must be finite");
+}
+
+bool BoxControl::active() const {
+  return std::any_of(axes.begin(), axes.end(), [](const AxisControl& a) { return a.mode != AxisMode::fixed; });
+}
+
+void BoxControl::apply(DemSystem& system, double dt) const {
+  if (!active()) return;
+  const Stress s = stress(system);
+  const Mat3 sigma = s.total();
+  const double pressure = sigma.trace() / 3.0;
+  Box box = system.box();
+  const Vec3 length = box.length();
+  for (int k = 0; k < 3; ++k) {
+    const AxisControl& a = axes[static_cast<std::size_t>(k)];
+    double rate = 0.0;
+    if (a.mode == AxisMode::strain_rate) rate = a.strain_rate;
+    if (a.mode == AxisMode::stress) {
+      const double measured = isotropic ? pressure : sigma(k, k);
+      rate = std::clamp((measured - a.target_stress) / (modulus * time_constant), -max_strain_rate, max_strain_rate);
+    }
+    const double grown = length[k] * std::exp(rate * dt);
+    const double centre = 0.5 * (box.lo[k] + box.hi[k]);
+    box.lo[k] = centre - 0.5 * grown;
+    box.hi[k] = centre + 0.5 * grown;
+  }
+  system.set_box(box, true);
+}
+
+}  // namespace pressrig::dem

@@ -1,0 +1,155 @@
+#include "sim/dem/dem_system.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace pressrig::dem {
+
+namespace {
+
+void validate_settings(const DemSettings& s) {
+  if (!(s.time_step > 0.0) || !std::isfinite(s.time_step))
+    throw std::invalid_argument("DemSystem: time step must be positive and finite");
+  if (!(s.skin > 0.0) || !std::isfinite(s.skin)) throw std::invalid_argument("DemSystem: skin must be positive");
+  if (s.threads < 1) throw std::invalid_argument("DemSystem: threads must be >= 1");
+}
+
+}  // namespace
+
+DemSystem::DemSystem(ParticleSystem particles, Box box, std::vector<Wall> walls, ContactLaw grain_law,
+                     ContactLaw wall_law, GlobalDrag drag, DemSettings settings)
+    : particles_(std::move(particles)),
+      box_(box),
+      walls_(std::move(walls)),
+      grain_law_(grain_law),
+      wall_law_(wall_law),
+      drag_(drag),
+      settings_(settings) {
+  box_.validate();
+  drag_.validate();
+  validate_settings(settings_);
+  for (const auto& w : walls_) w.validate();
+  const Vec3 length = box_.length();
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    for (int k = 0; k < 3; ++k)
+      if (box_.periodic[k] && 2.0 * particles_.radius[i] + settings_.skin >= 0.5 * length[k])
+        throw std::invalid_argument("DemSystem: periodic box axis " + std::to_string(k) +
+                                    " is too short for grain " + std::to_string(particles_.id[i]) +
+                                    " (needs L > 2 (2 r + skin))");
+  }
+  refresh();
+}
+
+void DemSystem::sync_wall_state() {
+  // Walls may be added, and grains added followed by refresh(), between steps: keep one state per pair.
+  const std::size_t n = particles_.size();
+  wall_contacts_.resize(walls_.size());
+  for (auto& wc : wall_contacts_) {
+    wc.touching.resize(n, 0);
+    wc.sliding.resize(n, 0);
+    wc.history.resize(n, TangentialHistory{});
+    wc.force.resize(n, Vec3::Zero());
+  }
+}
+
+void DemSystem::rebuild_neighbours() {
+  const std::vector<std::uint32_t> order =
+      neighbours_.rebuild(particles_, box_, settings_.skin, settings_.sort_grains);
+  if (order.empty()) return;
+  for (auto& wc : wall_contacts_) {  // wall contact state follows its grain
+    WallContacts sorted = wc;
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      sorted.touching[i] = wc.touching[order[i]];
+      sorted.sliding[i] = wc.sliding[order[i]];
+      sorted.history[i] = wc.history[order[i]];
+      sorted.force[i] = wc.force[order[i]];
+    }
+    wc = std::move(sorted);
+  }
+}
+
+void DemSystem::refresh() {
+  sync_wall_state();
+  rebuild_neighbours();
+  compute_forces(0.0, false);
+}
+
+void DemSystem::set_threads(int threads) {
+  if (threads < 1) throw std::invalid_argument("DemSystem::set_threads: threads must be >= 1");
+  settings_.threads = threads;
+}
+
+void DemSystem::set_time_step(double dt) {
+  if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("DemSystem::set_time_step: dt must be > 0");
+  settings_.time_step = dt;
+}
+
+void DemSystem::set_box(const Box& box, bool remap) {
+  box.validate();
+  if (remap) {
+    const Vec3 old_lo = box_.lo;
+    const Vec3 scale = box.length().cwiseQuotient(box_.length());
+    for (auto& x : particles_.position) x = box.lo + (x - old_lo).cwiseProduct(scale);
+  }
+  box_ = box;
+  neighbours_.update_shifts(box_);
+}
+
+void DemSystem::run(std::uint64_t steps) {
+  if (steps == 0) return;
+  sync_wall_state();
+  // One parallel region for the whole run and two barriers per step: after the pair pass, and after the
+  // gather pass, which also performs the next step's first kick and drift. The rebuild decision is taken by
+  // every thread from the same reduced displacement; only an actual rebuild adds a barrier (`omp single`).
+  // Two displacement slots alternate so one can be reset while the other is read.
+  double max_displacement_sq[2] = {0.0, 0.0};
+#pragma omp parallel num_threads(settings_.threads)
+  {
+    drift_pass(max_displacement_sq[0]);
+    for (std::uint64_t s = 0; s < steps; ++s) {
+      double& current = max_displacement_sq[s % 2];
+      double& next = max_displacement_sq[(s + 1) % 2];
+      if (rebuild_every_step_ || neighbours_.needs_rebuild(current, box_)) {
+#pragma omp single
+        rebuild_neighbours();
+      }
+#pragma omp master
+      {
+        const double dt = settings_.time_step;
+        for (auto& w : walls_) w.point += dt * w.velocity;
+        time_ += dt;
+        ++steps_;
+        next = 0.0;
+      }
+      pair_pass(settings_.time_step);
+      gather_pass(settings_.time_step, true, s + 1 < steps, next);
+    }
+  }
+}
+
+void DemSystem::drift_pass(double& max_displacement_sq) {
+  const double dt = settings_.time_step;
+  const double half = 0.5 * dt;
+  auto& p = particles_;
+  const Vec3* const reference = neighbours_.reference_positions().data();
+  const auto n = static_cast<std::ptrdiff_t>(p.size());
+#pragma omp for schedule(static) reduction(max : max_displacement_sq)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
+    p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+    p.position[i] += dt * p.velocity[i];
+    max_displacement_sq = std::max(max_displacement_sq, (p.position[i] - reference[i]).squaredNorm());
+  }
+}
+
+void DemSystem::compute_forces(double history_dt, bool final_kick) {
+#pragma omp parallel num_threads(settings_.threads)
+  {
+    pair_pass(history_dt);
+    double unused = 0.0;
+    gather_pass(history_dt, final_kick, false, unused);
+  }
+}
+
+}  // namespace pressrig::dem

@@ -1,0 +1,145 @@
+// The DEM integrator: spheres in a periodic/bounded box with flat walls, Hertz-Mindlin-Coulomb contacts with
+// contact damping, global drag, velocity-Verlet with rotations.
+//
+// Lifecycle: construct (validates the configuration and throws std::invalid_argument with context; computes
+// the initial forces without advancing contact history, as LAMMPS's setup does), then call step()/run() from
+// one driving thread. step() spreads its loops over `threads` OpenMP threads internally; the public methods
+// themselves are not re-entrant. Between steps the driving thread may read everything, move walls, change the
+// box or edit velocities. Inside step() nothing throws and nothing allocates unless the neighbour list grows.
+//
+// Forces are bitwise independent of the thread count: each grain's force is summed in a fixed order (its own
+// row of the half list, then the contacts where it is the partner, then walls, then drag).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "sim/dem/contact_law.hpp"
+#include "sim/dem/domain.hpp"
+#include "sim/dem/neighbour_list.hpp"
+#include "sim/dem/particles.hpp"
+
+namespace pressrig::dem {
+
+struct DemSettings {
+  double time_step = 1e-8;  // [s]
+  double skin = 2e-5;       // Verlet skin [m]
+  int threads = 1;          // OpenMP threads for the force and integration loops
+  // Reorder grains by cell at every neighbour-list rebuild (memory locality for large N). Grain indices then
+  // change between steps; identify grains by ParticleSystem::id.
+  bool sort_grains = false;
+};
+
+// Contact state of every grain against one wall (indexed by grain).
+struct WallContacts {
+  std::vector<std::uint8_t> touching;
+  std::vector<std::uint8_t> sliding;
+  std::vector<TangentialHistory> history;
+  std::vector<Vec3> force;  // force of the wall on the grain at the last evaluation [N]
+};
+
+// One contact as measurements see it.
+struct ContactView {
+  std::size_t i;
+  std::int64_t j;       // partner grain, or -(wall index + 1) for a wall
+  Vec3 branch;          // x_i - x_j (image-corrected) for grains; x_i - contact point for walls [m]
+  Vec3 force_on_i;      // [N]
+  Vec3 normal;          // unit, from j (or the wall) to i
+  double overlap;       // [m]
+  double contact_radius;// a = sqrt(R* d) [m]
+  bool sliding;
+};
+
+class DemSystem {
+ public:
+  DemSystem(ParticleSystem particles, Box box, std::vector<Wall> walls, ContactLaw grain_law,
+            ContactLaw wall_law, GlobalDrag drag, DemSettings settings);
+
+  // Advances `steps` velocity-Verlet steps (one parallel region for all of them).
+  void run(std::uint64_t steps);
+  void step() { run(1); }
+
+  const ParticleSystem& particles() const { return particles_; }
+  // Editing positions between steps is allowed; call refresh() afterwards to rebuild and re-evaluate forces.
+  ParticleSystem& mutable_particles() { return particles_; }
+  void refresh();
+
+  const Box& box() const { return box_; }
+  // Changes the box; with `remap` grains move affinely with it (strain control, as LAMMPS deform remap x).
+  void set_box(const Box& box, bool remap);
+  const std::vector<Wall>& walls() const { return walls_; }
+  std::vector<Wall>& mutable_walls() { return walls_; }  // move walls or append new ones between steps
+  const std::vector<WallContacts>& wall_contacts() const { return wall_contacts_; }
+  const NeighbourList& neighbours() const { return neighbours_; }
+  const ContactLaw& grain_law() const { return grain_law_; }
+  const ContactLaw& wall_law() const { return wall_law_; }
+  const GlobalDrag& drag() const { return drag_; }
+  const DemSettings& settings() const { return settings_; }
+  void set_threads(int threads);
+  void set_time_step(double dt);
+  // Forces a neighbour-list rebuild before the next force evaluation (tests use it to check history transfer).
+  void force_rebuild_every_step(bool on) { rebuild_every_step_ = on; }
+
+  double time() const { return time_; }
+  std::uint64_t step_count() const { return steps_; }
+
+  // Visits every contact that was active at the last force evaluation, in a fixed order.
+  template <class Visitor>
+  void for_each_contact(Visitor&& visit) const;
+
+ private:
+  void compute_forces(double history_dt, bool final_kick);
+  void drift_pass(double& max_displacement_sq);
+  void rebuild_neighbours();
+  void sync_wall_state();
+  void pair_pass(double history_dt);
+  void gather_pass(double history_dt, bool final_kick, bool drift_next, double& max_displacement_sq);
+  Vec3 wall_force(std::size_t w, std::size_t i, double history_dt, Vec3& torque);
+
+  ParticleSystem particles_;
+  Box box_;
+  std::vector<Wall> walls_;
+  std::vector<WallContacts> wall_contacts_;
+  ContactLaw grain_law_;
+  ContactLaw wall_law_;
+  GlobalDrag drag_;
+  DemSettings settings_;
+  NeighbourList neighbours_;
+  bool rebuild_every_step_ = false;
+  double time_ = 0.0;
+  std::uint64_t steps_ = 0;
+};
+
+template <class Visitor>
+void DemSystem::for_each_contact(Visitor&& visit) const {
+  const auto& p = particles_;
+  const auto& nl = neighbours_;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (std::size_t k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) {
+      if (!nl.entries[k].touching) continue;
+      const auto j = static_cast<std::size_t>(nl.entries[k].j);
+      const Vec3 branch = p.position[i] - p.position[j] - nl.shift(nl.entries[k].shift_code);
+      const double r = branch.norm();
+      const double overlap = p.radius[i] + p.radius[j] - r;
+      const double r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+      visit(ContactView{i, static_cast<std::int64_t>(j), branch, -nl.reactions[nl.reaction_slot[k]].force,
+                        branch / r, overlap, std::sqrt(r_eff * std::max(overlap, 0.0)), nl.entries[k].sliding != 0});
+    }
+  }
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    const auto& wc = wall_contacts_[w];
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (!wc.touching[i]) continue;
+      Vec3 normal;
+      const double dist = walls_[w].surface_distance(p.position[i], normal);
+      const double overlap = p.radius[i] - dist;
+      visit(ContactView{i, -static_cast<std::int64_t>(w) - 1, dist * normal, wc.force[i], normal, overlap,
+                        std::sqrt(p.radius[i] * std::max(overlap, 0.0)),
+                        wc.sliding[i] != 0});
+    }
+  }
+}
+
+}  // namespace pressrig::dem

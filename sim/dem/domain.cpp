@@ -1,0 +1,23 @@
+#include "sim/dem/domain.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace pressrig::dem {
+
+void Box::validate() const {
+  if (!lo.allFinite() || !hi.allFinite()) throw std::invalid_argument("Box: bounds must be finite");
+  for (int k = 0; k < 3; ++k)
+    if (!(hi[k] > lo[k])) throw std::invalid_argument("Box: hi must exceed lo on axis " + std::to_string(k));
+}
+
+void Wall::validate() const {
+  if (!point.allFinite() || !velocity.allFinite())
+    throw std::invalid_argument("Wall " + name + ": point and velocity must be finite");
+  if (std::abs(normal.norm() - 1.0) > 1e-9)
+    throw std::invalid_argument("Wall " + name + ": normal (cylinder: axis) must be a unit vector");
+  if (shape == WallShape::cylinder && !(radius > 0.0 && std::isfinite(radius)))
+    throw std::invalid_argument("Wall " + name + ": cylinder radius must be positive");
+}
+
+}  // namespace pressrig::dem

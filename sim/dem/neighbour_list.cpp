@@ -1,0 +1,236 @@
+#include "sim/dem/neighbour_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pressrig::dem {
+
+namespace {
+
+void wrap_into_box(ParticleSystem& p, const Box& box) {
+  const Vec3 length = box.length();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      if (!box.periodic[k]) continue;
+      const double crossings = std::floor((p.position[i][k] - box.lo[k]) / length[k]);
+      if (crossings != 0.0) {
+        p.position[i][k] -= crossings * length[k];
+        // floating-point edge: x - lo == L after the shift
+        if (p.position[i][k] >= box.hi[k]) p.position[i][k] = box.lo[k];
+        p.image[i][k] += static_cast<std::int32_t>(crossings);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void NeighbourList::update_shifts(const Box& box) {
+  const Vec3 l = box.length();
+  for (int sx = -1; sx <= 1; ++sx)
+    for (int sy = -1; sy <= 1; ++sy)
+      for (int sz = -1; sz <= 1; ++sz)
+        shifts_[(sx + 1) * 9 + (sy + 1) * 3 + (sz + 1)] = Vec3(sx * l.x(), sy * l.y(), sz * l.z());
+}
+
+bool NeighbourList::needs_rebuild(double max_displacement_sq, const Box& box) const {
+  if (reference_.empty()) return true;
+  const double box_change = (box.length() - reference_length_).cwiseAbs().maxCoeff();
+  const double budget = 0.5 * (skin_ - box_change);
+  return budget <= 0.0 || max_displacement_sq > budget * budget;
+}
+
+namespace {
+
+template <class T>
+void permute(std::vector<T>& v, const std::vector<std::uint32_t>& order) {
+  std::vector<T> out(v.size());
+  for (std::size_t i = 0; i < order.size(); ++i) out[i] = v[order[i]];
+  v.swap(out);
+}
+
+void permute_particles(ParticleSystem& p, const std::vector<std::uint32_t>& order) {
+  permute(p.position, order);
+  permute(p.velocity, order);
+  permute(p.angular_velocity, order);
+  permute(p.force, order);
+  permute(p.torque, order);
+  permute(p.radius, order);
+  permute(p.mass, order);
+  permute(p.inv_mass, order);
+  permute(p.inv_inertia, order);
+  permute(p.image, order);
+  permute(p.id, order);
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& box, double skin, bool sort) {
+  wrap_into_box(p, box);
+  update_shifts(box);
+  skin_ = skin;
+  const std::size_t n = p.size();
+  const Vec3 length = box.length();
+  const double r_max = n ? *std::max_element(p.radius.begin(), p.radius.end()) : 0.0;
+  const double cell_size = 2.0 * r_max + skin;
+
+  // The grid spans the box on periodic axes and the grains' extent on bounded ones (a few grains in a large
+  // open box must not allocate a huge grid); the cell count is capped near the grain count.
+  Vec3 grid_lo = box.lo;
+  Vec3 grid_length = length;
+  for (int k = 0; k < 3; ++k) {
+    if (box.periodic[k] || n == 0) continue;
+    double lo_k = p.position[0][k], hi_k = lo_k;
+    for (std::size_t i = 1; i < n; ++i) {
+      lo_k = std::min(lo_k, p.position[i][k]);
+      hi_k = std::max(hi_k, p.position[i][k]);
+    }
+    grid_lo[k] = lo_k;
+    grid_length[k] = std::max(hi_k - lo_k, cell_size);
+  }
+  std::array<int, 3> cells{};
+  for (int k = 0; k < 3; ++k) cells[k] = std::max(1, static_cast<int>(std::floor(grid_length[k] / cell_size)));
+  const double cap = 8.0 * static_cast<double>(n) + 64.0;
+  const double total = static_cast<double>(cells[0]) * cells[1] * cells[2];
+  if (total > cap) {
+    const double shrink = std::cbrt(cap / total);
+    for (int k = 0; k < 3; ++k) {
+      const int reduced = std::max(1, static_cast<int>(std::floor(cells[k] * shrink)));
+      // a periodic axis keeps whole cells of at least the cutoff, and so may only lose cells
+      cells[k] = reduced;
+    }
+  }
+  const std::size_t cell_count = static_cast<std::size_t>(cells[0]) * cells[1] * cells[2];
+
+  auto cell_coord = [&](const Vec3& x, int k) {
+    const int c = static_cast<int>(std::floor((x[k] - grid_lo[k]) / grid_length[k] * cells[k]));
+    return std::clamp(c, 0, cells[k] - 1);  // grains outside a bounded axis go to its edge cells
+  };
+  particle_cell_.resize(n);
+  cell_start_.assign(cell_count + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& x = p.position[i];
+    const int c = (cell_coord(x, 0) * cells[1] + cell_coord(x, 1)) * cells[2] + cell_coord(x, 2);
+    particle_cell_[i] = c;
+    ++cell_start_[c + 1];
+  }
+  for (std::size_t c = 0; c < cell_count; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_particles_.resize(n);
+  {
+    std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) cell_particles_[fill[particle_cell_[i]]++] = static_cast<std::int32_t>(i);
+  }
+  std::vector<std::uint32_t> order;   // new index -> old index
+  std::vector<std::uint32_t> new_of;  // old index -> new index
+  if (sort) {
+    order.assign(cell_particles_.begin(), cell_particles_.end());
+    new_of.resize(n);
+    for (std::size_t i = 0; i < n; ++i) new_of[order[i]] = static_cast<std::uint32_t>(i);
+    permute_particles(p, order);
+    std::vector<std::int32_t> cells_sorted(n);
+    for (std::size_t i = 0; i < n; ++i) cells_sorted[i] = particle_cell_[order[i]];
+    particle_cell_.swap(cells_sorted);
+    for (std::size_t i = 0; i < n; ++i) cell_particles_[i] = static_cast<std::int32_t>(i);
+  }
+
+  // Keep the old list to carry contact state over.
+  std::vector<std::size_t> old_offsets;
+  std::vector<NeighbourEntry> old_entries;
+  std::vector<PairImage> old_images;
+  old_offsets.swap(offsets);
+  old_entries.swap(entries);
+  old_images.swap(pair_image_);
+  const bool carry_over = old_offsets.size() == n + 1;
+
+  offsets.assign(n + 1, 0);
+  entries.reserve(old_entries.size() + n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& xi = p.position[i];
+    const int ci[3] = {particle_cell_[i] / (cells[1] * cells[2]), (particle_cell_[i] / cells[2]) % cells[1],
+                       particle_cell_[i] % cells[2]};
+    for (int ox = -1; ox <= 1; ++ox)
+      for (int oy = -1; oy <= 1; ++oy)
+        for (int oz = -1; oz <= 1; ++oz) {
+          const int o[3] = {ox, oy, oz};
+          int c[3], s[3];
+          bool inside = true;
+          for (int k = 0; k < 3; ++k) {
+            c[k] = ci[k] + o[k];
+            s[k] = 0;
+            if (c[k] < 0 || c[k] >= cells[k]) {
+              if (!box.periodic[k]) { inside = false; break; }
+              s[k] = c[k] < 0 ? -1 : 1;
+              c[k] -= s[k] * cells[k];
+            }
+          }
+          if (!inside) continue;
+          const int cell = (c[0] * cells[1] + c[1]) * cells[2] + c[2];
+          const std::uint8_t code = static_cast<std::uint8_t>((s[0] + 1) * 9 + (s[1] + 1) * 3 + (s[2] + 1));
+          const Vec3& shift = shifts_[code];
+          for (int q = cell_start_[cell]; q < cell_start_[cell + 1]; ++q) {
+            const std::int32_t j = cell_particles_[q];
+            if (static_cast<std::size_t>(j) <= i) continue;
+            const double cutoff = p.radius[i] + p.radius[j] + skin;
+            if ((xi - p.position[j] - shift).squaredNorm() < cutoff * cutoff) {
+              entries.push_back({TangentialHistory{}, j, code, 0, 0});
+              pair_image_.push_back({static_cast<std::int16_t>(s[0] + p.image[i][0] - p.image[j][0]),
+                                     static_cast<std::int16_t>(s[1] + p.image[i][1] - p.image[j][1]),
+                                     static_cast<std::int16_t>(s[2] + p.image[i][2] - p.image[j][2])});
+            }
+          }
+        }
+    offsets[i + 1] = entries.size();
+  }
+
+  const std::size_t m = entries.size();
+  if (carry_over) {
+    // Find each new pair in the old list: under the old numbering it sits in the row of its smaller index;
+    // when the reordering swapped the pair's orientation, its image offset and spring force change sign.
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+        const auto j = static_cast<std::size_t>(entries[k].j);
+        std::size_t old_i = sort ? order[i] : i;
+        std::size_t old_j = sort ? order[j] : j;
+        PairImage image = pair_image_[k];
+        double sign = 1.0;
+        if (old_j < old_i) {
+          std::swap(old_i, old_j);
+          image = {static_cast<std::int16_t>(-image[0]), static_cast<std::int16_t>(-image[1]),
+                   static_cast<std::int16_t>(-image[2])};
+          sign = -1.0;
+        }
+        for (std::size_t q = old_offsets[old_i]; q < old_offsets[old_i + 1]; ++q)
+          if (static_cast<std::size_t>(old_entries[q].j) == old_j && old_images[q] == image) {
+            entries[k].history.elastic_force = sign * old_entries[q].history.elastic_force;
+            entries[k].touching = old_entries[q].touching;
+            entries[k].sliding = old_entries[q].sliding;
+            break;
+          }
+      }
+  }
+  constants.resize(m);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+      const auto j = static_cast<std::size_t>(entries[k].j);
+      constants[k] = {p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]),
+                      p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j])};
+    }
+
+  reverse_offsets.assign(n + 1, 0);
+  for (const auto& e : entries) ++reverse_offsets[e.j + 1];
+  for (std::size_t i = 0; i < n; ++i) reverse_offsets[i + 1] += reverse_offsets[i];
+  reaction_slot.resize(m);
+  {
+    std::vector<std::size_t> fill(reverse_offsets.begin(), reverse_offsets.end() - 1);
+    for (std::size_t k = 0; k < m; ++k) reaction_slot[k] = static_cast<std::uint32_t>(fill[entries[k].j]++);
+  }
+  // Reactions are rewritten by the force evaluation that always follows a rebuild.
+  reactions.assign(m, Reaction{});
+
+  reference_ = p.position;
+  reference_length_ = length;
+  ++rebuilds_;
+  return order;
+}
+
+}  // namespace pressrig::dem

@@ -1,0 +1,86 @@
+// Cell-list-built Verlet half list with skin, and the per-contact state that lives on its entries.
+// Lifecycle: owned by a DemSystem; rebuilt (serially, between steps) when a grain has moved more than half the
+// skin; the force loop then reads it and writes each entry's contact state from the thread that owns the
+// entry's row i (rows are split by OpenMP static scheduling), so no entry is written by two threads.
+//
+// Each pair (i < j) appears once, in row i, tagged with the periodic image of j it interacts with. Tangential
+// history is carried across rebuilds by matching entries on (j, image offset between the unwrapped grains),
+// which does not change when a grain is wrapped back into the box, so history also survives periodic wraps.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "sim/dem/contact_parts.hpp"
+#include "sim/dem/domain.hpp"
+#include "sim/dem/particles.hpp"
+
+namespace pressrig::dem {
+
+// One pair of the half list with its contact state, packed in 32 bytes so the force loop streams one array.
+struct NeighbourEntry {
+  TangentialHistory history;  // meaningful while touching
+  std::int32_t j;
+  std::uint8_t shift_code;    // (sx+1)*9 + (sy+1)*3 + (sz+1): j's image is x_j + (sx Lx, sy Ly, sz Lz)
+  std::uint8_t touching;      // the pair was in contact at the last force evaluation
+  std::uint8_t sliding;       // ... and its Coulomb cap was active
+};
+
+// Constants of a pair, computed at rebuild so the force loop needs no division for them.
+struct PairConstants {
+  double effective_radius;  // R* [m]
+  double effective_mass;    // m* [kg]
+};
+
+// What a contact does to its partner j, stored in j's reverse-row order so the gather reads it linearly.
+struct Reaction {
+  Vec3 force = Vec3::Zero();   // force on j (= minus the force on i) [N]
+  Vec3 torque = Vec3::Zero();  // torque on j [N m]
+};
+
+class NeighbourList {
+ public:
+  // Wraps grains into the periodic box (updating their image counters), bins them into cells of at least
+  // 2 r_max + skin and rebuilds the half list, carrying contact state of surviving pairs over.
+  // With `sort`, grains are first reordered by cell (neighbours close in memory, for large N); the returned
+  // permutation gives, for each new index, the grain's old index (empty when nothing was reordered).
+  std::vector<std::uint32_t> rebuild(ParticleSystem& particles, const Box& box, double skin, bool sort = false);
+  // True once a grain has moved more than skin/2 since the last rebuild, or the box lengths have changed by
+  // more than can be absorbed by the skin.
+  bool needs_rebuild(double max_displacement_sq, const Box& box) const;
+
+  // The 27 image shifts for the current box lengths (indexed by shift_code).
+  void update_shifts(const Box& box);
+  const Vec3& shift(std::uint8_t code) const { return shifts_[code]; }
+
+  std::size_t size() const { return entries.size(); }
+  std::size_t rebuild_count() const { return rebuilds_; }
+  double skin() const { return skin_; }
+  const std::vector<Vec3>& reference_positions() const { return reference_; }
+
+  // Row layout (CSR): entries[offsets[i] .. offsets[i+1]) are i's neighbours j > i.
+  std::vector<std::size_t> offsets;
+  std::vector<NeighbourEntry> entries;
+  std::vector<PairConstants> constants;  // per entry
+  // Reverse rows: slots reverse_offsets[j] .. reverse_offsets[j+1] hold the reactions of the entries whose
+  // partner is j, in increasing entry order (so the force sum on j has the same order for any thread count).
+  // reaction_slot[k] is entry k's slot; a slot is zero while its entry is not touching.
+  std::vector<std::size_t> reverse_offsets;
+  std::vector<std::uint32_t> reaction_slot;
+  std::vector<Reaction> reactions;
+
+ private:
+  using PairImage = std::array<std::int16_t, 3>;
+  std::vector<PairImage> pair_image_;  // shift + image_i - image_j: invariant under wrapping
+  std::vector<Vec3> reference_;
+  Vec3 reference_length_ = Vec3::Zero();
+  std::array<Vec3, 27> shifts_{};
+  double skin_ = 0.0;
+  std::size_t rebuilds_ = 0;
+  // scratch reused between rebuilds
+  std::vector<std::int32_t> cell_start_, cell_particles_, particle_cell_;
+};
+
+}  // namespace pressrig::dem

@@ -1,0 +1,228 @@
+#include "sim/dem/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+
+#include "sim/dem/time_scales.hpp"
+
+namespace pressrig::dem {
+
+namespace {
+
+[[noreturn]] void fail(const Scene& s, const std::string& what) {
+  throw std::invalid_argument("Scene " + s.name + ": " + what);
+}
+
+double mean_volume(const ParticleSource& src) {
+  // E[r^3] for r uniform in r0 (1 +- p): r0^3 (1 + p^2)
+  return 4.0 / 3.0 * std::numbers::pi * std::pow(src.radius, 3) * (1.0 + src.polydispersity * src.polydispersity);
+}
+
+Packing random_gas(const Scene& scene) {
+  const ParticleSource& src = scene.particles;
+  std::mt19937_64 rng(src.seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double length = std::cbrt(static_cast<double>(src.count) * mean_volume(src) / src.volume_fraction);
+  Packing p;
+  p.box.hi = Vec3::Constant(length);
+  // random sequential addition on a coarse grid of buckets (minimum image)
+  const int buckets = std::max(1, static_cast<int>(length / (2.0 * src.radius * (1.0 + src.polydispersity))));
+  std::vector<std::vector<std::size_t>> grid(static_cast<std::size_t>(buckets) * buckets * buckets);
+  auto bucket = [&](double x) { return std::clamp(static_cast<int>(x / length * buckets), 0, buckets - 1); };
+  for (std::size_t n = 0; n < src.count; ++n) {
+    const double r = src.radius * (1.0 + src.polydispersity * (2.0 * u(rng) - 1.0));
+    bool placed = false;
+    for (int attempt = 0; attempt < 100000 && !placed; ++attempt) {
+      const Vec3 x(u(rng) * length, u(rng) * length, u(rng) * length);
+      const int b[3] = {bucket(x.x()), bucket(x.y()), bucket(x.z())};
+      bool free = true;
+      for (int dx = -1; dx <= 1 && free; ++dx)
+        for (int dy = -1; dy <= 1 && free; ++dy)
+          for (int dz = -1; dz <= 1 && free; ++dz) {
+            const int c[3] = {(b[0] + dx + buckets) % buckets, (b[1] + dy + buckets) % buckets,
+                              (b[2] + dz + buckets) % buckets};
+            for (std::size_t j : grid[(static_cast<std::size_t>(c[0]) * buckets + c[1]) * buckets + c[2]]) {
+              Vec3 d = x - p.particles.position[j];
+              for (int k = 0; k < 3; ++k) d[k] -= length * std::round(d[k] / length);
+              if (d.norm() < r + p.particles.radius[j]) { free = false; break; }
+            }
+          }
+      if (!free) continue;
+      const Vec3 v = src.speed * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+      const std::size_t i = p.particles.add(x, r, scene.material.density, v);
+      grid[(static_cast<std::size_t>(b[0]) * buckets + b[1]) * buckets + b[2]].push_back(i);
+      placed = true;
+    }
+    if (!placed) fail(scene, "random gas: could not place grain " + std::to_string(n) + " at volume fraction " +
+                                 std::to_string(src.volume_fraction) + " (random addition jams near 0.38)");
+  }
+  return p;
+}
+
+Packing fcc(const Scene& scene) {
+  const ParticleSource& src = scene.particles;
+  const int n = src.fcc_cells;
+  const double cell = std::cbrt(4.0 * mean_volume(src) / src.volume_fraction);
+  std::mt19937_64 rng(src.seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Packing p;
+  p.box.hi = Vec3::Constant(n * cell);
+  const Vec3 basis[4] = {Vec3(0.25, 0.25, 0.25), Vec3(0.75, 0.75, 0.25), Vec3(0.75, 0.25, 0.75),
+                         Vec3(0.25, 0.75, 0.75)};
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      for (int c = 0; c < n; ++c)
+        for (const Vec3& q : basis) {
+          const double r = src.radius * (1.0 + src.polydispersity * (2.0 * u(rng) - 1.0));
+          const Vec3 v = src.speed * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+          p.particles.add(cell * (Vec3(a, b, c) + q), r, scene.material.density, v);
+        }
+  return p;
+}
+
+ThermoRow thermo_row(const DemSystem& sys) {
+  const Stress st = stress(sys);
+  const ContactStatistics cs = contact_statistics(sys);
+  const Mat3 total = st.total();
+  return {sys.step_count(),
+          sys.time(),
+          kinetic_energy(sys.particles()).total(),
+          contact_elastic_energy(sys),
+          st.pressure(),
+          st.contact_pressure(),
+          Vec3(total(0, 0), total(1, 1), total(2, 2)),
+          cs.coordination,
+          cs.coordination_without_rattlers,
+          cs.sliding_fraction,
+          sys.box().length()};
+}
+
+}  // namespace
+
+void validate_scene(const Scene& s) {
+  const ParticleSource& src = s.particles;
+  using Kind = ParticleSource::Kind;
+  if ((src.kind == Kind::lammps_data || src.kind == Kind::xyzr) && src.path.empty())
+    fail(s, "particles.path is required for a file source");
+  if (src.kind == Kind::random_gas || src.kind == Kind::fcc) {
+    if (!(src.radius > 0.0)) fail(s, "particles.radius must be > 0");
+    if (!(src.polydispersity >= 0.0 && src.polydispersity < 1.0)) fail(s, "particles.polydispersity must be in [0, 1)");
+    if (!(src.volume_fraction > 0.0 && src.volume_fraction < 0.74)) fail(s, "particles.volume_fraction must be in (0, 0.74)");
+    if (src.kind == Kind::random_gas && src.count == 0) fail(s, "particles.count must be > 0");
+    if (src.kind == Kind::fcc && src.fcc_cells < 1) fail(s, "particles.fcc_cells must be >= 1");
+    if (!std::isfinite(src.speed) || src.speed < 0.0) fail(s, "particles.speed must be finite and >= 0");
+  }
+  if (s.time_step < 0.0 || !std::isfinite(s.time_step)) fail(s, "time_step must be >= 0 (0: from time_step_rayleigh)");
+  if (s.time_step == 0.0 && !(s.time_step_rayleigh > 0.0 && s.time_step_rayleigh <= 1.0))
+    fail(s, "time_step_rayleigh must be in (0, 1]");
+  if (!(s.skin_radii > 0.0)) fail(s, "skin_radii must be > 0");
+  if (s.thermo_every == 0) fail(s, "thermo_every must be >= 1");
+  if (s.check_every == 0 || s.box_control_every == 0) fail(s, "check_every and box_control_every must be >= 1");
+  if (s.threads < 1) fail(s, "threads must be >= 1");
+  try {
+    s.material.validate("scene " + s.name + " material");
+    s.wall_material.validate("scene " + s.name + " wall material");
+    make_contact_law(s.material, s.material, s.contact, "scene " + s.name + " contact");
+    make_contact_law(s.material, s.wall_material, s.wall_contact, "scene " + s.name + " wall contact");
+    s.drag.validate();
+    s.box_control.validate();
+    for (const auto& w : s.walls) w.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(s, e.what());
+  }
+  for (int k = 0; k < 3; ++k)
+    if (s.box_control.axes[static_cast<std::size_t>(k)].mode != AxisMode::fixed && !s.periodic[static_cast<std::size_t>(k)])
+      fail(s, "box control on axis " + std::to_string(k) + " needs a periodic axis");
+}
+
+Packing build_packing(const Scene& s) {
+  Packing p;
+  switch (s.particles.kind) {
+    case ParticleSource::Kind::lammps_data: p = read_lammps_data_file(s.particles.path); break;
+    case ParticleSource::Kind::xyzr: p = read_xyzr_file(s.particles.path, s.material.density); break;
+    case ParticleSource::Kind::random_gas: p = random_gas(s); break;
+    case ParticleSource::Kind::fcc: p = fcc(s); break;
+  }
+  if (s.particles.kind != ParticleSource::Kind::xyzr) p.box.periodic = s.periodic;
+  return p;
+}
+
+SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
+  validate_scene(s);
+  Packing packing = build_packing(s);
+  const auto& radii = packing.particles.radius;
+  if (radii.empty()) fail(s, "no grains");
+  const double r_min = *std::min_element(radii.begin(), radii.end());
+  double r_mean = 0.0;
+  for (double r : radii) r_mean += r / static_cast<double>(radii.size());
+  DemSettings settings;
+  settings.time_step = s.time_step > 0.0 ? s.time_step : s.time_step_rayleigh * rayleigh_time(s.material, r_min);
+  settings.skin = s.skin_radii * r_mean;
+  settings.threads = s.threads;
+  settings.sort_grains = s.sort_grains;
+  SceneResult result;
+  result.time_step = settings.time_step;
+  result.grains = radii.size();
+  DemSystem sys = [&] {
+    try {
+      return DemSystem(std::move(packing.particles), packing.box, s.walls,
+                       make_contact_law(s.material, s.material, s.contact, "scene " + s.name),
+                       make_contact_law(s.material, s.wall_material, s.wall_contact, "scene " + s.name + " walls"),
+                       s.drag, settings);
+    } catch (const std::invalid_argument& e) {
+      fail(s, e.what());
+    }
+  }();
+  StabilityLimits limits = s.stability;
+  if (s.box_control.active()) limits.check_energy = false;  // the box does work the monitor cannot book
+  StabilityMonitor monitor(limits, s.material, r_min);
+  auto report = [&](std::uint64_t step) {
+    if (step % s.thermo_every == 0) {
+      result.last = thermo_row(sys);
+      if (cb.thermo) cb.thermo(result.last);
+    }
+    if (s.trajectory_every && step % s.trajectory_every == 0 && cb.trajectory) {
+      std::vector<TrajectoryRow> rows;
+      const auto& g = sys.particles();
+      for (std::size_t i = 0; i < g.size(); ++i)
+        if (std::find(s.tracked_ids.begin(), s.tracked_ids.end(), g.id[i]) != s.tracked_ids.end())
+          rows.push_back({step, sys.time(), g.id[i], g.unwrapped(i, sys.box().length()), g.velocity[i],
+                          g.angular_velocity[i]});
+      cb.trajectory(rows);
+    }
+    if (s.contacts_every && step % s.contacts_every == 0 && cb.contacts) {
+      std::vector<ContactRow> rows;
+      const auto& ids = sys.particles().id;
+      sys.for_each_contact([&](const ContactView& c) {
+        rows.push_back({ids[c.i], c.j >= 0 ? ids[static_cast<std::size_t>(c.j)] : c.j, c.force_on_i, c.overlap,
+                        c.sliding});
+      });
+      cb.contacts(step, sys.time(), rows);
+    }
+  };
+  report(0);
+  result.stability = monitor.check(sys);
+  // advance in chunks that end on every event boundary
+  std::uint64_t step = 0;
+  auto next_multiple = [&](std::uint64_t every) { return every ? (step / every + 1) * every : s.steps; };
+  while (step < s.steps && result.stability.ok()) {
+    std::uint64_t target = s.steps;
+    for (std::uint64_t every : {s.thermo_every, s.trajectory_every, s.contacts_every, s.check_every,
+                                s.box_control.active() ? s.box_control_every : 0})
+      target = std::min(target, next_multiple(every));
+    sys.run(target - step);
+    step = target;
+    if (s.box_control.active() && step % s.box_control_every == 0)
+      s.box_control.apply(sys, static_cast<double>(s.box_control_every) * settings.time_step);
+    if (step % s.check_every == 0 || step == s.steps) result.stability = monitor.check(sys);
+    report(step);
+  }
+  result.steps_done = step;
+  if (step % s.thermo_every != 0) result.last = thermo_row(sys);
+  return result;
+}
+
+}  // namespace pressrig::dem

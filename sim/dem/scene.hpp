@@ -1,0 +1,111 @@
+// A DEM scene as data, and run_scene, the entry point the `pressrig dem` command calls (the CLI parses the scene
+// JSON described in docs/dem.md into this struct and writes the HDF5 file from the callbacks).
+// Lifecycle: fill a Scene, call run_scene from one thread; it validates (throws std::invalid_argument naming the
+// scene and the field), builds the DemSystem, runs it with box control and blow-up checks, and reports rows
+// through the callbacks on the calling thread as it goes. A blow-up ends the run with a status, not a throw.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sim/dem/box_control.hpp"
+#include "sim/dem/contact_law.hpp"
+#include "sim/dem/measurements.hpp"
+#include "sim/dem/packing_reader.hpp"
+#include "sim/dem/stability.hpp"
+
+namespace pressrig::dem {
+
+struct ParticleSource {
+  enum class Kind : std::uint8_t { lammps_data, xyzr, random_gas, fcc };
+  Kind kind = Kind::random_gas;
+  std::string path;                 // lammps_data, xyzr
+  std::size_t count = 1000;         // random_gas
+  int fcc_cells = 5;                // fcc: N = 4 n^3
+  double volume_fraction = 0.3;     // random_gas, fcc (sets the periodic cube)
+  double radius = 1e-4;             // generators: mean radius [m]
+  double polydispersity = 0.0;      // generators: radii uniform in r (1 +- p)
+  double speed = 0.0;               // generators: velocity components uniform in +- speed/2 [m/s]
+  std::uint64_t seed = 1;
+};
+
+struct Scene {
+  std::string name = "scene";
+  ParticleSource particles;
+  Material material;
+  ContactParameters contact;
+  GlobalDrag drag;
+  std::vector<Wall> walls;
+  Material wall_material;
+  ContactParameters wall_contact;
+  std::array<bool, 3> periodic{true, true, true};  // applied to the box of files and generators
+  double time_step = 0.0;             // [s]; if 0, time_step_rayleigh * t_R(min radius)
+  double time_step_rayleigh = 0.1;
+  double skin_radii = 0.2;            // Verlet skin in mean radii
+  std::uint64_t steps = 1000;
+  std::uint64_t thermo_every = 100;
+  std::vector<std::int64_t> tracked_ids;  // grains whose trajectories are reported
+  std::uint64_t trajectory_every = 0;     // 0: never
+  std::uint64_t contacts_every = 0;       // contact snapshots; 0: never
+  BoxControl box_control;
+  std::uint64_t box_control_every = 10;
+  StabilityLimits stability;
+  std::uint64_t check_every = 100;
+  int threads = 1;
+  bool sort_grains = false;
+};
+
+struct ThermoRow {
+  std::uint64_t step;
+  double time;                  // [s]
+  double kinetic_energy;        // [J]
+  double elastic_energy;        // [J]
+  double pressure;              // contact + kinetic [Pa]
+  double contact_pressure;      // virial only (LAMMPS compute pressure NULL virial) [Pa]
+  Vec3 normal_stress;           // sigma_xx, yy, zz [Pa]
+  double coordination;
+  double coordination_without_rattlers;
+  double sliding_fraction;
+  Vec3 box_length;              // [m]
+};
+
+struct TrajectoryRow {
+  std::uint64_t step;
+  double time;
+  std::int64_t id;
+  Vec3 position;  // unwrapped [m]
+  Vec3 velocity;
+  Vec3 angular_velocity;
+};
+
+struct ContactRow {
+  std::int64_t id_i, id_j;  // id_j < 0: wall -(index + 1)
+  Vec3 force_on_i;
+  double overlap;
+  bool sliding;
+};
+
+struct SceneCallbacks {
+  std::function<void(const ThermoRow&)> thermo;
+  std::function<void(const std::vector<TrajectoryRow>&)> trajectory;
+  std::function<void(std::uint64_t step, double time, const std::vector<ContactRow>&)> contacts;
+};
+
+struct SceneResult {
+  StabilityReport stability;  // ok() unless the run blew up
+  std::uint64_t steps_done = 0;
+  double time_step = 0.0;
+  std::size_t grains = 0;
+  ThermoRow last{};
+};
+
+// Throws std::invalid_argument("Scene <name>: ...") when the scene is malformed or unphysical.
+void validate_scene(const Scene& scene);
+SceneResult run_scene(const Scene& scene, const SceneCallbacks& callbacks = {});
+
+// The grains and box a scene starts from (files read, generators run); exposed for tests and tools.
+Packing build_packing(const Scene& scene);
+
+}  // namespace pressrig::dem

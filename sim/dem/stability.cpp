@@ -1,0 +1,105 @@
+#include "sim/dem/stability.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "sim/dem/measurements.hpp"
+#include "sim/dem/time_scales.hpp"
+
+namespace pressrig::dem {
+
+namespace {
+
+double wall_power(const DemSystem& s) {
+  double power = 0.0;
+  for (std::size_t w = 0; w < s.walls().size(); ++w) {
+    const auto& wc = s.wall_contacts()[w];
+    for (std::size_t i = 0; i < wc.force.size(); ++i)
+      if (wc.touching[i]) power += wc.force[i].dot(s.walls()[w].velocity);
+  }
+  return power;
+}
+
+}  // namespace
+
+StabilityMonitor::StabilityMonitor(StabilityLimits limits, const Material& material, double min_radius)
+    : limits_(limits), rayleigh_time_(rayleigh_time(material, min_radius)) {}
+
+StabilityReport StabilityMonitor::check(const DemSystem& system) {
+  StabilityReport report;
+  report.step = system.step_count();
+  const auto& p = system.particles();
+  const double dt_ratio = system.settings().time_step / rayleigh_time_;
+  auto fail = [&](StabilityStatus status, const std::string& what, const std::string& cause) {
+    std::ostringstream m;
+    m << "DEM blow-up at step " << report.step << " (t = " << system.time() << " s): " << what
+      << ". Likely cause: " << cause << " (dt = " << system.settings().time_step << " s = " << dt_ratio
+      << " Rayleigh times).";
+    report.status = status;
+    report.message = m.str();
+    return report;
+  };
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!p.position[i].allFinite() || !p.velocity[i].allFinite() || !p.angular_velocity[i].allFinite() ||
+        !p.force[i].allFinite())
+      return fail(StabilityStatus::non_finite, "grain " + std::to_string(p.id[i]) + " has a non-finite state",
+                  dt_ratio > 0.3 ? "time step too large for the contact stiffness"
+                                 : "a NaN/Inf parameter or an extreme overlap in the initial packing");
+  }
+  double worst = 0.0;
+  std::string worst_pair;
+  system.for_each_contact([&](const ContactView& c) {
+    const double r = c.j >= 0 ? std::min(p.radius[c.i], p.radius[static_cast<std::size_t>(c.j)]) : p.radius[c.i];
+    if (c.overlap / r > worst) {
+      worst = c.overlap / r;
+      worst_pair = "grain " + std::to_string(p.id[c.i]) +
+                   (c.j >= 0 ? " and grain " + std::to_string(p.id[static_cast<std::size_t>(c.j)])
+                             : " and wall " + system.walls()[static_cast<std::size_t>(-c.j - 1)].name);
+    }
+  });
+  if (worst > limits_.max_overlap_fraction) {
+    std::ostringstream what;
+    what << "overlap of " << worst_pair << " reached " << 100.0 * worst << " % of the radius (limit "
+         << 100.0 * limits_.max_overlap_fraction << " %)";
+    return fail(StabilityStatus::excessive_overlap, what.str(),
+                dt_ratio > 0.3 ? "time step too large: contacts are crossed in too few steps"
+                               : "loading too fast or too hard for the material (walls/box driven too fast?)");
+  }
+  if (limits_.check_energy) {
+    const double energy = kinetic_energy(p).total() + contact_elastic_energy(system);
+    const double power = wall_power(system);
+    if (primed_) {
+      const double work = 0.5 * (power + last_wall_power_) * (system.time() - last_time_);
+      const double scale = std::max({last_energy_, 1e-3 * first_energy_, 1e-300});
+      if (energy - last_energy_ - work > limits_.max_energy_growth * scale) {
+        std::ostringstream what;
+        what << "energy grew from " << last_energy_ << " J to " << energy << " J with " << work
+             << " J of wall work";
+        return fail(StabilityStatus::energy_growth, what.str(),
+                    dt_ratio > 0.3 ? "time step too large: the integrator pumps energy into stiff contacts"
+                                   : "an energy source: check damping signs, wall motion or box deformation");
+      }
+    } else {
+      first_energy_ = energy;
+      primed_ = true;
+    }
+    last_energy_ = energy;
+    last_wall_power_ = power;
+    last_time_ = system.time();
+  }
+  return report;
+}
+
+StabilityReport run_checked(DemSystem& system, std::uint64_t steps, std::uint64_t check_every,
+                            StabilityMonitor& monitor) {
+  StabilityReport report = monitor.check(system);
+  const std::uint64_t every = std::max<std::uint64_t>(1, check_every);
+  for (std::uint64_t done = 0; done < steps && report.ok(); done += every) {
+    system.run(std::min(every, steps - done));
+    report = monitor.check(system);
+  }
+  return report;
+}
+
+}  // namespace pressrig::dem

@@ -1,0 +1,51 @@
+// Blow-up detection. A StabilityMonitor is created with the run, given the system after every `check_every`
+// steps by the driving thread (run_checked does that), and answers with a status value, never an exception:
+// the first failure names the step, what was seen and the likely cause.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "sim/dem/dem_system.hpp"
+#include "sim/dem/material.hpp"
+
+namespace pressrig::dem {
+
+struct StabilityLimits {
+  double max_overlap_fraction = 0.05;  // overlap / smaller radius beyond which the run is declared blown up
+  // Energy (kinetic + elastic) may not grow, between checks, by more than this fraction of its value beyond
+  // the work the walls did. Switch off when the box itself is driven (strain/stress control).
+  double max_energy_growth = 0.5;
+  bool check_energy = true;
+};
+
+enum class StabilityStatus : std::uint8_t { stable, non_finite, excessive_overlap, energy_growth };
+
+struct StabilityReport {
+  StabilityStatus status = StabilityStatus::stable;
+  std::uint64_t step = 0;
+  std::string message;  // empty while stable
+  bool ok() const { return status == StabilityStatus::stable; }
+};
+
+class StabilityMonitor {
+ public:
+  // `material` and `min_radius` give the Rayleigh time quoted in messages.
+  StabilityMonitor(StabilityLimits limits, const Material& material, double min_radius);
+  StabilityReport check(const DemSystem& system);
+
+ private:
+  StabilityLimits limits_;
+  double rayleigh_time_;
+  bool primed_ = false;
+  double last_energy_ = 0.0;
+  double first_energy_ = 0.0;
+  double last_time_ = 0.0;
+  double last_wall_power_ = 0.0;
+};
+
+// Runs `steps` steps, checking every `check_every`; stops at the first failure and returns its report.
+StabilityReport run_checked(DemSystem& system, std::uint64_t steps, std::uint64_t check_every,
+                            StabilityMonitor& monitor);
+
+}  // namespace pressrig::dem

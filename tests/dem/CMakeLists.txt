@@ -1,0 +1,22 @@
+# The LAMMPS reference packing and inputs (../shared/bench/lammps next to the repository).
+set(PRESSRIG_LAMMPS_BENCH_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/bench/lammps" CACHE PATH
+    "Directory with packed.data and the LAMMPS inputs")
+
+set(DEM_TESTS
+  test_dem_contact_parts
+  test_dem_normal_impact
+  test_dem_oblique_impact
+  test_dem_conservation
+  test_dem_history
+  test_dem_measurements
+  test_dem_packing_reader
+  test_dem_lammps_pressure
+  test_dem_stability
+  test_dem_scene
+)
+foreach(name IN LISTS DEM_TESTS)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE pressrig_dem GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE PRESSRIG_LAMMPS_BENCH_DIR="${PRESSRIG_LAMMPS_BENCH_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+endforeach()

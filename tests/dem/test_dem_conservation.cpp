@@ -1,0 +1,148 @@
+// Conservation laws on dense random periodic packings: energy without damping or friction, linear momentum
+// with everything on, and forces independent of the OpenMP thread count.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "sim/dem/measurements.hpp"
+#include "tests/dem/dem_test_scenes.hpp"
+
+namespace pressrig::dem {
+namespace {
+
+using namespace testing;
+
+DemSystem packing_system(const RandomPackingSpec& spec, const ContactParameters& p, double dt, int threads,
+                         GlobalDrag drag = {}, bool sort = false) {
+  const Material glass;
+  auto [grains, box] = random_packing(spec, glass);
+  DemSettings s;
+  s.time_step = dt;
+  s.skin = 0.2 * spec.radius;
+  s.threads = threads;
+  s.sort_grains = sort;
+  const ContactLaw law = make_contact_law(glass, glass, p, "test packing");
+  return DemSystem(std::move(grains), box, {}, law, law, drag, s);
+}
+
+double total_energy(const DemSystem& s) { return kinetic_energy(s.particles()).total() + contact_elastic_energy(s); }
+
+TEST(Conservation, EnergyWithoutDampingOrFriction) {
+  ContactParameters p;
+  p.friction = 0.0;
+  RandomPackingSpec spec;
+  DemSystem system = packing_system(spec, p, 5e-9, 1);
+  const double e0 = total_energy(system);
+  double worst = 0.0;
+  std::size_t contacts_seen = 0;
+  for (int block = 0; block < 40; ++block) {
+    system.run(100);
+    worst = std::max(worst, std::abs(total_energy(system) / e0 - 1.0));
+    contacts_seen += contact_statistics(system).grain_contacts;
+  }
+  EXPECT_GT(contacts_seen, 100u) << "the gas must actually collide";
+  EXPECT_LT(worst, 2e-4);
+  // the same run with dt doubled drifts more: the error is the integrator's, not a bookkeeping slip
+  DemSystem coarse = packing_system(spec, p, 2e-8, 1);
+  double worst_coarse = 0.0;
+  for (int block = 0; block < 10; ++block) {
+    coarse.run(100);
+    worst_coarse = std::max(worst_coarse, std::abs(total_energy(coarse) / e0 - 1.0));
+  }
+  EXPECT_GT(worst_coarse, worst);
+}
+
+TEST(Conservation, FrictionAndDampingDissipateButConserveMomentum) {
+  ContactParameters p;
+  p.friction = 0.3;
+  p.gamma_n = 2e-2;
+  p.gamma_t = 2e-3;
+  p.eta_n0 = 1e10;
+  RandomPackingSpec spec;
+  DemSystem system = packing_system(spec, p, 5e-9, 1);
+  auto momentum = [](const ParticleSystem& g) {
+    Vec3 total = Vec3::Zero();
+    double scale = 0.0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      total += g.mass[i] * g.velocity[i];
+      scale += g.mass[i] * g.velocity[i].norm();
+    }
+    return std::make_pair(total, scale);
+  };
+  const auto [p0, scale] = momentum(system.particles());
+  const double e0 = total_energy(system);
+  std::size_t sliding_seen = 0;
+  for (int block = 0; block < 30; ++block) {
+    system.run(100);
+    sliding_seen += contact_statistics(system).sliding_contacts;
+  }
+  const auto [p1, unused] = momentum(system.particles());
+  EXPECT_LT((p1 - p0).norm(), 1e-12 * scale);
+  EXPECT_LT(total_energy(system), 0.97 * e0);
+  EXPECT_GT(sliding_seen, 0u);
+}
+
+TEST(Conservation, DragTakesMomentumOut) {
+  ContactParameters p;
+  RandomPackingSpec spec;
+  GlobalDrag drag;
+  drag.viscosity = 1.0;
+  DemSystem system = packing_system(spec, p, 5e-9, 1, drag);
+  const double e0 = kinetic_energy(system.particles()).total();
+  system.run(1000);
+  EXPECT_LT(kinetic_energy(system.particles()).total(), e0);
+}
+
+TEST(Threads, OneAndTwoThreadsGiveIdenticalTrajectories) {
+  ContactParameters p;
+  p.friction = 0.3;
+  p.gamma_n = 2e-3;
+  p.gamma_t = 2e-4;
+  RandomPackingSpec spec;
+  spec.n = 300;
+  DemSystem one = packing_system(spec, p, 5e-9, 1);
+  DemSystem two = packing_system(spec, p, 5e-9, 2);
+  one.run(1000);
+  two.run(1000);
+  ASSERT_GT(one.neighbours().rebuild_count(), 1u) << "the run should cross neighbour-list rebuilds";
+  const auto& a = one.particles();
+  const auto& b = two.particles();
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.position[i], b.position[i]) << "grain " << i;
+    ASSERT_EQ(a.velocity[i], b.velocity[i]) << "grain " << i;
+    ASSERT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "grain " << i;
+  }
+  EXPECT_EQ(stress(one).contact, stress(two).contact);
+}
+
+TEST(Sorting, ReorderingGrainsByCellKeepsThePhysics) {
+  ContactParameters p;
+  p.friction = 0.3;
+  p.gamma_n = 2e-3;
+  RandomPackingSpec spec;
+  DemSystem plain = packing_system(spec, p, 5e-9, 1);
+  DemSystem sorted = packing_system(spec, p, 5e-9, 2, {}, true);
+  plain.run(600);
+  sorted.run(600);
+  ASSERT_GT(sorted.neighbours().rebuild_count(), 1u);
+  std::vector<std::size_t> index_of(spec.n + 1);
+  bool reordered = false;
+  for (std::size_t i = 0; i < spec.n; ++i) {
+    index_of[static_cast<std::size_t>(sorted.particles().id[i])] = i;
+    reordered = reordered || sorted.particles().id[i] != static_cast<std::int64_t>(i + 1);
+  }
+  EXPECT_TRUE(reordered);
+  const double length = plain.box().length().x();
+  for (std::size_t i = 0; i < spec.n; ++i) {
+    const std::size_t k = index_of[static_cast<std::size_t>(plain.particles().id[i])];
+    // same physics, different summation order: round-off only
+    EXPECT_LT((plain.particles().unwrapped(i, plain.box().length()) -
+               sorted.particles().unwrapped(k, sorted.box().length())).norm(), 1e-12 * length);
+    EXPECT_LT((plain.particles().velocity[i] - sorted.particles().velocity[k]).norm(), 1e-9 * spec.speed);
+  }
+  EXPECT_NEAR(stress(plain).contact_pressure(), stress(sorted).contact_pressure(),
+              1e-8 * std::abs(stress(plain).contact_pressure()));
+}
+
+}  // namespace
+}  // namespace pressrig::dem

@@ -1,0 +1,112 @@
+// Measurements on hand-built configurations whose answers are known in closed form.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "sim/dem/measurements.hpp"
+#include "tests/dem/dem_test_scenes.hpp"
+
+namespace pressrig::dem {
+namespace {
+
+using namespace testing;
+
+constexpr double kRadius = 1e-4;
+
+DemSystem make(ParticleSystem grains, const Box& box, double friction = 0.3) {
+  const Material glass;
+  ContactParameters p;
+  p.friction = friction;
+  const ContactLaw law = make_contact_law(glass, glass, p, "measurement test");
+  DemSettings s;
+  s.time_step = 1e-9;
+  s.skin = 0.1 * kRadius;
+  return DemSystem(std::move(grains), box, {}, law, law, GlobalDrag{}, s);
+}
+
+Box cube(double length) {
+  Box b;
+  b.hi = Vec3::Constant(length);
+  return b;
+}
+
+TEST(Measurements, PairStressIsBranchTimesForceOverVolume) {
+  const Material glass;
+  ParticleSystem g;
+  const double d = 2e-6;
+  g.add(Vec3(5e-4, 5e-4, 5e-4), kRadius, glass.density);
+  g.add(Vec3(5e-4 + 2 * kRadius - d, 5e-4, 5e-4), kRadius, glass.density, Vec3(1.0, 0, 0));
+  const double length = 1e-3;
+  DemSystem s = make(std::move(g), cube(length));
+  const double fn = 4.0 / 3.0 * pair_moduli(glass, glass).e_star * std::sqrt(kRadius / 2) * std::pow(d, 1.5);
+  const Stress st = stress(s);
+  const double volume = length * length * length;
+  EXPECT_NEAR(st.contact(0, 0), (2 * kRadius - d) * fn / volume, 1e-9 * st.contact(0, 0));
+  EXPECT_NEAR(st.contact(1, 1), 0.0, 1e-12 * st.contact(0, 0));
+  EXPECT_NEAR(st.contact_pressure(), st.contact(0, 0) / 3, 1e-12 * st.contact(0, 0));
+  EXPECT_NEAR(st.kinetic(0, 0), s.particles().mass[1] * 1.0 / volume, 1e-12 * st.kinetic(0, 0));
+  const KineticEnergy ke = kinetic_energy(s.particles());
+  EXPECT_NEAR(ke.translational, 0.5 * s.particles().mass[1], 1e-15);
+  EXPECT_EQ(ke.rotational, 0.0);
+  EXPECT_NEAR(contact_elastic_energy(s), 0.4 * fn * d, 1e-9 * fn * d);
+}
+
+TEST(Measurements, PeriodicImageContactsCountInTheVirial) {
+  const Material glass;
+  ParticleSystem a, b;
+  const double length = 1e-3, d = 2e-6;
+  // the same pair, once inside the box and once across the x boundary
+  a.add(Vec3(4e-4, 5e-4, 5e-4), kRadius, glass.density);
+  a.add(Vec3(4e-4 + 2 * kRadius - d, 5e-4, 5e-4), kRadius, glass.density);
+  b.add(Vec3(length - kRadius + d / 2 + 1e-9, 5e-4, 5e-4), kRadius, glass.density);
+  b.add(Vec3(kRadius - d / 2 + 1e-9, 5e-4, 5e-4), kRadius, glass.density);
+  const Stress sa = stress(make(std::move(a), cube(length)));
+  const Stress sb = stress(make(std::move(b), cube(length)));
+  EXPECT_GT(sa.contact_pressure(), 0.0);
+  EXPECT_NEAR(sb.contact_pressure() / sa.contact_pressure(), 1.0, 1e-6);
+}
+
+TEST(Measurements, CoordinationWithAndWithoutRattlers) {
+  // A compressed tetrahedron (every grain has 3 contacts), a compressed 5-grain cluster where the centre
+  // has 4 contacts, plus one free grain.
+  const Material glass;
+  ParticleSystem g;
+  const double s = 2 * kRadius * 0.999;  // centre distance: overlapping
+  const Vec3 base(3e-4, 3e-4, 3e-4);
+  g.add(base, kRadius, glass.density);
+  g.add(base + Vec3(s, 0, 0), kRadius, glass.density);
+  g.add(base + Vec3(s / 2, s * std::sqrt(3.0) / 2, 0), kRadius, glass.density);
+  g.add(base + Vec3(s / 2, s * std::sqrt(3.0) / 6, s * std::sqrt(2.0 / 3.0)), kRadius, glass.density);
+  g.add(Vec3(1.5e-3, 1.5e-3, 1.5e-3), kRadius, glass.density);  // free
+  const DemSystem sys = make(std::move(g), cube(2e-3));
+  const ContactStatistics st = contact_statistics(sys, 4);
+  EXPECT_EQ(st.grain_contacts, 6u);
+  EXPECT_NEAR(st.coordination, 12.0 / 5.0, 1e-12);
+  EXPECT_EQ(st.rattlers, 5u);  // with min 4 contacts nobody carries load
+  EXPECT_EQ(st.coordination_without_rattlers, 0.0);
+  const ContactStatistics three = contact_statistics(sys, 3);
+  EXPECT_EQ(three.rattlers, 1u);  // only the free grain
+  EXPECT_NEAR(three.coordination_without_rattlers, 3.0, 1e-12);
+}
+
+TEST(Measurements, SlidingFractionAndStates) {
+  const Material glass;
+  ParticleSystem g;
+  g.add(Vec3(5e-4, 5e-4, 5e-4), kRadius, glass.density, Vec3(-5.0, 0, 0), Vec3::Zero(), 11);
+  g.add(Vec3(5e-4, 5e-4, 5e-4 + 2 * kRadius - 2e-6), kRadius, glass.density, Vec3(5.0, 0, 0), Vec3::Zero(), 22);
+  DemSystem sys = make(std::move(g), cube(1e-3), 0.01);
+  sys.step();
+  sys.step();
+  const ContactStatistics st = contact_statistics(sys);
+  ASSERT_EQ(st.grain_contacts, 1u);
+  EXPECT_EQ(st.sliding_contacts, 1u);
+  EXPECT_EQ(st.sliding_fraction, 1.0);
+  const auto states = sliding_states(sys);
+  ASSERT_EQ(states.size(), 1u);
+  EXPECT_EQ(states[0].id_i, 11);
+  EXPECT_EQ(states[0].id_j, 22);
+  EXPECT_EQ(states[0].state, 1);
+}
+
+}  // namespace
+}  // namespace pressrig::dem

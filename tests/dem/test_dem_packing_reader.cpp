@@ -1,0 +1,78 @@
+// Packing readers: LAMMPS `Atoms # sphere` data files and plain x y z r tables.
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <sstream>
+
+#include "sim/dem/packing_reader.hpp"
+
+namespace pressrig::dem {
+namespace {
+
+TEST(PackingReader, ReadsTheLammpsBenchPacking) {
+  const Packing p = read_lammps_data_file(std::string(PRESSRIG_LAMMPS_BENCH_DIR) + "/packed.data");
+  ASSERT_EQ(p.particles.size(), 4000u);
+  EXPECT_DOUBLE_EQ(p.box.lo.x(), 3.0945908203901945e-05);
+  EXPECT_DOUBLE_EQ(p.box.hi.z(), 0.0030761046365102743);
+  EXPECT_TRUE(p.box.periodic[0] && p.box.periodic[1] && p.box.periodic[2]);
+  // first atom line: 410 1 0.00019135278940200808 2500 0.0008943036383509857 ...
+  EXPECT_EQ(p.particles.id[0], 410);
+  EXPECT_DOUBLE_EQ(p.particles.radius[0], 0.5 * 0.00019135278940200808);
+  EXPECT_DOUBLE_EQ(p.particles.position[0].x(), 0.0008943036383509857);
+  double r_min = 1.0, r_max = 0.0;
+  for (double r : p.particles.radius) {
+    r_min = std::min(r_min, r);
+    r_max = std::max(r_max, r);
+  }
+  EXPECT_GT(r_min, 0.95e-4 * 0.999);
+  EXPECT_LT(r_max, 1.05e-4 * 1.001);
+}
+
+TEST(PackingReader, ReadsImagesAndVelocities) {
+  std::istringstream in(
+      "title\n\n2 atoms\n1 atom types\n0 1 xlo xhi\n0 2 ylo yhi\n0 3 zlo zhi\n\nAtoms # sphere\n\n"
+      "7 1 0.2 1000 0.5 0.5 0.5 1 0 -1\n9 1 0.4 2000 0.2 1.5 2.5\n\nVelocities\n\n9 1 2 3 4 5 6\n");
+  const Packing p = read_lammps_data(in, "inline");
+  ASSERT_EQ(p.particles.size(), 2u);
+  EXPECT_EQ(p.particles.image[0][0], 1);
+  EXPECT_EQ(p.particles.image[0][2], -1);
+  EXPECT_EQ(p.particles.velocity[1], Vec3(1, 2, 3));
+  EXPECT_EQ(p.particles.angular_velocity[1], Vec3(4, 5, 6));
+  EXPECT_NEAR(p.particles.mass[1], 2000 * 4.0 / 3.0 * std::numbers::pi * 0.008, 1e-12);
+  EXPECT_DOUBLE_EQ(p.box.hi.y(), 2.0);
+}
+
+TEST(PackingReader, MalformedLammpsFilesNameTheLine) {
+  auto message = [](const std::string& text) {
+    std::istringstream in(text);
+    try {
+      read_lammps_data(in, "bad.data");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string head = "t\n\n1 atoms\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\n";
+  EXPECT_NE(message(head + "Atoms # atomic\n\n1 1 0.5 0.5 0.5\n").find("bad.data:8"), std::string::npos);
+  EXPECT_NE(message(head + "Atoms # sphere\n\n1 1 0.1 x 0.5 0.5 0.5\n").find("bad.data:10"), std::string::npos);
+  EXPECT_NE(message(head + "Atoms # sphere\n\n").find("declares 1 atoms"), std::string::npos);
+  EXPECT_NE(message("t\n\n1 atoms\n0 1 xlo xhi\n\nAtoms # sphere\n").find("missing ylo yhi"), std::string::npos);
+  EXPECT_NE(message(head + "Atoms # sphere\n\n1 1 -0.1 2 0.5 0.5 0.5\n").find("must be > 0"), std::string::npos);
+}
+
+TEST(PackingReader, PlainXyzrTable) {
+  std::istringstream in("# x y z r\n0 0 0 1e-4\n\n1e-3 0 0 2e-4  # big\n");
+  const Packing p = read_xyzr(in, "t.xyzr", 2500.0);
+  ASSERT_EQ(p.particles.size(), 2u);
+  EXPECT_EQ(p.particles.radius[1], 2e-4);
+  EXPECT_DOUBLE_EQ(p.box.lo.x(), -1e-4);
+  EXPECT_DOUBLE_EQ(p.box.hi.x(), 1.2e-3);
+  EXPECT_FALSE(p.box.periodic[0]);
+  std::istringstream bad("0 0 0\n");
+  EXPECT_THROW(read_xyzr(bad, "t.xyzr", 2500.0), std::runtime_error);
+  std::istringstream extra("0 0 0 1 5\n");
+  EXPECT_THROW(read_xyzr(extra, "t.xyzr", 2500.0), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace pressrig::dem

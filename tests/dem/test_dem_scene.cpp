@@ -1,0 +1,152 @@
+// Scenes: validation messages, generators, the box servo (isotropic and uniaxial), strain-rate axes, and the
+// callbacks run_scene reports through.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "sim/dem/scene.hpp"
+
+namespace pressrig::dem {
+namespace {
+
+std::string error_of(const Scene& s) {
+  try {
+    validate_scene(s);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(Scene, MalformedScenesGetClearErrors) {
+  Scene s;
+  s.name = "bad";
+  s.particles.kind = ParticleSource::Kind::lammps_data;
+  EXPECT_NE(error_of(s).find("Scene bad: particles.path is required"), std::string::npos) << error_of(s);
+  s = Scene{};
+  s.name = "dense";
+  s.particles.volume_fraction = 0.9;
+  EXPECT_NE(error_of(s).find("volume_fraction"), std::string::npos);
+  s = Scene{};
+  s.contact.friction = -1.0;
+  EXPECT_NE(error_of(s).find("friction"), std::string::npos);
+  s = Scene{};
+  s.time_step_rayleigh = 3.0;
+  EXPECT_NE(error_of(s).find("time_step_rayleigh"), std::string::npos);
+  s = Scene{};
+  s.periodic = {true, true, false};
+  s.box_control.axes[2].mode = AxisMode::stress;
+  EXPECT_NE(error_of(s).find("periodic axis"), std::string::npos);
+  s = Scene{};
+  s.particles.volume_fraction = 0.5;
+  s.particles.count = 300;
+  try {
+    build_packing(s);
+    FAIL() << "a random gas at 0.5 cannot be placed";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("jams"), std::string::npos);
+  }
+}
+
+TEST(Scene, GeneratorsGiveTheRequestedPackings) {
+  Scene s;
+  s.particles.kind = ParticleSource::Kind::fcc;
+  s.particles.fcc_cells = 3;
+  s.particles.volume_fraction = 0.5;
+  const Packing f = build_packing(s);
+  ASSERT_EQ(f.particles.size(), 108u);
+  double volume = 0.0;
+  for (double r : f.particles.radius) volume += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  EXPECT_NEAR(volume / f.box.volume(), 0.5, 1e-9);
+  s.particles.kind = ParticleSource::Kind::random_gas;
+  s.particles.count = 400;
+  s.particles.volume_fraction = 0.3;
+  s.particles.polydispersity = 0.05;
+  const Packing g = build_packing(s);
+  ASSERT_EQ(g.particles.size(), 400u);
+  const double length = g.box.length().x();
+  for (std::size_t i = 0; i < g.particles.size(); ++i)
+    for (std::size_t j = i + 1; j < g.particles.size(); ++j) {
+      Vec3 d = g.particles.position[i] - g.particles.position[j];
+      for (int k = 0; k < 3; ++k) d[k] -= length * std::round(d[k] / length);
+      ASSERT_GE(d.norm(), g.particles.radius[i] + g.particles.radius[j]);
+    }
+}
+
+Scene servo_scene(double target, bool isotropic) {
+  Scene s;
+  s.name = isotropic ? "isotropic servo" : "uniaxial servo";
+  s.particles.kind = ParticleSource::Kind::fcc;  // 256 grains at phi 0.5, jiggled by their velocities
+  s.particles.fcc_cells = 4;
+  s.particles.volume_fraction = 0.5;
+  s.particles.polydispersity = 0.05;
+  s.particles.speed = 1.0;
+  s.contact.eta_n0 = 1e11;
+  s.drag.viscosity = 0.1;
+  s.time_step_rayleigh = 0.1;
+  s.steps = 40000;
+  s.thermo_every = 1000;
+  s.box_control.isotropic = isotropic;
+  s.box_control.modulus = 1e7;
+  s.box_control.time_constant = 1e-5;
+  s.box_control.max_strain_rate = 2000.0;
+  for (int k = 0; k < 3; ++k)
+    if (isotropic || k == 2) s.box_control.axes[k] = {AxisMode::stress, 0.0, target};
+  return s;
+}
+
+TEST(Scene, IsotropicStressServoReachesTheTargetPressure) {
+  std::vector<ThermoRow> rows;
+  SceneCallbacks cb;
+  cb.thermo = [&](const ThermoRow& r) { rows.push_back(r); };
+  const SceneResult r = run_scene(servo_scene(1e5, true), cb);
+  ASSERT_TRUE(r.stability.ok()) << r.stability.message;
+  ASSERT_EQ(rows.size(), 41u);
+  std::printf("isotropic servo: P = %.4g Pa, Z = %.3f\n", r.last.pressure, r.last.coordination);
+  EXPECT_NEAR(r.last.pressure / 1e5, 1.0, 0.1);
+  EXPECT_GT(r.last.coordination, 3.0);  // jammed
+  EXPECT_NEAR(r.last.box_length.x(), r.last.box_length.z(), 1e-9 * r.last.box_length.x());
+}
+
+TEST(Scene, UniaxialServoKeepsTheLateralAxesFixed) {
+  const Scene s = servo_scene(1e5, false);
+  const double l0 = build_packing(s).box.length().x();
+  const SceneResult r = run_scene(s);
+  ASSERT_TRUE(r.stability.ok()) << r.stability.message;
+  EXPECT_EQ(r.last.box_length.x(), l0);
+  EXPECT_EQ(r.last.box_length.y(), l0);
+  EXPECT_LT(r.last.box_length.z(), 0.8 * l0);
+  std::printf("uniaxial servo: sigma_zz = %.4g Pa, sigma_xx = %.4g Pa\n", r.last.normal_stress.z(), r.last.normal_stress.x());
+  EXPECT_NEAR(r.last.normal_stress.z() / 1e5, 1.0, 0.1);
+}
+
+TEST(Scene, StrainRateAxisAndTrajectories) {
+  Scene s;
+  s.particles.count = 100;
+  s.particles.speed = 1.0;
+  s.steps = 2000;
+  s.thermo_every = 500;
+  s.trajectory_every = 1000;
+  s.contacts_every = 1000;
+  s.tracked_ids = {3, 7};
+  s.box_control.axes[0] = {AxisMode::strain_rate, -50.0, 0.0};
+  s.box_control_every = 10;
+  const double l0 = build_packing(s).box.length().x();
+  std::size_t trajectory_rows = 0, snapshots = 0;
+  SceneCallbacks cb;
+  cb.trajectory = [&](const std::vector<TrajectoryRow>& rows) {
+    trajectory_rows += rows.size();
+    for (const auto& row : rows) EXPECT_TRUE(row.id == 3 || row.id == 7);
+  };
+  cb.contacts = [&](std::uint64_t, double, const std::vector<ContactRow>&) { ++snapshots; };
+  const SceneResult r = run_scene(s, cb);
+  ASSERT_TRUE(r.stability.ok()) << r.stability.message;
+  EXPECT_EQ(trajectory_rows, 6u);  // steps 0, 1000, 2000
+  EXPECT_EQ(snapshots, 3u);
+  EXPECT_NEAR(r.last.box_length.x() / l0, std::exp(-50.0 * 2000 * r.time_step), 1e-9);
+  EXPECT_EQ(r.last.box_length.y(), l0);
+}
+
+}  // namespace
+}  // namespace pressrig::dem
