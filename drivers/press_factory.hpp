@@ -1,7 +1,8 @@
 // open_press: turns a press URI from the command line into a Press.
 //
-// URIs: "sim" (the in-process simulated press). Throws PressError naming the URI when it is malformed or names a
-// transport this build does not have. Called once, at configuration time, on the caller's thread.
+// URIs: "sim" (the in-process simulated press), "tcp://HOST:PORT" and "serial:DEVICE?baud=..." (the wire
+// driver, drivers/wire/wire_uri.hpp; it connects at once). Throws PressError naming the URI when it is malformed,
+// names a transport this build does not have, or the link cannot be opened. Called once, at configuration time, on the caller's thread.
 #pragma once
 
 #include <memory>

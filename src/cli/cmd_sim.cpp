@@ -21,8 +21,10 @@ namespace {
 constexpr const char* sim_usage =
     "usage: pressrig sim (--listen tcp://HOST:PORT | --pty PATH) [options]\n"
     "\n"
-    "Serves the simulated press over the pressrig wire protocol (docs/wire-protocol.md), one host at a time,\n"
-    "until interrupted. Hosts connect with `pressrig run --press tcp://HOST:PORT` or `--press serial:PATH`.\n"
+    "Serves the simulated press over the pressrig wire protocol (docs/wire-protocol.md), one host\n"
+    "at a time, until interrupted. Hosts connect with `pressrig run --press tcp://HOST:PORT` or\n"
+    "`--press serial:PATH`; the frame outlives a broken link, so a host can reconnect and resume\n"
+    "(`--press tcp://HOST:PORT?resume=5`).\n"
     "\n"
     "options:\n"
     "  --listen tcp://HOST:PORT  listen on TCP (port 0: any free port; the URI is printed)\n"
@@ -32,7 +34,8 @@ constexpr const char* sim_usage =
     "  --seed N                  seed of the simulated frame (default 1)\n"
     "  --speed max|realtime|Fx   max (default): virtual clock run on the host's credit, lock-step;\n"
     "                            realtime or F times real time: paced by the host clock\n"
-    "  --once                    exit when the first host is gone\n"
+    "  --once                    exit when the first host is gone (TCP: its connection closed;\n"
+    "                            pty: the line hung up by --drop-after); otherwise serve until interrupted\n"
     "\n"
     "fault injection (times are frame times in s):\n"
     "  --drop-after T            close the connection (hang up the pty) at T\n"
@@ -54,7 +57,8 @@ double number_option(const std::string& flag, const std::string& text, bool allo
   try {
     std::size_t used = 0;
     const double value = std::stod(text, &used);
-    if (used == text.size() && std::isfinite(value) && (value > 0.0 || (allow_zero && value == 0.0))) return value;
+    if (used == text.size() && std::isfinite(value) && (value > 0.0 || (allow_zero && value == 0.0)))
+      return value;
   } catch (const std::exception&) {
   }
   throw UsageError{flag + " \"" + text + "\": expected a non-negative number"};
@@ -72,9 +76,9 @@ SimArgs parse_sim_args(const Args& args) {
   SimArgs parsed;
   sim::FaultPlan& faults = parsed.session.faults;
   const std::map<std::string, double*> fault_times{
-      {"--drop-after", &faults.drop_at},     {"--corrupt-at", &faults.corrupt_at},
-      {"--truncate-at", &faults.truncate_at}, {"--gap-at", &faults.gap_at},
-      {"--stall-at", &faults.stall_at},      {"--delay-replies", &faults.reply_delay},
+      {"--drop-after", &faults.drop_at},          {"--corrupt-at", &faults.corrupt_at},
+      {"--truncate-at", &faults.truncate_at},     {"--gap-at", &faults.gap_at},
+      {"--stall-at", &faults.stall_at},           {"--delay-replies", &faults.reply_delay},
       {"--trip-limit-at", &faults.trip_limit_at}, {"--break-at", &faults.break_at}};
   auto value_of = [&](std::size_t& i) -> const std::string& {
     if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};
@@ -119,8 +123,10 @@ SimArgs parse_sim_args(const Args& args) {
       }
     } else if (arg == "--speed") {
       const std::string& text = value_of(i);
-      if (text == "max") parsed.session.speed = 0.0;
-      else if (text == "realtime") parsed.session.speed = 1.0;
+      if (text == "max")
+        parsed.session.speed = 0.0;
+      else if (text == "realtime")
+        parsed.session.speed = 1.0;
       else if (text.size() >= 2 && text.back() == 'x')
         parsed.session.speed = number_option("--speed", text.substr(0, text.size() - 1), false);
       else
@@ -171,7 +177,8 @@ int sim_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_ok;
   }
   try {
-    sim::FrameSession probe(parsed.session);  // a bad specimen or parameter is an input error, before listening
+    sim::FrameSession probe(
+        parsed.session);  // a bad specimen or parameter is an input error, before listening
   } catch (const std::invalid_argument& error) {
     err << "pressrig sim: " << error.what() << '\n';
     return exit_invalid_input;

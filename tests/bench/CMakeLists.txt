@@ -18,3 +18,9 @@ target_link_libraries(bench_frame PRIVATE pressrig_sim)
 add_executable(bench_dem bench_dem.cpp)
 target_link_libraries(bench_dem PRIVATE pressrig_dem)
 # --- dem bench end ---
+# --- wire bench begin ---
+# bench_wire: streaming at 1 kHz and at the highest rate the link holds, host CPU, PING round trip p50/p99,
+# over TCP loopback and a pty. Run: bench_wire [seconds of real-time streaming].
+add_executable(bench_wire bench_wire.cpp)
+target_link_libraries(bench_wire PRIVATE pressrig_wire pressrig_wire_listener GTest::gtest)
+# --- wire bench end ---

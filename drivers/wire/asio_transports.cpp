@@ -1,0 +1,146 @@
+// Both transports are one template over the Asio stream type: the timeouts are the same io_context::run_for
+// then cancel() dance either way.
+#include "drivers/wire/asio_transports.hpp"
+
+#include <array>
+#include <boost/asio/connect.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/serial_port.hpp>
+#include <boost/asio/write.hpp>
+
+namespace pressrig::wire {
+
+namespace asio = boost::asio;
+using boost::system::error_code;
+
+namespace {
+
+TransportStatus from_error(const error_code& error, const std::string& endpoint) {
+  if (!error) return {};
+  if (error == asio::error::eof || error == asio::error::connection_reset ||
+      error == asio::error::broken_pipe)
+    return {TransportStatus::Code::closed, endpoint + ": closed by the other end (" + error.message() + ")"};
+  return {TransportStatus::Code::error, endpoint + ": " + error.message()};
+}
+
+template <typename Stream>
+class AsioStreamTransport : public ByteTransport {
+ public:
+  AsioStreamTransport(std::unique_ptr<asio::io_context> io, Stream stream, std::string endpoint)
+      : io_(std::move(io)), stream_(std::move(stream)), endpoint_(std::move(endpoint)) {}
+  ~AsioStreamTransport() override { close(); }
+
+  TransportStatus write(std::string_view bytes, std::chrono::milliseconds timeout) override {
+    if (!stream_.is_open()) return {TransportStatus::Code::closed, endpoint_ + ": closed"};
+    error_code result = asio::error::would_block;
+    asio::async_write(stream_, asio::buffer(bytes.data(), bytes.size()),
+                      [&](const error_code& error, std::size_t) { result = error; });
+    if (!run_until_done(result, timeout))
+      return {TransportStatus::Code::timeout,
+              endpoint_ + ": write timed out after " + std::to_string(timeout.count()) + " ms"};
+    return from_error(result, endpoint_);
+  }
+
+  TransportStatus read_some(std::string& received, std::chrono::milliseconds timeout) override {
+    if (!stream_.is_open()) return {TransportStatus::Code::closed, endpoint_ + ": closed"};
+    error_code result = asio::error::would_block;
+    std::size_t count = 0;
+    stream_.async_read_some(asio::buffer(buffer_), [&](const error_code& error, std::size_t n) {
+      result = error;
+      count = n;
+    });
+    if (!run_until_done(result, timeout)) return {TransportStatus::Code::timeout, ""};
+    received.append(buffer_.data(), count);
+    if (count > 0 && result == asio::error::eof) return {};
+    return from_error(result, endpoint_);
+  }
+
+  void close() override {
+    if (!stream_.is_open()) return;
+    error_code ignored;
+    stream_.close(ignored);
+  }
+
+  std::string endpoint() const override { return endpoint_; }
+
+ private:
+  // Runs the pending operation for at most `timeout`; on timeout cancels it and waits for the cancellation.
+  bool run_until_done(error_code& result, std::chrono::milliseconds timeout) {
+    io_->restart();
+    io_->run_for(timeout);
+    if (result != asio::error::would_block) return true;
+    error_code ignored;
+    stream_.cancel(ignored);
+    io_->restart();
+    io_->run();
+    return result != asio::error::operation_aborted && result != asio::error::would_block;
+  }
+
+  std::unique_ptr<asio::io_context> io_;
+  Stream stream_;
+  std::string endpoint_;
+  std::array<char, 65536> buffer_{};
+};
+
+}  // namespace
+
+std::unique_ptr<ByteTransport> connect_tcp(const std::string& host, std::uint16_t port,
+                                           std::chrono::milliseconds connect_timeout) {
+  const std::string endpoint = "tcp://" + host + ":" + std::to_string(port);
+  auto io = std::make_unique<asio::io_context>();
+  asio::ip::tcp::socket socket(*io);
+  error_code result = asio::error::would_block;
+  asio::ip::tcp::resolver resolver(*io);
+  error_code resolve_error;
+  const auto endpoints = resolver.resolve(host, std::to_string(port), resolve_error);
+  if (resolve_error) throw TransportError(endpoint + ": cannot resolve the host: " + resolve_error.message());
+  asio::async_connect(socket, endpoints, [&](const error_code& error, const auto&) { result = error; });
+  io->run_for(connect_timeout);
+  if (result == asio::error::would_block) {
+    error_code ignored;
+    socket.close(ignored);
+    io->restart();
+    io->run();
+    throw TransportError(endpoint + ": no connection within " + std::to_string(connect_timeout.count()) +
+                         " ms");
+  }
+  if (result) throw TransportError(endpoint + ": cannot connect: " + result.message());
+  // Lines are small and latency matters more than packing them.
+  socket.set_option(asio::ip::tcp::no_delay(true), result);
+  return std::make_unique<AsioStreamTransport<asio::ip::tcp::socket>>(std::move(io), std::move(socket),
+                                                                      endpoint);
+}
+
+std::unique_ptr<ByteTransport> open_serial(const std::string& device, const SerialSettings& settings) {
+  const char parity_letter = settings.parity == SerialSettings::Parity::none   ? 'N'
+                             : settings.parity == SerialSettings::Parity::even ? 'E'
+                                                                               : 'O';
+  const std::string endpoint = "serial:" + device + " " + std::to_string(settings.baud) + " " +
+                               std::to_string(settings.data_bits) + parity_letter +
+                               std::to_string(settings.stop_bits);
+  auto io = std::make_unique<asio::io_context>();
+  asio::serial_port port(*io);
+  error_code error;
+  port.open(device, error);
+  if (error) throw TransportError(endpoint + ": cannot open: " + error.message());
+  using asio::serial_port_base;
+  const auto parity = settings.parity == SerialSettings::Parity::none   ? serial_port_base::parity::none
+                      : settings.parity == SerialSettings::Parity::even ? serial_port_base::parity::even
+                                                                        : serial_port_base::parity::odd;
+  const auto flow = settings.flow == SerialSettings::FlowControl::none ? serial_port_base::flow_control::none
+                    : settings.flow == SerialSettings::FlowControl::software
+                        ? serial_port_base::flow_control::software
+                        : serial_port_base::flow_control::hardware;
+  const auto stop =
+      settings.stop_bits == 2 ? serial_port_base::stop_bits::two : serial_port_base::stop_bits::one;
+  port.set_option(serial_port_base::baud_rate(settings.baud), error);
+  if (!error) port.set_option(serial_port_base::parity(parity), error);
+  if (!error) port.set_option(serial_port_base::flow_control(flow), error);
+  if (!error) port.set_option(serial_port_base::character_size(settings.data_bits), error);
+  if (!error) port.set_option(serial_port_base::stop_bits(stop), error);
+  if (error) throw TransportError(endpoint + ": cannot set the line settings: " + error.message());
+  return std::make_unique<AsioStreamTransport<asio::serial_port>>(std::move(io), std::move(port), endpoint);
+}
+
+}  // namespace pressrig::wire

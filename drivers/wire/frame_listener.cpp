@@ -1,0 +1,171 @@
+// One loop for both transports: poll() the descriptor, feed the session, step it while the host keeps up
+// (the session produces only while less than `high_water` bytes wait to be written: backpressure), write.
+#include "drivers/wire/frame_listener.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+
+namespace pressrig::wire {
+
+namespace asio = boost::asio;
+
+namespace {
+
+constexpr std::size_t high_water = 256 * 1024;
+
+double host_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+enum class SessionEnd { host_gone, close_requested, stopped };
+
+// Serves one session on a non-blocking descriptor until the host goes, the session asks to close, or stop.
+SessionEnd pump(int fd, sim::FrameSession& session, const std::atomic<bool>& stop) {
+  std::string unsent;
+  char buffer[65536];
+  while (!stop.load()) {
+    const double now = host_seconds();
+    if (unsent.size() < high_water) session.step(now);
+    unsent += session.take_output(now);
+    if (session.wants_close()) return SessionEnd::close_requested;
+
+    // A host that sends but never reads gets no more reading from us either: memory stays bounded.
+    const bool can_take = unsent.size() < high_water;
+    pollfd descriptor{fd, static_cast<short>((can_take ? POLLIN : 0) | (unsent.empty() ? 0 : POLLOUT)), 0};
+    const int timeout_ms = session.streaming() || session.has_output() ? 1 : 20;
+    if (::poll(&descriptor, 1, unsent.empty() ? timeout_ms : 20) < 0 && errno != EINTR)
+      return SessionEnd::host_gone;
+    if (descriptor.revents & POLLIN) {
+      const ssize_t got = ::read(fd, buffer, sizeof buffer);
+      if (got == 0) return SessionEnd::host_gone;
+      if (got < 0 && errno != EAGAIN && errno != EINTR) return SessionEnd::host_gone;
+      if (got > 0) session.receive(std::string_view(buffer, static_cast<std::size_t>(got)), host_seconds());
+    } else if (descriptor.revents & (POLLHUP | POLLERR)) {
+      return SessionEnd::host_gone;
+    }
+    if (!unsent.empty() && (descriptor.revents & POLLOUT)) {
+      const ssize_t written = ::write(fd, unsent.data(), unsent.size());
+      if (written < 0 && errno != EAGAIN && errno != EINTR) return SessionEnd::host_gone;
+      if (written > 0) unsent.erase(0, static_cast<std::size_t>(written));
+    }
+  }
+  return SessionEnd::stopped;
+}
+
+void note(const ListenerOptions& options, const std::string& text) {
+  if (options.on_note) options.on_note(text);
+}
+
+struct Pty {
+  int master = -1;
+  int slave = -1;
+  ~Pty() {
+    if (slave >= 0) ::close(slave);
+    if (master >= 0) ::close(master);
+  }
+};
+
+void open_pty(Pty& pty, const std::string& link_path) {
+  auto fail = [&](const std::string& what) {
+    throw ListenerError("pty " + link_path + ": " + what + ": " + std::strerror(errno));
+  };
+  pty.master = ::posix_openpt(O_RDWR | O_NOCTTY);
+  if (pty.master < 0) fail("posix_openpt");
+  if (::grantpt(pty.master) != 0 || ::unlockpt(pty.master) != 0) fail("grantpt/unlockpt");
+  const char* slave_name = ::ptsname(pty.master);
+  if (slave_name == nullptr) fail("ptsname");
+  // Holding the slave open keeps the master readable across host reconnects; raw mode, or the line
+  // discipline would echo and rewrite our lines.
+  pty.slave = ::open(slave_name, O_RDWR | O_NOCTTY);
+  if (pty.slave < 0) fail("open slave");
+  termios settings{};
+  if (::tcgetattr(pty.slave, &settings) != 0) fail("tcgetattr");
+  ::cfmakeraw(&settings);
+  if (::tcsetattr(pty.slave, TCSANOW, &settings) != 0) fail("tcsetattr");
+  ::fcntl(pty.master, F_SETFL, ::fcntl(pty.master, F_GETFL) | O_NONBLOCK);
+  std::error_code ignored;
+  if (std::filesystem::is_symlink(link_path, ignored)) std::filesystem::remove(link_path, ignored);
+  if (::symlink(slave_name, link_path.c_str()) != 0) fail(std::string("symlink to ") + slave_name);
+}
+
+}  // namespace
+
+void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOptions& options,
+               const std::atomic<bool>& stop) {
+  asio::io_context io;
+  asio::ip::tcp::acceptor acceptor(io);
+  const std::string where = "tcp://" + host + ":" + std::to_string(port);
+  try {
+    const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(host), port);
+    acceptor.open(endpoint.protocol());
+    acceptor.set_option(asio::ip::tcp::acceptor::reuse_address(true));
+    acceptor.bind(endpoint);
+    acceptor.listen();
+    acceptor.non_blocking(true);
+  } catch (const boost::system::system_error& error) {
+    throw ListenerError(where + ": cannot listen: " + error.what());
+  }
+  const std::string uri = "tcp://" + host + ":" + std::to_string(acceptor.local_endpoint().port());
+  std::unique_ptr<sim::FrameSession> session;
+  try {
+    // One frame for all connections, as a real frame: a host whose link broke can come back and resume.
+    session = std::make_unique<sim::FrameSession>(options.session);
+  } catch (const std::invalid_argument& bad) {
+    throw ListenerError(uri + ": " + bad.what());
+  }
+  if (options.on_ready) options.on_ready(uri);
+  while (!stop.load()) {
+    pollfd waiting{acceptor.native_handle(), POLLIN, 0};
+    if (::poll(&waiting, 1, session->streaming() ? 1 : 20) <= 0) {
+      // No host: a real-clock frame runs on (its watchdog holds it); what it says is kept for a resume.
+      session->step(host_seconds());
+      session->take_output(host_seconds());
+      continue;
+    }
+    boost::system::error_code error;
+    asio::ip::tcp::socket socket(io);
+    acceptor.accept(socket, error);
+    if (error) continue;
+    socket.set_option(asio::ip::tcp::no_delay(true), error);
+    socket.non_blocking(true, error);
+    const std::string peer = socket.remote_endpoint(error).address().to_string();
+    note(options, "host connected from " + peer);
+    const SessionEnd end = pump(socket.native_handle(), *session, stop);
+    socket.close(error);
+    session->detach();
+    note(options,
+         end == SessionEnd::close_requested ? "connection dropped (injected fault)" : "host disconnected");
+    if (options.once) return;
+  }
+}
+
+void serve_pty(const std::string& link_path, const ListenerOptions& options, const std::atomic<bool>& stop) {
+  // Throws invalid_argument for a bad specimen, before anything is served.
+  sim::FrameSession session(options.session);
+  bool announced = false;
+  std::error_code ignored;
+  while (!stop.load()) {
+    Pty pty;
+    open_pty(pty, link_path);
+    if (!announced && options.on_ready) options.on_ready("serial:" + link_path);
+    announced = true;
+    const SessionEnd end = pump(pty.master, session, stop);
+    session.detach();
+    if (end != SessionEnd::close_requested || options.once) break;
+    // A pty "drops" by hanging up (the host's reads end); a new one takes its place at the same path.
+    note(options, "line hung up (injected fault)");
+  }
+  std::filesystem::remove(link_path, ignored);
+}
+
+}  // namespace pressrig::wire

@@ -1,0 +1,39 @@
+// The simulated frame on a real wire: serves sim::FrameSession over TCP (Asio acceptor) or a pseudo-terminal
+// (posix_openpt, its slave linked at a path so the serial driver opens it like a tty).
+//
+// Lifecycle: serve_tcp()/serve_pty() block the calling thread, one host at a time (one frame session for
+// all connections: a HELLO starts afresh, HELLO resume=T resumes), until `stop` is set (from any thread or a
+// signal handler; it is checked at least every 20 ms) or, with `once`, the first host is gone (TCP: the
+// connection closed; pty: the line was hung up by an injected drop, since a pty does not tell when its slave
+// is closed). `on_ready` is called once the endpoint exists, with its URI ("tcp://127.0.0.1:41234",
+// "serial:/tmp/press"). Throws ListenerError naming the endpoint when it cannot be set up; a host's
+// misbehaviour never throws (it only ends that session). Threading: the callbacks run on the serving thread.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+#include "sim/wire_server/frame_session.hpp"
+
+namespace pressrig::wire {
+
+class ListenerError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ListenerOptions {
+  sim::SessionOptions session;
+  bool once = false;
+  std::function<void(const std::string& uri)> on_ready;
+  std::function<void(const std::string& note)> on_note;  // connection opened / closed, for the operator
+};
+
+void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOptions& options,
+               const std::atomic<bool>& stop);
+void serve_pty(const std::string& link_path, const ListenerOptions& options, const std::atomic<bool>& stop);
+
+}  // namespace pressrig::wire

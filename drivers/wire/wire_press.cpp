@@ -1,0 +1,379 @@
+#include "drivers/wire/wire_press.hpp"
+
+#include <algorithm>
+#include <sstream>
+#include <thread>
+
+#include "drivers/wire/wire_text.hpp"
+
+namespace pressrig::wire {
+
+namespace {
+
+std::string seconds(double value) {
+  std::ostringstream text;
+  text.precision(6);
+  text << value << " s";
+  return text.str();
+}
+
+std::string quoted_clip(const std::string& line) {
+  return "\"" + (line.size() > 60 ? line.substr(0, 60) + "..." : line) + "\"";
+}
+
+}  // namespace
+
+WirePress::WirePress(std::unique_ptr<ByteTransport> transport, WireOptions options)
+    : transport_(std::move(transport)), options_(options) {
+  if (!transport_) throw PressError("WirePress: no transport");
+  if (options_.credit_window == 0) throw PressError("WirePress: credit window must be at least 1");
+}
+
+WirePress::~WirePress() {
+  if (active_ && !failure_) deactivate();
+  transport_->close();
+}
+
+std::string WirePress::description() const {
+  return "wire press " + transport_->endpoint() + " (" + identity_.vendor + " " + identity_.model +
+         ", serial " + identity_.serial + ")";
+}
+
+std::string WirePress::when() const {
+  return active_ ? "at frame time " + seconds(last_frame_time_) : "before activation";
+}
+
+PressStatus WirePress::fail(PressStatusCode code, std::string what) {
+  // Transport messages name the endpoint too; say it once.
+  const std::string endpoint = transport_->endpoint();
+  for (std::size_t at = what.find(endpoint + ": "); at != std::string::npos; at = what.find(endpoint + ": "))
+    what.erase(at, endpoint.size() + 2);
+  if (!failure_) failure_ = PressStatus{code, endpoint + ": " + what};
+  return *failure_;
+}
+
+void WirePress::configure(const frame::SpecimenGeometry& specimen) {
+  if (active_) throw PressError("WirePress " + transport_->endpoint() + ": configure() while active");
+  auto require = [&](PressStatus status, const char* step) {
+    if (!status.ok())
+      throw PressError("WirePress " + transport_->endpoint() + ": " + step + ": " + status.message);
+  };
+  Command hello;
+  hello.verb = Verb::hello;
+  Reply reply;
+  require(transact(hello, &reply), "HELLO");
+  virtual_clock_ = reply.fields["clock"] == "virtual";
+  Command ident;
+  ident.verb = Verb::ident;
+  require(transact(ident, &reply), "IDENT");
+  std::string detail;
+  if (!identity_from_fields(reply.fields, identity_, detail))
+    throw PressError("WirePress " + transport_->endpoint() + ": " + detail);
+  Command geometry;
+  geometry.verb = Verb::specimen;
+  geometry.specimen = specimen;
+  require(transact(geometry), "SPECIMEN");
+  configured_ = true;
+}
+
+PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits) {
+  if (failure_) return *failure_;
+  if (!configured_) return {PressStatusCode::not_active, "activate() before configure()"};
+  Command watchdog;
+  watchdog.verb = Verb::watchdog;
+  watchdog.watchdog_timeout = options_.frame_watchdog;
+  if (auto status = transact(watchdog); !status.ok()) return status;
+  for (const frame::LimitDetector& limit : limits) {
+    Command staged;
+    staged.verb = Verb::limit;
+    staged.limit = limit;
+    if (auto status = transact(staged); !status.ok()) return status;
+  }
+  pending_samples_.clear();
+  pending_events_.clear();
+  ready_samples_.clear();
+  ready_events_.clear();
+  next_sequence_ = 0;
+  last_clock_mark_ = 0.0;
+  sequence_after_last_mark_ = 0;
+  outstanding_credit_ = 0;
+  last_frame_time_ = 0.0;
+  if (auto status = simple(Verb::activate); !status.ok()) return status;
+  active_ = true;
+  last_stream_line_ = Clock::now();
+  return PressStatus::success();
+}
+
+PressStatus WirePress::deactivate() {
+  if (!active_) return failure_ ? *failure_ : PressStatus::success();
+  active_ = false;
+  if (failure_ && failure_->code == PressStatusCode::link_lost) return *failure_;
+  Command command;
+  command.verb = Verb::deactivate;
+  // Best effort even after a protocol error: the frame should know the host is done.
+  const std::optional<PressStatus> earlier = failure_;
+  failure_.reset();
+  const PressStatus status = transact(command);
+  if (earlier) failure_ = earlier;
+  return failure_ ? *failure_ : status;
+}
+
+PressStatus WirePress::queue(const frame::Segment& segment) {
+  if (failure_) return *failure_;
+  if (!active_) return {PressStatusCode::not_active, "queue() while not active"};
+  Command command;
+  command.verb = Verb::queue;
+  command.segment = segment;
+  return transact(command);
+}
+
+PressStatus WirePress::simple(Verb verb) {
+  if (failure_) return *failure_;
+  if (!active_ && verb != Verb::activate)
+    return {PressStatusCode::not_active, to_string(verb) + " while not active"};
+  Command command;
+  command.verb = verb;
+  return transact(command);
+}
+
+PressStatus WirePress::start() {
+  return simple(Verb::start);
+}
+PressStatus WirePress::hold() {
+  return simple(Verb::hold);
+}
+PressStatus WirePress::resume() {
+  return simple(Verb::resume);
+}
+PressStatus WirePress::stop() {
+  return simple(Verb::stop);
+}
+PressStatus WirePress::estop() {
+  return simple(Verb::estop);
+}
+
+PressStatus WirePress::ping(double& frame_time) {
+  if (failure_) return *failure_;
+  Command command;
+  command.verb = Verb::ping;
+  Reply reply;
+  if (auto status = transact(command, &reply); !status.ok()) return status;
+  if (!parse_number(reply.fields["t"], frame_time))
+    return fail(PressStatusCode::protocol_error, "PING reply without t");
+  return PressStatus::success();
+}
+
+PressStatus WirePress::send(const Command& command) {
+  const std::string line = seal(encode(command));
+  if (line.size() - 1 > max_line_length)
+    return {PressStatusCode::rejected, to_string(command.verb) + " does not fit in one line"};
+  const TransportStatus written = transport_->write(line, options_.io_timeout);
+  if (!written.ok()) return fail(PressStatusCode::link_lost, "link lost " + when() + ": " + written.message);
+  last_sent_ = Clock::now();
+  return PressStatus::success();
+}
+
+PressStatus WirePress::transact(Command command, Reply* reply) {
+  if (failure_) return *failure_;
+  command.id = next_id_++;
+  if (auto status = send(command); !status.ok()) return status;
+  awaited_id_ = command.id;
+  reply_.reset();
+  const auto deadline = Clock::now() + options_.io_timeout;
+  if (auto status = pump(deadline, [&] { return reply_.has_value(); }); !status.ok()) return status;
+  if (!reply_)
+    return fail(PressStatusCode::link_lost, "no reply to " + to_string(command.verb) + " within " +
+                                                std::to_string(options_.io_timeout.count()) + " ms " +
+                                                when());
+  if (!reply_->ok())
+    return {PressStatusCode::rejected, to_string(command.verb) + " refused (code " +
+                                           std::to_string(static_cast<unsigned>(reply_->error)) +
+                                           "): " + reply_->message};
+  if (reply) *reply = *reply_;
+  return PressStatus::success();
+}
+
+template <typename Done>
+PressStatus WirePress::pump(Clock::time_point deadline, Done done) {
+  for (;;) {
+    std::string line;
+    bool overflowed = false;
+    while (!failure_ && splitter_.next(line, overflowed)) {
+      if (overflowed) {
+        fail(PressStatusCode::protocol_error,
+             "a line from the frame was longer than " + std::to_string(max_line_length) + " bytes " + when());
+        break;
+      }
+      dispatch(line);
+    }
+    if (failure_) return *failure_;
+    if (done()) return PressStatus::success();
+    const auto now = Clock::now();
+    if (now >= deadline) return PressStatus::success();
+    received_.clear();
+    const auto wait =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now) + std::chrono::milliseconds(1);
+    const TransportStatus read = transport_->read_some(received_, wait);
+    if (read.code == TransportStatus::Code::timeout) continue;
+    splitter_.feed(received_);
+    if (!read.ok()) {
+      // Keep whatever complete lines came before the end.
+      while (!failure_ && splitter_.next(line, overflowed))
+        if (!overflowed) dispatch(line);
+      return fail(PressStatusCode::link_lost, "link lost " + when() + ": " + read.message);
+    }
+  }
+}
+
+void WirePress::dispatch(const std::string& line) {
+  std::string_view body;
+  if (const LineStatus status = unseal(line, body); status != LineStatus::ok) {
+    fail(PressStatusCode::protocol_error,
+         "unreadable line from the frame " + when() + " (" + to_string(status) + "): " + quoted_clip(line));
+    return;
+  }
+  FrameLine decoded;
+  std::string detail;
+  if (decode_frame_line(body, decoded, detail) != DecodeStatus::ok) {
+    fail(PressStatusCode::protocol_error,
+         "unparsable line from the frame " + when() + " (" + detail + "): " + quoted_clip(line));
+    return;
+  }
+  on_frame_line(decoded);
+}
+
+void WirePress::on_frame_line(const FrameLine& line) {
+  switch (line.type) {
+    case FrameLine::Type::reply:
+      if (!line.reply.id_known) {
+        fail(PressStatusCode::protocol_error,
+             "the frame could not read a line we sent " + when() + ": " + line.reply.message);
+      } else if (line.reply.id == awaited_id_) {
+        reply_ = line.reply;
+      }
+      return;
+    case FrameLine::Type::sample:
+      last_stream_line_ = Clock::now();
+      if (!active_) return;
+      if (line.sample.sequence != next_sequence_) {
+        fail(PressStatusCode::protocol_error,
+             "sequence gap " + when() + ": sample " + std::to_string(line.sample.sequence) + " after " +
+                 (next_sequence_ == 0 ? std::string("none") : std::to_string(next_sequence_ - 1)) + " (" +
+                 std::to_string(line.sample.sequence > next_sequence_ ? line.sample.sequence - next_sequence_
+                                                                      : 0) +
+                 " lost)");
+        return;
+      }
+      ++next_sequence_;
+      last_frame_time_ = line.sample.time;
+      pending_samples_.push_back(line.sample);
+      return;
+    case FrameLine::Type::event:
+      last_stream_line_ = Clock::now();
+      if (active_) pending_events_.push_back(line.event);
+      return;
+    case FrameLine::Type::clock:
+      last_stream_line_ = Clock::now();
+      if (!active_) return;
+      last_frame_time_ = std::max(last_frame_time_, line.clock);
+      if (outstanding_credit_ > 0) --outstanding_credit_;
+      last_clock_mark_ = line.clock;
+      sequence_after_last_mark_ = next_sequence_;
+      ready_samples_.insert(ready_samples_.end(), pending_samples_.begin(), pending_samples_.end());
+      ready_events_.insert(ready_events_.end(), pending_events_.begin(), pending_events_.end());
+      pending_samples_.clear();
+      pending_events_.clear();
+      return;
+  }
+}
+
+bool WirePress::try_resume() {
+  if (options_.resume_within.count() <= 0 || !options_.reconnect) return false;
+  const PressStatus broken = *failure_;
+  const auto give_up = Clock::now() + options_.resume_within;
+  transport_->close();
+  while (Clock::now() < give_up) {
+    std::unique_ptr<ByteTransport> fresh;
+    try {
+      fresh = options_.reconnect();
+    } catch (const TransportError&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      continue;
+    }
+    transport_ = std::move(fresh);
+    failure_.reset();
+    splitter_ = LineSplitter{};
+    // What came after the last clock mark is dropped here and sent again by the frame.
+    pending_samples_.clear();
+    pending_events_.clear();
+    next_sequence_ = sequence_after_last_mark_;
+    last_frame_time_ = last_clock_mark_;
+    outstanding_credit_ = 0;
+    Command hello;
+    hello.verb = Verb::hello;
+    hello.resume_after = last_clock_mark_;
+    Reply reply;
+    if (transact(hello, &reply).ok() && reply.fields["resumed"] == "1") {
+      ++resumes_;
+      last_stream_line_ = Clock::now();
+      return true;
+    }
+    break;
+  }
+  const std::string tried =
+      failure_ && failure_->message != broken.message ? " (" + failure_->message + ")" : "";
+  failure_ = PressStatus{broken.code, broken.message + "; could not resume within " +
+                                          std::to_string(options_.resume_within.count()) + " ms" + tried};
+  return false;
+}
+
+void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
+  auto hand_over = [&](bool everything) {
+    if (everything) {
+      // On a failure the samples after the last clock mark arrived too: the file keeps them.
+      ready_samples_.insert(ready_samples_.end(), pending_samples_.begin(), pending_samples_.end());
+      ready_events_.insert(ready_events_.end(), pending_events_.begin(), pending_events_.end());
+      pending_samples_.clear();
+      pending_events_.clear();
+    }
+    out.samples.insert(out.samples.end(), ready_samples_.begin(), ready_samples_.end());
+    out.events.insert(out.events.end(), ready_events_.begin(), ready_events_.end());
+    ready_samples_.clear();
+    ready_events_.clear();
+  };
+  if (failure_) {
+    hand_over(true);
+    out.status = *failure_;
+    return;
+  }
+  if (!active_) {
+    out.status = {PressStatusCode::not_active, "poll() while not active"};
+    return;
+  }
+  if (ready_samples_.empty() && ready_events_.empty()) {
+    if (virtual_clock_ && outstanding_credit_ < options_.credit_window) {
+      Command credit;
+      credit.verb = Verb::credit;
+      credit.credit = options_.credit_window - outstanding_credit_;
+      if (send(credit).ok()) outstanding_credit_ = options_.credit_window;
+    } else if (!virtual_clock_ && Clock::now() - last_sent_ > options_.heartbeat) {
+      Command heartbeat;
+      heartbeat.verb = Verb::heartbeat;
+      send(heartbeat);
+    }
+    const auto deadline = Clock::now() + max_wait;
+    const auto slice_ready = [&] { return !ready_samples_.empty() || !ready_events_.empty(); };
+    pump(deadline, slice_ready);
+    if (failure_ && failure_->code == PressStatusCode::link_lost && try_resume()) pump(deadline, slice_ready);
+  }
+  if (!failure_ && Clock::now() - last_stream_line_ > options_.stream_timeout) {
+    fail(PressStatusCode::link_lost,
+         "stream stalled: nothing from the frame for " +
+             seconds(std::chrono::duration<double>(Clock::now() - last_stream_line_).count()) +
+             " after frame time " + seconds(last_frame_time_));
+  }
+  hand_over(failure_.has_value());
+  if (failure_) out.status = *failure_;
+}
+
+}  // namespace pressrig::wire

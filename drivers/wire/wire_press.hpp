@@ -1,0 +1,113 @@
+// WirePress: the Press interface (drivers/press.hpp) over the pressrig wire protocol, on any ByteTransport.
+//
+// configure() says HELLO, identifies the frame (IDENT) and sends the specimen; activate() sets the frame's
+// host watchdog, stages the limit detectors and activates. Commands wait for their reply (at most
+// io_timeout). poll() hands over the samples and events up to the frame's latest clock mark, so the engine
+// sees whole frame-time slices whatever the link's timing; on a virtual-clock frame it first grants credit
+// for the next slice, which keeps host and frame in lock-step (same samples as the in-process SimPress).
+//
+// Faults: a closed link, a stream silent for stream_timeout, a sequence gap or an unparsable line put the
+// press in the failed state for good (a link that breaks during poll() is first reconnected and the stream
+// resumed, when WireOptions::resume_within allows); the samples that arrived before it are still handed over,
+// then every call returns the failure (message says what and at which frame time). deactivate() still tries
+// to say so.
+//
+// Threading: as Press: one thread calls everything. configure() throws PressError naming the endpoint.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "drivers/press.hpp"
+#include "drivers/wire/byte_transport.hpp"
+#include "drivers/wire/line_framing.hpp"
+#include "drivers/wire/wire_messages.hpp"
+
+namespace pressrig::wire {
+
+struct WireOptions {
+  std::chrono::milliseconds io_timeout{2000};      // wait for a reply or a write
+  std::chrono::milliseconds stream_timeout{5000};  // active stream silent this long = link lost (host time)
+  double frame_watchdog = 2.0;               // s: the frame holds when the host is silent this long (0 = off)
+  std::chrono::milliseconds heartbeat{500};  // real-clock frames: send HB when idle this long
+  std::uint32_t credit_window = 1;           // virtual clock: slices granted ahead (1 = lock-step)
+  // Reconnect-and-resume: when the link breaks while the engine polls, open a new link with `reconnect` for
+  // at most `resume_within` and ask the frame (HELLO resume=T) for the stream after the last clock mark.
+  // 0 = a broken link fails the press at once.
+  std::chrono::milliseconds resume_within{0};
+  std::function<std::unique_ptr<ByteTransport>()> reconnect;
+};
+
+class WirePress : public Press {
+ public:
+  WirePress(std::unique_ptr<ByteTransport> transport, WireOptions options = {});
+  ~WirePress() override;
+
+  void configure(const frame::SpecimenGeometry& specimen) override;
+  const frame::FrameIdentity& identity() const override { return identity_; }
+  std::string description() const override;
+
+  PressStatus activate(const std::vector<frame::LimitDetector>& limits) override;
+  PressStatus deactivate() override;
+  PressStatus queue(const frame::Segment& segment) override;
+  PressStatus start() override;
+  PressStatus hold() override;
+  PressStatus resume() override;
+  PressStatus stop() override;
+  PressStatus estop() override;
+  void poll(PollResult& out, std::chrono::milliseconds max_wait) override;
+
+  // PING round trip (for benches and health checks); returns the frame's clock in `frame_time`.
+  PressStatus ping(double& frame_time);
+  bool virtual_clock() const { return virtual_clock_; }
+  // How often a broken link was reconnected and the stream resumed.
+  std::uint32_t resumes() const { return resumes_; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+
+  PressStatus simple(Verb verb);
+  PressStatus transact(Command command, Reply* reply = nullptr);
+  PressStatus send(const Command& command);
+  // Reads and dispatches lines until `done()` or the deadline; returns not ok only on a link failure.
+  template <typename Done>
+  PressStatus pump(Clock::time_point deadline, Done done);
+  void dispatch(const std::string& line);
+  void on_frame_line(const FrameLine& line);
+  PressStatus fail(PressStatusCode code, std::string what);
+  bool try_resume();
+  std::string when() const;
+
+  std::unique_ptr<ByteTransport> transport_;
+  WireOptions options_;
+  frame::FrameIdentity identity_;
+  bool configured_ = false;
+  bool active_ = false;
+  bool virtual_clock_ = false;
+  std::optional<PressStatus> failure_;  // sticky
+
+  std::uint32_t next_id_ = 1;
+  std::uint32_t awaited_id_ = 0;
+  std::optional<Reply> reply_;
+
+  std::string received_;
+  LineSplitter splitter_;
+  std::vector<frame::Sample> pending_samples_, ready_samples_;
+  std::vector<frame::FrameEvent> pending_events_, ready_events_;
+  std::uint32_t outstanding_credit_ = 0;
+  std::uint64_t next_sequence_ = 0;
+  double last_frame_time_ = 0.0;
+  double last_clock_mark_ = 0.0;                // the last clock mark handed towards the engine
+  std::uint64_t sequence_after_last_mark_ = 0;  // the sample sequence expected after it
+  std::uint32_t resumes_ = 0;
+  Clock::time_point last_stream_line_{};
+  Clock::time_point last_sent_{};
+};
+
+}  // namespace pressrig::wire

@@ -1,0 +1,31 @@
+// Field-level text of the wire protocol: numbers that round-trip bit for bit, percent-escaped strings,
+// tokens.
+//
+// Standard library only; pure functions, no state, nothing throws: parsers return false on anything they do
+// not accept in full (junk, out of range, empty).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace pressrig::wire {
+
+// Shortest decimal text that reads back to the same double ("nan", "inf", "-inf" for the specials).
+std::string format_number(double value);
+bool parse_number(std::string_view text, double& value);
+bool parse_unsigned(std::string_view text, std::uint64_t& value);
+bool parse_u32(std::string_view text, std::uint32_t& value);
+
+// Percent-escapes every byte that is not printable, and ' ', '%', '*', '='; "-" stands for the empty string.
+std::string escape(std::string_view text);
+bool unescape(std::string_view text, std::string& out);
+
+// Splits a body on single spaces; empty tokens (double spaces) are kept so the decoder can reject them.
+std::vector<std::string_view> split_tokens(std::string_view body);
+
+// "key=value" -> key, value; false without '='.
+bool split_field(std::string_view token, std::string_view& key, std::string_view& value);
+
+}  // namespace pressrig::wire

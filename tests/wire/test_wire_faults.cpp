@@ -1,0 +1,135 @@
+// Every injected fault, end to end: `pressrig sim` with the fault, `pressrig run` over TCP or a pty. The run
+// ends with the documented exit code and a message that says what happened and when; the HDF5 file is
+// complete and readable and keeps the samples that arrived before the fault.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "record/run_file.hpp"
+#include "tests/wire/process_support.hpp"
+
+namespace pressrig::test {
+namespace {
+
+const std::string exe = PRESSRIG_EXE;
+const std::string smoke = std::string(PRESSRIG_SOURCE_DIR) + "/protocols/smoke.json";
+constexpr double fault_time = 4.0;  // s of frame time; smoke.json runs about 13 s
+
+struct FaultCase {
+  std::string name;
+  std::vector<std::string> server_flags;
+  std::string uri_options;
+  int exit_code;
+  std::string message;  // part of the run's end message
+};
+
+std::ostream& operator<<(std::ostream& out, const FaultCase& c) {
+  return out << c.name;
+}
+
+struct FaultRun {
+  Finished run;
+  std::string file;
+};
+
+void run_with_fault(const std::string& transport, const FaultCase& fault, FaultRun& result) {
+  std::vector<std::string> server_args{"sim", "--specimen", "granular", "--seed", "5", "--once"};
+  if (transport == "tcp") {
+    server_args.insert(server_args.end(), {"--listen", "tcp://127.0.0.1:0"});
+  } else {
+    server_args.insert(server_args.end(), {"--pty", scratch_path(".pty")});
+  }
+  server_args.insert(server_args.end(), fault.server_flags.begin(), fault.server_flags.end());
+  SimServer server(exe, server_args);
+  ASSERT_FALSE(server.uri().empty()) << server.errors();
+  result.file = scratch_path(".h5");
+  result.run = run_to_end(
+      exe, {"run", smoke, "--press", server.uri() + fault.uri_options, "--out", result.file, "--quiet"});
+}
+
+class WireFaults : public ::testing::TestWithParam<std::tuple<std::string, FaultCase>> {};
+
+TEST_P(WireFaults, RunEndsAsDocumentedAndTheFileKeepsWhatArrived) {
+  const auto& [transport, fault] = GetParam();
+  FaultRun result;
+  run_with_fault(transport, fault, result);
+  EXPECT_EQ(result.run.exit_code, fault.exit_code) << result.run.out << result.run.err;
+  EXPECT_NE(result.run.out.find(fault.message), std::string::npos) << result.run.out << result.run.err;
+
+  const record::RunFile file = record::RunFile::open(result.file);
+  EXPECT_EQ(file.attribute("end_status"), fault.exit_code == 3 ? "limit_tripped" : "failed");
+  EXPECT_NE(file.attribute("end_message").find(fault.message), std::string::npos)
+      << file.attribute("end_message");
+  const auto& samples = file.samples();
+  ASSERT_GT(samples.size(), 100u);
+  const double last = *std::max_element(samples.time.begin(), samples.time.end());
+  if (fault.exit_code == 4) {
+    // Everything up to the fault arrived and was kept; nothing after it was invented.
+    EXPECT_GT(last, fault_time - 0.2);
+    EXPECT_LT(last, fault_time + 0.2);
+  }
+  for (std::size_t i = 1; i < samples.size(); ++i) EXPECT_GT(samples.sequence[i], samples.sequence[i - 1]);
+  const bool recorded = std::any_of(
+      file.events().begin(), file.events().end(),
+      [&](const record::EventRow& e) { return e.message.find(fault.message) != std::string::npos; });
+  EXPECT_TRUE(recorded) << "no event says \"" << fault.message << "\"";
+  std::remove(result.file.c_str());
+}
+
+const std::string at = std::to_string(fault_time);
+
+INSTANTIATE_TEST_SUITE_P(
+    Injected, WireFaults,
+    ::testing::Combine(
+        ::testing::Values("tcp", "pty"),
+        ::testing::Values(FaultCase{"drop", {"--drop-after", at}, "", 4, "link lost"},
+                          FaultCase{"corrupt", {"--corrupt-at", at}, "", 4, "checksum mismatch"},
+                          FaultCase{"truncate", {"--truncate-at", at}, "", 4, "unreadable line"},
+                          FaultCase{"gap", {"--gap-at", at}, "", 4, "sequence gap"},
+                          FaultCase{"stall", {"--stall-at", at}, "?stall=0.5", 4, "stream stalled"},
+                          FaultCase{"trip", {"--trip-limit-at", at}, "", 3, "limit detector 0 tripped"},
+                          FaultCase{"break", {"--break-at", at}, "", 4, "specimen break"})),
+    [](const auto& info) { return std::get<0>(info.param) + "_" + std::get<1>(info.param).name; });
+
+TEST(WireFaultsTiming, StalledStreamIsDetectedWithinItsTimeout) {
+  FaultRun result;
+  run_with_fault("tcp", FaultCase{"stall", {"--stall-at", at}, "?stall=0.5", 4, "stream stalled"}, result);
+  EXPECT_EQ(result.run.exit_code, 4);
+  EXPECT_GT(result.run.seconds, 0.5);
+  EXPECT_LT(result.run.seconds, 10.0);
+  std::remove(result.file.c_str());
+}
+
+TEST(WireFaultsTiming, SlowRepliesWithinTheTimeoutStillComplete) {
+  FaultRun result;
+  run_with_fault("tcp", FaultCase{"delay", {"--delay-replies", "0.02"}, "", 0, "completed"}, result);
+  EXPECT_EQ(result.run.exit_code, 0) << result.run.out << result.run.err;
+  std::remove(result.file.c_str());
+}
+
+TEST(WireFaultsTiming, RepliesLaterThanTheTimeoutFailTheLinkBeforeAnyFile) {
+  FaultRun result;
+  run_with_fault("tcp", FaultCase{"delay", {"--delay-replies", "1"}, "?timeout=0.2", 4, ""}, result);
+  EXPECT_EQ(result.run.exit_code, 4) << result.run.out << result.run.err;
+  EXPECT_NE(result.run.err.find("no reply to HELLO"), std::string::npos) << result.run.err;
+}
+
+TEST(WireLink, NobodyListeningIsAPressFailure) {
+  const Finished run =
+      run_to_end(exe, {"run", smoke, "--press", "tcp://127.0.0.1:1", "--out", scratch_path(".h5")});
+  EXPECT_EQ(run.exit_code, 4);
+  EXPECT_NE(run.err.find("tcp://127.0.0.1:1"), std::string::npos) << run.err;
+}
+
+TEST(SimCommand, BadFlagsAreUsageErrors) {
+  EXPECT_EQ(run_to_end(exe, {"sim"}).exit_code, 64);
+  EXPECT_EQ(run_to_end(exe, {"sim", "--listen", "udp://x:1"}).exit_code, 64);
+  EXPECT_EQ(run_to_end(exe, {"sim", "--listen", "tcp://127.0.0.1:0", "--drop-after", "soon"}).exit_code, 64);
+  EXPECT_EQ(run_to_end(exe, {"sim", "--listen", "tcp://127.0.0.1:0", "--specimen", "jelly"}).exit_code, 2);
+  const Finished help = run_to_end(exe, {"sim", "--help"});
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("--trip-limit-at"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pressrig::test

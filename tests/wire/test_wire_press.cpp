@@ -1,0 +1,220 @@
+// WirePress on an in-memory link (a ByteTransport that hands bytes straight to a sim::FrameSession, with a
+// hook to damage what comes back), and the press URI parser.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <functional>
+
+#include "drivers/wire/wire_press.hpp"
+#include "drivers/wire/wire_uri.hpp"
+#include "sim/wire_server/frame_session.hpp"
+
+namespace pressrig::wire {
+namespace {
+
+class LoopbackTransport : public ByteTransport {
+ public:
+  explicit LoopbackTransport(sim::SessionOptions options) : session_(std::move(options)) {}
+
+  TransportStatus write(std::string_view bytes, std::chrono::milliseconds) override {
+    if (closed_) return {TransportStatus::Code::closed, "loopback: closed"};
+    session_.receive(bytes, now());
+    return {};
+  }
+  TransportStatus read_some(std::string& received, std::chrono::milliseconds timeout) override {
+    if (closed_) return {TransportStatus::Code::closed, "loopback: closed"};
+    session_.step(now());
+    std::string bytes = session_.take_output(now());
+    if (damage) damage(bytes);
+    if (session_.wants_close()) closed_ = true;
+    if (bytes.empty()) {
+      if (closed_) return {TransportStatus::Code::closed, "loopback: closed by the frame"};
+      std::this_thread::sleep_for(std::min(timeout, std::chrono::milliseconds(1)));
+      return {TransportStatus::Code::timeout, ""};
+    }
+    received += bytes;
+    return {};
+  }
+  void close() override { closed_ = true; }
+  std::string endpoint() const override { return "loopback"; }
+
+  std::function<void(std::string&)> damage;
+
+ private:
+  static double now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  }
+  sim::FrameSession session_;
+  bool closed_ = false;
+};
+
+struct Bench {
+  LoopbackTransport* link = nullptr;
+  std::unique_ptr<WirePress> press;
+
+  explicit Bench(sim::SessionOptions options = {}, WireOptions wire = {}) {
+    options.specimen_model = "elastic";
+    auto transport = std::make_unique<LoopbackTransport>(options);
+    link = transport.get();
+    press = std::make_unique<WirePress>(std::move(transport), wire);
+    press->configure({0.0762, 2.027e-3, 0.0});
+    EXPECT_TRUE(press->activate({}).ok());
+    frame::Segment hold;
+    hold.kind = frame::SegmentKind::hold;
+    hold.duration = 10.0;
+    EXPECT_TRUE(press->queue(hold).ok());
+    EXPECT_TRUE(press->start().ok());
+  }
+
+  // Polls until a failure or `polls` polls; returns every sample handed over.
+  std::vector<frame::Sample> poll(int polls, PressStatus& status) {
+    std::vector<frame::Sample> samples;
+    for (int i = 0; i < polls; ++i) {
+      PollResult result;
+      press->poll(result, std::chrono::milliseconds(100));
+      samples.insert(samples.end(), result.samples.begin(), result.samples.end());
+      status = result.status;
+      if (!status.ok()) break;
+    }
+    return samples;
+  }
+};
+
+TEST(WirePress, IdentifiesTheFrameAndHandsOverOneSlicePerPoll) {
+  Bench bench;
+  EXPECT_TRUE(bench.press->virtual_clock());
+  EXPECT_EQ(bench.press->identity().load_capacity, 300e3);
+  EXPECT_NE(bench.press->description().find("loopback"), std::string::npos);
+  PressStatus status;
+  const auto samples = bench.poll(5, status);
+  ASSERT_TRUE(status.ok()) << status.message;
+  ASSERT_EQ(samples.size(), 50u);  // 5 slices of 0.1 s at 100 Hz
+  for (std::size_t i = 0; i < samples.size(); ++i) EXPECT_EQ(samples[i].sequence, i);
+}
+
+TEST(WirePress, RefusedCommandIsRejectedNotAFailure) {
+  Bench bench;
+  frame::Segment bad;
+  bad.stream_rate = 300.0;  // does not divide the servo rate
+  const PressStatus refused = bench.press->queue(bad);
+  EXPECT_EQ(refused.code, PressStatusCode::rejected);
+  EXPECT_NE(refused.message.find("code 31"), std::string::npos) << refused.message;
+  PressStatus status;
+  bench.poll(2, status);
+  EXPECT_TRUE(status.ok()) << status.message;
+}
+
+TEST(WirePress, DamagedSampleFailsThePressForGoodAfterHandingOverWhatCameBefore) {
+  Bench bench;
+  PressStatus status;
+  ASSERT_EQ(bench.poll(3, status).size(), 30u);
+  bench.link->damage = [](std::string& bytes) {
+    const auto at = bytes.find("S 3");
+    if (at != std::string::npos) bytes[at + 2] = '7';
+  };
+  const auto after = bench.poll(5, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error);
+  EXPECT_NE(status.message.find("checksum mismatch"), std::string::npos) << status.message;
+  EXPECT_NE(status.message.find("frame time"), std::string::npos) << status.message;
+  EXPECT_TRUE(after.empty());  // the damaged line was the first of the slice
+  EXPECT_EQ(bench.press->start().code, PressStatusCode::protocol_error);  // sticky
+}
+
+TEST(WirePress, SequenceGapIsDetectedAndSaysHowManyWereLost) {
+  sim::SessionOptions options;
+  options.faults.gap_at = 0.25;
+  Bench bench(options);
+  PressStatus status;
+  const auto samples = bench.poll(10, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error);
+  EXPECT_NE(status.message.find("sequence gap"), std::string::npos) << status.message;
+  EXPECT_NE(status.message.find("(1 lost)"), std::string::npos) << status.message;
+  ASSERT_FALSE(samples.empty());
+  EXPECT_LE(samples.back().time, 0.3);
+}
+
+TEST(WirePress, ClosedLinkIsLinkLost) {
+  sim::SessionOptions options;
+  options.faults.drop_at = 0.3;
+  Bench bench(options);
+  PressStatus status;
+  bench.poll(20, status);
+  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  EXPECT_NE(status.message.find("link lost at frame time"), std::string::npos) << status.message;
+}
+
+TEST(WirePress, SilentStreamIsLinkLostAfterTheStallTimeout) {
+  sim::SessionOptions options;
+  options.faults.stall_at = 0.2;
+  WireOptions wire;
+  wire.stream_timeout = std::chrono::milliseconds(300);
+  Bench bench(options, wire);
+  PressStatus status;
+  const auto started = std::chrono::steady_clock::now();
+  bench.poll(100, status);
+  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  EXPECT_NE(status.message.find("stream stalled"), std::string::npos) << status.message;
+  EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::milliseconds(300));
+}
+
+TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
+  sim::SessionOptions options;
+  options.faults.drop_at = 0.3;
+  WireOptions wire;
+  wire.resume_within = std::chrono::milliseconds(200);
+  int attempts = 0;
+  wire.reconnect = [&]() -> std::unique_ptr<ByteTransport> {
+    ++attempts;
+    throw TransportError("loopback: nobody there");
+  };
+  Bench bench(options, wire);
+  PressStatus status;
+  bench.poll(20, status);
+  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  EXPECT_NE(status.message.find("could not resume within 200 ms"), std::string::npos) << status.message;
+  EXPECT_GT(attempts, 1);
+  EXPECT_EQ(bench.press->resumes(), 0u);
+}
+
+TEST(WireUri, ParsesTcpAndSerialWithOptions) {
+  const WireUri tcp = parse_wire_uri("tcp://10.0.0.5:5025?timeout=0.5&stall=3&watchdog=0&window=4");
+  EXPECT_EQ(tcp.kind, WireUri::Kind::tcp);
+  EXPECT_EQ(tcp.host, "10.0.0.5");
+  EXPECT_EQ(tcp.port, 5025);
+  EXPECT_EQ(tcp.options.io_timeout, std::chrono::milliseconds(500));
+  EXPECT_EQ(tcp.options.stream_timeout, std::chrono::milliseconds(3000));
+  EXPECT_EQ(tcp.options.frame_watchdog, 0.0);
+  EXPECT_EQ(tcp.options.credit_window, 4u);
+  EXPECT_EQ(tcp.options.resume_within, std::chrono::milliseconds(0));
+  EXPECT_EQ(parse_wire_uri("tcp://h:1?resume=2.5").options.resume_within, std::chrono::milliseconds(2500));
+  const WireUri serial =
+      parse_wire_uri("serial:/dev/ttyUSB0?baud=9600&parity=even&flow=hardware&stop=2&data=7");
+  EXPECT_EQ(serial.kind, WireUri::Kind::serial);
+  EXPECT_EQ(serial.device, "/dev/ttyUSB0");
+  EXPECT_EQ(serial.serial.baud, 9600u);
+  EXPECT_EQ(serial.serial.parity, SerialSettings::Parity::even);
+  EXPECT_EQ(serial.serial.flow, SerialSettings::FlowControl::hardware);
+  EXPECT_EQ(serial.serial.stop_bits, 2u);
+  EXPECT_EQ(serial.serial.data_bits, 7u);
+  EXPECT_EQ(parse_wire_uri("serial:/dev/ttyS0").serial.baud, 115200u);
+}
+
+TEST(WireUri, MalformedUrisThrowNamingTheUri) {
+  for (const char* bad :
+       {"tcp://host", "tcp://:80", "tcp://h:0", "tcp://h:70000", "serial:", "serial:/dev/x?baud=fast",
+        "serial:/dev/x?parity=mark", "tcp://h:1?baud=9600", "tcp://h:1?window=0", "tcp://h:1?x"}) {
+    try {
+      parse_wire_uri(bad);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const PressError& error) {
+      EXPECT_NE(std::string(error.what()).find(bad), std::string::npos) << error.what();
+    }
+  }
+}
+
+TEST(WireUri, SerialDeviceThatDoesNotExistIsAPressError) {
+  EXPECT_THROW(open_wire_press("serial:/nonexistent/tty?baud=115200"), PressError);
+}
+
+}  // namespace
+}  // namespace pressrig::wire

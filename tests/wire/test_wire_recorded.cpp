@@ -1,0 +1,79 @@
+// End to end through `pressrig run`: the same protocol and seed on the in-process press, over TCP and over a
+// pty to `pressrig sim` record HDF5 files whose sample columns are identical bit for bit.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "record/run_file.hpp"
+#include "tests/wire/process_support.hpp"
+
+namespace pressrig::test {
+namespace {
+
+const std::string exe = PRESSRIG_EXE;
+const std::string smoke = std::string(PRESSRIG_SOURCE_DIR) + "/protocols/smoke.json";
+
+template <typename T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+// `press` is "sim", "tcp" or "pty"; `server_flags` go to `pressrig sim`, `uri_options` after its URI.
+record::SampleColumns record_run(const std::string& press, const std::vector<std::string>& server_flags = {},
+                                 const std::string& uri_options = "") {
+  const std::string file = scratch_path(".h5");
+  std::vector<std::string> args{"run", smoke,   "--specimen", "granular", "--seed",
+                                "5",   "--out", file,         "--quiet"};
+  Finished run;
+  if (press == "sim") {
+    run = run_to_end(exe, args);
+  } else {
+    // No --once: a host that resumes comes back on a second connection.
+    std::vector<std::string> server_args{"sim", "--specimen", "granular", "--seed", "5"};
+    if (press == "tcp")
+      server_args.insert(server_args.end(), {"--listen", "tcp://127.0.0.1:0"});
+    else
+      server_args.insert(server_args.end(), {"--pty", scratch_path(".pty")});
+    server_args.insert(server_args.end(), server_flags.begin(), server_flags.end());
+    SimServer server(exe, server_args);
+    EXPECT_FALSE(server.uri().empty()) << server.errors();
+    args.insert(args.end(), {"--press", server.uri() + uri_options});
+    run = run_to_end(exe, args);
+  }
+  EXPECT_EQ(run.exit_code, 0) << press << ": " << run.out << run.err;
+  record::SampleColumns samples = record::RunFile::open(file).samples();
+  std::remove(file.c_str());
+  return samples;
+}
+
+TEST(WireRecorded, SmokeRunFilesHoldIdenticalSamplesInProcessOverTcpAndOverAPty) {
+  const record::SampleColumns in_process = record_run("sim");
+  ASSERT_GT(in_process.size(), 500u);
+  for (const std::string press : {"tcp", "pty"}) {
+    const record::SampleColumns wire = record_run(press);
+    EXPECT_TRUE(same_bits(wire.time, in_process.time)) << press;
+    EXPECT_TRUE(same_bits(wire.position, in_process.position)) << press;
+    EXPECT_TRUE(same_bits(wire.load, in_process.load)) << press;
+    EXPECT_TRUE(same_bits(wire.stress, in_process.stress)) << press;
+    EXPECT_TRUE(same_bits(wire.strain, in_process.strain)) << press;
+    EXPECT_TRUE(same_bits(wire.setpoint, in_process.setpoint)) << press;
+    EXPECT_TRUE(same_bits(wire.stage, in_process.stage)) << press;
+    EXPECT_TRUE(same_bits(wire.sequence, in_process.sequence)) << press;
+  }
+}
+
+// The frame held (its clock runs only on credit) while the link was down; the host reconnected, asked for the
+// stream after its last clock mark, and the run went on as if nothing had happened.
+TEST(WireRecorded, DroppedLinkIsResumedAndTheFileIsStillIdentical) {
+  const record::SampleColumns in_process = record_run("sim");
+  for (const std::string press : {"tcp", "pty"}) {
+    const record::SampleColumns resumed = record_run(press, {"--drop-after", "4"}, "?resume=3");
+    EXPECT_TRUE(same_bits(resumed.time, in_process.time)) << press;
+    EXPECT_TRUE(same_bits(resumed.load, in_process.load)) << press;
+    EXPECT_TRUE(same_bits(resumed.strain, in_process.strain)) << press;
+    EXPECT_TRUE(same_bits(resumed.sequence, in_process.sequence)) << press;
+  }
+}
+
+}  // namespace
+}  // namespace pressrig::test
