@@ -55,7 +55,9 @@ class RunEngine::Session {
       dispatch(polled);
       if (phase_ == Phase::finished) break;
       if (!polled.status.ok()) {
-        fail("the press failed: " + to_string(polled.status.code) + ": " + polled.status.message);
+        // The driver's message says what and when ("link lost at frame time 3.9 s"); the code is only a fallback.
+        fail("the press failed: " +
+             (polled.status.message.empty() ? to_string(polled.status.code) : polled.status.message));
         break;
       }
       watch_link(polled);

@@ -70,7 +70,7 @@ class ScriptedPress : public Press {
 
   void poll(PollResult& out, std::chrono::milliseconds) override {
     if (link_lost_) {
-      out.status = {PressStatusCode::link_lost, "scripted link loss"};
+      out.status = {PressStatusCode::link_lost, "link lost at frame time (scripted)"};
       return;
     }
     const double until = time_ + 0.5;
@@ -121,7 +121,7 @@ class ScriptedPress : public Press {
   bool inject(PollResult& out) {
     if (time_ >= link_lost_at) {
       link_lost_ = true;
-      out.status = {PressStatusCode::link_lost, "scripted link loss"};
+      out.status = {PressStatusCode::link_lost, "link lost at frame time (scripted)"};
       return true;
     }
     if (time_ >= fault_at) {
