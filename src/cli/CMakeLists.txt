@@ -7,6 +7,11 @@ target_link_libraries(pressrig_cmd_run PUBLIC pressrig_engine pressrig_drivers p
 add_library(pressrig_cmd_sim STATIC cmd_sim.cpp)
 target_link_libraries(pressrig_cmd_sim PUBLIC pressrig_cmd_run pressrig_wire_listener pressrig_wire)
 
+add_library(pressrig_cmd_dem STATIC cmd_dem.cpp)
+target_include_directories(pressrig_cmd_dem PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(pressrig_cmd_dem PUBLIC pressrig_dem_scene)
+
 add_executable(pressrig main.cpp)
-target_link_libraries(pressrig PRIVATE pressrig_cmd_run pressrig_cmd_validate pressrig_cmd_inspect pressrig_cmd_analyze pressrig_cmd_sim)
+target_link_libraries(pressrig PRIVATE pressrig_cmd_run pressrig_cmd_validate pressrig_cmd_inspect pressrig_cmd_analyze pressrig_cmd_sim
+                      pressrig_cmd_dem)
 set_target_properties(pressrig PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

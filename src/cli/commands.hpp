@@ -15,5 +15,6 @@ int validate_command(const Args& args, std::ostream& out, std::ostream& err);
 int inspect_command(const Args& args, std::ostream& out, std::ostream& err);
 int analyze_command(const Args& args, std::ostream& out, std::ostream& err);
 int sim_command(const Args& args, std::ostream& out, std::ostream& err);
+int dem_command(const Args& args, std::ostream& out, std::ostream& err);
 
 }  // namespace pressrig::cli

@@ -18,6 +18,7 @@ void print_usage(std::ostream& out) {
          "  inspect FILE.h5    summarise a recorded run\n"
          "  analyze FILE.h5    fit relaxations and compaction in a recorded run\n"
          "  sim --listen URI   serve the simulated press over TCP or a pty (hardware-in-the-loop tests)\n"
+         "  dem SCENE.json     run a DEM scene (grains, walls, box control) into an HDF5 file\n"
          "\n"
          "Each command takes --help. pressrig --version prints the version.\n";
 }
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
     if (command == "inspect") return inspect_command(args, std::cout, std::cerr);
     if (command == "analyze") return analyze_command(args, std::cout, std::cerr);
     if (command == "sim") return sim_command(args, std::cout, std::cerr);
+    if (command == "dem") return dem_command(args, std::cout, std::cerr);
     if (command == "--help" || command == "-h" || command == "help") {
       print_usage(std::cout);
       return exit_ok;

@@ -1,0 +1,190 @@
+// `pressrig dem SCENE.json --out FILE.h5`: runs a DEM scene (docs/dem.md) and records it in an HDF5 file.
+#include <chrono>
+#include <cstdint>
+#include <iomanip>
+#include <limits>
+#include <optional>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+#include "cli/version.hpp"
+#include "dem_scene/dem_run_file.hpp"
+#include "dem_scene/load_scene.hpp"
+#include "record/run_recorder.hpp"
+
+namespace pressrig::cli {
+
+namespace {
+
+constexpr const char* dem_usage =
+    "usage: pressrig dem SCENE.json --out FILE.h5 [--threads N] [--steps N]\n"
+    "\n"
+    "Runs a DEM scene (format in docs/dem.md, examples in sim/dem/scenes/) and writes its thermo table,\n"
+    "trajectories of the tracked grains and contact snapshots to FILE.h5 (layout: docs/dem.md, \"Output "
+    "file\").\n"
+    "\n"
+    "options:\n"
+    "  --out FILE.h5   the run file to write (required; replaced if it exists)\n"
+    "  --threads N     OpenMP threads, overriding the scene's `threads`\n"
+    "  --steps N       number of steps, overriding the scene's `steps`\n"
+    "  --help          this text\n"
+    "\n"
+    "exit codes: 0 the run completed; 2 the scene (or its particle file) is malformed or unphysical;\n"
+    "4 the run ended failed: the integration blew up (message and step in the file and on stderr);\n"
+    "5 the scene could not be read or the output could not be written; 64 a bad flag.\n";
+
+struct UsageError {
+  std::string message;
+};
+
+struct DemArgs {
+  std::string scene;
+  std::string out;
+  std::optional<int> threads;
+  std::optional<std::uint64_t> steps;
+  bool help = false;
+};
+
+std::uint64_t count_option(const std::string& flag, const std::string& text, std::uint64_t max) {
+  try {
+    std::size_t used = 0;
+    const unsigned long long value = std::stoull(text, &used);
+    if (used == text.size() && !text.empty() && text[0] != '-' && value >= 1 && value <= max) return value;
+  } catch (const std::exception&) {
+  }
+  throw UsageError{flag + " \"" + text + "\": expected an integer from 1 to " + std::to_string(max)};
+}
+
+DemArgs parse_dem_args(const Args& args) {
+  DemArgs parsed;
+  auto value_of = [&](std::size_t& i) -> const std::string& {
+    if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};
+    return args[++i];
+  };
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    if (arg == "--help" || arg == "-h") {
+      parsed.help = true;
+    } else if (arg == "--out") {
+      parsed.out = value_of(i);
+    } else if (arg == "--threads") {
+      parsed.threads = static_cast<int>(count_option(arg, value_of(i), 1024));
+    } else if (arg == "--steps") {
+      parsed.steps = count_option(arg, value_of(i), std::numeric_limits<std::uint64_t>::max() / 2);
+    } else if (!arg.empty() && arg[0] == '-') {
+      throw UsageError{"unknown option " + arg};
+    } else if (parsed.scene.empty()) {
+      parsed.scene = arg;
+    } else {
+      throw UsageError{"one scene file only (got \"" + parsed.scene + "\" and \"" + arg + "\")"};
+    }
+  }
+  if (parsed.help) return parsed;
+  if (parsed.scene.empty()) throw UsageError{"missing SCENE.json"};
+  if (parsed.out.empty()) throw UsageError{"missing --out FILE.h5"};
+  return parsed;
+}
+
+void print_summary(std::ostream& out, const dem_scene::LoadedScene& loaded,
+                   const dem_scene::PreparedScene& prepared, const dem::SceneResult& result, double seconds,
+                   const std::string& path) {
+  const dem::ThermoRow& last = result.last;
+  const double particle_steps = static_cast<double>(result.grains) * static_cast<double>(result.steps_done);
+  out << "scene " << loaded.scene.name << ": " << result.grains << " grains, dt " << std::setprecision(4)
+      << result.time_step << " s = " << result.time_step / prepared.rayleigh_time << " t_R (t_R "
+      << prepared.rayleigh_time << " s), " << result.steps_done << " of " << loaded.scene.steps << " steps, "
+      << loaded.scene.threads << (loaded.scene.threads == 1 ? " thread\n" : " threads\n");
+  out << "final: pressure " << std::setprecision(6) << last.pressure << std::setprecision(4)
+      << " Pa, coordination " << last.coordination << " (" << last.coordination_without_rattlers
+      << " without rattlers), sliding fraction " << last.sliding_fraction << '\n';
+  out << "speed: " << (seconds > 0.0 ? particle_steps / seconds : 0.0) << " particle-steps/s (" << seconds
+      << " s wall)\n";
+  out << "wrote " << path << '\n';
+}
+
+}  // namespace
+
+int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
+  DemArgs parsed;
+  try {
+    parsed = parse_dem_args(args);
+  } catch (const UsageError& usage) {
+    err << "pressrig dem: " << usage.message << "\n\n" << dem_usage;
+    return exit_usage;
+  }
+  if (parsed.help) {
+    out << dem_usage;
+    return exit_ok;
+  }
+  dem_scene::LoadedScene loaded;
+  dem_scene::PreparedScene prepared;
+  try {
+    loaded = dem_scene::load_scene_file(parsed.scene);
+    if (parsed.threads) loaded.scene.threads = *parsed.threads;
+    if (parsed.steps) loaded.scene.steps = *parsed.steps;
+    prepared = dem_scene::prepare_scene(loaded);
+  } catch (const dem_scene::SceneFileError& unreadable) {
+    err << "pressrig dem: " << unreadable.what() << '\n';
+    return exit_io_error;
+  } catch (const dem_scene::SceneError& invalid) {
+    err << invalid.what();
+    return exit_invalid_input;
+  }
+
+  const dem_scene::DemRunInfo info{loaded.scene.name,
+                                   loaded.path,
+                                   loaded.text,
+                                   loaded.sha256,
+                                   version,
+                                   dem_scene::utc_now_iso8601(),
+                                   prepared.grains,
+                                   prepared.time_step,
+                                   prepared.rayleigh_time,
+                                   loaded.scene.steps,
+                                   loaded.scene.threads};
+  std::optional<dem_scene::DemRunFile> file;
+  try {
+    file.emplace(parsed.out, info);
+  } catch (const record::RecorderError& unwritable) {
+    err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what() << '\n';
+    return exit_io_error;
+  }
+
+  dem::SceneResult result;
+  int code = exit_ok;
+  std::string status = dem_scene::end_completed;
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    result = dem::run_scene(loaded.scene, file->callbacks());
+    if (!result.stability.ok()) {
+      status = dem_scene::end_blown_up;
+      code = exit_press_failure;
+      err << "pressrig dem: " << loaded.path << ": the run blew up: " << result.stability.message << '\n';
+    }
+  } catch (const std::invalid_argument& invalid) {  // run_scene's own validation, which parse_scene also ran
+    status = dem_scene::end_failed;
+    result.stability.message = invalid.what();
+    code = exit_invalid_input;
+    err << "pressrig dem: " << loaded.path << ": " << invalid.what() << '\n';
+  } catch (const std::exception& unexpected) {
+    status = dem_scene::end_failed;
+    result.stability.message = unexpected.what();
+    code = exit_internal_error;
+    err << "pressrig dem: internal error: " << unexpected.what() << '\n';
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  try {
+    file->finish(result, status, dem_scene::utc_now_iso8601());
+  } catch (const record::RecorderError& unwritable) {
+    err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what() << '\n';
+    return exit_io_error;
+  }
+  if (code == exit_ok || code == exit_press_failure)
+    print_summary(out, loaded, prepared, result, seconds, parsed.out);
+  return code;
+}
+
+}  // namespace pressrig::cli

@@ -1,0 +1,116 @@
+#include "dem_scene/load_scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "dem_scene/scene_fields.hpp"
+#include "dem_scene/scene_sections.hpp"
+#include "protocol/json_locator.hpp"
+#include "protocol/sha256.hpp"
+#include "sim/dem/time_scales.hpp"
+
+namespace pressrig::dem_scene {
+
+using nlohmann::json;
+
+namespace {
+
+std::string strip_exception_prefix(const std::string& message) {
+  // nlohmann: "[json.exception.parse_error.101] parse error at line 3, column 5: syntax error ..."
+  const auto colon = message.find(": ");
+  return colon == std::string::npos ? message : message.substr(colon + 2);
+}
+
+}  // namespace
+
+SceneError::SceneError(std::vector<protocol::Diagnostic> diagnostics)
+    : std::runtime_error(protocol::format(diagnostics)), diagnostics_(std::move(diagnostics)) {}
+
+dem::Scene parse_scene(std::string_view text, const std::string& file,
+                       const std::filesystem::path& base_dir) {
+  std::vector<protocol::Diagnostic> diagnostics;
+  json document;
+  try {
+    document = json::parse(text);
+  } catch (const json::parse_error& problem) {
+    const std::size_t byte = problem.byte > 0 ? problem.byte - 1 : 0;
+    const protocol::TextLocation where = protocol::location_of_offset(text, std::min(byte, text.size()));
+    throw SceneError({{file, where.line, where.column, "",
+                       "JSON syntax error: " + strip_exception_prefix(problem.what())}});
+  }
+  const protocol::JsonLocator locator = protocol::JsonLocator::scan(text);
+  const DiagnosticContext context{file, &locator, &diagnostics};
+  for (const auto& pointer : locator.duplicate_keys())
+    context.error(pointer, "duplicate key; each key may appear once in an object");
+  dem::Scene scene;
+  read_scene(context, document, base_dir, scene);
+  if (diagnostics.empty()) {
+    // The core's own checks back up the ones above (e.g. combinations this reader does not know about).
+    try {
+      dem::validate_scene(scene);
+    } catch (const std::invalid_argument& problem) {
+      context.error("", problem.what());
+    }
+  }
+  // in file order, so an operator fixes them top to bottom
+  std::stable_sort(diagnostics.begin(), diagnostics.end(), [](const auto& a, const auto& b) {
+    return a.line != b.line ? a.line < b.line : a.column < b.column;
+  });
+  if (!diagnostics.empty()) throw SceneError(std::move(diagnostics));
+  return scene;
+}
+
+LoadedScene load_scene_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw SceneFileError("cannot read scene " + path + ": is a directory");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneFileError("cannot read scene " + path + ": no such file or not readable");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) throw SceneFileError("cannot read scene " + path + ": read error");
+  LoadedScene loaded;
+  loaded.path = path;
+  loaded.text = buffer.str();
+  loaded.sha256 = protocol::sha256_hex(loaded.text);
+  loaded.scene = parse_scene(loaded.text, path, std::filesystem::path(path).parent_path());
+  return loaded;
+}
+
+PreparedScene prepare_scene(const LoadedScene& loaded) {
+  const dem::Scene& s = loaded.scene;
+  dem::Packing packing;
+  try {
+    packing = dem::build_packing(s);
+  } catch (const std::exception& problem) {
+    // particle file contents ("packing reader: FILE:LINE: ...") or a generator that could not place grains
+    const protocol::JsonLocator locator = protocol::JsonLocator::scan(loaded.text);
+    const protocol::TextLocation where = locator.find("/particles");
+    throw SceneError({{loaded.path, where.line, where.column, "/particles", problem.what()}});
+  }
+  const auto& radii = packing.particles.radius;
+  PreparedScene prepared;
+  prepared.grains = radii.size();
+  if (radii.empty()) {
+    const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find("/particles");
+    throw SceneError({{loaded.path, where.line, where.column, "/particles", "the scene has no grains"}});
+  }
+  prepared.min_radius = *std::min_element(radii.begin(), radii.end());
+  prepared.rayleigh_time = dem::rayleigh_time(s.material, prepared.min_radius);
+  prepared.time_step = s.time_step > 0.0 ? s.time_step : s.time_step_rayleigh * prepared.rayleigh_time;
+  if (!(prepared.time_step <= max_time_step_rayleigh * prepared.rayleigh_time)) {
+    const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find("/time_step");
+    std::ostringstream message;
+    message << "time step " << prepared.time_step << " s is " << prepared.time_step / prepared.rayleigh_time
+            << " Rayleigh times of the smallest grain (t_R = " << prepared.rayleigh_time
+            << " s, r = " << prepared.min_radius << " m); above the stability limit of "
+            << max_time_step_rayleigh << " t_R (dense packings need 0.1-0.2 t_R)";
+    throw SceneError({{loaded.path, where.line, where.column, "/time_step", message.str()}});
+  }
+  return prepared;
+}
+
+}  // namespace pressrig::dem_scene

@@ -1,0 +1,64 @@
+// Scene files for `pressrig dem`: the JSON format of docs/dem.md mapped onto dem::Scene, with every problem
+// reported as "FILE:LINE:COL: /pointer: message" (sim/dem has no JSON dependency, so the mapping lives here).
+//
+// Lifecycle: load_scene_file (or parse_scene) once on the loading thread, then prepare_scene, which reads the
+// particle file or runs the generator once to learn the grains' smallest radius and checks the time step
+// against their Rayleigh time, before anything is run or written. Configuration time: errors are exceptions.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "protocol/diagnostic.hpp"
+#include "sim/dem/scene.hpp"
+
+namespace pressrig::dem_scene {
+
+// A scene that is malformed or unphysical; carries every problem found (exit code 2 in the CLI).
+class SceneError : public std::runtime_error {
+ public:
+  explicit SceneError(std::vector<protocol::Diagnostic> diagnostics);
+  const std::vector<protocol::Diagnostic>& diagnostics() const { return diagnostics_; }
+
+ private:
+  std::vector<protocol::Diagnostic> diagnostics_;
+};
+
+// The scene file itself could not be read (exit code 5 in the CLI).
+class SceneFileError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LoadedScene {
+  dem::Scene scene;
+  std::string path;    // as given
+  std::string text;    // the file's bytes, recorded in the output file
+  std::string sha256;  // of `text`
+};
+
+// The largest time step accepted, in Rayleigh times of the smallest grain: the dt sweep of docs/dem.md shows
+// binary collisions failing above about 1.3 t_R; dense packings need 0.1-0.2 t_R.
+inline constexpr double max_time_step_rayleigh = 1.0;
+
+// Throws SceneFileError when `path` cannot be read, SceneError for anything wrong inside it.
+LoadedScene load_scene_file(const std::string& path);
+// Parses scene text; `file` names it in diagnostics, relative particle paths are resolved against `base_dir`.
+dem::Scene parse_scene(std::string_view text, const std::string& file, const std::filesystem::path& base_dir);
+
+struct PreparedScene {
+  std::size_t grains = 0;
+  double min_radius = 0.0;     // [m]
+  double time_step = 0.0;      // [s], as run_scene will choose it
+  double rayleigh_time = 0.0;  // [s], of the smallest grain
+};
+
+// Builds the packing once (reading the particle file or running the generator) and checks the time step;
+// throws SceneError with the particle file's line or the time step's place in the scene file.
+PreparedScene prepare_scene(const LoadedScene& loaded);
+
+}  // namespace pressrig::dem_scene

@@ -1,0 +1,309 @@
+#include "dem_scene/scene_sections.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "dem_scene/load_scene.hpp"
+#include "dem_scene/scene_fields.hpp"
+
+namespace pressrig::dem_scene {
+
+using nlohmann::json;
+namespace dims = units::dims;
+
+namespace {
+
+constexpr units::Dimension viscosity_dim{-1, 1, -1};    // Pa s
+constexpr units::Dimension drag_coefficient{0, 1, -1};  // kg/s
+constexpr units::Dimension eta_n0_dim{-1, 0, -1};       // 1/(m s)
+// About 0.8 KB per grain (docs/dem.md): 1e8 grains is beyond this machine already; larger is a typo.
+constexpr std::uint64_t max_generated_grains = 100'000'000;
+
+void read_material(SceneFields f, dem::Material& m, bool rigid_allowed) {
+  if (!f.check_object({"shear_modulus", "poisson_ratio", "density"})) return;
+  f.read("shear_modulus", m.shear_modulus, dims::stress, rigid_allowed);
+  f.read("poisson_ratio", m.poisson_ratio, dims::dimensionless);
+  f.read("density", m.density, dims::density);
+  f.require("shear_modulus", m.shear_modulus > 0.0 && (rigid_allowed || std::isfinite(m.shear_modulus)),
+            rigid_allowed ? "must be > 0 (\"infinity\": rigid)" : "must be > 0 and finite");
+  f.require("poisson_ratio", m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5, "must lie in (-1, 0.5)");
+  f.require("density", m.density > 0.0 && std::isfinite(m.density), "must be > 0 and finite");
+}
+
+void read_contact(SceneFields f, dem::ContactParameters& c) {
+  if (!f.check_object(
+          {"friction", "gamma_n", "gamma_t", "eta_n0", "eta_tangential_ratio", "forbid_attraction"}))
+    return;
+  f.read("friction", c.friction, dims::dimensionless, true);
+  if (auto v = f.number("gamma_n")) c.gamma_n = *v;  // kg/(s m^(1/2)): not expressible in the unit grammar
+  if (auto v = f.number("gamma_t")) c.gamma_t = *v;
+  f.read("eta_n0", c.eta_n0, eta_n0_dim);
+  f.read("eta_tangential_ratio", c.eta_tangential_ratio, dims::dimensionless);
+  f.read("forbid_attraction", c.forbid_attraction);
+  f.require("friction", c.friction >= 0.0, "must be >= 0 (\"infinity\": no sliding)");
+  for (const char* key : {"gamma_n", "gamma_t", "eta_n0", "eta_tangential_ratio"}) {
+    const json* v = f.raw(key);
+    if (v && v->is_number())
+      f.require(key, v->get<double>() >= 0.0 && std::isfinite(v->get<double>()), "must be >= 0 and finite");
+  }
+  f.require("eta_n0", c.eta_n0 >= 0.0 && std::isfinite(c.eta_n0), "must be >= 0 and finite");
+}
+
+void read_drag(SceneFields f, dem::GlobalDrag& d) {
+  if (!f.check_object({"viscosity", "fixed_coefficient", "rotational"})) return;
+  f.read("viscosity", d.viscosity, viscosity_dim);
+  f.read("fixed_coefficient", d.fixed_coefficient, drag_coefficient);
+  f.read("rotational", d.rotational);
+  f.require("viscosity", d.viscosity >= 0.0 && std::isfinite(d.viscosity), "must be >= 0 and finite");
+  f.require("fixed_coefficient", d.fixed_coefficient >= 0.0 && std::isfinite(d.fixed_coefficient),
+            "must be >= 0 and finite");
+  if (f.has("viscosity") && f.has("fixed_coefficient"))
+    f.error("fixed_coefficient",
+            "give either viscosity (Stokes drag 6 pi eta r) or fixed_coefficient, not both");
+}
+
+void read_particles(SceneFields f, dem::ParticleSource& p, const std::filesystem::path& base_dir) {
+  if (!f.check_object({"source", "path", "count", "fcc_cells", "volume_fraction", "radius", "polydispersity",
+                       "speed", "seed"}))
+    return;
+  using Kind = dem::ParticleSource::Kind;
+  const std::optional<std::string> source = f.text("source");
+  if (!source) {
+    if (!f.has("source")) f.error("source", "missing: one of lammps_data, xyzr, random_gas, fcc");
+    return;
+  }
+  if (*source == "lammps_data")
+    p.kind = Kind::lammps_data;
+  else if (*source == "xyzr")
+    p.kind = Kind::xyzr;
+  else if (*source == "random_gas")
+    p.kind = Kind::random_gas;
+  else if (*source == "fcc")
+    p.kind = Kind::fcc;
+  else {
+    f.error("source", "unknown source \"" + *source + "\" (one of lammps_data, xyzr, random_gas, fcc)");
+    return;
+  }
+  const bool from_file = p.kind == Kind::lammps_data || p.kind == Kind::xyzr;
+  const std::vector<std::string> file_keys{"path"};
+  const std::vector<std::string> generator_keys{"volume_fraction", "radius", "polydispersity", "speed",
+                                                "seed"};
+  auto not_for_source = [&](const std::string& key) {
+    if (f.has(key)) f.error(key, "does not apply to source \"" + *source + "\"");
+  };
+  if (from_file) {
+    for (const auto& key : generator_keys) not_for_source(key);
+    not_for_source("count");
+    not_for_source("fcc_cells");
+    if (auto path = f.text("path")) {
+      std::filesystem::path resolved(*path);
+      if (resolved.is_relative()) resolved = base_dir / resolved;
+      p.path = resolved.lexically_normal().string();
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(resolved, ec))
+        f.error("path", "particle file \"" + p.path + "\" does not exist or is not a file");
+    } else if (!f.has("path")) {
+      f.error("path", "missing: the particle file (relative to the scene file)");
+    }
+    return;
+  }
+  not_for_source("path");
+  not_for_source(p.kind == Kind::fcc ? "count" : "fcc_cells");
+  f.read("count", p.count);
+  if (auto n = f.count("fcc_cells")) p.fcc_cells = static_cast<int>(std::min<std::uint64_t>(*n, 1u << 20));
+  f.read("volume_fraction", p.volume_fraction, dims::dimensionless);
+  f.read("radius", p.radius, dims::length);
+  f.read("polydispersity", p.polydispersity, dims::dimensionless);
+  f.read("speed", p.speed, dims::velocity);
+  f.read("seed", p.seed);
+  f.require("count", p.count > 0 && p.count <= max_generated_grains, "must lie in [1, 1e8]");
+  f.require("fcc_cells", p.fcc_cells >= 1 && p.fcc_cells <= 292,
+            "must lie in [1, 292] (4 n^3 grains, at most 1e8)");
+  f.require("volume_fraction", p.volume_fraction > 0.0 && p.volume_fraction < 0.74,
+            "must lie in (0, 0.74) (random_gas jams near 0.38)");
+  f.require("radius", p.radius > 0.0 && std::isfinite(p.radius), "must be > 0 and finite");
+  f.require("polydispersity", p.polydispersity >= 0.0 && p.polydispersity < 1.0, "must lie in [0, 1)");
+  f.require("speed", p.speed >= 0.0 && std::isfinite(p.speed), "must be >= 0 and finite");
+}
+
+void read_walls(const DiagnosticContext& context, const json& walls, std::vector<dem::Wall>& out) {
+  if (!walls.is_array()) {
+    context.error("/walls", "expected an array of walls, got " + quoted(walls));
+    return;
+  }
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    SceneFields f(context, "/walls/" + std::to_string(k), walls[k]);
+    if (!f.check_object({"name", "shape", "point", "normal", "axis", "radius", "velocity"})) continue;
+    dem::Wall w;
+    w.name = f.text("name").value_or("wall " + std::to_string(k));
+    const std::string shape = f.text("shape").value_or("plane");
+    if (shape == "cylinder")
+      w.shape = dem::WallShape::cylinder;
+    else if (shape != "plane")
+      f.error("shape", "unknown shape \"" + shape + "\" (plane or cylinder)");
+    if (auto v = f.vector("point", dims::length)) w.point = *v;
+    const std::string direction = w.shape == dem::WallShape::cylinder && f.has("axis") ? "axis" : "normal";
+    if (direction == "axis" && f.has("normal"))
+      f.error("normal", "give the cylinder's axis once (axis or normal)");
+    if (w.shape == dem::WallShape::plane && f.has("axis"))
+      f.error("axis", "a plane has a normal, not an axis");
+    if (auto v = f.vector(direction, dims::dimensionless)) {
+      if (!(v->norm() > 0.0) || !v->allFinite())
+        f.error(direction, direction + " must be a non-zero vector");
+      else
+        w.normal = v->normalized();  // a direction: its length carries no meaning
+    }
+    f.read("radius", w.radius, dims::length);
+    if (auto v = f.vector("velocity", dims::velocity)) w.velocity = *v;
+    if (w.shape == dem::WallShape::cylinder && !f.has("radius"))
+      f.error("radius", "missing: the cylinder's radius");
+    f.require("radius", w.radius > 0.0 && std::isfinite(w.radius), "must be > 0 and finite");
+    if (w.shape == dem::WallShape::plane) f.require("radius", false, "does not apply to a plane");
+    out.push_back(w);
+  }
+}
+
+void read_periodic(const DiagnosticContext& context, const json& value, std::array<bool, 3>& periodic) {
+  if (!value.is_array() || value.size() != 3 ||
+      !std::all_of(value.begin(), value.end(), [](const json& x) { return x.is_boolean(); })) {
+    context.error("/periodic", "expected [x, y, z] as three true/false values, got " + quoted(value));
+    return;
+  }
+  for (std::size_t k = 0; k < 3; ++k) periodic[k] = value[k].get<bool>();
+}
+
+void read_record(SceneFields f, dem::Scene& s) {
+  if (!f.check_object({"thermo_every", "trajectory_every", "tracked_ids", "contacts_every"})) return;
+  f.read("thermo_every", s.thermo_every);
+  f.read("trajectory_every", s.trajectory_every);
+  f.read("contacts_every", s.contacts_every);
+  f.require("thermo_every", s.thermo_every >= 1, "must be >= 1");
+  if (const json* ids = f.raw("tracked_ids")) {
+    if (!ids->is_array() ||
+        !std::all_of(ids->begin(), ids->end(), [](const json& x) { return x.is_number_integer(); }))
+      f.error("tracked_ids", "expected an array of grain ids (integers), got " + quoted(*ids));
+    else
+      for (const json& id : *ids) s.tracked_ids.push_back(id.get<std::int64_t>());
+  }
+  if (!s.tracked_ids.empty() && s.trajectory_every == 0)
+    f.error("tracked_ids", "trajectories are recorded only with trajectory_every >= 1");
+  if (s.trajectory_every > 0 && s.tracked_ids.empty())
+    f.error("trajectory_every", "needs tracked_ids (the grains whose trajectories are recorded)");
+}
+
+void read_axis(SceneFields f, dem::AxisControl& axis) {
+  if (!f.check_object({"mode", "strain_rate", "target_stress"})) return;
+  const std::string mode = f.text("mode").value_or("fixed");
+  if (mode == "strain_rate")
+    axis.mode = dem::AxisMode::strain_rate;
+  else if (mode == "stress")
+    axis.mode = dem::AxisMode::stress;
+  else if (mode != "fixed")
+    f.error("mode", "unknown mode \"" + mode + "\" (fixed, strain_rate or stress)");
+  f.read("strain_rate", axis.strain_rate, dims::frequency);
+  f.read("target_stress", axis.target_stress, dims::stress);
+  if (axis.mode == dem::AxisMode::stress && !f.has("target_stress"))
+    f.error("target_stress", "missing: mode stress needs target_stress");
+  if (axis.mode == dem::AxisMode::strain_rate && !f.has("strain_rate"))
+    f.error("strain_rate", "missing: mode strain_rate needs strain_rate");
+  if (axis.mode != dem::AxisMode::stress && f.has("target_stress"))
+    f.error("target_stress", "applies to mode stress only");
+  if (axis.mode != dem::AxisMode::strain_rate && f.has("strain_rate"))
+    f.error("strain_rate", "applies to mode strain_rate only");
+  f.require("strain_rate", std::isfinite(axis.strain_rate), "must be finite");
+  f.require("target_stress", std::isfinite(axis.target_stress), "must be finite");
+}
+
+void read_box_control(const DiagnosticContext& context, SceneFields f, dem::Scene& s) {
+  if (!f.check_object({"isotropic", "modulus", "time_constant", "max_strain_rate", "every", "axes"})) return;
+  dem::BoxControl& b = s.box_control;
+  f.read("isotropic", b.isotropic);
+  f.read("modulus", b.modulus, dims::stress);
+  f.read("time_constant", b.time_constant, dims::time);
+  f.read("max_strain_rate", b.max_strain_rate, dims::frequency);
+  f.read("every", s.box_control_every);
+  f.require("modulus", b.modulus > 0.0 && std::isfinite(b.modulus), "must be > 0 and finite");
+  f.require("time_constant", b.time_constant > 0.0 && std::isfinite(b.time_constant),
+            "must be > 0 and finite");
+  f.require("max_strain_rate", b.max_strain_rate > 0.0 && std::isfinite(b.max_strain_rate),
+            "must be > 0 and finite");
+  f.require("every", s.box_control_every >= 1, "must be >= 1");
+  if (const json* axes = f.raw("axes")) {
+    if (!axes->is_array() || axes->size() != 3) {
+      f.error("axes", "expected three axis controls [x, y, z], got " + quoted(*axes));
+    } else {
+      for (std::size_t k = 0; k < 3; ++k)
+        read_axis(SceneFields(context, f.pointer_of("axes") + "/" + std::to_string(k), (*axes)[k]),
+                  b.axes[k]);
+    }
+  }
+}
+
+void read_stability(SceneFields f, dem::Scene& s) {
+  if (!f.check_object({"max_overlap_fraction", "max_energy_growth", "check_energy", "check_every"})) return;
+  f.read("max_overlap_fraction", s.stability.max_overlap_fraction, dims::dimensionless);
+  f.read("max_energy_growth", s.stability.max_energy_growth, dims::dimensionless);
+  f.read("check_energy", s.stability.check_energy);
+  f.read("check_every", s.check_every);
+  f.require("max_overlap_fraction",
+            s.stability.max_overlap_fraction > 0.0 && s.stability.max_overlap_fraction < 1.0,
+            "must lie in (0, 1)");
+  f.require("max_energy_growth",
+            s.stability.max_energy_growth > 0.0 && std::isfinite(s.stability.max_energy_growth),
+            "must be > 0 and finite");
+  f.require("check_every", s.check_every >= 1, "must be >= 1");
+}
+
+}  // namespace
+
+void read_scene(const DiagnosticContext& context, const json& document, const std::filesystem::path& base_dir,
+                dem::Scene& s) {
+  SceneFields f(context, "", document);
+  if (!f.check_object({"name", "comment", "particles", "material", "wall_material", "contact", "wall_contact",
+                       "drag", "walls", "periodic", "time_step", "time_step_rayleigh", "skin_radii", "steps",
+                       "threads", "sort_grains", "record", "box_control", "stability"}))
+    return;
+  if (auto name = f.text("name")) s.name = *name;
+  if (const json* p = f.raw("particles"))
+    read_particles(SceneFields(context, "/particles", *p), s.particles, base_dir);
+  else
+    f.error("particles", "missing: where the grains come from ({\"source\": \"random_gas\", ...})");
+  if (const json* m = f.raw("material"))
+    read_material(SceneFields(context, "/material", *m), s.material, false);
+  s.wall_material = s.material;  // walls are of the grains' material unless the scene says otherwise
+  if (const json* m = f.raw("wall_material"))
+    read_material(SceneFields(context, "/wall_material", *m), s.wall_material, true);
+  if (const json* c = f.raw("contact")) read_contact(SceneFields(context, "/contact", *c), s.contact);
+  s.wall_contact = s.contact;
+  if (const json* c = f.raw("wall_contact"))
+    read_contact(SceneFields(context, "/wall_contact", *c), s.wall_contact);
+  if (const json* d = f.raw("drag")) read_drag(SceneFields(context, "/drag", *d), s.drag);
+  if (const json* w = f.raw("walls")) read_walls(context, *w, s.walls);
+  if (const json* p = f.raw("periodic")) read_periodic(context, *p, s.periodic);
+  if (f.has("time_step") && f.has("time_step_rayleigh"))
+    f.error("time_step_rayleigh", "give either time_step or time_step_rayleigh, not both");
+  f.read("time_step", s.time_step, dims::time);
+  f.read("time_step_rayleigh", s.time_step_rayleigh, dims::dimensionless);
+  f.require("time_step", s.time_step > 0.0 && std::isfinite(s.time_step), "must be > 0 and finite");
+  f.require("time_step_rayleigh",
+            s.time_step_rayleigh > 0.0 && s.time_step_rayleigh <= max_time_step_rayleigh,
+            "must lie in (0, 1] (stability limit: dt <= t_R of the smallest grain)");
+  f.read("skin_radii", s.skin_radii, dims::dimensionless);
+  f.require("skin_radii", s.skin_radii > 0.0 && std::isfinite(s.skin_radii), "must be > 0 and finite");
+  f.read("steps", s.steps);
+  if (auto t = f.count("threads")) {
+    s.threads = static_cast<int>(std::min<std::uint64_t>(*t, 1024));
+    f.require("threads", *t >= 1 && *t <= 1024, "must lie in [1, 1024]");
+  }
+  f.read("sort_grains", s.sort_grains);
+  if (const json* r = f.raw("record")) read_record(SceneFields(context, "/record", *r), s);
+  if (const json* b = f.raw("box_control"))
+    read_box_control(context, SceneFields(context, "/box_control", *b), s);
+  if (const json* st = f.raw("stability")) read_stability(SceneFields(context, "/stability", *st), s);
+  for (std::size_t k = 0; k < 3; ++k)
+    if (s.box_control.axes[k].mode != dem::AxisMode::fixed && !s.periodic[k])
+      context.error("/box_control/axes/" + std::to_string(k),
+                    "box control needs a periodic axis (see /periodic)");
+}
+
+}  // namespace pressrig::dem_scene

@@ -1,0 +1,274 @@
+// `pressrig dem`: exit codes, the run file's layout and contents, the shipped scenes run for a few steps, and
+// a blow-up recorded with its message.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "cli/exit_codes.hpp"
+#include "dem_scene/load_scene.hpp"
+#include "dem_scene_test_support.hpp"
+#include "protocol/sha256.hpp"
+
+namespace pressrig::dem_scene {
+namespace {
+
+using testing::run_dem;
+using testing::RunFileReader;
+using testing::scene_path;
+using testing::ScratchDir;
+
+const std::string small_gas = R"({
+  "name": "small_gas",
+  "particles": { "source": "random_gas", "count": 60, "volume_fraction": 0.3,
+                 "radius": "0.1 mm", "polydispersity": 0.05, "speed": 2.0, "seed": 11 },
+  "material": { "shear_modulus": "29 GPa", "poisson_ratio": 0.2, "density": "2500 kg/m^3" },
+  "contact": { "friction": 0.3, "gamma_n": 2.0e-3, "gamma_t": 2.0e-4 },
+  "time_step_rayleigh": 0.1,
+  "steps": 60,
+  "record": { "thermo_every": 10, "trajectory_every": 20, "tracked_ids": [1, 5], "contacts_every": 30 },
+  "threads": 1
+})";
+
+const char* thermo_columns[] = {"step",
+                                "time",
+                                "kinetic_energy",
+                                "elastic_energy",
+                                "pressure",
+                                "contact_pressure",
+                                "sigma_xx",
+                                "sigma_yy",
+                                "sigma_zz",
+                                "coordination",
+                                "coordination_without_rattlers",
+                                "sliding_fraction",
+                                "box_length_x",
+                                "box_length_y",
+                                "box_length_z"};
+
+TEST(DemCli, HelpAndBadFlags) {
+  const auto help = run_dem({"--help"});
+  EXPECT_EQ(help.code, cli::exit_ok);
+  EXPECT_NE(help.out.find("the run ended failed"), std::string::npos);
+  EXPECT_EQ(run_dem({}).code, cli::exit_usage);
+  EXPECT_EQ(run_dem({scene_path("colliding_gas_dt_sweep.json")}).code, cli::exit_usage);  // no --out
+  EXPECT_EQ(run_dem({"a.json", "--out", "a.h5", "--bogus"}).code, cli::exit_usage);
+  EXPECT_EQ(run_dem({"a.json", "--out", "a.h5", "--threads", "0"}).code, cli::exit_usage);
+  EXPECT_EQ(run_dem({"a.json", "--out", "a.h5", "--steps", "ten"}).code, cli::exit_usage);
+  EXPECT_EQ(run_dem({"a.json", "b.json", "--out", "a.h5"}).code, cli::exit_usage);
+  const auto missing_value = run_dem({"a.json", "--out"});
+  EXPECT_EQ(missing_value.code, cli::exit_usage);
+  EXPECT_NE(missing_value.err.find("--out needs a value"), std::string::npos);
+}
+
+TEST(DemCli, UnreadableSceneAndUnwritableOutputAreIoErrors) {
+  ScratchDir dir;
+  const auto unreadable = run_dem({dir.file("none.json"), "--out", dir.file("o.h5")});
+  EXPECT_EQ(unreadable.code, cli::exit_io_error);
+  EXPECT_NE(unreadable.err.find("none.json"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("o.h5")));
+  const std::string scene = dir.write("gas.json", small_gas);
+  const auto unwritable = run_dem({scene, "--out", dir.file("no_dir/o.h5")});
+  EXPECT_EQ(unwritable.code, cli::exit_io_error);
+  EXPECT_NE(unwritable.err.find("no_dir/o.h5"), std::string::npos);
+}
+
+TEST(DemCli, MalformedSceneExitsTwoWithLocatedMessages) {
+  ScratchDir dir;
+  std::string text = small_gas;
+  text.replace(text.find("\"0.1 mm\""), 8, "\"-0.1 mm\"");
+  text.replace(text.find("\"threads\""), 9, "\"thread\"");
+  const std::string scene = dir.write("bad.json", text);
+  const auto result = run_dem({scene, "--out", dir.file("o.h5")});
+  EXPECT_EQ(result.code, cli::exit_invalid_input);
+  EXPECT_NE(result.err.find(scene + ":4:"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("/particles/radius: radius must be > 0"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find(scene + ":10:"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("/thread: unknown key"), std::string::npos) << result.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("o.h5")));  // nothing written for a scene that never ran
+}
+
+TEST(DemCli, MissingParticleFileExitsTwo) {
+  ScratchDir dir;
+  const std::string scene = dir.write(
+      "file.json", "{\n  \"particles\": { \"source\": \"lammps_data\", \"path\": \"missing.data\" }\n}\n");
+  const auto result = run_dem({scene, "--out", dir.file("o.h5")});
+  EXPECT_EQ(result.code, cli::exit_invalid_input);
+  EXPECT_NE(result.err.find(scene + ":2:"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("/particles/path"), std::string::npos) << result.err;
+}
+
+TEST(DemCli, TimeStepAboveTheStabilityLimitExitsTwo) {
+  ScratchDir dir;
+  std::string text = small_gas;
+  text.replace(text.find("\"time_step_rayleigh\": 0.1"), 25, "\"time_step\": \"2 us\"");
+  const std::string scene = dir.write("fast.json", text);
+  const auto result = run_dem({scene, "--out", dir.file("o.h5")});
+  EXPECT_EQ(result.code, cli::exit_invalid_input);
+  EXPECT_NE(result.err.find(scene + ":7:"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("/time_step: "), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("stability limit"), std::string::npos) << result.err;
+}
+
+TEST(DemCli, ShortRunFileHasTheTablesWithUnitsInStepOrder) {
+  ScratchDir dir;
+  const std::string scene = dir.write("gas.json", small_gas);
+  const std::string out = dir.file("gas.h5");
+  const auto result = run_dem({scene, "--out", out});
+  ASSERT_EQ(result.code, cli::exit_ok) << result.err;
+  EXPECT_NE(result.out.find("60 grains"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("0.1 t_R"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("particle-steps/s"), std::string::npos) << result.out;
+
+  RunFileReader file(out);
+  ASSERT_TRUE(file.valid());
+  const auto root = file.root_attributes();
+  EXPECT_EQ(root.at("format"), "pressrig-dem-run");
+  EXPECT_EQ(root.at("scene_name"), "small_gas");
+  EXPECT_EQ(root.at("scene_text"), small_gas);
+  EXPECT_EQ(root.at("scene_sha256"), protocol::sha256_hex(small_gas));
+  EXPECT_EQ(root.at("end_status"), "completed");
+  EXPECT_EQ(root.at("blowup_message"), "");
+  EXPECT_EQ(root.at("steps_done"), "60");
+  EXPECT_EQ(root.at("grains"), "60");
+  EXPECT_FALSE(root.at("software_version").empty());
+  EXPECT_EQ(root.at("start_time").size(), 20u);  // 2026-12-15T00:42:22Z
+
+  for (const char* name : thermo_columns) {
+    const std::string path = std::string("/thermo/") + name;
+    ASSERT_TRUE(file.exists(path)) << path;
+    EXPECT_EQ(file.shape(path), (std::vector<hsize_t>{7})) << path;  // steps 0, 10, ..., 60
+    EXPECT_TRUE(file.attributes(path).count("units")) << path;
+  }
+  EXPECT_EQ(file.attributes("/thermo/pressure").at("units"), "Pa");
+  EXPECT_EQ(file.attributes("/thermo/kinetic_energy").at("units"), "J");
+  EXPECT_EQ(file.attributes("/thermo/time").at("units"), "s");
+  EXPECT_EQ(file.attributes("/thermo/box_length_x").at("units"), "m");
+  EXPECT_EQ(file.uint64s("/thermo/step"), (std::vector<std::uint64_t>{0, 10, 20, 30, 40, 50, 60}));
+  const auto time = file.doubles("/thermo/time");
+  EXPECT_TRUE(std::is_sorted(time.begin(), time.end()));
+  EXPECT_NEAR(time.back(), 60 * std::stod(root.at("time_step")), 1e-20);
+  const auto kinetic = file.doubles("/thermo/kinetic_energy");
+  EXPECT_GT(kinetic.front(), 0.0);  // the gas was given speeds
+  const auto box = file.doubles("/thermo/box_length_x");
+  EXPECT_GT(box.front(), 0.0);
+
+  // tracked grains 1 and 5 at steps 0, 20, 40, 60
+  EXPECT_EQ(file.shape("/trajectories/position"), (std::vector<hsize_t>{8, 3}));
+  EXPECT_EQ(file.attributes("/trajectories/position").at("units"), "m");
+  EXPECT_EQ(file.attributes("/trajectories/velocity").at("units"), "m/s");
+  const auto ids = file.int64s("/trajectories/id");
+  EXPECT_EQ(std::count(ids.begin(), ids.end(), 1), 4);
+  EXPECT_EQ(std::count(ids.begin(), ids.end(), 5), 4);
+  const auto trajectory_steps = file.uint64s("/trajectories/step");
+  EXPECT_TRUE(std::is_sorted(trajectory_steps.begin(), trajectory_steps.end()));
+
+  // contact snapshots at steps 0, 30, 60: same row count in every column, forces 3-vectors
+  const auto contact_steps = file.uint64s("/contacts/step");
+  const std::size_t contacts = contact_steps.size();
+  for (const char* column : {"/contacts/i", "/contacts/j", "/contacts/overlap", "/contacts/sliding"})
+    EXPECT_EQ(file.shape(column), (std::vector<hsize_t>{contacts})) << column;
+  EXPECT_EQ(file.shape("/contacts/force_on_i"), (std::vector<hsize_t>{contacts, 3}));
+  EXPECT_EQ(file.attributes("/contacts/force_on_i").at("units"), "N");
+  EXPECT_EQ(file.attributes("/contacts/overlap").at("units"), "m");
+  for (std::uint64_t s : contact_steps) EXPECT_TRUE(s == 0 || s == 30 || s == 60) << s;
+  for (double d : file.doubles("/contacts/overlap")) EXPECT_GT(d, 0.0);
+}
+
+TEST(DemCli, FlagsOverrideStepsAndThreads) {
+  ScratchDir dir;
+  const std::string scene = dir.write("gas.json", small_gas);
+  const std::string out = dir.file("gas.h5");
+  const auto result = run_dem({scene, "--out", out, "--steps", "25", "--threads", "2"});
+  ASSERT_EQ(result.code, cli::exit_ok) << result.err;
+  RunFileReader file(out);
+  const auto root = file.root_attributes();
+  EXPECT_EQ(root.at("steps_requested"), "25");
+  EXPECT_EQ(root.at("steps_done"), "25");
+  EXPECT_EQ(root.at("threads"), "2");
+  // thermo rows on multiples of thermo_every only
+  EXPECT_EQ(file.uint64s("/thermo/step"), (std::vector<std::uint64_t>{0, 10, 20}));
+}
+
+TEST(DemCli, EveryShippedSceneRunsAFewStepsAndReadsBack) {
+  ScratchDir dir;
+  int ran = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(PRESSRIG_DEM_SCENES_DIR)) {
+    if (entry.path().extension() != ".json") continue;
+    SCOPED_TRACE(entry.path().string());
+    const std::string out = dir.file(entry.path().stem().string() + ".h5");
+    const auto result = run_dem({entry.path().string(), "--out", out, "--steps", "4", "--threads", "1"});
+    ASSERT_EQ(result.code, cli::exit_ok) << result.err;
+    RunFileReader file(out);
+    ASSERT_TRUE(file.valid());
+    const auto root = file.root_attributes();
+    EXPECT_EQ(root.at("scene_name"), entry.path().stem().string());
+    EXPECT_EQ(root.at("end_status"), "completed");
+    EXPECT_EQ(root.at("steps_done"), "4");
+    const auto steps = file.uint64s("/thermo/step");
+    ASSERT_FALSE(steps.empty());
+    EXPECT_EQ(steps.front(), 0u);
+    EXPECT_TRUE(std::is_sorted(steps.begin(), steps.end()));
+    for (double p : file.doubles("/thermo/pressure")) EXPECT_TRUE(std::isfinite(p));
+    ++ran;
+  }
+  EXPECT_EQ(ran, 4);
+}
+
+TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {
+  ScratchDir dir;
+  // two grains overlapping by 20 % of their radius: beyond the 5 % limit from the first check
+  dir.write("pair.xyzr", "0 0 0 1e-4\n1.8e-4 0 0 1e-4\n");
+  const std::string scene = dir.write("pair.json", R"({
+  "name": "overlapping_pair",
+  "particles": { "source": "xyzr", "path": "pair.xyzr" },
+  "steps": 10,
+  "record": { "thermo_every": 1 }
+})");
+  const std::string out = dir.file("pair.h5");
+  const auto result = run_dem({scene, "--out", out});
+  EXPECT_EQ(result.code, cli::exit_press_failure) << result.err;
+  EXPECT_NE(result.err.find("blew up"), std::string::npos) << result.err;
+  RunFileReader file(out);
+  ASSERT_TRUE(file.valid());
+  const auto root = file.root_attributes();
+  EXPECT_EQ(root.at("end_status"), "blown_up");
+  EXPECT_NE(root.at("blowup_message").find("overlap"), std::string::npos) << root.at("blowup_message");
+  EXPECT_NE(result.err.find(root.at("blowup_message")), std::string::npos);
+  EXPECT_LT(std::stoull(root.at("steps_done")), 10u);
+  EXPECT_TRUE(file.exists("/thermo/step"));
+}
+
+// The LAMMPS comparison through the scene file and the CLI: the thermo row at step 1000 must equal the
+// DemSystem bench's trace (docs/dem.md, LAMMPS mindlin/force: 930761.64 Pa), so every law parameter reached
+// the core. The drag is set to LAMMPS's 6 pi eta_f R explicitly (the shipped scene's value is reported to the
+// lead).
+TEST(DemCli, LammpsBenchSceneReproducesTheBenchTrace) {
+  ScratchDir dir;
+  std::ifstream in(scene_path("lammps_bench.json"));
+  std::stringstream text;
+  text << in.rdbuf();
+  nlohmann::json scene = nlohmann::json::parse(text.str());
+  scene["particles"]["path"] = load_scene_file(scene_path("lammps_bench.json")).scene.particles.path;
+  scene["drag"]["fixed_coefficient"] = 6.0 * std::numbers::pi * 0.1 * 1.0e-4;
+  scene["steps"] = 1000;
+  const std::string path = dir.write("bench.json", scene.dump(2));
+  const std::string out = dir.file("bench.h5");
+  const auto result = run_dem({path, "--out", out, "--threads", "1"});
+  ASSERT_EQ(result.code, cli::exit_ok) << result.err;
+  RunFileReader file(out);
+  EXPECT_EQ(file.uint64s("/thermo/step"), (std::vector<std::uint64_t>{0, 1000}));
+  const auto pressure = file.doubles("/thermo/contact_pressure");
+  ASSERT_EQ(pressure.size(), 2u);
+  EXPECT_NEAR(pressure[0], 988282.52, 0.01);
+  EXPECT_NEAR(pressure[1], 930761.64, 0.01);
+}
+
+}  // namespace
+}  // namespace pressrig::dem_scene

@@ -1,0 +1,341 @@
+// Scene JSON -> dem::Scene: every shipped scene parses to the values it states; malformed and unphysical
+// scenes give located diagnostics (file:line:col and JSON pointer), all of them at once.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "dem_scene/load_scene.hpp"
+#include "dem_scene_test_support.hpp"
+#include "protocol/json_locator.hpp"
+
+namespace pressrig::dem_scene {
+namespace {
+
+using testing::scene_path;
+using testing::ScratchDir;
+
+// A small valid scene; each malformed case replaces one piece of it.
+const std::string valid_scene = R"({
+  "name": "small_gas",
+  "particles": { "source": "random_gas", "count": 50, "volume_fraction": 0.2,
+                 "radius": 1.0e-4, "polydispersity": 0.05, "speed": 1.0, "seed": 3 },
+  "material": { "shear_modulus": "29 GPa", "poisson_ratio": 0.2, "density": 2500.0 },
+  "contact": { "friction": 0.3, "gamma_n": 2.0e-3 },
+  "time_step_rayleigh": 0.1,
+  "steps": 20,
+  "record": { "thermo_every": 5 }
+})";
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+std::vector<protocol::Diagnostic> problems_of(const std::string& text, const std::string& file = "scene.json",
+                                              const std::filesystem::path& base = ".") {
+  try {
+    parse_scene(text, file, base);
+  } catch (const SceneError& error) {
+    return error.diagnostics();
+  }
+  return {};
+}
+
+// The diagnostic at `pointer` must mention `words` and sit where `located_text` starts in the scene.
+void expect_problem(const std::string& text, const std::string& pointer, const std::string& words,
+                    const std::string& located_text) {
+  const auto problems = problems_of(text);
+  ASSERT_FALSE(problems.empty()) << "accepted:\n" << text;
+  const protocol::Diagnostic* found = nullptr;
+  for (const auto& d : problems)
+    if (d.pointer == pointer) found = &d;
+  ASSERT_NE(found, nullptr) << "no diagnostic at " << pointer << "; got:\n" << protocol::format(problems);
+  EXPECT_NE(found->message.find(words), std::string::npos) << protocol::format(*found);
+  const auto at = text.find(located_text);
+  ASSERT_NE(at, std::string::npos);
+  const protocol::TextLocation expected = protocol::location_of_offset(text, at);
+  EXPECT_EQ(found->line, expected.line) << protocol::format(*found);
+  EXPECT_EQ(found->column, expected.column) << protocol::format(*found);
+  EXPECT_EQ(found->file, "scene.json");
+  EXPECT_EQ(protocol::format(*found).rfind("scene.json:" + std::to_string(expected.line) + ":", 0), 0u);
+}
+
+TEST(DemSceneParse, ValidSceneMapsEveryValueIncludingUnits) {
+  const dem::Scene s = parse_scene(valid_scene, "scene.json", ".");
+  EXPECT_EQ(s.name, "small_gas");
+  EXPECT_EQ(s.particles.kind, dem::ParticleSource::Kind::random_gas);
+  EXPECT_EQ(s.particles.count, 50u);
+  EXPECT_DOUBLE_EQ(s.particles.volume_fraction, 0.2);
+  EXPECT_EQ(s.particles.seed, 3u);
+  EXPECT_DOUBLE_EQ(s.material.shear_modulus, 29.0e9);  // from "29 GPa"
+  EXPECT_DOUBLE_EQ(s.contact.gamma_n, 2.0e-3);
+  EXPECT_DOUBLE_EQ(s.wall_contact.friction, 0.3);  // walls default to the grains' contact
+  EXPECT_EQ(s.steps, 20u);
+  EXPECT_EQ(s.thermo_every, 5u);
+}
+
+TEST(DemSceneParse, QuantitiesAcceptUnitTextAndInfinity) {
+  std::string text = replaced(valid_scene, R"("radius": 1.0e-4)", R"("radius": "0.1 mm")");
+  text = replaced(text, R"("friction": 0.3)", R"("friction": "infinity")");
+  text = replaced(text, R"("time_step_rayleigh": 0.1)", R"("time_step": "5 ns")");
+  const dem::Scene s = parse_scene(text, "scene.json", ".");
+  EXPECT_NEAR(s.particles.radius, 1.0e-4, 1e-18);
+  EXPECT_TRUE(std::isinf(s.contact.friction));
+  EXPECT_NEAR(s.time_step, 5e-9, 1e-21);
+}
+
+TEST(DemSceneParse, EveryShippedSceneParses) {
+  int parsed = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(PRESSRIG_DEM_SCENES_DIR)) {
+    if (entry.path().extension() != ".json") continue;
+    SCOPED_TRACE(entry.path().string());
+    const LoadedScene loaded = load_scene_file(entry.path().string());
+    EXPECT_EQ(loaded.scene.name, entry.path().stem().string());
+    EXPECT_EQ(loaded.sha256.size(), 64u);
+    ++parsed;
+  }
+  EXPECT_EQ(parsed, 4);
+}
+
+TEST(DemSceneParse, ShippedScenesCarryTheirStatedValues) {
+  const dem::Scene cup = load_scene_file(scene_path("cup_uniaxial.json")).scene;
+  EXPECT_EQ(cup.particles.kind, dem::ParticleSource::Kind::fcc);
+  EXPECT_EQ(cup.particles.fcc_cells, 10);
+  EXPECT_EQ(cup.tracked_ids, (std::vector<std::int64_t>{1, 2, 3}));
+  EXPECT_EQ(cup.box_control.axes[2].mode, dem::AxisMode::stress);
+  EXPECT_DOUBLE_EQ(cup.box_control.axes[2].target_stress, 5.0e5);
+  EXPECT_EQ(cup.box_control.axes[0].mode, dem::AxisMode::fixed);
+  const dem::Scene bench = load_scene_file(scene_path("lammps_bench.json")).scene;
+  EXPECT_EQ(bench.particles.kind, dem::ParticleSource::Kind::lammps_data);
+  EXPECT_TRUE(std::filesystem::is_regular_file(bench.particles.path)) << bench.particles.path;
+  EXPECT_DOUBLE_EQ(bench.time_step, 1.0e-8);
+  EXPECT_DOUBLE_EQ(bench.contact.eta_n0, 1.0e11);
+  EXPECT_FALSE(bench.drag.rotational);
+  const dem::Scene press = load_scene_file(scene_path("compress_isotropic_1mpa.json")).scene;
+  EXPECT_TRUE(press.box_control.isotropic);
+  EXPECT_EQ(press.contacts_every, 50000u);
+  EXPECT_TRUE(press.sort_grains);
+}
+
+TEST(DemSceneParse, UnknownTopLevelKey) {
+  expect_problem(replaced(valid_scene, R"("steps": 20)", R"("stpes": 20)"), "/stpes", "unknown key \"stpes\"",
+                 "20");
+}
+
+TEST(DemSceneParse, UnknownNestedKey) {
+  expect_problem(replaced(valid_scene, R"("density": 2500.0)", R"("densty": 2500.0)"), "/material/densty",
+                 "unknown key", "2500.0");
+}
+
+TEST(DemSceneParse, WrongUnit) {
+  expect_problem(replaced(valid_scene, R"("radius": 1.0e-4)", R"("radius": "0.1 MPa")"), "/particles/radius",
+                 "expected a length", "\"0.1 MPa\"");
+}
+
+TEST(DemSceneParse, UnknownUnit) {
+  expect_problem(replaced(valid_scene, R"("shear_modulus": "29 GPa")", R"("shear_modulus": "29 furlongs")"),
+                 "/material/shear_modulus", "furlongs", "\"29 furlongs\"");
+}
+
+TEST(DemSceneParse, NegativeRadius) {
+  expect_problem(replaced(valid_scene, R"("radius": 1.0e-4)", R"("radius": -1.0e-4)"), "/particles/radius",
+                 "must be > 0", "-1.0e-4");
+}
+
+TEST(DemSceneParse, PoissonRatioOutOfRange) {
+  expect_problem(replaced(valid_scene, R"("poisson_ratio": 0.2)", R"("poisson_ratio": 0.6)"),
+                 "/material/poisson_ratio", "(-1, 0.5)", "0.6");
+}
+
+TEST(DemSceneParse, TimeStepAboveTheStabilityLimitInRayleighTimes) {
+  expect_problem(replaced(valid_scene, R"("time_step_rayleigh": 0.1)", R"("time_step_rayleigh": 2.0)"),
+                 "/time_step_rayleigh", "stability limit", "2.0,");
+}
+
+TEST(DemSceneParse, BothTimeStepForms) {
+  expect_problem(replaced(valid_scene, R"("time_step_rayleigh": 0.1)",
+                          R"("time_step": 1e-9, "time_step_rayleigh": 0.1)"),
+                 "/time_step_rayleigh", "not both", "0.1,");
+}
+
+TEST(DemSceneParse, UnknownParticleSource) {
+  expect_problem(replaced(valid_scene, R"("source": "random_gas")", R"("source": "sphere_cloud")"),
+                 "/particles/source", "unknown source", "\"sphere_cloud\"");
+}
+
+TEST(DemSceneParse, MissingParticleFile) {
+  const std::string text = R"({
+  "particles": { "source": "xyzr",
+                 "path": "no_such_grains.xyzr" }
+})";
+  expect_problem(text, "/particles/path", "does not exist", "\"no_such_grains.xyzr\"");
+}
+
+TEST(DemSceneParse, GeneratorKeyWithFileSource) {
+  const std::string text = R"({
+  "particles": { "source": "lammps_data", "path": ")" +
+                           scene_path("lammps_bench.json") + R"(", "radius": 1e-4 }
+})";
+  expect_problem(text, "/particles/radius", "does not apply to source \"lammps_data\"", "1e-4");
+}
+
+TEST(DemSceneParse, NegativeStepCount) {
+  expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": -5)"), "/steps", "integer >= 0", "-5");
+}
+
+TEST(DemSceneParse, DampingCoefficientMustBeANumber) {
+  expect_problem(replaced(valid_scene, R"("gamma_n": 2.0e-3)", R"("gamma_n": "2e-3 kg")"), "/contact/gamma_n",
+                 "expected a number", "\"2e-3 kg\"");
+}
+
+TEST(DemSceneParse, BoxControlNeedsThreeAxes) {
+  expect_problem(
+      replaced(valid_scene, R"("steps": 20)",
+               R"("steps": 20, "box_control": { "axes": [ { "mode": "fixed" }, { "mode": "fixed" } ] })"),
+      "/box_control/axes", "three axis controls", "[ { \"mode\"");
+}
+
+TEST(DemSceneParse, BoxControlOnANonPeriodicAxis) {
+  expect_problem(replaced(valid_scene, R"("steps": 20)",
+                          R"("steps": 20, "periodic": [true, true, false],
+  "box_control": { "axes": [ { "mode": "fixed" }, { "mode": "fixed" }, { "mode": "strain_rate", "strain_rate": "-10 1/s" } ] })"),
+                 "/box_control/axes/2", "periodic", "{ \"mode\": \"strain_rate\"");
+}
+
+TEST(DemSceneParse, StressModeNeedsItsTarget) {
+  expect_problem(
+      replaced(
+          valid_scene, R"("steps": 20)",
+          R"("steps": 20, "box_control": { "axes": [ { "mode": "fixed" }, { "mode": "fixed" }, { "mode": "stress" } ] })"),
+      "/box_control/axes/2/target_stress", "needs target_stress", "{ \"mode\": \"stress\" }");
+}
+
+TEST(DemSceneParse, DuplicateKey) {
+  expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, "steps": 30)"), "/steps",
+                 "duplicate key", "30");
+}
+
+TEST(DemSceneParse, TrackedIdsWithoutTrajectoryInterval) {
+  expect_problem(replaced(valid_scene, R"("thermo_every": 5)", R"("thermo_every": 5, "tracked_ids": [1, 2])"),
+                 "/record/tracked_ids", "trajectory_every", "[1, 2]");
+}
+
+TEST(DemSceneParse, JsonSyntaxErrorIsLocated) {
+  const std::string text = replaced(valid_scene, R"("steps": 20,)", R"("steps": 20)");  // missing comma
+  const auto problems = problems_of(text);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].message.find("JSON syntax error"), std::string::npos);
+  const auto at = text.find(R"("record")");
+  EXPECT_EQ(problems[0].line, protocol::location_of_offset(text, at).line) << protocol::format(problems[0]);
+}
+
+TEST(DemSceneParse, EveryProblemIsReportedAtOnce) {
+  std::string text = replaced(valid_scene, R"("radius": 1.0e-4)", R"("radius": -1.0e-4)");
+  text = replaced(text, R"("density": 2500.0)", R"("density": "2500 m")");
+  text = replaced(text, R"("steps": 20)", R"("stpes": 20)");
+  const auto problems = problems_of(text);
+  ASSERT_EQ(problems.size(), 3u) << protocol::format(problems);
+  std::set<std::string> pointers;
+  for (const auto& d : problems) pointers.insert(d.pointer);
+  EXPECT_EQ(pointers, (std::set<std::string>{"/particles/radius", "/material/density", "/stpes"}));
+}
+
+TEST(DemSceneParse, ExplicitTimeStepAboveTheRayleighTimeIsRejectedWhenTheGrainsAreKnown) {
+  ScratchDir dir;
+  LoadedScene loaded;
+  loaded.path = "scene.json";
+  loaded.text = replaced(valid_scene, R"("time_step_rayleigh": 0.1)", R"("time_step": 1.0e-6)");
+  loaded.scene = parse_scene(loaded.text, loaded.path, ".");
+  try {
+    prepare_scene(loaded);
+    FAIL() << "accepted dt = 1e-6 s for 0.1 mm glass grains";
+  } catch (const SceneError& error) {
+    ASSERT_EQ(error.diagnostics().size(), 1u);
+    const protocol::Diagnostic& d = error.diagnostics()[0];
+    EXPECT_EQ(d.pointer, "/time_step");
+    EXPECT_NE(d.message.find("Rayleigh times"), std::string::npos) << d.message;
+    EXPECT_EQ(d.line, protocol::location_of_offset(loaded.text, loaded.text.find("1.0e-6")).line);
+  }
+}
+
+TEST(DemSceneParse, PreparedSceneReportsTheGrainsAndTheChosenTimeStep) {
+  LoadedScene loaded;
+  loaded.path = "scene.json";
+  loaded.text = valid_scene;
+  loaded.scene = parse_scene(loaded.text, loaded.path, ".");
+  const PreparedScene prepared = prepare_scene(loaded);
+  EXPECT_EQ(prepared.grains, 50u);
+  EXPECT_GE(prepared.min_radius, 0.95e-4);
+  EXPECT_LT(prepared.min_radius, 1.0e-4);
+  EXPECT_NEAR(prepared.time_step / prepared.rayleigh_time, 0.1, 1e-12);
+}
+
+TEST(DemSceneParse, MalformedParticleFileNamesItsLine) {
+  ScratchDir dir;
+  const std::string grains = dir.write("grains.xyzr", "0 0 0 1e-4\n1e-3 0 0\n");
+  const std::string scene_text = R"({ "particles": { "source": "xyzr", "path": "grains.xyzr" } })";
+  const std::string scene = dir.write("scene.json", scene_text);
+  const LoadedScene loaded = load_scene_file(scene);
+  try {
+    prepare_scene(loaded);
+    FAIL() << "accepted a line without a radius";
+  } catch (const SceneError& error) {
+    ASSERT_EQ(error.diagnostics().size(), 1u);
+    EXPECT_NE(error.diagnostics()[0].message.find("grains.xyzr:2"), std::string::npos) << error.what();
+    EXPECT_EQ(error.diagnostics()[0].pointer, "/particles");
+  }
+}
+
+TEST(DemSceneParse, UnreadableSceneIsAFileError) {
+  EXPECT_THROW(load_scene_file("/nonexistent/scene.json"), SceneFileError);
+  ScratchDir dir;
+  EXPECT_THROW(load_scene_file(dir.file("")), SceneFileError);  // a directory
+}
+
+TEST(DemSceneParse, WallsMapWithUnitsAndNormalisedDirections) {
+  const std::string text =
+      replaced(valid_scene, R"("steps": 20)", R"("steps": 20, "periodic": [true, true, false],
+  "wall_material": { "shear_modulus": "infinity", "poisson_ratio": 0.25, "density": 7800 },
+  "wall_contact": { "friction": 0.1 },
+  "walls": [ { "name": "floor", "shape": "plane", "point": [0, 0, "0 mm"], "normal": [0, 0, 2] },
+             { "name": "cup", "shape": "cylinder", "point": [0.001, 0.001, 0], "axis": [0, 0, 1],
+               "radius": "1.4 cm", "velocity": [0, 0, "-1 mm/s"] } ])");
+  const dem::Scene s = parse_scene(text, "scene.json", ".");
+  ASSERT_EQ(s.walls.size(), 2u);
+  EXPECT_EQ(s.walls[0].name, "floor");
+  EXPECT_EQ(s.walls[0].shape, dem::WallShape::plane);
+  EXPECT_DOUBLE_EQ(s.walls[0].normal.z(), 1.0);
+  EXPECT_EQ(s.walls[1].shape, dem::WallShape::cylinder);
+  EXPECT_NEAR(s.walls[1].radius, 0.014, 1e-15);
+  EXPECT_NEAR(s.walls[1].velocity.z(), -1e-3, 1e-15);
+  EXPECT_TRUE(std::isinf(s.wall_material.shear_modulus));
+  EXPECT_DOUBLE_EQ(s.wall_contact.friction, 0.1);
+  EXPECT_DOUBLE_EQ(s.contact.friction, 0.3);
+  EXPECT_FALSE(s.periodic[2]);
+}
+
+TEST(DemSceneParse, CylinderWithoutRadius) {
+  expect_problem(replaced(valid_scene, R"("steps": 20)",
+                          R"("steps": 20, "walls": [ { "shape": "cylinder", "axis": [0, 0, 1] } ])"),
+                 "/walls/0/radius", "missing", "{ \"shape\"");
+}
+
+TEST(DemSceneParse, RigidGrainsAreRejected) {
+  expect_problem(replaced(valid_scene, R"("shear_modulus": "29 GPa")", R"("shear_modulus": "infinity")"),
+                 "/material/shear_modulus", "only for friction and a wall material", "\"infinity\"");
+}
+
+TEST(DemSceneParse, AbsurdGrainCount) {
+  expect_problem(replaced(valid_scene, R"("count": 50)", R"("count": 1e12)"), "/particles/count", "[1, 1e8]",
+                 "1e12");
+}
+
+}  // namespace
+}  // namespace pressrig::dem_scene
