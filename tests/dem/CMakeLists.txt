@@ -1,6 +1,6 @@
-# The LAMMPS reference packing and inputs (../shared/bench/lammps next to the repository).
-set(PRESSRIG_LAMMPS_BENCH_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/bench/lammps" CACHE PATH
-    "Directory with packed.data and the LAMMPS inputs")
+# The LAMMPS reference packing (a copy of shared/bench/lammps/packed.data, see tests/data/lammps/README.md).
+set(PRESSRIG_LAMMPS_BENCH_DIR "${PROJECT_SOURCE_DIR}/tests/data/lammps" CACHE PATH
+    "Directory with the LAMMPS reference packing packed.data")
 
 set(DEM_TESTS
   test_dem_contact_parts
