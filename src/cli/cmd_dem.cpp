@@ -10,6 +10,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "cli/option_parsing.hpp"
 #include "cli/version.hpp"
 #include "dem_scene/dem_run_file.hpp"
 #include "dem_scene/load_scene.hpp"
@@ -36,10 +37,6 @@ constexpr const char* dem_usage =
     "4 the run ended failed: the integration blew up (message and step in the file and on stderr);\n"
     "5 the scene could not be read or the output could not be written; 64 a bad flag.\n";
 
-struct UsageError {
-  std::string message;
-};
-
 struct DemArgs {
   std::string scene;
   std::string out;
@@ -60,10 +57,7 @@ std::uint64_t count_option(const std::string& flag, const std::string& text, std
 
 DemArgs parse_dem_args(const Args& args) {
   DemArgs parsed;
-  auto value_of = [&](std::size_t& i) -> const std::string& {
-    if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};
-    return args[++i];
-  };
+  auto value_of = [&](std::size_t& i) -> const std::string& { return option_value(args, i); };
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& arg = args[i];
     if (arg == "--help" || arg == "-h") {

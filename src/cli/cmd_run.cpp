@@ -17,6 +17,7 @@
 #include "cli/abort_signals.hpp"
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "cli/option_parsing.hpp"
 #include "cli/recording_observer.hpp"
 #include "cli/version.hpp"
 #include "drivers/press_factory.hpp"
@@ -64,79 +65,31 @@ struct RunArgs {
   std::map<std::string, std::string> parameters;
 };
 
-struct UsageError {
-  std::string message;
-};
-
-bool split_assignment(const std::string& text, std::string& name, std::string& value) {
-  const auto equals = text.find('=');
-  if (equals == std::string::npos || equals == 0) return false;
-  name = text.substr(0, equals);
-  value = text.substr(equals + 1);
-  return true;
-}
-
-double parse_speed(const std::string& text) {
-  if (text == "max") return 0.0;
-  if (text == "realtime") return 1.0;
-  if (text.size() >= 2 && text.back() == 'x') {
-    try {
-      std::size_t used = 0;
-      const double factor = std::stod(text.substr(0, text.size() - 1), &used);
-      if (used == text.size() - 1 && std::isfinite(factor) && factor > 0.0) return factor;
-    } catch (const std::exception&) {
-    }
-  }
-  throw UsageError{"--speed \"" + text + "\": expected max, realtime or a factor such as 10x"};
-}
-
 RunArgs parse_run_args(const Args& args) {
   RunArgs parsed;
-  auto value_of = [&](std::size_t& i) -> const std::string& {
-    if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};
-    return args[++i];
-  };
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& arg = args[i];
     std::string name, value;
     if (arg == "--help" || arg == "-h") {
       parsed.help = true;
     } else if (arg == "--press") {
-      parsed.press = value_of(i);
+      parsed.press = option_value(args, i);
     } else if (arg == "--specimen") {
-      parsed.sim.specimen_model = value_of(i);
+      parsed.sim.specimen_model = option_value(args, i);
     } else if (arg == "--specimen-param") {
-      const std::string& assignment = value_of(i);
-      if (!split_assignment(assignment, name, value))
-        throw UsageError{"--specimen-param \"" + assignment + "\": expected NAME=VALUE"};
-      try {
-        std::size_t used = 0;
-        const double number = std::stod(value, &used);
-        if (used != value.size() || !std::isfinite(number)) throw std::invalid_argument("junk");
-        parsed.sim.specimen_parameters[name] = number;
-      } catch (const std::exception&) {
-        throw UsageError{"--specimen-param " + name + ": \"" + value + "\" is not a number (SI value expected)"};
-      }
+      add_specimen_parameter(option_value(args, i), parsed.sim.specimen_parameters);
     } else if (arg == "--seed") {
-      const std::string& text = value_of(i);
-      try {
-        std::size_t used = 0;
-        if (text.empty() || text[0] == '-') throw std::invalid_argument("negative");
-        parsed.sim.seed = std::stoull(text, &used);
-        if (used != text.size()) throw std::invalid_argument("junk");
-      } catch (const std::exception&) {
-        throw UsageError{"--seed \"" + text + "\": expected a non-negative integer"};
-      }
+      parsed.sim.seed = parse_seed(option_value(args, i));
     } else if (arg == "--speed") {
-      parsed.speed_text = value_of(i);
+      parsed.speed_text = option_value(args, i);
       parsed.sim.speed = parse_speed(parsed.speed_text);
     } else if (arg == "--set") {
-      const std::string& assignment = value_of(i);
+      const std::string& assignment = option_value(args, i);
       if (!split_assignment(assignment, name, value))
         throw UsageError{"--set \"" + assignment + "\": expected NAME=VALUE"};
       parsed.parameters[name] = value;
     } else if (arg == "--out") {
-      parsed.out = value_of(i);
+      parsed.out = option_value(args, i);
     } else if (arg == "--overwrite") {
       parsed.overwrite = true;
     } else if (arg == "--quiet") {

@@ -10,6 +10,7 @@
 #include "cli/abort_signals.hpp"
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "cli/option_parsing.hpp"
 #include "drivers/wire/frame_listener.hpp"
 #include "drivers/wire/wire_uri.hpp"
 #include "sim/wire_server/frame_session.hpp"
@@ -49,21 +50,6 @@ constexpr const char* sim_usage =
     "\n"
     "exit codes: 0 stopped, 2 bad specimen, 5 cannot listen, 64 bad option\n";
 
-struct UsageError {
-  std::string message;
-};
-
-double number_option(const std::string& flag, const std::string& text, bool allow_zero = true) {
-  try {
-    std::size_t used = 0;
-    const double value = std::stod(text, &used);
-    if (used == text.size() && std::isfinite(value) && (value > 0.0 || (allow_zero && value == 0.0)))
-      return value;
-  } catch (const std::exception&) {
-  }
-  throw UsageError{flag + " \"" + text + "\": expected a non-negative number"};
-}
-
 struct SimArgs {
   std::string listen;
   std::string pty;
@@ -80,10 +66,7 @@ SimArgs parse_sim_args(const Args& args) {
       {"--truncate-at", &faults.truncate_at},     {"--gap-at", &faults.gap_at},
       {"--stall-at", &faults.stall_at},           {"--delay-replies", &faults.reply_delay},
       {"--trip-limit-at", &faults.trip_limit_at}, {"--break-at", &faults.break_at}};
-  auto value_of = [&](std::size_t& i) -> const std::string& {
-    if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};
-    return args[++i];
-  };
+  auto value_of = [&](std::size_t& i) -> const std::string& { return option_value(args, i); };
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& arg = args[i];
     if (arg == "--help" || arg == "-h") {
@@ -97,42 +80,13 @@ SimArgs parse_sim_args(const Args& args) {
     } else if (arg == "--specimen") {
       parsed.session.specimen_model = value_of(i);
     } else if (arg == "--specimen-param") {
-      const std::string& assignment = value_of(i);
-      const auto equals = assignment.find('=');
-      if (equals == std::string::npos || equals == 0)
-        throw UsageError{"--specimen-param \"" + assignment + "\": expected NAME=VALUE"};
-      const std::string name = assignment.substr(0, equals);
-      try {
-        std::size_t used = 0;
-        const std::string value = assignment.substr(equals + 1);
-        const double number = std::stod(value, &used);
-        if (used != value.size() || !std::isfinite(number)) throw std::invalid_argument("junk");
-        parsed.session.specimen_parameters[name] = number;
-      } catch (const std::exception&) {
-        throw UsageError{"--specimen-param " + name + ": not a number (SI value expected)"};
-      }
+      add_specimen_parameter(value_of(i), parsed.session.specimen_parameters);
     } else if (arg == "--seed") {
-      const std::string& text = value_of(i);
-      try {
-        std::size_t used = 0;
-        if (text.empty() || text[0] == '-') throw std::invalid_argument("negative");
-        parsed.session.seed = std::stoull(text, &used);
-        if (used != text.size()) throw std::invalid_argument("junk");
-      } catch (const std::exception&) {
-        throw UsageError{"--seed \"" + text + "\": expected a non-negative integer"};
-      }
+      parsed.session.seed = parse_seed(value_of(i));
     } else if (arg == "--speed") {
-      const std::string& text = value_of(i);
-      if (text == "max")
-        parsed.session.speed = 0.0;
-      else if (text == "realtime")
-        parsed.session.speed = 1.0;
-      else if (text.size() >= 2 && text.back() == 'x')
-        parsed.session.speed = number_option("--speed", text.substr(0, text.size() - 1), false);
-      else
-        throw UsageError{"--speed \"" + text + "\": expected max, realtime or a factor such as 10x"};
+      parsed.session.speed = parse_speed(value_of(i));
     } else if (const auto fault = fault_times.find(arg); fault != fault_times.end()) {
-      *fault->second = number_option(arg, value_of(i));
+      *fault->second = parse_non_negative(arg, value_of(i));
     } else {
       throw UsageError{"unknown option \"" + arg + "\""};
     }

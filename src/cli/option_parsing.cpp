@@ -1,0 +1,72 @@
+#include "cli/option_parsing.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace pressrig::cli {
+
+const std::string& option_value(const Args& args, std::size_t& i) {
+  if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};
+  return args[++i];
+}
+
+bool split_assignment(const std::string& text, std::string& name, std::string& value) {
+  const auto equals = text.find('=');
+  if (equals == std::string::npos || equals == 0) return false;
+  name = text.substr(0, equals);
+  value = text.substr(equals + 1);
+  return true;
+}
+
+void add_specimen_parameter(const std::string& assignment, std::map<std::string, double>& into) {
+  std::string name, value;
+  if (!split_assignment(assignment, name, value))
+    throw UsageError{"--specimen-param \"" + assignment + "\": expected NAME=VALUE"};
+  try {
+    std::size_t used = 0;
+    const double number = std::stod(value, &used);
+    if (used == value.size() && std::isfinite(number)) {
+      into[name] = number;
+      return;
+    }
+  } catch (const std::exception&) {
+  }
+  throw UsageError{"--specimen-param " + name + ": \"" + value + "\" is not a number (SI value expected)"};
+}
+
+std::uint64_t parse_seed(const std::string& text) {
+  try {
+    std::size_t used = 0;
+    if (!text.empty() && text[0] != '-') {
+      const std::uint64_t seed = std::stoull(text, &used);
+      if (used == text.size()) return seed;
+    }
+  } catch (const std::exception&) {
+  }
+  throw UsageError{"--seed \"" + text + "\": expected a non-negative integer"};
+}
+
+double parse_non_negative(const std::string& flag, const std::string& text, bool allow_zero) {
+  try {
+    std::size_t used = 0;
+    const double value = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(value) && (value > 0.0 || (allow_zero && value == 0.0)))
+      return value;
+  } catch (const std::exception&) {
+  }
+  throw UsageError{flag + " \"" + text + "\": expected a " + (allow_zero ? "non-negative" : "positive") + " number"};
+}
+
+double parse_speed(const std::string& text) {
+  if (text == "max") return 0.0;
+  if (text == "realtime") return 1.0;
+  if (text.size() >= 2 && text.back() == 'x') {
+    try {
+      return parse_non_negative("--speed", text.substr(0, text.size() - 1), false);
+    } catch (const UsageError&) {
+    }
+  }
+  throw UsageError{"--speed \"" + text + "\": expected max, realtime or a factor such as 10x"};
+}
+
+}  // namespace pressrig::cli

@@ -1,0 +1,36 @@
+// Command-line option values shared by the subcommands (`run`, `sim`, `dem`): one spelling, one message each.
+// Pure functions called while parsing arguments, before anything runs; a bad value throws UsageError, whose
+// message names the flag and what was expected, and the command turns it into exit code 64.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <string>
+
+#include "cli/commands.hpp"
+
+namespace pressrig::cli {
+
+struct UsageError {
+  std::string message;
+};
+
+// The value after the flag at args[i]; advances i past it.
+const std::string& option_value(const Args& args, std::size_t& i);
+
+// "NAME=VALUE" split at the first '='; false when there is no '=' or no name.
+bool split_assignment(const std::string& text, std::string& name, std::string& value);
+
+// --specimen-param NAME=VALUE (an SI number) into `into`.
+void add_specimen_parameter(const std::string& assignment, std::map<std::string, double>& into);
+
+std::uint64_t parse_seed(const std::string& text);  // --seed: a non-negative integer
+
+// --speed: "max" -> 0 (as fast as it computes), "realtime" -> 1, "Fx" -> F > 0.
+double parse_speed(const std::string& text);
+
+// A finite number >= 0 (> 0 when !allow_zero) for `flag`.
+double parse_non_negative(const std::string& flag, const std::string& text, bool allow_zero = true);
+
+}  // namespace pressrig::cli
