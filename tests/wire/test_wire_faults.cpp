@@ -6,7 +6,7 @@
 #include <algorithm>
 
 #include "record/run_file.hpp"
-#include "tests/wire/process_support.hpp"
+#include "tests/support/child_process.hpp"
 
 namespace pressrig::test {
 namespace {

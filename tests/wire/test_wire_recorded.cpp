@@ -5,7 +5,7 @@
 #include <cstring>
 
 #include "record/run_file.hpp"
-#include "tests/wire/process_support.hpp"
+#include "tests/support/child_process.hpp"
 
 namespace pressrig::test {
 namespace {

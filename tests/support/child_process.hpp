@@ -1,4 +1,4 @@
-// Child processes for the end-to-end wire tests: a `pressrig sim` server in the background (stopped with
+// Child processes for the end-to-end tests (cli, wire): a `pressrig sim` server in the background (stopped with
 // SIGTERM, then SIGKILL if it lingers) and a `pressrig run` to completion. Every wait is bounded.
 #pragma once
 
