@@ -47,6 +47,9 @@ class Compiler {
     plan_.source_path = top.path;
     plan_.source_text = top.text;
     plan_.source_sha256 = sha256_hex(top.text);
+    for (std::size_t i = 1; i < chain_.size(); ++i)
+      plan_.base_sources.push_back({chain_[i].path, chain_[i].text, sha256_hex(chain_[i].text)});
+    plan_.parameter_overrides = options_.parameters;
     plan_.peak_load = peak_load_;
     plan_.estimated_duration = 0.0;
     for (const auto& stage : plan_.stages) {

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,13 @@ struct StagePlan {
   std::string source_path;
   std::string source_text;
   std::string source_sha256;  // hex
+
+  // What else the plan was compiled from, so a run file alone says how to reproduce it.
+  struct BaseSource {
+    std::string path, text, sha256;
+  };
+  std::vector<BaseSource> base_sources;                    // files reached through `extends`, nearest first
+  std::map<std::string, std::string> parameter_overrides;  // --set NAME=VALUE, as given
 };
 
 std::string to_string(StageKind);

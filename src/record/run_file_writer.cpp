@@ -47,6 +47,16 @@ void write_root_attributes(hid_t file, const protocol::StagePlan& plan, const Ru
   h5::write_string_attribute(file, "protocol_path", plan.source_path, context);
   h5::write_string_attribute(file, "protocol_text", plan.source_text, context);
   h5::write_string_attribute(file, "protocol_sha256", plan.source_sha256, context);
+  h5::write_int64_attribute(file, "protocol_extends", static_cast<std::int64_t>(plan.base_sources.size()), context);
+  for (std::size_t i = 0; i < plan.base_sources.size(); ++i) {
+    const std::string prefix = "protocol_base" + std::to_string(i + 1) + "_";
+    h5::write_string_attribute(file, prefix + "path", plan.base_sources[i].path, context);
+    h5::write_string_attribute(file, prefix + "text", plan.base_sources[i].text, context);
+    h5::write_string_attribute(file, prefix + "sha256", plan.base_sources[i].sha256, context);
+  }
+  std::string overrides;
+  for (const auto& [name, value] : plan.parameter_overrides) overrides += name + "=" + value + "\n";
+  h5::write_string_attribute(file, "protocol_overrides", overrides, context);
   // Created now with room for their final values: SWMR write mode forbids creating attributes later.
   h5::write_fixed_string_attribute(file, "end_status", layout::running_status, layout::end_status_bytes, context);
   h5::write_fixed_string_attribute(file, "end_message", "", layout::end_message_bytes, context);

@@ -97,6 +97,20 @@ TEST_F(CliTest, SmokeRunCompletesAndTheFileSaysSo) {
             0);
 }
 
+TEST_F(CliTest, TheFileRecordsEverythingThePlanWasCompiledFrom) {
+  const std::string file = out("fast.h5");
+  const auto run = run_process(exe, {"run", source_dir + "/protocols/relaxation-fast.json", "--set", "confining=1 MPa",
+                                     "--set", "settle_time=1 s", "--set", "relax_time=10 s", "--quiet", "--out", file});
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  const auto runfile = record::RunFile::open(file);
+  EXPECT_NE(runfile.attribute("protocol_text").find("\"extends\": \"step-relaxation.json\""), std::string::npos);
+  EXPECT_EQ(runfile.attribute("protocol_extends"), "1");
+  EXPECT_NE(runfile.attribute("protocol_base1_path").find("step-relaxation.json"), std::string::npos);
+  EXPECT_NE(runfile.attribute("protocol_base1_text").find("\"name\": \"step-relaxation\""), std::string::npos);
+  EXPECT_EQ(runfile.attribute("protocol_base1_sha256").size(), 64u);
+  EXPECT_EQ(runfile.attribute("protocol_overrides"), "confining=1 MPa\nrelax_time=10 s\nsettle_time=1 s\n");
+}
+
 TEST_F(CliTest, InvalidProtocolGivesItsPlaceAndExitTwo) {
   const auto result = run_process(exe, {"run", test_protocols + "bad-rate.json", "--out", out("x.h5")});
   EXPECT_EQ(result.exit_code, 2);
