@@ -45,6 +45,11 @@ struct ContactStatistics {
 // load and is dropped together with its contacts, until no more grains drop.
 ContactStatistics contact_statistics(const DemSystem& system, int min_contacts = 4);
 
+// The fewest contacts that can hold a grain: d + 1 = 4 without friction; 2 with friction, whose tangential
+// forces let two contacts balance force and torque. With 4, the removal cascades through a frictional packing
+// at Z ~ 4.5 (its 4-core is empty) and leaves no grain at all.
+inline int rattler_min_contacts(double friction) { return friction > 0.0 ? 2 : 4; }
+
 // Per-contact sliding state s = +1 sliding, -1 sticking, keyed by the grains' caller ids (for correlation
 // functions across snapshots).
 struct SlidingState {

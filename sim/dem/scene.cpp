@@ -83,9 +83,9 @@ Packing fcc(const Scene& scene) {
   return p;
 }
 
-ThermoRow thermo_row(const DemSystem& sys) {
+ThermoRow thermo_row(const DemSystem& sys, int rattler_contacts) {
   const Stress st = stress(sys);
-  const ContactStatistics cs = contact_statistics(sys);
+  const ContactStatistics cs = contact_statistics(sys, rattler_contacts);
   const Mat3 total = st.total();
   return {sys.step_count(),
           sys.time(),
@@ -181,7 +181,7 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   StabilityMonitor monitor(limits, s.material, r_min);
   auto report = [&](std::uint64_t step) {
     if (step % s.thermo_every == 0) {
-      result.last = thermo_row(sys);
+      result.last = thermo_row(sys, rattler_min_contacts(s.contact.friction));
       if (cb.thermo) cb.thermo(result.last);
     }
     if (s.trajectory_every && step % s.trajectory_every == 0 && cb.trajectory) {
@@ -221,7 +221,7 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
     report(step);
   }
   result.steps_done = step;
-  if (step % s.thermo_every != 0) result.last = thermo_row(sys);
+  if (step % s.thermo_every != 0) result.last = thermo_row(sys, rattler_min_contacts(s.contact.friction));
   return result;
 }
 

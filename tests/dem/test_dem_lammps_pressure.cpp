@@ -31,6 +31,10 @@ TEST(LammpsComparison, PressureAfter10000StepsFromPackedData) {
   EXPECT_NEAR(p / kLammpsMindlinForce, 1.0, 1e-5);
   const ContactStatistics st = contact_statistics(system);
   EXPECT_NEAR(st.coordination, 4.46, 0.05);  // LAMMPS c_zbar: 4.4635 - 4.468
+  // Without rattlers (friction 0.3: fewer than 2 contacts) the mean rises, and most grains stay.
+  const ContactStatistics backbone = contact_statistics(system, rattler_min_contacts(0.3));
+  EXPECT_GT(backbone.coordination_without_rattlers, st.coordination);
+  EXPECT_LT(backbone.rattlers, system.particles().size() / 4);
 }
 
 }  // namespace
