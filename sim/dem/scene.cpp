@@ -197,8 +197,8 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
       std::vector<ContactRow> rows;
       const auto& ids = sys.particles().id;
       sys.for_each_contact([&](const ContactView& c) {
-        rows.push_back({ids[c.i], c.j >= 0 ? ids[static_cast<std::size_t>(c.j)] : c.j, c.force_on_i, c.overlap,
-                        c.sliding});
+        rows.push_back({ids[c.i], c.j >= 0 ? ids[static_cast<std::size_t>(c.j)] : c.j, c.force_on_i, c.normal,
+                        c.overlap, c.sliding});
       });
       cb.contacts(step, sys.time(), rows);
     }

@@ -83,6 +83,7 @@ struct TrajectoryRow {
 struct ContactRow {
   std::int64_t id_i, id_j;  // id_j < 0: wall -(index + 1)
   Vec3 force_on_i;
+  Vec3 normal;  // unit, from j (or the wall) to i
   double overlap;
   bool sliding;
 };

@@ -129,6 +129,8 @@ dem::SceneCallbacks DemRunFile::callbacks() {
       contacts_.j.push_back(row.id_j);
       contacts_.force.insert(contacts_.force.end(),
                              {row.force_on_i.x(), row.force_on_i.y(), row.force_on_i.z()});
+      contacts_.normal.insert(contacts_.normal.end(), {row.normal.x(), row.normal.y(), row.normal.z()});
+      contacts_.normal_force.push_back(row.force_on_i.dot(row.normal));
       contacts_.overlap.push_back(row.overlap);
       contacts_.sliding.push_back(row.sliding ? 1 : 0);
     }
@@ -202,6 +204,8 @@ void DemRunFile::finish(const dem::SceneResult& result, const std::string& end_s
     write_int64s(g.get(), "i", contacts_.i, where);
     write_int64s(g.get(), "j", contacts_.j, where);
     write_doubles(g.get(), "force_on_i", contacts_.force, 3, "N", where);
+    write_doubles(g.get(), "normal", contacts_.normal, 3, "1", where);
+    write_doubles(g.get(), "normal_force", contacts_.normal_force, 1, "N", where);
     write_doubles(g.get(), "overlap", contacts_.overlap, 1, "m", where);
     write_table(g.get(), "sliding", H5T_STD_U8LE, H5T_NATIVE_UINT8, contacts_.sliding.data(),
                 contacts_.sliding.size(), 1, "1", where);

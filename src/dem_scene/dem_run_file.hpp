@@ -58,6 +58,8 @@ class DemRunFile {
     std::vector<double> time;
     std::vector<std::int64_t> i, j;
     std::vector<double> force;  // 3 per row
+    std::vector<double> normal;  // 3 per row
+    std::vector<double> normal_force;  // force . normal, compression positive
     std::vector<double> overlap;
     std::vector<std::uint8_t> sliding;
   };

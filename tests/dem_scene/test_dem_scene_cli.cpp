@@ -179,6 +179,20 @@ TEST(DemCli, ShortRunFileHasTheTablesWithUnitsInStepOrder) {
   EXPECT_EQ(file.attributes("/contacts/overlap").at("units"), "m");
   for (std::uint64_t s : contact_steps) EXPECT_TRUE(s == 0 || s == 30 || s == 60) << s;
   for (double d : file.doubles("/contacts/overlap")) EXPECT_GT(d, 0.0);
+  EXPECT_EQ(file.shape("/contacts/normal"), (std::vector<hsize_t>{contacts, 3}));
+  EXPECT_EQ(file.attributes("/contacts/normal_force").at("units"), "N");
+  const auto normal_force = file.doubles("/contacts/normal_force");
+  ASSERT_EQ(normal_force.size(), contacts);
+  const auto normals = file.doubles("/contacts/normal");
+  const auto forces = file.doubles("/contacts/force_on_i");
+  for (std::size_t c = 0; c < contacts; ++c) {
+    const double dot = forces[3 * c] * normals[3 * c] + forces[3 * c + 1] * normals[3 * c + 1] +
+                       forces[3 * c + 2] * normals[3 * c + 2];
+    EXPECT_NEAR(normal_force[c], dot, 1e-12 * (1 + std::abs(dot)));
+    EXPECT_NEAR(normals[3 * c] * normals[3 * c] + normals[3 * c + 1] * normals[3 * c + 1] +
+                    normals[3 * c + 2] * normals[3 * c + 2],
+                1.0, 1e-9);
+  }
 }
 
 TEST(DemCli, FlagsOverrideStepsAndThreads) {
