@@ -23,6 +23,24 @@ std::string strip_comment(const std::string& line) {
 
 bool blank(const std::string& s) { return s.find_first_not_of(" \t\r") == std::string::npos; }
 
+// The next line with content, comment stripped, into `body` (`line` keeps the raw text); false at the end.
+bool next_body(std::istream& in, std::string& line, std::size_t& line_no, std::string& body) {
+  while (std::getline(in, line)) {
+    ++line_no;
+    body = strip_comment(line);
+    if (!blank(body)) return true;
+  }
+  return false;
+}
+
+// A LAMMPS data file's section keyword ("Atoms", "Velocities", ...) when the line starts one, else "".
+std::string section_keyword(const std::string& body) {
+  if (!std::isalpha(static_cast<unsigned char>(body[body.find_first_not_of(" \t")]))) return "";
+  std::string keyword;
+  std::istringstream(body) >> keyword;
+  return keyword;
+}
+
 std::ifstream open(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("packing reader: cannot open " + path);
@@ -42,16 +60,11 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
   // Header: counts and box, up to the first section keyword.
   std::getline(in, line);  // first line is a title
   ++line_no;
-  std::string section;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string body = strip_comment(line);
-    if (blank(body)) continue;
+  std::string section, body;
+  while (next_body(in, line, line_no, body)) {
+    section = section_keyword(body);
+    if (!section.empty()) break;
     std::istringstream fields(body);
-    if (std::isalpha(static_cast<unsigned char>(body[body.find_first_not_of(" \t")]))) {
-      fields >> section;
-      break;
-    }
     if (body.find("atoms") != std::string::npos && body.find("atom types") == std::string::npos) {
       fields >> declared_atoms;
       if (!fields || declared_atoms < 0) fail(source, line_no, "bad atom count");
@@ -82,15 +95,10 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
       fail(source, line_no, "Atoms section must be `Atoms # sphere`");
     const bool is_velocities = section == "Velocities";
     std::string next_section;
-    while (std::getline(in, line)) {
-      ++line_no;
-      const std::string body = strip_comment(line);
-      if (blank(body)) continue;
+    while (next_body(in, line, line_no, body)) {
+      next_section = section_keyword(body);
+      if (!next_section.empty()) break;
       std::istringstream fields(body);
-      if (std::isalpha(static_cast<unsigned char>(body[body.find_first_not_of(" \t")]))) {
-        fields >> next_section;
-        break;
-      }
       if (is_atoms) {
         Row r{};
         int type = 0;
@@ -142,10 +150,8 @@ Packing read_xyzr(std::istream& in, const std::string& source, double density) {
   std::size_t line_no = 0;
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
   Vec3 hi = -lo;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string body = strip_comment(line);
-    if (blank(body)) continue;
+  std::string body;
+  while (next_body(in, line, line_no, body)) {
     std::istringstream fields(body);
     Vec3 x;
     double r = 0.0;
