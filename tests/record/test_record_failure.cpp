@@ -40,6 +40,9 @@ int record_onto_a_full_disk(const std::string& path, const std::string& error_pa
       for (std::uint64_t i = 0; i < flushed_before_full; ++i) recorder->append(synthetic_sample(i));
       std::this_thread::sleep_for(std::chrono::milliseconds(800));
       for (std::uint64_t i = flushed_before_full; i < samples; ++i) recorder->append(synthetic_sample(i));
+      // append() returns once the rest is queued, not written: HDF5's chunk caches alone hold about 8 MB. Give
+      // the writer several flush intervals to drain the queue and flush, so it meets the cap before any lift.
+      std::this_thread::sleep_for(std::chrono::milliseconds(1000));
       if (room_at_finish) {
         const rlimit lifted{RLIM_INFINITY, RLIM_INFINITY};
         setrlimit(RLIMIT_FSIZE, &lifted);
