@@ -20,7 +20,7 @@ struct ContactLaw {
 
   DampingCoefficients damping(const ContactGeometry& g) const {
     DampingCoefficients c = mass_scaled_damping.coefficients(g);
-    if (contact_damping.gamma_n != 0.0 || contact_damping.gamma_t != 0.0) {  // skip its square root when off
+    if (contact_damping.active()) {  // skip its square root when off
       const DampingCoefficients b = contact_damping.coefficients(g);
       c.normal += b.normal;
       c.tangential += b.tangential;

@@ -15,7 +15,8 @@ namespace pressrig::dem {
 struct HertzNormal {
   double stiffness = 0.0;  // 4/3 E* [Pa]
 
-  double force(const ContactGeometry& g) const { return stiffness * g.contact_radius * g.overlap; }
+  double force(const ContactGeometry& g) const { return force(g.contact_radius, g.overlap); }
+  double force(double contact_radius, double overlap) const { return stiffness * contact_radius * overlap; }
   // Elastic energy stored in the contact, 2/5 k a d^2 [J].
   double energy(double overlap, double contact_radius) const {
     return 0.4 * stiffness * contact_radius * overlap * overlap;
@@ -36,10 +37,12 @@ struct BrilliantovDamping {
   double gamma_n = 0.0;  // [kg/(s m^(1/2))]
   double gamma_t = 0.0;
 
-  DampingCoefficients coefficients(const ContactGeometry& g) const {
-    const double s = 0.35355339059327373 * std::sqrt(g.overlap);  // 2^(-3/2) sqrt(d)
+  DampingCoefficients coefficients(const ContactGeometry& g) const { return coefficients(g.overlap); }
+  DampingCoefficients coefficients(double overlap) const {
+    const double s = 0.35355339059327373 * std::sqrt(overlap);  // 2^(-3/2) sqrt(d)
     return {gamma_n * s, gamma_t * s};
   }
+  bool active() const { return gamma_n != 0.0 || gamma_t != 0.0; }
 };
 
 // LAMMPS GRANULAR's "damping viscoelastic": f_n = -eta_n0 m* a v_n, tangential = x_gt times the normal one.
@@ -48,7 +51,10 @@ struct MassScaledDamping {
   double tangential_ratio = 1.0;  // LAMMPS x_gt
 
   DampingCoefficients coefficients(const ContactGeometry& g) const {
-    const double c = eta_n0 * g.effective_mass * g.contact_radius;
+    return coefficients(g.effective_mass, g.contact_radius);
+  }
+  DampingCoefficients coefficients(double effective_mass, double contact_radius) const {
+    const double c = eta_n0 * effective_mass * contact_radius;
     return {c, tangential_ratio * c};
   }
 };
@@ -62,39 +68,49 @@ struct TangentialHistory {
 // tangent plane with its magnitude kept; then Coulomb: |F_t| <= mu |F_n|. When the cap is active the stored
 // spring force is reset so that spring + damping equals the capped force, and the contact is flagged sliding.
 // mu = 0 gives frictionless contacts, mu = +infinity contacts that never slip.
+//
+// The scalar steps (rotation_factor, slip_scale) are shared with the batched force kernel (contact_batch.hpp),
+// which applies them to lanes of contacts component by component, so both paths compute the same bits.
 struct MindlinTangential {
   double stiffness_factor = 0.0;  // 8 G* [Pa]
   double friction = 0.0;          // mu [-]
+
+  // After the off-plane part `off_plane` of a spring force of squared magnitude `before` has been removed
+  // (leaving squared magnitude `after`), the factor that restores the magnitude: (1 - x)^(-1/2),
+  // x = off^2 / before. Contacts turn little per step, so for x < 1e-8 the series 1 + x/2 is exact to double
+  // precision (the next term, 3x^2/8, is below half an ulp).
+  // Written without branches (every candidate computed, then selected) so the batched kernel vectorizes: a
+  // division under a branch may not be hoisted, the selects may.
+  static double rotation_factor(double before, double after, double off_plane) {
+    const double x = off_plane * off_plane / before;
+    const double root = std::sqrt(before / after);
+    const double factor = x < 1e-8 ? 1.0 + 0.5 * x : (after > 0.0 ? root : 0.0);
+    return off_plane == 0.0 ? 1.0 : factor;
+  }
+  // The Coulomb cap on a total tangential force of squared magnitude `total_sq`: whether it slips, and the
+  // factor that scales it down to `cap` (1 when it is within the cap and the contact sticks).
+  static bool slips(double total_sq, double cap) { return total_sq > cap * cap; }
+  static double slip_scale(double total_sq, double cap) {
+    const double scaled = cap / std::sqrt(total_sq);
+    return slips(total_sq, cap) ? scaled : 1.0;
+  }
 
   // Returns the tangential force on grain i; updates `history` and `sliding` in place.
   Vec3 force(const ContactGeometry& g, double damping_coefficient, double normal_force, double dt,
              TangentialHistory& history, std::uint8_t& sliding) const {
     Vec3& spring = history.elastic_force;
     const double off_plane = spring.dot(g.normal);
-    if (off_plane != 0.0) {
-      // Project onto the tangent plane and restore the magnitude: factor (1 - x)^(-1/2), x = off^2 / |F|^2.
-      // Contacts turn little per step, so for x < 1e-8 the series 1 + x/2 is exact to double precision
-      // (the next term, 3x^2/8, is below half an ulp) and saves the square root.
-      const double before = spring.squaredNorm();
-      const double x = off_plane * off_plane / before;
-      spring -= off_plane * g.normal;
-      if (x < 1e-8) {
-        spring *= 1.0 + 0.5 * x;
-      } else {
-        const double after = spring.squaredNorm();
-        spring *= after > 0.0 ? std::sqrt(before / after) : 0.0;
-      }
-    }
+    const double before = spring.squaredNorm();
+    spring -= off_plane * g.normal;
+    spring *= rotation_factor(before, spring.squaredNorm(), off_plane);
     spring -= (stiffness_factor * g.contact_radius * dt) * g.tangential_velocity;
     Vec3 total = spring - damping_coefficient * g.tangential_velocity;
     const double cap = friction * std::abs(normal_force);
     const double total_sq = total.squaredNorm();
-    sliding = 0;
-    if (total_sq > cap * cap) {
-      const double scale = cap / std::sqrt(total_sq);
-      total *= scale;
+    sliding = slips(total_sq, cap) ? 1 : 0;
+    if (sliding) {
+      total *= slip_scale(total_sq, cap);
       spring = total + damping_coefficient * g.tangential_velocity;
-      sliding = 1;
     }
     return total;
   }

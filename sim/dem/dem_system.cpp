@@ -1,5 +1,7 @@
 #include "sim/dem/dem_system.hpp"
 
+#include <omp.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -7,6 +9,8 @@
 namespace pressrig::dem {
 
 namespace {
+
+int omp_team_size() { return omp_get_num_threads(); }
 
 void validate_settings(const DemSettings& s) {
   if (!(s.time_step > 0.0) || !std::isfinite(s.time_step))
@@ -56,6 +60,7 @@ void DemSystem::sync_wall_state() {
 void DemSystem::rebuild_neighbours() {
   const std::vector<std::uint32_t> order =
       neighbours_.rebuild(particles_, box_, settings_.skin, settings_.sort_grains);
+  compute_deferred(deferred_chunks_ > 0 ? deferred_chunks_ : settings_.threads);
   if (order.empty()) return;
   for (auto& wc : wall_contacts_) {  // wall contact state follows its grain
     WallContacts sorted = wc;
@@ -99,33 +104,43 @@ void DemSystem::set_box(const Box& box, bool remap) {
 void DemSystem::run(std::uint64_t steps) {
   if (steps == 0) return;
   sync_wall_state();
-  // One parallel region for the whole run and two barriers per step: after the pair pass, and after the
-  // gather pass, which also performs the next step's first kick and drift. The rebuild decision is taken by
-  // every thread from the same reduced displacement; only an actual rebuild adds a barrier (`omp single`).
-  // Two displacement slots alternate so one can be reset while the other is read.
-  double max_displacement_sq[2] = {0.0, 0.0};
+  const double dt = settings_.time_step;
+  const std::size_t wall_count = walls_.size();
+  std::vector<Vec3> wall_start(wall_count), wall_velocity(wall_count);
+  for (std::size_t w = 0; w < wall_count; ++w) {
+    wall_start[w] = walls_[w].point;
+    wall_velocity[w] = walls_[w].velocity;
+  }
+  // One parallel region for the whole run and two barriers per step: after the chunks of the force sweep, and
+  // after its deferred grains (which also perform the next step's first kick and drift). The rebuild decision
+  // is taken by every thread from the same reduced displacement; only an actual rebuild adds a barrier
+  // (`omp single`). Three displacement slots rotate: step s reduces into slot s % 3 while every thread reads
+  // slot (s - 1) % 3, and the master clears slot (s + 1) % 3, which nobody touches during step s.
+  double max_displacement_sq[3] = {0.0, 0.0, 0.0};
 #pragma omp parallel num_threads(settings_.threads)
   {
-    drift_pass(max_displacement_sq[0]);
+    std::vector<Vec3> wall_points(wall_start);  // this thread's copy: walls move without a barrier
+#pragma omp single
+    if (deferred_chunks_ != omp_team_size()) compute_deferred(omp_team_size());
+    drift_pass(max_displacement_sq[2]);
     for (std::uint64_t s = 0; s < steps; ++s) {
-      double& current = max_displacement_sq[s % 2];
-      double& next = max_displacement_sq[(s + 1) % 2];
+      const double current = max_displacement_sq[(s + 2) % 3];
       if (rebuild_every_step_ || neighbours_.needs_rebuild(current, box_)) {
 #pragma omp single
         rebuild_neighbours();
       }
 #pragma omp master
-      {
-        const double dt = settings_.time_step;
-        for (auto& w : walls_) w.point += dt * w.velocity;
-        time_ += dt;
-        ++steps_;
-        next = 0.0;
-      }
-      pair_pass(settings_.time_step);
-      gather_pass(settings_.time_step, true, s + 1 < steps, next);
+      max_displacement_sq[(s + 1) % 3] = 0.0;
+      // Every thread computes the same wall positions (start + n dt v), so they agree bit for bit.
+      for (std::size_t w = 0; w < wall_count; ++w)
+        wall_points[w] = wall_start[w] + (static_cast<double>(s + 1) * dt) * wall_velocity[w];
+      force_sweep({dt, true, s + 1 < steps, wall_points.data()}, max_displacement_sq[s % 3]);
     }
   }
+  for (std::size_t w = 0; w < wall_count; ++w)
+    walls_[w].point = wall_start[w] + (static_cast<double>(steps) * dt) * wall_velocity[w];
+  time_ += static_cast<double>(steps) * dt;
+  steps_ += steps;
 }
 
 void DemSystem::drift_pass(double& max_displacement_sq) {
@@ -144,11 +159,14 @@ void DemSystem::drift_pass(double& max_displacement_sq) {
 }
 
 void DemSystem::compute_forces(double history_dt, bool final_kick) {
+  std::vector<Vec3> wall_points;
+  for (const auto& w : walls_) wall_points.push_back(w.point);
+  double unused = 0.0;
 #pragma omp parallel num_threads(settings_.threads)
   {
-    pair_pass(history_dt);
-    double unused = 0.0;
-    gather_pass(history_dt, final_kick, false, unused);
+#pragma omp single
+    if (deferred_chunks_ != omp_team_size()) compute_deferred(omp_team_size());
+    force_sweep({history_dt, final_kick, false, wall_points.data()}, unused);
   }
 }
 

@@ -8,7 +8,8 @@
 // box or edit velocities. Inside step() nothing throws and nothing allocates unless the neighbour list grows.
 //
 // Forces are bitwise independent of the thread count: each grain's force is summed in a fixed order (its own
-// row of the half list, then the contacts where it is the partner, then walls, then drag).
+// row of the half list, then the contacts where it is the partner, then walls, then drag). The force loop is
+// described in forces.cpp.
 #pragma once
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "sim/dem/contact_batch.hpp"
 #include "sim/dem/contact_law.hpp"
 #include "sim/dem/domain.hpp"
 #include "sim/dem/neighbour_list.hpp"
@@ -90,13 +92,27 @@ class DemSystem {
   void for_each_contact(Visitor&& visit) const;
 
  private:
+  // What the force loop needs to know about the step it evaluates.
+  struct StepContext {
+    double history_dt;        // advance contact history by this (0 for the set-up evaluation)
+    bool final_kick;          // finish this step's velocity-Verlet update
+    bool drift_next;          // and start the next one (first half kick and drift)
+    const Vec3* wall_points;  // where each wall is during this step
+  };
+
   void compute_forces(double history_dt, bool final_kick);
   void drift_pass(double& max_displacement_sq);
   void rebuild_neighbours();
   void sync_wall_state();
-  void pair_pass(double history_dt);
-  void gather_pass(double history_dt, bool final_kick, bool drift_next, double& max_displacement_sq);
-  Vec3 wall_force(std::size_t w, std::size_t i, double history_dt, Vec3& torque);
+  // Inside a parallel region of deferred_chunks_ threads: evaluate every contact and finish every grain.
+  void force_sweep(const StepContext& step, double& max_displacement_sq);
+  void sweep_chunk(std::size_t chunk, std::size_t chunks, const StepContext& step, double& max_displacement_sq);
+  void flush_batch(ContactBatch& batch, double history_dt);
+  template <class Grains>
+  void finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq);
+  Vec3 wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt, Vec3& torque);
+  // The grains finished after all chunks when the grains are split into `chunks` (see forces.cpp).
+  void compute_deferred(int chunks);
 
   ParticleSystem particles_;
   Box box_;
@@ -107,6 +123,9 @@ class DemSystem {
   GlobalDrag drag_;
   DemSettings settings_;
   NeighbourList neighbours_;
+  std::vector<std::uint32_t> deferred_;           // grouped by chunk
+  std::vector<std::size_t> deferred_offsets_;      // chunk c's are deferred_[offsets[c] .. offsets[c+1])
+  int deferred_chunks_ = 0;
   bool rebuild_every_step_ = false;
   double time_ = 0.0;
   std::uint64_t steps_ = 0;

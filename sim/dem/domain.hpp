@@ -38,12 +38,14 @@ struct Wall {
 
   // Distance from the surface to x on the grains' side; `towards_grain` gets the unit normal from the surface
   // to the grain.
-  double surface_distance(const Vec3& x, Vec3& towards_grain) const {
+  double surface_distance(const Vec3& x, Vec3& towards_grain) const { return surface_distance(x, point, towards_grain); }
+  // The same with the wall moved to `at` (the force loop's position of the wall within a run of steps).
+  double surface_distance(const Vec3& x, const Vec3& at, Vec3& towards_grain) const {
     if (shape == WallShape::plane) {
       towards_grain = normal;
-      return (x - point).dot(normal);
+      return (x - at).dot(normal);
     }
-    const Vec3 offset = x - point;
+    const Vec3 offset = x - at;
     const Vec3 radial = offset - offset.dot(normal) * normal;
     const double rho = radial.norm();
     towards_grain = rho > 0.0 ? Vec3(-radial / rho) : Vec3(normal.unitOrthogonal());

@@ -1,37 +1,108 @@
-// The force loop: pass 1 walks the half list by rows (grain i), evaluates each contact once, adds the result
-// to i and parks the reaction on the entry; pass 2 gathers, for every grain, the reactions of the entries where
-// it is the partner, adds wall contacts and drag, and finishes the velocity-Verlet step. Both passes are
-// OpenMP worksharing loops run inside the parallel region opened by compute_forces (orphaned directives).
+// The force loop, one sweep over the grains per step. The grains are split into one contiguous chunk per
+// thread. Each thread walks its chunk's rows of the half list, stages every touching contact into a
+// ContactBatch and evaluates it batch by batch (SIMD); the force on i is added to i, the reaction parked on the
+// entry's slot. Then the thread finishes its grains (reactions gathered, walls, drag, velocity-Verlet): rows
+// only name partners j > i, so once the chunk's rows are evaluated nothing else adds to a grain of the chunk
+// that no earlier chunk names.
+//
+// A grain named by a row of an earlier chunk (another thread) is "deferred": it is finished after all chunks,
+// in a second worksharing loop, because another thread still reads its state or adds to it. Its force sum has
+// the same order either way (own row, reverse slots in entry order, walls, drag), so forces are bitwise the
+// same for any thread count.
+//
+// Finishing each grain as soon as its last contact is evaluated (while its data is in cache) was tried and
+// measured slower at every N (4000 to 864k grains): interleaving the two access patterns runs about twenty
+// memory streams at once, more than the hardware prefetchers follow.
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
+#include "sim/dem/contact_batch.hpp"
 #include "sim/dem/dem_system.hpp"
 
 namespace pressrig::dem {
 
-void DemSystem::pair_pass(double history_dt) {
+namespace {
+
+std::size_t chunk_begin(std::size_t n, std::size_t chunk, std::size_t chunks) { return n * chunk / chunks; }
+
+}  // namespace
+
+void DemSystem::compute_deferred(int chunks) {
+  const std::size_t n = particles_.size();
+  const auto count = static_cast<std::size_t>(chunks);
+  deferred_.clear();
+  deferred_offsets_.assign(1, 0);
+  for (std::size_t c = 0; c < count; ++c) {
+    const std::size_t begin = chunk_begin(n, c, count), end = chunk_begin(n, c + 1, count);
+    for (std::size_t g = begin; g < end; ++g)
+      if (neighbours_.first_partner_row[g] < begin) deferred_.push_back(static_cast<std::uint32_t>(g));
+    deferred_offsets_.push_back(deferred_.size());
+  }
+  deferred_chunks_ = chunks;
+}
+
+void DemSystem::flush_batch(ContactBatch& batch, double history_dt) {
+  evaluate_batch(grain_law_, history_dt, batch);
   auto& p = particles_;
   auto& nl = neighbours_;
-  const ContactLaw& law = grain_law_;
+  // Consecutive contacts mostly share grain i: keep its sums in registers while they do. The sums continue
+  // from the grain's stored value, so a row split across batches adds in the same order as one that is not.
+  std::uint32_t current = batch.size ? batch.grain[0] : 0;
+  Vec3 force_sum = p.force[current], torque_sum = p.torque[current];
+  for (std::size_t c = 0; c < batch.size; ++c) {
+    const std::uint32_t k = batch.entry[c];
+    const std::uint32_t i = batch.grain[c];
+    if (i != current) {
+      p.force[current] = force_sum;
+      p.torque[current] = torque_sum;
+      current = i;
+      force_sum = p.force[current];
+      torque_sum = p.torque[current];
+    }
+    const Vec3 f(batch.force_x[c], batch.force_y[c], batch.force_z[c]);
+    force_sum += f;
+    torque_sum += Vec3(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]);
+    Reaction& reaction = nl.reactions[nl.reaction_slot[k]];
+    reaction.force = -f;
+    reaction.torque = Vec3(batch.torque_j_x[c], batch.torque_j_y[c], batch.torque_j_z[c]);
+    NeighbourEntry& e = nl.entries[k];
+    e.history.elastic_force = Vec3(batch.spring_x[c], batch.spring_y[c], batch.spring_z[c]);
+    e.sliding = batch.sliding[c];
+    e.touching = 1;
+  }
+  if (batch.size) {
+    p.force[current] = force_sum;
+    p.torque[current] = torque_sum;
+  }
+  batch.size = 0;
+}
+
+void DemSystem::sweep_chunk(std::size_t chunk, std::size_t chunks, const StepContext& step,
+                            double& max_displacement_sq) {
+  auto& p = particles_;
+  auto& nl = neighbours_;
+  const std::size_t n = p.size();
+  const std::size_t begin = chunk_begin(n, chunk, chunks), end = chunk_begin(n, chunk + 1, chunks);
   const Vec3* const position = p.position.data();
   const Vec3* const velocity = p.velocity.data();
   const Vec3* const spin = p.angular_velocity.data();
   const double* const radius = p.radius.data();
   NeighbourEntry* const entries = nl.entries.data();
-  const PairConstants* const constants = nl.constants.data();
-  const std::uint32_t* const slot = nl.reaction_slot.data();
-  Reaction* const reactions = nl.reactions.data();
+  const double* const mass = p.mass.data();
   const std::size_t* const offsets = nl.offsets.data();
-  const auto n = static_cast<std::ptrdiff_t>(p.size());
-#pragma omp for schedule(static)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
+  const std::uint32_t* const first_partner_row = nl.first_partner_row.data();
+
+  ContactBatch batch;
+
+  for (std::size_t i = begin; i < end; ++i) {
     const Vec3 xi = position[i];
     const Vec3 vi = velocity[i];
     const Vec3 wi = spin[i];
     const double ri = radius[i];
-    Vec3 fi = Vec3::Zero();
-    Vec3 ti = Vec3::Zero();
+    const double mi = mass[i];
+    p.force[i].setZero();
+    p.torque[i].setZero();
     for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k) {
       NeighbourEntry& e = entries[k];
       const std::int32_t j = e.j;
@@ -44,42 +115,51 @@ void DemSystem::pair_pass(double history_dt) {
           e.touching = 0;
           e.sliding = 0;
           e.history = TangentialHistory{};
-          reactions[slot[k]] = Reaction{};
+          nl.reactions[nl.reaction_slot[k]] = Reaction{};
         }
         continue;
       }
-      const double distance = std::sqrt(distance_sq);
-      ContactGeometry g;
-      g.normal = branch * (1.0 / distance);
-      g.overlap = reach - distance;
-      g.effective_radius = constants[k].effective_radius;
-      g.effective_mass = constants[k].effective_mass;
-      g.contact_radius = std::sqrt(g.effective_radius * g.overlap);
+      const std::size_t c = batch.size++;
+      batch.entry[c] = static_cast<std::uint32_t>(k);
+      batch.grain[c] = static_cast<std::uint32_t>(i);
+      batch.branch_x[c] = branch.x();
+      batch.branch_y[c] = branch.y();
+      batch.branch_z[c] = branch.z();
+      batch.distance_sq[c] = distance_sq;
+      batch.radius_i[c] = ri;
+      batch.radius_j[c] = rj;
+      batch.mass_i[c] = mi;
+      batch.mass_j[c] = mass[j];
       const Vec3 relative = vi - velocity[j];
-      g.normal_velocity = relative.dot(g.normal);
-      g.tangential_velocity =
-          relative - g.normal_velocity * g.normal + g.normal.cross(ri * wi + rj * spin[j]);
-      const ContactLaw::Result r = law.evaluate(g, history_dt, e.history, e.sliding);
-      const Vec3 f = r.normal_force * g.normal + r.tangential_force;
-      const Vec3 moment = g.normal.cross(r.tangential_force);
-      fi += f;
-      ti -= (ri - 0.5 * g.overlap) * moment;
-      e.touching = 1;
-      Reaction& reaction = reactions[slot[k]];
-      reaction.force = -f;
-      reaction.torque = -(rj - 0.5 * g.overlap) * moment;
+      batch.velocity_x[c] = relative.x();
+      batch.velocity_y[c] = relative.y();
+      batch.velocity_z[c] = relative.z();
+      const Vec3 spins = ri * wi + rj * spin[j];
+      batch.spin_x[c] = spins.x();
+      batch.spin_y[c] = spins.y();
+      batch.spin_z[c] = spins.z();
+      batch.spring_x[c] = e.history.elastic_force.x();
+      batch.spring_y[c] = e.history.elastic_force.y();
+      batch.spring_z[c] = e.history.elastic_force.z();
+      if (batch.full()) flush_batch(batch, step.history_dt);
     }
-    p.force[i] = fi;
-    p.torque[i] = ti;
   }
+  flush_batch(batch, step.history_dt);
+  finish_grains(
+      [&](auto&& finish) {
+        for (std::size_t g = begin; g < end; ++g)
+          if (first_partner_row[g] >= begin) finish(g);
+      },
+      step, max_displacement_sq);
 }
 
-Vec3 DemSystem::wall_force(std::size_t w, std::size_t i, double history_dt, Vec3& torque) {
+Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt,
+                           Vec3& torque) {
   const Wall& wall = walls_[w];
   WallContacts& wc = wall_contacts_[w];
   const auto& p = particles_;
   Vec3 towards_grain;
-  const double distance = wall.surface_distance(p.position[i], towards_grain);
+  const double distance = wall.surface_distance(p.position[i], wall_point, towards_grain);
   const double overlap = p.radius[i] - distance;
   if (overlap <= 0.0) {
     if (wc.touching[i]) {
@@ -108,43 +188,74 @@ Vec3 DemSystem::wall_force(std::size_t w, std::size_t i, double history_dt, Vec3
   return f;
 }
 
-void DemSystem::gather_pass(double history_dt, bool final_kick, bool drift_next, double& max_displacement_sq) {
+// Finishes grains: sums the reactions parked for them, adds walls and drag, and completes the velocity-Verlet
+// step. `Grains` yields the indices (a chunk minus its deferred grains, or a chunk's deferred list); the
+// per-step constants are read once here, not once per grain.
+template <class Grains>
+void DemSystem::finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq) {
   auto& p = particles_;
   const auto& nl = neighbours_;
-  const double half = 0.5 * settings_.time_step;
-  const double viscosity = drag_.viscosity;
-  const bool fixed_drag = drag_.fixed_coefficient >= 0.0;
-  const bool rotational_drag = drag_.rotational && viscosity > 0.0;
-  const std::size_t wall_count = walls_.size();
-  const double dt = settings_.time_step;
+  const Reaction* const reactions = nl.reactions.data();
+  const std::size_t* const reverse_offsets = nl.reverse_offsets.data();
   const Vec3* const reference = nl.reference_positions().data();
-  const auto n = static_cast<std::ptrdiff_t>(p.size());
-#pragma omp for schedule(static) reduction(max : max_displacement_sq)
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    Vec3 f = p.force[i];
-    Vec3 t = p.torque[i];
-    for (std::size_t q = nl.reverse_offsets[i]; q < nl.reverse_offsets[i + 1]; ++q) {
-      f += nl.reactions[q].force;  // zero unless touching
-      t += nl.reactions[q].torque;
+  Vec3* const force = p.force.data();
+  Vec3* const torque = p.torque.data();
+  Vec3* const velocity = p.velocity.data();
+  Vec3* const spin = p.angular_velocity.data();
+  Vec3* const position = p.position.data();
+  const double* const radius = p.radius.data();
+  const double* const inv_mass = p.inv_mass.data();
+  const double* const inv_inertia = p.inv_inertia.data();
+  const std::size_t wall_count = walls_.size();
+  const bool fixed_drag = drag_.fixed_coefficient >= 0.0;
+  const double fixed_coefficient = drag_.fixed_coefficient;
+  const double stokes = 6.0 * std::numbers::pi * drag_.viscosity;
+  const double rotational = drag_.rotational && drag_.viscosity > 0.0 ? 8.0 * std::numbers::pi * drag_.viscosity : 0.0;
+  const double dt = settings_.time_step;
+  const double half = 0.5 * dt;
+  double max_sq = max_displacement_sq;
+  grains([&](std::size_t i) {
+    Vec3 f = force[i];
+    Vec3 t = torque[i];
+    for (std::size_t q = reverse_offsets[i]; q < reverse_offsets[i + 1]; ++q) {
+      f += reactions[q].force;  // zero unless touching
+      t += reactions[q].torque;
     }
-    for (std::size_t w = 0; w < wall_count; ++w) f += wall_force(w, static_cast<std::size_t>(i), history_dt, t);
-    const double r = p.radius[i];
-    const double drag = fixed_drag ? drag_.fixed_coefficient : 6.0 * std::numbers::pi * viscosity * r;
-    f -= drag * p.velocity[i];
-    if (rotational_drag) t -= (8.0 * std::numbers::pi * viscosity * r * r * r) * p.angular_velocity[i];
-    p.force[i] = f;
-    p.torque[i] = t;
-    if (final_kick) {
-      p.velocity[i] += (half * p.inv_mass[i]) * f;
-      p.angular_velocity[i] += (half * p.inv_inertia[i]) * t;
+    for (std::size_t w = 0; w < wall_count; ++w) f += wall_force(w, step.wall_points[w], i, step.history_dt, t);
+    const double r = radius[i];
+    f -= (fixed_drag ? fixed_coefficient : stokes * r) * velocity[i];
+    if (rotational > 0.0) t -= (rotational * r * r * r) * spin[i];
+    force[i] = f;
+    torque[i] = t;
+    if (step.final_kick) {
+      velocity[i] += (half * inv_mass[i]) * f;
+      spin[i] += (half * inv_inertia[i]) * t;
     }
-    if (drift_next) {  // the next step's first half kick and drift, fused here to save a barrier
-      p.velocity[i] += (half * p.inv_mass[i]) * f;
-      p.angular_velocity[i] += (half * p.inv_inertia[i]) * t;
-      p.position[i] += dt * p.velocity[i];
-      max_displacement_sq = std::max(max_displacement_sq, (p.position[i] - reference[i]).squaredNorm());
+    if (step.drift_next) {  // the next step's first half kick and drift, fused here to save a sweep
+      velocity[i] += (half * inv_mass[i]) * f;
+      spin[i] += (half * inv_inertia[i]) * t;
+      position[i] += dt * velocity[i];
+      max_sq = std::max(max_sq, (position[i] - reference[i]).squaredNorm());
     }
-  }
+  });
+  max_displacement_sq = max_sq;
+}
+
+void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq) {
+  const auto chunks = static_cast<std::ptrdiff_t>(deferred_chunks_);
+  // One iteration per thread (the team has deferred_chunks_ threads), so chunk c is the c-th contiguous range.
+#pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
+  for (std::ptrdiff_t c = 0; c < chunks; ++c)
+    sweep_chunk(static_cast<std::size_t>(c), static_cast<std::size_t>(chunks), step, max_displacement_sq);
+  // Each chunk's deferred grains are finished by the thread that swept the chunk: their data is in its cache,
+  // and handing them to another core costs more than the idle time it would save.
+#pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
+  for (std::ptrdiff_t c = 0; c < chunks; ++c)
+    finish_grains(
+        [&](auto&& finish) {
+          for (std::size_t q = deferred_offsets_[c]; q < deferred_offsets_[c + 1]; ++q) finish(deferred_[q]);
+        },
+        step, max_displacement_sq);
 }
 
 }  // namespace pressrig::dem

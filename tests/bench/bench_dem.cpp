@@ -1,12 +1,13 @@
 // bench_dem: pressrig's DEM core against LAMMPS on the same packing and physics, side by side.
 //   bench_dem [packed.data] [steps] [lammps input]   (defaults: ../shared/bench/lammps/, 10000 steps)
-// Runs pressrig on 1 and 2 threads, then LAMMPS (`lmp`, if installed) on 1 rank, and prints the contact
-// (virial) pressure traces, particle-steps/s per core and the ratios. Not a test: it prints figures only.
+// Runs pressrig on 1 thread, LAMMPS (`lmp`, if installed) on 1 rank, pressrig on 1 thread again, then pressrig
+// on 2 threads under each OpenMP wait policy and on 1 thread pinned to each core (child processes), and prints
+// the contact (virial) pressure traces, particle-steps/s per core and the ratios. Not a test: figures only.
 //   bench_dem --scaling [packed.data]
 // Replicates the packing k x k x k times (N = 4000 k^3 up to 864k) and prints the cost per particle-step on
 // one thread (grains sorted by cell) and the resident memory per particle.
 // On a machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable
-// threads than cores; run with OMP_WAIT_POLICY=passive there (see docs/dem.md).
+// threads than cores, hence both wait policies (see docs/dem.md).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -15,6 +16,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <sched.h>
 #include <unistd.h>
 #include <vector>
 
@@ -146,29 +148,65 @@ int scaling(const std::string& data) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  // libgomp reads its wait policy once, at start-up: re-run ourselves with passive waiting unless the caller
-  // chose a policy. Spinning barriers collapse (0.06-0.2x) when other jobs share the two cores; passive
-  // waiting costs a few microseconds per barrier on an idle machine.
-  if (std::getenv("OMP_WAIT_POLICY") == nullptr) {
-    setenv("OMP_WAIT_POLICY", "passive", 1);
-    execv("/proc/self/exe", argv);
+// Child mode: `bench_dem --pressrig-only THREADS CPU DATA STEPS` runs pressrig alone (pinned to CPU unless it
+// is -1) under the caller's OMP_WAIT_POLICY, which libgomp reads only at start-up, and prints one line:
+// "seconds final_pressure".
+int pressrig_only(int argc, char** argv) {
+  if (argc < 6) return 64;
+  const int threads = std::atoi(argv[2]);
+  const int cpu = std::atoi(argv[3]);
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    if (sched_setaffinity(0, sizeof(set), &set) != 0) return 1;
   }
-  std::printf("OMP_WAIT_POLICY=%s\n", std::getenv("OMP_WAIT_POLICY"));
+  const RunFigures fig = run_pressrig(argv[4], std::atol(argv[5]), threads);
+  std::printf("%.17g %.17g\n", fig.seconds, fig.final_pressure);
+  return 0;
+}
+
+// Runs the child mode and reads its line; seconds < 0 when it failed.
+RunFigures pressrig_child(const char* self, const std::string& policy, int threads, int cpu, const std::string& data,
+                          long steps) {
+  const std::string cmd = "OMP_WAIT_POLICY=" + policy + " '" + self + "' --pressrig-only " + std::to_string(threads) +
+                          " " + std::to_string(cpu) + " '" + data + "' " + std::to_string(steps);
+  RunFigures fig;
+  fig.seconds = -1.0;
+  if (FILE* out = popen(cmd.c_str(), "r")) {
+    if (std::fscanf(out, "%lf %lf", &fig.seconds, &fig.final_pressure) != 2) fig.seconds = -1.0;
+    if (pclose(out) != 0) fig.seconds = -1.0;
+  }
+  return fig;
+}
+
+int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "--pressrig-only") return pressrig_only(argc, argv);
   if (argc > 1 && std::string(argv[1]) == "--scaling")
     return scaling(argc > 2 ? argv[2] : "/work/shared/bench/lammps/packed.data");
   const std::string data = argc > 1 ? argv[1] : "/work/shared/bench/lammps/packed.data";
   const long steps = argc > 2 ? std::atol(argv[2]) : 10000;
   const std::string input = argc > 3 ? argv[3] : "/work/shared/bench/lammps/in.hm_bench_from_data.lmp";
   const double n = static_cast<double>(read_lammps_data_file(data).particles.size());
+  const char* self = "/proc/self/exe";
+  const std::string self_path = std::filesystem::read_symlink(self).string();
 
   std::printf("bench_dem: %s, N = %.0f, %ld steps, dt = 1e-8 s; load average before: %s\n", data.c_str(), n,
               steps, read_uptime().c_str());
+  // pressrig on one thread just before and just after LAMMPS: the machine's speed drifts, and the ratio is
+  // taken against the mean of the two.
   const RunFigures one = run_pressrig(data, steps, 1);
-  const RunFigures two = run_pressrig(data, steps, 2);
   RunFigures lammps;
   const bool have_lammps = run_lammps(std::filesystem::absolute(data).string(),
                                       std::filesystem::absolute(input).string(), steps, lammps);
+  const RunFigures one_after = run_pressrig(data, steps, 1);
+  // Two threads under each OpenMP wait policy, and one thread pinned to each core: on a shared host the two
+  // cores are not equally fast, and the speed-up is also given against what the two cores do alone.
+  const RunFigures active = pressrig_child(self_path.c_str(), "active", 2, -1, data, steps);
+  const RunFigures passive = pressrig_child(self_path.c_str(), "passive", 2, -1, data, steps);
+  const RunFigures core0 = pressrig_child(self_path.c_str(), "passive", 1, 0, data, steps);
+  const RunFigures core1 = pressrig_child(self_path.c_str(), "passive", 1, 1, data, steps);
+  const RunFigures& two = active;
   // The same input with LAMMPS's incremental tangential model (mindlin/force), which is pressrig's law.
   RunFigures lammps_force;
   bool have_force = false;
@@ -186,23 +224,28 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("\n%8s %16s %16s %16s\n", "step", "pressrig 1 thr", "pressrig 2 thr", "LAMMPS");
+  std::printf("\n%8s %16s %16s\n", "step", "pressrig 1 thr", "LAMMPS");
   for (std::size_t k = 0; k < one.trace.size(); ++k)
-    std::printf("%8ld %16.2f %16.2f %16s\n", static_cast<long>(k) * std::max(1L, steps / 10), one.trace[k],
-                two.trace[k],
+    std::printf("%8ld %16.2f %16s\n", static_cast<long>(k) * std::max(1L, steps / 10), one.trace[k],
                 have_lammps && k < lammps.trace.size() ? std::to_string(lammps.trace[k]).c_str() : "-");
 
-  const double ps1 = n * static_cast<double>(steps) / one.seconds;
-  const double ps2 = n * static_cast<double>(steps) / two.seconds;
-  std::printf("\npressrig 1 thread : %.3f s, %.3e particle-steps/s per core, %zu list builds\n", one.seconds, ps1,
-              one.rebuilds);
-  std::printf("pressrig 2 threads: %.3f s, %.3e particle-steps/s total, %.3e per core, speed-up %.2f\n",
-              two.seconds, ps2, ps2 / 2.0, one.seconds / two.seconds);
-  std::printf("1 vs 2 threads final pressure difference: %.3e Pa\n", one.final_pressure - two.final_pressure);
+  auto rate = [&](const RunFigures& f) { return f.seconds > 0.0 ? n * static_cast<double>(steps) / f.seconds : 0.0; };
+  const double ps1 = 0.5 * (rate(one) + rate(one_after));
+  std::printf("\npressrig 1 thread : %.3e particle-steps/s (%.3e before LAMMPS, %.3e after), %zu list builds\n",
+              ps1, rate(one), rate(one_after), one.rebuilds);
+  std::printf("pressrig 1 thread pinned: core 0 %.3e, core 1 %.3e particle-steps/s\n", rate(core0), rate(core1));
+  const double cores_alone = rate(core0) + rate(core1);
+  for (const auto& [name, f] : {std::pair<const char*, const RunFigures&>{"active ", active}, {"passive", passive}})
+    std::printf("pressrig 2 threads, OMP_WAIT_POLICY=%s: %.3e particle-steps/s, speed-up %.2f over 1 thread, "
+                "%.2f over the mean core alone\n",
+                name, rate(f), rate(f) / ps1, cores_alone > 0.0 ? 2.0 * rate(f) / cores_alone : 0.0);
+  std::printf("1 vs 2 threads final pressure difference: %.3e Pa (active), %.3e Pa (passive)\n",
+              one.final_pressure - active.final_pressure, one.final_pressure - passive.final_pressure);
   if (have_lammps) {
-    const double psl = n * static_cast<double>(steps) / lammps.seconds;
+    const double psl = rate(lammps);
     std::printf("LAMMPS 1 rank     : %.3f s, %.3e particle-steps/s per core\n", lammps.seconds, psl);
-    std::printf("ratio pressrig/LAMMPS per core: 1 thread %.2f, 2 threads %.2f\n", ps1 / psl, ps2 / 2.0 / psl);
+    std::printf("ratio pressrig/LAMMPS per core: 1 thread %.2f (%.2f before, %.2f after), 2 threads %.2f\n",
+                ps1 / psl, rate(one) / psl, rate(one_after) / psl, rate(two) / 2.0 / psl);
     std::printf("final pressure: pressrig %.2f Pa, LAMMPS %.2f Pa, difference %+.3f %%\n", one.final_pressure,
                 lammps.final_pressure, 100.0 * (one.final_pressure / lammps.final_pressure - 1.0));
     if (have_force)

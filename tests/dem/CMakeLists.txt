@@ -4,6 +4,7 @@ set(PRESSRIG_LAMMPS_BENCH_DIR "${PROJECT_SOURCE_DIR}/tests/data/lammps" CACHE PA
 
 set(DEM_TESTS
   test_dem_contact_parts
+  test_dem_contact_batch
   test_dem_normal_impact
   test_dem_oblique_impact
   test_dem_conservation
@@ -20,3 +21,6 @@ foreach(name IN LISTS DEM_TESTS)
   target_compile_definitions(${name} PRIVATE PRESSRIG_LAMMPS_BENCH_DIR="${PRESSRIG_LAMMPS_BENCH_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
 endforeach()
+# The batch test compares bits with the one-contact law compiled into the test itself: no contraction there
+# either (the DEM library is built the same way).
+target_compile_options(test_dem_contact_batch PRIVATE -ffp-contract=off)

@@ -115,6 +115,53 @@ TEST(Threads, OneAndTwoThreadsGiveIdenticalTrajectories) {
   EXPECT_EQ(stress(one).contact, stress(two).contact);
 }
 
+// A cup-like scene: periodic in x and y, a floor and a plate moving down in z. Three threads split 300 grains
+// into chunks whose borders fall inside the packing, so grains finished after all chunks (named by another
+// chunk's rows) and wall contacts are both in play.
+TEST(Threads, OneAndThreeThreadsAgreeWithAMovingPlate) {
+  ContactParameters p;
+  p.friction = 0.5;
+  p.gamma_n = 2e-3;
+  p.gamma_t = 2e-4;
+  RandomPackingSpec spec;
+  spec.n = 300;
+  auto run = [&](int threads) {
+    const Material glass;
+    auto [grains, box] = random_packing(spec, glass);
+    box.periodic[2] = false;
+    Wall floor;
+    floor.point = box.lo;
+    floor.normal = Vec3::UnitZ();
+    Wall plate;
+    plate.point = box.hi;
+    plate.normal = -Vec3::UnitZ();
+    plate.velocity = Vec3(0.0, 0.0, -0.05);
+    DemSettings s;
+    s.time_step = 5e-9;
+    s.skin = 0.2 * spec.radius;
+    s.threads = threads;
+    const ContactLaw law = make_contact_law(glass, glass, p, "threads test");
+    DemSystem system(std::move(grains), box, {floor, plate}, law, law, GlobalDrag{}, s);
+    system.run(400);
+    system.run(400);
+    return system;
+  };
+  const DemSystem one = run(1);
+  const DemSystem three = run(3);
+  std::size_t wall_contacts = 0;
+  for (std::size_t i = 0; i < one.particles().size(); ++i) {
+    ASSERT_EQ(one.particles().position[i], three.particles().position[i]) << "grain " << i;
+    ASSERT_EQ(one.particles().angular_velocity[i], three.particles().angular_velocity[i]) << "grain " << i;
+    for (std::size_t w = 0; w < 2; ++w) {
+      ASSERT_EQ(one.wall_contacts()[w].force[i], three.wall_contacts()[w].force[i]) << "grain " << i;
+      wall_contacts += one.wall_contacts()[w].touching[i];
+    }
+  }
+  EXPECT_GT(wall_contacts, 10u) << "the grains should press on the walls";
+  EXPECT_EQ(one.walls()[1].point, three.walls()[1].point);
+  EXPECT_NEAR(one.walls()[1].point.z(), one.box().hi.z() - 800 * 5e-9 * 0.05, 1e-15);
+}
+
 TEST(Sorting, ReorderingGrainsByCellKeepsThePhysics) {
   ContactParameters p;
   p.friction = 0.3;
