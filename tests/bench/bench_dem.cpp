@@ -4,10 +4,11 @@
 // on 2 threads under each OpenMP wait policy and on 1 thread pinned to each core (child processes), and prints
 // the contact (virial) pressure traces, particle-steps/s per core and the ratios. Not a test: figures only.
 //   bench_dem --scaling [packed.data]
-// Replicates the packing k x k x k times (N = 4000 k^3 up to 864k) and prints the cost per particle-step on
-// one thread (grains sorted by cell) and the resident memory per particle.
+// Replicates the packing (N = 4000, 32k, 256k, 1M) and prints the cost per particle-step on one thread (grains
+// sorted by cell), its ratio to N = 32k, and the resident memory per particle.
 // On a machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable
 // threads than cores, hence both wait policies (see docs/dem.md).
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -107,20 +108,20 @@ double resident_bytes() {
   return 0.0;
 }
 
-// The LAMMPS case replicated k times along each axis (same law, drag, skin and dt).
-DemSystem replicated_case(const std::string& data, int k) {
+// The LAMMPS case replicated ka x kb x kc times (same law, drag, skin and dt).
+DemSystem replicated_case(const std::string& data, int ka, int kb, int kc) {
   Packing base = read_lammps_data_file(data);
   const Vec3 length = base.box.length();
   ParticleSystem grains;
-  for (int a = 0; a < k; ++a)
-    for (int b = 0; b < k; ++b)
-      for (int c = 0; c < k; ++c)
+  for (int a = 0; a < ka; ++a)
+    for (int b = 0; b < kb; ++b)
+      for (int c = 0; c < kc; ++c)
         for (std::size_t i = 0; i < base.particles.size(); ++i) {
           const Vec3 shift(a * length.x(), b * length.y(), c * length.z());
           grains.add(base.particles.position[i] + shift, base.particles.radius[i], 2500.0);
         }
   Box box = base.box;
-  box.hi = box.lo + k * length;
+  box.hi = box.lo + Vec3(ka * length.x(), kb * length.y(), kc * length.z());
   DemSystem one = bench::make_lammps_case(data, 1);
   DemSettings settings = one.settings();
   settings.sort_grains = true;  // grains reordered by cell at each rebuild: locality for large N
@@ -129,10 +130,13 @@ DemSystem replicated_case(const std::string& data, int k) {
 
 int scaling(const std::string& data) {
   std::printf("bench_dem --scaling: one thread, load average before: %s\n", read_uptime().c_str());
-  std::printf("%10s %8s %14s %14s %12s\n", "N", "steps", "ns/particle-step", "p-steps/s", "bytes/grain");
-  for (int k : {1, 2, 4, 6}) {
+  std::printf("%10s %8s %17s %14s %12s %12s\n", "N", "steps", "ns/particle-step", "p-steps/s", "bytes/grain",
+              "cost/32k");
+  double cost_32k = 0.0;
+  // 4000 x 1, 8, 64 and 250 grains: N = 4000, 32k, 256k and 1M
+  for (const auto& [ka, kb, kc] : {std::array{1, 1, 1}, {2, 2, 2}, {4, 4, 4}, {10, 5, 5}}) {
     const double rss0 = resident_bytes();
-    DemSystem system = replicated_case(data, k);
+    DemSystem system = replicated_case(data, ka, kb, kc);
     const double n = static_cast<double>(system.particles().size());
     const double bytes = (resident_bytes() - rss0) / n;
     const long steps = std::max(20L, static_cast<long>(8.0e6 / n));
@@ -140,7 +144,10 @@ int scaling(const std::string& data) {
     const auto t0 = std::chrono::steady_clock::now();
     system.run(static_cast<std::uint64_t>(steps));
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%10.0f %8ld %14.1f %14.3e %12.0f\n", n, steps, 1e9 * s / (n * steps), n * steps / s, bytes);
+    const double cost = 1e9 * s / (n * steps);
+    if (n == 32000) cost_32k = cost;
+    std::printf("%10.0f %8ld %17.1f %14.3e %12.0f %12s\n", n, steps, cost, n * steps / s, bytes,
+                cost_32k > 0.0 ? std::to_string(cost / cost_32k).substr(0, 4).c_str() : "-");
   }
   std::printf("load average after: %s\n", read_uptime().c_str());
   return 0;
