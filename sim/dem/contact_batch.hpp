@@ -18,7 +18,9 @@
 namespace pressrig::dem {
 
 struct ContactBatch {
-  static constexpr std::size_t capacity = 64;
+  // Measured on packed.data (N = 4000, one thread, ten alternating runs each): 32 contacts 0.93 s, 64 0.76 s,
+  // 128 0.67 s, 256 0.665 s, 512 1.9 s (its columns are 4 KB apart and fall into the same L1 sets).
+  static constexpr std::size_t capacity = 128;
 
   std::size_t size = 0;
   // Inputs, staged by the force loop.
