@@ -134,7 +134,7 @@ void DemSystem::run(std::uint64_t steps) {
       // Every thread computes the same wall positions (start + n dt v), so they agree bit for bit.
       for (std::size_t w = 0; w < wall_count; ++w)
         wall_points[w] = wall_start[w] + (static_cast<double>(s + 1) * dt) * wall_velocity[w];
-      force_sweep({dt, true, s + 1 < steps, wall_points.data()}, max_displacement_sq[s % 3]);
+      force_sweep({dt, true, s + 1 < steps, wall_points.data(), s + 1 == steps}, max_displacement_sq[s % 3]);
     }
   }
   for (std::size_t w = 0; w < wall_count; ++w)
@@ -166,7 +166,7 @@ void DemSystem::compute_forces(double history_dt, bool final_kick) {
   {
 #pragma omp single
     if (deferred_chunks_ != omp_team_size()) compute_deferred(omp_team_size());
-    force_sweep({history_dt, final_kick, false, wall_points.data()}, unused);
+    force_sweep({history_dt, final_kick, false, wall_points.data(), true}, unused);
   }
 }
 

@@ -98,6 +98,7 @@ class DemSystem {
     bool final_kick;          // finish this step's velocity-Verlet update
     bool drift_next;          // and start the next one (first half kick and drift)
     const Vec3* wall_points;  // where each wall is during this step
+    bool record_contacts;     // store every contact's reaction on its slot (for for_each_contact)
   };
 
   void compute_forces(double history_dt, bool final_kick);
@@ -107,8 +108,8 @@ class DemSystem {
   // Inside a parallel region of deferred_chunks_ threads: evaluate every contact and finish every grain.
   void force_sweep(const StepContext& step, double& max_displacement_sq);
   void sweep_chunk(std::size_t chunk, std::size_t chunks, const StepContext& step, double& max_displacement_sq);
-  void flush_batch(ContactBatch& batch, double history_dt);
-  template <class Grains>
+  void flush_batch(ContactBatch& batch, const StepContext& step);
+  template <bool from_slots, class Grains>
   void finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq);
   Vec3 wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt, Vec3& torque);
   // The grains finished after all chunks when the grains are split into `chunks` (see forces.cpp).
@@ -125,6 +126,9 @@ class DemSystem {
   NeighbourList neighbours_;
   std::vector<std::uint32_t> deferred_;           // grouped by chunk
   std::vector<std::size_t> deferred_offsets_;      // chunk c's are deferred_[offsets[c] .. offsets[c+1])
+  std::vector<std::uint8_t> deferred_flag_;        // per grain
+  // Per non-deferred grain: the sum of the reactions of the rows that name it, in row order, during a step.
+  std::vector<Vec3> partner_force_, partner_torque_;
   int deferred_chunks_ = 0;
   bool rebuild_every_step_ = false;
   double time_ = 0.0;

@@ -39,13 +39,20 @@ void DemSystem::compute_deferred(int chunks) {
       if (neighbours_.first_partner_row[g] < begin) deferred_.push_back(static_cast<std::uint32_t>(g));
     deferred_offsets_.push_back(deferred_.size());
   }
+  deferred_flag_.assign(n, 0);
+  for (const std::uint32_t g : deferred_) deferred_flag_[g] = 1;
+  partner_force_.assign(n, Vec3::Zero());
+  partner_torque_.assign(n, Vec3::Zero());
   deferred_chunks_ = chunks;
 }
 
-void DemSystem::flush_batch(ContactBatch& batch, double history_dt) {
-  evaluate_batch(grain_law_, history_dt, batch);
+void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
+  evaluate_batch(grain_law_, step.history_dt, batch);
   auto& p = particles_;
   auto& nl = neighbours_;
+  const std::uint8_t* const deferred = deferred_flag_.data();
+  Vec3* const partner_force = partner_force_.data();
+  Vec3* const partner_torque = partner_torque_.data();
   // Consecutive contacts mostly share grain i: keep its sums in registers while they do. The sums continue
   // from the grain's stored value, so a row split across batches adds in the same order as one that is not.
   std::uint32_t current = batch.size ? batch.grain[0] : 0;
@@ -63,10 +70,20 @@ void DemSystem::flush_batch(ContactBatch& batch, double history_dt) {
     const Vec3 f(batch.force_x[c], batch.force_y[c], batch.force_z[c]);
     force_sum += f;
     torque_sum += Vec3(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]);
-    Reaction& reaction = nl.reactions[nl.reaction_slot[k]];
-    reaction.force = -f;
-    reaction.torque = Vec3(batch.torque_j_x[c], batch.torque_j_y[c], batch.torque_j_z[c]);
+    const Vec3 torque_j(batch.torque_j_x[c], batch.torque_j_y[c], batch.torque_j_z[c]);
     NeighbourEntry& e = nl.entries[k];
+    const auto j = static_cast<std::size_t>(e.j);
+    // A partner in this chunk takes the reaction at once; a deferred one reads it from the entry's slot,
+    // which is also written on a run's last step for the measurements (for_each_contact).
+    if (!deferred[j]) {
+      partner_force[j] += -f;
+      partner_torque[j] += torque_j;
+    }
+    if (deferred[j] || step.record_contacts) {
+      Reaction& reaction = nl.reactions[nl.reaction_slot[k]];
+      reaction.force = -f;
+      reaction.torque = torque_j;
+    }
     e.history.elastic_force = Vec3(batch.spring_x[c], batch.spring_y[c], batch.spring_z[c]);
     e.sliding = batch.sliding[c];
     e.touching = 1;
@@ -141,11 +158,11 @@ void DemSystem::sweep_chunk(std::size_t chunk, std::size_t chunks, const StepCon
       batch.spring_x[c] = e.history.elastic_force.x();
       batch.spring_y[c] = e.history.elastic_force.y();
       batch.spring_z[c] = e.history.elastic_force.z();
-      if (batch.full()) flush_batch(batch, step.history_dt);
+      if (batch.full()) flush_batch(batch, step);
     }
   }
-  flush_batch(batch, step.history_dt);
-  finish_grains(
+  flush_batch(batch, step);
+  finish_grains<false>(
       [&](auto&& finish) {
         for (std::size_t g = begin; g < end; ++g)
           if (first_partner_row[g] >= begin) finish(g);
@@ -191,10 +208,12 @@ Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i,
 // Finishes grains: sums the reactions parked for them, adds walls and drag, and completes the velocity-Verlet
 // step. `Grains` yields the indices (a chunk minus its deferred grains, or a chunk's deferred list); the
 // per-step constants are read once here, not once per grain.
-template <class Grains>
+template <bool from_slots, class Grains>
 void DemSystem::finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq) {
   auto& p = particles_;
   const auto& nl = neighbours_;
+  Vec3* const partner_force = partner_force_.data();
+  Vec3* const partner_torque = partner_torque_.data();
   const Reaction* const reactions = nl.reactions.data();
   const std::size_t* const reverse_offsets = nl.reverse_offsets.data();
   const Vec3* const reference = nl.reference_positions().data();
@@ -215,12 +234,23 @@ void DemSystem::finish_grains(const Grains& grains, const StepContext& step, dou
   const double half = 0.5 * dt;
   double max_sq = max_displacement_sq;
   grains([&](std::size_t i) {
-    Vec3 f = force[i];
-    Vec3 t = torque[i];
-    for (std::size_t q = reverse_offsets[i]; q < reverse_offsets[i + 1]; ++q) {
-      f += reactions[q].force;  // zero unless touching
-      t += reactions[q].torque;
+    // own row's sum + the partners' sum, each in row order (the same bits by either route)
+    Vec3 reverse_f, reverse_t;
+    if constexpr (from_slots) {
+      reverse_f.setZero();
+      reverse_t.setZero();
+      for (std::size_t q = reverse_offsets[i]; q < reverse_offsets[i + 1]; ++q) {
+        reverse_f += reactions[q].force;  // zero unless touching
+        reverse_t += reactions[q].torque;
+      }
+    } else {
+      reverse_f = partner_force[i];
+      reverse_t = partner_torque[i];
+      partner_force[i].setZero();  // ready for the next step
+      partner_torque[i].setZero();
     }
+    Vec3 f = force[i] + reverse_f;
+    Vec3 t = torque[i] + reverse_t;
     for (std::size_t w = 0; w < wall_count; ++w) f += wall_force(w, step.wall_points[w], i, step.history_dt, t);
     const double r = radius[i];
     f -= (fixed_drag ? fixed_coefficient : stokes * r) * velocity[i];
@@ -251,7 +281,7 @@ void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq
   // and handing them to another core costs more than the idle time it would save.
 #pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
   for (std::ptrdiff_t c = 0; c < chunks; ++c)
-    finish_grains(
+    finish_grains<true>(
         [&](auto&& finish) {
           for (std::size_t q = deferred_offsets_[c]; q < deferred_offsets_[c + 1]; ++q) finish(deferred_[q]);
         },
