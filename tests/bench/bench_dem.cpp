@@ -168,6 +168,7 @@ int pressrig_only(int argc, char** argv) {
     CPU_SET(cpu, &set);
     if (sched_setaffinity(0, sizeof(set), &set) != 0) return 1;
   }
+  run_pressrig(argv[4], 2000, threads);  // warm-up: a fresh process's first run is up to 20 % slower
   const RunFigures fig = run_pressrig(argv[4], std::atol(argv[5]), threads);
   std::printf("%.17g %.17g\n", fig.seconds, fig.final_pressure);
   return 0;
@@ -202,6 +203,7 @@ int main(int argc, char** argv) {
               steps, read_uptime().c_str());
   // pressrig on one thread just before and just after LAMMPS: the machine's speed drifts, and the ratio is
   // taken against the mean of the two.
+  run_pressrig(data, 2000, 1);  // warm-up: a fresh process's first run is up to 20 % slower
   const RunFigures one = run_pressrig(data, steps, 1);
   RunFigures lammps;
   const bool have_lammps = run_lammps(std::filesystem::absolute(data).string(),
