@@ -12,6 +12,8 @@ namespace {
 
 int omp_team_size() { return omp_get_num_threads(); }
 
+constexpr std::uint64_t balance_interval = 64;  // steps between two adjustments of the chunk bounds
+
 void validate_settings(const DemSettings& s) {
   if (!(s.time_step > 0.0) || !std::isfinite(s.time_step))
     throw std::invalid_argument("DemSystem: time step must be positive and finite");
@@ -128,6 +130,9 @@ void DemSystem::run(std::uint64_t steps) {
       if (rebuild_every_step_ || neighbours_.needs_rebuild(current, box_)) {
 #pragma omp single
         rebuild_neighbours();
+      } else if (s % balance_interval == balance_interval - 1) {
+#pragma omp single
+        balance_chunks();
       }
 #pragma omp master
       max_displacement_sq[(s + 1) % 3] = 0.0;

@@ -107,13 +107,16 @@ class DemSystem {
   void sync_wall_state();
   // Inside a parallel region of deferred_chunks_ threads: evaluate every contact and finish every grain.
   void force_sweep(const StepContext& step, double& max_displacement_sq);
-  void sweep_chunk(std::size_t chunk, std::size_t chunks, const StepContext& step, double& max_displacement_sq);
+  void sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
   void flush_batch(ContactBatch& batch, const StepContext& step);
   template <bool from_slots, class Grains>
   void finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq);
   Vec3 wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt, Vec3& torque);
   // The grains finished after all chunks when the grains are split into `chunks` (see forces.cpp).
   void compute_deferred(int chunks);
+  // Moves the chunk bounds so that every thread's sweep takes about as long (the cores of a shared host are
+  // not equally fast, and a chunk's border grains cost more). Forces do not depend on the bounds.
+  void balance_chunks();
 
   ParticleSystem particles_;
   Box box_;
@@ -124,6 +127,11 @@ class DemSystem {
   GlobalDrag drag_;
   DemSettings settings_;
   NeighbourList neighbours_;
+  std::vector<std::size_t> chunk_bounds_;         // chunk c is grains [bounds[c], bounds[c+1])
+  struct alignas(64) ChunkClock {                  // one cache line per chunk: written by its thread
+    double seconds = 0.0;                          // time in the sweep since the last balancing
+  };
+  std::vector<ChunkClock> chunk_seconds_;
   std::vector<std::uint32_t> deferred_;           // grouped by chunk
   std::vector<std::size_t> deferred_offsets_;      // chunk c's are deferred_[offsets[c] .. offsets[c+1])
   std::vector<std::uint8_t> deferred_flag_;        // per grain

@@ -1,5 +1,6 @@
 // The force loop, one sweep over the grains per step. The grains are split into one contiguous chunk per
-// thread. Each thread walks its chunk's rows of the half list, stages every touching contact into a
+// thread; the chunk bounds are moved every 64 steps so that every thread's sweep takes about as long
+// (balance_chunks: the two cores of this project's host differ by up to 30 %, and border grains cost more). Each thread walks its chunk's rows of the half list, stages every touching contact into a
 // ContactBatch and evaluates it batch by batch (SIMD); the force on i is added to i, the reaction parked on the
 // entry's slot. Then the thread finishes its grains (reactions gathered, walls, drag, velocity-Verlet): rows
 // only name partners j > i, so once the chunk's rows are evaluated nothing else adds to a grain of the chunk
@@ -16,6 +17,9 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
+
+#include <omp.h>
 
 #include "sim/dem/contact_batch.hpp"
 #include "sim/dem/dem_system.hpp"
@@ -24,17 +28,21 @@ namespace pressrig::dem {
 
 namespace {
 
-std::size_t chunk_begin(std::size_t n, std::size_t chunk, std::size_t chunks) { return n * chunk / chunks; }
 
 }  // namespace
 
 void DemSystem::compute_deferred(int chunks) {
   const std::size_t n = particles_.size();
   const auto count = static_cast<std::size_t>(chunks);
+  if (chunk_bounds_.size() != count + 1 || chunk_bounds_.back() != n) {  // equal shares to start with
+    chunk_bounds_.resize(count + 1);
+    for (std::size_t c = 0; c <= count; ++c) chunk_bounds_[c] = n * c / count;
+    chunk_seconds_.assign(count, ChunkClock{});
+  }
   deferred_.clear();
   deferred_offsets_.assign(1, 0);
   for (std::size_t c = 0; c < count; ++c) {
-    const std::size_t begin = chunk_begin(n, c, count), end = chunk_begin(n, c + 1, count);
+    const std::size_t begin = chunk_bounds_[c], end = chunk_bounds_[c + 1];
     for (std::size_t g = begin; g < end; ++g)
       if (neighbours_.first_partner_row[g] < begin) deferred_.push_back(static_cast<std::uint32_t>(g));
     deferred_offsets_.push_back(deferred_.size());
@@ -44,6 +52,40 @@ void DemSystem::compute_deferred(int chunks) {
   partner_force_.assign(n, Vec3::Zero());
   partner_torque_.assign(n, Vec3::Zero());
   deferred_chunks_ = chunks;
+}
+
+void DemSystem::balance_chunks() {
+  const std::size_t count = chunk_seconds_.size();
+  if (count < 2) return;
+  const std::size_t n = particles_.size();
+  std::vector<double> rate(count);
+  double total = 0.0;
+  for (std::size_t c = 0; c < count; ++c) {
+    const double seconds = chunk_seconds_[c].seconds;
+    const double grains = static_cast<double>(chunk_bounds_[c + 1] - chunk_bounds_[c]);
+    if (!(seconds > 0.0) || grains < 1.0) return;  // nothing measured yet
+    rate[c] = grains / seconds;
+    total += rate[c];
+  }
+  // Each chunk's new share is proportional to the rate its thread achieved; half of the correction is
+  // applied, so that one noisy interval cannot swing the bounds.
+  std::vector<std::size_t> bounds(count + 1, 0);
+  double cumulative = 0.0;
+  std::size_t largest_move = 0;
+  for (std::size_t c = 0; c < count; ++c) {
+    cumulative += rate[c] / total;
+    const double target = c + 1 == count ? static_cast<double>(n) : cumulative * static_cast<double>(n);
+    const double blended = 0.5 * (target + static_cast<double>(chunk_bounds_[c + 1]));
+    bounds[c + 1] = std::clamp(static_cast<std::size_t>(blended), bounds[c] + 1, n - (count - c - 1));
+    if (c + 1 == count) bounds[c + 1] = n;
+    const std::size_t moved = bounds[c + 1] > chunk_bounds_[c + 1] ? bounds[c + 1] - chunk_bounds_[c + 1]
+                                                                  : chunk_bounds_[c + 1] - bounds[c + 1];
+    largest_move = std::max(largest_move, moved);
+  }
+  for (auto& clock : chunk_seconds_) clock.seconds = 0.0;
+  if (largest_move * 200 < n) return;  // within 0.5 %: not worth new deferred lists
+  chunk_bounds_ = bounds;
+  compute_deferred(static_cast<int>(count));
 }
 
 void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
@@ -95,12 +137,10 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
   batch.size = 0;
 }
 
-void DemSystem::sweep_chunk(std::size_t chunk, std::size_t chunks, const StepContext& step,
-                            double& max_displacement_sq) {
+void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq) {
   auto& p = particles_;
   auto& nl = neighbours_;
-  const std::size_t n = p.size();
-  const std::size_t begin = chunk_begin(n, chunk, chunks), end = chunk_begin(n, chunk + 1, chunks);
+  const std::size_t begin = chunk_bounds_[chunk], end = chunk_bounds_[chunk + 1];
   const Vec3* const position = p.position.data();
   const Vec3* const velocity = p.velocity.data();
   const Vec3* const spin = p.angular_velocity.data();
@@ -275,8 +315,11 @@ void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq
   const auto chunks = static_cast<std::ptrdiff_t>(deferred_chunks_);
   // One iteration per thread (the team has deferred_chunks_ threads), so chunk c is the c-th contiguous range.
 #pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
-  for (std::ptrdiff_t c = 0; c < chunks; ++c)
-    sweep_chunk(static_cast<std::size_t>(c), static_cast<std::size_t>(chunks), step, max_displacement_sq);
+  for (std::ptrdiff_t c = 0; c < chunks; ++c) {
+    const double start = omp_get_wtime();
+    sweep_chunk(static_cast<std::size_t>(c), step, max_displacement_sq);
+    chunk_seconds_[c].seconds += omp_get_wtime() - start;
+  }
   // Each chunk's deferred grains are finished by the thread that swept the chunk: their data is in its cache,
   // and handing them to another core costs more than the idle time it would save.
 #pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
