@@ -1,15 +1,19 @@
-// The force loop, one sweep over the grains per step. The grains are split into one contiguous chunk per
-// thread; the chunk bounds are moved every 64 steps so that every thread's sweep takes about as long
-// (balance_chunks: the two cores of this project's host differ by up to 30 %, and border grains cost more). Each thread walks its chunk's rows of the half list, stages every touching contact into a
-// ContactBatch and evaluates it batch by batch (SIMD); the force on i is added to i, the reaction parked on the
-// entry's slot. Then the thread finishes its grains (reactions gathered, walls, drag, velocity-Verlet): rows
-// only name partners j > i, so once the chunk's rows are evaluated nothing else adds to a grain of the chunk
-// that no earlier chunk names.
+// The force loop, one sweep over the grains per step.
 //
-// A grain named by a row of an earlier chunk (another thread) is "deferred": it is finished after all chunks,
-// in a second worksharing loop, because another thread still reads its state or adds to it. Its force sum has
-// the same order either way (own row, reverse slots in entry order, walls, drag), so forces are bitwise the
-// same for any thread count.
+// The grains are split into one contiguous chunk per thread. Each thread walks its chunk's rows of the half
+// list, stages every touching contact into a ContactBatch and evaluates it batch by batch (SIMD). The force on
+// i is added to i; the reaction on the partner j is added at once to j's partner sum when j belongs to the
+// same chunk and no other chunk names it. Then the thread finishes its grains (walls, drag, velocity-Verlet):
+// rows only name partners j > i, so once the chunk's rows are evaluated nothing else adds to such a grain.
+//
+// A grain named by a row of an earlier chunk (another thread) is "deferred": its reactions are parked on the
+// entries' slots of a reverse list, and it is finished after a barrier, because another thread still reads
+// its state or adds to it. Either way a grain's force is (own row's sum, in entry order) + (partners' sum, in
+// row order) + walls + drag, so forces are bitwise the same for any thread count and any chunk bounds. The
+// slots are also written on the last step of every run(), for the measurements (for_each_contact).
+//
+// The chunk bounds move every 64 steps so that every thread's sweep takes about as long (balance_chunks: the
+// two cores of this project's host differ by up to 30 %, and a chunk's border grains cost more).
 //
 // Finishing each grain as soon as its last contact is evaluated (while its data is in cache) was tried and
 // measured slower at every N (4000 to 864k grains): interleaving the two access patterns runs about twenty
@@ -320,13 +324,16 @@ void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq
     sweep_chunk(static_cast<std::size_t>(c), step, max_displacement_sq);
     chunk_seconds_[c].seconds += omp_get_wtime() - start;
   }
-  // Each chunk's deferred grains are finished by the thread that swept the chunk: their data is in its cache,
-  // and handing them to another core costs more than the idle time it would save.
+  // The deferred grains are shared out evenly. They mostly belong to the later chunks (chunk 0 has none), so
+  // leaving each chunk's to its own thread kept the others idle at the barrier: 3 % slower in total, although
+  // sharing sends some of them to a core whose cache does not hold them.
+  const auto deferred = static_cast<std::ptrdiff_t>(deferred_.size());
+  const auto team = static_cast<std::ptrdiff_t>(deferred_chunks_);
 #pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
-  for (std::ptrdiff_t c = 0; c < chunks; ++c)
+  for (std::ptrdiff_t t = 0; t < team; ++t)
     finish_grains<true>(
         [&](auto&& finish) {
-          for (std::size_t q = deferred_offsets_[c]; q < deferred_offsets_[c + 1]; ++q) finish(deferred_[q]);
+          for (std::ptrdiff_t q = deferred * t / team; q < deferred * (t + 1) / team; ++q) finish(deferred_[q]);
         },
         step, max_displacement_sq);
 }
