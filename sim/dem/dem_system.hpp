@@ -107,7 +107,9 @@ class DemSystem {
   void sync_wall_state();
   // Inside a parallel region of deferred_chunks_ threads: evaluate every contact and finish every grain.
   void force_sweep(const StepContext& step, double& max_displacement_sq);
+  template <bool prefetch>
   void sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
+  void prefetch_partner(std::int32_t j) const;  // asks for partner j's data ahead of use (large N)
   void flush_batch(ContactBatch& batch, const StepContext& step);
   template <bool from_slots, class Grains>
   void finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq);
