@@ -1,13 +1,15 @@
 // bench_dem: pressrig's DEM core against LAMMPS on the same packing and physics, side by side.
-//   bench_dem [packed.data] [steps] [lammps input]   (defaults: ../shared/bench/lammps/, 10000 steps)
-// Runs pressrig on 1 thread, LAMMPS (`lmp`, if installed) on 1 rank, pressrig on 1 thread again, then pressrig
-// on 2 threads under each OpenMP wait policy and on 1 thread pinned to each core (child processes), and prints
-// the contact (virial) pressure traces, particle-steps/s per core and the ratios. Not a test: figures only.
+//   bench_dem [packed.data] [steps] [lammps input] [rounds]   (defaults: ../shared/bench/lammps/, 10000, 3)
+// Alternates pressrig on 1 thread and LAMMPS (`lmp`, if installed) on 1 rank `rounds` times, then runs pressrig
+// on 2 threads under each OpenMP wait policy and on 1 thread pinned to each core (child processes), each
+// `rounds` times, and prints the contact (virial) pressure traces, particle-steps/s per core (best and median)
+// and the ratios. Not a test: figures only.
 //   bench_dem --scaling [packed.data]
 // Replicates the packing (N = 4000, 32k, 256k, 1M) and prints the cost per particle-step on one thread (grains
-// sorted by cell), its ratio to N = 32k, and the resident memory per particle.
+// sorted by cell; best of three timed segments), its ratio to N = 32k, and the resident memory per particle.
 // On a machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable
 // threads than cores, hence both wait policies (see docs/dem.md).
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -141,9 +143,13 @@ int scaling(const std::string& data) {
     const double bytes = (resident_bytes() - rss0) / n;
     const long steps = std::max(20L, static_cast<long>(8.0e6 / n));
     system.run(5);  // warm-up
-    const auto t0 = std::chrono::steady_clock::now();
-    system.run(static_cast<std::uint64_t>(steps));
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    double s = 0.0;  // best of three timed segments: the machine's speed drifts
+    for (int segment = 0; segment < 3; ++segment) {
+      const auto t0 = std::chrono::steady_clock::now();
+      system.run(static_cast<std::uint64_t>(steps));
+      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      s = segment == 0 ? t : std::min(s, t);
+    }
     const double cost = 1e9 * s / (n * steps);
     if (n == 32000) cost_32k = cost;
     std::printf("%10.0f %8ld %17.1f %14.3e %12.0f %12s\n", n, steps, cost, n * steps / s, bytes,
@@ -154,6 +160,25 @@ int scaling(const std::string& data) {
 }
 
 }  // namespace
+
+// The fastest of several runs (seconds > 0), and the median.
+RunFigures best(const std::vector<RunFigures>& runs) {
+  RunFigures out;
+  out.seconds = -1.0;
+  for (const auto& r : runs)
+    if (r.seconds > 0.0 && (out.seconds < 0.0 || r.seconds < out.seconds)) out = r;
+  return out;
+}
+RunFigures median(std::vector<RunFigures> runs) {
+  std::erase_if(runs, [](const RunFigures& r) { return !(r.seconds > 0.0); });
+  if (runs.empty()) {
+    RunFigures none;
+    none.seconds = -1.0;
+    return none;
+  }
+  std::sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.seconds < b.seconds; });
+  return runs[runs.size() / 2];
+}
 
 // Child mode: `bench_dem --pressrig-only THREADS CPU DATA STEPS` runs pressrig alone (pinned to CPU unless it
 // is -1) under the caller's OMP_WAIT_POLICY, which libgomp reads only at start-up, and prints one line:
@@ -195,26 +220,40 @@ int main(int argc, char** argv) {
   const std::string data = argc > 1 ? argv[1] : "/work/shared/bench/lammps/packed.data";
   const long steps = argc > 2 ? std::atol(argv[2]) : 10000;
   const std::string input = argc > 3 ? argv[3] : "/work/shared/bench/lammps/in.hm_bench_from_data.lmp";
+  const int rounds = argc > 4 ? std::max(1, std::atoi(argv[4])) : 3;
   const double n = static_cast<double>(read_lammps_data_file(data).particles.size());
   const char* self = "/proc/self/exe";
   const std::string self_path = std::filesystem::read_symlink(self).string();
 
-  std::printf("bench_dem: %s, N = %.0f, %ld steps, dt = 1e-8 s; load average before: %s\n", data.c_str(), n,
-              steps, read_uptime().c_str());
-  // pressrig on one thread just before and just after LAMMPS: the machine's speed drifts, and the ratio is
-  // taken against the mean of the two.
+  std::printf("bench_dem: %s, N = %.0f, %ld steps, dt = 1e-8 s, %d rounds; load average before: %s\n",
+              data.c_str(), n, steps, rounds, read_uptime().c_str());
+  // This machine's speed drifts by 10-30 % from minute to minute: every configuration runs `rounds` times,
+  // pressrig and LAMMPS alternating, and the best and the median of each are compared.
   run_pressrig(data, 2000, 1);  // warm-up: a fresh process's first run is up to 20 % slower
-  const RunFigures one = run_pressrig(data, steps, 1);
-  RunFigures lammps;
-  const bool have_lammps = run_lammps(std::filesystem::absolute(data).string(),
-                                      std::filesystem::absolute(input).string(), steps, lammps);
-  const RunFigures one_after = run_pressrig(data, steps, 1);
+  std::vector<RunFigures> ones, lammps_runs;
+  bool have_lammps = true;
+  for (int r = 0; r < rounds; ++r) {
+    ones.push_back(run_pressrig(data, steps, 1));
+    RunFigures l;
+    if (have_lammps && run_lammps(std::filesystem::absolute(data).string(), std::filesystem::absolute(input).string(),
+                                  steps, l))
+      lammps_runs.push_back(l);
+    else
+      have_lammps = false;
+  }
+  ones.push_back(run_pressrig(data, steps, 1));
   // Two threads under each OpenMP wait policy, and one thread pinned to each core: on a shared host the two
   // cores are not equally fast, and the speed-up is also given against what the two cores do alone.
-  const RunFigures active = pressrig_child(self_path.c_str(), "active", 2, -1, data, steps);
-  const RunFigures passive = pressrig_child(self_path.c_str(), "passive", 2, -1, data, steps);
-  const RunFigures core0 = pressrig_child(self_path.c_str(), "passive", 1, 0, data, steps);
-  const RunFigures core1 = pressrig_child(self_path.c_str(), "passive", 1, 1, data, steps);
+  std::vector<RunFigures> actives, passives, core0s, core1s;
+  for (int r = 0; r < rounds; ++r) {
+    actives.push_back(pressrig_child(self_path.c_str(), "active", 2, -1, data, steps));
+    passives.push_back(pressrig_child(self_path.c_str(), "passive", 2, -1, data, steps));
+    core0s.push_back(pressrig_child(self_path.c_str(), "passive", 1, 0, data, steps));
+    core1s.push_back(pressrig_child(self_path.c_str(), "passive", 1, 1, data, steps));
+  }
+  const RunFigures& one = ones.front();
+  const RunFigures lammps = have_lammps ? best(lammps_runs) : RunFigures{};
+  const RunFigures active = best(actives), passive = best(passives), core0 = best(core0s), core1 = best(core1s);
   const RunFigures& two = active;
   // The same input with LAMMPS's incremental tangential model (mindlin/force), which is pressrig's law.
   RunFigures lammps_force;
@@ -239,9 +278,9 @@ int main(int argc, char** argv) {
                 have_lammps && k < lammps.trace.size() ? std::to_string(lammps.trace[k]).c_str() : "-");
 
   auto rate = [&](const RunFigures& f) { return f.seconds > 0.0 ? n * static_cast<double>(steps) / f.seconds : 0.0; };
-  const double ps1 = 0.5 * (rate(one) + rate(one_after));
-  std::printf("\npressrig 1 thread : %.3e particle-steps/s (%.3e before LAMMPS, %.3e after), %zu list builds\n",
-              ps1, rate(one), rate(one_after), one.rebuilds);
+  const double ps1 = rate(best(ones));
+  std::printf("\npressrig 1 thread : %.3e particle-steps/s best of %zu (median %.3e), %zu list builds\n", ps1,
+              ones.size(), rate(median(ones)), one.rebuilds);
   std::printf("pressrig 1 thread pinned: core 0 %.3e, core 1 %.3e particle-steps/s\n", rate(core0), rate(core1));
   const double cores_alone = rate(core0) + rate(core1);
   for (const auto& [name, f] : {std::pair<const char*, const RunFigures&>{"active ", active}, {"passive", passive}})
@@ -252,9 +291,10 @@ int main(int argc, char** argv) {
               one.final_pressure - active.final_pressure, one.final_pressure - passive.final_pressure);
   if (have_lammps) {
     const double psl = rate(lammps);
-    std::printf("LAMMPS 1 rank     : %.3f s, %.3e particle-steps/s per core\n", lammps.seconds, psl);
-    std::printf("ratio pressrig/LAMMPS per core: 1 thread %.2f (%.2f before, %.2f after), 2 threads %.2f\n",
-                ps1 / psl, rate(one) / psl, rate(one_after) / psl, rate(two) / 2.0 / psl);
+    std::printf("LAMMPS 1 rank     : %.3f s, %.3e particle-steps/s per core best of %zu (median %.3e)\n",
+                lammps.seconds, psl, lammps_runs.size(), rate(median(lammps_runs)));
+    std::printf("ratio pressrig/LAMMPS per core: 1 thread %.2f (medians %.2f), 2 threads %.2f\n", ps1 / psl,
+                rate(median(ones)) / rate(median(lammps_runs)), rate(two) / 2.0 / psl);
     std::printf("final pressure: pressrig %.2f Pa, LAMMPS %.2f Pa, difference %+.3f %%\n", one.final_pressure,
                 lammps.final_pressure, 100.0 * (one.final_pressure / lammps.final_pressure - 1.0));
     if (have_force)
