@@ -93,7 +93,8 @@ template <bool with_paper_damping>
 
 }  // namespace
 
-// One clone per instruction set, picked when the program loads: SSE2 (any x86-64), AVX2, AVX-512. The DEM
+// One clone per instruction set, picked when the program loads: baseline x86-64 (not vectorized), AVX2,
+// AVX-512. The DEM
 // library is built without floating-point contraction, so every clone gives the same bits.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("default", "arch=x86-64-v3", "arch=x86-64-v4")))

@@ -1,5 +1,6 @@
 // A batch of grain-grain contacts evaluated together, lane by lane, so the compiler turns the contact law into
-// SIMD code (2, 4 or 8 contacts per instruction, chosen at run time for the CPU).
+// SIMD code (4 or 8 contacts per instruction with AVX2 or AVX-512, chosen at run time for the CPU; the
+// baseline x86-64 clone runs the same loop one contact at a time).
 //
 // Why: a contact's law is one long dependency chain (square root, division, square root, projection, cap); one
 // contact at a time leaves the floating-point units idle waiting on it. The force loop therefore stages each
