@@ -10,14 +10,16 @@ namespace pressrig::dem {
 
 void BoxControl::validate() const {
   if (!(modulus > 0.0) || !(time_constant > 0.0) || !(max_strain_rate > 0.0))
-    throw std::invalid_argument("BoxControl: modulus, time constant and maximum strain rate must be positive");
+    throw std::invalid_argument(
+        "BoxControl: modulus, time constant and maximum strain rate must be positive");
   for (const auto& a : axes)
     if (!std::isfinite(a.strain_rate) || !std::isfinite(a.target_stress))
       throw std::invalid_argument("BoxControl: strain rates and target stresses must be finite");
 }
 
 bool BoxControl::active() const {
-  return std::any_of(axes.begin(), axes.end(), [](const AxisControl& a) { return a.mode != AxisMode::fixed; });
+  return std::any_of(axes.begin(), axes.end(),
+                     [](const AxisControl& a) { return a.mode != AxisMode::fixed; });
 }
 
 void BoxControl::apply(DemSystem& system, double dt) const {
@@ -33,7 +35,8 @@ void BoxControl::apply(DemSystem& system, double dt) const {
     if (a.mode == AxisMode::strain_rate) rate = a.strain_rate;
     if (a.mode == AxisMode::stress) {
       const double measured = isotropic ? pressure : sigma(k, k);
-      rate = std::clamp((measured - a.target_stress) / (modulus * time_constant), -max_strain_rate, max_strain_rate);
+      rate = std::clamp((measured - a.target_stress) / (modulus * time_constant), -max_strain_rate,
+                        max_strain_rate);
     }
     const double grown = length[k] * std::exp(rate * dt);
     const double centre = 0.5 * (box.lo[k] + box.hi[k]);

@@ -22,10 +22,10 @@ struct AxisControl {
 
 struct BoxControl {
   std::array<AxisControl, 3> axes{};
-  bool isotropic = false;          // stress axes follow the pressure instead of their own sigma_kk
-  double modulus = 1e8;            // expected stiffness of the packing [Pa]
-  double time_constant = 2e-5;     // servo relaxation time [s] (>> contact time)
-  double max_strain_rate = 10.0;   // [1/s]
+  bool isotropic = false;         // stress axes follow the pressure instead of their own sigma_kk
+  double modulus = 1e8;           // expected stiffness of the packing [Pa]
+  double time_constant = 2e-5;    // servo relaxation time [s] (>> contact time)
+  double max_strain_rate = 10.0;  // [1/s]
 
   void validate() const;  // throws std::invalid_argument("BoxControl: ...")
   bool active() const;

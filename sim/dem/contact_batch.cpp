@@ -9,9 +9,9 @@ namespace pressrig::dem {
 namespace {
 
 // One loop over the lanes, written in components: the compiler vectorizes it (`omp simd`), with selects for
-// the branches. The parts' scalar steps are the ones ContactLaw::evaluate uses, so a contact gets the same bits
-// in a batch as alone. The paper's damping needs sqrt(d), a square root the LAMMPS form does not: the loop is
-// instantiated with and without it.
+// the branches. The parts' scalar steps are the ones ContactLaw::evaluate uses, so a contact gets the same
+// bits in a batch as alone. The paper's damping needs sqrt(d), a square root the LAMMPS form does not: the
+// loop is instantiated with and without it.
 template <bool with_paper_damping>
 [[gnu::always_inline]] inline void evaluate_lanes(const ContactLaw& law, double dt, ContactBatch& b) {
   const HertzNormal normal = law.normal;
@@ -59,7 +59,8 @@ template <bool with_paper_damping>
     sx = sx * restore - increment * tx;
     sy = sy * restore - increment * ty;
     sz = sz * restore - increment * tz;
-    double fx = sx - damping.tangential * tx, fy = sy - damping.tangential * ty, fz = sz - damping.tangential * tz;
+    double fx = sx - damping.tangential * tx, fy = sy - damping.tangential * ty,
+           fz = sz - damping.tangential * tz;
     const double cap = friction * std::abs(fn);
     const double total_sq = fx * fx + fy * fy + fz * fz;
     const bool slipping = MindlinTangential::slips(total_sq, cap);

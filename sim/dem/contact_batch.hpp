@@ -1,14 +1,15 @@
-// A batch of grain-grain contacts evaluated together, lane by lane, so the compiler turns the contact law into
-// SIMD code (4 or 8 contacts per instruction with AVX2 or AVX-512, chosen at run time for the CPU; the
+// A batch of grain-grain contacts evaluated together, lane by lane, so the compiler turns the contact law
+// into SIMD code (4 or 8 contacts per instruction with AVX2 or AVX-512, chosen at run time for the CPU; the
 // baseline x86-64 clone runs the same loop one contact at a time).
 //
-// Why: a contact's law is one long dependency chain (square root, division, square root, projection, cap); one
-// contact at a time leaves the floating-point units idle waiting on it. The force loop therefore stages each
-// touching contact's inputs into these columns (structure of arrays), evaluates the whole batch with
+// Why: a contact's law is one long dependency chain (square root, division, square root, projection, cap);
+// one contact at a time leaves the floating-point units idle waiting on it. The force loop therefore stages
+// each touching contact's inputs into these columns (structure of arrays), evaluates the whole batch with
 // evaluate_batch, and scatters the results back to grains and neighbour entries.
 //
-// Lifecycle: one batch per force-loop thread, on its stack; fill with stage(), evaluate, read the outputs,
-// clear(). Not shared between threads. evaluate_batch neither allocates nor throws.
+// Lifecycle: one batch per force-loop thread, on its stack; the force loop fills the input columns and
+// `size`, calls evaluate_batch, reads the outputs and sets `size` back to 0. Not shared between threads.
+// evaluate_batch neither allocates nor throws.
 #pragma once
 
 #include <cstddef>
@@ -25,10 +26,10 @@ struct ContactBatch {
 
   std::size_t size = 0;
   // Inputs, staged by the force loop.
-  std::uint32_t entry[capacity];     // neighbour-list entry k
-  std::uint32_t grain[capacity];     // its row i
+  std::uint32_t entry[capacity];                                      // neighbour-list entry k
+  std::uint32_t grain[capacity];                                      // its row i
   double branch_x[capacity], branch_y[capacity], branch_z[capacity];  // x_i - x_j (image-corrected) [m]
-  double distance_sq[capacity];      // |branch|^2 < (r_i + r_j)^2 [m^2]
+  double distance_sq[capacity];                                       // |branch|^2 < (r_i + r_j)^2 [m^2]
   double radius_i[capacity], radius_j[capacity];
   double mass_i[capacity], mass_j[capacity];  // [kg]; the kernel forms R* and m* (cheaper than storing them)
   double velocity_x[capacity], velocity_y[capacity], velocity_z[capacity];  // v_i - v_j [m/s]
@@ -36,7 +37,7 @@ struct ContactBatch {
   // In: the stored Mindlin spring force; out: the updated one [N].
   double spring_x[capacity], spring_y[capacity], spring_z[capacity];
   // Outputs.
-  double force_x[capacity], force_y[capacity], force_z[capacity];  // on grain i [N]
+  double force_x[capacity], force_y[capacity], force_z[capacity];           // on grain i [N]
   double torque_i_x[capacity], torque_i_y[capacity], torque_i_z[capacity];  // [N m]
   double torque_j_x[capacity], torque_j_y[capacity], torque_j_z[capacity];
   std::uint8_t sliding[capacity];

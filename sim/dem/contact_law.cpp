@@ -9,7 +9,9 @@ ContactLaw make_contact_law(const Material& a, const Material& b, const ContactP
                             const std::string& owner) {
   a.validate(owner);
   b.validate(owner);
-  auto fail = [&](const std::string& what) { throw std::invalid_argument("ContactLaw (" + owner + "): " + what); };
+  auto fail = [&](const std::string& what) {
+    throw std::invalid_argument("ContactLaw (" + owner + "): " + what);
+  };
   if (std::isnan(p.friction) || p.friction < 0.0) fail("friction must be >= 0 (infinity allowed)");
   for (double v : {p.gamma_n, p.gamma_t, p.eta_n0, p.eta_tangential_ratio})
     if (!(v >= 0.0) || !std::isfinite(v)) fail("damping coefficients must be finite and >= 0");

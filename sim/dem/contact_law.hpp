@@ -1,6 +1,6 @@
-// A complete contact law composed of its parts, and the global (Stokes) drag. Built once at configuration time
-// from physical parameters by make_contact_law (which validates and throws std::invalid_argument with context);
-// afterwards immutable and shared read-only by all force-loop threads.
+// A complete contact law composed of its parts, and the global (Stokes) drag. Built once at configuration
+// time from physical parameters by make_contact_law (which validates and throws std::invalid_argument with
+// context); afterwards immutable and shared read-only by all force-loop threads.
 #pragma once
 
 #include <limits>
@@ -14,9 +14,9 @@ namespace pressrig::dem {
 struct ContactLaw {
   HertzNormal normal;
   MindlinTangential tangential;
-  BrilliantovDamping contact_damping;    // the paper's form
-  MassScaledDamping mass_scaled_damping; // LAMMPS's viscoelastic form
-  bool forbid_attraction = true;         // clamp F_n (elastic + damping) at 0, as LAMMPS limit_damping
+  BrilliantovDamping contact_damping;     // the paper's form
+  MassScaledDamping mass_scaled_damping;  // LAMMPS's viscoelastic form
+  bool forbid_attraction = true;          // clamp F_n (elastic + damping) at 0, as LAMMPS limit_damping
 
   DampingCoefficients damping(const ContactGeometry& g) const {
     DampingCoefficients c = mass_scaled_damping.coefficients(g);
@@ -33,7 +33,8 @@ struct ContactLaw {
     double normal_force;
     Vec3 tangential_force;
   };
-  Result evaluate(const ContactGeometry& g, double dt, TangentialHistory& history, std::uint8_t& sliding) const {
+  Result evaluate(const ContactGeometry& g, double dt, TangentialHistory& history,
+                  std::uint8_t& sliding) const {
     const DampingCoefficients c = damping(g);
     double fn = normal.force(g) - c.normal * g.normal_velocity;
     if (forbid_attraction && fn < 0.0) fn = 0.0;
@@ -43,11 +44,11 @@ struct ContactLaw {
 
 // Physical parameters of a contact law, as a scene states them.
 struct ContactParameters {
-  double friction = 0.3;                  // mu; 0 and +infinity accepted
-  double gamma_n = 0.0;                   // paper damping [kg/(s m^(1/2))]
+  double friction = 0.3;  // mu; 0 and +infinity accepted
+  double gamma_n = 0.0;   // paper damping [kg/(s m^(1/2))]
   double gamma_t = 0.0;
-  double eta_n0 = 0.0;                    // LAMMPS viscoelastic damping [1/(m s)]
-  double eta_tangential_ratio = 1.0;      // LAMMPS x_gt
+  double eta_n0 = 0.0;                // LAMMPS viscoelastic damping [1/(m s)]
+  double eta_tangential_ratio = 1.0;  // LAMMPS x_gt
   bool forbid_attraction = true;
 };
 
@@ -57,9 +58,9 @@ ContactLaw make_contact_law(const Material& a, const Material& b, const ContactP
 
 // Global drag of a surrounding fluid: F = -c_i v_i, torque = -8 pi eta r_i^3 omega_i.
 struct GlobalDrag {
-  double viscosity = 0.0;          // eta [Pa s]; Stokes c_i = 6 pi eta r_i
-  double fixed_coefficient = -1.0; // if >= 0, c_i = this for every grain (LAMMPS fix viscous) [kg/s]
-  bool rotational = true;          // apply the 8 pi eta r^3 torque (LAMMPS fix viscous does not)
+  double viscosity = 0.0;           // eta [Pa s]; Stokes c_i = 6 pi eta r_i
+  double fixed_coefficient = -1.0;  // if >= 0, c_i = this for every grain (LAMMPS fix viscous) [kg/s]
+  bool rotational = true;           // apply the 8 pi eta r^3 torque (LAMMPS fix viscous does not)
 
   void validate() const;  // throws std::invalid_argument("GlobalDrag: ...")
 };

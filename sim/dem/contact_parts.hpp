@@ -1,7 +1,7 @@
 // The parts a contact law is composed of: Hertz normal elasticity, Mindlin tangential elasticity with a
-// Coulomb cap, and two viscous damping forms. Value types built at configuration time (see contact_model.hpp);
-// their methods are const, inline, allocation- and exception-free, so the OpenMP force loop calls them from
-// every thread concurrently.
+// Coulomb cap, and two viscous damping forms. Value types built at configuration time (see
+// contact_model.hpp); their methods are const, inline, allocation- and exception-free, so the OpenMP force
+// loop calls them from every thread concurrently.
 #pragma once
 
 #include <cmath>
@@ -69,8 +69,9 @@ struct TangentialHistory {
 // spring force is reset so that spring + damping equals the capped force, and the contact is flagged sliding.
 // mu = 0 gives frictionless contacts, mu = +infinity contacts that never slip.
 //
-// The scalar steps (rotation_factor, slip_scale) are shared with the batched force kernel (contact_batch.hpp),
-// which applies them to lanes of contacts component by component, so both paths compute the same bits.
+// The scalar steps (rotation_factor, slip_scale) are shared with the batched force kernel
+// (contact_batch.hpp), which applies them to lanes of contacts component by component, so both paths compute
+// the same bits.
 struct MindlinTangential {
   double stiffness_factor = 0.0;  // 8 G* [Pa]
   double friction = 0.0;          // mu [-]

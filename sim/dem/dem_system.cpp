@@ -10,14 +10,17 @@ namespace pressrig::dem {
 
 namespace {
 
-int omp_team_size() { return omp_get_num_threads(); }
+int omp_team_size() {
+  return omp_get_num_threads();
+}
 
 constexpr std::uint64_t balance_interval = 64;  // steps between two adjustments of the chunk bounds
 
 void validate_settings(const DemSettings& s) {
   if (!(s.time_step > 0.0) || !std::isfinite(s.time_step))
     throw std::invalid_argument("DemSystem: time step must be positive and finite");
-  if (!(s.skin > 0.0) || !std::isfinite(s.skin)) throw std::invalid_argument("DemSystem: skin must be positive");
+  if (!(s.skin > 0.0) || !std::isfinite(s.skin))
+    throw std::invalid_argument("DemSystem: skin must be positive");
   if (s.threads < 1) throw std::invalid_argument("DemSystem: threads must be >= 1");
 }
 
@@ -88,7 +91,8 @@ void DemSystem::set_threads(int threads) {
 }
 
 void DemSystem::set_time_step(double dt) {
-  if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("DemSystem::set_time_step: dt must be > 0");
+  if (!(dt > 0.0) || !std::isfinite(dt))
+    throw std::invalid_argument("DemSystem::set_time_step: dt must be > 0");
   settings_.time_step = dt;
 }
 

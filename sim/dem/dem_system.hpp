@@ -45,12 +45,12 @@ struct WallContacts {
 // One contact as measurements see it.
 struct ContactView {
   std::size_t i;
-  std::int64_t j;       // partner grain, or -(wall index + 1) for a wall
-  Vec3 branch;          // x_i - x_j (image-corrected) for grains; x_i - contact point for walls [m]
-  Vec3 force_on_i;      // [N]
-  Vec3 normal;          // unit, from j (or the wall) to i
-  double overlap;       // [m]
-  double contact_radius;// a = sqrt(R* d) [m]
+  std::int64_t j;         // partner grain, or -(wall index + 1) for a wall
+  Vec3 branch;            // x_i - x_j (image-corrected) for grains; x_i - contact point for walls [m]
+  Vec3 force_on_i;        // [N]
+  Vec3 normal;            // unit, from j (or the wall) to i
+  double overlap;         // [m]
+  double contact_radius;  // a = sqrt(R* d) [m]
   bool sliding;
 };
 
@@ -81,7 +81,8 @@ class DemSystem {
   const DemSettings& settings() const { return settings_; }
   void set_threads(int threads);
   void set_time_step(double dt);
-  // Forces a neighbour-list rebuild before the next force evaluation (tests use it to check history transfer).
+  // Forces a neighbour-list rebuild before the next force evaluation (tests use it to check history
+  // transfer).
   void force_rebuild_every_step(bool on) { rebuild_every_step_ = on; }
 
   double time() const { return time_; }
@@ -129,14 +130,14 @@ class DemSystem {
   GlobalDrag drag_;
   DemSettings settings_;
   NeighbourList neighbours_;
-  std::vector<std::size_t> chunk_bounds_;         // chunk c is grains [bounds[c], bounds[c+1])
-  struct alignas(64) ChunkClock {                  // one cache line per chunk: written by its thread
-    double seconds = 0.0;                          // time in the sweep since the last balancing
+  std::vector<std::size_t> chunk_bounds_;  // chunk c is grains [bounds[c], bounds[c+1])
+  struct alignas(64) ChunkClock {          // one cache line per chunk: written by its thread
+    double seconds = 0.0;                  // time in the sweep since the last balancing
   };
   std::vector<ChunkClock> chunk_seconds_;
-  std::vector<std::uint32_t> deferred_;           // grouped by chunk
-  std::vector<std::size_t> deferred_offsets_;      // chunk c's are deferred_[offsets[c] .. offsets[c+1])
-  std::vector<std::uint8_t> deferred_flag_;        // per grain
+  std::vector<std::uint32_t> deferred_;        // grouped by chunk
+  std::vector<std::size_t> deferred_offsets_;  // chunk c's are deferred_[offsets[c] .. offsets[c+1])
+  std::vector<std::uint8_t> deferred_flag_;    // per grain
   // Per non-deferred grain: the sum of the reactions of the rows that name it, in row order, during a step.
   std::vector<Vec3> partner_force_, partner_torque_;
   int deferred_chunks_ = 0;
@@ -158,7 +159,8 @@ void DemSystem::for_each_contact(Visitor&& visit) const {
       const double overlap = p.radius[i] + p.radius[j] - r;
       const double r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
       visit(ContactView{i, static_cast<std::int64_t>(j), branch, -nl.reactions[nl.reaction_slot[k]].force,
-                        branch / r, overlap, std::sqrt(r_eff * std::max(overlap, 0.0)), nl.entries[k].sliding != 0});
+                        branch / r, overlap, std::sqrt(r_eff * std::max(overlap, 0.0)),
+                        nl.entries[k].sliding != 0});
     }
   }
   for (std::size_t w = 0; w < walls_.size(); ++w) {
@@ -169,8 +171,7 @@ void DemSystem::for_each_contact(Visitor&& visit) const {
       const double dist = walls_[w].surface_distance(p.position[i], normal);
       const double overlap = p.radius[i] - dist;
       visit(ContactView{i, -static_cast<std::int64_t>(w) - 1, dist * normal, wc.force[i], normal, overlap,
-                        std::sqrt(p.radius[i] * std::max(overlap, 0.0)),
-                        wc.sliding[i] != 0});
+                        std::sqrt(p.radius[i] * std::max(overlap, 0.0)), wc.sliding[i] != 0});
     }
   }
 }

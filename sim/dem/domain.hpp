@@ -18,7 +18,10 @@ struct Box {
   std::array<bool, 3> periodic{true, true, true};
 
   Vec3 length() const { return hi - lo; }
-  double volume() const { const Vec3 l = length(); return l.x() * l.y() * l.z(); }
+  double volume() const {
+    const Vec3 l = length();
+    return l.x() * l.y() * l.z();
+  }
   void validate() const;  // throws std::invalid_argument("Box: ...")
 };
 
@@ -30,15 +33,17 @@ enum class WallShape : std::uint8_t { plane, cylinder };
 // translate with `velocity` (moving plate).
 struct Wall {
   WallShape shape = WallShape::plane;
-  Vec3 point = Vec3::Zero();    // a point of the plane / of the cylinder axis [m]
-  Vec3 normal = Vec3::UnitZ();  // plane: unit normal into the grains' side; cylinder: unit axis
-  double radius = 0.0;          // cylinder radius [m]
-  Vec3 velocity = Vec3::Zero(); // [m/s]
+  Vec3 point = Vec3::Zero();     // a point of the plane / of the cylinder axis [m]
+  Vec3 normal = Vec3::UnitZ();   // plane: unit normal into the grains' side; cylinder: unit axis
+  double radius = 0.0;           // cylinder radius [m]
+  Vec3 velocity = Vec3::Zero();  // [m/s]
   std::string name = "wall";
 
   // Distance from the surface to x on the grains' side; `towards_grain` gets the unit normal from the surface
   // to the grain.
-  double surface_distance(const Vec3& x, Vec3& towards_grain) const { return surface_distance(x, point, towards_grain); }
+  double surface_distance(const Vec3& x, Vec3& towards_grain) const {
+    return surface_distance(x, point, towards_grain);
+  }
   // The same with the wall moved to `at` (the force loop's position of the wall within a run of steps).
   double surface_distance(const Vec3& x, const Vec3& at, Vec3& towards_grain) const {
     if (shape == WallShape::plane) {

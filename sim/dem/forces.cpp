@@ -1,8 +1,8 @@
 // The force loop, one sweep over the grains per step.
 //
 // The grains are split into one contiguous chunk per thread. Each thread walks its chunk's rows of the half
-// list, stages every touching contact into a ContactBatch and evaluates it batch by batch (SIMD). The force on
-// i is added to i; the reaction on the partner j is added at once to j's partner sum when j belongs to the
+// list, stages every touching contact into a ContactBatch and evaluates it batch by batch (SIMD). The force
+// on i is added to i; the reaction on the partner j is added at once to j's partner sum when j belongs to the
 // same chunk and no other chunk names it. Then the thread finishes its grains (walls, drag, velocity-Verlet):
 // rows only name partners j > i, so once the chunk's rows are evaluated nothing else adds to such a grain.
 //
@@ -18,12 +18,12 @@
 // Finishing each grain as soon as its last contact is evaluated (while its data is in cache) was tried and
 // measured slower at every N (4000 to 864k grains): interleaving the two access patterns runs about twenty
 // memory streams at once, more than the hardware prefetchers follow.
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
-
-#include <omp.h>
 
 #include "sim/dem/contact_batch.hpp"
 #include "sim/dem/dem_system.hpp"
@@ -37,11 +37,6 @@ namespace {
 // 117 -> 87 ns per particle-step; at 4000 grains, where everything is cached, they would cost 5 %.
 constexpr std::size_t prefetch_above_grains = 65536;
 constexpr std::size_t prefetch_distance = 16;  // entries ahead (16 and 32 measured alike)
-
-}  // namespace
-
-namespace {
-
 
 }  // namespace
 
@@ -93,7 +88,7 @@ void DemSystem::balance_chunks() {
     bounds[c + 1] = std::clamp(static_cast<std::size_t>(blended), bounds[c] + 1, n - (count - c - 1));
     if (c + 1 == count) bounds[c + 1] = n;
     const std::size_t moved = bounds[c + 1] > chunk_bounds_[c + 1] ? bounds[c + 1] - chunk_bounds_[c + 1]
-                                                                  : chunk_bounds_[c + 1] - bounds[c + 1];
+                                                                   : chunk_bounds_[c + 1] - bounds[c + 1];
     largest_move = std::max(largest_move, moved);
   }
   for (auto& clock : chunk_seconds_) clock.seconds = 0.0;
@@ -151,7 +146,7 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
   batch.size = 0;
 }
 
-// Out of line on purpose: inlined, the prefetch code costs the small-N sweep 5 % even when it is skipped.
+// Used by the large-N sweep only: compiled into the small-N one, even skipped, it cost that sweep 5 %.
 [[gnu::always_inline]] inline void DemSystem::prefetch_partner(std::int32_t j) const {
   __builtin_prefetch(particles_.position.data() + j);
   __builtin_prefetch(particles_.velocity.data() + j);
@@ -274,10 +269,12 @@ Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i,
 }
 
 // Finishes grains: sums the reactions parked for them, adds walls and drag, and completes the velocity-Verlet
-// step. `Grains` yields the indices (a chunk minus its deferred grains, or a chunk's deferred list); the
-// per-step constants are read once here, not once per grain.
+// step. `Grains` yields the indices (a chunk minus its deferred grains, or one thread's share of the deferred
+// grains); the per-step constants are read once here, not once per grain. Inlined with its lambdas: one call
+// per grain cost the sweep 15 %.
 template <bool from_slots, class Grains>
-[[gnu::always_inline]] inline void DemSystem::finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq) {
+[[gnu::always_inline]] inline void DemSystem::finish_grains(const Grains& grains, const StepContext& step,
+                                                            double& max_displacement_sq) {
   auto& p = particles_;
   const auto& nl = neighbours_;
   Vec3* const partner_force = partner_force_.data();
@@ -297,7 +294,8 @@ template <bool from_slots, class Grains>
   const bool fixed_drag = drag_.fixed_coefficient >= 0.0;
   const double fixed_coefficient = drag_.fixed_coefficient;
   const double stokes = 6.0 * std::numbers::pi * drag_.viscosity;
-  const double rotational = drag_.rotational && drag_.viscosity > 0.0 ? 8.0 * std::numbers::pi * drag_.viscosity : 0.0;
+  const double rotational =
+      drag_.rotational && drag_.viscosity > 0.0 ? 8.0 * std::numbers::pi * drag_.viscosity : 0.0;
   const double dt = settings_.time_step;
   const double half = 0.5 * dt;
   double max_sq = max_displacement_sq;
@@ -319,7 +317,8 @@ template <bool from_slots, class Grains>
     }
     Vec3 f = force[i] + reverse_f;
     Vec3 t = torque[i] + reverse_t;
-    for (std::size_t w = 0; w < wall_count; ++w) f += wall_force(w, step.wall_points[w], i, step.history_dt, t);
+    for (std::size_t w = 0; w < wall_count; ++w)
+      f += wall_force(w, step.wall_points[w], i, step.history_dt, t);
     const double r = radius[i];
     f -= (fixed_drag ? fixed_coefficient : stokes * r) * velocity[i];
     if (rotational > 0.0) t -= (rotational * r * r * r) * spin[i];
@@ -341,7 +340,8 @@ template <bool from_slots, class Grains>
 
 void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq) {
   const auto chunks = static_cast<std::ptrdiff_t>(deferred_chunks_);
-  // One iteration per thread (the team has deferred_chunks_ threads), so chunk c is the c-th contiguous range.
+  // One iteration per thread (the team has deferred_chunks_ threads), so chunk c is the c-th contiguous
+  // range.
 #pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
   for (std::ptrdiff_t c = 0; c < chunks; ++c) {
     const double start = omp_get_wtime();
@@ -360,7 +360,8 @@ void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq
   for (std::ptrdiff_t t = 0; t < team; ++t)
     finish_grains<true>(
         [&](auto&& finish) {
-          for (std::ptrdiff_t q = deferred * t / team; q < deferred * (t + 1) / team; ++q) finish(deferred_[q]);
+          for (std::ptrdiff_t q = deferred * t / team; q < deferred * (t + 1) / team; ++q)
+            finish(deferred_[q]);
         },
         step, max_displacement_sq);
 }

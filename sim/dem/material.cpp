@@ -6,7 +6,9 @@
 namespace pressrig::dem {
 
 void Material::validate(const std::string& owner) const {
-  auto fail = [&](const std::string& what) { throw std::invalid_argument("Material (" + owner + "): " + what); };
+  auto fail = [&](const std::string& what) {
+    throw std::invalid_argument("Material (" + owner + "): " + what);
+  };
   // +infinity is accepted: a rigid wall.
   if (!(shear_modulus > 0.0)) fail("shear modulus must be positive (infinity: rigid)");
   if (!(poisson_ratio > -1.0 && poisson_ratio < 0.5)) fail("Poisson ratio must lie in (-1, 0.5)");

@@ -30,7 +30,8 @@ Stress stress(const DemSystem& system, double volume) {
   Stress s;
   system.for_each_contact([&](const ContactView& c) { s.contact += c.branch * c.force_on_i.transpose(); });
   const auto& p = system.particles();
-  for (std::size_t i = 0; i < p.size(); ++i) s.kinetic += p.mass[i] * p.velocity[i] * p.velocity[i].transpose();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    s.kinetic += p.mass[i] * p.velocity[i] * p.velocity[i].transpose();
   s.contact /= v;
   s.kinetic /= v;
   return s;
@@ -39,7 +40,10 @@ Stress stress(const DemSystem& system, double volume) {
 ContactStatistics contact_statistics(const DemSystem& system, int min_contacts) {
   ContactStatistics st;
   const std::size_t n = system.particles().size();
-  struct Pair { std::size_t i; std::int64_t j; };
+  struct Pair {
+    std::size_t i;
+    std::int64_t j;
+  };
   std::vector<Pair> pairs;
   std::vector<int> degree(n, 0);
   system.for_each_contact([&](const ContactView& c) {
@@ -66,19 +70,26 @@ ContactStatistics contact_statistics(const DemSystem& system, int min_contacts) 
   std::vector<char> removed(n, 0);
   std::vector<std::size_t> pending;
   for (std::size_t i = 0; i < n; ++i)
-    if (degree[i] < min_contacts) { removed[i] = 1; pending.push_back(i); }
+    if (degree[i] < min_contacts) {
+      removed[i] = 1;
+      pending.push_back(i);
+    }
   while (!pending.empty()) {
     const std::size_t i = pending.back();
     pending.pop_back();
     for (std::size_t j : partners[i])
-      if (!removed[j] && --degree[j] < min_contacts) { removed[j] = 1; pending.push_back(j); }
+      if (!removed[j] && --degree[j] < min_contacts) {
+        removed[j] = 1;
+        pending.push_back(j);
+      }
   }
   std::size_t kept = 0, kept_contacts = 0;
   for (std::size_t i = 0; i < n; ++i) kept += removed[i] ? 0 : 1;
   for (const Pair& c : pairs)
     if (c.j >= 0 && !removed[c.i] && !removed[static_cast<std::size_t>(c.j)]) ++kept_contacts;
   st.rattlers = n - kept;
-  st.coordination_without_rattlers = kept ? 2.0 * static_cast<double>(kept_contacts) / static_cast<double>(kept) : 0.0;
+  st.coordination_without_rattlers =
+      kept ? 2.0 * static_cast<double>(kept_contacts) / static_cast<double>(kept) : 0.0;
   return st;
 }
 

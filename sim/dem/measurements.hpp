@@ -33,13 +33,13 @@ struct Stress {
 Stress stress(const DemSystem& system, double volume = 0.0);
 
 struct ContactStatistics {
-  std::size_t grain_contacts = 0;     // grain-grain contacts
+  std::size_t grain_contacts = 0;  // grain-grain contacts
   std::size_t wall_contacts = 0;
-  std::size_t sliding_contacts = 0;   // of all contacts
-  double coordination = 0.0;          // Z = 2 grain contacts / N (wall contacts excluded; LAMMPS contact/atom)
+  std::size_t sliding_contacts = 0;  // of all contacts
+  double coordination = 0.0;         // Z = 2 grain contacts / N (wall contacts excluded; LAMMPS contact/atom)
   double coordination_without_rattlers = 0.0;  // Z over the non-rattlers, grain-grain contacts among them
   std::size_t rattlers = 0;
-  double sliding_fraction = 0.0;      // sliding / all contacts
+  double sliding_fraction = 0.0;  // sliding / all contacts
 };
 // Rattlers are removed iteratively: a grain with fewer than `min_contacts` contacts (walls count) carries no
 // load and is dropped together with its contacts, until no more grains drop.
@@ -48,7 +48,9 @@ ContactStatistics contact_statistics(const DemSystem& system, int min_contacts =
 // The fewest contacts that can hold a grain: d + 1 = 4 without friction; 2 with friction, whose tangential
 // forces let two contacts balance force and torque. With 4, the removal cascades through a frictional packing
 // at Z ~ 4.5 (its 4-core is empty) and leaves no grain at all.
-inline int rattler_min_contacts(double friction) { return friction > 0.0 ? 2 : 4; }
+inline int rattler_min_contacts(double friction) {
+  return friction > 0.0 ? 2 : 4;
+}
 
 // Per-contact sliding state s = +1 sliding, -1 sticking, keyed by the grains' caller ids (for correlation
 // functions across snapshots).

@@ -89,7 +89,8 @@ std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& 
     grid_length[k] = std::max(hi_k - lo_k, cell_size);
   }
   std::array<int, 3> cells{};
-  for (int k = 0; k < 3; ++k) cells[k] = std::max(1, static_cast<int>(std::floor(grid_length[k] / cell_size)));
+  for (int k = 0; k < 3; ++k)
+    cells[k] = std::max(1, static_cast<int>(std::floor(grid_length[k] / cell_size)));
   const double cap = 8.0 * static_cast<double>(n) + 64.0;
   const double total = static_cast<double>(cells[0]) * cells[1] * cells[2];
   if (total > cap) {
@@ -118,7 +119,8 @@ std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& 
   cell_particles_.resize(n);
   {
     std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) cell_particles_[fill[particle_cell_[i]]++] = static_cast<std::int32_t>(i);
+    for (std::size_t i = 0; i < n; ++i)
+      cell_particles_[fill[particle_cell_[i]]++] = static_cast<std::int32_t>(i);
   }
   std::vector<std::uint32_t> order;   // new index -> old index
   std::vector<std::uint32_t> new_of;  // old index -> new index
@@ -158,7 +160,10 @@ std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& 
             c[k] = ci[k] + o[k];
             s[k] = 0;
             if (c[k] < 0 || c[k] >= cells[k]) {
-              if (!box.periodic[k]) { inside = false; break; }
+              if (!box.periodic[k]) {
+                inside = false;
+                break;
+              }
               s[k] = c[k] < 0 ? -1 : 1;
               c[k] -= s[k] * cells[k];
             }

@@ -1,6 +1,6 @@
 // Cell-list-built Verlet half list with skin, and the per-contact state that lives on its entries.
-// Lifecycle: owned by a DemSystem; rebuilt (serially, between steps) when a grain has moved more than half the
-// skin; the force loop then reads it and writes each entry's contact state from the thread that owns the
+// Lifecycle: owned by a DemSystem; rebuilt (serially, between steps) when a grain has moved more than half
+// the skin; the force loop then reads it and writes each entry's contact state from the thread that owns the
 // entry's row i (rows are split by OpenMP static scheduling), so no entry is written by two threads.
 //
 // Each pair (i < j) appears once, in row i, tagged with the periodic image of j it interacts with. Tangential
@@ -23,9 +23,9 @@ namespace pressrig::dem {
 struct NeighbourEntry {
   TangentialHistory history;  // meaningful while touching
   std::int32_t j;
-  std::uint8_t shift_code;    // (sx+1)*9 + (sy+1)*3 + (sz+1): j's image is x_j + (sx Lx, sy Ly, sz Lz)
-  std::uint8_t touching;      // the pair was in contact at the last force evaluation
-  std::uint8_t sliding;       // ... and its Coulomb cap was active
+  std::uint8_t shift_code;  // (sx+1)*9 + (sy+1)*3 + (sz+1): j's image is x_j + (sx Lx, sy Ly, sz Lz)
+  std::uint8_t touching;    // the pair was in contact at the last force evaluation
+  std::uint8_t sliding;     // ... and its Coulomb cap was active
 };
 
 // What a contact does to its partner j, stored in j's reverse-row order so the gather reads it linearly.
@@ -40,7 +40,8 @@ class NeighbourList {
   // 2 r_max + skin and rebuilds the half list, carrying contact state of surviving pairs over.
   // With `sort`, grains are first reordered by cell (neighbours close in memory, for large N); the returned
   // permutation gives, for each new index, the grain's old index (empty when nothing was reordered).
-  std::vector<std::uint32_t> rebuild(ParticleSystem& particles, const Box& box, double skin, bool sort = false);
+  std::vector<std::uint32_t> rebuild(ParticleSystem& particles, const Box& box, double skin,
+                                     bool sort = false);
   // True once a grain has moved more than skin/2 since the last rebuild, or the box lengths have changed by
   // more than can be absorbed by the skin.
   bool needs_rebuild(double max_displacement_sq, const Box& box) const;

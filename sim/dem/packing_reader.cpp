@@ -21,7 +21,9 @@ std::string strip_comment(const std::string& line) {
   return hash == std::string::npos ? line : line.substr(0, hash);
 }
 
-bool blank(const std::string& s) { return s.find_first_not_of(" \t\r") == std::string::npos; }
+bool blank(const std::string& s) {
+  return s.find_first_not_of(" \t\r") == std::string::npos;
+}
 
 // The next line with content, comment stripped, into `body` (`line` keeps the raw text); false at the end.
 bool next_body(std::istream& in, std::string& line, std::size_t& line_no, std::string& body) {
@@ -77,7 +79,8 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
         have_bounds[k] = true;
       }
     }
-    if (body.find("xy xz yz") != std::string::npos) fail(source, line_no, "triclinic boxes are not supported");
+    if (body.find("xy xz yz") != std::string::npos)
+      fail(source, line_no, "triclinic boxes are not supported");
     // other count lines (atom types, bonds, ...) are irrelevant to spheres
   }
   for (int k = 0; k < 3; ++k)
@@ -86,7 +89,12 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
   packing.box.periodic = {true, true, true};
 
   // Sections: read Atoms (must be `# sphere`), optionally Velocities; skip the others.
-  struct Row { std::int64_t id; double diameter, density; Vec3 x; std::array<std::int32_t, 3> image; };
+  struct Row {
+    std::int64_t id;
+    double diameter, density;
+    Vec3 x;
+    std::array<std::int32_t, 3> image;
+  };
   std::vector<Row> rows;
   std::vector<std::pair<std::int64_t, std::pair<Vec3, Vec3>>> velocities;
   while (!section.empty()) {
@@ -105,7 +113,8 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
         fields >> r.id >> type >> r.diameter >> r.density >> r.x.x() >> r.x.y() >> r.x.z();
         if (!fields) fail(source, line_no, "expected: id type diameter density x y z [ix iy iz]");
         if (!(fields >> r.image[0] >> r.image[1] >> r.image[2])) r.image = {0, 0, 0};
-        if (!(r.diameter > 0.0) || !(r.density > 0.0)) fail(source, line_no, "diameter and density must be > 0");
+        if (!(r.diameter > 0.0) || !(r.density > 0.0))
+          fail(source, line_no, "diameter and density must be > 0");
         rows.push_back(r);
       } else if (is_velocities) {
         std::int64_t id = 0;
@@ -118,11 +127,13 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
     section = next_section;
   }
   if (static_cast<long long>(rows.size()) != declared_atoms)
-    fail(source, line_no, "header declares " + std::to_string(declared_atoms) + " atoms, Atoms section has " +
-                              std::to_string(rows.size()));
+    fail(source, line_no,
+         "header declares " + std::to_string(declared_atoms) + " atoms, Atoms section has " +
+             std::to_string(rows.size()));
   // Keep the file's order of atoms (write_data order), so a run is reproducible from the file alone.
   for (const Row& r : rows) {
-    const std::size_t i = packing.particles.add(r.x, 0.5 * r.diameter, r.density, Vec3::Zero(), Vec3::Zero(), r.id);
+    const std::size_t i =
+        packing.particles.add(r.x, 0.5 * r.diameter, r.density, Vec3::Zero(), Vec3::Zero(), r.id);
     packing.particles.image[i] = r.image;
   }
   if (!velocities.empty()) {
@@ -131,7 +142,8 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
     std::sort(index.begin(), index.end());
     for (const auto& [id, vw] : velocities) {
       auto it = std::lower_bound(index.begin(), index.end(), std::make_pair(id, std::size_t{0}));
-      if (it == index.end() || it->first != id) fail(source, line_no, "velocity for unknown atom " + std::to_string(id));
+      if (it == index.end() || it->first != id)
+        fail(source, line_no, "velocity for unknown atom " + std::to_string(id));
       packing.particles.velocity[it->second] = vw.first;
       packing.particles.angular_velocity[it->second] = vw.second;
     }

@@ -7,12 +7,14 @@
 
 namespace pressrig::dem {
 
-std::size_t ParticleSystem::add(const Vec3& x, double radius_m, double density, const Vec3& v, const Vec3& omega,
-                                std::int64_t caller_id) {
+std::size_t ParticleSystem::add(const Vec3& x, double radius_m, double density, const Vec3& v,
+                                const Vec3& omega, std::int64_t caller_id) {
   if (!(radius_m > 0.0) || !std::isfinite(radius_m))
-    throw std::invalid_argument("ParticleSystem::add: radius must be positive, got " + std::to_string(radius_m));
+    throw std::invalid_argument("ParticleSystem::add: radius must be positive, got " +
+                                std::to_string(radius_m));
   if (!(density > 0.0) || !std::isfinite(density))
-    throw std::invalid_argument("ParticleSystem::add: density must be positive, got " + std::to_string(density));
+    throw std::invalid_argument("ParticleSystem::add: density must be positive, got " +
+                                std::to_string(density));
   if (!x.allFinite() || !v.allFinite() || !omega.allFinite())
     throw std::invalid_argument("ParticleSystem::add: non-finite position or velocity");
   const double m = density * 4.0 / 3.0 * std::numbers::pi * radius_m * radius_m * radius_m;

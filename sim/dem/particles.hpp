@@ -30,7 +30,7 @@ struct ParticleSystem {
   std::vector<double> inv_mass;        // [1/kg]
   std::vector<double> inv_inertia;     // [1/(kg m^2)], solid sphere: I = 2/5 m r^2
   std::vector<std::array<std::int32_t, 3>> image;  // periodic images crossed since the start (unwrapping)
-  std::vector<std::int64_t> id;        // caller's identifier (for example the LAMMPS atom id)
+  std::vector<std::int64_t> id;                    // caller's identifier (for example the LAMMPS atom id)
 
   std::size_t size() const { return radius.size(); }
   // Appends one sphere of the given density. Throws std::invalid_argument on a non-positive radius/density.

@@ -18,7 +18,8 @@ namespace {
 
 double mean_volume(const ParticleSource& src) {
   // E[r^3] for r uniform in r0 (1 +- p): r0^3 (1 + p^2)
-  return 4.0 / 3.0 * std::numbers::pi * std::pow(src.radius, 3) * (1.0 + src.polydispersity * src.polydispersity);
+  return 4.0 / 3.0 * std::numbers::pi * std::pow(src.radius, 3) *
+         (1.0 + src.polydispersity * src.polydispersity);
 }
 
 Packing random_gas(const Scene& scene) {
@@ -47,7 +48,10 @@ Packing random_gas(const Scene& scene) {
             for (std::size_t j : grid[(static_cast<std::size_t>(c[0]) * buckets + c[1]) * buckets + c[2]]) {
               Vec3 d = x - p.particles.position[j];
               for (int k = 0; k < 3; ++k) d[k] -= length * std::round(d[k] / length);
-              if (d.norm() < r + p.particles.radius[j]) { free = false; break; }
+              if (d.norm() < r + p.particles.radius[j]) {
+                free = false;
+                break;
+              }
             }
           }
       if (!free) continue;
@@ -56,8 +60,9 @@ Packing random_gas(const Scene& scene) {
       grid[(static_cast<std::size_t>(b[0]) * buckets + b[1]) * buckets + b[2]].push_back(i);
       placed = true;
     }
-    if (!placed) fail(scene, "random gas: could not place grain " + std::to_string(n) + " at volume fraction " +
-                                 std::to_string(src.volume_fraction) + " (random addition jams near 0.38)");
+    if (!placed)
+      fail(scene, "random gas: could not place grain " + std::to_string(n) + " at volume fraction " +
+                      std::to_string(src.volume_fraction) + " (random addition jams near 0.38)");
   }
   return p;
 }
@@ -109,18 +114,22 @@ void validate_scene(const Scene& s) {
     fail(s, "particles.path is required for a file source");
   if (src.kind == Kind::random_gas || src.kind == Kind::fcc) {
     if (!(src.radius > 0.0)) fail(s, "particles.radius must be > 0");
-    if (!(src.polydispersity >= 0.0 && src.polydispersity < 1.0)) fail(s, "particles.polydispersity must be in [0, 1)");
-    if (!(src.volume_fraction > 0.0 && src.volume_fraction < 0.74)) fail(s, "particles.volume_fraction must be in (0, 0.74)");
+    if (!(src.polydispersity >= 0.0 && src.polydispersity < 1.0))
+      fail(s, "particles.polydispersity must be in [0, 1)");
+    if (!(src.volume_fraction > 0.0 && src.volume_fraction < 0.74))
+      fail(s, "particles.volume_fraction must be in (0, 0.74)");
     if (src.kind == Kind::random_gas && src.count == 0) fail(s, "particles.count must be > 0");
     if (src.kind == Kind::fcc && src.fcc_cells < 1) fail(s, "particles.fcc_cells must be >= 1");
     if (!std::isfinite(src.speed) || src.speed < 0.0) fail(s, "particles.speed must be finite and >= 0");
   }
-  if (s.time_step < 0.0 || !std::isfinite(s.time_step)) fail(s, "time_step must be >= 0 (0: from time_step_rayleigh)");
+  if (s.time_step < 0.0 || !std::isfinite(s.time_step))
+    fail(s, "time_step must be >= 0 (0: from time_step_rayleigh)");
   if (s.time_step == 0.0 && !(s.time_step_rayleigh > 0.0 && s.time_step_rayleigh <= 1.0))
     fail(s, "time_step_rayleigh must be in (0, 1]");
   if (!(s.skin_radii > 0.0)) fail(s, "skin_radii must be > 0");
   if (s.thermo_every == 0) fail(s, "thermo_every must be >= 1");
-  if (s.check_every == 0 || s.box_control_every == 0) fail(s, "check_every and box_control_every must be >= 1");
+  if (s.check_every == 0 || s.box_control_every == 0)
+    fail(s, "check_every and box_control_every must be >= 1");
   if (s.threads < 1) fail(s, "threads must be >= 1");
   try {
     s.material.validate("scene " + s.name + " material");
@@ -134,7 +143,8 @@ void validate_scene(const Scene& s) {
     fail(s, e.what());
   }
   for (int k = 0; k < 3; ++k)
-    if (s.box_control.axes[static_cast<std::size_t>(k)].mode != AxisMode::fixed && !s.periodic[static_cast<std::size_t>(k)])
+    if (s.box_control.axes[static_cast<std::size_t>(k)].mode != AxisMode::fixed &&
+        !s.periodic[static_cast<std::size_t>(k)])
       fail(s, "box control on axis " + std::to_string(k) + " needs a periodic axis");
 }
 
@@ -159,7 +169,8 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   double r_mean = 0.0;
   for (double r : radii) r_mean += r / static_cast<double>(radii.size());
   DemSettings settings;
-  settings.time_step = s.time_step > 0.0 ? s.time_step : s.time_step_rayleigh * rayleigh_time(s.material, r_min);
+  settings.time_step =
+      s.time_step > 0.0 ? s.time_step : s.time_step_rayleigh * rayleigh_time(s.material, r_min);
   settings.skin = s.skin_radii * r_mean;
   settings.threads = s.threads;
   settings.sort_grains = s.sort_grains;
@@ -168,10 +179,11 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   result.grains = radii.size();
   DemSystem sys = [&] {
     try {
-      return DemSystem(std::move(packing.particles), packing.box, s.walls,
-                       make_contact_law(s.material, s.material, s.contact, "scene " + s.name),
-                       make_contact_law(s.material, s.wall_material, s.wall_contact, "scene " + s.name + " walls"),
-                       s.drag, settings);
+      return DemSystem(
+          std::move(packing.particles), packing.box, s.walls,
+          make_contact_law(s.material, s.material, s.contact, "scene " + s.name),
+          make_contact_law(s.material, s.wall_material, s.wall_contact, "scene " + s.name + " walls"), s.drag,
+          settings);
     } catch (const std::invalid_argument& e) {
       fail(s, e.what());
     }

@@ -1,8 +1,9 @@
-// A DEM scene as data, and run_scene, the entry point the `pressrig dem` command calls (the CLI parses the scene
-// JSON described in docs/dem.md into this struct and writes the HDF5 file from the callbacks).
-// Lifecycle: fill a Scene, call run_scene from one thread; it validates (throws std::invalid_argument naming the
-// scene and the field), builds the DemSystem, runs it with box control and blow-up checks, and reports rows
-// through the callbacks on the calling thread as it goes. A blow-up ends the run with a status, not a throw.
+// A DEM scene as data, and run_scene, the entry point the `pressrig dem` command calls (the CLI parses the
+// scene JSON described in docs/dem.md into this struct and writes the HDF5 file from the callbacks).
+// Lifecycle: fill a Scene, call run_scene from one thread; it validates (throws std::invalid_argument naming
+// the scene and the field), builds the DemSystem, runs it with box control and blow-up checks, and reports
+// rows through the callbacks on the calling thread as it goes. A blow-up ends the run with a status, not a
+// throw.
 #pragma once
 
 #include <cstdint>
@@ -21,13 +22,13 @@ namespace pressrig::dem {
 struct ParticleSource {
   enum class Kind : std::uint8_t { lammps_data, xyzr, random_gas, fcc };
   Kind kind = Kind::random_gas;
-  std::string path;                 // lammps_data, xyzr
-  std::size_t count = 1000;         // random_gas
-  int fcc_cells = 5;                // fcc: N = 4 n^3
-  double volume_fraction = 0.3;     // random_gas, fcc (sets the periodic cube)
-  double radius = 1e-4;             // generators: mean radius [m]
-  double polydispersity = 0.0;      // generators: radii uniform in r (1 +- p)
-  double speed = 0.0;               // generators: velocity components uniform in +- speed/2 [m/s]
+  std::string path;              // lammps_data, xyzr
+  std::size_t count = 1000;      // random_gas
+  int fcc_cells = 5;             // fcc: N = 4 n^3
+  double volume_fraction = 0.3;  // random_gas, fcc (sets the periodic cube)
+  double radius = 1e-4;          // generators: mean radius [m]
+  double polydispersity = 0.0;   // generators: radii uniform in r (1 +- p)
+  double speed = 0.0;            // generators: velocity components uniform in +- speed/2 [m/s]
   std::uint64_t seed = 1;
 };
 
@@ -41,9 +42,9 @@ struct Scene {
   Material wall_material;
   ContactParameters wall_contact;
   std::array<bool, 3> periodic{true, true, true};  // applied to the box of files and generators
-  double time_step = 0.0;             // [s]; if 0, time_step_rayleigh * t_R(min radius)
+  double time_step = 0.0;                          // [s]; if 0, time_step_rayleigh * t_R(min radius)
   double time_step_rayleigh = 0.1;
-  double skin_radii = 0.2;            // Verlet skin in mean radii
+  double skin_radii = 0.2;  // Verlet skin in mean radii
   std::uint64_t steps = 1000;
   std::uint64_t thermo_every = 100;
   std::vector<std::int64_t> tracked_ids;  // grains whose trajectories are reported
@@ -59,16 +60,16 @@ struct Scene {
 
 struct ThermoRow {
   std::uint64_t step;
-  double time;                  // [s]
-  double kinetic_energy;        // [J]
-  double elastic_energy;        // [J]
-  double pressure;              // contact + kinetic [Pa]
-  double contact_pressure;      // virial only (LAMMPS compute pressure NULL virial) [Pa]
-  Vec3 normal_stress;           // sigma_xx, yy, zz [Pa]
+  double time;              // [s]
+  double kinetic_energy;    // [J]
+  double elastic_energy;    // [J]
+  double pressure;          // contact + kinetic [Pa]
+  double contact_pressure;  // virial only (LAMMPS compute pressure NULL virial) [Pa]
+  Vec3 normal_stress;       // sigma_xx, yy, zz [Pa]
   double coordination;
   double coordination_without_rattlers;
   double sliding_fraction;
-  Vec3 box_length;              // [m]
+  Vec3 box_length;  // [m]
 };
 
 struct TrajectoryRow {

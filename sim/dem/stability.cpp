@@ -50,7 +50,8 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
   double worst = 0.0;
   std::string worst_pair;
   system.for_each_contact([&](const ContactView& c) {
-    const double r = c.j >= 0 ? std::min(p.radius[c.i], p.radius[static_cast<std::size_t>(c.j)]) : p.radius[c.i];
+    const double r =
+        c.j >= 0 ? std::min(p.radius[c.i], p.radius[static_cast<std::size_t>(c.j)]) : p.radius[c.i];
     if (c.overlap / r > worst) {
       worst = c.overlap / r;
       worst_pair = "grain " + std::to_string(p.id[c.i]) +
@@ -63,8 +64,9 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
     what << "overlap of " << worst_pair << " reached " << 100.0 * worst << " % of the radius (limit "
          << 100.0 * limits_.max_overlap_fraction << " %)";
     return fail(StabilityStatus::excessive_overlap, what.str(),
-                dt_ratio > 0.3 ? "time step too large: contacts are crossed in too few steps"
-                               : "loading too fast or too hard for the material (walls/box driven too fast?)");
+                dt_ratio > 0.3
+                    ? "time step too large: contacts are crossed in too few steps"
+                    : "loading too fast or too hard for the material (walls/box driven too fast?)");
   }
   if (limits_.check_energy) {
     const double energy = kinetic_energy(p).total() + contact_elastic_energy(system);

@@ -6,7 +6,8 @@
 namespace pressrig::dem {
 
 double rayleigh_time(const Material& m, double radius) {
-  return std::numbers::pi * radius * std::sqrt(m.density / m.shear_modulus) / (0.1631 * m.poisson_ratio + 0.8766);
+  return std::numbers::pi * radius * std::sqrt(m.density / m.shear_modulus) /
+         (0.1631 * m.poisson_ratio + 0.8766);
 }
 
 double hertz_contact_time(const Material& m, double radius, double approach_speed) {

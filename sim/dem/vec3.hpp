@@ -1,5 +1,6 @@
-// Vector type of the DEM core. Eigen's fixed-size 3-vector: unaligned (24 bytes), so arrays of it pack tightly
-// and every element of a particle's position, velocity, ... sits in one cache line for the neighbour gathers.
+// Vector type of the DEM core. Eigen's fixed-size 3-vector: unaligned (24 bytes), so arrays of it pack
+// tightly and every element of a particle's position, velocity, ... sits in one cache line for the neighbour
+// gathers.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,14 +1,17 @@
 // bench_dem: pressrig's DEM core against LAMMPS on the same packing and physics, side by side.
 //   bench_dem [packed.data] [steps] [lammps input] [rounds]   (defaults: ../shared/bench/lammps/, 10000, 3)
-// Alternates pressrig on 1 thread and LAMMPS (`lmp`, if installed) on 1 rank `rounds` times, then runs pressrig
-// on 2 threads under each OpenMP wait policy and on 1 thread pinned to each core (child processes), each
-// `rounds` times, and prints the contact (virial) pressure traces, particle-steps/s per core (best and median)
-// and the ratios. Not a test: figures only.
+// Alternates pressrig on 1 thread and LAMMPS (`lmp`, if installed) on 1 rank `rounds` times, then runs
+// pressrig on 2 threads under each OpenMP wait policy and on 1 thread pinned to each core (child processes),
+// each `rounds` times, and prints the contact (virial) pressure traces, particle-steps/s per core (best and
+// median) and the ratios. Not a test: figures only.
 //   bench_dem --scaling [packed.data]
-// Replicates the packing (N = 4000, 32k, 256k, 1M) and prints the cost per particle-step on one thread (grains
-// sorted by cell; best of three timed segments), its ratio to N = 32k, and the resident memory per particle.
-// On a machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable
-// threads than cores, hence both wait policies (see docs/dem.md).
+// Replicates the packing (N = 4000, 32k, 256k, 1M) and prints the cost per particle-step on one thread
+// (grains sorted by cell; best of three timed segments), its ratio to N = 32k, and the resident memory per
+// particle. On a machine shared with other jobs, OpenMP's spinning barriers collapse when there are more
+// runnable threads than cores, hence both wait policies (see docs/dem.md).
+#include <sched.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -19,8 +22,6 @@
 #include <iostream>
 #include <sstream>
 #include <string>
-#include <sched.h>
-#include <unistd.h>
 #include <vector>
 
 #include "sim/dem/measurements.hpp"
@@ -69,7 +70,8 @@ bool run_lammps(const std::string& data, const std::string& input, long steps, R
   std::string line;
   bool table = false;
   while (std::getline(in, line)) {
-    if (line.rfind("Step", line.find_first_not_of(' ')) == line.find_first_not_of(' ') && line.find("c_pv") != std::string::npos) {
+    if (line.rfind("Step", line.find_first_not_of(' ')) == line.find_first_not_of(' ') &&
+        line.find("c_pv") != std::string::npos) {
       table = true;
       continue;
     }
@@ -142,7 +144,7 @@ int scaling(const std::string& data) {
     const double n = static_cast<double>(system.particles().size());
     const double bytes = (resident_bytes() - rss0) / n;
     const long steps = std::max(20L, static_cast<long>(8.0e6 / n));
-    system.run(5);  // warm-up
+    system.run(5);   // warm-up
     double s = 0.0;  // best of three timed segments: the machine's speed drifts
     for (int segment = 0; segment < 3; ++segment) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -200,10 +202,11 @@ int pressrig_only(int argc, char** argv) {
 }
 
 // Runs the child mode and reads its line; seconds < 0 when it failed.
-RunFigures pressrig_child(const char* self, const std::string& policy, int threads, int cpu, const std::string& data,
-                          long steps) {
-  const std::string cmd = "OMP_WAIT_POLICY=" + policy + " '" + self + "' --pressrig-only " + std::to_string(threads) +
-                          " " + std::to_string(cpu) + " '" + data + "' " + std::to_string(steps);
+RunFigures pressrig_child(const char* self, const std::string& policy, int threads, int cpu,
+                          const std::string& data, long steps) {
+  const std::string cmd = "OMP_WAIT_POLICY=" + policy + " '" + self + "' --pressrig-only " +
+                          std::to_string(threads) + " " + std::to_string(cpu) + " '" + data + "' " +
+                          std::to_string(steps);
   RunFigures fig;
   fig.seconds = -1.0;
   if (FILE* out = popen(cmd.c_str(), "r")) {
@@ -235,8 +238,8 @@ int main(int argc, char** argv) {
   for (int r = 0; r < rounds; ++r) {
     ones.push_back(run_pressrig(data, steps, 1));
     RunFigures l;
-    if (have_lammps && run_lammps(std::filesystem::absolute(data).string(), std::filesystem::absolute(input).string(),
-                                  steps, l))
+    if (have_lammps && run_lammps(std::filesystem::absolute(data).string(),
+                                  std::filesystem::absolute(input).string(), steps, l))
       lammps_runs.push_back(l);
     else
       have_lammps = false;
@@ -253,7 +256,8 @@ int main(int argc, char** argv) {
   }
   const RunFigures& one = ones.front();
   const RunFigures lammps = have_lammps ? best(lammps_runs) : RunFigures{};
-  const RunFigures active = best(actives), passive = best(passives), core0 = best(core0s), core1 = best(core1s);
+  const RunFigures active = best(actives), passive = best(passives), core0 = best(core0s),
+                   core1 = best(core1s);
   const RunFigures& two = active;
   // The same input with LAMMPS's incremental tangential model (mindlin/force), which is pressrig's law.
   RunFigures lammps_force;
@@ -268,7 +272,8 @@ int main(int argc, char** argv) {
       script.replace(at, from.size(), to);
       const auto variant = std::filesystem::temp_directory_path() / "pressrig_bench_dem_mindlin_force.lmp";
       std::ofstream(variant) << script;
-      have_force = run_lammps(std::filesystem::absolute(data).string(), variant.string(), steps, lammps_force);
+      have_force =
+          run_lammps(std::filesystem::absolute(data).string(), variant.string(), steps, lammps_force);
     }
   }
 
@@ -277,16 +282,21 @@ int main(int argc, char** argv) {
     std::printf("%8ld %16.2f %16s\n", static_cast<long>(k) * std::max(1L, steps / 10), one.trace[k],
                 have_lammps && k < lammps.trace.size() ? std::to_string(lammps.trace[k]).c_str() : "-");
 
-  auto rate = [&](const RunFigures& f) { return f.seconds > 0.0 ? n * static_cast<double>(steps) / f.seconds : 0.0; };
+  auto rate = [&](const RunFigures& f) {
+    return f.seconds > 0.0 ? n * static_cast<double>(steps) / f.seconds : 0.0;
+  };
   const double ps1 = rate(best(ones));
   std::printf("\npressrig 1 thread : %.3e particle-steps/s best of %zu (median %.3e), %zu list builds\n", ps1,
               ones.size(), rate(median(ones)), one.rebuilds);
-  std::printf("pressrig 1 thread pinned: core 0 %.3e, core 1 %.3e particle-steps/s\n", rate(core0), rate(core1));
+  std::printf("pressrig 1 thread pinned: core 0 %.3e, core 1 %.3e particle-steps/s\n", rate(core0),
+              rate(core1));
   const double cores_alone = rate(core0) + rate(core1);
-  for (const auto& [name, f] : {std::pair<const char*, const RunFigures&>{"active ", active}, {"passive", passive}})
-    std::printf("pressrig 2 threads, OMP_WAIT_POLICY=%s: %.3e particle-steps/s, speed-up %.2f over 1 thread, "
-                "%.2f over the mean core alone\n",
-                name, rate(f), rate(f) / ps1, cores_alone > 0.0 ? 2.0 * rate(f) / cores_alone : 0.0);
+  for (const auto& [name, f] :
+       {std::pair<const char*, const RunFigures&>{"active ", active}, {"passive", passive}})
+    std::printf(
+        "pressrig 2 threads, OMP_WAIT_POLICY=%s: %.3e particle-steps/s, speed-up %.2f over 1 thread, "
+        "%.2f over the mean core alone\n",
+        name, rate(f), rate(f) / ps1, cores_alone > 0.0 ? 2.0 * rate(f) / cores_alone : 0.0);
   std::printf("1 vs 2 threads final pressure difference: %.3e Pa (active), %.3e Pa (passive)\n",
               one.final_pressure - active.final_pressure, one.final_pressure - passive.final_pressure);
   if (have_lammps) {
@@ -298,10 +308,12 @@ int main(int argc, char** argv) {
     std::printf("final pressure: pressrig %.2f Pa, LAMMPS %.2f Pa, difference %+.3f %%\n", one.final_pressure,
                 lammps.final_pressure, 100.0 * (one.final_pressure / lammps.final_pressure - 1.0));
     if (have_force)
-      std::printf("LAMMPS with tangential mindlin/force (pressrig's incremental law): %.2f Pa, difference %+.2e %%\n",
-                  lammps_force.final_pressure, 100.0 * (one.final_pressure / lammps_force.final_pressure - 1.0));
+      std::printf(
+          "LAMMPS with tangential mindlin/force (pressrig's incremental law): %.2f Pa, difference %+.2e %%\n",
+          lammps_force.final_pressure, 100.0 * (one.final_pressure / lammps_force.final_pressure - 1.0));
   } else {
-    std::printf("LAMMPS (lmp) not found or failed: install with `apt-get install -y lammps` for the comparison\n");
+    std::printf(
+        "LAMMPS (lmp) not found or failed: install with `apt-get install -y lammps` for the comparison\n");
   }
   std::printf("load average after: %s\n", read_uptime().c_str());
   return 0;

@@ -25,7 +25,9 @@ DemSystem packing_system(const RandomPackingSpec& spec, const ContactParameters&
   return DemSystem(std::move(grains), box, {}, law, law, drag, s);
 }
 
-double total_energy(const DemSystem& s) { return kinetic_energy(s.particles()).total() + contact_elastic_energy(s); }
+double total_energy(const DemSystem& s) {
+  return kinetic_energy(s.particles()).total() + contact_elastic_energy(s);
+}
 
 TEST(Conservation, EnergyWithoutDampingOrFriction) {
   ContactParameters p;
@@ -184,7 +186,9 @@ TEST(Sorting, ReorderingGrainsByCellKeepsThePhysics) {
     const std::size_t k = index_of[static_cast<std::size_t>(plain.particles().id[i])];
     // same physics, different summation order: round-off only
     EXPECT_LT((plain.particles().unwrapped(i, plain.box().length()) -
-               sorted.particles().unwrapped(k, sorted.box().length())).norm(), 1e-12 * length);
+               sorted.particles().unwrapped(k, sorted.box().length()))
+                  .norm(),
+              1e-12 * length);
     EXPECT_LT((plain.particles().velocity[i] - sorted.particles().velocity[k]).norm(), 1e-9 * spec.speed);
   }
   EXPECT_NEAR(stress(plain).contact_pressure(), stress(sorted).contact_pressure(),

@@ -38,8 +38,8 @@ std::vector<Case> random_contacts(std::size_t count, unsigned seed) {
     k.branch = (k.radius_i + k.radius_j - overlap) * n;
     k.relative_velocity = 1e-2 * unit(rng) * direction();
     k.spins = 1e-2 * unit(rng) * direction();
-    // The stored spring: none, in the plane with a slight tilt (series branch), or strongly tilted (square root
-    // branch); its size ranges from well inside the Coulomb cap to far beyond it.
+    // The stored spring: none, in the plane with a slight tilt (series branch), or strongly tilted (square
+    // root branch); its size ranges from well inside the Coulomb cap to far beyond it.
     const double size = std::pow(10.0, -3.0 + 4.0 * fraction(rng));  // 1e-3 .. 10 N
     const Vec3 in_plane = (direction() - direction().dot(n) * n).normalized();
     switch (c % 3) {
@@ -150,7 +150,8 @@ TEST(ContactBatch, MatchesTheOneContactLawWithBothDampingsAndAttraction) {
 
 TEST(ContactBatch, MatchesTheOneContactLawWhenFrictionlessOrNeverSlipping) {
   expect_batch_matches_one_at_a_time(law_with(0.0, 1.0e11, 0.0, 0.0, true), 4);
-  expect_batch_matches_one_at_a_time(law_with(std::numeric_limits<double>::infinity(), 1.0e11, 0.0, 0.0, true), 5);
+  expect_batch_matches_one_at_a_time(
+      law_with(std::numeric_limits<double>::infinity(), 1.0e11, 0.0, 0.0, true), 5);
 }
 
 }  // namespace

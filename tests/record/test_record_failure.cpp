@@ -18,15 +18,16 @@ namespace {
 using testing::ScratchDirectory;
 using testing::synthetic_sample;
 
-constexpr std::uint64_t samples = 400'000;  // 22 MB of samples against a 4 MB cap
+constexpr std::uint64_t samples = 400'000;             // 22 MB of samples against a 4 MB cap
 constexpr std::uint64_t flushed_before_full = 20'000;  // 1.1 MB
-constexpr int finish_reported_failure = 0;  // exit codes of the child
+constexpr int finish_reported_failure = 0;             // exit codes of the child
 constexpr int finish_claimed_success = 10;
 constexpr int create_failed = 11;
 
-// A disk that fills up mid-run, in a child process: the file size is capped (RLIMIT_FSIZE) right after create(),
-// so the writer's HDF5 writes start failing while the run keeps appending. With `room_at_finish` the cap is lifted
-// before finish(), as if space had been freed. The child writes finish()'s error message to `error_path`.
+// A disk that fills up mid-run, in a child process: the file size is capped (RLIMIT_FSIZE) right after
+// create(), so the writer's HDF5 writes start failing while the run keeps appending. With `room_at_finish`
+// the cap is lifted before finish(), as if space had been freed. The child writes finish()'s error message to
+// `error_path`.
 int record_onto_a_full_disk(const std::string& path, const std::string& error_path, bool room_at_finish) {
   const pid_t pid = fork();
   if (pid < 0) return -1;
@@ -36,12 +37,14 @@ int record_onto_a_full_disk(const std::string& path, const std::string& error_pa
       auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
       const rlimit cap{4'000'000, RLIM_INFINITY};
       setrlimit(RLIMIT_FSIZE, &cap);
-      // The first samples fit under the cap and are flushed (the recorder flushes every 0.25 s) before the rest.
+      // The first samples fit under the cap and are flushed (the recorder flushes every 0.25 s) before the
+      // rest.
       for (std::uint64_t i = 0; i < flushed_before_full; ++i) recorder->append(synthetic_sample(i));
       std::this_thread::sleep_for(std::chrono::milliseconds(800));
       for (std::uint64_t i = flushed_before_full; i < samples; ++i) recorder->append(synthetic_sample(i));
-      // append() returns once the rest is queued, not written: HDF5's chunk caches alone hold about 8 MB. Give
-      // the writer several flush intervals to drain the queue and flush, so it meets the cap before any lift.
+      // append() returns once the rest is queued, not written: HDF5's chunk caches alone hold about 8 MB.
+      // Give the writer several flush intervals to drain the queue and flush, so it meets the cap before any
+      // lift.
       std::this_thread::sleep_for(std::chrono::milliseconds(1000));
       if (room_at_finish) {
         const rlimit lifted{RLIM_INFINITY, RLIM_INFINITY};
@@ -71,7 +74,8 @@ std::string read_text(const std::string& path) {
 void expect_failed_run_with_consistent_prefix(const std::string& path) {
   const RunFile run = RunFile::open(path);
   EXPECT_EQ(run.attribute("end_status"), "failed");
-  EXPECT_EQ(run.attribute("end_message").rfind("recording failed (run ended completed: all stages done): ", 0), 0u)
+  EXPECT_EQ(
+      run.attribute("end_message").rfind("recording failed (run ended completed: all stages done): ", 0), 0u)
       << run.attribute("end_message");
   EXPECT_GE(run.samples().size(), flushed_before_full);
   EXPECT_LT(run.samples().size(), samples);
