@@ -5,10 +5,12 @@
 // the initial forces without advancing contact history, as LAMMPS's setup does), then call step()/run() from
 // one driving thread. step() spreads its loops over `threads` OpenMP threads internally; the public methods
 // themselves are not re-entrant. Between steps the driving thread may read everything, move walls, change the
-// box or edit velocities. Inside step() nothing throws and nothing allocates unless the neighbour list grows.
+// box or edit velocities. Nothing inside run() throws. It allocates a few small buffers when it starts, and
+// otherwise only when the neighbour list grows or the thread chunks are rebalanced (every 64 steps at most).
 //
-// Forces are bitwise independent of the thread count: each grain's force is summed in a fixed order (its own
-// row of the half list, then the contacts where it is the partner, then walls, then drag). The force loop is
+// Forces are bitwise independent of the thread count: each grain's force is summed in a fixed order (the sum
+// of its own row of the half list, plus the sum of the contacts where it is the partner in row order, then
+// walls, then drag). The force loop is
 // described in forces.cpp.
 #pragma once
 
