@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <random>
 
 #include "sim/dem/measurements.hpp"
 #include "tests/dem/dem_test_scenes.hpp"
@@ -162,6 +163,51 @@ TEST(Threads, OneAndThreeThreadsAgreeWithAMovingPlate) {
   EXPECT_GT(wall_contacts, 10u) << "the grains should press on the walls";
   EXPECT_EQ(one.walls()[1].point, three.walls()[1].point);
   EXPECT_NEAR(one.walls()[1].point.z(), one.box().hi.z() - 800 * 5e-9 * 0.05, 1e-15);
+}
+
+// Above 64k grains the sweep takes its prefetching variant (forces.cpp). A slightly compressed fcc crystal of
+// 70 304 grains, every nearest-neighbour pair in contact, run on 1 and 2 threads: identical bits, and the
+// crystal pushes outwards.
+TEST(Threads, ALargeCrystalTakesThePrefetchingSweepWithIdenticalResults) {
+  const Material glass;
+  const double radius = 1e-4;
+  const int cells = 26;  // 4 * 26^3 = 70 304 grains
+  const double lattice = std::sqrt(2.0) * 2.0 * radius * (1.0 - 1e-3);
+  auto run = [&](int threads) {
+    ParticleSystem grains;
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+    for (int x = 0; x < cells; ++x)
+      for (int y = 0; y < cells; ++y)
+        for (int z = 0; z < cells; ++z)
+          for (const Vec3& b : basis)
+            grains.add(lattice * (Vec3(x + 0.25, y + 0.25, z + 0.25) + b), radius, glass.density,
+                       1e-3 * Vec3(u(rng), u(rng), u(rng)));
+    Box box;
+    box.hi = Vec3::Constant(cells * lattice);
+    ContactParameters p;
+    p.friction = 0.3;
+    p.gamma_n = 2e-3;
+    DemSettings s;
+    s.time_step = 5e-9;
+    s.skin = 0.2 * radius;
+    s.threads = threads;
+    const ContactLaw law = make_contact_law(glass, glass, p, "crystal");
+    DemSystem system(std::move(grains), box, {}, law, law, GlobalDrag{}, s);
+    system.run(10);
+    return system;
+  };
+  const DemSystem one = run(1);
+  const DemSystem two = run(2);
+  ASSERT_GT(one.particles().size(), 65536u);
+  for (std::size_t i = 0; i < one.particles().size(); ++i) {
+    ASSERT_EQ(one.particles().position[i], two.particles().position[i]) << "grain " << i;
+    ASSERT_EQ(one.particles().angular_velocity[i], two.particles().angular_velocity[i]) << "grain " << i;
+  }
+  EXPECT_EQ(stress(one).contact, stress(two).contact);
+  EXPECT_GT(stress(one).contact_pressure(), 0.0);
+  EXPECT_EQ(contact_statistics(one).grain_contacts, 6 * one.particles().size());
 }
 
 TEST(Sorting, ReorderingGrainsByCellKeepsThePhysics) {
