@@ -65,8 +65,8 @@ void DemSystem::compute_deferred(int chunks) {
 
 void DemSystem::balance_chunks() {
   const std::size_t count = chunk_seconds_.size();
-  if (count < 2) return;
   const std::size_t n = particles_.size();
+  if (count < 2 || n < 2 * count) return;  // nothing to share out
   std::vector<double> rate(count);
   double total = 0.0;
   for (std::size_t c = 0; c < count; ++c) {
