@@ -1,7 +1,5 @@
 #include "sim/dem/dem_system.hpp"
 
-#include <omp.h>
-
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -9,10 +7,6 @@
 namespace pressrig::dem {
 
 namespace {
-
-int omp_team_size() {
-  return omp_get_num_threads();
-}
 
 constexpr std::uint64_t balance_interval = 64;  // steps between two adjustments of the chunk bounds
 
@@ -65,7 +59,7 @@ void DemSystem::sync_wall_state() {
 void DemSystem::rebuild_neighbours() {
   const std::vector<std::uint32_t> order =
       neighbours_.rebuild(particles_, box_, settings_.skin, settings_.sort_grains);
-  compute_deferred(deferred_chunks_ > 0 ? deferred_chunks_ : settings_.threads);
+  compute_deferred(chunk_count() > 0 ? chunk_count() : settings_.threads);
   if (order.empty()) return;
   for (auto& wc : wall_contacts_) {  // wall contact state follows its grain
     WallContacts sorted = wc;
@@ -126,8 +120,7 @@ void DemSystem::run(std::uint64_t steps) {
 #pragma omp parallel num_threads(settings_.threads)
   {
     std::vector<Vec3> wall_points(wall_start);  // this thread's copy: walls move without a barrier
-#pragma omp single
-    if (deferred_chunks_ != omp_team_size()) compute_deferred(omp_team_size());
+    match_chunks_to_team();
     drift_pass(max_displacement_sq[2]);
     for (std::uint64_t s = 0; s < steps; ++s) {
       const double current = max_displacement_sq[(s + 2) % 3];
@@ -173,8 +166,7 @@ void DemSystem::compute_forces(double history_dt, bool final_kick) {
   double unused = 0.0;
 #pragma omp parallel num_threads(settings_.threads)
   {
-#pragma omp single
-    if (deferred_chunks_ != omp_team_size()) compute_deferred(omp_team_size());
+    match_chunks_to_team();
     force_sweep({history_dt, final_kick, false, wall_points.data(), true}, unused);
   }
 }

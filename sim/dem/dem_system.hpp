@@ -10,8 +10,7 @@
 //
 // Forces are bitwise independent of the thread count: each grain's force is summed in a fixed order (the sum
 // of its own row of the half list, plus the sum of the contacts where it is the partner in row order, then
-// walls, then drag). The force loop is
-// described in forces.cpp.
+// walls, then drag). The force loop is described in forces.cpp.
 #pragma once
 
 #include <algorithm>
@@ -108,7 +107,7 @@ class DemSystem {
   void drift_pass(double& max_displacement_sq);
   void rebuild_neighbours();
   void sync_wall_state();
-  // Inside a parallel region of deferred_chunks_ threads: evaluate every contact and finish every grain.
+  // Inside a parallel region of chunk_count() threads: evaluate every contact and finish every grain.
   void force_sweep(const StepContext& step, double& max_displacement_sq);
   template <bool prefetch>
   void sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
@@ -119,6 +118,10 @@ class DemSystem {
   Vec3 wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt, Vec3& torque);
   // The grains finished after all chunks when the grains are split into `chunks` (see forces.cpp).
   void compute_deferred(int chunks);
+  int chunk_count() const { return chunk_bounds_.empty() ? 0 : static_cast<int>(chunk_bounds_.size() - 1); }
+  // Inside a parallel region, by every thread: splits the grains into one chunk per thread of the team if
+  // they are split otherwise (one `omp single`).
+  void match_chunks_to_team();
   // Moves the chunk bounds so that every thread's sweep takes about as long (the cores of a shared host are
   // not equally fast, and a chunk's border grains cost more). Forces do not depend on the bounds.
   void balance_chunks();
@@ -137,12 +140,10 @@ class DemSystem {
     double seconds = 0.0;                  // time in the sweep since the last balancing
   };
   std::vector<ChunkClock> chunk_seconds_;
-  std::vector<std::uint32_t> deferred_;        // grouped by chunk
-  std::vector<std::size_t> deferred_offsets_;  // chunk c's are deferred_[offsets[c] .. offsets[c+1])
-  std::vector<std::uint8_t> deferred_flag_;    // per grain
+  std::vector<std::uint32_t> deferred_;      // in grain order
+  std::vector<std::uint8_t> deferred_flag_;  // per grain
   // Per non-deferred grain: the sum of the reactions of the rows that name it, in row order, during a step.
   std::vector<Vec3> partner_force_, partner_torque_;
-  int deferred_chunks_ = 0;
   bool rebuild_every_step_ = false;
   double time_ = 0.0;
   std::uint64_t steps_ = 0;

@@ -49,22 +49,24 @@ void DemSystem::compute_deferred(int chunks) {
     chunk_seconds_.assign(count, ChunkClock{});
   }
   deferred_.clear();
-  deferred_offsets_.assign(1, 0);
   for (std::size_t c = 0; c < count; ++c) {
     const std::size_t begin = chunk_bounds_[c], end = chunk_bounds_[c + 1];
     for (std::size_t g = begin; g < end; ++g)
       if (neighbours_.first_partner_row[g] < begin) deferred_.push_back(static_cast<std::uint32_t>(g));
-    deferred_offsets_.push_back(deferred_.size());
   }
   deferred_flag_.assign(n, 0);
   for (const std::uint32_t g : deferred_) deferred_flag_[g] = 1;
   partner_force_.assign(n, Vec3::Zero());
   partner_torque_.assign(n, Vec3::Zero());
-  deferred_chunks_ = chunks;
+}
+
+void DemSystem::match_chunks_to_team() {
+#pragma omp single
+  if (chunk_count() != omp_get_num_threads()) compute_deferred(omp_get_num_threads());
 }
 
 void DemSystem::balance_chunks() {
-  const std::size_t count = chunk_seconds_.size();
+  const auto count = static_cast<std::size_t>(chunk_count());
   const std::size_t n = particles_.size();
   if (count < 2 || n < 2 * count) return;  // nothing to share out
   std::vector<double> rate(count);
@@ -339,8 +341,8 @@ template <bool from_slots, class Grains>
 }
 
 void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq) {
-  const auto chunks = static_cast<std::ptrdiff_t>(deferred_chunks_);
-  // One iteration per thread (the team has deferred_chunks_ threads), so chunk c is the c-th contiguous
+  const auto chunks = static_cast<std::ptrdiff_t>(chunk_count());
+  // One iteration per thread (the team has chunk_count() threads), so chunk c is the c-th contiguous
   // range.
 #pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
   for (std::ptrdiff_t c = 0; c < chunks; ++c) {
@@ -355,7 +357,7 @@ void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq
   // leaving each chunk's to its own thread kept the others idle at the barrier: 3 % slower in total, although
   // sharing sends some of them to a core whose cache does not hold them.
   const auto deferred = static_cast<std::ptrdiff_t>(deferred_.size());
-  const auto team = static_cast<std::ptrdiff_t>(deferred_chunks_);
+  const auto team = chunks;
 #pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
   for (std::ptrdiff_t t = 0; t < team; ++t)
     finish_grains<true>(
