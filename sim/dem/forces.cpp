@@ -155,6 +155,9 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
   __builtin_prefetch(particles_.angular_velocity.data() + j);
   __builtin_prefetch(partner_force_.data() + j, 1);
   __builtin_prefetch(partner_torque_.data() + j, 1);
+  // radius and mass too: without them these two loads were the sweep's hottest stalls at 1M grains (perf)
+  __builtin_prefetch(particles_.radius.data() + j);
+  __builtin_prefetch(particles_.mass.data() + j);
 }
 
 template <bool prefetch>

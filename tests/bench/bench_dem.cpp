@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -134,28 +135,51 @@ DemSystem replicated_case(const std::string& data, int ka, int kb, int kc) {
 
 int scaling(const std::string& data) {
   std::printf("bench_dem --scaling: one thread, load average before: %s\n", read_uptime().c_str());
-  std::printf("%10s %8s %17s %14s %12s %12s\n", "N", "steps", "ns/particle-step", "p-steps/s", "bytes/grain",
-              "cost/32k");
-  double cost_32k = 0.0;
-  // 4000 x 1, 8, 64 and 250 grains: N = 4000, 32k, 256k and 1M
+  // 4000 x 1, 8, 64 and 250 grains: N = 4000, 32k, 256k and 1M. All four systems are built first and then
+  // take turns, a segment each per round: this machine's speed drifts from minute to minute, and a slow
+  // minute (another tenant filling the shared L3) costs the cache-resident sizes most, so sizes measured
+  // one after the other are not comparable. Each round's costs are compared with that round's 32k cost.
+  constexpr int rounds = 7;
+  struct Size {
+    std::unique_ptr<DemSystem> system;
+    double bytes_per_grain = 0.0;
+    long steps = 0;
+    std::vector<double> cost;  // ns per particle-step, one per round
+  };
+  std::vector<Size> sizes;
   for (const auto& [ka, kb, kc] : {std::array{1, 1, 1}, {2, 2, 2}, {4, 4, 4}, {10, 5, 5}}) {
     const double rss0 = resident_bytes();
-    DemSystem system = replicated_case(data, ka, kb, kc);
-    const double n = static_cast<double>(system.particles().size());
-    const double bytes = (resident_bytes() - rss0) / n;
-    const long steps = std::max(20L, static_cast<long>(8.0e6 / n));
-    system.run(5);   // warm-up
-    double s = 0.0;  // best of three timed segments: the machine's speed drifts
-    for (int segment = 0; segment < 3; ++segment) {
+    Size size;
+    size.system = std::make_unique<DemSystem>(replicated_case(data, ka, kb, kc));
+    const double n = static_cast<double>(size.system->particles().size());
+    size.bytes_per_grain = (resident_bytes() - rss0) / n;
+    size.steps = std::max(10L, static_cast<long>(8.0e6 / n));
+    size.system->run(5);  // warm-up
+    sizes.push_back(std::move(size));
+  }
+  for (int round = 0; round < rounds; ++round)
+    for (auto& size : sizes) {
       const auto t0 = std::chrono::steady_clock::now();
-      system.run(static_cast<std::uint64_t>(steps));
+      size.system->run(static_cast<std::uint64_t>(size.steps));
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      s = segment == 0 ? t : std::min(s, t);
+      size.cost.push_back(1e9 * t / (static_cast<double>(size.system->particles().size()) * size.steps));
     }
-    const double cost = 1e9 * s / (n * steps);
-    if (n == 32000) cost_32k = cost;
-    std::printf("%10.0f %8ld %17.1f %14.3e %12.0f %12s\n", n, steps, cost, n * steps / s, bytes,
-                cost_32k > 0.0 ? std::to_string(cost / cost_32k).substr(0, 4).c_str() : "-");
+  auto median_of = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const Size& base = sizes[1];  // N = 32k
+  std::printf("%10s %8s %22s %22s %18s %12s %9s\n", "N", "steps", "ns/particle-step best", "median (range)",
+              "cost/32k best", "cost/32k per round (median)", "bytes/grain");
+  for (const auto& size : sizes) {
+    std::vector<double> paired;
+    for (int round = 0; round < rounds; ++round) paired.push_back(size.cost[round] / base.cost[round]);
+    const double best = *std::min_element(size.cost.begin(), size.cost.end());
+    const double worst = *std::max_element(size.cost.begin(), size.cost.end());
+    const double base_best = *std::min_element(base.cost.begin(), base.cost.end());
+    std::printf("%10zu %8ld %22.1f %10.1f (%.0f-%.0f) %18.2f %27.2f %9.0f\n", size.system->particles().size(),
+                size.steps, best, median_of(size.cost), best, worst, best / base_best, median_of(paired),
+                size.bytes_per_grain);
   }
   std::printf("load average after: %s\n", read_uptime().c_str());
   return 0;
