@@ -1,5 +1,6 @@
 #include "sim/dem/dem_system.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -157,12 +158,16 @@ void DemSystem::drift_pass(double& max_displacement_sq) {
     p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
     p.position[i] += dt * p.velocity[i];
     max_displacement_sq = std::max(max_displacement_sq, (p.position[i] - reference[i]).squaredNorm());
+    p.force[i].setZero();  // the force sweep accumulates into them
+    p.torque[i].setZero();
   }
 }
 
 void DemSystem::compute_forces(double history_dt, bool final_kick) {
   std::vector<Vec3> wall_points;
   for (const auto& w : walls_) wall_points.push_back(w.point);
+  std::fill(particles_.force.begin(), particles_.force.end(), Vec3::Zero());  // the sweep accumulates
+  std::fill(particles_.torque.begin(), particles_.torque.end(), Vec3::Zero());
   double unused = 0.0;
 #pragma omp parallel num_threads(settings_.threads)
   {

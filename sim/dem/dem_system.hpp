@@ -8,9 +8,9 @@
 // box or edit velocities. Nothing inside run() throws. It allocates a few small buffers when it starts, and
 // otherwise only when the neighbour list grows or the thread chunks are rebalanced (every 64 steps at most).
 //
-// Forces are bitwise independent of the thread count: each grain's force is summed in a fixed order (the sum
-// of its own row of the half list, plus the sum of the contacts where it is the partner in row order, then
-// walls, then drag). The force loop is described in forces.cpp.
+// Forces are bitwise independent of the thread count: each grain's force is summed in a fixed order (the
+// contacts where it is the partner, in row order of the half list, then those of its own row, then walls,
+// then drag). The force loop is described in forces.cpp.
 #pragma once
 
 #include <algorithm>
@@ -142,8 +142,9 @@ class DemSystem {
   std::vector<ChunkClock> chunk_seconds_;
   std::vector<std::uint32_t> deferred_;      // in grain order
   std::vector<std::uint8_t> deferred_flag_;  // per grain
-  // Per non-deferred grain: the sum of the reactions of the rows that name it, in row order, during a step.
-  std::vector<Vec3> partner_force_, partner_torque_;
+  // Per deferred grain: where its own row's contacts are parked during a step (see forces.cpp).
+  std::vector<std::uint32_t> own_action_base_;
+  std::vector<Reaction> own_actions_;
   bool rebuild_every_step_ = false;
   double time_ = 0.0;
   std::uint64_t steps_ = 0;

@@ -1,16 +1,22 @@
 // The force loop, one sweep over the grains per step.
 //
 // The grains are split into one contiguous chunk per thread. Each thread walks its chunk's rows of the half
-// list, stages every touching contact into a ContactBatch and evaluates it batch by batch (SIMD). The force
-// on i is added to i; the reaction on the partner j is added at once to j's partner sum when j belongs to the
-// same chunk and no other chunk names it. Then the thread finishes its grains (walls, drag, velocity-Verlet):
-// rows only name partners j > i, so once the chunk's rows are evaluated nothing else adds to such a grain.
+// list, stages every touching contact into a ContactBatch and evaluates it batch by batch (SIMD). Each grain
+// has one force and one torque sum, which starts the step at zero. The reaction on the partner j is added to
+// j's sum at once when j belongs to the same chunk and no other chunk names it; since rows only name partners
+// j > i, all of j's partners have been added by the time j's own row adds its contacts. Then the thread
+// finishes its grains (walls, drag, velocity-Verlet): once the chunk's rows are evaluated nothing else adds
+// to such a grain.
 //
-// A grain named by a row of an earlier chunk (another thread) is "deferred": its reactions are parked on the
-// entries' slots of a reverse list, and it is finished after a barrier, because another thread still reads
-// its state or adds to it. Either way a grain's force is (own row's sum, in entry order) + (partners' sum, in
-// row order) + walls + drag, so forces are bitwise the same for any thread count and any chunk bounds. The
-// slots are also written on the last step of every run(), for the measurements (for_each_contact).
+// A grain named by a row of an earlier chunk (another thread) is "deferred": its partners' reactions are
+// parked on the entries' slots of a reverse list and its own contacts on per-entry actions, and it is finished
+// after a barrier, because another thread still reads its state or adds to it. Either way a grain's force is
+// summed as (partners' contacts, in row order), then (its own row's contacts, in entry order), then walls and
+// drag, so forces are bitwise the same for any thread count and any chunk bounds. The slots are also written
+// on the last step of every run(), for the measurements (for_each_contact).
+//
+// One sum per grain replaced a separate partner sum (own row's sum + partners' sum): 48 B less per grain,
+// and 4-9 % faster on one thread at 4000 and 32k grains, 2-3 % at 1M (2 threads: no change).
 //
 // The chunk bounds move every 64 steps so that every thread's sweep takes about as long (balance_chunks: the
 // two cores of this project's host differ by up to 30 %, and a chunk's border grains cost more).
@@ -56,8 +62,15 @@ void DemSystem::compute_deferred(int chunks) {
   }
   deferred_flag_.assign(n, 0);
   for (const std::uint32_t g : deferred_) deferred_flag_[g] = 1;
-  partner_force_.assign(n, Vec3::Zero());
-  partner_torque_.assign(n, Vec3::Zero());
+  // A deferred grain's own contacts are parked too (its partners' sum must come first, and is not known
+  // before the barrier): one action per entry of its row, from own_action_base_[g] on.
+  own_action_base_.assign(n, 0);
+  std::size_t actions = 0;
+  for (const std::uint32_t g : deferred_) {
+    own_action_base_[g] = static_cast<std::uint32_t>(actions);
+    actions += neighbours_.offsets[g + 1] - neighbours_.offsets[g];
+  }
+  own_actions_.assign(actions, Reaction{});
 }
 
 void DemSystem::match_chunks_to_team() {
@@ -104,33 +117,42 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
   auto& p = particles_;
   auto& nl = neighbours_;
   const std::uint8_t* const deferred = deferred_flag_.data();
-  Vec3* const partner_force = partner_force_.data();
-  Vec3* const partner_torque = partner_torque_.data();
+  Vec3* const force = p.force.data();
+  Vec3* const torque = p.torque.data();
   // Consecutive contacts mostly share grain i: keep its sums in registers while they do. The sums continue
-  // from the grain's stored value, so a row split across batches adds in the same order as one that is not.
+  // from the grain's stored value (its partners' sum, then its own contacts so far), so a row split across
+  // batches adds in the same order as one that is not.
   std::uint32_t current = batch.size ? batch.grain[0] : 0;
-  Vec3 force_sum = p.force[current], torque_sum = p.torque[current];
+  Vec3 force_sum = force[current], torque_sum = torque[current];
   for (std::size_t c = 0; c < batch.size; ++c) {
     const std::uint32_t k = batch.entry[c];
     const std::uint32_t i = batch.grain[c];
     if (i != current) {
-      p.force[current] = force_sum;
-      p.torque[current] = torque_sum;
+      force[current] = force_sum;
+      torque[current] = torque_sum;
       current = i;
-      force_sum = p.force[current];
-      torque_sum = p.torque[current];
+      force_sum = force[current];
+      torque_sum = torque[current];
     }
     const Vec3 f(batch.force_x[c], batch.force_y[c], batch.force_z[c]);
-    force_sum += f;
-    torque_sum += Vec3(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]);
+    const Vec3 torque_i(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]);
+    if (deferred[i]) {  // its partners' sum is not complete yet: park the contact, in entry order
+      Reaction& action = own_actions_[own_action_base_[i] + (k - nl.offsets[i])];
+      action.force = f;
+      action.torque = torque_i;
+    } else {
+      force_sum += f;
+      torque_sum += torque_i;
+    }
     const Vec3 torque_j(batch.torque_j_x[c], batch.torque_j_y[c], batch.torque_j_z[c]);
     NeighbourEntry& e = nl.entries[k];
     const auto j = static_cast<std::size_t>(e.j);
-    // A partner in this chunk takes the reaction at once; a deferred one reads it from the entry's slot,
-    // which is also written on a run's last step for the measurements (for_each_contact).
+    // A partner in this chunk takes the reaction at once (its row comes later, so its sum starts with its
+    // partners); a deferred one reads it from the entry's slot, which is also written on a run's last step
+    // for the measurements (for_each_contact).
     if (!deferred[j]) {
-      partner_force[j] += -f;
-      partner_torque[j] += torque_j;
+      force[j] += -f;
+      torque[j] += torque_j;
     }
     if (deferred[j] || step.record_contacts) {
       Reaction& reaction = nl.reactions[nl.reaction_slot[k]];
@@ -142,8 +164,8 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
     e.touching = 1;
   }
   if (batch.size) {
-    p.force[current] = force_sum;
-    p.torque[current] = torque_sum;
+    force[current] = force_sum;
+    torque[current] = torque_sum;
   }
   batch.size = 0;
 }
@@ -153,8 +175,8 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
   __builtin_prefetch(particles_.position.data() + j);
   __builtin_prefetch(particles_.velocity.data() + j);
   __builtin_prefetch(particles_.angular_velocity.data() + j);
-  __builtin_prefetch(partner_force_.data() + j, 1);
-  __builtin_prefetch(partner_torque_.data() + j, 1);
+  __builtin_prefetch(particles_.force.data() + j, 1);
+  __builtin_prefetch(particles_.torque.data() + j, 1);
   // radius and mass too: without them these two loads were the sweep's hottest stalls at 1M grains (perf)
   __builtin_prefetch(particles_.radius.data() + j);
   __builtin_prefetch(particles_.mass.data() + j);
@@ -183,8 +205,6 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
     const Vec3 wi = spin[i];
     const double ri = radius[i];
     const double mi = mass[i];
-    p.force[i].setZero();
-    p.torque[i].setZero();
     for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k) {
       if constexpr (prefetch) {
         if (k + prefetch_distance < entry_count) prefetch_partner(entries[k + prefetch_distance].j);
@@ -282,9 +302,11 @@ template <bool from_slots, class Grains>
                                                             double& max_displacement_sq) {
   auto& p = particles_;
   const auto& nl = neighbours_;
-  Vec3* const partner_force = partner_force_.data();
-  Vec3* const partner_torque = partner_torque_.data();
   const Reaction* const reactions = nl.reactions.data();
+  const Reaction* const own_actions = own_actions_.data();
+  const std::uint32_t* const own_action_base = own_action_base_.data();
+  const std::size_t* const offsets = nl.offsets.data();
+  const NeighbourEntry* const entries = nl.entries.data();
   const std::size_t* const reverse_offsets = nl.reverse_offsets.data();
   const Vec3* const reference = nl.reference_positions().data();
   Vec3* const force = p.force.data();
@@ -305,30 +327,40 @@ template <bool from_slots, class Grains>
   const double half = 0.5 * dt;
   double max_sq = max_displacement_sq;
   grains([&](std::size_t i) __attribute__((always_inline)) {
-    // own row's sum + the partners' sum, each in row order (the same bits by either route)
-    Vec3 reverse_f, reverse_t;
+    // the partners' contacts in row order, then the grain's own in entry order (the same bits by either
+    // route: a parked slot is zero, or skipped, unless its contact touches, and adding +0 changes nothing)
+    Vec3 f, t;
     if constexpr (from_slots) {
-      reverse_f.setZero();
-      reverse_t.setZero();
+      f.setZero();
+      t.setZero();
       for (std::size_t q = reverse_offsets[i]; q < reverse_offsets[i + 1]; ++q) {
-        reverse_f += reactions[q].force;  // zero unless touching
-        reverse_t += reactions[q].torque;
+        f += reactions[q].force;  // zero unless touching
+        t += reactions[q].torque;
       }
+      const Reaction* const own = own_actions + own_action_base[i] - offsets[i];
+      for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k)
+        if (entries[k].touching) {
+          f += own[k].force;
+          t += own[k].torque;
+        }
     } else {
-      reverse_f = partner_force[i];
-      reverse_t = partner_torque[i];
-      partner_force[i].setZero();  // ready for the next step
-      partner_torque[i].setZero();
+      f = force[i];
+      t = torque[i];
     }
-    Vec3 f = force[i] + reverse_f;
-    Vec3 t = torque[i] + reverse_t;
     for (std::size_t w = 0; w < wall_count; ++w)
       f += wall_force(w, step.wall_points[w], i, step.history_dt, t);
     const double r = radius[i];
     f -= (fixed_drag ? fixed_coefficient : stokes * r) * velocity[i];
     if (rotational > 0.0) t -= (rotational * r * r * r) * spin[i];
-    force[i] = f;
-    torque[i] = t;
+    // Within a run the sums restart from zero for the next step; the last step leaves the total force for
+    // the measurements and the next run's first kick (drift_pass), which clears it.
+    if (step.drift_next) {
+      force[i].setZero();
+      torque[i].setZero();
+    } else {
+      force[i] = f;
+      torque[i] = t;
+    }
     if (step.final_kick) {
       velocity[i] += (half * inv_mass[i]) * f;
       spin[i] += (half * inv_inertia[i]) * t;
