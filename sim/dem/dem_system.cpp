@@ -112,11 +112,11 @@ void DemSystem::run(std::uint64_t steps) {
     wall_start[w] = walls_[w].point;
     wall_velocity[w] = walls_[w].velocity;
   }
-  // One parallel region for the whole run and two barriers per step: after the chunks of the force sweep, and
-  // after its deferred grains (which also perform the next step's first kick and drift). The rebuild decision
-  // is taken by every thread from the same reduced displacement; only an actual rebuild adds a barrier
-  // (`omp single`). Three displacement slots rotate: step s reduces into slot s % 3 while every thread reads
-  // slot (s - 1) % 3, and the master clears slot (s + 1) % 3, which nobody touches during step s.
+  // One parallel region for the whole run and one barrier per step, at the end of the force sweep (which also
+  // performs the next step's first kick and drift; see forces.cpp). The rebuild decision is taken by every
+  // thread from the same reduced displacement; only an actual rebuild adds a barrier (`omp single`). Three
+  // displacement slots rotate: step s reduces into slot s % 3 while every thread reads slot (s - 1) % 3, and
+  // the master clears slot (s + 1) % 3, which nobody touches during step s.
   double max_displacement_sq[3] = {0.0, 0.0, 0.0};
 #pragma omp parallel num_threads(settings_.threads)
   {
@@ -137,9 +137,11 @@ void DemSystem::run(std::uint64_t steps) {
       // Every thread computes the same wall positions (start + n dt v), so they agree bit for bit.
       for (std::size_t w = 0; w < wall_count; ++w)
         wall_points[w] = wall_start[w] + (static_cast<double>(s + 1) * dt) * wall_velocity[w];
-      force_sweep({dt, true, s + 1 < steps, wall_points.data(), s + 1 == steps}, max_displacement_sq[s % 3]);
+      force_sweep({dt, true, s + 1 < steps, wall_points.data(), s + 1 == steps, sweeps_ + s + 1},
+                  max_displacement_sq[s % 3]);
     }
   }
+  sweeps_ += steps;
   for (std::size_t w = 0; w < wall_count; ++w)
     walls_[w].point = wall_start[w] + (static_cast<double>(steps) * dt) * wall_velocity[w];
   time_ += static_cast<double>(steps) * dt;
@@ -169,10 +171,11 @@ void DemSystem::compute_forces(double history_dt, bool final_kick) {
   std::fill(particles_.force.begin(), particles_.force.end(), Vec3::Zero());  // the sweep accumulates
   std::fill(particles_.torque.begin(), particles_.torque.end(), Vec3::Zero());
   double unused = 0.0;
+  const std::uint64_t sequence = ++sweeps_;
 #pragma omp parallel num_threads(settings_.threads)
   {
     match_chunks_to_team();
-    force_sweep({history_dt, final_kick, false, wall_points.data(), true}, unused);
+    force_sweep({history_dt, final_kick, false, wall_points.data(), true, sequence}, unused);
   }
 }
 

@@ -14,8 +14,10 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "sim/dem/contact_batch.hpp"
@@ -101,6 +103,7 @@ class DemSystem {
     bool drift_next;          // and start the next one (first half kick and drift)
     const Vec3* wall_points;  // where each wall is during this step
     bool record_contacts;     // store every contact's reaction on its slot (for for_each_contact)
+    std::uint64_t sequence;   // this sweep's number (tags the chunks' progress, see ChunkProgress)
   };
 
   void compute_forces(double history_dt, bool final_kick);
@@ -111,6 +114,10 @@ class DemSystem {
   void force_sweep(const StepContext& step, double& max_displacement_sq);
   template <bool prefetch>
   void sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
+  // Finishes the deferred grains assigned to `chunk`'s thread, each once the other chunks' sweeps are past
+  // the rows that name it. Returns the seconds spent waiting for them.
+  double finish_deferred(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
+  void publish_progress(std::size_t chunk, std::uint64_t sequence, std::size_t rows_done);
   void prefetch_partner(std::int32_t j) const;  // asks for partner j's data ahead of use (large N)
   void flush_batch(ContactBatch& batch, const StepContext& step);
   template <bool from_slots, class Grains>
@@ -140,8 +147,20 @@ class DemSystem {
     double seconds = 0.0;                  // time in the sweep since the last balancing
   };
   std::vector<ChunkClock> chunk_seconds_;
-  std::vector<std::uint32_t> deferred_;      // in grain order
   std::vector<std::uint8_t> deferred_flag_;  // per grain
+  // The deferred grains grouped by the chunk whose thread finishes them (deferred_[deferred_offsets_[c] ..
+  // deferred_offsets_[c + 1])), and for each, the row every chunk's sweep must have passed first
+  // (deferred_waits_[q * chunks + k]; 0 when chunk k does not name it).
+  std::vector<std::uint32_t> deferred_;
+  std::vector<std::size_t> deferred_offsets_;
+  std::vector<std::uint32_t> deferred_waits_;
+  // How far each chunk's sweep has got: (sequence << 32) | rows, meaning its rows before `rows` are
+  // evaluated in sweep `sequence`. Written by the chunk's thread (release), read by the others (acquire).
+  struct alignas(64) ChunkProgress {
+    std::atomic<std::uint64_t> value{0};
+  };
+  std::unique_ptr<ChunkProgress[]> chunk_progress_;
+  std::uint64_t sweeps_ = 0;  // sweeps so far: the next one's sequence is sweeps_ + 1
   // Per deferred grain: where its own row's contacts are parked during a step (see forces.cpp).
   std::vector<std::uint32_t> own_action_base_;
   std::vector<Reaction> own_actions_;

@@ -10,7 +10,12 @@
 //
 // A grain named by a row of an earlier chunk (another thread) is "deferred": its partners' reactions are
 // parked on the entries' slots of a reverse list and its own contacts on per-entry actions, and it is finished
-// after a barrier, because another thread still reads its state or adds to it. Either way a grain's force is
+// only once every chunk's sweep has passed the rows that name it (they read its state). Each chunk publishes
+// how far its sweep has got (ChunkProgress); a deferred grain is finished by the thread that reaches its
+// naming rows last, so that the others are long past theirs and it seldom waits. The step's only barrier is
+// the end of the sweep loop. (Until 2026-12-15 the deferred grains were finished after a second barrier and
+// shared evenly between the threads; finishing them as described is 0-20 % faster on 2 threads, in
+// alternating runs.) Either way a grain's force is
 // summed as (partners' contacts, in row order), then (its own row's contacts, in entry order), then walls and
 // drag, so forces are bitwise the same for any thread count and any chunk bounds. The slots are also written
 // on the last step of every run(), for the measurements (for_each_contact).
@@ -29,6 +34,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <thread>
 #include <vector>
 
 #include "sim/dem/contact_batch.hpp"
@@ -54,23 +60,73 @@ void DemSystem::compute_deferred(int chunks) {
     for (std::size_t c = 0; c <= count; ++c) chunk_bounds_[c] = n * c / count;
     chunk_seconds_.assign(count, ChunkClock{});
   }
-  deferred_.clear();
+  chunk_progress_ = std::make_unique<ChunkProgress[]>(count);
+  const auto& nl = neighbours_;
+  std::vector<std::uint32_t> deferred;  // in grain order
   for (std::size_t c = 0; c < count; ++c) {
     const std::size_t begin = chunk_bounds_[c], end = chunk_bounds_[c + 1];
     for (std::size_t g = begin; g < end; ++g)
-      if (neighbours_.first_partner_row[g] < begin) deferred_.push_back(static_cast<std::uint32_t>(g));
+      if (nl.first_partner_row[g] < begin) deferred.push_back(static_cast<std::uint32_t>(g));
   }
   deferred_flag_.assign(n, 0);
-  for (const std::uint32_t g : deferred_) deferred_flag_[g] = 1;
+  std::vector<std::uint32_t> index(n, 0);
+  for (std::size_t q = 0; q < deferred.size(); ++q) {
+    deferred_flag_[deferred[q]] = 1;
+    index[deferred[q]] = static_cast<std::uint32_t>(q);
+  }
+  // For each deferred grain and chunk: the row that chunk's sweep must have passed before the grain can be
+  // finished (one past the last row of the chunk that names it, or one past the grain's own row).
+  std::vector<std::uint32_t> waits(deferred.size() * count, 0);
+  for (std::size_t k = 0; k < count; ++k)
+    for (std::size_t i = chunk_bounds_[k]; i < chunk_bounds_[k + 1]; ++i)
+      for (std::size_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
+        const auto j = static_cast<std::size_t>(nl.entries[e].j);
+        if (deferred_flag_[j]) waits[index[j] * count + k] = static_cast<std::uint32_t>(i + 1);
+      }
+  std::vector<std::uint32_t> finisher(deferred.size(), 0);
+  for (std::size_t q = 0; q < deferred.size(); ++q) {
+    const std::size_t own = static_cast<std::size_t>(
+        std::upper_bound(chunk_bounds_.begin(), chunk_bounds_.end(), deferred[q]) - chunk_bounds_.begin() - 1);
+    std::uint32_t* need = &waits[q * count];
+    need[own] = std::max(need[own], deferred[q] + 1);
+    // The thread that reaches its rows naming the grain last (as a fraction of its sweep) finishes it; it
+    // rarely has to wait for the others, which got there earlier.
+    double latest = -1.0;
+    for (std::size_t k = 0; k < count; ++k) {
+      if (need[k] == 0) continue;
+      const double span = static_cast<double>(chunk_bounds_[k + 1] - chunk_bounds_[k]);
+      const double when = static_cast<double>(need[k] - chunk_bounds_[k]) / span;
+      if (when > latest) {
+        latest = when;
+        finisher[q] = static_cast<std::uint32_t>(k);
+      }
+    }
+    need[finisher[q]] = 0;  // it has finished its own sweep by then
+  }
+  deferred_.clear();
+  deferred_waits_.clear();
+  deferred_offsets_.assign(count + 1, 0);
+  for (std::size_t c = 0; c < count; ++c) {
+    for (std::size_t q = 0; q < deferred.size(); ++q)
+      if (finisher[q] == c) {
+        deferred_.push_back(deferred[q]);
+        deferred_waits_.insert(deferred_waits_.end(), waits.begin() + q * count, waits.begin() + (q + 1) * count);
+      }
+    deferred_offsets_[c + 1] = deferred_.size();
+  }
   // A deferred grain's own contacts are parked too (its partners' sum must come first, and is not known
-  // before the barrier): one action per entry of its row, from own_action_base_[g] on.
+  // before the other chunks have passed it): one action per entry of its row, from own_action_base_[g] on.
   own_action_base_.assign(n, 0);
   std::size_t actions = 0;
-  for (const std::uint32_t g : deferred_) {
+  for (const std::uint32_t g : deferred) {
     own_action_base_[g] = static_cast<std::uint32_t>(actions);
-    actions += neighbours_.offsets[g + 1] - neighbours_.offsets[g];
+    actions += nl.offsets[g + 1] - nl.offsets[g];
   }
   own_actions_.assign(actions, Reaction{});
+}
+
+void DemSystem::publish_progress(std::size_t chunk, std::uint64_t sequence, std::size_t rows_done) {
+  chunk_progress_[chunk].value.store((sequence << 32) | rows_done, std::memory_order_release);
 }
 
 void DemSystem::match_chunks_to_team() {
@@ -122,17 +178,27 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
   // Consecutive contacts mostly share grain i: keep its sums in registers while they do. The sums continue
   // from the grain's stored value (its partners' sum, then its own contacts so far), so a row split across
   // batches adds in the same order as one that is not.
+  // A deferred grain's sums are never touched here: another thread may be finishing it as soon as this
+  // chunk's progress passes its row.
   std::uint32_t current = batch.size ? batch.grain[0] : 0;
-  Vec3 force_sum = force[current], torque_sum = torque[current];
+  Vec3 force_sum = Vec3::Zero(), torque_sum = Vec3::Zero();
+  if (batch.size && !deferred[current]) {
+    force_sum = force[current];
+    torque_sum = torque[current];
+  }
   for (std::size_t c = 0; c < batch.size; ++c) {
     const std::uint32_t k = batch.entry[c];
     const std::uint32_t i = batch.grain[c];
     if (i != current) {
-      force[current] = force_sum;
-      torque[current] = torque_sum;
+      if (!deferred[current]) {
+        force[current] = force_sum;
+        torque[current] = torque_sum;
+      }
       current = i;
-      force_sum = force[current];
-      torque_sum = torque[current];
+      if (!deferred[current]) {
+        force_sum = force[current];
+        torque_sum = torque[current];
+      }
     }
     const Vec3 f(batch.force_x[c], batch.force_y[c], batch.force_z[c]);
     const Vec3 torque_i(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]);
@@ -163,7 +229,7 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
     e.sliding = batch.sliding[c];
     e.touching = 1;
   }
-  if (batch.size) {
+  if (batch.size && !deferred[current]) {
     force[current] = force_sum;
     torque[current] = torque_sum;
   }
@@ -246,10 +312,14 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
       batch.spring_x[c] = e.history.elastic_force.x();
       batch.spring_y[c] = e.history.elastic_force.y();
       batch.spring_z[c] = e.history.elastic_force.z();
-      if (batch.full()) flush_batch(batch, step);
+      if (batch.full()) {
+        flush_batch(batch, step);
+        publish_progress(chunk, step.sequence, i);  // rows before i are evaluated
+      }
     }
   }
   flush_batch(batch, step);
+  publish_progress(chunk, step.sequence, end);
   finish_grains<false>(
       [&](auto&& finish) __attribute__((always_inline)) {
         for (std::size_t g = begin; g < end; ++g)
@@ -375,10 +445,38 @@ template <bool from_slots, class Grains>
   max_displacement_sq = max_sq;
 }
 
+double DemSystem::finish_deferred(std::size_t chunk, const StepContext& step, double& max_displacement_sq) {
+  const auto count = static_cast<std::size_t>(chunk_count());
+  double waited = 0.0;
+  finish_grains<true>(
+      [&](auto&& finish) {
+        for (std::size_t q = deferred_offsets_[chunk]; q < deferred_offsets_[chunk + 1]; ++q) {
+          const std::uint32_t* need = &deferred_waits_[q * count];
+          for (std::size_t k = 0; k < count; ++k) {
+            if (need[k] == 0) continue;
+            const std::uint64_t ready = (step.sequence << 32) | need[k];
+            const auto& progress = chunk_progress_[k].value;
+            if (progress.load(std::memory_order_acquire) >= ready) continue;
+            const double start = omp_get_wtime();
+            for (unsigned spins = 0; progress.load(std::memory_order_acquire) < ready; ++spins) {
+              if (spins > 4096) std::this_thread::yield();  // the other thread may have lost its core
+#if defined(__x86_64__) || defined(__i386__)
+              __builtin_ia32_pause();
+#endif
+            }
+            waited += omp_get_wtime() - start;
+          }
+          finish(deferred_[q]);
+        }
+      },
+      step, max_displacement_sq);
+  return waited;
+}
+
 void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq) {
   const auto chunks = static_cast<std::ptrdiff_t>(chunk_count());
-  // One iteration per thread (the team has chunk_count() threads), so chunk c is the c-th contiguous
-  // range.
+  // One iteration per thread (the team has chunk_count() threads), so chunk c is the c-th contiguous range
+  // and all chunks run at once. The loop's end is the step's only barrier.
 #pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
   for (std::ptrdiff_t c = 0; c < chunks; ++c) {
     const double start = omp_get_wtime();
@@ -386,21 +484,9 @@ void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq
       sweep_chunk<true>(static_cast<std::size_t>(c), step, max_displacement_sq);
     else
       sweep_chunk<false>(static_cast<std::size_t>(c), step, max_displacement_sq);
-    chunk_seconds_[c].seconds += omp_get_wtime() - start;
+    const double waited = finish_deferred(static_cast<std::size_t>(c), step, max_displacement_sq);
+    chunk_seconds_[c].seconds += omp_get_wtime() - start - waited;
   }
-  // The deferred grains are shared out evenly. They mostly belong to the later chunks (chunk 0 has none), so
-  // leaving each chunk's to its own thread kept the others idle at the barrier: 3 % slower in total, although
-  // sharing sends some of them to a core whose cache does not hold them.
-  const auto deferred = static_cast<std::ptrdiff_t>(deferred_.size());
-  const auto team = chunks;
-#pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
-  for (std::ptrdiff_t t = 0; t < team; ++t)
-    finish_grains<true>(
-        [&](auto&& finish) {
-          for (std::ptrdiff_t q = deferred * t / team; q < deferred * (t + 1) / team; ++q)
-            finish(deferred_[q]);
-        },
-        step, max_displacement_sq);
 }
 
 }  // namespace pressrig::dem

@@ -240,8 +240,46 @@ RunFigures pressrig_child(const char* self, const std::string& policy, int threa
   return fig;
 }
 
+// Two children at once, one per core, each alone on its data: what this machine gives two copies of the job
+// that share nothing but the hardware. Their combined rate is the ceiling for 2 threads.
+std::pair<RunFigures, RunFigures> two_copies_at_once(const char* self, const std::string& data, long steps) {
+  auto command = [&](int cpu) {
+    return "OMP_WAIT_POLICY=passive '" + std::string(self) + "' --pressrig-only 1 " + std::to_string(cpu) +
+           " '" + data + "' " + std::to_string(steps);
+  };
+  std::pair<RunFigures, RunFigures> figs;
+  figs.first.seconds = figs.second.seconds = -1.0;
+  FILE* a = popen(command(0).c_str(), "r");
+  FILE* b = popen(command(1).c_str(), "r");
+  for (auto [out, fig] : {std::pair{a, &figs.first}, {b, &figs.second}}) {
+    if (!out) continue;
+    if (std::fscanf(out, "%lf %lf", &fig->seconds, &fig->final_pressure) != 2) fig->seconds = -1.0;
+    if (pclose(out) != 0) fig->seconds = -1.0;
+  }
+  return figs;
+}
+
+int usage() {
+  std::fprintf(stderr,
+               "usage: bench_dem [packed.data] [steps] [lammps input] [rounds]\n"
+               "       bench_dem --scaling [packed.data]\n");
+  return 2;
+}
+
+int run_bench(int argc, char** argv);
+
 int main(int argc, char** argv) {
+  try {
+    return run_bench(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_dem: %s\n", e.what());
+    return 1;
+  }
+}
+
+int run_bench(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "--pressrig-only") return pressrig_only(argc, argv);
+  if (argc > 1 && argv[1][0] == '-' && std::string(argv[1]) != "--scaling") return usage();
   if (argc > 1 && std::string(argv[1]) == "--scaling")
     return scaling(argc > 2 ? argv[2] : "/work/shared/bench/lammps/packed.data");
   const std::string data = argc > 1 ? argv[1] : "/work/shared/bench/lammps/packed.data";
@@ -271,12 +309,18 @@ int main(int argc, char** argv) {
   ones.push_back(run_pressrig(data, steps, 1));
   // Two threads under each OpenMP wait policy, and one thread pinned to each core: on a shared host the two
   // cores are not equally fast, and the speed-up is also given against what the two cores do alone.
-  std::vector<RunFigures> actives, passives, core0s, core1s;
+  std::vector<RunFigures> actives, passives, core0s, core1s, pairs;
   for (int r = 0; r < rounds; ++r) {
     actives.push_back(pressrig_child(self_path.c_str(), "active", 2, -1, data, steps));
     passives.push_back(pressrig_child(self_path.c_str(), "passive", 2, -1, data, steps));
     core0s.push_back(pressrig_child(self_path.c_str(), "passive", 1, 0, data, steps));
     core1s.push_back(pressrig_child(self_path.c_str(), "passive", 1, 1, data, steps));
+    // as one run whose rate is the two copies' rates added
+    const auto [first, second] = two_copies_at_once(self_path.c_str(), data, steps);
+    RunFigures pair;
+    pair.seconds =
+        first.seconds > 0.0 && second.seconds > 0.0 ? 1.0 / (1.0 / first.seconds + 1.0 / second.seconds) : -1.0;
+    pairs.push_back(pair);
   }
   const RunFigures& one = ones.front();
   const RunFigures lammps = have_lammps ? best(lammps_runs) : RunFigures{};
@@ -315,12 +359,18 @@ int main(int argc, char** argv) {
   std::printf("pressrig 1 thread pinned: core 0 %.3e, core 1 %.3e particle-steps/s\n", rate(core0),
               rate(core1));
   const double cores_alone = rate(core0) + rate(core1);
+  const double ceiling = rate(best(pairs));
+  std::printf(
+      "two 1-thread copies at once, one per core: %.3e particle-steps/s together, %.2f x 1 thread (the "
+      "machine's own 2-core scaling of this job)\n",
+      ceiling, ceiling / ps1);
   for (const auto& [name, f] :
        {std::pair<const char*, const RunFigures&>{"active ", active}, {"passive", passive}})
     std::printf(
         "pressrig 2 threads, OMP_WAIT_POLICY=%s: %.3e particle-steps/s, speed-up %.2f over 1 thread, "
-        "%.2f over the mean core alone\n",
-        name, rate(f), rate(f) / ps1, cores_alone > 0.0 ? 2.0 * rate(f) / cores_alone : 0.0);
+        "%.2f over the mean core alone, %.0f %% of the two copies\n",
+        name, rate(f), rate(f) / ps1, cores_alone > 0.0 ? 2.0 * rate(f) / cores_alone : 0.0,
+        ceiling > 0.0 ? 100.0 * rate(f) / ceiling : 0.0);
   std::printf("1 vs 2 threads final pressure difference: %.3e Pa (active), %.3e Pa (passive)\n",
               one.final_pressure - active.final_pressure, one.final_pressure - passive.final_pressure);
   if (have_lammps) {
