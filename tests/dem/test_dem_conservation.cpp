@@ -118,6 +118,32 @@ TEST(Threads, OneAndTwoThreadsGiveIdenticalTrajectories) {
   EXPECT_EQ(stress(one).contact, stress(two).contact);
 }
 
+// The random packing's grains are in random order, so every chunk's rows name grains of most other chunks:
+// a deferred grain then waits for two or three other threads' progress before it is finished (forces.cpp),
+// and with four threads on this project's two cores some of them wait for a thread that lost its core.
+TEST(Threads, FourThreadsOnGrainsInRandomOrderMatchOneThread) {
+  ContactParameters p;
+  p.friction = 0.3;
+  p.gamma_n = 2e-3;
+  p.gamma_t = 2e-4;
+  RandomPackingSpec spec;
+  spec.n = 300;
+  DemSystem one = packing_system(spec, p, 5e-9, 1);
+  DemSystem four = packing_system(spec, p, 5e-9, 4);
+  for (int segment = 0; segment < 3; ++segment) {  // several runs: the progress tags must not go stale
+    one.run(200);
+    four.run(200);
+  }
+  const auto& a = one.particles();
+  const auto& b = four.particles();
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.position[i], b.position[i]) << "grain " << i;
+    ASSERT_EQ(a.velocity[i], b.velocity[i]) << "grain " << i;
+    ASSERT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "grain " << i;
+  }
+  EXPECT_EQ(stress(one).contact, stress(four).contact);
+}
+
 // A cup-like scene: periodic in x and y, a floor and a plate moving down in z. Three threads split 300 grains
 // into chunks whose borders fall inside the packing, so grains finished after all chunks (named by another
 // chunk's rows) and wall contacts are both in play.
