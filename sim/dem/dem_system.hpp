@@ -6,7 +6,8 @@
 // one driving thread. step() spreads its loops over `threads` OpenMP threads internally; the public methods
 // themselves are not re-entrant. Between steps the driving thread may read everything, move walls, change the
 // box or edit velocities. Nothing inside run() throws. It allocates a few small buffers when it starts, and
-// otherwise only when the neighbour list grows or the thread chunks are rebalanced (every 64 steps at most).
+// otherwise only at neighbour-list rebuilds and when the thread chunks are rebalanced (every 64 steps at
+// most).
 //
 // Forces are bitwise independent of the thread count: each grain's force is summed in a fixed order (the
 // contacts where it is the partner, in row order of the half list, then those of its own row, then walls,
@@ -155,7 +156,8 @@ class DemSystem {
   std::vector<std::size_t> deferred_offsets_;
   std::vector<std::uint32_t> deferred_waits_;
   // How far each chunk's sweep has got: (sequence << 32) | rows, meaning its rows before `rows` are
-  // evaluated in sweep `sequence`. Written by the chunk's thread (release), read by the others (acquire).
+  // evaluated in sweep `sequence` (low 32 bits). Written by the chunk's thread (release), read by the
+  // others (acquire); reallocated, between sweeps, whenever the deferred grains are recomputed.
   struct alignas(64) ChunkProgress {
     std::atomic<std::uint64_t> value{0};
   };

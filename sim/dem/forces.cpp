@@ -9,19 +9,18 @@
 // to such a grain.
 //
 // A grain named by a row of an earlier chunk (another thread) is "deferred": its partners' reactions are
-// parked on the entries' slots of a reverse list and its own contacts on per-entry actions, and it is finished
-// only once every chunk's sweep has passed the rows that name it (they read its state). Each chunk publishes
-// how far its sweep has got (ChunkProgress); a deferred grain is finished by the thread that reaches its
-// naming rows last, so that the others are long past theirs and it seldom waits. The step's only barrier is
-// the end of the sweep loop. (Until 2026-12-15 the deferred grains were finished after a second barrier and
-// shared evenly between the threads; finishing them as described is 0-20 % faster on 2 threads, in
-// alternating runs.) Either way a grain's force is
-// summed as (partners' contacts, in row order), then (its own row's contacts, in entry order), then walls and
-// drag, so forces are bitwise the same for any thread count and any chunk bounds. The slots are also written
-// on the last step of every run(), for the measurements (for_each_contact).
+// parked on the entries' slots of a reverse list and its own contacts on per-entry actions. It may only be
+// finished once every chunk's sweep has passed the rows that name it, since they read its state. Each chunk
+// publishes how far its sweep has got (ChunkProgress); a deferred grain is finished by the thread that
+// reaches its naming rows last, so the others are long past theirs and it seldom waits. The step's only
+// barrier is the end of the sweep loop. (Finishing the deferred grains after a second barrier, shared evenly
+// between the threads, was 0-20 % slower on 2 threads in alternating runs.)
 //
-// One sum per grain replaced a separate partner sum (own row's sum + partners' sum): 48 B less per grain,
-// and 4-9 % faster on one thread at 4000 and 32k grains, 2-3 % at 1M (2 threads: no change).
+// Deferred or not, a grain's force is summed as (partners' contacts, in row order), then (its own row's
+// contacts, in entry order), then walls and drag, so forces are bitwise the same for any thread count and any
+// chunk bounds. The slots are also written on the last step of every run(), for the measurements
+// (for_each_contact). One sum per grain replaced a separate partner sum (own row's sum + partners' sum): 48 B
+// less per grain, and 4-9 % faster on one thread at 4000 and 32k grains, 2-3 % at 1M.
 //
 // The chunk bounds move every 64 steps so that every thread's sweep takes about as long (balance_chunks: the
 // two cores of this project's host differ by up to 30 %, and a chunk's border grains cost more).
@@ -85,8 +84,9 @@ void DemSystem::compute_deferred(int chunks) {
       }
   std::vector<std::uint32_t> finisher(deferred.size(), 0);
   for (std::size_t q = 0; q < deferred.size(); ++q) {
-    const std::size_t own = static_cast<std::size_t>(
-        std::upper_bound(chunk_bounds_.begin(), chunk_bounds_.end(), deferred[q]) - chunk_bounds_.begin() - 1);
+    const std::size_t own =
+        static_cast<std::size_t>(std::upper_bound(chunk_bounds_.begin(), chunk_bounds_.end(), deferred[q]) -
+                                 chunk_bounds_.begin() - 1);
     std::uint32_t* need = &waits[q * count];
     need[own] = std::max(need[own], deferred[q] + 1);
     // The thread that reaches its rows naming the grain last (as a fraction of its sweep) finishes it; it
@@ -110,7 +110,8 @@ void DemSystem::compute_deferred(int chunks) {
     for (std::size_t q = 0; q < deferred.size(); ++q)
       if (finisher[q] == c) {
         deferred_.push_back(deferred[q]);
-        deferred_waits_.insert(deferred_waits_.end(), waits.begin() + q * count, waits.begin() + (q + 1) * count);
+        deferred_waits_.insert(deferred_waits_.end(), waits.begin() + q * count,
+                               waits.begin() + (q + 1) * count);
       }
     deferred_offsets_[c + 1] = deferred_.size();
   }
@@ -128,6 +129,17 @@ void DemSystem::compute_deferred(int chunks) {
 void DemSystem::publish_progress(std::size_t chunk, std::uint64_t sequence, std::size_t rows_done) {
   chunk_progress_[chunk].value.store((sequence << 32) | rows_done, std::memory_order_release);
 }
+
+namespace {
+
+// Whether a published progress says sweep `sequence` has passed row `need`. Only the low 32 bits of the
+// sequence are kept, so the tag is compared for equality: after 2^32 sweeps it wraps, and a stale value from
+// the previous sweep must still read as not ready.
+bool passed(std::uint64_t progress, std::uint64_t sequence, std::uint32_t need) {
+  return (progress >> 32) == (sequence & 0xffffffffu) && (progress & 0xffffffffu) >= need;
+}
+
+}  // namespace
 
 void DemSystem::match_chunks_to_team() {
 #pragma omp single
@@ -454,11 +466,11 @@ double DemSystem::finish_deferred(std::size_t chunk, const StepContext& step, do
           const std::uint32_t* need = &deferred_waits_[q * count];
           for (std::size_t k = 0; k < count; ++k) {
             if (need[k] == 0) continue;
-            const std::uint64_t ready = (step.sequence << 32) | need[k];
             const auto& progress = chunk_progress_[k].value;
-            if (progress.load(std::memory_order_acquire) >= ready) continue;
+            if (passed(progress.load(std::memory_order_acquire), step.sequence, need[k])) continue;
             const double start = omp_get_wtime();
-            for (unsigned spins = 0; progress.load(std::memory_order_acquire) < ready; ++spins) {
+            for (unsigned spins = 0;
+                 !passed(progress.load(std::memory_order_acquire), step.sequence, need[k]); ++spins) {
               if (spins > 4096) std::this_thread::yield();  // the other thread may have lost its core
 #if defined(__x86_64__) || defined(__i386__)
               __builtin_ia32_pause();

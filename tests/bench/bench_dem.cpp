@@ -318,8 +318,9 @@ int run_bench(int argc, char** argv) {
     // as one run whose rate is the two copies' rates added
     const auto [first, second] = two_copies_at_once(self_path.c_str(), data, steps);
     RunFigures pair;
-    pair.seconds =
-        first.seconds > 0.0 && second.seconds > 0.0 ? 1.0 / (1.0 / first.seconds + 1.0 / second.seconds) : -1.0;
+    pair.seconds = first.seconds > 0.0 && second.seconds > 0.0
+                       ? 1.0 / (1.0 / first.seconds + 1.0 / second.seconds)
+                       : -1.0;
     pairs.push_back(pair);
   }
   const RunFigures& one = ones.front();
