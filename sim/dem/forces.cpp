@@ -116,7 +116,8 @@ void DemSystem::compute_deferred(int chunks) {
     deferred_offsets_[c + 1] = deferred_.size();
   }
   // A deferred grain's own contacts are parked too (its partners' sum must come first, and is not known
-  // before the other chunks have passed it): one action per entry of its row, from own_action_base_[g] on.
+  // before the other chunks have passed it): one action per entry of its row, from own_action_base_[g] on,
+  // zero while its contact does not touch.
   own_action_base_.assign(n, 0);
   std::size_t actions = 0;
   for (const std::uint32_t g : deferred) {
@@ -283,6 +284,7 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
     const Vec3 wi = spin[i];
     const double ri = radius[i];
     const double mi = mass[i];
+    const bool row_deferred = deferred_flag_[i] != 0;
     for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k) {
       if constexpr (prefetch) {
         if (k + prefetch_distance < entry_count) prefetch_partner(entries[k + prefetch_distance].j);
@@ -299,6 +301,7 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
           e.sliding = 0;
           e.history = TangentialHistory{};
           nl.reactions[nl.reaction_slot[k]] = Reaction{};
+          if (row_deferred) own_actions_[own_action_base_[i] + (k - offsets[i])] = Reaction{};
         }
         continue;
       }
@@ -388,7 +391,6 @@ template <bool from_slots, class Grains>
   const Reaction* const own_actions = own_actions_.data();
   const std::uint32_t* const own_action_base = own_action_base_.data();
   const std::size_t* const offsets = nl.offsets.data();
-  const NeighbourEntry* const entries = nl.entries.data();
   const std::size_t* const reverse_offsets = nl.reverse_offsets.data();
   const Vec3* const reference = nl.reference_positions().data();
   Vec3* const force = p.force.data();
@@ -419,12 +421,13 @@ template <bool from_slots, class Grains>
         f += reactions[q].force;  // zero unless touching
         t += reactions[q].torque;
       }
-      const Reaction* const own = own_actions + own_action_base[i] - offsets[i];
-      for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k)
-        if (entries[k].touching) {
-          f += own[k].force;
-          t += own[k].torque;
-        }
+      // zero unless touching, like the slots: the finishing thread need not read the row's entries, which
+      // the grain's own thread writes
+      const Reaction* const own = own_actions + own_action_base[i];
+      for (std::size_t a = 0; a < offsets[i + 1] - offsets[i]; ++a) {
+        f += own[a].force;
+        t += own[a].torque;
+      }
     } else {
       f = force[i];
       t = torque[i];
