@@ -96,52 +96,48 @@ TEST(Conservation, DragTakesMomentumOut) {
   EXPECT_LT(kinetic_energy(system.particles()).total(), e0);
 }
 
-TEST(Threads, OneAndTwoThreadsGiveIdenticalTrajectories) {
+// A 300-grain random packing with friction and contact damping, run on `threads` threads.
+DemSystem threads_test_packing(int threads) {
   ContactParameters p;
   p.friction = 0.3;
   p.gamma_n = 2e-3;
   p.gamma_t = 2e-4;
   RandomPackingSpec spec;
   spec.n = 300;
-  DemSystem one = packing_system(spec, p, 5e-9, 1);
-  DemSystem two = packing_system(spec, p, 5e-9, 2);
-  one.run(1000);
-  two.run(1000);
-  ASSERT_GT(one.neighbours().rebuild_count(), 1u) << "the run should cross neighbour-list rebuilds";
+  return packing_system(spec, p, 5e-9, threads);
+}
+
+void expect_identical_trajectories(const DemSystem& one, const DemSystem& other) {
   const auto& a = one.particles();
-  const auto& b = two.particles();
+  const auto& b = other.particles();
   for (std::size_t i = 0; i < a.size(); ++i) {
     ASSERT_EQ(a.position[i], b.position[i]) << "grain " << i;
     ASSERT_EQ(a.velocity[i], b.velocity[i]) << "grain " << i;
     ASSERT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "grain " << i;
   }
-  EXPECT_EQ(stress(one).contact, stress(two).contact);
+  EXPECT_EQ(stress(one).contact, stress(other).contact);
+}
+
+TEST(Threads, OneAndTwoThreadsGiveIdenticalTrajectories) {
+  DemSystem one = threads_test_packing(1);
+  DemSystem two = threads_test_packing(2);
+  one.run(1000);
+  two.run(1000);
+  ASSERT_GT(one.neighbours().rebuild_count(), 1u) << "the run should cross neighbour-list rebuilds";
+  expect_identical_trajectories(one, two);
 }
 
 // The random packing's grains are in random order, so every chunk's rows name grains of most other chunks:
 // a deferred grain then waits for two or three other threads' progress before it is finished (forces.cpp),
 // and with four threads on this project's two cores some of them wait for a thread that lost its core.
 TEST(Threads, FourThreadsOnGrainsInRandomOrderMatchOneThread) {
-  ContactParameters p;
-  p.friction = 0.3;
-  p.gamma_n = 2e-3;
-  p.gamma_t = 2e-4;
-  RandomPackingSpec spec;
-  spec.n = 300;
-  DemSystem one = packing_system(spec, p, 5e-9, 1);
-  DemSystem four = packing_system(spec, p, 5e-9, 4);
+  DemSystem one = threads_test_packing(1);
+  DemSystem four = threads_test_packing(4);
   for (int segment = 0; segment < 3; ++segment) {  // several runs: the progress tags must not go stale
     one.run(200);
     four.run(200);
   }
-  const auto& a = one.particles();
-  const auto& b = four.particles();
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a.position[i], b.position[i]) << "grain " << i;
-    ASSERT_EQ(a.velocity[i], b.velocity[i]) << "grain " << i;
-    ASSERT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "grain " << i;
-  }
-  EXPECT_EQ(stress(one).contact, stress(four).contact);
+  expect_identical_trajectories(one, four);
 }
 
 // A cup-like scene: periodic in x and y, a floor and a plate moving down in z. Three threads split 300 grains
