@@ -1,14 +1,16 @@
 // bench_dem: pressrig's DEM core against LAMMPS on the same packing and physics, side by side.
 //   bench_dem [packed.data] [steps] [lammps input] [rounds]   (defaults: ../shared/bench/lammps/, 10000, 3)
-// Alternates pressrig on 1 thread and LAMMPS (`lmp`, if installed) on 1 rank `rounds` times, then runs
-// pressrig on 2 threads under each OpenMP wait policy and on 1 thread pinned to each core (child processes),
-// each `rounds` times, and prints the contact (virial) pressure traces, particle-steps/s per core (best and
-// median) and the ratios. Not a test: figures only.
+// Alternates pressrig on 1 thread and LAMMPS (`lmp`, if installed) on 1 rank `rounds` times, then runs, in
+// child processes and `rounds` times each: pressrig on 2 threads under each OpenMP wait policy, on 1 thread
+// pinned to each core, and two 1-thread copies at once (one per core: the machine's ceiling for 2 threads).
+// Prints the contact (virial) pressure traces, particle-steps/s per core (best and median) and the ratios.
+// Not a test: figures only.
 //   bench_dem --scaling [packed.data]
-// Replicates the packing (N = 4000, 32k, 256k, 1M) and prints the cost per particle-step on one thread
-// (grains sorted by cell; best of three timed segments), its ratio to N = 32k, and the resident memory per
-// particle. On a machine shared with other jobs, OpenMP's spinning barriers collapse when there are more
-// runnable threads than cores, hence both wait policies (see docs/dem.md).
+// Replicates the packing (N = 4000, 32k, 256k, 1M), lets the four systems take turns for 7 rounds and prints
+// the cost per particle-step on one thread (grains sorted by cell; best, median and range), its ratio to
+// N = 32k (of the bests, and the median of each round's ratio), and the resident memory per particle. On a
+// machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable threads
+// than cores, hence both wait policies (see docs/dem.md).
 #include <sched.h>
 #include <unistd.h>
 
@@ -169,7 +171,7 @@ int scaling(const std::string& data) {
     return v[v.size() / 2];
   };
   const Size& base = sizes[1];  // N = 32k
-  std::printf("%10s %8s %22s %22s %18s %12s %9s\n", "N", "steps", "ns/particle-step best", "median (range)",
+  std::printf("%10s %8s %22s %22s %18s %27s %12s\n", "N", "steps", "ns/particle-step best", "median (range)",
               "cost/32k best", "cost/32k per round (median)", "bytes/grain");
   for (const auto& size : sizes) {
     std::vector<double> paired;
@@ -177,9 +179,10 @@ int scaling(const std::string& data) {
     const double best = *std::min_element(size.cost.begin(), size.cost.end());
     const double worst = *std::max_element(size.cost.begin(), size.cost.end());
     const double base_best = *std::min_element(base.cost.begin(), base.cost.end());
-    std::printf("%10zu %8ld %22.1f %10.1f (%.0f-%.0f) %18.2f %27.2f %9.0f\n", size.system->particles().size(),
-                size.steps, best, median_of(size.cost), best, worst, best / base_best, median_of(paired),
-                size.bytes_per_grain);
+    char spread[64];
+    std::snprintf(spread, sizeof spread, "%.1f (%.0f-%.0f)", median_of(size.cost), best, worst);
+    std::printf("%10zu %8ld %22.1f %22s %18.2f %27.2f %12.0f\n", size.system->particles().size(), size.steps,
+                best, spread, best / base_best, median_of(paired), size.bytes_per_grain);
   }
   std::printf("load average after: %s\n", read_uptime().c_str());
   return 0;
