@@ -378,10 +378,10 @@ Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i,
   return f;
 }
 
-// Finishes grains: sums the reactions parked for them, adds walls and drag, and completes the velocity-Verlet
-// step. `Grains` yields the indices (a chunk minus its deferred grains, or one thread's share of the deferred
-// grains); the per-step constants are read once here, not once per grain. Inlined with its lambdas: one call
-// per grain cost the sweep 15 %.
+// Finishes grains: takes their force sums (or sums what was parked for deferred ones), adds walls and drag,
+// and completes the velocity-Verlet step. `Grains` yields the indices (a chunk minus its deferred grains, or
+// the deferred grains assigned to one thread); the per-step constants are read once here, not once per grain.
+// Inlined with its lambdas: one call per grain cost the sweep 15 %.
 template <bool from_slots, class Grains>
 [[gnu::always_inline]] inline void DemSystem::finish_grains(const Grains& grains, const StepContext& step,
                                                             double& max_displacement_sq) {
