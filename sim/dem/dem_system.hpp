@@ -119,12 +119,20 @@ class DemSystem {
   // the rows that name it. Returns the seconds spent waiting for them.
   double finish_deferred(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
   void publish_progress(std::size_t chunk, std::uint64_t sequence, std::size_t rows_done);
+  // Waits until `chunk`'s sweep number `sequence` has evaluated its rows before `rows`; returns the seconds
+  // waited (0 when it already has).
+  double wait_for_progress(std::size_t chunk, std::uint64_t sequence, std::uint32_t rows) const;
+  // Where deferred grain i parks its contact k (an entry of its own row).
+  Reaction& own_action(std::size_t i, std::size_t k) {
+    return own_actions_[own_action_base_[i] + (k - neighbours_.offsets[i])];
+  }
   void prefetch_partner(std::int32_t j) const;  // asks for partner j's data ahead of use (large N)
   void flush_batch(ContactBatch& batch, const StepContext& step);
   template <bool from_slots, class Grains>
   void finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq);
   Vec3 wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt, Vec3& torque);
-  // The grains finished after all chunks when the grains are split into `chunks` (see forces.cpp).
+  // For `chunks` chunks: which grains are deferred, which thread finishes each and what it waits for, and
+  // where their own contacts are parked (see forces.cpp).
   void compute_deferred(int chunks);
   int chunk_count() const { return chunk_bounds_.empty() ? 0 : static_cast<int>(chunk_bounds_.size() - 1); }
   // Inside a parallel region, by every thread: splits the grains into one chunk per thread of the team if
@@ -145,7 +153,7 @@ class DemSystem {
   NeighbourList neighbours_;
   std::vector<std::size_t> chunk_bounds_;  // chunk c is grains [bounds[c], bounds[c+1])
   struct alignas(64) ChunkClock {          // one cache line per chunk: written by its thread
-    double seconds = 0.0;                  // time in the sweep since the last balancing
+    double seconds = 0.0;  // sweep and finishing time, waits excluded, since the last balancing
   };
   std::vector<ChunkClock> chunk_seconds_;
   std::vector<std::uint8_t> deferred_flag_;  // per grain

@@ -193,30 +193,31 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
   // batches adds in the same order as one that is not.
   // A deferred grain's sums are never touched here: another thread may be finishing it as soon as this
   // chunk's progress passes its row.
-  std::uint32_t current = batch.size ? batch.grain[0] : 0;
   Vec3 force_sum = Vec3::Zero(), torque_sum = Vec3::Zero();
-  if (batch.size && !deferred[current]) {
-    force_sum = force[current];
-    torque_sum = torque[current];
-  }
+  const auto take = [&](std::uint32_t g) {
+    if (deferred[g]) return;
+    force_sum = force[g];
+    torque_sum = torque[g];
+  };
+  const auto put_back = [&](std::uint32_t g) {
+    if (deferred[g]) return;
+    force[g] = force_sum;
+    torque[g] = torque_sum;
+  };
+  std::uint32_t current = batch.size ? batch.grain[0] : 0;
+  if (batch.size) take(current);
   for (std::size_t c = 0; c < batch.size; ++c) {
     const std::uint32_t k = batch.entry[c];
     const std::uint32_t i = batch.grain[c];
     if (i != current) {
-      if (!deferred[current]) {
-        force[current] = force_sum;
-        torque[current] = torque_sum;
-      }
+      put_back(current);
       current = i;
-      if (!deferred[current]) {
-        force_sum = force[current];
-        torque_sum = torque[current];
-      }
+      take(current);
     }
     const Vec3 f(batch.force_x[c], batch.force_y[c], batch.force_z[c]);
     const Vec3 torque_i(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]);
     if (deferred[i]) {  // its partners' sum is not complete yet: park the contact, in entry order
-      Reaction& action = own_actions_[own_action_base_[i] + (k - nl.offsets[i])];
+      Reaction& action = own_action(i, k);
       action.force = f;
       action.torque = torque_i;
     } else {
@@ -242,10 +243,7 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
     e.sliding = batch.sliding[c];
     e.touching = 1;
   }
-  if (batch.size && !deferred[current]) {
-    force[current] = force_sum;
-    torque[current] = torque_sum;
-  }
+  if (batch.size) put_back(current);
   batch.size = 0;
 }
 
@@ -301,7 +299,7 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
           e.sliding = 0;
           e.history = TangentialHistory{};
           nl.reactions[nl.reaction_slot[k]] = Reaction{};
-          if (row_deferred) own_actions_[own_action_base_[i] + (k - offsets[i])] = Reaction{};
+          if (row_deferred) own_action(i, k) = Reaction{};
         }
         continue;
       }
@@ -460,6 +458,19 @@ template <bool from_slots, class Grains>
   max_displacement_sq = max_sq;
 }
 
+double DemSystem::wait_for_progress(std::size_t chunk, std::uint64_t sequence, std::uint32_t rows) const {
+  const auto& progress = chunk_progress_[chunk].value;
+  if (passed(progress.load(std::memory_order_acquire), sequence, rows)) return 0.0;  // the usual case
+  const double start = omp_get_wtime();
+  for (unsigned spins = 0; !passed(progress.load(std::memory_order_acquire), sequence, rows); ++spins) {
+    if (spins > 4096) std::this_thread::yield();  // the other thread may have lost its core
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  return omp_get_wtime() - start;
+}
+
 double DemSystem::finish_deferred(std::size_t chunk, const StepContext& step, double& max_displacement_sq) {
   const auto count = static_cast<std::size_t>(chunk_count());
   double waited = 0.0;
@@ -467,20 +478,8 @@ double DemSystem::finish_deferred(std::size_t chunk, const StepContext& step, do
       [&](auto&& finish) {
         for (std::size_t q = deferred_offsets_[chunk]; q < deferred_offsets_[chunk + 1]; ++q) {
           const std::uint32_t* need = &deferred_waits_[q * count];
-          for (std::size_t k = 0; k < count; ++k) {
-            if (need[k] == 0) continue;
-            const auto& progress = chunk_progress_[k].value;
-            if (passed(progress.load(std::memory_order_acquire), step.sequence, need[k])) continue;
-            const double start = omp_get_wtime();
-            for (unsigned spins = 0;
-                 !passed(progress.load(std::memory_order_acquire), step.sequence, need[k]); ++spins) {
-              if (spins > 4096) std::this_thread::yield();  // the other thread may have lost its core
-#if defined(__x86_64__) || defined(__i386__)
-              __builtin_ia32_pause();
-#endif
-            }
-            waited += omp_get_wtime() - start;
-          }
+          for (std::size_t k = 0; k < count; ++k)
+            if (need[k] != 0) waited += wait_for_progress(k, step.sequence, need[k]);
           finish(deferred_[q]);
         }
       },

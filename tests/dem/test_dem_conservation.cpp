@@ -141,8 +141,8 @@ TEST(Threads, FourThreadsOnGrainsInRandomOrderMatchOneThread) {
 }
 
 // A cup-like scene: periodic in x and y, a floor and a plate moving down in z. Three threads split 300 grains
-// into chunks whose borders fall inside the packing, so grains finished after all chunks (named by another
-// chunk's rows) and wall contacts are both in play.
+// into chunks whose borders fall inside the packing, so deferred grains (named by another chunk's rows) and
+// wall contacts are both in play.
 TEST(Threads, OneAndThreeThreadsAgreeWithAMovingPlate) {
   ContactParameters p;
   p.friction = 0.5;
@@ -173,10 +173,9 @@ TEST(Threads, OneAndThreeThreadsAgreeWithAMovingPlate) {
   };
   const DemSystem one = run(1);
   const DemSystem three = run(3);
+  expect_identical_trajectories(one, three);
   std::size_t wall_contacts = 0;
   for (std::size_t i = 0; i < one.particles().size(); ++i) {
-    ASSERT_EQ(one.particles().position[i], three.particles().position[i]) << "grain " << i;
-    ASSERT_EQ(one.particles().angular_velocity[i], three.particles().angular_velocity[i]) << "grain " << i;
     for (std::size_t w = 0; w < 2; ++w) {
       ASSERT_EQ(one.wall_contacts()[w].force[i], three.wall_contacts()[w].force[i]) << "grain " << i;
       wall_contacts += one.wall_contacts()[w].touching[i];
@@ -223,11 +222,7 @@ TEST(Threads, ALargeCrystalTakesThePrefetchingSweepWithIdenticalResults) {
   const DemSystem one = run(1);
   const DemSystem two = run(2);
   ASSERT_GT(one.particles().size(), 65536u);
-  for (std::size_t i = 0; i < one.particles().size(); ++i) {
-    ASSERT_EQ(one.particles().position[i], two.particles().position[i]) << "grain " << i;
-    ASSERT_EQ(one.particles().angular_velocity[i], two.particles().angular_velocity[i]) << "grain " << i;
-  }
-  EXPECT_EQ(stress(one).contact, stress(two).contact);
+  expect_identical_trajectories(one, two);
   EXPECT_GT(stress(one).contact_pressure(), 0.0);
   EXPECT_EQ(contact_statistics(one).grain_contacts, 6 * one.particles().size());
 }
