@@ -13,8 +13,10 @@ add_executable(bench_frame bench_frame.cpp)
 target_link_libraries(bench_frame PRIVATE pressrig_sim)
 # --- sim bench end ---
 # --- dem bench begin ---
-# bench_dem: pressrig's DEM core vs LAMMPS (if `lmp` is installed) on ../shared/bench/lammps/packed.data.
-# Run: bench_dem [packed.data] [steps] [lammps input]; prints pressure traces, particle-steps/s, ratios.
+# bench_dem: pressrig's DEM core vs LAMMPS (if `lmp` is installed; 1 rank, and 2 ranks through mpirun) on
+# ../shared/bench/lammps/packed.data, on 1 and on 2 cores.
+# Run: bench_dem [packed.data] [steps] [lammps input] [rounds]; prints pressure traces, particle-steps/s,
+# ratios. bench_dem --scaling [packed.data]: cost per particle-step at N = 4000 to 1M.
 add_executable(bench_dem bench_dem.cpp)
 target_link_libraries(bench_dem PRIVATE pressrig_dem)
 # --- dem bench end ---

@@ -1,9 +1,11 @@
 // bench_dem: pressrig's DEM core against LAMMPS on the same packing and physics, side by side.
 //   bench_dem [packed.data] [steps] [lammps input] [rounds]   (defaults: ../shared/bench/lammps/, 10000, 3)
 // Alternates pressrig on 1 thread and LAMMPS (`lmp`, if installed) on 1 rank `rounds` times, then runs, in
-// child processes and `rounds` times each: pressrig on 2 threads under each OpenMP wait policy, on 1 thread
-// pinned to each core, and two 1-thread copies at once (one per core: the machine's ceiling for 2 threads).
-// Prints the contact (virial) pressure traces, particle-steps/s per core (best and median) and the ratios.
+// child processes and `rounds` times each: pressrig on 2 threads under each OpenMP wait policy with LAMMPS on
+// 2 MPI ranks (`mpirun -np 2`, if installed) between them, pressrig on 1 thread pinned to each core, and two
+// 1-thread copies at once (one per core: the machine's ceiling for 2 threads). Prints the contact (virial)
+// pressure traces, particle-steps/s per core (best and median), the ratios on 1 and on 2 cores, LAMMPS's own
+// 2-rank speed-up and its 1- and 2-rank final pressures.
 // Not a test: figures only.
 //   bench_dem --scaling [packed.data]
 // Replicates the packing (N = 4000, 32k, 256k, 1M), lets the four systems take turns for 7 rounds and prints
@@ -17,6 +19,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -59,19 +62,28 @@ RunFigures run_pressrig(const std::string& data, long steps, int threads) {
   return fig;
 }
 
-// Runs LAMMPS in a scratch directory and reads its thermo table (step ... c_pv ...) and loop time.
-bool run_lammps(const std::string& data, const std::string& input, long steps, RunFigures& fig) {
+// Runs LAMMPS on `ranks` MPI ranks in a scratch directory and reads its thermo table (step ... c_pv ...) and
+// loop time.
+bool run_lammps(const std::string& data, const std::string& input, long steps, int ranks, RunFigures& fig) {
   if (std::system("command -v lmp > /dev/null 2>&1") != 0) return false;
   const auto dir = std::filesystem::temp_directory_path() / "pressrig_bench_dem_lammps";
   std::filesystem::create_directories(dir);
   const std::string log = (dir / "log.lammps").string();
-  const std::string cmd = "cd '" + dir.string() + "' && lmp -in '" + input + "' -var nbench " +
-                          std::to_string(steps) + " -var data '" + data + "' -log '" + log +
-                          "' -screen none > /dev/null 2>&1";
+  // A run that fails without a non-zero status must not leave the previous run's table to be read.
+  std::filesystem::remove(log);
+  // OpenMPI refuses to start as root unless told; --bind-to core keeps each rank on its own core, as the
+  // pinned pressrig runs are.
+  const std::string launcher = ranks > 1 ? "mpirun -np " + std::to_string(ranks) + " --bind-to core " +
+                                               (geteuid() == 0 ? "--allow-run-as-root " : "")
+                                         : "";
+  const std::string cmd = "cd '" + dir.string() + "' && " + launcher + "lmp -in '" + input +
+                          "' -var nbench " + std::to_string(steps) + " -var data '" + data + "' -log '" +
+                          log + "' -screen none < /dev/null > /dev/null 2>&1";
   if (std::system(cmd.c_str()) != 0) return false;
   std::ifstream in(log);
   std::string line;
   bool table = false;
+  int procs = 0;
   while (std::getline(in, line)) {
     if (line.rfind("Step", line.find_first_not_of(' ')) == line.find_first_not_of(' ') &&
         line.find("c_pv") != std::string::npos) {
@@ -80,7 +92,8 @@ bool run_lammps(const std::string& data, const std::string& input, long steps, R
     }
     if (line.rfind("Loop time of", 0) == 0) {
       table = false;
-      std::istringstream(line.substr(13)) >> fig.seconds;
+      std::string on;
+      std::istringstream(line.substr(13)) >> fig.seconds >> on >> procs;
       continue;
     }
     if (table) {
@@ -89,7 +102,8 @@ bool run_lammps(const std::string& data, const std::string& input, long steps, R
       if (row >> step >> time >> ke >> pv) fig.trace.push_back(pv);
     }
   }
-  if (fig.trace.empty()) return false;
+  // An mpirun from another MPI than lmp's starts `ranks` separate 1-rank runs, each timing the whole job.
+  if (fig.trace.empty() || procs != ranks) return false;
   fig.final_pressure = fig.trace.back();
   return true;
 }
@@ -298,13 +312,15 @@ int run_bench(int argc, char** argv) {
   // This machine's speed drifts by 10-30 % from minute to minute: every configuration runs `rounds` times,
   // pressrig and LAMMPS alternating, and the best and the median of each are compared.
   run_pressrig(data, 2000, 1);  // warm-up: a fresh process's first run is up to 20 % slower
+  // lmp runs in a scratch directory, so it is given absolute paths
+  const std::string lammps_data = std::filesystem::absolute(data).string();
+  const std::string lammps_input = std::filesystem::absolute(input).string();
   std::vector<RunFigures> ones, lammps_runs;
   bool have_lammps = true;
   for (int r = 0; r < rounds; ++r) {
     ones.push_back(run_pressrig(data, steps, 1));
     RunFigures l;
-    if (have_lammps && run_lammps(std::filesystem::absolute(data).string(),
-                                  std::filesystem::absolute(input).string(), steps, l))
+    if (have_lammps && run_lammps(lammps_data, lammps_input, steps, 1, l))
       lammps_runs.push_back(l);
     else
       have_lammps = false;
@@ -312,9 +328,18 @@ int run_bench(int argc, char** argv) {
   ones.push_back(run_pressrig(data, steps, 1));
   // Two threads under each OpenMP wait policy, and one thread pinned to each core: on a shared host the two
   // cores are not equally fast, and the speed-up is also given against what the two cores do alone.
-  std::vector<RunFigures> actives, passives, core0s, core1s, pairs;
+  // LAMMPS on 2 ranks takes its turn between pressrig's two 2-thread runs of each round, so that the 2-core
+  // ratio compares runs made in the same minutes.
+  std::vector<RunFigures> actives, passives, core0s, core1s, pairs, lammps2_runs;
+  const bool have_mpirun = std::system("command -v mpirun > /dev/null 2>&1") == 0;
+  bool have_lammps2 = have_lammps && have_mpirun;
   for (int r = 0; r < rounds; ++r) {
     actives.push_back(pressrig_child(self_path.c_str(), "active", 2, -1, data, steps));
+    RunFigures l;
+    if (have_lammps2 && run_lammps(lammps_data, lammps_input, steps, 2, l))
+      lammps2_runs.push_back(l);
+    else
+      have_lammps2 = false;
     passives.push_back(pressrig_child(self_path.c_str(), "passive", 2, -1, data, steps));
     core0s.push_back(pressrig_child(self_path.c_str(), "passive", 1, 0, data, steps));
     core1s.push_back(pressrig_child(self_path.c_str(), "passive", 1, 1, data, steps));
@@ -335,7 +360,7 @@ int run_bench(int argc, char** argv) {
   RunFigures lammps_force;
   bool have_force = false;
   if (have_lammps) {
-    std::ifstream original(std::filesystem::absolute(input));
+    std::ifstream original(lammps_input);
     std::stringstream text;
     text << original.rdbuf();
     std::string script = text.str();
@@ -344,8 +369,7 @@ int run_bench(int argc, char** argv) {
       script.replace(at, from.size(), to);
       const auto variant = std::filesystem::temp_directory_path() / "pressrig_bench_dem_mindlin_force.lmp";
       std::ofstream(variant) << script;
-      have_force =
-          run_lammps(std::filesystem::absolute(data).string(), variant.string(), steps, lammps_force);
+      have_force = run_lammps(lammps_data, variant.string(), steps, 1, lammps_force);
     }
   }
 
@@ -363,6 +387,9 @@ int run_bench(int argc, char** argv) {
   std::printf("pressrig 1 thread pinned: core 0 %.3e, core 1 %.3e particle-steps/s\n", rate(core0),
               rate(core1));
   const double cores_alone = rate(core0) + rate(core1);
+  // The cores of a shared host differ by up to 35 %: the speed-up over the faster one alone is the
+  // conservative figure.
+  const double faster_core = std::max(rate(core0), rate(core1));
   const double ceiling = rate(best(pairs));
   std::printf(
       "two 1-thread copies at once, one per core: %.3e particle-steps/s together, %.2f x 1 thread (the "
@@ -372,8 +399,9 @@ int run_bench(int argc, char** argv) {
        {std::pair<const char*, const RunFigures&>{"active ", active}, {"passive", passive}})
     std::printf(
         "pressrig 2 threads, OMP_WAIT_POLICY=%s: %.3e particle-steps/s, speed-up %.2f over 1 thread, "
-        "%.2f over the mean core alone, %.0f %% of the two copies\n",
-        name, rate(f), rate(f) / ps1, cores_alone > 0.0 ? 2.0 * rate(f) / cores_alone : 0.0,
+        "%.2f over the faster core alone, %.2f over the mean core alone, %.0f %% of the two copies\n",
+        name, rate(f), rate(f) / ps1, faster_core > 0.0 ? rate(f) / faster_core : 0.0,
+        cores_alone > 0.0 ? 2.0 * rate(f) / cores_alone : 0.0,
         ceiling > 0.0 ? 100.0 * rate(f) / ceiling : 0.0);
   std::printf("1 vs 2 threads final pressure difference: %.3e Pa (active), %.3e Pa (passive)\n",
               one.final_pressure - active.final_pressure, one.final_pressure - passive.final_pressure);
@@ -381,14 +409,47 @@ int run_bench(int argc, char** argv) {
     const double psl = rate(lammps);
     std::printf("LAMMPS 1 rank     : %.3f s, %.3e particle-steps/s per core best of %zu (median %.3e)\n",
                 lammps.seconds, psl, lammps_runs.size(), rate(median(lammps_runs)));
-    std::printf("ratio pressrig/LAMMPS per core: 1 thread %.2f (medians %.2f), 2 threads %.2f\n", ps1 / psl,
-                rate(median(ones)) / rate(median(lammps_runs)), rate(two) / 2.0 / psl);
+    std::printf(
+        "ratio pressrig/LAMMPS per core: 1 thread %.2f (medians %.2f), 2 threads (active) vs 1 rank %.2f\n",
+        ps1 / psl, rate(median(ones)) / rate(median(lammps_runs)), rate(two) / 2.0 / psl);
     std::printf("final pressure: pressrig %.2f Pa, LAMMPS %.2f Pa, difference %+.3f %%\n", one.final_pressure,
                 lammps.final_pressure, 100.0 * (one.final_pressure / lammps.final_pressure - 1.0));
     if (have_force)
       std::printf(
           "LAMMPS with tangential mindlin/force (pressrig's incremental law): %.2f Pa, difference %+.2e %%\n",
           lammps_force.final_pressure, 100.0 * (one.final_pressure / lammps_force.final_pressure - 1.0));
+    if (have_lammps2) {
+      const RunFigures lammps2 = best(lammps2_runs);
+      const double psl2 = rate(lammps2), psl2_median = rate(median(lammps2_runs));
+      std::printf(
+          "LAMMPS 2 ranks    : %.3f s, %.3e particle-steps/s best of %zu (median %.3e), %.3e per core; "
+          "speed-up %.2f over 1 rank (medians %.2f)\n",
+          lammps2.seconds, psl2, lammps2_runs.size(), psl2_median, psl2 / 2.0, psl2 / psl,
+          psl2_median / rate(median(lammps_runs)));
+      // The policy is chosen once, by the best run, so that best and median ratios describe the same runs.
+      const bool passive_wins = rate(passive) > rate(active);
+      const double ps2 = rate(passive_wins ? passive : active);
+      const double ps2_median = rate(median(passive_wins ? passives : actives));
+      std::printf(
+          "ratio pressrig 2 threads (OMP_WAIT_POLICY=%s, the faster by best) / LAMMPS 2 ranks: %.2f "
+          "(medians %.2f)\n",
+          passive_wins ? "passive" : "active", ps2 / psl2, ps2_median / psl2_median);
+      // 1 and 2 ranks differ only in the order of the sums; the log keeps 8 significant digits.
+      double largest = 0.0;
+      for (std::size_t k = 0; k < std::min(lammps.trace.size(), lammps2.trace.size()); ++k)
+        largest = std::max(largest, std::abs(lammps2.trace[k] / lammps.trace[k] - 1.0));
+      std::printf(
+          "LAMMPS final pressure: 1 rank %.2f Pa, 2 ranks %.2f Pa, difference %+.1e %% (largest over the "
+          "trace %.1e %%)\n",
+          lammps.final_pressure, lammps2.final_pressure,
+          100.0 * (lammps2.final_pressure / lammps.final_pressure - 1.0), 100.0 * largest);
+    } else if (!have_mpirun) {
+      std::printf(
+          "LAMMPS on 2 ranks skipped: mpirun not found; install with `apt-get install -y openmpi-bin` (the "
+          "lammps package pulls it in)\n");
+    } else {
+      std::printf("LAMMPS on 2 ranks (mpirun -np 2 --bind-to core lmp) failed: no 2-rank figures\n");
+    }
   } else {
     std::printf(
         "LAMMPS (lmp) not found or failed: install with `apt-get install -y lammps` for the comparison\n");
