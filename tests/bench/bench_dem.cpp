@@ -3,10 +3,10 @@
 // Alternates pressrig on 1 thread and LAMMPS (`lmp`, if installed) on 1 rank `rounds` times, then runs, in
 // child processes and `rounds` times each: pressrig on 2 threads under each OpenMP wait policy with LAMMPS on
 // 2 MPI ranks (`mpirun -np 2`, if installed) between them, pressrig on 1 thread pinned to each core, and two
-// 1-thread copies at once (one per core: the machine's ceiling for 2 threads). Prints the contact (virial)
-// pressure traces, particle-steps/s per core (best and median), the ratios on 1 and on 2 cores, LAMMPS's own
-// 2-rank speed-up and its 1- and 2-rank final pressures.
-// Not a test: figures only.
+// 1-thread copies at once (one per core: the machine's ceiling for 2 threads); then, in this process, 15
+// pairs of 2000-step runs on 1 and on 2 threads of one system (the paired speed-up). Prints the contact
+// (virial) pressure traces, particle-steps/s per core (best and median), the ratios on 1 and on 2 cores,
+// LAMMPS's own 2-rank speed-up and its 1- and 2-rank final pressures. Not a test: figures only.
 //   bench_dem --scaling [packed.data]
 // Replicates the packing (N = 4000, 32k, 256k, 1M), lets the four systems take turns for 7 rounds and prints
 // the cost per particle-step on one thread (grains sorted by cell; best, median and range), its ratio to
@@ -60,6 +60,28 @@ RunFigures run_pressrig(const std::string& data, long steps, int threads) {
   fig.final_pressure = fig.trace.back();
   fig.rebuilds = system.neighbours().rebuild_count();
   return fig;
+}
+
+// The 2-thread speed-up measured in pairs: one system runs `segment` steps on 1 thread, then `segment` on 2,
+// `rounds` times, so each pair is timed within a second and the drift of this machine's speed from minute to
+// minute cancels out of each ratio. Returns the paired ratios, sorted.
+std::vector<double> paired_speedups(const std::string& data, long segment, int rounds) {
+  DemSystem system = bench::make_lammps_case(data, 1);
+  const auto timed = [&](int threads) {
+    system.set_threads(threads);
+    const auto t0 = std::chrono::steady_clock::now();
+    system.run(static_cast<std::uint64_t>(segment));
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  timed(1);  // warm-up
+  timed(2);
+  std::vector<double> ratios;
+  for (int r = 0; r < rounds; ++r) {
+    const double one = timed(1);
+    ratios.push_back(one / timed(2));
+  }
+  std::sort(ratios.begin(), ratios.end());
+  return ratios;
 }
 
 // Runs LAMMPS on `ranks` MPI ranks in a scratch directory and reads its thermo table (step ... c_pv ...) and
@@ -405,6 +427,12 @@ int run_bench(int argc, char** argv) {
         ceiling > 0.0 ? 100.0 * rate(f) / ceiling : 0.0);
   std::printf("1 vs 2 threads final pressure difference: %.3e Pa (active), %.3e Pa (passive)\n",
               one.final_pressure - active.final_pressure, one.final_pressure - passive.final_pressure);
+  const std::vector<double> paired = paired_speedups(data, 2000, 15);
+  std::printf(
+      "pressrig 2 threads, paired with 1 thread in one process (15 pairs of 2000-step runs): speed-up median "
+      "%.2f, quartiles %.2f-%.2f, range %.2f-%.2f\n",
+      paired[paired.size() / 2], paired[paired.size() / 4], paired[paired.size() * 3 / 4], paired.front(),
+      paired.back());
   if (have_lammps) {
     const double psl = rate(lammps);
     std::printf("LAMMPS 1 rank     : %.3f s, %.3e particle-steps/s per core best of %zu (median %.3e)\n",
