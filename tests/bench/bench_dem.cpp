@@ -409,7 +409,7 @@ int run_bench(int argc, char** argv) {
   std::printf("pressrig 1 thread pinned: core 0 %.3e, core 1 %.3e particle-steps/s\n", rate(core0),
               rate(core1));
   const double cores_alone = rate(core0) + rate(core1);
-  // The cores of a shared host differ by up to 35 %: the speed-up over the faster one alone is the
+  // The cores of a shared host differ by up to 40 %: the speed-up over the faster one alone is the
   // conservative figure.
   const double faster_core = std::max(rate(core0), rate(core1));
   const double ceiling = rate(best(pairs));
@@ -429,7 +429,9 @@ int run_bench(int argc, char** argv) {
               one.final_pressure - active.final_pressure, one.final_pressure - passive.final_pressure);
   const std::vector<double> paired = paired_speedups(data, 2000, 15);
   std::printf(
-      "pressrig 2 threads, paired with 1 thread in one process (15 pairs of 2000-step runs): speed-up median "
+      "pressrig 2 threads, paired with 1 thread in this process (15 pairs of 2000-step runs, libgomp's "
+      "default "
+      "wait policy): speed-up median "
       "%.2f, quartiles %.2f-%.2f, range %.2f-%.2f\n",
       paired[paired.size() / 2], paired[paired.size() / 4], paired[paired.size() * 3 / 4], paired.front(),
       paired.back());
