@@ -430,9 +430,7 @@ int run_bench(int argc, char** argv) {
   const std::vector<double> paired = paired_speedups(data, 2000, 15);
   std::printf(
       "pressrig 2 threads, paired with 1 thread in this process (15 pairs of 2000-step runs, libgomp's "
-      "default "
-      "wait policy): speed-up median "
-      "%.2f, quartiles %.2f-%.2f, range %.2f-%.2f\n",
+      "default wait policy): speed-up median %.2f, quartiles %.2f-%.2f, range %.2f-%.2f\n",
       paired[paired.size() / 2], paired[paired.size() / 4], paired[paired.size() * 3 / 4], paired.front(),
       paired.back());
   if (have_lammps) {
