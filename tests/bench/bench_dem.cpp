@@ -1,12 +1,12 @@
 // bench_dem: pressrig's DEM core against LAMMPS on the same packing and physics, side by side.
 //   bench_dem [packed.data] [steps] [lammps input] [rounds]   (defaults: ../shared/bench/lammps/, 10000, 3)
-// Alternates pressrig on 1 thread and LAMMPS (`lmp`, if installed) on 1 rank `rounds` times, then runs, in
-// child processes and `rounds` times each: pressrig on 2 threads under each OpenMP wait policy with LAMMPS on
-// 2 MPI ranks (`mpirun -np 2`, if installed) between them, pressrig on 1 thread pinned to each core, and two
-// 1-thread copies at once (one per core: the machine's ceiling for 2 threads); then, in this process, 15
-// pairs of 2000-step runs on 1 and on 2 threads of one system (the paired speed-up). Prints the contact
-// (virial) pressure traces, particle-steps/s per core (best and median), the ratios on 1 and on 2 cores,
-// LAMMPS's own 2-rank speed-up and its 1- and 2-rank final pressures. Not a test: figures only.
+// Alternates pressrig on 1 thread and LAMMPS (`lmp`, if installed) on 1 rank `rounds` times, both pinned to
+// core 0. Then runs, in child processes and `rounds` times each: pressrig on 2 threads under each OpenMP wait
+// policy with LAMMPS on 2 MPI ranks (`mpirun -np 2`, if installed) between them, pressrig on 1 thread pinned
+// to each core, and two 1-thread copies at once (one per core: the machine's ceiling for 2 threads); then, in
+// this process, 15 pairs of 2000-step runs on 1 and on 2 threads of one system (the paired speed-up). Prints
+// the contact (virial) pressure traces, particle-steps/s per core (best and median), the ratios on 1 and on 2
+// cores, LAMMPS's own 2-rank speed-up and its 1- and 2-rank final pressures. Not a test: figures only.
 //   bench_dem --scaling [packed.data]
 // Replicates the packing (N = 4000, 32k, 256k, 1M), lets the four systems take turns for 7 rounds and prints
 // the cost per particle-step on one thread (grains sorted by cell; best, median and range), its ratio to
@@ -333,6 +333,13 @@ int run_bench(int argc, char** argv) {
               data.c_str(), n, steps, rounds, read_uptime().c_str());
   // This machine's speed drifts by 10-30 % from minute to minute: every configuration runs `rounds` times,
   // pressrig and LAMMPS alternating, and the best and the median of each are compared.
+  // Both 1-thread contenders run pinned to the same core (lmp inherits the mask): the cores of a shared host
+  // differ by up to 40 %, and unpinned runs land on either. The mask is restored for what follows.
+  cpu_set_t original_mask, first_core;
+  CPU_ZERO(&first_core);
+  CPU_SET(0, &first_core);
+  const bool pinned = sched_getaffinity(0, sizeof(original_mask), &original_mask) == 0 &&
+                      sched_setaffinity(0, sizeof(first_core), &first_core) == 0;
   run_pressrig(data, 2000, 1);  // warm-up: a fresh process's first run is up to 20 % slower
   // lmp runs in a scratch directory, so it is given absolute paths
   const std::string lammps_data = std::filesystem::absolute(data).string();
@@ -348,6 +355,7 @@ int run_bench(int argc, char** argv) {
       have_lammps = false;
   }
   ones.push_back(run_pressrig(data, steps, 1));
+  if (pinned) sched_setaffinity(0, sizeof(original_mask), &original_mask);
   // Two threads under each OpenMP wait policy, and one thread pinned to each core: on a shared host the two
   // cores are not equally fast, and the speed-up is also given against what the two cores do alone.
   // LAMMPS on 2 ranks takes its turn between pressrig's two 2-thread runs of each round, so that the 2-core
@@ -404,8 +412,9 @@ int run_bench(int argc, char** argv) {
     return f.seconds > 0.0 ? n * static_cast<double>(steps) / f.seconds : 0.0;
   };
   const double ps1 = rate(best(ones));
-  std::printf("\npressrig 1 thread : %.3e particle-steps/s best of %zu (median %.3e), %zu list builds\n", ps1,
-              ones.size(), rate(median(ones)), one.rebuilds);
+  std::printf("\npressrig 1 thread : %.3e particle-steps/s best of %zu (median %.3e), %zu list builds; %s\n",
+              ps1, ones.size(), rate(median(ones)), one.rebuilds,
+              pinned ? "it and LAMMPS on 1 rank pinned to core 0" : "not pinned (sched_setaffinity failed)");
   std::printf("pressrig 1 thread pinned: core 0 %.3e, core 1 %.3e particle-steps/s\n", rate(core0),
               rate(core1));
   const double cores_alone = rate(core0) + rate(core1);
