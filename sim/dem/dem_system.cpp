@@ -60,7 +60,7 @@ void DemSystem::sync_wall_state() {
 void DemSystem::rebuild_neighbours() {
   const std::vector<std::uint32_t> order =
       neighbours_.rebuild(particles_, box_, settings_.skin, settings_.sort_grains);
-  compute_deferred(chunk_count() > 0 ? chunk_count() : settings_.threads);
+  compute_borders(chunk_count() > 0 ? chunk_count() : settings_.threads);
   if (order.empty()) return;
   for (auto& wc : wall_contacts_) {  // wall contact state follows its grain
     WallContacts sorted = wc;

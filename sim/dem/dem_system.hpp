@@ -115,25 +115,25 @@ class DemSystem {
   void force_sweep(const StepContext& step, double& max_displacement_sq);
   template <bool prefetch>
   void sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
-  // Finishes the deferred grains assigned to `chunk`'s thread, each once the other chunks' sweeps are past
-  // the rows that name it. Returns the seconds spent waiting for them.
-  double finish_deferred(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
+  // Finishes `chunk`'s border grains, each once the other chunks are past the rows that read it (see
+  // forces.cpp). Returns the seconds spent waiting for them.
+  double finish_border_grains(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
   void publish_progress(std::size_t chunk, std::uint64_t sequence, std::size_t rows_done);
   // Waits until `chunk`'s sweep number `sequence` has evaluated its rows before `rows`; returns the seconds
   // waited (0 when it already has).
   double wait_for_progress(std::size_t chunk, std::uint64_t sequence, std::uint32_t rows) const;
-  // Where deferred grain i parks its contact k (an entry of its own row).
-  Reaction& own_action(std::size_t i, std::size_t k) {
-    return own_actions_[own_action_base_[i] + (k - neighbours_.offsets[i])];
-  }
   void prefetch_partner(std::int32_t j) const;  // asks for partner j's data ahead of use (large N)
-  void flush_batch(ContactBatch& batch, const StepContext& step);
-  template <bool from_slots, class Grains>
+  // Evaluates a batch of the chunk [begin, end)'s rows and adds it to the grains' sums.
+  void flush_batch(ContactBatch& batch, const StepContext& step, std::size_t begin, std::size_t end);
+  // Evaluates `chunk`'s mirrors and adds them to its grains' sums (see forces.cpp).
+  void sweep_mirrors(std::size_t chunk, const StepContext& step);
+  void flush_mirrors(ContactBatch& batch, const StepContext& step);
+  template <class Grains>
   void finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq);
   Vec3 wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt, Vec3& torque);
-  // For `chunks` chunks: which grains are deferred, which thread finishes each and what it waits for, and
-  // where their own contacts are parked (see forces.cpp).
-  void compute_deferred(int chunks);
+  // For `chunks` chunks: each chunk's mirrors (copies of the other chunks' contacts with its grains), its
+  // border grains (those another chunk reads) and what each waits for (see forces.cpp).
+  void compute_borders(int chunks);
   int chunk_count() const { return chunk_bounds_.empty() ? 0 : static_cast<int>(chunk_bounds_.size() - 1); }
   // Inside a parallel region, by every thread: splits the grains into one chunk per thread of the team if
   // they are split otherwise (one `omp single`).
@@ -156,24 +156,34 @@ class DemSystem {
     double seconds = 0.0;  // sweep and finishing time, waits excluded, since the last balancing
   };
   std::vector<ChunkClock> chunk_seconds_;
-  std::vector<std::uint8_t> deferred_flag_;  // per grain
-  // The deferred grains grouped by the chunk whose thread finishes them (deferred_[deferred_offsets_[c] ..
-  // deferred_offsets_[c + 1])), and for each, the row every chunk's sweep must have passed first
-  // (deferred_waits_[q * chunks + k]; 0 when chunk k does not name it).
-  std::vector<std::uint32_t> deferred_;
-  std::vector<std::size_t> deferred_offsets_;
-  std::vector<std::uint32_t> deferred_waits_;
+  std::vector<std::uint8_t> border_flag_;  // per grain: another chunk reads it
+  // The border grains grouped by chunk (border_[border_offsets_[c] .. border_offsets_[c + 1])), and for each,
+  // the row every other chunk's sweep must have passed first (border_waits_[q * chunks + k]; 0 when chunk k
+  // does not read it).
+  std::vector<std::uint32_t> border_;
+  std::vector<std::size_t> border_offsets_;
+  std::vector<std::uint32_t> border_waits_;
   // How far each chunk's sweep has got: (sequence << 32) | rows, meaning its rows before `rows` are
   // evaluated in sweep `sequence` (low 32 bits). Written by the chunk's thread (release), read by the
-  // others (acquire); reallocated, between sweeps, whenever the deferred grains are recomputed.
+  // others (acquire); reallocated, between sweeps, whenever the border lists are recomputed.
   struct alignas(64) ChunkProgress {
     std::atomic<std::uint64_t> value{0};
   };
   std::unique_ptr<ChunkProgress[]> chunk_progress_;
   std::uint64_t sweeps_ = 0;  // sweeps so far: the next one's sequence is sweeps_ + 1
-  // Per deferred grain: where its own row's contacts are parked during a step (see forces.cpp).
-  std::vector<std::uint32_t> own_action_base_;
-  std::vector<Reaction> own_actions_;
+  // A chunk's copies of the other chunks' contacts with its grains (mirrors_[mirror_offsets_[c] ..
+  // mirror_offsets_[c + 1]), in row order), each with its own contact state: written only by chunk c's
+  // thread.
+  struct Mirror {
+    TangentialHistory history;
+    std::uint32_t i;  // the row's grain, in an earlier chunk
+    std::int32_t j;   // the partner, in this chunk
+    std::uint8_t shift_code;
+    std::uint8_t touching;
+    std::uint8_t sliding;
+  };
+  std::vector<Mirror> mirrors_;
+  std::vector<std::size_t> mirror_offsets_;
   bool rebuild_every_step_ = false;
   double time_ = 0.0;
   std::uint64_t steps_ = 0;
@@ -191,9 +201,8 @@ void DemSystem::for_each_contact(Visitor&& visit) const {
       const double r = branch.norm();
       const double overlap = p.radius[i] + p.radius[j] - r;
       const double r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-      visit(ContactView{i, static_cast<std::int64_t>(j), branch, -nl.reactions[nl.reaction_slot[k]].force,
-                        branch / r, overlap, std::sqrt(r_eff * std::max(overlap, 0.0)),
-                        nl.entries[k].sliding != 0});
+      visit(ContactView{i, static_cast<std::int64_t>(j), branch, -nl.reactions[k].force, branch / r, overlap,
+                        std::sqrt(r_eff * std::max(overlap, 0.0)), nl.entries[k].sliding != 0});
     }
   }
   for (std::size_t w = 0; w < walls_.size(); ++w) {

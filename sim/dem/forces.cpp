@@ -3,27 +3,32 @@
 // The grains are split into one contiguous chunk per thread. Each thread walks its chunk's rows of the half
 // list, stages every touching contact into a ContactBatch and evaluates it batch by batch (SIMD). Each grain
 // has one force and one torque sum, which starts the step at zero. The reaction on the partner j is added to
-// j's sum at once when j belongs to the same chunk and no other chunk names it; since rows only name partners
-// j > i, all of j's partners have been added by the time j's own row adds its contacts. Then the thread
-// finishes its grains (walls, drag, velocity-Verlet): once the chunk's rows are evaluated nothing else adds
-// to such a grain.
+// j's sum at once when j belongs to the same chunk; since rows only name partners j > i, all of j's partners
+// have been added by the time j's own row adds its contacts. Then the thread finishes its grains (walls,
+// drag, velocity-Verlet).
 //
-// A grain named by a row of an earlier chunk (another thread) is "deferred": its partners' reactions are
-// parked on the entries' slots of a reverse list and its own contacts on per-entry actions. It may only be
-// finished once every chunk's sweep has passed the rows that name it, since they read its state. Each chunk
-// publishes how far its sweep has got (ChunkProgress); a deferred grain is finished by the thread that
-// reaches its naming rows last, so the others are long past theirs and it seldom waits. The step's only
-// barrier is the end of the sweep loop. (Finishing the deferred grains after a second barrier, shared evenly
-// between the threads, was 0-20 % slower on 2 threads in alternating runs.)
+// A contact whose row is in an earlier chunk than its partner crosses the border. The partner's thread
+// evaluates it again, from its own copy of the contact state (a "mirror", copied from the entry whenever the
+// lists are rebuilt or the bounds move; both copies then evolve to the same bits, from the same inputs and
+// the same kernel), before its own rows: it comes first in the partner's sum, as in one thread's row order.
+// So every grain's sum is complete on its own thread, and no thread writes another's grains. Two waits
+// remain, because a thread reads other chunks' grains: a grain that another chunk's rows name is finished
+// only once that chunk's sweep has passed them, and a grain whose row another chunk mirrors only once that
+// chunk's mirrors are done (it does them first, so that wait is rare). Each chunk publishes how far its sweep
+// has got (ChunkProgress). The step's only barrier is the end of the sweep loop.
 //
-// Deferred or not, a grain's force is summed as (partners' contacts, in row order), then (its own row's
-// contacts, in entry order), then walls and drag, so forces are bitwise the same for any thread count and any
-// chunk bounds. The slots are also written on the last step of every run(), for the measurements
-// (for_each_contact). One sum per grain replaced a separate partner sum (own row's sum + partners' sum): 48 B
-// less per grain, and 4-9 % faster on one thread at 4000 and 32k grains, 2-3 % at 1M.
+// The border used to be handled the other way round: the partner's reactions were parked on per-entry slots
+// and the grain was finished by whichever thread reached its rows last. The mirrors cost about 1074 extra
+// contact evaluations per step at N = 4000 (7 % of the entries), and save the parking and the gathering. On
+// 2 threads that measured the same, within noise (paired speed-ups 1.39-1.46 against 1.41-1.45, five
+// alternating runs); on one thread, where the border checks went from the batch flush, 2-7 % faster at
+// 4000, 32k and 864k grains. Forces are bitwise the same for any thread count and any chunk bounds: a grain's
+// force is summed as (partners' contacts, in row order), then (its own row's contacts, in entry order), then
+// walls and drag. The slots are written on the last step of every run(), for the measurements
+// (for_each_contact).
 //
 // The chunk bounds move every 64 steps so that every thread's sweep takes about as long (balance_chunks: the
-// two cores of this project's host differ by up to 30 %, and a chunk's border grains cost more).
+// two cores of this project's host differ by up to 40 %, and a chunk's mirrors cost more).
 //
 // Finishing each grain as soon as its last contact is evaluated (while its data is in cache) was tried and
 // measured slower at every N (4000 to 864k grains): interleaving the two access patterns runs about twenty
@@ -51,7 +56,7 @@ constexpr std::size_t prefetch_distance = 16;  // entries ahead (16 and 32 measu
 
 }  // namespace
 
-void DemSystem::compute_deferred(int chunks) {
+void DemSystem::compute_borders(int chunks) {
   const std::size_t n = particles_.size();
   const auto count = static_cast<std::size_t>(chunks);
   if (chunk_bounds_.size() != count + 1 || chunk_bounds_.back() != n) {  // equal shares to start with
@@ -61,70 +66,48 @@ void DemSystem::compute_deferred(int chunks) {
   }
   chunk_progress_ = std::make_unique<ChunkProgress[]>(count);
   const auto& nl = neighbours_;
-  std::vector<std::uint32_t> deferred;  // in grain order
+  std::vector<std::uint32_t> chunk_of(n, 0);
+  for (std::size_t c = 0; c < count; ++c)
+    for (std::size_t g = chunk_bounds_[c]; g < chunk_bounds_[c + 1]; ++g)
+      chunk_of[g] = static_cast<std::uint32_t>(c);
+  // Each chunk's mirrors: the entries of earlier chunks' rows that name its grains, in row order, with a copy
+  // of their contact state (the two copies then evolve to the same bits).
+  mirrors_.clear();
+  mirror_offsets_.assign(count + 1, 0);
   for (std::size_t c = 0; c < count; ++c) {
-    const std::size_t begin = chunk_bounds_[c], end = chunk_bounds_[c + 1];
-    for (std::size_t g = begin; g < end; ++g)
-      if (nl.first_partner_row[g] < begin) deferred.push_back(static_cast<std::uint32_t>(g));
-  }
-  deferred_flag_.assign(n, 0);
-  std::vector<std::uint32_t> index(n, 0);
-  for (std::size_t q = 0; q < deferred.size(); ++q) {
-    deferred_flag_[deferred[q]] = 1;
-    index[deferred[q]] = static_cast<std::uint32_t>(q);
-  }
-  // For each deferred grain and chunk: the row that chunk's sweep must have passed before the grain can be
-  // finished (one past the last row of the chunk that names it, or one past the grain's own row).
-  std::vector<std::uint32_t> waits(deferred.size() * count, 0);
-  for (std::size_t k = 0; k < count; ++k)
-    for (std::size_t i = chunk_bounds_[k]; i < chunk_bounds_[k + 1]; ++i)
-      for (std::size_t e = nl.offsets[i]; e < nl.offsets[i + 1]; ++e) {
-        const auto j = static_cast<std::size_t>(nl.entries[e].j);
-        if (deferred_flag_[j]) waits[index[j] * count + k] = static_cast<std::uint32_t>(i + 1);
+    for (std::size_t i = 0; i < chunk_bounds_[c]; ++i)
+      for (std::size_t k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) {
+        const NeighbourEntry& e = nl.entries[k];
+        if (chunk_of[static_cast<std::size_t>(e.j)] == c)
+          mirrors_.push_back(
+              {e.history, static_cast<std::uint32_t>(i), e.j, e.shift_code, e.touching, e.sliding});
       }
-  std::vector<std::uint32_t> finisher(deferred.size(), 0);
-  for (std::size_t q = 0; q < deferred.size(); ++q) {
-    const std::size_t own =
-        static_cast<std::size_t>(std::upper_bound(chunk_bounds_.begin(), chunk_bounds_.end(), deferred[q]) -
-                                 chunk_bounds_.begin() - 1);
-    std::uint32_t* need = &waits[q * count];
-    need[own] = std::max(need[own], deferred[q] + 1);
-    // The thread that reaches its rows naming the grain last (as a fraction of its sweep) finishes it; it
-    // rarely has to wait for the others, which got there earlier.
-    double latest = -1.0;
-    for (std::size_t k = 0; k < count; ++k) {
-      if (need[k] == 0) continue;
-      const double span = static_cast<double>(chunk_bounds_[k + 1] - chunk_bounds_[k]);
-      const double when = static_cast<double>(need[k] - chunk_bounds_[k]) / span;
-      if (when > latest) {
-        latest = when;
-        finisher[q] = static_cast<std::uint32_t>(k);
-      }
+    mirror_offsets_[c + 1] = mirrors_.size();
+  }
+  // What each grain's finishing waits for, per chunk: another chunk's rows that read its state (one past the
+  // last of them), or another chunk's mirrors of its own row (that chunk's first row: its mirrors are done).
+  std::vector<std::uint32_t> waits(n * count, 0);
+  border_flag_.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) {
+      const auto j = static_cast<std::size_t>(nl.entries[k].j);
+      const std::uint32_t row_chunk = chunk_of[i], partner_chunk = chunk_of[j];
+      if (row_chunk == partner_chunk) continue;
+      waits[j * count + row_chunk] = static_cast<std::uint32_t>(i + 1);
+      waits[i * count + partner_chunk] = static_cast<std::uint32_t>(chunk_bounds_[partner_chunk]);
+      border_flag_[i] = border_flag_[j] = 1;
     }
-    need[finisher[q]] = 0;  // it has finished its own sweep by then
-  }
-  deferred_.clear();
-  deferred_waits_.clear();
-  deferred_offsets_.assign(count + 1, 0);
+  border_.clear();
+  border_waits_.clear();
+  border_offsets_.assign(count + 1, 0);
   for (std::size_t c = 0; c < count; ++c) {
-    for (std::size_t q = 0; q < deferred.size(); ++q)
-      if (finisher[q] == c) {
-        deferred_.push_back(deferred[q]);
-        deferred_waits_.insert(deferred_waits_.end(), waits.begin() + q * count,
-                               waits.begin() + (q + 1) * count);
+    for (std::size_t g = chunk_bounds_[c]; g < chunk_bounds_[c + 1]; ++g)
+      if (border_flag_[g]) {
+        border_.push_back(static_cast<std::uint32_t>(g));
+        border_waits_.insert(border_waits_.end(), waits.begin() + g * count, waits.begin() + (g + 1) * count);
       }
-    deferred_offsets_[c + 1] = deferred_.size();
+    border_offsets_[c + 1] = border_.size();
   }
-  // A deferred grain's own contacts are parked too (its partners' sum must come first, and is not known
-  // before the other chunks have passed it): one action per entry of its row, from own_action_base_[g] on,
-  // zero while its contact does not touch.
-  own_action_base_.assign(n, 0);
-  std::size_t actions = 0;
-  for (const std::uint32_t g : deferred) {
-    own_action_base_[g] = static_cast<std::uint32_t>(actions);
-    actions += nl.offsets[g + 1] - nl.offsets[g];
-  }
-  own_actions_.assign(actions, Reaction{});
 }
 
 void DemSystem::publish_progress(std::size_t chunk, std::uint64_t sequence, std::size_t rows_done) {
@@ -144,7 +127,7 @@ bool passed(std::uint64_t progress, std::uint64_t sequence, std::uint32_t need) 
 
 void DemSystem::match_chunks_to_team() {
 #pragma omp single
-  if (chunk_count() != omp_get_num_threads()) compute_deferred(omp_get_num_threads());
+  if (chunk_count() != omp_get_num_threads()) compute_borders(omp_get_num_threads());
 }
 
 void DemSystem::balance_chunks() {
@@ -176,66 +159,52 @@ void DemSystem::balance_chunks() {
     largest_move = std::max(largest_move, moved);
   }
   for (auto& clock : chunk_seconds_) clock.seconds = 0.0;
-  if (largest_move * 200 < n) return;  // within 0.5 %: not worth new deferred lists
+  if (largest_move * 200 < n) return;  // within 0.5 %: not worth new border lists
   chunk_bounds_ = bounds;
-  compute_deferred(static_cast<int>(count));
+  compute_borders(static_cast<int>(count));
 }
 
-void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
+void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step, std::size_t begin,
+                            std::size_t end) {
   evaluate_batch(grain_law_, step.history_dt, batch);
   auto& p = particles_;
   auto& nl = neighbours_;
-  const std::uint8_t* const deferred = deferred_flag_.data();
   Vec3* const force = p.force.data();
   Vec3* const torque = p.torque.data();
   // Consecutive contacts mostly share grain i: keep its sums in registers while they do. The sums continue
   // from the grain's stored value (its partners' sum, then its own contacts so far), so a row split across
   // batches adds in the same order as one that is not.
-  // A deferred grain's sums are never touched here: another thread may be finishing it as soon as this
-  // chunk's progress passes its row.
   Vec3 force_sum = Vec3::Zero(), torque_sum = Vec3::Zero();
-  const auto take = [&](std::uint32_t g) {
-    if (deferred[g]) return;
-    force_sum = force[g];
-    torque_sum = torque[g];
-  };
-  const auto put_back = [&](std::uint32_t g) {
-    if (deferred[g]) return;
-    force[g] = force_sum;
-    torque[g] = torque_sum;
-  };
   std::uint32_t current = batch.size ? batch.grain[0] : 0;
-  if (batch.size) take(current);
+  if (batch.size) {
+    force_sum = force[current];
+    torque_sum = torque[current];
+  }
   for (std::size_t c = 0; c < batch.size; ++c) {
     const std::uint32_t k = batch.entry[c];
     const std::uint32_t i = batch.grain[c];
     if (i != current) {
-      put_back(current);
+      force[current] = force_sum;
+      torque[current] = torque_sum;
       current = i;
-      take(current);
+      force_sum = force[current];
+      torque_sum = torque[current];
     }
     const Vec3 f(batch.force_x[c], batch.force_y[c], batch.force_z[c]);
-    const Vec3 torque_i(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]);
-    if (deferred[i]) {  // its partners' sum is not complete yet: park the contact, in entry order
-      Reaction& action = own_action(i, k);
-      action.force = f;
-      action.torque = torque_i;
-    } else {
-      force_sum += f;
-      torque_sum += torque_i;
-    }
+    force_sum += f;
+    torque_sum += Vec3(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]);
     const Vec3 torque_j(batch.torque_j_x[c], batch.torque_j_y[c], batch.torque_j_z[c]);
     NeighbourEntry& e = nl.entries[k];
     const auto j = static_cast<std::size_t>(e.j);
     // A partner in this chunk takes the reaction at once (its row comes later, so its sum starts with its
-    // partners); a deferred one reads it from the entry's slot, which is also written on a run's last step
-    // for the measurements (for_each_contact).
-    if (!deferred[j]) {
+    // partners); one in another chunk takes it from that chunk's mirror of this entry. The slot is written
+    // on a run's last step, for the measurements (for_each_contact).
+    if (j >= begin && j < end) {
       force[j] += -f;
       torque[j] += torque_j;
     }
-    if (deferred[j] || step.record_contacts) {
-      Reaction& reaction = nl.reactions[nl.reaction_slot[k]];
+    if (step.record_contacts) {
+      Reaction& reaction = nl.reactions[k];
       reaction.force = -f;
       reaction.torque = torque_j;
     }
@@ -243,8 +212,91 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step) {
     e.sliding = batch.sliding[c];
     e.touching = 1;
   }
-  if (batch.size) put_back(current);
+  if (batch.size) {
+    force[current] = force_sum;
+    torque[current] = torque_sum;
+  }
   batch.size = 0;
+}
+
+void DemSystem::flush_mirrors(ContactBatch& batch, const StepContext& step) {
+  evaluate_batch(grain_law_, step.history_dt, batch);
+  Vec3* const force = particles_.force.data();
+  Vec3* const torque = particles_.torque.data();
+  for (std::size_t c = 0; c < batch.size; ++c) {
+    const std::uint32_t j = batch.grain[c];
+    force[j] += -Vec3(batch.force_x[c], batch.force_y[c], batch.force_z[c]);
+    torque[j] += Vec3(batch.torque_j_x[c], batch.torque_j_y[c], batch.torque_j_z[c]);
+    Mirror& m = mirrors_[batch.entry[c]];
+    m.history.elastic_force = Vec3(batch.spring_x[c], batch.spring_y[c], batch.spring_z[c]);
+    m.sliding = batch.sliding[c];
+    m.touching = 1;
+  }
+  batch.size = 0;
+}
+
+namespace {
+
+// Stages one touching contact (grain i's row entry `entry`, partner j) into the next column of the batch.
+[[gnu::always_inline]] inline void stage(ContactBatch& batch, std::uint32_t entry, std::uint32_t grain,
+                                         const Vec3& branch, double distance_sq, double ri, double rj,
+                                         double mi, double mj, const Vec3& relative, const Vec3& spins,
+                                         const Vec3& spring) {
+  const std::size_t c = batch.size++;
+  batch.entry[c] = entry;
+  batch.grain[c] = grain;
+  batch.branch_x[c] = branch.x();
+  batch.branch_y[c] = branch.y();
+  batch.branch_z[c] = branch.z();
+  batch.distance_sq[c] = distance_sq;
+  batch.radius_i[c] = ri;
+  batch.radius_j[c] = rj;
+  batch.mass_i[c] = mi;
+  batch.mass_j[c] = mj;
+  batch.velocity_x[c] = relative.x();
+  batch.velocity_y[c] = relative.y();
+  batch.velocity_z[c] = relative.z();
+  batch.spin_x[c] = spins.x();
+  batch.spin_y[c] = spins.y();
+  batch.spin_z[c] = spins.z();
+  batch.spring_x[c] = spring.x();
+  batch.spring_y[c] = spring.y();
+  batch.spring_z[c] = spring.z();
+}
+
+}  // namespace
+
+void DemSystem::sweep_mirrors(std::size_t chunk, const StepContext& step) {
+  const auto& p = particles_;
+  const Vec3* const position = p.position.data();
+  const Vec3* const velocity = p.velocity.data();
+  const Vec3* const spin = p.angular_velocity.data();
+  const double* const radius = p.radius.data();
+  const double* const mass = p.mass.data();
+  ContactBatch batch;
+  for (std::size_t q = mirror_offsets_[chunk]; q < mirror_offsets_[chunk + 1]; ++q) {
+    Mirror& m = mirrors_[q];
+    // the same expressions as the row's own evaluation in sweep_chunk, so the force has the same bits
+    const Vec3 xi = position[m.i];
+    const Vec3 branch = xi - position[m.j] - neighbours_.shift(m.shift_code);
+    const double ri = radius[m.i], rj = radius[m.j];
+    const double reach = ri + rj;
+    const double distance_sq = branch.squaredNorm();
+    if (distance_sq >= reach * reach) {
+      if (m.touching) {
+        m.touching = 0;
+        m.sliding = 0;
+        m.history = TangentialHistory{};
+      }
+      continue;
+    }
+    const Vec3 vi = velocity[m.i];
+    const Vec3 wi = spin[m.i];
+    stage(batch, static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(m.j), branch, distance_sq, ri, rj,
+          mass[m.i], mass[m.j], vi - velocity[m.j], ri * wi + rj * spin[m.j], m.history.elastic_force);
+    if (batch.full()) flush_mirrors(batch, step);
+  }
+  flush_mirrors(batch, step);
 }
 
 // Used by the large-N sweep only: compiled into the small-N one, even skipped, it cost that sweep 5 %.
@@ -271,7 +323,11 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
   NeighbourEntry* const entries = nl.entries.data();
   const double* const mass = p.mass.data();
   const std::size_t* const offsets = nl.offsets.data();
-  const std::uint32_t* const first_partner_row = nl.first_partner_row.data();
+  const std::uint8_t* const border = border_flag_.data();
+
+  // First the mirrors: the other chunks' contacts with this chunk's grains, which come first in their sums.
+  sweep_mirrors(chunk, step);
+  publish_progress(chunk, step.sequence, begin);  // mirrors done: the other chunks may finish their grains
 
   ContactBatch batch;
   const std::size_t entry_count = nl.entries.size();
@@ -282,7 +338,6 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
     const Vec3 wi = spin[i];
     const double ri = radius[i];
     const double mi = mass[i];
-    const bool row_deferred = deferred_flag_[i] != 0;
     for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k) {
       if constexpr (prefetch) {
         if (k + prefetch_distance < entry_count) prefetch_partner(entries[k + prefetch_distance].j);
@@ -298,45 +353,24 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
           e.touching = 0;
           e.sliding = 0;
           e.history = TangentialHistory{};
-          nl.reactions[nl.reaction_slot[k]] = Reaction{};
-          if (row_deferred) own_action(i, k) = Reaction{};
+          nl.reactions[k] = Reaction{};
         }
         continue;
       }
-      const std::size_t c = batch.size++;
-      batch.entry[c] = static_cast<std::uint32_t>(k);
-      batch.grain[c] = static_cast<std::uint32_t>(i);
-      batch.branch_x[c] = branch.x();
-      batch.branch_y[c] = branch.y();
-      batch.branch_z[c] = branch.z();
-      batch.distance_sq[c] = distance_sq;
-      batch.radius_i[c] = ri;
-      batch.radius_j[c] = rj;
-      batch.mass_i[c] = mi;
-      batch.mass_j[c] = mass[j];
-      const Vec3 relative = vi - velocity[j];
-      batch.velocity_x[c] = relative.x();
-      batch.velocity_y[c] = relative.y();
-      batch.velocity_z[c] = relative.z();
-      const Vec3 spins = ri * wi + rj * spin[j];
-      batch.spin_x[c] = spins.x();
-      batch.spin_y[c] = spins.y();
-      batch.spin_z[c] = spins.z();
-      batch.spring_x[c] = e.history.elastic_force.x();
-      batch.spring_y[c] = e.history.elastic_force.y();
-      batch.spring_z[c] = e.history.elastic_force.z();
+      stage(batch, static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i), branch, distance_sq, ri, rj,
+            mi, mass[j], vi - velocity[j], ri * wi + rj * spin[j], e.history.elastic_force);
       if (batch.full()) {
-        flush_batch(batch, step);
+        flush_batch(batch, step, begin, end);
         publish_progress(chunk, step.sequence, i);  // rows before i are evaluated
       }
     }
   }
-  flush_batch(batch, step);
+  flush_batch(batch, step, begin, end);
   publish_progress(chunk, step.sequence, end);
-  finish_grains<false>(
+  finish_grains(
       [&](auto&& finish) __attribute__((always_inline)) {
         for (std::size_t g = begin; g < end; ++g)
-          if (first_partner_row[g] >= begin) finish(g);
+          if (!border[g]) finish(g);
       },
       step, max_displacement_sq);
 }
@@ -376,21 +410,15 @@ Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i,
   return f;
 }
 
-// Finishes grains: takes their force sums (or sums what was parked for deferred ones), adds walls and drag,
-// and completes the velocity-Verlet step. `Grains` yields the indices (a chunk minus its deferred grains, or
-// the deferred grains assigned to one thread); the per-step constants are read once here, not once per grain.
+// Finishes grains: takes their force sums, adds walls and drag, and completes the velocity-Verlet step.
+// `Grains` yields the indices (a chunk minus its border grains, or its border grains, each after its waits);
+// the per-step constants are read once here, not once per grain.
 // Inlined with its lambdas: one call per grain cost the sweep 15 %.
-template <bool from_slots, class Grains>
+template <class Grains>
 [[gnu::always_inline]] inline void DemSystem::finish_grains(const Grains& grains, const StepContext& step,
                                                             double& max_displacement_sq) {
   auto& p = particles_;
-  const auto& nl = neighbours_;
-  const Reaction* const reactions = nl.reactions.data();
-  const Reaction* const own_actions = own_actions_.data();
-  const std::uint32_t* const own_action_base = own_action_base_.data();
-  const std::size_t* const offsets = nl.offsets.data();
-  const std::size_t* const reverse_offsets = nl.reverse_offsets.data();
-  const Vec3* const reference = nl.reference_positions().data();
+  const Vec3* const reference = neighbours_.reference_positions().data();
   Vec3* const force = p.force.data();
   Vec3* const torque = p.torque.data();
   Vec3* const velocity = p.velocity.data();
@@ -409,27 +437,8 @@ template <bool from_slots, class Grains>
   const double half = 0.5 * dt;
   double max_sq = max_displacement_sq;
   grains([&](std::size_t i) __attribute__((always_inline)) {
-    // the partners' contacts in row order, then the grain's own in entry order (the same bits by either
-    // route: a parked slot is zero, or skipped, unless its contact touches, and adding +0 changes nothing)
-    Vec3 f, t;
-    if constexpr (from_slots) {
-      f.setZero();
-      t.setZero();
-      for (std::size_t q = reverse_offsets[i]; q < reverse_offsets[i + 1]; ++q) {
-        f += reactions[q].force;  // zero unless touching
-        t += reactions[q].torque;
-      }
-      // zero unless touching, like the slots: the finishing thread need not read the row's entries, which
-      // the grain's own thread writes
-      const Reaction* const own = own_actions + own_action_base[i];
-      for (std::size_t a = 0; a < offsets[i + 1] - offsets[i]; ++a) {
-        f += own[a].force;
-        t += own[a].torque;
-      }
-    } else {
-      f = force[i];
-      t = torque[i];
-    }
+    // the partners' contacts in row order, then the grain's own in entry order, summed by the sweep
+    Vec3 f = force[i], t = torque[i];
     for (std::size_t w = 0; w < wall_count; ++w)
       f += wall_force(w, step.wall_points[w], i, step.history_dt, t);
     const double r = radius[i];
@@ -471,16 +480,17 @@ double DemSystem::wait_for_progress(std::size_t chunk, std::uint64_t sequence, s
   return omp_get_wtime() - start;
 }
 
-double DemSystem::finish_deferred(std::size_t chunk, const StepContext& step, double& max_displacement_sq) {
+double DemSystem::finish_border_grains(std::size_t chunk, const StepContext& step,
+                                       double& max_displacement_sq) {
   const auto count = static_cast<std::size_t>(chunk_count());
   double waited = 0.0;
-  finish_grains<true>(
+  finish_grains(
       [&](auto&& finish) {
-        for (std::size_t q = deferred_offsets_[chunk]; q < deferred_offsets_[chunk + 1]; ++q) {
-          const std::uint32_t* need = &deferred_waits_[q * count];
+        for (std::size_t q = border_offsets_[chunk]; q < border_offsets_[chunk + 1]; ++q) {
+          const std::uint32_t* need = &border_waits_[q * count];
           for (std::size_t k = 0; k < count; ++k)
             if (need[k] != 0) waited += wait_for_progress(k, step.sequence, need[k]);
-          finish(deferred_[q]);
+          finish(border_[q]);
         }
       },
       step, max_displacement_sq);
@@ -498,7 +508,7 @@ void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq
       sweep_chunk<true>(static_cast<std::size_t>(c), step, max_displacement_sq);
     else
       sweep_chunk<false>(static_cast<std::size_t>(c), step, max_displacement_sq);
-    const double waited = finish_deferred(static_cast<std::size_t>(c), step, max_displacement_sq);
+    const double waited = finish_border_grains(static_cast<std::size_t>(c), step, max_displacement_sq);
     chunk_seconds_[c].seconds += omp_get_wtime() - start - waited;
   }
 }

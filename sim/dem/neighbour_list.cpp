@@ -213,21 +213,6 @@ std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& 
           }
       }
   }
-  reverse_offsets.assign(n + 1, 0);
-  for (const auto& e : entries) ++reverse_offsets[e.j + 1];
-  for (std::size_t i = 0; i < n; ++i) reverse_offsets[i + 1] += reverse_offsets[i];
-  reaction_slot.resize(m);
-  {
-    std::vector<std::size_t> fill(reverse_offsets.begin(), reverse_offsets.end() - 1);
-    for (std::size_t k = 0; k < m; ++k) reaction_slot[k] = static_cast<std::uint32_t>(fill[entries[k].j]++);
-  }
-  first_partner_row.resize(n);
-  for (std::size_t i = 0; i < n; ++i) first_partner_row[i] = static_cast<std::uint32_t>(i);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k) {
-      std::uint32_t& first = first_partner_row[entries[k].j];
-      first = std::min(first, static_cast<std::uint32_t>(i));
-    }
   // Reactions are rewritten by the force evaluation that always follows a rebuild.
   reactions.assign(m, Reaction{});
 

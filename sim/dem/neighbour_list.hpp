@@ -28,7 +28,7 @@ struct NeighbourEntry {
   std::uint8_t sliding;     // ... and its Coulomb cap was active
 };
 
-// What a contact does to its partner j, stored in j's reverse-row order so the gather reads it linearly.
+// What a contact does to its partner j.
 struct Reaction {
   Vec3 force = Vec3::Zero();   // force on j (= minus the force on i) [N]
   Vec3 torque = Vec3::Zero();  // torque on j [N m]
@@ -58,15 +58,9 @@ class NeighbourList {
   // Row layout (CSR): entries[offsets[i] .. offsets[i+1]) are i's neighbours j > i.
   std::vector<std::size_t> offsets;
   std::vector<NeighbourEntry> entries;
-  // Reverse rows: slots reverse_offsets[j] .. reverse_offsets[j+1] hold the reactions of the entries whose
-  // partner is j, in increasing entry order (so the force sum on j has the same order for any thread count).
-  // reaction_slot[k] is entry k's slot; a slot is zero while its entry is not touching.
-  std::vector<std::size_t> reverse_offsets;
-  std::vector<std::uint32_t> reaction_slot;
+  // Per entry: what its contact did to the partner j at the last evaluation of a run's last step (the force
+  // loop writes it then, for the measurements; zero while the entry does not touch).
   std::vector<Reaction> reactions;
-  // Per grain: the smallest row whose entries name it as partner (its own index when none does). The force
-  // loop finishes a grain early only when that row is in the grain's own chunk.
-  std::vector<std::uint32_t> first_partner_row;
 
  private:
   using PairImage = std::array<std::int16_t, 3>;
