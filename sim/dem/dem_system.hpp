@@ -103,7 +103,7 @@ class DemSystem {
     bool final_kick;          // finish this step's velocity-Verlet update
     bool drift_next;          // and start the next one (first half kick and drift)
     const Vec3* wall_points;  // where each wall is during this step
-    bool record_contacts;     // store every contact's reaction on its slot (for for_each_contact)
+    bool record_contacts;     // store every contact's force on its entry (for for_each_contact)
     std::uint64_t sequence;   // this sweep's number (tags the chunks' progress, see ChunkProgress)
   };
 
@@ -123,8 +123,8 @@ class DemSystem {
   // waited (0 when it already has).
   double wait_for_progress(std::size_t chunk, std::uint64_t sequence, std::uint32_t rows) const;
   void prefetch_partner(std::int32_t j) const;  // asks for partner j's data ahead of use (large N)
-  // Evaluates a batch of the chunk [begin, end)'s rows and adds it to the grains' sums.
-  void flush_batch(ContactBatch& batch, const StepContext& step, std::size_t begin, std::size_t end);
+  // Evaluates a batch of the rows of the chunk that ends at grain `end` and adds it to the grains' sums.
+  void flush_batch(ContactBatch& batch, const StepContext& step, std::size_t end);
   // Evaluates `chunk`'s mirrors and adds them to its grains' sums (see forces.cpp).
   void sweep_mirrors(std::size_t chunk, const StepContext& step);
   void flush_mirrors(ContactBatch& batch, const StepContext& step);
@@ -175,12 +175,8 @@ class DemSystem {
   // mirror_offsets_[c + 1]), in row order), each with its own contact state: written only by chunk c's
   // thread.
   struct Mirror {
-    TangentialHistory history;
-    std::uint32_t i;  // the row's grain, in an earlier chunk
-    std::int32_t j;   // the partner, in this chunk
-    std::uint8_t shift_code;
-    std::uint8_t touching;
-    std::uint8_t sliding;
+    NeighbourEntry contact;  // a copy of the row's entry (partner j in this chunk, its image, its state)
+    std::uint32_t i;         // the row's grain, in an earlier chunk
   };
   std::vector<Mirror> mirrors_;
   std::vector<std::size_t> mirror_offsets_;
@@ -201,7 +197,7 @@ void DemSystem::for_each_contact(Visitor&& visit) const {
       const double r = branch.norm();
       const double overlap = p.radius[i] + p.radius[j] - r;
       const double r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-      visit(ContactView{i, static_cast<std::int64_t>(j), branch, -nl.reactions[k].force, branch / r, overlap,
+      visit(ContactView{i, static_cast<std::int64_t>(j), branch, nl.contact_force[k], branch / r, overlap,
                         std::sqrt(r_eff * std::max(overlap, 0.0)), nl.entries[k].sliding != 0});
     }
   }

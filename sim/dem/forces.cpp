@@ -24,8 +24,8 @@
 // alternating runs); on one thread, where the border checks went from the batch flush, 2-7 % faster at
 // 4000, 32k and 864k grains. Forces are bitwise the same for any thread count and any chunk bounds: a grain's
 // force is summed as (partners' contacts, in row order), then (its own row's contacts, in entry order), then
-// walls and drag. The slots are written on the last step of every run(), for the measurements
-// (for_each_contact).
+// walls and drag. Each contact's force is also stored on its entry on the last step of every run(), for the
+// measurements (for_each_contact).
 //
 // The chunk bounds move every 64 steps so that every thread's sweep takes about as long (balance_chunks: the
 // two cores of this project's host differ by up to 40 %, and a chunk's mirrors cost more).
@@ -79,8 +79,7 @@ void DemSystem::compute_borders(int chunks) {
       for (std::size_t k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) {
         const NeighbourEntry& e = nl.entries[k];
         if (chunk_of[static_cast<std::size_t>(e.j)] == c)
-          mirrors_.push_back(
-              {e.history, static_cast<std::uint32_t>(i), e.j, e.shift_code, e.touching, e.sliding});
+          mirrors_.push_back({e, static_cast<std::uint32_t>(i)});
       }
     mirror_offsets_[c + 1] = mirrors_.size();
   }
@@ -164,8 +163,7 @@ void DemSystem::balance_chunks() {
   compute_borders(static_cast<int>(count));
 }
 
-void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step, std::size_t begin,
-                            std::size_t end) {
+void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step, std::size_t end) {
   evaluate_batch(grain_law_, step.history_dt, batch);
   auto& p = particles_;
   auto& nl = neighbours_;
@@ -196,21 +194,15 @@ void DemSystem::flush_batch(ContactBatch& batch, const StepContext& step, std::s
     const Vec3 torque_j(batch.torque_j_x[c], batch.torque_j_y[c], batch.torque_j_z[c]);
     NeighbourEntry& e = nl.entries[k];
     const auto j = static_cast<std::size_t>(e.j);
-    // A partner in this chunk takes the reaction at once (its row comes later, so its sum starts with its
-    // partners); one in another chunk takes it from that chunk's mirror of this entry. The slot is written
-    // on a run's last step, for the measurements (for_each_contact).
-    if (j >= begin && j < end) {
+    // A partner in this chunk (j > i, so before `end`) takes the reaction at once (its row comes later, so
+    // its sum starts with its partners); one in another chunk takes it from that chunk's mirror of this
+    // entry.
+    if (j < end) {
       force[j] += -f;
       torque[j] += torque_j;
     }
-    if (step.record_contacts) {
-      Reaction& reaction = nl.reactions[k];
-      reaction.force = -f;
-      reaction.torque = torque_j;
-    }
-    e.history.elastic_force = Vec3(batch.spring_x[c], batch.spring_y[c], batch.spring_z[c]);
-    e.sliding = batch.sliding[c];
-    e.touching = 1;
+    if (step.record_contacts) nl.contact_force[k] = f;
+    store_contact(e, Vec3(batch.spring_x[c], batch.spring_y[c], batch.spring_z[c]), batch.sliding[c]);
   }
   if (batch.size) {
     force[current] = force_sum;
@@ -227,10 +219,8 @@ void DemSystem::flush_mirrors(ContactBatch& batch, const StepContext& step) {
     const std::uint32_t j = batch.grain[c];
     force[j] += -Vec3(batch.force_x[c], batch.force_y[c], batch.force_z[c]);
     torque[j] += Vec3(batch.torque_j_x[c], batch.torque_j_y[c], batch.torque_j_z[c]);
-    Mirror& m = mirrors_[batch.entry[c]];
-    m.history.elastic_force = Vec3(batch.spring_x[c], batch.spring_y[c], batch.spring_z[c]);
-    m.sliding = batch.sliding[c];
-    m.touching = 1;
+    store_contact(mirrors_[batch.entry[c]].contact,
+                  Vec3(batch.spring_x[c], batch.spring_y[c], batch.spring_z[c]), batch.sliding[c]);
   }
   batch.size = 0;
 }
@@ -275,25 +265,23 @@ void DemSystem::sweep_mirrors(std::size_t chunk, const StepContext& step) {
   const double* const mass = p.mass.data();
   ContactBatch batch;
   for (std::size_t q = mirror_offsets_[chunk]; q < mirror_offsets_[chunk + 1]; ++q) {
-    Mirror& m = mirrors_[q];
+    const std::uint32_t i = mirrors_[q].i;
+    NeighbourEntry& e = mirrors_[q].contact;
+    const std::int32_t j = e.j;
     // the same expressions as the row's own evaluation in sweep_chunk, so the force has the same bits
-    const Vec3 xi = position[m.i];
-    const Vec3 branch = xi - position[m.j] - neighbours_.shift(m.shift_code);
-    const double ri = radius[m.i], rj = radius[m.j];
+    const Vec3 xi = position[i];
+    const Vec3 branch = xi - position[j] - neighbours_.shift(e.shift_code);
+    const double ri = radius[i], rj = radius[j];
     const double reach = ri + rj;
     const double distance_sq = branch.squaredNorm();
     if (distance_sq >= reach * reach) {
-      if (m.touching) {
-        m.touching = 0;
-        m.sliding = 0;
-        m.history = TangentialHistory{};
-      }
+      if (e.touching) forget_contact(e);
       continue;
     }
-    const Vec3 vi = velocity[m.i];
-    const Vec3 wi = spin[m.i];
-    stage(batch, static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(m.j), branch, distance_sq, ri, rj,
-          mass[m.i], mass[m.j], vi - velocity[m.j], ri * wi + rj * spin[m.j], m.history.elastic_force);
+    const Vec3 vi = velocity[i];
+    const Vec3 wi = spin[i];
+    stage(batch, static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(j), branch, distance_sq, ri, rj,
+          mass[i], mass[j], vi - velocity[j], ri * wi + rj * spin[j], e.history.elastic_force);
     if (batch.full()) flush_mirrors(batch, step);
   }
   flush_mirrors(batch, step);
@@ -349,23 +337,21 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
       const double reach = ri + rj;
       const double distance_sq = branch.squaredNorm();
       if (distance_sq >= reach * reach) {
-        if (e.touching) {  // the contact just opened: forget it
-          e.touching = 0;
-          e.sliding = 0;
-          e.history = TangentialHistory{};
-          nl.reactions[k] = Reaction{};
+        if (e.touching) {  // the contact just opened
+          forget_contact(e);
+          nl.contact_force[k].setZero();
         }
         continue;
       }
       stage(batch, static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i), branch, distance_sq, ri, rj,
             mi, mass[j], vi - velocity[j], ri * wi + rj * spin[j], e.history.elastic_force);
       if (batch.full()) {
-        flush_batch(batch, step, begin, end);
+        flush_batch(batch, step, end);
         publish_progress(chunk, step.sequence, i);  // rows before i are evaluated
       }
     }
   }
-  flush_batch(batch, step, begin, end);
+  flush_batch(batch, step, end);
   publish_progress(chunk, step.sequence, end);
   finish_grains(
       [&](auto&& finish) __attribute__((always_inline)) {

@@ -213,8 +213,8 @@ std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& 
           }
       }
   }
-  // Reactions are rewritten by the force evaluation that always follows a rebuild.
-  reactions.assign(m, Reaction{});
+  // Rewritten by the force evaluation that always follows a rebuild.
+  contact_force.assign(m, Vec3::Zero());
 
   reference_ = p.position;
   reference_length_ = length;

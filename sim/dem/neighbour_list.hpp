@@ -28,11 +28,18 @@ struct NeighbourEntry {
   std::uint8_t sliding;     // ... and its Coulomb cap was active
 };
 
-// What a contact does to its partner j.
-struct Reaction {
-  Vec3 force = Vec3::Zero();   // force on j (= minus the force on i) [N]
-  Vec3 torque = Vec3::Zero();  // torque on j [N m]
-};
+// The contact state a pair carries between steps, and the update both evaluations of a contact share (the
+// row's own, and a mirror's on the partner's thread: see forces.cpp).
+inline void forget_contact(NeighbourEntry& e) {  // the pair has just come apart
+  e.touching = 0;
+  e.sliding = 0;
+  e.history = TangentialHistory{};
+}
+inline void store_contact(NeighbourEntry& e, const Vec3& spring, std::uint8_t sliding) {
+  e.history.elastic_force = spring;
+  e.sliding = sliding;
+  e.touching = 1;
+}
 
 class NeighbourList {
  public:
@@ -58,9 +65,9 @@ class NeighbourList {
   // Row layout (CSR): entries[offsets[i] .. offsets[i+1]) are i's neighbours j > i.
   std::vector<std::size_t> offsets;
   std::vector<NeighbourEntry> entries;
-  // Per entry: what its contact did to the partner j at the last evaluation of a run's last step (the force
-  // loop writes it then, for the measurements; zero while the entry does not touch).
-  std::vector<Reaction> reactions;
+  // Per entry: the force of its contact on grain i [N] at the evaluation of a run's last step (the force loop
+  // writes it then, for the measurements; zero while the entry does not touch).
+  std::vector<Vec3> contact_force;
 
  private:
   using PairImage = std::array<std::int16_t, 3>;
