@@ -264,38 +264,36 @@ int pressrig_only(int argc, char** argv) {
   return 0;
 }
 
-// Runs the child mode and reads its line; seconds < 0 when it failed.
-RunFigures pressrig_child(const char* self, const std::string& policy, int threads, int cpu,
-                          const std::string& data, long steps) {
+// Starts the child mode in the background; its figures are read by collect_child.
+FILE* start_child(const char* self, const std::string& policy, int threads, int cpu, const std::string& data,
+                  long steps) {
   const std::string cmd = "OMP_WAIT_POLICY=" + policy + " '" + self + "' --pressrig-only " +
                           std::to_string(threads) + " " + std::to_string(cpu) + " '" + data + "' " +
                           std::to_string(steps);
+  return popen(cmd.c_str(), "r");
+}
+
+// Reads a child's line and waits for it; seconds < 0 when it failed.
+RunFigures collect_child(FILE* out) {
   RunFigures fig;
   fig.seconds = -1.0;
-  if (FILE* out = popen(cmd.c_str(), "r")) {
-    if (std::fscanf(out, "%lf %lf", &fig.seconds, &fig.final_pressure) != 2) fig.seconds = -1.0;
-    if (pclose(out) != 0) fig.seconds = -1.0;
-  }
+  if (!out) return fig;
+  if (std::fscanf(out, "%lf %lf", &fig.seconds, &fig.final_pressure) != 2) fig.seconds = -1.0;
+  if (pclose(out) != 0) fig.seconds = -1.0;
   return fig;
+}
+
+RunFigures pressrig_child(const char* self, const std::string& policy, int threads, int cpu,
+                          const std::string& data, long steps) {
+  return collect_child(start_child(self, policy, threads, cpu, data, steps));
 }
 
 // Two children at once, one per core, each alone on its data: what this machine gives two copies of the job
 // that share nothing but the hardware. Their combined rate is the ceiling for 2 threads.
 std::pair<RunFigures, RunFigures> two_copies_at_once(const char* self, const std::string& data, long steps) {
-  auto command = [&](int cpu) {
-    return "OMP_WAIT_POLICY=passive '" + std::string(self) + "' --pressrig-only 1 " + std::to_string(cpu) +
-           " '" + data + "' " + std::to_string(steps);
-  };
-  std::pair<RunFigures, RunFigures> figs;
-  figs.first.seconds = figs.second.seconds = -1.0;
-  FILE* a = popen(command(0).c_str(), "r");
-  FILE* b = popen(command(1).c_str(), "r");
-  for (auto [out, fig] : {std::pair{a, &figs.first}, {b, &figs.second}}) {
-    if (!out) continue;
-    if (std::fscanf(out, "%lf %lf", &fig->seconds, &fig->final_pressure) != 2) fig->seconds = -1.0;
-    if (pclose(out) != 0) fig->seconds = -1.0;
-  }
-  return figs;
+  FILE* first = start_child(self, "passive", 1, 0, data, steps);
+  FILE* second = start_child(self, "passive", 1, 1, data, steps);
+  return {collect_child(first), collect_child(second)};
 }
 
 int usage() {
