@@ -10,7 +10,8 @@
 //   bench_dem --scaling [packed.data]
 // Replicates the packing (N = 4000, 32k, 256k, 1M), lets the four systems take turns for 7 rounds and prints
 // the cost per particle-step on one thread (grains sorted by cell; best, median and range), its ratio to
-// N = 32k (of the bests, and the median of each round's ratio), and the resident memory per particle. On a
+// N = 32k (of the bests, and the median of each round's ratio), and the resident memory per particle; then
+// each size's 2-thread speed-up, paired (7 pairs of runs on 1 and 2 threads of the same system). On a
 // machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable threads
 // than cores, hence both wait policies (see docs/dem.md).
 #include <sched.h>
@@ -65,8 +66,7 @@ RunFigures run_pressrig(const std::string& data, long steps, int threads) {
 // The 2-thread speed-up measured in pairs: one system runs `segment` steps on 1 thread, then `segment` on 2,
 // `rounds` times, so each pair is timed within a second and the drift of this machine's speed from minute to
 // minute cancels out of each ratio. Returns the paired ratios, sorted.
-std::vector<double> paired_speedups(const std::string& data, long segment, int rounds) {
-  DemSystem system = bench::make_lammps_case(data, 1);
+std::vector<double> paired_speedups(DemSystem& system, long segment, int rounds) {
   const auto timed = [&](int threads) {
     system.set_threads(threads);
     const auto t0 = std::chrono::steady_clock::now();
@@ -81,7 +81,12 @@ std::vector<double> paired_speedups(const std::string& data, long segment, int r
     ratios.push_back(one / timed(2));
   }
   std::sort(ratios.begin(), ratios.end());
+  system.set_threads(1);
   return ratios;
+}
+std::vector<double> paired_speedups(const std::string& data, long segment, int rounds) {
+  DemSystem system = bench::make_lammps_case(data, 1);
+  return paired_speedups(system, segment, rounds);
 }
 
 // Runs LAMMPS on `ranks` MPI ranks in a scratch directory and reads its thermo table (step ... c_pv ...) and
@@ -219,6 +224,15 @@ int scaling(const std::string& data) {
     std::snprintf(spread, sizeof spread, "%.1f (%.0f-%.0f)", median_of(size.cost), best, worst);
     std::printf("%10zu %8ld %22.1f %22s %18.2f %27.2f %12.0f\n", size.system->particles().size(), size.steps,
                 best, spread, best / base_best, median_of(paired), size.bytes_per_grain);
+  }
+  // Then the 2-thread speed-up at each size, paired as in the main run: how much of the 2-core machine a
+  // step of that size can use (a small system's step is short, so its fixed per-step costs weigh more).
+  std::printf("\n%10s %36s\n", "N", "2-thread speed-up, paired: median");
+  for (auto& size : sizes) {
+    const std::vector<double> paired = paired_speedups(*size.system, size.steps, 7);
+    std::printf("%10zu %11.2f (quartiles %.2f-%.2f, range %.2f-%.2f)\n", size.system->particles().size(),
+                paired[paired.size() / 2], paired[paired.size() / 4], paired[paired.size() * 3 / 4],
+                paired.front(), paired.back());
   }
   std::printf("load average after: %s\n", read_uptime().c_str());
   return 0;
