@@ -177,7 +177,8 @@ DemSystem replicated_case(const std::string& data, int ka, int kb, int kc) {
 }
 
 int scaling(const std::string& data) {
-  std::printf("bench_dem --scaling: one thread, load average before: %s\n", read_uptime().c_str());
+  std::printf("bench_dem --scaling: cost on one thread, then 2-thread speed-ups; load average before: %s\n",
+              read_uptime().c_str());
   // 4000 x 1, 8, 64 and 250 grains: N = 4000, 32k, 256k and 1M. All four systems are built first and then
   // take turns, a segment each per round: this machine's speed drifts from minute to minute, and a slow
   // minute (another tenant filling the shared L3) costs the cache-resident sizes most, so sizes measured
