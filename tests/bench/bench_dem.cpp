@@ -65,10 +65,14 @@ RunFigures run_pressrig(const std::string& data, long steps, int threads) {
 
 // The 2-thread speed-up measured in pairs: one system runs `segment` steps on 1 thread, then `segment` on 2,
 // `rounds` times, so each pair is timed within a second and the drift of this machine's speed from minute to
-// minute cancels out of each ratio. Returns the paired ratios, sorted.
+// minute cancels out of each ratio. Returns the paired ratios, sorted, and leaves the system on 1 thread.
+// Each switch splits the grains into new chunks (one untimed step) in equal shares; the balancing moves them
+// only every 64 steps, so segments shorter than that (large N) run unbalanced and understate the speed-up
+// when the two cores differ.
 std::vector<double> paired_speedups(DemSystem& system, long segment, int rounds) {
   const auto timed = [&](int threads) {
     system.set_threads(threads);
+    system.run(1);  // the new chunks' border lists are built here, not in the timed segment
     const auto t0 = std::chrono::steady_clock::now();
     system.run(static_cast<std::uint64_t>(segment));
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
