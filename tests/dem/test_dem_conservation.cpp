@@ -128,7 +128,7 @@ TEST(Threads, OneAndTwoThreadsGiveIdenticalTrajectories) {
 }
 
 // The random packing's grains are in random order, so every chunk's rows name grains of most other chunks:
-// a deferred grain then waits for two or three other threads' progress before it is finished (forces.cpp),
+// a border grain then waits for two or three other threads' progress before it is finished (forces.cpp),
 // and with four threads on this project's two cores some of them wait for a thread that lost its core.
 TEST(Threads, FourThreadsOnGrainsInRandomOrderMatchOneThread) {
   DemSystem one = threads_test_packing(1);
@@ -141,8 +141,8 @@ TEST(Threads, FourThreadsOnGrainsInRandomOrderMatchOneThread) {
 }
 
 // A cup-like scene: periodic in x and y, a floor and a plate moving down in z. Three threads split 300 grains
-// into chunks whose borders fall inside the packing, so deferred grains (named by another chunk's rows) and
-// wall contacts are both in play.
+// into chunks whose borders fall inside the packing, so border grains (read by another chunk's rows or
+// mirrors) and wall contacts are both in play.
 TEST(Threads, OneAndThreeThreadsAgreeWithAMovingPlate) {
   ContactParameters p;
   p.friction = 0.5;
