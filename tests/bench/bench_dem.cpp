@@ -93,6 +93,15 @@ std::vector<double> paired_speedups(const std::string& data, long segment, int r
   return paired_speedups(system, segment, rounds);
 }
 
+// "median M, quartiles Q1-Q3, range MIN-MAX" of sorted paired ratios.
+std::string paired_spread(const std::vector<double>& sorted) {
+  char text[96];
+  std::snprintf(text, sizeof text, "median %.2f, quartiles %.2f-%.2f, range %.2f-%.2f",
+                sorted[sorted.size() / 2], sorted[sorted.size() / 4], sorted[sorted.size() * 3 / 4],
+                sorted.front(), sorted.back());
+  return text;
+}
+
 // Runs LAMMPS on `ranks` MPI ranks in a scratch directory and reads its thermo table (step ... c_pv ...) and
 // loop time.
 bool run_lammps(const std::string& data, const std::string& input, long steps, int ranks, RunFigures& fig) {
@@ -232,13 +241,10 @@ int scaling(const std::string& data) {
   }
   // Then the 2-thread speed-up at each size, paired as in the main run: how much of the 2-core machine a
   // step of that size can use (a small system's step is short, so its fixed per-step costs weigh more).
-  std::printf("\n%10s %36s\n", "N", "2-thread speed-up, paired: median");
-  for (auto& size : sizes) {
-    const std::vector<double> paired = paired_speedups(*size.system, size.steps, 7);
-    std::printf("%10zu %11.2f (quartiles %.2f-%.2f, range %.2f-%.2f)\n", size.system->particles().size(),
-                paired[paired.size() / 2], paired[paired.size() / 4], paired[paired.size() * 3 / 4],
-                paired.front(), paired.back());
-  }
+  std::printf("\n%10s   %s\n", "N", "2-thread speed-up, paired");
+  for (auto& size : sizes)
+    std::printf("%10zu   %s\n", size.system->particles().size(),
+                paired_spread(paired_speedups(*size.system, size.steps, 7)).c_str());
   std::printf("load average after: %s\n", read_uptime().c_str());
   return 0;
 }
@@ -453,12 +459,10 @@ int run_bench(int argc, char** argv) {
         ceiling > 0.0 ? 100.0 * rate(f) / ceiling : 0.0);
   std::printf("1 vs 2 threads final pressure difference: %.3e Pa (active), %.3e Pa (passive)\n",
               one.final_pressure - active.final_pressure, one.final_pressure - passive.final_pressure);
-  const std::vector<double> paired = paired_speedups(data, 2000, 15);
   std::printf(
       "pressrig 2 threads, paired with 1 thread in this process (15 pairs of 2000-step runs, libgomp's "
-      "default wait policy): speed-up median %.2f, quartiles %.2f-%.2f, range %.2f-%.2f\n",
-      paired[paired.size() / 2], paired[paired.size() / 4], paired[paired.size() * 3 / 4], paired.front(),
-      paired.back());
+      "default wait policy): speed-up %s\n",
+      paired_spread(paired_speedups(data, 2000, 15)).c_str());
   if (have_lammps) {
     const double psl = rate(lammps);
     std::printf("LAMMPS 1 rank     : %.3f s, %.3e particle-steps/s per core best of %zu (median %.3e)\n",
