@@ -16,8 +16,9 @@ target_link_libraries(bench_frame PRIVATE pressrig_sim)
 # bench_dem: pressrig's DEM core vs LAMMPS (if `lmp` is installed; 1 rank, and 2 ranks through mpirun) on
 # ../shared/bench/lammps/packed.data, on 1 and on 2 cores.
 # Run: bench_dem [packed.data] [steps] [lammps input] [rounds]; prints pressure traces, particle-steps/s,
-# ratios. bench_dem --scaling [packed.data]: cost per particle-step at N = 4000 to 1M, and each size's
-# 2-thread speed-up.
+# ratios. bench_dem --scaling [packed.data] [lammps input]: cost per particle-step at N = 4000 to 1M, for
+# pressrig and for LAMMPS (the packing replicated, 1 thread / 1 rank on core 0), and pressrig's 2-thread
+# speed-up at each size.
 add_executable(bench_dem bench_dem.cpp)
 target_link_libraries(bench_dem PRIVATE pressrig_dem)
 # --- dem bench end ---

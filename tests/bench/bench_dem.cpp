@@ -7,13 +7,15 @@
 // this process, 15 pairs of 2000-step runs on 1 and on 2 threads of one system (the paired speed-up). Prints
 // the contact (virial) pressure traces, particle-steps/s per core (best and median), the ratios on 1 and on 2
 // cores, LAMMPS's own 2-rank speed-up and its 1- and 2-rank final pressures. Not a test: figures only.
-//   bench_dem --scaling [packed.data]
+//   bench_dem --scaling [packed.data] [lammps input]
 // Replicates the packing (N = 4000, 32k, 256k, 1M), lets the four systems take turns for 7 rounds and prints
-// the cost per particle-step on one thread (grains sorted by cell; best, median and range), its ratio to
-// N = 32k (of the bests, and the median of each round's ratio), and the resident memory per particle; then
-// each size's 2-thread speed-up, paired (7 pairs of runs on 1 and 2 threads of the same system). On a
-// machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable threads
-// than cores, hence both wait policies (see docs/dem.md).
+// the cost per particle-step on one thread pinned to core 0 (grains sorted by cell; best, median and range),
+// its ratio to N = 32k (of the bests, and the median of each round's ratio), and the resident memory per
+// particle. LAMMPS runs the same replicated packing (`replicate` after the input's read_data) on 1 rank on
+// the same core in the first 3 rounds, and the same table is printed for it, with the speed ratio at each
+// size. Then each size's 2-thread speed-up, paired (7 pairs of runs on 1 and 2 threads of the same system).
+// On a machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable
+// threads than cores, hence both wait policies (see docs/dem.md).
 #include <sched.h>
 #include <unistd.h>
 
@@ -43,6 +45,7 @@ struct RunFigures {
   double final_pressure = 0.0;
   std::vector<double> trace;
   std::size_t rebuilds = 0;
+  double memory_mbytes = 0.0;  // LAMMPS only: its own per-rank memory estimate
 };
 
 RunFigures run_pressrig(const std::string& data, long steps, int threads) {
@@ -136,6 +139,10 @@ bool run_lammps(const std::string& data, const std::string& input, long steps, i
       std::istringstream(line.substr(13)) >> fig.seconds >> on >> procs;
       continue;
     }
+    if (line.rfind("Per MPI rank memory allocation", 0) == 0) {
+      std::istringstream(line.substr(line.find('=') + 1)) >> fig.memory_mbytes;
+      continue;
+    }
     if (table) {
       std::istringstream row(line);
       double step, time, ke, pv;
@@ -189,59 +196,170 @@ DemSystem replicated_case(const std::string& data, int ka, int kb, int kc) {
   return DemSystem(std::move(grains), box, {}, one.grain_law(), one.wall_law(), one.drag(), settings);
 }
 
-int scaling(const std::string& data) {
-  std::printf("bench_dem --scaling: cost on one thread, then 2-thread speed-ups; load average before: %s\n",
-              read_uptime().c_str());
+// Pins this process, and the processes it starts (lmp inherits the mask), to core 0 until restore(): the
+// cores of a shared host differ by up to 40 %, and unpinned runs land on either.
+class FirstCorePin {
+ public:
+  FirstCorePin() {
+    cpu_set_t first_core;
+    CPU_ZERO(&first_core);
+    CPU_SET(0, &first_core);
+    pinned_ = sched_getaffinity(0, sizeof(original_), &original_) == 0 &&
+              sched_setaffinity(0, sizeof(first_core), &first_core) == 0;
+  }
+  FirstCorePin(const FirstCorePin&) = delete;
+  FirstCorePin& operator=(const FirstCorePin&) = delete;
+  ~FirstCorePin() { restore(); }
+  void restore() {
+    if (pinned_) sched_setaffinity(0, sizeof(original_), &original_);
+    pinned_ = false;
+  }
+  bool pinned() const { return pinned_; }
+
+ private:
+  cpu_set_t original_;
+  bool pinned_ = false;
+};
+
+// The LAMMPS input with `replicate ka kb kc` after its read_data line, written to a scratch file; empty when
+// the input has no read_data line.
+std::string replicated_lammps_input(const std::string& input, int ka, int kb, int kc) {
+  std::ifstream original(input);
+  std::string line, script;
+  bool replicated = false;
+  while (std::getline(original, line)) {
+    script += line + "\n";
+    const auto first = line.find_first_not_of(" \t");
+    if (!replicated && first != std::string::npos && line.compare(first, 9, "read_data") == 0) {
+      script +=
+          "replicate " + std::to_string(ka) + " " + std::to_string(kb) + " " + std::to_string(kc) + "\n";
+      replicated = true;
+    }
+  }
+  if (!replicated) return {};
+  const auto path =
+      std::filesystem::temp_directory_path() / ("pressrig_bench_dem_replicate_" + std::to_string(ka) + "x" +
+                                                std::to_string(kb) + "x" + std::to_string(kc) + ".lmp");
+  std::ofstream(path) << script;
+  return path.string();
+}
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// One size's costs [ns per particle-step], one per round, against the same rounds' costs at N = 32k.
+void print_cost_row(std::size_t n, long steps, const std::vector<double>& cost,
+                    const std::vector<double>& base, double bytes_per_grain) {
+  std::vector<double> paired;
+  for (std::size_t round = 0; round < cost.size(); ++round) paired.push_back(cost[round] / base[round]);
+  const double best = *std::min_element(cost.begin(), cost.end());
+  const double worst = *std::max_element(cost.begin(), cost.end());
+  const double base_best = *std::min_element(base.begin(), base.end());
+  char spread[64];
+  std::snprintf(spread, sizeof spread, "%.1f (%.0f-%.0f)", median_of(cost), best, worst);
+  std::printf("%10zu %8ld %22.1f %22s %18.2f %27.2f %12.0f\n", n, steps, best, spread, best / base_best,
+              median_of(paired), bytes_per_grain);
+}
+
+void print_cost_header() {
+  std::printf("%10s %8s %22s %22s %18s %27s %12s\n", "N", "steps", "ns/particle-step best", "median (range)",
+              "cost/32k best", "cost/32k per round (median)", "bytes/grain");
+}
+
+int scaling(const std::string& data, const std::string& input) {
+  std::printf(
+      "bench_dem --scaling: cost on one thread (pressrig, then LAMMPS on 1 rank, both pinned to core 0), "
+      "then "
+      "pressrig's 2-thread speed-ups; load average before: %s\n",
+      read_uptime().c_str());
   // 4000 x 1, 8, 64 and 250 grains: N = 4000, 32k, 256k and 1M. All four systems are built first and then
   // take turns, a segment each per round: this machine's speed drifts from minute to minute, and a slow
   // minute (another tenant filling the shared L3) costs the cache-resident sizes most, so sizes measured
   // one after the other are not comparable. Each round's costs are compared with that round's 32k cost.
-  constexpr int rounds = 7;
+  // LAMMPS, the anchor, runs the same replicated packing in the first rounds, after pressrig's four sizes:
+  // how flat a mature code's cost stays on this machine, measured in the same minutes.
+  constexpr int rounds = 7, lammps_rounds = 3;
   struct Size {
+    std::array<int, 3> copies;
     std::unique_ptr<DemSystem> system;
     double bytes_per_grain = 0.0;
-    long steps = 0;
-    std::vector<double> cost;  // ns per particle-step, one per round
+    long steps = 0, lammps_steps = 0;
+    std::vector<double> cost, lammps_cost;  // ns per particle-step, one per round
+    double lammps_bytes_per_grain = 0.0;
+    std::string lammps_input;
   };
   std::vector<Size> sizes;
-  for (const auto& [ka, kb, kc] : {std::array{1, 1, 1}, {2, 2, 2}, {4, 4, 4}, {10, 5, 5}}) {
+  for (const auto& copies : {std::array{1, 1, 1}, {2, 2, 2}, {4, 4, 4}, {10, 5, 5}}) {
     const double rss0 = resident_bytes();
     Size size;
-    size.system = std::make_unique<DemSystem>(replicated_case(data, ka, kb, kc));
+    size.copies = copies;
+    size.system = std::make_unique<DemSystem>(replicated_case(data, copies[0], copies[1], copies[2]));
     const double n = static_cast<double>(size.system->particles().size());
     size.bytes_per_grain = (resident_bytes() - rss0) / n;
     size.steps = std::max(10L, static_cast<long>(8.0e6 / n));
+    // the input prints its thermo table every steps/10, which LAMMPS wants whole
+    size.lammps_steps = std::max(20L, size.steps / 10 * 10);
     size.system->run(5);  // warm-up
     sizes.push_back(std::move(size));
   }
-  for (int round = 0; round < rounds; ++round)
+  const bool have_lammps = std::system("command -v lmp > /dev/null 2>&1") == 0;
+  const std::string lammps_data = std::filesystem::absolute(data).string();
+  FirstCorePin pin;
+  for (int round = 0; round < rounds; ++round) {
     for (auto& size : sizes) {
       const auto t0 = std::chrono::steady_clock::now();
       size.system->run(static_cast<std::uint64_t>(size.steps));
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       size.cost.push_back(1e9 * t / (static_cast<double>(size.system->particles().size()) * size.steps));
     }
-  auto median_of = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-  };
+    if (!have_lammps || round >= lammps_rounds) continue;
+    for (auto& size : sizes) {
+      if (round == 0)
+        size.lammps_input = replicated_lammps_input(std::filesystem::absolute(input).string(), size.copies[0],
+                                                    size.copies[1], size.copies[2]);
+      RunFigures l;
+      if (size.lammps_input.empty() || !run_lammps(lammps_data, size.lammps_input, size.lammps_steps, 1, l))
+        continue;
+      const double n = static_cast<double>(size.system->particles().size());
+      size.lammps_cost.push_back(1e9 * l.seconds / (n * static_cast<double>(size.lammps_steps)));
+      size.lammps_bytes_per_grain = l.memory_mbytes * 1024.0 * 1024.0 / n;
+    }
+  }
+  const bool pinned = pin.pinned();
+  pin.restore();
+  std::printf("\npressrig, 1 thread%s:\n",
+              pinned ? " pinned to core 0" : " (not pinned: sched_setaffinity failed)");
+  print_cost_header();
   const Size& base = sizes[1];  // N = 32k
-  std::printf("%10s %8s %22s %22s %18s %27s %12s\n", "N", "steps", "ns/particle-step best", "median (range)",
-              "cost/32k best", "cost/32k per round (median)", "bytes/grain");
-  for (const auto& size : sizes) {
-    std::vector<double> paired;
-    for (int round = 0; round < rounds; ++round) paired.push_back(size.cost[round] / base.cost[round]);
-    const double best = *std::min_element(size.cost.begin(), size.cost.end());
-    const double worst = *std::max_element(size.cost.begin(), size.cost.end());
-    const double base_best = *std::min_element(base.cost.begin(), base.cost.end());
-    char spread[64];
-    std::snprintf(spread, sizeof spread, "%.1f (%.0f-%.0f)", median_of(size.cost), best, worst);
-    std::printf("%10zu %8ld %22.1f %22s %18.2f %27.2f %12.0f\n", size.system->particles().size(), size.steps,
-                best, spread, best / base_best, median_of(paired), size.bytes_per_grain);
+  for (const auto& size : sizes)
+    print_cost_row(size.system->particles().size(), size.steps, size.cost, base.cost, size.bytes_per_grain);
+  const bool lammps_complete = have_lammps && std::all_of(sizes.begin(), sizes.end(), [](const Size& size) {
+                                 return size.lammps_cost.size() == static_cast<std::size_t>(lammps_rounds);
+                               });
+  if (lammps_complete) {
+    std::printf("\nLAMMPS, 1 rank, same core (bytes/grain: LAMMPS's own memory estimate):\n");
+    print_cost_header();
+    for (const auto& size : sizes)
+      print_cost_row(size.system->particles().size(), size.lammps_steps, size.lammps_cost, base.lammps_cost,
+                     size.lammps_bytes_per_grain);
+    std::printf("\n%10s   %s\n", "N", "pressrig / LAMMPS speed, 1 core (bests; medians)");
+    for (const auto& size : sizes) {
+      const std::vector<double> first(size.cost.begin(), size.cost.begin() + lammps_rounds);
+      std::printf("%10zu   %.2f; %.2f\n", size.system->particles().size(),
+                  *std::min_element(size.lammps_cost.begin(), size.lammps_cost.end()) /
+                      *std::min_element(size.cost.begin(), size.cost.end()),
+                  median_of(size.lammps_cost) / median_of(first));
+    }
+  } else if (!have_lammps) {
+    std::printf("\nLAMMPS (lmp) not found: install with `apt-get install -y lammps` for the anchor\n");
+  } else {
+    std::printf("\nLAMMPS failed on a replicated input: no anchor figures\n");
   }
   // Then the 2-thread speed-up at each size, paired as in the main run: how much of the 2-core machine a
   // step of that size can use (a small system's step is short, so its fixed per-step costs weigh more).
-  std::printf("\n%10s   %s\n", "N", "2-thread speed-up, paired");
+  std::printf("\n%10s   %s\n", "N", "pressrig 2-thread speed-up, paired");
   for (auto& size : sizes)
     std::printf("%10zu   %s\n", size.system->particles().size(),
                 paired_spread(paired_speedups(*size.system, size.steps, 7)).c_str());
@@ -324,7 +442,7 @@ std::pair<RunFigures, RunFigures> two_copies_at_once(const char* self, const std
 int usage() {
   std::fprintf(stderr,
                "usage: bench_dem [packed.data] [steps] [lammps input] [rounds]\n"
-               "       bench_dem --scaling [packed.data]\n");
+               "       bench_dem --scaling [packed.data] [lammps input]\n");
   return 2;
 }
 
@@ -343,7 +461,8 @@ int run_bench(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "--pressrig-only") return pressrig_only(argc, argv);
   if (argc > 1 && argv[1][0] == '-' && std::string(argv[1]) != "--scaling") return usage();
   if (argc > 1 && std::string(argv[1]) == "--scaling")
-    return scaling(argc > 2 ? argv[2] : "/work/shared/bench/lammps/packed.data");
+    return scaling(argc > 2 ? argv[2] : "/work/shared/bench/lammps/packed.data",
+                   argc > 3 ? argv[3] : "/work/shared/bench/lammps/in.hm_bench_from_data.lmp");
   const std::string data = argc > 1 ? argv[1] : "/work/shared/bench/lammps/packed.data";
   const long steps = argc > 2 ? std::atol(argv[2]) : 10000;
   const std::string input = argc > 3 ? argv[3] : "/work/shared/bench/lammps/in.hm_bench_from_data.lmp";
@@ -356,13 +475,9 @@ int run_bench(int argc, char** argv) {
               data.c_str(), n, steps, rounds, read_uptime().c_str());
   // This machine's speed drifts by 10-30 % from minute to minute: every configuration runs `rounds` times,
   // pressrig and LAMMPS alternating, and the best and the median of each are compared.
-  // Both 1-thread contenders run pinned to the same core (lmp inherits the mask): the cores of a shared host
-  // differ by up to 40 %, and unpinned runs land on either. The mask is restored for what follows.
-  cpu_set_t original_mask, first_core;
-  CPU_ZERO(&first_core);
-  CPU_SET(0, &first_core);
-  const bool pinned = sched_getaffinity(0, sizeof(original_mask), &original_mask) == 0 &&
-                      sched_setaffinity(0, sizeof(first_core), &first_core) == 0;
+  // Both 1-thread contenders run pinned to the same core. The mask is restored for what follows.
+  FirstCorePin pin;
+  const bool pinned = pin.pinned();
   run_pressrig(data, 2000, 1);  // warm-up: a fresh process's first run is up to 20 % slower
   // lmp runs in a scratch directory, so it is given absolute paths
   const std::string lammps_data = std::filesystem::absolute(data).string();
@@ -378,7 +493,7 @@ int run_bench(int argc, char** argv) {
       have_lammps = false;
   }
   ones.push_back(run_pressrig(data, steps, 1));
-  if (pinned) sched_setaffinity(0, sizeof(original_mask), &original_mask);
+  pin.restore();
   // Two threads under each OpenMP wait policy, and one thread pinned to each core: on a shared host the two
   // cores are not equally fast, and the speed-up is also given against what the two cores do alone.
   // LAMMPS on 2 ranks takes its turn between pressrig's two 2-thread runs of each round, so that the 2-core
