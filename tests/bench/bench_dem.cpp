@@ -66,6 +66,47 @@ RunFigures run_pressrig(const std::string& data, long steps, int threads) {
   return fig;
 }
 
+// How fast each vCPU runs right now: the seconds a fixed FP-bound loop (16 independent multiply-add chains,
+// no memory traffic) takes pinned to it. On this project's host the two differ by up to 2x, and which one is
+// slower changes from minute to minute: that caps any 2-thread speed-up at 1 + slow/fast.
+struct CoreSpeeds {
+  std::array<double, 2> seconds{};
+  double slow_over_fast() const {
+    return std::min(seconds[0], seconds[1]) / std::max(seconds[0], seconds[1]);
+  }
+};
+
+double fp_loop_seconds(int core) {
+  cpu_set_t original, one;
+  CPU_ZERO(&one);
+  CPU_SET(core, &one);
+  if (sched_getaffinity(0, sizeof(original), &original) != 0 || sched_setaffinity(0, sizeof(one), &one) != 0)
+    return -1.0;
+  volatile double multiplier = 0.999999, increment = 1e-7;  // volatile: not folded at compile time
+  const double m = multiplier, c = increment;
+  std::array<double, 16> chains;
+  for (std::size_t k = 0; k < chains.size(); ++k) chains[k] = 1.0 + static_cast<double>(k);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long i = 0; i < 20000000; ++i)
+    for (double& a : chains) a = a * m + c;
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  volatile double sink = 0.0;
+  for (double a : chains) sink = sink + a;
+  sched_setaffinity(0, sizeof(original), &original);
+  return seconds;
+}
+
+CoreSpeeds probe_core_speeds() {
+  return CoreSpeeds{{fp_loop_seconds(0), fp_loop_seconds(1)}};
+}
+
+std::string core_speeds_text(const CoreSpeeds& speeds) {
+  char text[160];
+  std::snprintf(text, sizeof text, "FP loop %.3f s on core 0, %.3f s on core 1: slow/fast %.2f",
+                speeds.seconds[0], speeds.seconds[1], speeds.slow_over_fast());
+  return text;
+}
+
 // The 2-thread speed-up measured in pairs: one system runs `segment` steps on 1 thread, then `segment` on 2,
 // `rounds` times, so each pair is timed within a second and the drift of this machine's speed from minute to
 // minute cancels out of each ratio. Returns the paired ratios, sorted, and leaves the system on 1 thread.
@@ -94,6 +135,11 @@ std::vector<double> paired_speedups(DemSystem& system, long segment, int rounds)
 std::vector<double> paired_speedups(const std::string& data, long segment, int rounds) {
   DemSystem system = bench::make_lammps_case(data, 1);
   return paired_speedups(system, segment, rounds);
+}
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
 }
 
 // "median M, quartiles Q1-Q3, range MIN-MAX" of sorted paired ratios.
@@ -244,11 +290,6 @@ std::string replicated_lammps_input(const std::string& input, int ka, int kb, in
   return path.string();
 }
 
-double median_of(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 // One size's costs [ns per particle-step], one per round, against the same rounds' costs at N = 32k.
 void print_cost_row(std::size_t n, long steps, const std::vector<double>& cost,
                     const std::vector<double>& base, double bytes_per_grain) {
@@ -272,8 +313,8 @@ int scaling(const std::string& data, const std::string& input) {
   std::printf(
       "bench_dem --scaling: cost on one thread (pressrig, then LAMMPS on 1 rank, both pinned to core 0), "
       "then "
-      "pressrig's 2-thread speed-ups; load average before: %s\n",
-      read_uptime().c_str());
+      "pressrig's 2-thread speed-ups; load average before: %s; %s\n",
+      read_uptime().c_str(), core_speeds_text(probe_core_speeds()).c_str());
   // 4000 x 1, 8, 64 and 250 grains: N = 4000, 32k, 256k and 1M. All four systems are built first and then
   // take turns, a segment each per round: this machine's speed drifts from minute to minute, and a slow
   // minute (another tenant filling the shared L3) costs the cache-resident sizes most, so sizes measured
@@ -363,7 +404,18 @@ int scaling(const std::string& data, const std::string& input) {
   for (auto& size : sizes)
     std::printf("%10zu   %s\n", size.system->particles().size(),
                 paired_spread(paired_speedups(*size.system, size.steps, 7)).c_str());
-  std::printf("load average after: %s\n", read_uptime().c_str());
+  std::printf("load average after: %s; %s\n", read_uptime().c_str(),
+              core_speeds_text(probe_core_speeds()).c_str());
+  return 0;
+}
+
+// `bench_dem --paired [packed.data] [pairs]`: the main run's paired 2-thread speed-up alone (2000-step
+// segments at N = 4000), a minute's measurement to repeat when the cores' speeds are known.
+int paired_only(const std::string& data, int pairs) {
+  std::printf("bench_dem --paired: %d pairs of 2000-step runs on 1 and 2 threads; %s\n", pairs,
+              core_speeds_text(probe_core_speeds()).c_str());
+  std::printf("speed-up %s\n", paired_spread(paired_speedups(data, 2000, pairs)).c_str());
+  std::printf("%s\n", core_speeds_text(probe_core_speeds()).c_str());
   return 0;
 }
 
@@ -442,7 +494,8 @@ std::pair<RunFigures, RunFigures> two_copies_at_once(const char* self, const std
 int usage() {
   std::fprintf(stderr,
                "usage: bench_dem [packed.data] [steps] [lammps input] [rounds]\n"
-               "       bench_dem --scaling [packed.data] [lammps input]\n");
+               "       bench_dem --scaling [packed.data] [lammps input]\n"
+               "       bench_dem --paired [packed.data] [pairs]\n");
   return 2;
 }
 
@@ -459,6 +512,9 @@ int main(int argc, char** argv) {
 
 int run_bench(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "--pressrig-only") return pressrig_only(argc, argv);
+  if (argc > 1 && std::string(argv[1]) == "--paired")
+    return paired_only(argc > 2 ? argv[2] : "/work/shared/bench/lammps/packed.data",
+                       argc > 3 ? std::max(1, std::atoi(argv[3])) : 15);
   if (argc > 1 && argv[1][0] == '-' && std::string(argv[1]) != "--scaling") return usage();
   if (argc > 1 && std::string(argv[1]) == "--scaling")
     return scaling(argc > 2 ? argv[2] : "/work/shared/bench/lammps/packed.data",
@@ -471,8 +527,9 @@ int run_bench(int argc, char** argv) {
   const char* self = "/proc/self/exe";
   const std::string self_path = std::filesystem::read_symlink(self).string();
 
-  std::printf("bench_dem: %s, N = %.0f, %ld steps, dt = 1e-8 s, %d rounds; load average before: %s\n",
-              data.c_str(), n, steps, rounds, read_uptime().c_str());
+  std::printf("bench_dem: %s, N = %.0f, %ld steps, dt = 1e-8 s, %d rounds; load average before: %s; %s\n",
+              data.c_str(), n, steps, rounds, read_uptime().c_str(),
+              core_speeds_text(probe_core_speeds()).c_str());
   // This machine's speed drifts by 10-30 % from minute to minute: every configuration runs `rounds` times,
   // pressrig and LAMMPS alternating, and the best and the median of each are compared.
   // Both 1-thread contenders run pinned to the same core. The mask is restored for what follows.
@@ -627,6 +684,7 @@ int run_bench(int argc, char** argv) {
     std::printf(
         "LAMMPS (lmp) not found or failed: install with `apt-get install -y lammps` for the comparison\n");
   }
-  std::printf("load average after: %s\n", read_uptime().c_str());
+  std::printf("load average after: %s; %s\n", read_uptime().c_str(),
+              core_speeds_text(probe_core_speeds()).c_str());
   return 0;
 }
