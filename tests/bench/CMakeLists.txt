@@ -18,7 +18,7 @@ target_link_libraries(bench_frame PRIVATE pressrig_sim)
 # Run: bench_dem [packed.data] [steps] [lammps input] [rounds]; prints pressure traces, particle-steps/s,
 # ratios. bench_dem --scaling [packed.data] [lammps input]: cost per particle-step at N = 4000 to 1M, for
 # pressrig and for LAMMPS (the packing replicated, 1 thread / 1 rank on core 0), and pressrig's 2-thread
-# speed-up at each size.
+# speed-up at each size. bench_dem --paired [packed.data] [pairs]: the paired 2-thread speed-up alone.
 add_executable(bench_dem bench_dem.cpp)
 target_link_libraries(bench_dem PRIVATE pressrig_dem)
 # --- dem bench end ---

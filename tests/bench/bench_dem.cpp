@@ -14,8 +14,12 @@
 // particle. LAMMPS runs the same replicated packing (`replicate` after the input's read_data) on 1 rank on
 // the same core in the first 3 rounds, and the same table is printed for it, with the speed ratio at each
 // size. Then each size's 2-thread speed-up, paired (7 pairs of runs on 1 and 2 threads of the same system).
-// On a machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable
-// threads than cores, hence both wait policies (see docs/dem.md).
+//   bench_dem --paired [packed.data] [pairs]
+// The main run's paired 2-thread speed-up alone (default 15 pairs).
+// Every mode prints, before and after, how long an FP-bound loop takes pinned to each vCPU: the two vCPUs of
+// this project's host are not always equally fast. On a machine shared with other jobs, OpenMP's spinning
+// barriers collapse when there are more runnable threads than cores, hence both wait policies (see
+// docs/dem.md).
 #include <sched.h>
 #include <unistd.h>
 
@@ -101,6 +105,8 @@ CoreSpeeds probe_core_speeds() {
 }
 
 std::string core_speeds_text(const CoreSpeeds& speeds) {
+  if (speeds.seconds[0] < 0.0 || speeds.seconds[1] < 0.0)
+    return "FP loop: could not pin to cores 0 and 1, vCPU speeds unknown";
   char text[160];
   std::snprintf(text, sizeof text, "FP loop %.3f s on core 0, %.3f s on core 1: slow/fast %.2f",
                 speeds.seconds[0], speeds.seconds[1], speeds.slow_over_fast());
