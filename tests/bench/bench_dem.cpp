@@ -4,22 +4,22 @@
 // core 0. Then runs, in child processes and `rounds` times each: pressrig on 2 threads under each OpenMP wait
 // policy with LAMMPS on 2 MPI ranks (`mpirun -np 2`, if installed) between them, pressrig on 1 thread pinned
 // to each core, and two 1-thread copies at once (one per core: the machine's ceiling for 2 threads); then, in
-// this process, 15 pairs of 2000-step runs on 1 and on 2 threads of one system (the paired speed-up). Prints
-// the contact (virial) pressure traces, particle-steps/s per core (best and median), the ratios on 1 and on 2
-// cores, LAMMPS's own 2-rank speed-up and its 1- and 2-rank final pressures. Not a test: figures only.
+// this process, 15 rounds of 2000-step runs of one system on 1 thread pinned to each core and on 2 threads
+// (the paired speed-up, over the faster core of each round). Prints the contact (virial) pressure traces,
+// particle-steps/s per core (best and median), the ratios on 1 and on 2 cores, LAMMPS's own 2-rank speed-up
+// and its 1- and 2-rank final pressures. Not a test: figures only.
 //   bench_dem --scaling [packed.data] [lammps input]
 // Replicates the packing (N = 4000, 32k, 256k, 1M), lets the four systems take turns for 7 rounds and prints
 // the cost per particle-step on one thread pinned to core 0 (grains sorted by cell; best, median and range),
 // its ratio to N = 32k (of the bests, and the median of each round's ratio), and the resident memory per
 // particle. LAMMPS runs the same replicated packing (`replicate` after the input's read_data) on 1 rank on
 // the same core in the first 3 rounds, and the same table is printed for it, with the speed ratio at each
-// size. Then each size's 2-thread speed-up, paired (7 pairs of runs on 1 and 2 threads of the same system).
+// size. Then each size's 2-thread speed-up, paired (7 rounds of runs on 1 thread on each core and on 2
+// threads of the same system).
 //   bench_dem --paired [packed.data] [pairs]
 // The main run's paired 2-thread speed-up alone (default 15 pairs).
-// Every mode prints, before and after, how long an FP-bound loop takes pinned to each vCPU: the two vCPUs of
-// this project's host are not always equally fast. On a machine shared with other jobs, OpenMP's spinning
-// barriers collapse when there are more runnable threads than cores, hence both wait policies (see
-// docs/dem.md).
+// On a machine shared with other jobs, OpenMP's spinning barriers collapse when there are more runnable
+// threads than cores, hence both wait policies (see docs/dem.md).
 #include <sched.h>
 #include <unistd.h>
 
@@ -70,75 +70,67 @@ RunFigures run_pressrig(const std::string& data, long steps, int threads) {
   return fig;
 }
 
-// How fast each vCPU runs right now: the seconds a fixed FP-bound loop (16 independent multiply-add chains,
-// no memory traffic) takes pinned to it. On this project's host the two differ by up to 2x, and which one is
-// slower changes from minute to minute: that caps any 2-thread speed-up at 1 + slow/fast.
-struct CoreSpeeds {
-  std::array<double, 2> seconds{};
-  double slow_over_fast() const {
-    return std::min(seconds[0], seconds[1]) / std::max(seconds[0], seconds[1]);
+// Pins the calling thread (and the processes it starts: lmp inherits the mask) to one core until restore():
+// the cores of a shared host differ by up to 2x, and unpinned runs land on either.
+class CorePin {
+ public:
+  explicit CorePin(int core) {  // core < 0: pins nothing
+    if (core < 0) return;
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(core, &one);
+    pinned_ = sched_getaffinity(0, sizeof(original_), &original_) == 0 &&
+              sched_setaffinity(0, sizeof(one), &one) == 0;
   }
+  CorePin(const CorePin&) = delete;
+  CorePin& operator=(const CorePin&) = delete;
+  ~CorePin() { restore(); }
+  void restore() {
+    if (pinned_) sched_setaffinity(0, sizeof(original_), &original_);
+    pinned_ = false;
+  }
+  bool pinned() const { return pinned_; }
+
+ private:
+  cpu_set_t original_;
+  bool pinned_ = false;
 };
 
-double fp_loop_seconds(int core) {
-  cpu_set_t original, one;
-  CPU_ZERO(&one);
-  CPU_SET(core, &one);
-  if (sched_getaffinity(0, sizeof(original), &original) != 0 || sched_setaffinity(0, sizeof(one), &one) != 0)
-    return -1.0;
-  volatile double multiplier = 0.999999, increment = 1e-7;  // volatile: not folded at compile time
-  const double m = multiplier, c = increment;
-  std::array<double, 16> chains;
-  for (std::size_t k = 0; k < chains.size(); ++k) chains[k] = 1.0 + static_cast<double>(k);
-  const auto t0 = std::chrono::steady_clock::now();
-  for (long i = 0; i < 20000000; ++i)
-    for (double& a : chains) a = a * m + c;
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  volatile double sink = 0.0;
-  for (double a : chains) sink = sink + a;
-  sched_setaffinity(0, sizeof(original), &original);
-  return seconds;
-}
-
-CoreSpeeds probe_core_speeds() {
-  return CoreSpeeds{{fp_loop_seconds(0), fp_loop_seconds(1)}};
-}
-
-std::string core_speeds_text(const CoreSpeeds& speeds) {
-  if (speeds.seconds[0] < 0.0 || speeds.seconds[1] < 0.0)
-    return "FP loop: could not pin to cores 0 and 1, vCPU speeds unknown";
-  char text[160];
-  std::snprintf(text, sizeof text, "FP loop %.3f s on core 0, %.3f s on core 1: slow/fast %.2f",
-                speeds.seconds[0], speeds.seconds[1], speeds.slow_over_fast());
-  return text;
-}
-
-// The 2-thread speed-up measured in pairs: one system runs `segment` steps on 1 thread, then `segment` on 2,
-// `rounds` times, so each pair is timed within a second and the drift of this machine's speed from minute to
-// minute cancels out of each ratio. Returns the paired ratios, sorted, and leaves the system on 1 thread.
-// Each switch splits the grains into new chunks (one untimed step) in equal shares; the balancing moves them
-// only every 64 steps, so segments shorter than that (large N) run unbalanced and understate the speed-up
-// when the two cores differ.
-std::vector<double> paired_speedups(DemSystem& system, long segment, int rounds) {
-  const auto timed = [&](int threads) {
+// The 2-thread speed-up measured in pairs. One system runs `segment` steps on 1 thread pinned to core 0, then
+// on 1 thread pinned to core 1, then on 2 threads, `rounds` times. Each pair is timed within a second or two,
+// so the drift of this machine's speed from minute to minute cancels out of its ratio, and the ratio is taken
+// over the faster of its two 1-thread runs: an unpinned 1-thread run lands on either core, and on this host
+// they differ by up to 2x. Leaves the system on 1 thread. Each switch splits the grains into new chunks (one
+// untimed step) in equal shares; the balancing moves them only every 64 steps, so segments shorter than that
+// (large N) run unbalanced and understate the speed-up when the two cores differ.
+struct PairedRuns {
+  std::vector<double> speedups;     // 2-thread rate over the pair's faster 1-thread run, sorted
+  std::vector<double> core_ratios;  // the pair's slower 1-thread time over its faster, sorted
+};
+PairedRuns paired_speedups(DemSystem& system, long segment, int rounds) {
+  const auto timed = [&](int threads, int core) {
+    CorePin pin(core);
     system.set_threads(threads);
     system.run(1);  // the new chunks' border lists are built here, not in the timed segment
     const auto t0 = std::chrono::steady_clock::now();
     system.run(static_cast<std::uint64_t>(segment));
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  timed(1);  // warm-up
-  timed(2);
-  std::vector<double> ratios;
+  timed(1, 0);  // warm-up
+  timed(2, -1);
+  PairedRuns runs;
   for (int r = 0; r < rounds; ++r) {
-    const double one = timed(1);
-    ratios.push_back(one / timed(2));
+    const double core0 = timed(1, 0), core1 = timed(1, 1);
+    const double faster = std::min(core0, core1);
+    runs.speedups.push_back(faster / timed(2, -1));
+    runs.core_ratios.push_back(std::max(core0, core1) / faster);
   }
-  std::sort(ratios.begin(), ratios.end());
+  std::sort(runs.speedups.begin(), runs.speedups.end());
+  std::sort(runs.core_ratios.begin(), runs.core_ratios.end());
   system.set_threads(1);
-  return ratios;
+  return runs;
 }
-std::vector<double> paired_speedups(const std::string& data, long segment, int rounds) {
+PairedRuns paired_speedups(const std::string& data, long segment, int rounds) {
   DemSystem system = bench::make_lammps_case(data, 1);
   return paired_speedups(system, segment, rounds);
 }
@@ -148,12 +140,16 @@ double median_of(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// "median M, quartiles Q1-Q3, range MIN-MAX" of sorted paired ratios.
-std::string paired_spread(const std::vector<double>& sorted) {
-  char text[96];
-  std::snprintf(text, sizeof text, "median %.2f, quartiles %.2f-%.2f, range %.2f-%.2f",
+// "median M, quartiles Q1-Q3, range MIN-MAX" of the paired speed-ups, and the median of the 1-thread runs'
+// core ratio (slower / faster).
+std::string paired_spread(const PairedRuns& runs) {
+  const std::vector<double>& sorted = runs.speedups;
+  char text[160];
+  std::snprintf(text, sizeof text,
+                "median %.2f, quartiles %.2f-%.2f, range %.2f-%.2f (1-thread time, slower core / faster: "
+                "median %.2f)",
                 sorted[sorted.size() / 2], sorted[sorted.size() / 4], sorted[sorted.size() * 3 / 4],
-                sorted.front(), sorted.back());
+                sorted.front(), sorted.back(), median_of(runs.core_ratios));
   return text;
 }
 
@@ -248,31 +244,6 @@ DemSystem replicated_case(const std::string& data, int ka, int kb, int kc) {
   return DemSystem(std::move(grains), box, {}, one.grain_law(), one.wall_law(), one.drag(), settings);
 }
 
-// Pins this process, and the processes it starts (lmp inherits the mask), to core 0 until restore(): the
-// cores of a shared host differ by up to 40 %, and unpinned runs land on either.
-class FirstCorePin {
- public:
-  FirstCorePin() {
-    cpu_set_t first_core;
-    CPU_ZERO(&first_core);
-    CPU_SET(0, &first_core);
-    pinned_ = sched_getaffinity(0, sizeof(original_), &original_) == 0 &&
-              sched_setaffinity(0, sizeof(first_core), &first_core) == 0;
-  }
-  FirstCorePin(const FirstCorePin&) = delete;
-  FirstCorePin& operator=(const FirstCorePin&) = delete;
-  ~FirstCorePin() { restore(); }
-  void restore() {
-    if (pinned_) sched_setaffinity(0, sizeof(original_), &original_);
-    pinned_ = false;
-  }
-  bool pinned() const { return pinned_; }
-
- private:
-  cpu_set_t original_;
-  bool pinned_ = false;
-};
-
 // The LAMMPS input with `replicate ka kb kc` after its read_data line, written to a scratch file; empty when
 // the input has no read_data line.
 std::string replicated_lammps_input(const std::string& input, int ka, int kb, int kc) {
@@ -317,10 +288,9 @@ void print_cost_header() {
 
 int scaling(const std::string& data, const std::string& input) {
   std::printf(
-      "bench_dem --scaling: cost on one thread (pressrig, then LAMMPS on 1 rank, both pinned to core 0), "
-      "then "
-      "pressrig's 2-thread speed-ups; load average before: %s; %s\n",
-      read_uptime().c_str(), core_speeds_text(probe_core_speeds()).c_str());
+      "bench_dem --scaling: cost on one thread (pressrig, then LAMMPS on 1 rank, both pinned to core 0),\n"
+      "then pressrig's 2-thread speed-ups; load average before: %s\n",
+      read_uptime().c_str());
   // 4000 x 1, 8, 64 and 250 grains: N = 4000, 32k, 256k and 1M. All four systems are built first and then
   // take turns, a segment each per round: this machine's speed drifts from minute to minute, and a slow
   // minute (another tenant filling the shared L3) costs the cache-resident sizes most, so sizes measured
@@ -353,7 +323,7 @@ int scaling(const std::string& data, const std::string& input) {
   }
   const bool have_lammps = std::system("command -v lmp > /dev/null 2>&1") == 0;
   const std::string lammps_data = std::filesystem::absolute(data).string();
-  FirstCorePin pin;
+  CorePin pin(0);
   for (int round = 0; round < rounds; ++round) {
     for (auto& size : sizes) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -410,18 +380,20 @@ int scaling(const std::string& data, const std::string& input) {
   for (auto& size : sizes)
     std::printf("%10zu   %s\n", size.system->particles().size(),
                 paired_spread(paired_speedups(*size.system, size.steps, 7)).c_str());
-  std::printf("load average after: %s; %s\n", read_uptime().c_str(),
-              core_speeds_text(probe_core_speeds()).c_str());
+  std::printf("load average after: %s\n", read_uptime().c_str());
   return 0;
 }
 
 // `bench_dem --paired [packed.data] [pairs]`: the main run's paired 2-thread speed-up alone (2000-step
-// segments at N = 4000), a minute's measurement to repeat when the cores' speeds are known.
+// segments at N = 4000): a minute's measurement, quick to repeat.
 int paired_only(const std::string& data, int pairs) {
-  std::printf("bench_dem --paired: %d pairs of 2000-step runs on 1 and 2 threads; %s\n", pairs,
-              core_speeds_text(probe_core_speeds()).c_str());
-  std::printf("speed-up %s\n", paired_spread(paired_speedups(data, 2000, pairs)).c_str());
-  std::printf("%s\n", core_speeds_text(probe_core_speeds()).c_str());
+  std::printf(
+      "bench_dem --paired: %d rounds of 2000-step runs on 1 thread pinned to each core and on 2 threads; "
+      "load "
+      "average before: %s\n",
+      pairs, read_uptime().c_str());
+  std::printf("speed-up over the faster core: %s\n",
+              paired_spread(paired_speedups(data, 2000, pairs)).c_str());
   return 0;
 }
 
@@ -533,13 +505,12 @@ int run_bench(int argc, char** argv) {
   const char* self = "/proc/self/exe";
   const std::string self_path = std::filesystem::read_symlink(self).string();
 
-  std::printf("bench_dem: %s, N = %.0f, %ld steps, dt = 1e-8 s, %d rounds; load average before: %s; %s\n",
-              data.c_str(), n, steps, rounds, read_uptime().c_str(),
-              core_speeds_text(probe_core_speeds()).c_str());
+  std::printf("bench_dem: %s, N = %.0f, %ld steps, dt = 1e-8 s, %d rounds; load average before: %s\n",
+              data.c_str(), n, steps, rounds, read_uptime().c_str());
   // This machine's speed drifts by 10-30 % from minute to minute: every configuration runs `rounds` times,
   // pressrig and LAMMPS alternating, and the best and the median of each are compared.
   // Both 1-thread contenders run pinned to the same core. The mask is restored for what follows.
-  FirstCorePin pin;
+  CorePin pin(0);
   const bool pinned = pin.pinned();
   run_pressrig(data, 2000, 1);  // warm-up: a fresh process's first run is up to 20 % slower
   // lmp runs in a scratch directory, so it is given absolute paths
@@ -638,8 +609,8 @@ int run_bench(int argc, char** argv) {
   std::printf("1 vs 2 threads final pressure difference: %.3e Pa (active), %.3e Pa (passive)\n",
               one.final_pressure - active.final_pressure, one.final_pressure - passive.final_pressure);
   std::printf(
-      "pressrig 2 threads, paired with 1 thread in this process (15 pairs of 2000-step runs, libgomp's "
-      "default wait policy): speed-up %s\n",
+      "pressrig 2 threads, paired with 1 thread on each core in this process (15 pairs of 2000-step runs, "
+      "over the faster core of each pair, libgomp's default wait policy): speed-up %s\n",
       paired_spread(paired_speedups(data, 2000, 15)).c_str());
   if (have_lammps) {
     const double psl = rate(lammps);
@@ -690,7 +661,6 @@ int run_bench(int argc, char** argv) {
     std::printf(
         "LAMMPS (lmp) not found or failed: install with `apt-get install -y lammps` for the comparison\n");
   }
-  std::printf("load average after: %s; %s\n", read_uptime().c_str(),
-              core_speeds_text(probe_core_speeds()).c_str());
+  std::printf("load average after: %s\n", read_uptime().c_str());
   return 0;
 }
