@@ -70,32 +70,33 @@ void DemSystem::compute_borders(int chunks) {
   for (std::size_t c = 0; c < count; ++c)
     for (std::size_t g = chunk_bounds_[c]; g < chunk_bounds_[c + 1]; ++g)
       chunk_of[g] = static_cast<std::uint32_t>(c);
-  // Each chunk's mirrors: the entries of earlier chunks' rows that name its grains, in row order, with a copy
-  // of their contact state (the two copies then evolve to the same bits).
-  mirrors_.clear();
-  mirror_offsets_.assign(count + 1, 0);
-  for (std::size_t c = 0; c < count; ++c) {
-    for (std::size_t i = 0; i < chunk_bounds_[c]; ++i)
-      for (std::size_t k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) {
-        const NeighbourEntry& e = nl.entries[k];
-        if (chunk_of[static_cast<std::size_t>(e.j)] == c)
-          mirrors_.push_back({e, static_cast<std::uint32_t>(i)});
-      }
-    mirror_offsets_[c + 1] = mirrors_.size();
-  }
-  // What each grain's finishing waits for, per chunk: another chunk's rows that read its state (one past the
-  // last of them), or another chunk's mirrors of its own row (that chunk's first row: its mirrors are done).
+  // One pass over the entries that cross a border (row and partner in different chunks; the partner's chunk
+  // is the later one, as j > i):
+  // - each chunk's mirrors: the crossing entries that name its grains, in row order, with a copy of their
+  //   contact state (the two copies then evolve to the same bits);
+  // - what each grain's finishing waits for, per chunk: another chunk's rows that read its state (one past
+  //   the last of them), or another chunk's mirrors of its own row (that chunk's first row: its mirrors are
+  //   done).
+  std::vector<std::vector<Mirror>> mirrors_of(count);
   std::vector<std::uint32_t> waits(n * count, 0);
   border_flag_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) {
-      const auto j = static_cast<std::size_t>(nl.entries[k].j);
+      const NeighbourEntry& e = nl.entries[k];
+      const auto j = static_cast<std::size_t>(e.j);
       const std::uint32_t row_chunk = chunk_of[i], partner_chunk = chunk_of[j];
       if (row_chunk == partner_chunk) continue;
+      mirrors_of[partner_chunk].push_back({e, static_cast<std::uint32_t>(i)});
       waits[j * count + row_chunk] = static_cast<std::uint32_t>(i + 1);
       waits[i * count + partner_chunk] = static_cast<std::uint32_t>(chunk_bounds_[partner_chunk]);
       border_flag_[i] = border_flag_[j] = 1;
     }
+  mirrors_.clear();
+  mirror_offsets_.assign(count + 1, 0);
+  for (std::size_t c = 0; c < count; ++c) {
+    mirrors_.insert(mirrors_.end(), mirrors_of[c].begin(), mirrors_of[c].end());
+    mirror_offsets_[c + 1] = mirrors_.size();
+  }
   border_.clear();
   border_waits_.clear();
   border_offsets_.assign(count + 1, 0);
