@@ -244,6 +244,13 @@ DemSystem replicated_case(const std::string& data, int ka, int kb, int kc) {
   return DemSystem(std::move(grains), box, {}, one.grain_law(), one.wall_law(), one.drag(), settings);
 }
 
+// Writes a variant of the LAMMPS input to the temp directory under `name` and returns its path.
+std::string write_lammps_variant(const std::string& name, const std::string& script) {
+  const auto path = std::filesystem::temp_directory_path() / name;
+  std::ofstream(path) << script;
+  return path.string();
+}
+
 // The LAMMPS input with `replicate ka kb kc` after its read_data line, written to a scratch file; empty when
 // the input has no read_data line.
 std::string replicated_lammps_input(const std::string& input, int ka, int kb, int kc) {
@@ -260,11 +267,9 @@ std::string replicated_lammps_input(const std::string& input, int ka, int kb, in
     }
   }
   if (!replicated) return {};
-  const auto path =
-      std::filesystem::temp_directory_path() / ("pressrig_bench_dem_replicate_" + std::to_string(ka) + "x" +
-                                                std::to_string(kb) + "x" + std::to_string(kc) + ".lmp");
-  std::ofstream(path) << script;
-  return path.string();
+  return write_lammps_variant("pressrig_bench_dem_replicate_" + std::to_string(ka) + "x" +
+                                  std::to_string(kb) + "x" + std::to_string(kc) + ".lmp",
+                              script);
 }
 
 // One size's costs [ns per particle-step], one per round, against the same rounds' costs at N = 32k.
@@ -425,12 +430,8 @@ int pressrig_only(int argc, char** argv) {
   if (argc < 6) return 64;
   const int threads = std::atoi(argv[2]);
   const int cpu = std::atoi(argv[3]);
-  if (cpu >= 0) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(cpu, &set);
-    if (sched_setaffinity(0, sizeof(set), &set) != 0) return 1;
-  }
+  const CorePin pin(cpu);  // for the child's whole life
+  if (cpu >= 0 && !pin.pinned()) return 1;
   run_pressrig(argv[4], 2000, threads);  // warm-up: a fresh process's first run is up to 20 % slower
   const RunFigures fig = run_pressrig(argv[4], std::atol(argv[5]), threads);
   std::printf("%.17g %.17g\n", fig.seconds, fig.final_pressure);
@@ -569,9 +570,9 @@ int run_bench(int argc, char** argv) {
     const std::string from = "tangential mindlin NULL", to = "tangential mindlin/force NULL";
     if (const auto at = script.find(from); at != std::string::npos) {
       script.replace(at, from.size(), to);
-      const auto variant = std::filesystem::temp_directory_path() / "pressrig_bench_dem_mindlin_force.lmp";
-      std::ofstream(variant) << script;
-      have_force = run_lammps(lammps_data, variant.string(), steps, 1, lammps_force);
+      have_force =
+          run_lammps(lammps_data, write_lammps_variant("pressrig_bench_dem_mindlin_force.lmp", script), steps,
+                     1, lammps_force);
     }
   }
 
