@@ -123,6 +123,8 @@ void DemSystem::run(std::uint64_t steps) {
     std::vector<Vec3> wall_points(wall_start);  // this thread's copy: walls move without a barrier
     match_chunks_to_team();
     drift_pass(max_displacement_sq[2]);
+#pragma omp single
+    fill_ghosts();  // after the drift (and whatever the caller edited since the last run)
     for (std::uint64_t s = 0; s < steps; ++s) {
       const double current = max_displacement_sq[(s + 2) % 3];
       if (rebuild_every_step_ || neighbours_.needs_rebuild(current, box_)) {

@@ -156,7 +156,10 @@ class DemSystem {
     double seconds = 0.0;  // sweep and finishing time, waits excluded, since the last balancing
   };
   std::vector<ChunkClock> chunk_seconds_;
-  std::vector<std::uint8_t> border_flag_;  // per grain: another chunk reads it
+  // Per grain: bit 0 (border) another chunk reads it, bit 1 (crossing_row) its row names a grain of another
+  // chunk (such a grain is also a border grain: its row is mirrored).
+  static constexpr std::uint8_t border = 1, crossing_row = 2;
+  std::vector<std::uint8_t> border_flag_;
   // The border grains grouped by chunk (border_[border_offsets_[c] .. border_offsets_[c + 1])), and for each,
   // the row every other chunk's sweep must have passed first (border_waits_[q * chunks + k]; 0 when chunk k
   // does not read it).
@@ -177,9 +180,32 @@ class DemSystem {
   struct Mirror {
     NeighbourEntry contact;  // a copy of the row's entry (partner j in this chunk, its image, its state)
     std::uint32_t i;         // the row's grain, in an earlier chunk
+    std::uint32_t ghost;     // grain i's ghost in this chunk (ghosts_ index)
   };
   std::vector<Mirror> mirrors_;
   std::vector<std::size_t> mirror_offsets_;
+  // Copies of the other chunks' grains that a chunk reads (its rows' partners and its mirrors' row grains),
+  // so that no thread reads another's particle arrays during a sweep (see forces.cpp). Chunk c's ghosts are
+  // ghosts_[ghost_offsets_[c] .. ghost_offsets_[c + 1]), sorted by grain (ghost_grains_). A ghost is read
+  // only by its chunk's thread, and written by the grain's own thread when it finishes the grain (after the
+  // same waits that let it write the grain itself), or by fill_ghosts() between sweeps.
+  struct GhostGrain {
+    Vec3 position, velocity, spin;  // written every step
+    double radius, mass;            // written by fill_ghosts() only
+  };
+  std::vector<GhostGrain> ghosts_;
+  std::vector<std::uint32_t> ghost_grains_;
+  std::vector<std::size_t> ghost_offsets_;
+  // For each chunk's rows, in row order: the ghost of the partner of each entry that crosses to a later
+  // chunk (crossing_ghosts_[crossing_offsets_[c] ..]).
+  std::vector<std::uint32_t> crossing_ghosts_;
+  std::vector<std::size_t> crossing_offsets_;
+  // For each border grain q (border_ order) and chunk k: the grain's ghost in chunk k, or no_ghost.
+  static constexpr std::uint32_t no_ghost = 0xffffffffu;
+  std::vector<std::uint32_t> border_ghosts_;
+  // Copies every ghost from the particle arrays: after the borders change and before a run's first sweep
+  // (the caller may have edited the grains, and the first drift moved them). One thread, between sweeps.
+  void fill_ghosts();
   bool rebuild_every_step_ = false;
   double time_ = 0.0;
   std::uint64_t steps_ = 0;

@@ -17,6 +17,14 @@
 // chunk's mirrors are done (it does them first, so that wait is rare). Each chunk publishes how far its sweep
 // has got (ChunkProgress). The step's only barrier is the end of the sweep loop.
 //
+// No thread reads another's particle arrays during a sweep: the other chunks' grains a chunk reads (its
+// crossing rows' partners, its mirrors' row grains) come from its own copies of them, its ghosts, which the
+// grain's thread writes when it finishes the grain, after the same waits. While the other thread read the
+// arrays themselves, the owner's writes to them (every grain near the border is rewritten every step) each
+// had to take the line back from the other core: on this project's VM the finishing pass over a chunk's own
+// grains took 23-25 ns per grain against 7.5 on one thread (8000 grains, 2 threads), and the paired 2-thread
+// speed-up at N = 4000 went from 1.38-1.40 to 1.52-1.54 with the ghosts (three alternating runs each).
+//
 // The border used to be handled the other way round: the partner's reactions were parked on per-entry slots
 // and the grain was finished by whichever thread reached its rows last. The mirrors cost about 1074 extra
 // contact evaluations per step at N = 4000 (7 % of the entries), and save the parking and the gathering. On
@@ -77,7 +85,10 @@ void DemSystem::compute_borders(int chunks) {
   // - what each grain's finishing waits for, per chunk: another chunk's rows that read its state (one past
   //   the last of them), or another chunk's mirrors of its own row (that chunk's first row: its mirrors are
   //   done).
+  // - the grains each chunk reads from other chunks (its ghosts), and the partner of each crossing entry in
+  //   the row chunk's row order.
   std::vector<std::vector<Mirror>> mirrors_of(count);
+  std::vector<std::vector<std::uint32_t>> reads(count), crossing_partners(count);
   std::vector<std::uint32_t> waits(n * count, 0);
   border_flag_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i)
@@ -86,27 +97,63 @@ void DemSystem::compute_borders(int chunks) {
       const auto j = static_cast<std::size_t>(e.j);
       const std::uint32_t row_chunk = chunk_of[i], partner_chunk = chunk_of[j];
       if (row_chunk == partner_chunk) continue;
-      mirrors_of[partner_chunk].push_back({e, static_cast<std::uint32_t>(i)});
+      mirrors_of[partner_chunk].push_back({e, static_cast<std::uint32_t>(i), no_ghost});
+      reads[partner_chunk].push_back(static_cast<std::uint32_t>(i));
+      reads[row_chunk].push_back(static_cast<std::uint32_t>(j));
+      crossing_partners[row_chunk].push_back(static_cast<std::uint32_t>(j));
       waits[j * count + row_chunk] = static_cast<std::uint32_t>(i + 1);
       waits[i * count + partner_chunk] = static_cast<std::uint32_t>(chunk_bounds_[partner_chunk]);
-      border_flag_[i] = border_flag_[j] = 1;
+      border_flag_[i] |= border | crossing_row;
+      border_flag_[j] |= border;
     }
+  ghost_grains_.clear();
+  ghost_offsets_.assign(count + 1, 0);
+  for (std::size_t c = 0; c < count; ++c) {
+    std::sort(reads[c].begin(), reads[c].end());
+    reads[c].erase(std::unique(reads[c].begin(), reads[c].end()), reads[c].end());
+    ghost_grains_.insert(ghost_grains_.end(), reads[c].begin(), reads[c].end());
+    ghost_offsets_[c + 1] = ghost_grains_.size();
+  }
+  ghosts_.resize(ghost_grains_.size());
+  auto ghost_of = [&](std::size_t reader, std::uint32_t g) {  // no_ghost when `reader` does not read g
+    const auto& r = reads[reader];
+    const auto at = std::lower_bound(r.begin(), r.end(), g);
+    if (at == r.end() || *at != g) return no_ghost;
+    return static_cast<std::uint32_t>(ghost_offsets_[reader] + static_cast<std::size_t>(at - r.begin()));
+  };
   mirrors_.clear();
   mirror_offsets_.assign(count + 1, 0);
+  crossing_ghosts_.clear();
+  crossing_offsets_.assign(count + 1, 0);
   for (std::size_t c = 0; c < count; ++c) {
+    for (Mirror& m : mirrors_of[c]) m.ghost = ghost_of(c, m.i);
     mirrors_.insert(mirrors_.end(), mirrors_of[c].begin(), mirrors_of[c].end());
     mirror_offsets_[c + 1] = mirrors_.size();
+    for (const std::uint32_t j : crossing_partners[c]) crossing_ghosts_.push_back(ghost_of(c, j));
+    crossing_offsets_[c + 1] = crossing_ghosts_.size();
   }
   border_.clear();
   border_waits_.clear();
+  border_ghosts_.clear();
   border_offsets_.assign(count + 1, 0);
   for (std::size_t c = 0; c < count; ++c) {
     for (std::size_t g = chunk_bounds_[c]; g < chunk_bounds_[c + 1]; ++g)
       if (border_flag_[g]) {
         border_.push_back(static_cast<std::uint32_t>(g));
         border_waits_.insert(border_waits_.end(), waits.begin() + g * count, waits.begin() + (g + 1) * count);
+        for (std::size_t k = 0; k < count; ++k)
+          border_ghosts_.push_back(ghost_of(k, static_cast<std::uint32_t>(g)));
       }
     border_offsets_[c + 1] = border_.size();
+  }
+  fill_ghosts();
+}
+
+void DemSystem::fill_ghosts() {
+  const auto& p = particles_;
+  for (std::size_t s = 0; s < ghosts_.size(); ++s) {
+    const std::uint32_t g = ghost_grains_[s];
+    ghosts_[s] = {p.position[g], p.velocity[g], p.angular_velocity[g], p.radius[g], p.mass[g]};
   }
 }
 
@@ -266,23 +313,23 @@ void DemSystem::sweep_mirrors(std::size_t chunk, const StepContext& step) {
   const double* const mass = p.mass.data();
   ContactBatch batch;
   for (std::size_t q = mirror_offsets_[chunk]; q < mirror_offsets_[chunk + 1]; ++q) {
-    const std::uint32_t i = mirrors_[q].i;
+    const GhostGrain& gi = ghosts_[mirrors_[q].ghost];  // grain i, from its copy
     NeighbourEntry& e = mirrors_[q].contact;
     const std::int32_t j = e.j;
     // the same expressions as the row's own evaluation in sweep_chunk, so the force has the same bits
-    const Vec3 xi = position[i];
+    const Vec3 xi = gi.position;
     const Vec3 branch = xi - position[j] - neighbours_.shift(e.shift_code);
-    const double ri = radius[i], rj = radius[j];
+    const double ri = gi.radius, rj = radius[j];
     const double reach = ri + rj;
     const double distance_sq = branch.squaredNorm();
     if (distance_sq >= reach * reach) {
       if (e.touching) forget_contact(e);
       continue;
     }
-    const Vec3 vi = velocity[i];
-    const Vec3 wi = spin[i];
+    const Vec3 vi = gi.velocity;
+    const Vec3 wi = gi.spin;
     stage(batch, static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(j), branch, distance_sq, ri, rj,
-          mass[i], mass[j], vi - velocity[j], ri * wi + rj * spin[j], e.history.elastic_force);
+          gi.mass, mass[j], vi - velocity[j], ri * wi + rj * spin[j], e.history.elastic_force);
     if (batch.full()) flush_mirrors(batch, step);
   }
   flush_mirrors(batch, step);
@@ -320,8 +367,12 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
 
   ContactBatch batch;
   const std::size_t entry_count = nl.entries.size();
+  const GhostGrain* const ghosts = ghosts_.data();
+  const std::uint32_t* crossing_ghost = crossing_ghosts_.data() + crossing_offsets_[chunk];
 
-  for (std::size_t i = begin; i < end; ++i) {
+  // One row. A crossing row (one that names grains of later chunks) reads those partners from their ghosts
+  // (in row order, crossing_ghost walks along); the others, nearly all rows, keep the plain loop.
+  auto sweep_row = [&]<bool crossing>(std::size_t i) __attribute__((always_inline)) {
     const Vec3 xi = position[i];
     const Vec3 vi = velocity[i];
     const Vec3 wi = spin[i];
@@ -329,12 +380,21 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
     const double mi = mass[i];
     for (std::size_t k = offsets[i]; k < offsets[i + 1]; ++k) {
       if constexpr (prefetch) {
-        if (k + prefetch_distance < entry_count) prefetch_partner(entries[k + prefetch_distance].j);
+        // not a later chunk's grain: reading its arrays is what the ghosts are there to avoid
+        if (k + prefetch_distance < entry_count) {
+          const std::int32_t ahead = entries[k + prefetch_distance].j;
+          if (static_cast<std::size_t>(ahead) < end) prefetch_partner(ahead);
+        }
       }
       NeighbourEntry& e = entries[k];
       const std::int32_t j = e.j;
-      const Vec3 branch = xi - position[j] - nl.shift(e.shift_code);
-      const double rj = radius[j];
+      const GhostGrain* gj = nullptr;
+      if constexpr (crossing) {
+        if (static_cast<std::size_t>(j) >= end) gj = ghosts + *crossing_ghost++;
+      }
+      const Vec3& xj = gj ? gj->position : position[j];
+      const Vec3 branch = xi - xj - nl.shift(e.shift_code);
+      const double rj = gj ? gj->radius : radius[j];
       const double reach = ri + rj;
       const double distance_sq = branch.squaredNorm();
       if (distance_sq >= reach * reach) {
@@ -344,13 +404,21 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
         }
         continue;
       }
+      const Vec3& vj = gj ? gj->velocity : velocity[j];
+      const Vec3& wj = gj ? gj->spin : spin[j];
       stage(batch, static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i), branch, distance_sq, ri, rj,
-            mi, mass[j], vi - velocity[j], ri * wi + rj * spin[j], e.history.elastic_force);
+            mi, gj ? gj->mass : mass[j], vi - vj, ri * wi + rj * wj, e.history.elastic_force);
       if (batch.full()) {
         flush_batch(batch, step, end);
         publish_progress(chunk, step.sequence, i);  // rows before i are evaluated
       }
     }
+  };
+  for (std::size_t i = begin; i < end; ++i) {
+    if (border[i] & crossing_row)
+      sweep_row.template operator()<true>(i);
+    else
+      sweep_row.template operator()<false>(i);
   }
   flush_batch(batch, step, end);
   publish_progress(chunk, step.sequence, end);
@@ -470,6 +538,9 @@ double DemSystem::wait_for_progress(std::size_t chunk, std::uint64_t sequence, s
 double DemSystem::finish_border_grains(std::size_t chunk, const StepContext& step,
                                        double& max_displacement_sq) {
   const auto count = static_cast<std::size_t>(chunk_count());
+  const Vec3* const position = particles_.position.data();
+  const Vec3* const velocity = particles_.velocity.data();
+  const Vec3* const spin = particles_.angular_velocity.data();
   double waited = 0.0;
   finish_grains(
       [&](auto&& finish) {
@@ -477,7 +548,17 @@ double DemSystem::finish_border_grains(std::size_t chunk, const StepContext& ste
           const std::uint32_t* need = &border_waits_[q * count];
           for (std::size_t k = 0; k < count; ++k)
             if (need[k] != 0) waited += wait_for_progress(k, step.sequence, need[k]);
-          finish(border_[q]);
+          const std::uint32_t g = border_[q];
+          finish(g);
+          // its readers' copies, now that they are done with them for this sweep
+          const std::uint32_t* ghost = &border_ghosts_[q * count];
+          for (std::size_t k = 0; k < count; ++k)
+            if (ghost[k] != no_ghost) {
+              GhostGrain& copy = ghosts_[ghost[k]];
+              copy.position = position[g];
+              copy.velocity = velocity[g];
+              copy.spin = spin[g];
+            }
         }
       },
       step, max_displacement_sq);

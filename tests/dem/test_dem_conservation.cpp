@@ -127,6 +127,33 @@ TEST(Threads, OneAndTwoThreadsGiveIdenticalTrajectories) {
   expect_identical_trajectories(one, two);
 }
 
+// Between runs the caller may change any grain's velocity and spin, or the box with the grains in it. On two
+// threads a chunk reads the other chunk's border grains from its own copies of them (forces.cpp): the next
+// run must see the edits there too.
+TEST(Threads, EditsBetweenRunsReachTheOtherChunksCopiesOfItsGrains) {
+  DemSystem one = threads_test_packing(1);
+  DemSystem two = threads_test_packing(2);
+  auto edit = [](DemSystem& system, int round) {
+    auto& grains = system.mutable_particles();
+    for (std::size_t i = 0; i < grains.size(); ++i) {
+      grains.velocity[i] = -0.5 * grains.velocity[i] + Vec3(0.01 * round, 0.0, -0.02);
+      grains.angular_velocity[i] += Vec3(0.0, 50.0 * round, 0.0);
+    }
+    Box squeezed = system.box();
+    squeezed.hi.x() -= 1e-3 * squeezed.length().x();
+    system.set_box(squeezed, true);
+  };
+  for (int round = 1; round <= 3; ++round) {
+    one.run(150);
+    two.run(150);
+    edit(one, round);
+    edit(two, round);
+  }
+  one.run(150);
+  two.run(150);
+  expect_identical_trajectories(one, two);
+}
+
 // The random packing's grains are in random order, so every chunk's rows name grains of most other chunks:
 // a border grain then waits for two or three other threads' progress before it is finished (forces.cpp),
 // and with four threads on this project's two cores some of them wait for a thread that lost its core.
