@@ -188,12 +188,17 @@ class DemSystem {
   // so that no thread reads another's particle arrays during a sweep (see forces.cpp). Chunk c's ghosts are
   // ghosts_[ghost_offsets_[c] .. ghost_offsets_[c + 1]), sorted by grain (ghost_grains_). A ghost is read
   // only by its chunk's thread, and written by the grain's own thread when it finishes the grain (after the
-  // same waits that let it write the grain itself), or by fill_ghosts() between sweeps.
-  struct GhostGrain {
-    Vec3 position, velocity, spin;  // written every step
-    double radius, mass;            // written by fill_ghosts() only
+  // same waits that let it write the grain itself), or by fill_ghosts() between sweeps. The part written
+  // every step is one 80-byte record, so that the owner's writes to a chunk's ghosts, in grain order, are one
+  // contiguous stream of whole 16-byte words (written around the caches: see forces.cpp).
+  struct alignas(16) GhostGrain {
+    Vec3 position, velocity, spin;
+  };
+  struct GhostShape {  // written by fill_ghosts() only
+    double radius, mass;
   };
   std::vector<GhostGrain> ghosts_;
+  std::vector<GhostShape> ghost_shapes_;
   std::vector<std::uint32_t> ghost_grains_;
   std::vector<std::size_t> ghost_offsets_;
   // For each chunk's rows, in row order: the ghost of the partner of each entry that crosses to a later

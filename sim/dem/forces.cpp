@@ -42,6 +42,9 @@
 // measured slower at every N (4000 to 864k grains): interleaving the two access patterns runs about twenty
 // memory streams at once, more than the hardware prefetchers follow.
 #include <omp.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -115,6 +118,7 @@ void DemSystem::compute_borders(int chunks) {
     ghost_offsets_[c + 1] = ghost_grains_.size();
   }
   ghosts_.resize(ghost_grains_.size());
+  ghost_shapes_.resize(ghost_grains_.size());
   auto ghost_of = [&](std::size_t reader, std::uint32_t g) {  // no_ghost when `reader` does not read g
     const auto& r = reads[reader];
     const auto at = std::lower_bound(r.begin(), r.end(), g);
@@ -153,7 +157,8 @@ void DemSystem::fill_ghosts() {
   const auto& p = particles_;
   for (std::size_t s = 0; s < ghosts_.size(); ++s) {
     const std::uint32_t g = ghost_grains_[s];
-    ghosts_[s] = {p.position[g], p.velocity[g], p.angular_velocity[g], p.radius[g], p.mass[g]};
+    ghosts_[s] = {p.position[g], p.velocity[g], p.angular_velocity[g]};
+    ghost_shapes_[s] = {p.radius[g], p.mass[g]};
   }
 }
 
@@ -314,12 +319,13 @@ void DemSystem::sweep_mirrors(std::size_t chunk, const StepContext& step) {
   ContactBatch batch;
   for (std::size_t q = mirror_offsets_[chunk]; q < mirror_offsets_[chunk + 1]; ++q) {
     const GhostGrain& gi = ghosts_[mirrors_[q].ghost];  // grain i, from its copy
+    const GhostShape& si = ghost_shapes_[mirrors_[q].ghost];
     NeighbourEntry& e = mirrors_[q].contact;
     const std::int32_t j = e.j;
     // the same expressions as the row's own evaluation in sweep_chunk, so the force has the same bits
     const Vec3 xi = gi.position;
     const Vec3 branch = xi - position[j] - neighbours_.shift(e.shift_code);
-    const double ri = gi.radius, rj = radius[j];
+    const double ri = si.radius, rj = radius[j];
     const double reach = ri + rj;
     const double distance_sq = branch.squaredNorm();
     if (distance_sq >= reach * reach) {
@@ -329,7 +335,7 @@ void DemSystem::sweep_mirrors(std::size_t chunk, const StepContext& step) {
     const Vec3 vi = gi.velocity;
     const Vec3 wi = gi.spin;
     stage(batch, static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(j), branch, distance_sq, ri, rj,
-          gi.mass, mass[j], vi - velocity[j], ri * wi + rj * spin[j], e.history.elastic_force);
+          si.mass, mass[j], vi - velocity[j], ri * wi + rj * spin[j], e.history.elastic_force);
     if (batch.full()) flush_mirrors(batch, step);
   }
   flush_mirrors(batch, step);
@@ -368,6 +374,7 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
   ContactBatch batch;
   const std::size_t entry_count = nl.entries.size();
   const GhostGrain* const ghosts = ghosts_.data();
+  const GhostShape* const shapes = ghost_shapes_.data();
   const std::uint32_t* crossing_ghost = crossing_ghosts_.data() + crossing_offsets_[chunk];
 
   // One row. A crossing row (one that names grains of later chunks) reads those partners from their ghosts
@@ -389,12 +396,16 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
       NeighbourEntry& e = entries[k];
       const std::int32_t j = e.j;
       const GhostGrain* gj = nullptr;
+      const GhostShape* sj = nullptr;
       if constexpr (crossing) {
-        if (static_cast<std::size_t>(j) >= end) gj = ghosts + *crossing_ghost++;
+        if (static_cast<std::size_t>(j) >= end) {
+          gj = ghosts + *crossing_ghost;
+          sj = shapes + *crossing_ghost++;
+        }
       }
       const Vec3& xj = gj ? gj->position : position[j];
       const Vec3 branch = xi - xj - nl.shift(e.shift_code);
-      const double rj = gj ? gj->radius : radius[j];
+      const double rj = sj ? sj->radius : radius[j];
       const double reach = ri + rj;
       const double distance_sq = branch.squaredNorm();
       if (distance_sq >= reach * reach) {
@@ -407,7 +418,7 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
       const Vec3& vj = gj ? gj->velocity : velocity[j];
       const Vec3& wj = gj ? gj->spin : spin[j];
       stage(batch, static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i), branch, distance_sq, ri, rj,
-            mi, gj ? gj->mass : mass[j], vi - vj, ri * wi + rj * wj, e.history.elastic_force);
+            mi, sj ? sj->mass : mass[j], vi - vj, ri * wi + rj * wj, e.history.elastic_force);
       if (batch.full()) {
         flush_batch(batch, step, end);
         publish_progress(chunk, step.sequence, i);  // rows before i are evaluated
@@ -535,8 +546,37 @@ double DemSystem::wait_for_progress(std::size_t chunk, std::uint64_t sequence, s
   return omp_get_wtime() - start;
 }
 
+namespace {
+
+// A ghost's reader holds its lines from the last sweep, so an ordinary store must first take each line back
+// from the reader's core, one at a time as the stores retire: 12-17 us of a 130 us step at N = 4000 on 2
+// threads (this project's VM). Non-temporal stores skip that: consecutive ghosts fill whole lines, which go
+// to memory without being read first, and the reader's next sweep streams them in. `to` is a 16-byte aligned
+// record of 10 doubles (the three vectors and the padding).
+[[gnu::always_inline]] inline void write_around_caches(double* to, const Vec3& position, const Vec3& velocity,
+                                                       const Vec3& spin) {
+#if defined(__x86_64__)
+  alignas(16) const double words[10] = {position.x(), position.y(), position.z(), velocity.x(), velocity.y(),
+                                        velocity.z(), spin.x(),     spin.y(),     spin.z(),     0.0};
+  for (int w = 0; w < 10; w += 2) _mm_stream_pd(to + w, _mm_load_pd(words + w));
+#else
+  const Vec3* from[3] = {&position, &velocity, &spin};
+  for (int v = 0; v < 3; ++v)
+    for (int k = 0; k < 3; ++k) to[3 * v + k] = (*from[v])[k];
+#endif
+}
+
+inline void finish_streamed_writes() {
+#if defined(__x86_64__)
+  _mm_sfence();  // non-temporal stores are not ordered by the barrier's own atomics
+#endif
+}
+
+}  // namespace
+
 double DemSystem::finish_border_grains(std::size_t chunk, const StepContext& step,
                                        double& max_displacement_sq) {
+  static_assert(sizeof(GhostGrain) == 10 * sizeof(double) && alignof(GhostGrain) == 16);
   const auto count = static_cast<std::size_t>(chunk_count());
   const Vec3* const position = particles_.position.data();
   const Vec3* const velocity = particles_.velocity.data();
@@ -553,15 +593,13 @@ double DemSystem::finish_border_grains(std::size_t chunk, const StepContext& ste
           // its readers' copies, now that they are done with them for this sweep
           const std::uint32_t* ghost = &border_ghosts_[q * count];
           for (std::size_t k = 0; k < count; ++k)
-            if (ghost[k] != no_ghost) {
-              GhostGrain& copy = ghosts_[ghost[k]];
-              copy.position = position[g];
-              copy.velocity = velocity[g];
-              copy.spin = spin[g];
-            }
+            if (ghost[k] != no_ghost)
+              write_around_caches(reinterpret_cast<double*>(&ghosts_[ghost[k]]), position[g], velocity[g],
+                                  spin[g]);
         }
       },
       step, max_displacement_sq);
+  finish_streamed_writes();  // before the step's barrier, after which the readers read them
   return waited;
 }
 
