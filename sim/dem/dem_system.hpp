@@ -15,10 +15,8 @@
 #pragma once
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
-#include <memory>
 #include <vector>
 
 #include "sim/dem/contact_batch.hpp"
@@ -104,7 +102,7 @@ class DemSystem {
     bool drift_next;          // and start the next one (first half kick and drift)
     const Vec3* wall_points;  // where each wall is during this step
     bool record_contacts;     // store every contact's force on its entry (for for_each_contact)
-    std::uint64_t sequence;   // this sweep's number (tags the chunks' progress, see ChunkProgress)
+    std::uint64_t sequence;   // this sweep's number: it reads ghost buffer sequence % 2 (see ghosts_)
   };
 
   void compute_forces(double history_dt, bool final_kick);
@@ -115,31 +113,28 @@ class DemSystem {
   void force_sweep(const StepContext& step, double& max_displacement_sq);
   template <bool prefetch>
   void sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
-  // Finishes `chunk`'s border grains, each once the other chunks are past the rows that read it (see
-  // forces.cpp). Returns the seconds spent waiting for them.
-  double finish_border_grains(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
-  void publish_progress(std::size_t chunk, std::uint64_t sequence, std::size_t rows_done);
-  // Waits until `chunk`'s sweep number `sequence` has evaluated its rows before `rows`; returns the seconds
-  // waited (0 when it already has).
-  double wait_for_progress(std::size_t chunk, std::uint64_t sequence, std::uint32_t rows) const;
+  // Writes the ghosts of `chunk`'s grains for the next sweep, after the chunk's thread has finished them.
+  void write_ghosts(std::size_t chunk, const StepContext& step);
   void prefetch_partner(std::int32_t j) const;  // asks for partner j's data ahead of use (large N)
+  void prefetch_ghosts(std::size_t chunk, const StepContext& step) const;  // the ghosts `chunk` reads
   // Evaluates a batch of the rows of the chunk that ends at grain `end` and adds it to the grains' sums.
   void flush_batch(ContactBatch& batch, const StepContext& step, std::size_t end);
   // Evaluates `chunk`'s mirrors and adds them to its grains' sums (see forces.cpp).
   void sweep_mirrors(std::size_t chunk, const StepContext& step);
   void flush_mirrors(ContactBatch& batch, const StepContext& step);
-  template <class Grains>
-  void finish_grains(const Grains& grains, const StepContext& step, double& max_displacement_sq);
+  // Walls, drag and the velocity-Verlet update of grains [begin, end), whose force sums are complete.
+  void finish_grains(std::size_t begin, std::size_t end, const StepContext& step,
+                     double& max_displacement_sq);
   Vec3 wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt, Vec3& torque);
-  // For `chunks` chunks: each chunk's mirrors (copies of the other chunks' contacts with its grains), its
-  // border grains (those another chunk reads) and what each waits for (see forces.cpp).
+  // For `chunks` chunks: each chunk's mirrors (copies of the other chunks' contacts with its grains) and
+  // ghosts (copies of the other chunks' grains it reads; see forces.cpp).
   void compute_borders(int chunks);
   int chunk_count() const { return chunk_bounds_.empty() ? 0 : static_cast<int>(chunk_bounds_.size() - 1); }
   // Inside a parallel region, by every thread: splits the grains into one chunk per thread of the team if
   // they are split otherwise (one `omp single`).
   void match_chunks_to_team();
   // Moves the chunk bounds so that every thread's sweep takes about as long (the cores of a shared host are
-  // not equally fast, and a chunk's border grains cost more). Forces do not depend on the bounds.
+  // not equally fast, and a chunk's mirrors cost more). Forces do not depend on the bounds.
   void balance_chunks();
 
   ParticleSystem particles_;
@@ -153,51 +148,35 @@ class DemSystem {
   NeighbourList neighbours_;
   std::vector<std::size_t> chunk_bounds_;  // chunk c is grains [bounds[c], bounds[c+1])
   struct alignas(64) ChunkClock {          // one cache line per chunk: written by its thread
-    double seconds = 0.0;  // sweep and finishing time, waits excluded, since the last balancing
+    double seconds = 0.0;                  // sweep and finishing time since the last balancing
   };
   std::vector<ChunkClock> chunk_seconds_;
-  // Per grain: bit 0 (border) another chunk reads it, bit 1 (crossing_row) its row names a grain of another
-  // chunk (such a grain is also a border grain: its row is mirrored).
-  static constexpr std::uint8_t border = 1, crossing_row = 2;
-  std::vector<std::uint8_t> border_flag_;
-  // The border grains grouped by chunk (border_[border_offsets_[c] .. border_offsets_[c + 1])), and for each,
-  // the row every other chunk's sweep must have passed first (border_waits_[q * chunks + k]; 0 when chunk k
-  // does not read it).
-  std::vector<std::uint32_t> border_;
-  std::vector<std::size_t> border_offsets_;
-  std::vector<std::uint32_t> border_waits_;
-  // How far each chunk's sweep has got: (sequence << 32) | rows, meaning its rows before `rows` are
-  // evaluated in sweep `sequence` (low 32 bits). Written by the chunk's thread (release), read by the
-  // others (acquire); reallocated, between sweeps, whenever the border lists are recomputed.
-  struct alignas(64) ChunkProgress {
-    std::atomic<std::uint64_t> value{0};
-  };
-  std::unique_ptr<ChunkProgress[]> chunk_progress_;
-  std::uint64_t sweeps_ = 0;  // sweeps so far: the next one's sequence is sweeps_ + 1
+  std::vector<std::uint8_t> crossing_row_;  // per grain: its row names a grain of a later chunk
+  std::uint64_t sweeps_ = 0;                // sweeps so far: the next one's sequence is sweeps_ + 1
   // A chunk's copies of the other chunks' contacts with its grains (mirrors_[mirror_offsets_[c] ..
   // mirror_offsets_[c + 1]), in row order), each with its own contact state: written only by chunk c's
   // thread.
   struct Mirror {
     NeighbourEntry contact;  // a copy of the row's entry (partner j in this chunk, its image, its state)
     std::uint32_t i;         // the row's grain, in an earlier chunk
-    std::uint32_t ghost;     // grain i's ghost in this chunk (ghosts_ index)
+    std::uint32_t ghost;     // grain i's ghost in this chunk (index into either ghost buffer)
   };
   std::vector<Mirror> mirrors_;
   std::vector<std::size_t> mirror_offsets_;
   // Copies of the other chunks' grains that a chunk reads (its rows' partners and its mirrors' row grains),
   // so that no thread reads another's particle arrays during a sweep (see forces.cpp). Chunk c's ghosts are
-  // ghosts_[ghost_offsets_[c] .. ghost_offsets_[c + 1]), sorted by grain (ghost_grains_). A ghost is read
-  // only by its chunk's thread, and written by the grain's own thread when it finishes the grain (after the
-  // same waits that let it write the grain itself), or by fill_ghosts() between sweeps. The part written
-  // every step is one 80-byte record, so that the owner's writes to a chunk's ghosts, in grain order, are one
-  // contiguous stream of whole 16-byte words (written around the caches: see forces.cpp).
+  // [ghost_offsets_[c], ghost_offsets_[c + 1]) in each buffer, sorted by grain (ghost_grains_). Sweep s
+  // reads buffer s % 2, only on chunk c's thread; the grain's own thread writes buffer (s + 1) % 2 after
+  // finishing its grains, and fill_ghosts() writes both between sweeps. The part written every step is one
+  // 80-byte record, so that the owner's writes to a reader's ghosts, in ghost order, are one contiguous
+  // stream of whole 16-byte words (written around the caches: see forces.cpp).
   struct alignas(16) GhostGrain {
     Vec3 position, velocity, spin;
   };
   struct GhostShape {  // written by fill_ghosts() only
     double radius, mass;
   };
-  std::vector<GhostGrain> ghosts_;
+  std::vector<GhostGrain> ghosts_[2];
   std::vector<GhostShape> ghost_shapes_;
   std::vector<std::uint32_t> ghost_grains_;
   std::vector<std::size_t> ghost_offsets_;
@@ -205,11 +184,13 @@ class DemSystem {
   // chunk (crossing_ghosts_[crossing_offsets_[c] ..]).
   std::vector<std::uint32_t> crossing_ghosts_;
   std::vector<std::size_t> crossing_offsets_;
-  // For each border grain q (border_ order) and chunk k: the grain's ghost in chunk k, or no_ghost.
+  // The ghosts of chunk c's grains, in ghost order (ghost_writes_[ghost_write_offsets_[c] ..]).
+  std::vector<std::uint32_t> ghost_writes_;
+  std::vector<std::size_t> ghost_write_offsets_;
   static constexpr std::uint32_t no_ghost = 0xffffffffu;
-  std::vector<std::uint32_t> border_ghosts_;
-  // Copies every ghost from the particle arrays: after the borders change and before a run's first sweep
-  // (the caller may have edited the grains, and the first drift moved them). One thread, between sweeps.
+  // Copies every ghost, into both buffers, from the particle arrays: after the borders change and before a
+  // run's first sweep (the caller may have edited the grains, and the first drift moved them). One thread,
+  // between sweeps.
   void fill_ghosts();
   bool rebuild_every_step_ = false;
   double time_ = 0.0;

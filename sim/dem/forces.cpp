@@ -11,29 +11,31 @@
 // evaluates it again, from its own copy of the contact state (a "mirror", copied from the entry whenever the
 // lists are rebuilt or the bounds move; both copies then evolve to the same bits, from the same inputs and
 // the same kernel), before its own rows: it comes first in the partner's sum, as in one thread's row order.
-// So every grain's sum is complete on its own thread, and no thread writes another's grains. Two waits
-// remain, because a thread reads other chunks' grains: a grain that another chunk's rows name is finished
-// only once that chunk's sweep has passed them, and a grain whose row another chunk mirrors only once that
-// chunk's mirrors are done (it does them first, so that wait is rare). Each chunk publishes how far its sweep
-// has got (ChunkProgress). The step's only barrier is the end of the sweep loop.
+// So every grain's sum is complete on its own thread, and no thread writes another's grains.
 //
-// No thread reads another's particle arrays during a sweep: the other chunks' grains a chunk reads (its
-// crossing rows' partners, its mirrors' row grains) come from its own copies of them, its ghosts, which the
-// grain's thread writes when it finishes the grain, after the same waits. While the other thread read the
-// arrays themselves, the owner's writes to them (every grain near the border is rewritten every step) each
-// had to take the line back from the other core: on this project's VM the finishing pass over a chunk's own
-// grains took 23-25 ns per grain against 7.5 on one thread (8000 grains, 2 threads), and the paired 2-thread
-// speed-up at N = 4000 went from 1.38-1.40 to 1.52-1.54 with the ghosts (three alternating runs each).
+// Nor does a thread read another's particle arrays. The other chunks' grains a chunk reads (its crossing
+// rows' partners, its mirrors' row grains) come from its own copies of them, its ghosts, in two buffers:
+// sweep s reads buffer s % 2, and each grain's thread, having finished its grains, writes their ghosts for
+// the next sweep into the other buffer. So the threads never wait for each other within a step, and the
+// step's only barrier is the end of the sweep loop.
 //
-// The border used to be handled the other way round: the partner's reactions were parked on per-entry slots
-// and the grain was finished by whichever thread reached its rows last. The mirrors cost about 1074 extra
-// contact evaluations per step at N = 4000 (7 % of the entries), and save the parking and the gathering. On
-// 2 threads that measured the same, within noise (paired speed-ups 1.39-1.46 against 1.41-1.45, five
-// alternating runs); on one thread, where the border checks went from the batch flush, 2-7 % faster at
-// 4000, 32k and 864k grains. Forces are bitwise the same for any thread count and any chunk bounds: a grain's
-// force is summed as (partners' contacts, in row order), then (its own row's contacts, in entry order), then
-// walls and drag. Each contact's force is also stored on its entry on the last step of every run(), for the
-// measurements (for_each_contact).
+// Until 2026-12-15 the chunks read each other's arrays, and a grain that another chunk read was finished
+// only once that chunk had passed the rows that read it (each chunk published its progress). The owner's
+// writes to lines the other core had read then had to take each line back from that core: on this project's
+// VM the finishing pass over a chunk's own grains took 23-25 ns per grain against 7.5 on one thread (8000
+// grains, 2 threads). Paired 2-thread speed-ups at N = 4000, each run alternating with the step before it:
+// 1.38-1.40 reading the arrays; 1.52-1.54 with ghosts read after the same waits; 1.59 (the arrays: 1.37)
+// with the ghosts written around the caches; 1.70-1.72 (the step before: 1.61-1.70) with two buffers and
+// no waits.
+//
+// Before the mirrors, the partner's reactions were parked on per-entry slots and the grain was finished by
+// whichever thread reached its rows last. The mirrors cost about 1074 extra contact evaluations per step
+// at N = 4000 (7 % of the entries), and save the parking and the gathering. On 2 threads that measured the
+// same, within noise (paired speed-ups 1.39-1.46 against 1.41-1.45, five alternating runs); on one thread,
+// where the border checks went from the batch flush, 2-7 % faster at 4000, 32k and 864k grains. Forces are
+// bitwise the same for any thread count and any chunk bounds: a grain's force is summed as (partners'
+// contacts, in row order), then (its own row's contacts, in entry order), then walls and drag. Each contact's
+// force is also stored on its entry on the last step of every run(), for the measurements (for_each_contact).
 //
 // The chunk bounds move every 64 steps so that every thread's sweep takes about as long (balance_chunks: the
 // two cores of this project's host differ by up to 40 %, and a chunk's mirrors cost more).
@@ -49,7 +51,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <thread>
 #include <vector>
 
 #include "sim/dem/contact_batch.hpp"
@@ -75,7 +76,6 @@ void DemSystem::compute_borders(int chunks) {
     for (std::size_t c = 0; c <= count; ++c) chunk_bounds_[c] = n * c / count;
     chunk_seconds_.assign(count, ChunkClock{});
   }
-  chunk_progress_ = std::make_unique<ChunkProgress[]>(count);
   const auto& nl = neighbours_;
   std::vector<std::uint32_t> chunk_of(n, 0);
   for (std::size_t c = 0; c < count; ++c)
@@ -85,15 +85,12 @@ void DemSystem::compute_borders(int chunks) {
   // is the later one, as j > i):
   // - each chunk's mirrors: the crossing entries that name its grains, in row order, with a copy of their
   //   contact state (the two copies then evolve to the same bits);
-  // - what each grain's finishing waits for, per chunk: another chunk's rows that read its state (one past
-  //   the last of them), or another chunk's mirrors of its own row (that chunk's first row: its mirrors are
-  //   done).
   // - the grains each chunk reads from other chunks (its ghosts), and the partner of each crossing entry in
-  //   the row chunk's row order.
+  //   the row chunk's row order;
+  // - the rows that cross.
   std::vector<std::vector<Mirror>> mirrors_of(count);
   std::vector<std::vector<std::uint32_t>> reads(count), crossing_partners(count);
-  std::vector<std::uint32_t> waits(n * count, 0);
-  border_flag_.assign(n, 0);
+  crossing_row_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) {
       const NeighbourEntry& e = nl.entries[k];
@@ -104,10 +101,7 @@ void DemSystem::compute_borders(int chunks) {
       reads[partner_chunk].push_back(static_cast<std::uint32_t>(i));
       reads[row_chunk].push_back(static_cast<std::uint32_t>(j));
       crossing_partners[row_chunk].push_back(static_cast<std::uint32_t>(j));
-      waits[j * count + row_chunk] = static_cast<std::uint32_t>(i + 1);
-      waits[i * count + partner_chunk] = static_cast<std::uint32_t>(chunk_bounds_[partner_chunk]);
-      border_flag_[i] |= border | crossing_row;
-      border_flag_[j] |= border;
+      crossing_row_[i] = 1;
     }
   ghost_grains_.clear();
   ghost_offsets_.assign(count + 1, 0);
@@ -117,7 +111,7 @@ void DemSystem::compute_borders(int chunks) {
     ghost_grains_.insert(ghost_grains_.end(), reads[c].begin(), reads[c].end());
     ghost_offsets_[c + 1] = ghost_grains_.size();
   }
-  ghosts_.resize(ghost_grains_.size());
+  for (auto& buffer : ghosts_) buffer.resize(ghost_grains_.size());
   ghost_shapes_.resize(ghost_grains_.size());
   auto ghost_of = [&](std::size_t reader, std::uint32_t g) {  // no_ghost when `reader` does not read g
     const auto& r = reads[reader];
@@ -136,46 +130,26 @@ void DemSystem::compute_borders(int chunks) {
     for (const std::uint32_t j : crossing_partners[c]) crossing_ghosts_.push_back(ghost_of(c, j));
     crossing_offsets_[c + 1] = crossing_ghosts_.size();
   }
-  border_.clear();
-  border_waits_.clear();
-  border_ghosts_.clear();
-  border_offsets_.assign(count + 1, 0);
+  // Each ghost is written by its grain's chunk; a chunk's writes, in ghost order, stream through each
+  // reader's buffer in turn.
+  ghost_writes_.clear();
+  ghost_write_offsets_.assign(count + 1, 0);
   for (std::size_t c = 0; c < count; ++c) {
-    for (std::size_t g = chunk_bounds_[c]; g < chunk_bounds_[c + 1]; ++g)
-      if (border_flag_[g]) {
-        border_.push_back(static_cast<std::uint32_t>(g));
-        border_waits_.insert(border_waits_.end(), waits.begin() + g * count, waits.begin() + (g + 1) * count);
-        for (std::size_t k = 0; k < count; ++k)
-          border_ghosts_.push_back(ghost_of(k, static_cast<std::uint32_t>(g)));
-      }
-    border_offsets_[c + 1] = border_.size();
+    for (std::size_t s = 0; s < ghost_grains_.size(); ++s)
+      if (chunk_of[ghost_grains_[s]] == c) ghost_writes_.push_back(static_cast<std::uint32_t>(s));
+    ghost_write_offsets_[c + 1] = ghost_writes_.size();
   }
   fill_ghosts();
 }
 
 void DemSystem::fill_ghosts() {
   const auto& p = particles_;
-  for (std::size_t s = 0; s < ghosts_.size(); ++s) {
+  for (std::size_t s = 0; s < ghost_grains_.size(); ++s) {
     const std::uint32_t g = ghost_grains_[s];
-    ghosts_[s] = {p.position[g], p.velocity[g], p.angular_velocity[g]};
+    for (auto& buffer : ghosts_) buffer[s] = {p.position[g], p.velocity[g], p.angular_velocity[g]};
     ghost_shapes_[s] = {p.radius[g], p.mass[g]};
   }
 }
-
-void DemSystem::publish_progress(std::size_t chunk, std::uint64_t sequence, std::size_t rows_done) {
-  chunk_progress_[chunk].value.store((sequence << 32) | rows_done, std::memory_order_release);
-}
-
-namespace {
-
-// Whether a published progress says sweep `sequence` has passed row `need`. Only the low 32 bits of the
-// sequence are kept, so the tag is compared for equality: after 2^32 sweeps it wraps, and a stale value from
-// the previous sweep must still read as not ready.
-bool passed(std::uint64_t progress, std::uint64_t sequence, std::uint32_t need) {
-  return (progress >> 32) == (sequence & 0xffffffffu) && (progress & 0xffffffffu) >= need;
-}
-
-}  // namespace
 
 void DemSystem::match_chunks_to_team() {
 #pragma omp single
@@ -316,9 +290,10 @@ void DemSystem::sweep_mirrors(std::size_t chunk, const StepContext& step) {
   const Vec3* const spin = p.angular_velocity.data();
   const double* const radius = p.radius.data();
   const double* const mass = p.mass.data();
+  const GhostGrain* const ghosts = ghosts_[step.sequence & 1].data();
   ContactBatch batch;
   for (std::size_t q = mirror_offsets_[chunk]; q < mirror_offsets_[chunk + 1]; ++q) {
-    const GhostGrain& gi = ghosts_[mirrors_[q].ghost];  // grain i, from its copy
+    const GhostGrain& gi = ghosts[mirrors_[q].ghost];  // grain i, from its copy
     const GhostShape& si = ghost_shapes_[mirrors_[q].ghost];
     NeighbourEntry& e = mirrors_[q].contact;
     const std::int32_t j = e.j;
@@ -353,6 +328,23 @@ void DemSystem::sweep_mirrors(std::size_t chunk, const StepContext& step) {
   __builtin_prefetch(particles_.mass.data() + j);
 }
 
+// The ghosts arrive from memory (they are written around the caches: see write_ghosts). Asking for all of a
+// chunk's at once, before its mirrors, overlaps those misses: 4-5 % of the step at N = 4000 on 2 threads
+// with the 36 KB fetched into L1, 2-3 % into L2 only (this project's VM: L1d 48 KB, L2 1 MB; alternating
+// runs). A chunk's ghosts grow with the border's area; beyond what L2 holds they would only evict what the
+// sweep needs, and at such sizes the border is a small part of the step.
+void DemSystem::prefetch_ghosts(std::size_t chunk, const StepContext& step) const {
+  constexpr std::size_t into_l1_below = 40 * 1024, into_l2_below = 512 * 1024;
+  const GhostGrain* const ghosts = ghosts_[step.sequence & 1].data();
+  const char* from = reinterpret_cast<const char*>(ghosts + ghost_offsets_[chunk]);
+  const char* const to = reinterpret_cast<const char*>(ghosts + ghost_offsets_[chunk + 1]);
+  const auto bytes = static_cast<std::size_t>(to - from);
+  if (bytes < into_l1_below)
+    for (; from < to; from += 64) __builtin_prefetch(from, 0, 3);
+  else if (bytes < into_l2_below)
+    for (; from < to; from += 64) __builtin_prefetch(from, 0, 2);
+}
+
 template <bool prefetch>
 void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq) {
   auto& p = particles_;
@@ -365,15 +357,15 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
   NeighbourEntry* const entries = nl.entries.data();
   const double* const mass = p.mass.data();
   const std::size_t* const offsets = nl.offsets.data();
-  const std::uint8_t* const border = border_flag_.data();
+  const std::uint8_t* const crossing_row = crossing_row_.data();
 
   // First the mirrors: the other chunks' contacts with this chunk's grains, which come first in their sums.
+  prefetch_ghosts(chunk, step);
   sweep_mirrors(chunk, step);
-  publish_progress(chunk, step.sequence, begin);  // mirrors done: the other chunks may finish their grains
 
   ContactBatch batch;
   const std::size_t entry_count = nl.entries.size();
-  const GhostGrain* const ghosts = ghosts_.data();
+  const GhostGrain* const ghosts = ghosts_[step.sequence & 1].data();
   const GhostShape* const shapes = ghost_shapes_.data();
   const std::uint32_t* crossing_ghost = crossing_ghosts_.data() + crossing_offsets_[chunk];
 
@@ -419,26 +411,18 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
       const Vec3& wj = gj ? gj->spin : spin[j];
       stage(batch, static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i), branch, distance_sq, ri, rj,
             mi, sj ? sj->mass : mass[j], vi - vj, ri * wi + rj * wj, e.history.elastic_force);
-      if (batch.full()) {
-        flush_batch(batch, step, end);
-        publish_progress(chunk, step.sequence, i);  // rows before i are evaluated
-      }
+      if (batch.full()) flush_batch(batch, step, end);
     }
   };
   for (std::size_t i = begin; i < end; ++i) {
-    if (border[i] & crossing_row)
+    if (crossing_row[i])
       sweep_row.template operator()<true>(i);
     else
       sweep_row.template operator()<false>(i);
   }
   flush_batch(batch, step, end);
-  publish_progress(chunk, step.sequence, end);
-  finish_grains(
-      [&](auto&& finish) __attribute__((always_inline)) {
-        for (std::size_t g = begin; g < end; ++g)
-          if (!border[g]) finish(g);
-      },
-      step, max_displacement_sq);
+  finish_grains(begin, end, step, max_displacement_sq);
+  write_ghosts(chunk, step);
 }
 
 Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt,
@@ -477,11 +461,10 @@ Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i,
 }
 
 // Finishes grains: takes their force sums, adds walls and drag, and completes the velocity-Verlet step.
-// `Grains` yields the indices (a chunk minus its border grains, or its border grains, each after its waits);
-// the per-step constants are read once here, not once per grain.
-// Inlined with its lambdas: one call per grain cost the sweep 15 %.
-template <class Grains>
-[[gnu::always_inline]] inline void DemSystem::finish_grains(const Grains& grains, const StepContext& step,
+// The per-step constants are read once here, not once per grain.
+// Inlined: one call per grain cost the sweep 15 %.
+[[gnu::always_inline]] inline void DemSystem::finish_grains(std::size_t begin, std::size_t end,
+                                                            const StepContext& step,
                                                             double& max_displacement_sq) {
   auto& p = particles_;
   const Vec3* const reference = neighbours_.reference_positions().data();
@@ -502,7 +485,7 @@ template <class Grains>
   const double dt = settings_.time_step;
   const double half = 0.5 * dt;
   double max_sq = max_displacement_sq;
-  grains([&](std::size_t i) __attribute__((always_inline)) {
+  for (std::size_t i = begin; i < end; ++i) {
     // the partners' contacts in row order, then the grain's own in entry order, summed by the sweep
     Vec3 f = force[i], t = torque[i];
     for (std::size_t w = 0; w < wall_count; ++w)
@@ -529,21 +512,8 @@ template <class Grains>
       position[i] += dt * velocity[i];
       max_sq = std::max(max_sq, (position[i] - reference[i]).squaredNorm());
     }
-  });
-  max_displacement_sq = max_sq;
-}
-
-double DemSystem::wait_for_progress(std::size_t chunk, std::uint64_t sequence, std::uint32_t rows) const {
-  const auto& progress = chunk_progress_[chunk].value;
-  if (passed(progress.load(std::memory_order_acquire), sequence, rows)) return 0.0;  // the usual case
-  const double start = omp_get_wtime();
-  for (unsigned spins = 0; !passed(progress.load(std::memory_order_acquire), sequence, rows); ++spins) {
-    if (spins > 4096) std::this_thread::yield();  // the other thread may have lost its core
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
   }
-  return omp_get_wtime() - start;
+  max_displacement_sq = max_sq;
 }
 
 namespace {
@@ -574,33 +544,17 @@ inline void finish_streamed_writes() {
 
 }  // namespace
 
-double DemSystem::finish_border_grains(std::size_t chunk, const StepContext& step,
-                                       double& max_displacement_sq) {
+void DemSystem::write_ghosts(std::size_t chunk, const StepContext& step) {
   static_assert(sizeof(GhostGrain) == 10 * sizeof(double) && alignof(GhostGrain) == 16);
-  const auto count = static_cast<std::size_t>(chunk_count());
-  const Vec3* const position = particles_.position.data();
-  const Vec3* const velocity = particles_.velocity.data();
-  const Vec3* const spin = particles_.angular_velocity.data();
-  double waited = 0.0;
-  finish_grains(
-      [&](auto&& finish) {
-        for (std::size_t q = border_offsets_[chunk]; q < border_offsets_[chunk + 1]; ++q) {
-          const std::uint32_t* need = &border_waits_[q * count];
-          for (std::size_t k = 0; k < count; ++k)
-            if (need[k] != 0) waited += wait_for_progress(k, step.sequence, need[k]);
-          const std::uint32_t g = border_[q];
-          finish(g);
-          // its readers' copies, now that they are done with them for this sweep
-          const std::uint32_t* ghost = &border_ghosts_[q * count];
-          for (std::size_t k = 0; k < count; ++k)
-            if (ghost[k] != no_ghost)
-              write_around_caches(reinterpret_cast<double*>(&ghosts_[ghost[k]]), position[g], velocity[g],
-                                  spin[g]);
-        }
-      },
-      step, max_displacement_sq);
+  const auto& p = particles_;
+  GhostGrain* const next = ghosts_[(step.sequence + 1) & 1].data();
+  for (std::size_t w = ghost_write_offsets_[chunk]; w < ghost_write_offsets_[chunk + 1]; ++w) {
+    const std::uint32_t s = ghost_writes_[w];
+    const std::uint32_t g = ghost_grains_[s];
+    write_around_caches(reinterpret_cast<double*>(next + s), p.position[g], p.velocity[g],
+                        p.angular_velocity[g]);
+  }
   finish_streamed_writes();  // before the step's barrier, after which the readers read them
-  return waited;
 }
 
 void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq) {
@@ -614,8 +568,7 @@ void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq
       sweep_chunk<true>(static_cast<std::size_t>(c), step, max_displacement_sq);
     else
       sweep_chunk<false>(static_cast<std::size_t>(c), step, max_displacement_sq);
-    const double waited = finish_border_grains(static_cast<std::size_t>(c), step, max_displacement_sq);
-    chunk_seconds_[c].seconds += omp_get_wtime() - start - waited;
+    chunk_seconds_[c].seconds += omp_get_wtime() - start;
   }
 }
 
