@@ -414,11 +414,15 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
       if (batch.full()) flush_batch(batch, step, end);
     }
   };
-  for (std::size_t i = begin; i < end; ++i) {
-    if (crossing_row[i])
-      sweep_row.template operator()<true>(i);
-    else
-      sweep_row.template operator()<false>(i);
+  if (crossing_offsets_[chunk] == crossing_offsets_[chunk + 1]) {  // the last chunk, or the only one
+    for (std::size_t i = begin; i < end; ++i) sweep_row.template operator()<false>(i);
+  } else {
+    for (std::size_t i = begin; i < end; ++i) {
+      if (crossing_row[i])
+        sweep_row.template operator()<true>(i);
+      else
+        sweep_row.template operator()<false>(i);
+    }
   }
   flush_batch(batch, step, end);
   finish_grains(begin, end, step, max_displacement_sq);
