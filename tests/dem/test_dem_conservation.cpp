@@ -155,12 +155,13 @@ TEST(Threads, EditsBetweenRunsReachTheOtherChunksCopiesOfItsGrains) {
 }
 
 // The random packing's grains are in random order, so every chunk's rows name grains of most other chunks:
-// a border grain then waits for two or three other threads' progress before it is finished (forces.cpp),
-// and with four threads on this project's two cores some of them wait for a thread that lost its core.
+// each chunk then keeps ghosts of several others and writes its own grains' ghosts into several chunks'
+// parts of the buffers (forces.cpp), and with four threads on this project's two cores the threads also
+// lose their cores mid-step.
 TEST(Threads, FourThreadsOnGrainsInRandomOrderMatchOneThread) {
   DemSystem one = threads_test_packing(1);
   DemSystem four = threads_test_packing(4);
-  for (int segment = 0; segment < 3; ++segment) {  // several runs: the progress tags must not go stale
+  for (int segment = 0; segment < 3; ++segment) {  // several runs: each starts by refilling the ghosts
     one.run(200);
     four.run(200);
   }
@@ -168,8 +169,8 @@ TEST(Threads, FourThreadsOnGrainsInRandomOrderMatchOneThread) {
 }
 
 // A cup-like scene: periodic in x and y, a floor and a plate moving down in z. Three threads split 300 grains
-// into chunks whose borders fall inside the packing, so border grains (read by another chunk's rows or
-// mirrors) and wall contacts are both in play.
+// into chunks whose borders fall inside the packing, so border grains (read, through their ghosts, by
+// another chunk's rows or mirrors) and wall contacts are both in play.
 TEST(Threads, OneAndThreeThreadsAgreeWithAMovingPlate) {
   ContactParameters p;
   p.friction = 0.5;
