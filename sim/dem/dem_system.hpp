@@ -15,8 +15,10 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "sim/dem/contact_batch.hpp"
@@ -111,8 +113,13 @@ class DemSystem {
   void sync_wall_state();
   // Inside a parallel region of chunk_count() threads: evaluate every contact and finish every grain.
   void force_sweep(const StepContext& step, double& max_displacement_sq);
+  // Returns the seconds it waited for other chunks' mirrors.
   template <bool prefetch>
-  void sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
+  double sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq);
+  // Adds the results of the other chunks' mirrors of `chunk`'s crossing entries to its grains' sums, once
+  // those chunks have published them; returns the seconds waited.
+  double take_mirror_results(std::size_t chunk, const StepContext& step);
+  double wait_for_mirrors(std::size_t chunk, std::uint64_t sequence) const;
   // Writes the ghosts of `chunk`'s grains for the next sweep, after the chunk's thread has finished them.
   void write_ghosts(std::size_t chunk, const StepContext& step);
   void prefetch_partner(std::int32_t j) const;  // asks for partner j's data ahead of use (large N)
@@ -148,7 +155,7 @@ class DemSystem {
   NeighbourList neighbours_;
   std::vector<std::size_t> chunk_bounds_;  // chunk c is grains [bounds[c], bounds[c+1])
   struct alignas(64) ChunkClock {          // one cache line per chunk: written by its thread
-    double seconds = 0.0;                  // sweep and finishing time since the last balancing
+    double seconds = 0.0;  // sweep and finishing time, waits excluded, since the last balancing
   };
   std::vector<ChunkClock> chunk_seconds_;
   std::vector<std::uint8_t> crossing_row_;  // per grain: its row names a grain of a later chunk
@@ -163,6 +170,27 @@ class DemSystem {
   };
   std::vector<Mirror> mirrors_;
   std::vector<std::size_t> mirror_offsets_;
+  // What each mirror found, for the row's own thread: the force and torque on the row's grain and the new
+  // contact state. Written by the mirror's thread (around the caches) before it publishes mirrors_done_,
+  // read by the row's thread after its sweep.
+  struct alignas(16) MirrorResult {
+    Vec3 force, torque, spring;
+    std::uint32_t touching, sliding;
+  };
+  std::vector<MirrorResult> mirror_results_;
+  // Each chunk's crossing entries (its rows' entries whose partner is in a later chunk), in row order, and
+  // the mirror that evaluates each: crossing_[crossing_offsets_[c] .. crossing_offsets_[c + 1]).
+  struct Crossing {
+    std::uint32_t entry, grain, mirror;
+  };
+  std::vector<Crossing> crossing_;
+  std::vector<std::size_t> crossing_offsets_;
+  // The sweep whose mirrors each chunk has finished (their results streamed out). Written by the chunk's
+  // thread (release), read by the others (acquire); reallocated between sweeps when the borders change.
+  struct alignas(64) ChunkFlag {
+    std::atomic<std::uint64_t> sequence{0};
+  };
+  std::unique_ptr<ChunkFlag[]> mirrors_done_;
   // Copies of the other chunks' grains that a chunk reads (its rows' partners and its mirrors' row grains),
   // so that no thread reads another's particle arrays during a sweep (see forces.cpp). Chunk c's ghosts are
   // [ghost_offsets_[c], ghost_offsets_[c + 1]) in each buffer, sorted by grain (ghost_grains_). Sweep s
@@ -180,10 +208,6 @@ class DemSystem {
   std::vector<GhostShape> ghost_shapes_;
   std::vector<std::uint32_t> ghost_grains_;
   std::vector<std::size_t> ghost_offsets_;
-  // For each chunk's rows, in row order: the ghost of the partner of each entry that crosses to a later
-  // chunk (crossing_ghosts_[crossing_offsets_[c] ..]).
-  std::vector<std::uint32_t> crossing_ghosts_;
-  std::vector<std::size_t> crossing_offsets_;
   // The ghosts of chunk c's grains, in ghost order (ghost_writes_[ghost_write_offsets_[c] ..]).
   std::vector<std::uint32_t> ghost_writes_;
   std::vector<std::size_t> ghost_write_offsets_;

@@ -8,16 +8,20 @@
 // drag, velocity-Verlet).
 //
 // A contact whose row is in an earlier chunk than its partner crosses the border. The partner's thread
-// evaluates it again, from its own copy of the contact state (a "mirror", copied from the entry whenever the
-// lists are rebuilt or the bounds move; both copies then evolve to the same bits, from the same inputs and
-// the same kernel), before its own rows: it comes first in the partner's sum, as in one thread's row order.
-// So every grain's sum is complete on its own thread, and no thread writes another's grains.
+// evaluates it, from its own copy of the contact state (a "mirror", copied from the entry whenever the lists
+// are rebuilt or the bounds move), before its own rows: it comes first in the partner's sum, as in one
+// thread's row order. The mirror streams out what the row's side needs (the force and torque on the row's
+// grain, the new contact state) and the chunk publishes that its mirrors are done. Rows are in ascending
+// partner order, so a row's crossing entries are its last: the row's thread skips them in its sweep and,
+// after it, adds the mirrors' results to its grains' sums in entry order, which is where they come on one
+// thread, and copies the contact state into its entries. So every grain's sum is complete on its own thread,
+// no thread writes another's grains, and each contact is evaluated once.
 //
-// Nor does a thread read another's particle arrays. The other chunks' grains a chunk reads (its crossing
-// rows' partners, its mirrors' row grains) come from its own copies of them, its ghosts, in two buffers:
-// sweep s reads buffer s % 2, and each grain's thread, having finished its grains, writes their ghosts for
-// the next sweep into the other buffer. So the threads never wait for each other within a step, and the
-// step's only barrier is the end of the sweep loop.
+// Nor does a thread read another's particle arrays. The grains of earlier chunks that a chunk's mirrors read
+// come from its own copies of them, its ghosts, in two buffers: sweep s reads buffer s % 2, and each grain's
+// thread, having finished its grains, writes their ghosts for the next sweep into the other buffer. The only
+// wait within a step is for the mirrors' results, which are ready long before a chunk has swept its rows;
+// the step's only barrier is the end of the sweep loop.
 //
 // Until 2026-12-15 the chunks read each other's arrays, and a grain that another chunk read was finished
 // only once that chunk had passed the rows that read it (each chunk published its progress). The owner's
@@ -26,16 +30,18 @@
 // grains, 2 threads). Paired 2-thread speed-ups at N = 4000, each run alternating with the step before it:
 // 1.38-1.40 reading the arrays; 1.52-1.54 with ghosts read after the same waits; 1.59 (the arrays: 1.37)
 // with the ghosts written around the caches; 1.70-1.72 (the step before: 1.61-1.70) with two buffers and
-// no waits.
+// no waits. Until then, too, each crossing contact was evaluated twice, by the row and by the mirror; the
+// rows taking the mirrors' results made the 2-thread step 5-7 % shorter (frozen runs, four alternations).
 //
 // Before the mirrors, the partner's reactions were parked on per-entry slots and the grain was finished by
-// whichever thread reached its rows last. The mirrors cost about 1074 extra contact evaluations per step
-// at N = 4000 (7 % of the entries), and save the parking and the gathering. On 2 threads that measured the
-// same, within noise (paired speed-ups 1.39-1.46 against 1.41-1.45, five alternating runs); on one thread,
-// where the border checks went from the batch flush, 2-7 % faster at 4000, 32k and 864k grains. Forces are
-// bitwise the same for any thread count and any chunk bounds: a grain's force is summed as (partners'
-// contacts, in row order), then (its own row's contacts, in entry order), then walls and drag. Each contact's
-// force is also stored on its entry on the last step of every run(), for the measurements (for_each_contact).
+// whichever thread reached its rows last. The mirrors (then evaluated on both sides) cost about 1074 extra
+// contact evaluations per step at N = 4000 (7 % of the entries), and saved the parking and the gathering. On
+// 2 threads that measured the same, within noise (paired speed-ups 1.39-1.46 against 1.41-1.45, five
+// alternating runs); on one thread, where the border checks went from the batch flush, 2-7 % faster at 4000,
+// 32k and 864k grains. Forces are bitwise the same for any thread count and any chunk bounds: a grain's force
+// is summed as (partners' contacts, in row order), then (its own row's contacts, in entry order: ascending
+// partner), then walls and drag. Each contact's force is also stored on its entry on the last step of every
+// run(), for the measurements (for_each_contact).
 //
 // The chunk bounds move every 64 steps so that every thread's sweep takes about as long (balance_chunks: the
 // two cores of this project's host differ by up to 40 %, and a chunk's mirrors cost more).
@@ -51,6 +57,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <thread>
 #include <vector>
 
 #include "sim/dem/contact_batch.hpp"
@@ -65,6 +72,32 @@ namespace {
 // 117 -> 87 ns per particle-step; at 4000 grains, where everything is cached, they would cost 5 %.
 constexpr std::size_t prefetch_above_grains = 65536;
 constexpr std::size_t prefetch_distance = 16;  // entries ahead (16 and 32 measured alike)
+
+// Copies a record that another core reads next (a ghost, a mirror's result) with non-temporal stores. The
+// reader holds the record's lines from the last sweep, so an ordinary store must first take each line back
+// from the reader's core: 12-17 us of a 130 us step at N = 4000 on 2 threads (this project's VM), for the
+// ghosts alone. Consecutive records fill whole lines, which go to memory without being read first, and the
+// reader streams them in.
+template <class Record>
+[[gnu::always_inline]] inline void stream_record(Record* to, const Record* from) {
+  static_assert(sizeof(Record) % 16 == 0 && alignof(Record) >= 16);
+#if defined(__x86_64__)
+  auto* words_to = reinterpret_cast<__m128i*>(to);
+  const auto* words_from = reinterpret_cast<const __m128i*>(from);
+  for (std::size_t w = 0; w < sizeof(Record) / 16; ++w)
+    _mm_stream_si128(words_to + w, _mm_load_si128(words_from + w));
+#else
+  *to = *from;
+#endif
+}
+
+// Orders the streamed records before what follows (the step's barrier, or a published flag): non-temporal
+// stores are not ordered by ordinary atomics.
+inline void finish_streamed_writes() {
+#if defined(__x86_64__)
+  _mm_sfence();
+#endif
+}
 
 }  // namespace
 
@@ -85,11 +118,15 @@ void DemSystem::compute_borders(int chunks) {
   // is the later one, as j > i):
   // - each chunk's mirrors: the crossing entries that name its grains, in row order, with a copy of their
   //   contact state (the two copies then evolve to the same bits);
-  // - the grains each chunk reads from other chunks (its ghosts), and the partner of each crossing entry in
-  //   the row chunk's row order;
+  // - the grains each chunk reads from other chunks (its ghosts: its mirrors' row grains);
+  // - each chunk's crossing entries, in row order, with the mirror that evaluates each;
   // - the rows that cross.
+  struct MirrorOf {
+    std::uint32_t entry, grain, chunk, index;  // the mirror is mirrors_of[chunk][index]
+  };
   std::vector<std::vector<Mirror>> mirrors_of(count);
-  std::vector<std::vector<std::uint32_t>> reads(count), crossing_partners(count);
+  std::vector<std::vector<std::uint32_t>> reads(count);
+  std::vector<std::vector<MirrorOf>> crossing_of(count);
   crossing_row_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) {
@@ -97,10 +134,11 @@ void DemSystem::compute_borders(int chunks) {
       const auto j = static_cast<std::size_t>(e.j);
       const std::uint32_t row_chunk = chunk_of[i], partner_chunk = chunk_of[j];
       if (row_chunk == partner_chunk) continue;
+      crossing_of[row_chunk].push_back({static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i),
+                                        partner_chunk,
+                                        static_cast<std::uint32_t>(mirrors_of[partner_chunk].size())});
       mirrors_of[partner_chunk].push_back({e, static_cast<std::uint32_t>(i), no_ghost});
       reads[partner_chunk].push_back(static_cast<std::uint32_t>(i));
-      reads[row_chunk].push_back(static_cast<std::uint32_t>(j));
-      crossing_partners[row_chunk].push_back(static_cast<std::uint32_t>(j));
       crossing_row_[i] = 1;
     }
   ghost_grains_.clear();
@@ -121,14 +159,19 @@ void DemSystem::compute_borders(int chunks) {
   };
   mirrors_.clear();
   mirror_offsets_.assign(count + 1, 0);
-  crossing_ghosts_.clear();
-  crossing_offsets_.assign(count + 1, 0);
   for (std::size_t c = 0; c < count; ++c) {
     for (Mirror& m : mirrors_of[c]) m.ghost = ghost_of(c, m.i);
     mirrors_.insert(mirrors_.end(), mirrors_of[c].begin(), mirrors_of[c].end());
     mirror_offsets_[c + 1] = mirrors_.size();
-    for (const std::uint32_t j : crossing_partners[c]) crossing_ghosts_.push_back(ghost_of(c, j));
-    crossing_offsets_[c + 1] = crossing_ghosts_.size();
+  }
+  mirror_results_.resize(mirrors_.size());
+  mirrors_done_ = std::make_unique<ChunkFlag[]>(count);
+  crossing_.clear();
+  crossing_offsets_.assign(count + 1, 0);
+  for (std::size_t c = 0; c < count; ++c) {
+    for (const MirrorOf& m : crossing_of[c])
+      crossing_.push_back({m.entry, m.grain, static_cast<std::uint32_t>(mirror_offsets_[m.chunk] + m.index)});
+    crossing_offsets_[c + 1] = crossing_.size();
   }
   // Each ghost is written by its grain's chunk; a chunk's writes, in ghost order, stream through each
   // reader's buffer in turn.
@@ -246,8 +289,13 @@ void DemSystem::flush_mirrors(ContactBatch& batch, const StepContext& step) {
     const std::uint32_t j = batch.grain[c];
     force[j] += -Vec3(batch.force_x[c], batch.force_y[c], batch.force_z[c]);
     torque[j] += Vec3(batch.torque_j_x[c], batch.torque_j_y[c], batch.torque_j_z[c]);
-    store_contact(mirrors_[batch.entry[c]].contact,
-                  Vec3(batch.spring_x[c], batch.spring_y[c], batch.spring_z[c]), batch.sliding[c]);
+    const Vec3 spring(batch.spring_x[c], batch.spring_y[c], batch.spring_z[c]);
+    store_contact(mirrors_[batch.entry[c]].contact, spring, batch.sliding[c]);
+    // the row's side of the contact, for the row's own thread (take_mirror_results)
+    const MirrorResult result{Vec3(batch.force_x[c], batch.force_y[c], batch.force_z[c]),
+                              Vec3(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]), spring, 1,
+                              batch.sliding[c]};
+    stream_record(&mirror_results_[batch.entry[c]], &result);
   }
   batch.size = 0;
 }
@@ -305,6 +353,8 @@ void DemSystem::sweep_mirrors(std::size_t chunk, const StepContext& step) {
     const double distance_sq = branch.squaredNorm();
     if (distance_sq >= reach * reach) {
       if (e.touching) forget_contact(e);
+      const MirrorResult apart{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 0, 0};
+      stream_record(&mirror_results_[q], &apart);
       continue;
     }
     const Vec3 vi = gi.velocity;
@@ -346,7 +396,7 @@ void DemSystem::prefetch_ghosts(std::size_t chunk, const StepContext& step) cons
 }
 
 template <bool prefetch>
-void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq) {
+double DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& max_displacement_sq) {
   auto& p = particles_;
   auto& nl = neighbours_;
   const std::size_t begin = chunk_bounds_[chunk], end = chunk_bounds_[chunk + 1];
@@ -362,15 +412,14 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
   // First the mirrors: the other chunks' contacts with this chunk's grains, which come first in their sums.
   prefetch_ghosts(chunk, step);
   sweep_mirrors(chunk, step);
+  finish_streamed_writes();
+  mirrors_done_[chunk].sequence.store(step.sequence, std::memory_order_release);
 
   ContactBatch batch;
   const std::size_t entry_count = nl.entries.size();
-  const GhostGrain* const ghosts = ghosts_[step.sequence & 1].data();
-  const GhostShape* const shapes = ghost_shapes_.data();
-  const std::uint32_t* crossing_ghost = crossing_ghosts_.data() + crossing_offsets_[chunk];
 
-  // One row. A crossing row (one that names grains of later chunks) reads those partners from their ghosts
-  // (in row order, crossing_ghost walks along); the others, nearly all rows, keep the plain loop.
+  // One row. A crossing row names grains of later chunks in its last entries (rows are in ascending partner
+  // order); those contacts are evaluated by the partners' mirrors, and taken from them after the sweep.
   auto sweep_row = [&]<bool crossing>(std::size_t i) __attribute__((always_inline)) {
     const Vec3 xi = position[i];
     const Vec3 vi = velocity[i];
@@ -387,17 +436,11 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
       }
       NeighbourEntry& e = entries[k];
       const std::int32_t j = e.j;
-      const GhostGrain* gj = nullptr;
-      const GhostShape* sj = nullptr;
       if constexpr (crossing) {
-        if (static_cast<std::size_t>(j) >= end) {
-          gj = ghosts + *crossing_ghost;
-          sj = shapes + *crossing_ghost++;
-        }
+        if (static_cast<std::size_t>(j) >= end) break;
       }
-      const Vec3& xj = gj ? gj->position : position[j];
-      const Vec3 branch = xi - xj - nl.shift(e.shift_code);
-      const double rj = sj ? sj->radius : radius[j];
+      const Vec3 branch = xi - position[j] - nl.shift(e.shift_code);
+      const double rj = radius[j];
       const double reach = ri + rj;
       const double distance_sq = branch.squaredNorm();
       if (distance_sq >= reach * reach) {
@@ -407,10 +450,8 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
         }
         continue;
       }
-      const Vec3& vj = gj ? gj->velocity : velocity[j];
-      const Vec3& wj = gj ? gj->spin : spin[j];
       stage(batch, static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i), branch, distance_sq, ri, rj,
-            mi, sj ? sj->mass : mass[j], vi - vj, ri * wi + rj * wj, e.history.elastic_force);
+            mi, mass[j], vi - velocity[j], ri * wi + rj * spin[j], e.history.elastic_force);
       if (batch.full()) flush_batch(batch, step, end);
     }
   };
@@ -425,8 +466,54 @@ void DemSystem::sweep_chunk(std::size_t chunk, const StepContext& step, double& 
     }
   }
   flush_batch(batch, step, end);
+  const double waited = take_mirror_results(chunk, step);
   finish_grains(begin, end, step, max_displacement_sq);
   write_ghosts(chunk, step);
+  return waited;
+}
+
+double DemSystem::take_mirror_results(std::size_t chunk, const StepContext& step) {
+  const std::size_t first = crossing_offsets_[chunk], last = crossing_offsets_[chunk + 1];
+  if (first == last) return 0.0;
+  const auto count = static_cast<std::size_t>(chunk_count());
+  double waited = 0.0;
+  for (std::size_t later = chunk + 1; later < count; ++later)
+    waited += wait_for_mirrors(later, step.sequence);
+  auto& nl = neighbours_;
+  Vec3* const force = particles_.force.data();
+  Vec3* const torque = particles_.torque.data();
+  // Each row's crossing entries are its last, so their contributions come last in its grain's sum, in entry
+  // order, as on one thread.
+  for (std::size_t q = first; q < last; ++q) {
+    const Crossing& c = crossing_[q];
+    const MirrorResult& r = mirror_results_[c.mirror];
+    NeighbourEntry& e = nl.entries[c.entry];
+    if (!r.touching) {
+      if (e.touching) {
+        forget_contact(e);
+        nl.contact_force[c.entry].setZero();
+      }
+      continue;
+    }
+    force[c.grain] += r.force;
+    torque[c.grain] += r.torque;
+    if (step.record_contacts) nl.contact_force[c.entry] = r.force;
+    store_contact(e, r.spring, static_cast<std::uint8_t>(r.sliding));
+  }
+  return waited;
+}
+
+double DemSystem::wait_for_mirrors(std::size_t chunk, std::uint64_t sequence) const {
+  const auto& done = mirrors_done_[chunk].sequence;
+  if (done.load(std::memory_order_acquire) >= sequence) return 0.0;  // the usual case: done first thing
+  const double start = omp_get_wtime();
+  for (unsigned spins = 0; done.load(std::memory_order_acquire) < sequence; ++spins) {
+    if (spins > 4096) std::this_thread::yield();  // the other thread may have lost its core
+#if defined(__x86_64__)
+    _mm_pause();
+#endif
+  }
+  return omp_get_wtime() - start;
 }
 
 Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt,
@@ -520,43 +607,14 @@ Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i,
   max_displacement_sq = max_sq;
 }
 
-namespace {
-
-// A ghost's reader holds its lines from the last sweep, so an ordinary store must first take each line back
-// from the reader's core, one at a time as the stores retire: 12-17 us of a 130 us step at N = 4000 on 2
-// threads (this project's VM). Non-temporal stores skip that: consecutive ghosts fill whole lines, which go
-// to memory without being read first, and the reader's next sweep streams them in. `to` is a 16-byte aligned
-// record of 10 doubles (the three vectors and the padding).
-[[gnu::always_inline]] inline void write_around_caches(double* to, const Vec3& position, const Vec3& velocity,
-                                                       const Vec3& spin) {
-#if defined(__x86_64__)
-  alignas(16) const double words[10] = {position.x(), position.y(), position.z(), velocity.x(), velocity.y(),
-                                        velocity.z(), spin.x(),     spin.y(),     spin.z(),     0.0};
-  for (int w = 0; w < 10; w += 2) _mm_stream_pd(to + w, _mm_load_pd(words + w));
-#else
-  const Vec3* from[3] = {&position, &velocity, &spin};
-  for (int v = 0; v < 3; ++v)
-    for (int k = 0; k < 3; ++k) to[3 * v + k] = (*from[v])[k];
-#endif
-}
-
-inline void finish_streamed_writes() {
-#if defined(__x86_64__)
-  _mm_sfence();  // non-temporal stores are not ordered by the barrier's own atomics
-#endif
-}
-
-}  // namespace
-
 void DemSystem::write_ghosts(std::size_t chunk, const StepContext& step) {
-  static_assert(sizeof(GhostGrain) == 10 * sizeof(double) && alignof(GhostGrain) == 16);
   const auto& p = particles_;
   GhostGrain* const next = ghosts_[(step.sequence + 1) & 1].data();
   for (std::size_t w = ghost_write_offsets_[chunk]; w < ghost_write_offsets_[chunk + 1]; ++w) {
     const std::uint32_t s = ghost_writes_[w];
     const std::uint32_t g = ghost_grains_[s];
-    write_around_caches(reinterpret_cast<double*>(next + s), p.position[g], p.velocity[g],
-                        p.angular_velocity[g]);
+    const GhostGrain copy{p.position[g], p.velocity[g], p.angular_velocity[g]};
+    stream_record(next + s, &copy);
   }
   finish_streamed_writes();  // before the step's barrier, after which the readers read them
 }
@@ -568,11 +626,10 @@ void DemSystem::force_sweep(const StepContext& step, double& max_displacement_sq
 #pragma omp for schedule(static, 1) reduction(max : max_displacement_sq)
   for (std::ptrdiff_t c = 0; c < chunks; ++c) {
     const double start = omp_get_wtime();
-    if (particles_.size() > prefetch_above_grains)
-      sweep_chunk<true>(static_cast<std::size_t>(c), step, max_displacement_sq);
-    else
-      sweep_chunk<false>(static_cast<std::size_t>(c), step, max_displacement_sq);
-    chunk_seconds_[c].seconds += omp_get_wtime() - start;
+    const double waited = particles_.size() > prefetch_above_grains
+                              ? sweep_chunk<true>(static_cast<std::size_t>(c), step, max_displacement_sq)
+                              : sweep_chunk<false>(static_cast<std::size_t>(c), step, max_displacement_sq);
+    chunk_seconds_[c].seconds += omp_get_wtime() - start - waited;
   }
 }
 

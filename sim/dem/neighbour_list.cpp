@@ -65,6 +65,26 @@ void permute_particles(ParticleSystem& p, const std::vector<std::uint32_t>& orde
 
 }  // namespace
 
+// A row's entries in ascending partner order (then image), so that the partners in later chunks are always
+// the row's last entries, whatever the chunks (forces.cpp relies on it). Before any state is carried over.
+void NeighbourList::sort_row_by_partner(std::size_t begin, std::size_t end) {
+  const std::size_t length = end - begin;
+  if (length < 2) return;
+  row_order_.resize(length);
+  for (std::size_t q = 0; q < length; ++q) row_order_[q] = static_cast<std::uint32_t>(q);
+  std::sort(row_order_.begin(), row_order_.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const NeighbourEntry& x = entries[begin + a];
+    const NeighbourEntry& y = entries[begin + b];
+    return x.j != y.j ? x.j < y.j : x.shift_code < y.shift_code;
+  });
+  row_entries_.assign(entries.begin() + begin, entries.begin() + end);
+  row_images_.assign(pair_image_.begin() + begin, pair_image_.begin() + end);
+  for (std::size_t q = 0; q < length; ++q) {
+    entries[begin + q] = row_entries_[row_order_[q]];
+    pair_image_[begin + q] = row_images_[row_order_[q]];
+  }
+}
+
 std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& box, double skin, bool sort) {
   wrap_into_box(p, box);
   update_shifts(box);
@@ -184,6 +204,7 @@ std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& 
             }
           }
         }
+    sort_row_by_partner(offsets[i], entries.size());
     offsets[i + 1] = entries.size();
   }
 

@@ -62,7 +62,7 @@ class NeighbourList {
   double skin() const { return skin_; }
   const std::vector<Vec3>& reference_positions() const { return reference_; }
 
-  // Row layout (CSR): entries[offsets[i] .. offsets[i+1]) are i's neighbours j > i.
+  // Row layout (CSR): entries[offsets[i] .. offsets[i+1]) are i's neighbours j > i, in ascending j.
   std::vector<std::size_t> offsets;
   std::vector<NeighbourEntry> entries;
   // Per entry: the force of its contact on grain i [N] at the evaluation of a run's last step (the force loop
@@ -77,8 +77,12 @@ class NeighbourList {
   std::array<Vec3, 27> shifts_{};
   double skin_ = 0.0;
   std::size_t rebuilds_ = 0;
+  void sort_row_by_partner(std::size_t begin, std::size_t end);
   // scratch reused between rebuilds
   std::vector<std::int32_t> cell_start_, cell_particles_, particle_cell_;
+  std::vector<std::uint32_t> row_order_;
+  std::vector<NeighbourEntry> row_entries_;
+  std::vector<PairImage> row_images_;
 };
 
 }  // namespace pressrig::dem
