@@ -10,8 +10,8 @@
 // most).
 //
 // Forces are bitwise independent of the thread count: each grain's force is summed in a fixed order (the
-// contacts where it is the partner, in row order of the half list, then those of its own row, then walls,
-// then drag). The force loop is described in forces.cpp.
+// contacts where it is the partner, in row order of the half list, then those of its own row in ascending
+// partner order, then walls, then drag). The force loop is described in forces.cpp.
 #pragma once
 
 #include <algorithm>
@@ -191,8 +191,8 @@ class DemSystem {
     std::atomic<std::uint64_t> sequence{0};
   };
   std::unique_ptr<ChunkFlag[]> mirrors_done_;
-  // Copies of the other chunks' grains that a chunk reads (its rows' partners and its mirrors' row grains),
-  // so that no thread reads another's particle arrays during a sweep (see forces.cpp). Chunk c's ghosts are
+  // Copies of the earlier chunks' grains that a chunk's mirrors read, so that no thread reads another's
+  // particle arrays during a sweep (see forces.cpp). Chunk c's ghosts are
   // [ghost_offsets_[c], ghost_offsets_[c + 1]) in each buffer, sorted by grain (ghost_grains_). Sweep s
   // reads buffer s % 2, only on chunk c's thread; the grain's own thread writes buffer (s + 1) % 2 after
   // finishing its grains, and fill_ghosts() writes both between sweeps. The part written every step is one

@@ -55,6 +55,7 @@
 #endif
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <numbers>
 #include <thread>
@@ -132,6 +133,8 @@ void DemSystem::compute_borders(int chunks) {
     for (std::size_t k = nl.offsets[i]; k < nl.offsets[i + 1]; ++k) {
       const NeighbourEntry& e = nl.entries[k];
       const auto j = static_cast<std::size_t>(e.j);
+      // the sweep stops a crossing row at its first entry in a later chunk (NeighbourList keeps rows sorted)
+      assert(k == nl.offsets[i] || nl.entries[k - 1].j <= e.j);
       const std::uint32_t row_chunk = chunk_of[i], partner_chunk = chunk_of[j];
       if (row_chunk == partner_chunk) continue;
       crossing_of[row_chunk].push_back({static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i),
