@@ -133,8 +133,9 @@ class DemSystem {
   void finish_grains(std::size_t begin, std::size_t end, const StepContext& step,
                      double& max_displacement_sq);
   Vec3 wall_force(std::size_t w, const Vec3& wall_point, std::size_t i, double history_dt, Vec3& torque);
-  // For `chunks` chunks: each chunk's mirrors (copies of the other chunks' contacts with its grains) and
-  // ghosts (copies of the other chunks' grains it reads; see forces.cpp).
+  // For `chunks` chunks: each chunk's mirrors (copies of the earlier chunks' contacts with its grains), its
+  // ghosts (copies of the grains its mirrors read) and its crossing entries, with the mirror that evaluates
+  // each (see forces.cpp).
   void compute_borders(int chunks);
   int chunk_count() const { return chunk_bounds_.empty() ? 0 : static_cast<int>(chunk_bounds_.size() - 1); }
   // Inside a parallel region, by every thread: splits the grains into one chunk per thread of the team if
