@@ -212,7 +212,6 @@ class DemSystem {
   // The ghosts of chunk c's grains, in ghost order (ghost_writes_[ghost_write_offsets_[c] ..]).
   std::vector<std::uint32_t> ghost_writes_;
   std::vector<std::size_t> ghost_write_offsets_;
-  static constexpr std::uint32_t no_ghost = 0xffffffffu;
   // Copies every ghost, into both buffers, from the particle arrays: after the borders change and before a
   // run's first sweep (the caller may have edited the grains, and the first drift moved them). One thread,
   // between sweeps.

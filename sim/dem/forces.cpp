@@ -140,7 +140,7 @@ void DemSystem::compute_borders(int chunks) {
       crossing_of[row_chunk].push_back({static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i),
                                         partner_chunk,
                                         static_cast<std::uint32_t>(mirrors_of[partner_chunk].size())});
-      mirrors_of[partner_chunk].push_back({e, static_cast<std::uint32_t>(i), no_ghost});
+      mirrors_of[partner_chunk].push_back({e, static_cast<std::uint32_t>(i), 0});  // ghost: set below
       reads[partner_chunk].push_back(static_cast<std::uint32_t>(i));
       crossing_row_[i] = 1;
     }
@@ -154,16 +154,14 @@ void DemSystem::compute_borders(int chunks) {
   }
   for (auto& buffer : ghosts_) buffer.resize(ghost_grains_.size());
   ghost_shapes_.resize(ghost_grains_.size());
-  auto ghost_of = [&](std::size_t reader, std::uint32_t g) {  // no_ghost when `reader` does not read g
-    const auto& r = reads[reader];
-    const auto at = std::lower_bound(r.begin(), r.end(), g);
-    if (at == r.end() || *at != g) return no_ghost;
-    return static_cast<std::uint32_t>(ghost_offsets_[reader] + static_cast<std::size_t>(at - r.begin()));
-  };
   mirrors_.clear();
   mirror_offsets_.assign(count + 1, 0);
   for (std::size_t c = 0; c < count; ++c) {
-    for (Mirror& m : mirrors_of[c]) m.ghost = ghost_of(c, m.i);
+    for (Mirror& m : mirrors_of[c])  // every mirror's row grain is among its chunk's reads
+      m.ghost = static_cast<std::uint32_t>(
+          ghost_offsets_[c] +
+          static_cast<std::size_t>(std::lower_bound(reads[c].begin(), reads[c].end(), m.i) -
+                                   reads[c].begin()));
     mirrors_.insert(mirrors_.end(), mirrors_of[c].begin(), mirrors_of[c].end());
     mirror_offsets_[c + 1] = mirrors_.size();
   }

@@ -393,9 +393,8 @@ int scaling(const std::string& data, const std::string& input) {
 // segments at N = 4000): a minute's measurement, quick to repeat.
 int paired_only(const std::string& data, int pairs) {
   std::printf(
-      "bench_dem --paired: %d rounds of 2000-step runs on 1 thread pinned to each core and on 2 threads; "
-      "load "
-      "average before: %s\n",
+      "bench_dem --paired: %d rounds of 2000-step runs on 1 thread pinned to each core and on 2 threads;\n"
+      "load average before: %s\n",
       pairs, read_uptime().c_str());
   std::printf("speed-up over the faster core: %s\n",
               paired_spread(paired_speedups(data, 2000, pairs)).c_str());
@@ -489,18 +488,20 @@ int main(int argc, char** argv) {
   }
 }
 
+// The packing and LAMMPS input shipped beside the project (../shared/bench/lammps/).
+constexpr const char* default_data = "/work/shared/bench/lammps/packed.data";
+constexpr const char* default_input = "/work/shared/bench/lammps/in.hm_bench_from_data.lmp";
+
 int run_bench(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "--pressrig-only") return pressrig_only(argc, argv);
   if (argc > 1 && std::string(argv[1]) == "--paired")
-    return paired_only(argc > 2 ? argv[2] : "/work/shared/bench/lammps/packed.data",
-                       argc > 3 ? std::max(1, std::atoi(argv[3])) : 15);
+    return paired_only(argc > 2 ? argv[2] : default_data, argc > 3 ? std::max(1, std::atoi(argv[3])) : 15);
   if (argc > 1 && argv[1][0] == '-' && std::string(argv[1]) != "--scaling") return usage();
   if (argc > 1 && std::string(argv[1]) == "--scaling")
-    return scaling(argc > 2 ? argv[2] : "/work/shared/bench/lammps/packed.data",
-                   argc > 3 ? argv[3] : "/work/shared/bench/lammps/in.hm_bench_from_data.lmp");
-  const std::string data = argc > 1 ? argv[1] : "/work/shared/bench/lammps/packed.data";
+    return scaling(argc > 2 ? argv[2] : default_data, argc > 3 ? argv[3] : default_input);
+  const std::string data = argc > 1 ? argv[1] : default_data;
   const long steps = argc > 2 ? std::atol(argv[2]) : 10000;
-  const std::string input = argc > 3 ? argv[3] : "/work/shared/bench/lammps/in.hm_bench_from_data.lmp";
+  const std::string input = argc > 3 ? argv[3] : default_input;
   const int rounds = argc > 4 ? std::max(1, std::atoi(argv[4])) : 3;
   const double n = static_cast<double>(read_lammps_data_file(data).particles.size());
   const char* self = "/proc/self/exe";
