@@ -58,6 +58,7 @@ void DemSystem::sync_wall_state() {
 }
 
 void DemSystem::rebuild_neighbours() {
+  copy_mirror_state_to_entries();  // the rebuild carries the entries' state over
   const std::vector<std::uint32_t> order =
       neighbours_.rebuild(particles_, box_, settings_.skin, settings_.sort_grains);
   compute_borders(chunk_count() > 0 ? chunk_count() : settings_.threads);
@@ -143,6 +144,7 @@ void DemSystem::run(std::uint64_t steps) {
                   max_displacement_sq[s % 3]);
     }
   }
+  copy_mirror_state_to_entries();
   sweeps_ += steps;
   for (std::size_t w = 0; w < wall_count; ++w)
     walls_[w].point = wall_start[w] + (static_cast<double>(steps) * dt) * wall_velocity[w];
@@ -179,6 +181,7 @@ void DemSystem::compute_forces(double history_dt, bool final_kick) {
     match_chunks_to_team();
     force_sweep({history_dt, final_kick, false, wall_points.data(), true, sequence}, unused);
   }
+  copy_mirror_state_to_entries();
 }
 
 }  // namespace pressrig::dem

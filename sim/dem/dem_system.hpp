@@ -119,6 +119,9 @@ class DemSystem {
   // Adds the results of the other chunks' mirrors of `chunk`'s crossing entries to its grains' sums, once
   // those chunks have published them; returns the seconds waited.
   double take_mirror_results(std::size_t chunk, const StepContext& step);
+  // Copies each mirror's contact state onto its row's entry (one thread, between sweeps): at the end of
+  // every parallel region, and before the borders (compute_borders) or the lists (rebuild) are replaced.
+  void copy_mirror_state_to_entries();
   double wait_for_mirrors(std::size_t chunk, std::uint64_t sequence) const;
   // Writes the ghosts of `chunk`'s grains for the next sweep, after the chunk's thread has finished them.
   void write_ghosts(std::size_t chunk, const StepContext& step);
@@ -163,7 +166,8 @@ class DemSystem {
   std::uint64_t sweeps_ = 0;                // sweeps so far: the next one's sequence is sweeps_ + 1
   // A chunk's copies of the other chunks' contacts with its grains (mirrors_[mirror_offsets_[c] ..
   // mirror_offsets_[c + 1]), in row order), each with its own contact state: written only by chunk c's
-  // thread.
+  // thread. Within a run the mirror's state is the contact's; the row's entry is brought up to date
+  // (copy_mirror_state_to_entries) when the run ends and before the borders or the lists are replaced.
   struct Mirror {
     NeighbourEntry contact;  // a copy of the row's entry (partner j in this chunk, its image, its state)
     std::uint32_t i;         // the row's grain, in an earlier chunk
@@ -171,12 +175,13 @@ class DemSystem {
   };
   std::vector<Mirror> mirrors_;
   std::vector<std::size_t> mirror_offsets_;
-  // What each mirror found, for the row's own thread: the force and torque on the row's grain and the new
-  // contact state. Written by the mirror's thread (around the caches) before it publishes mirrors_done_,
-  // read by the row's thread after its sweep.
+  // What each mirror found, for the row's own thread: the force and torque on the row's grain (zero when
+  // the pair does not touch). Written by the mirror's thread (around the caches) before it publishes
+  // mirrors_done_, read by the row's thread after its sweep. The contact state stays in the mirror: sending
+  // it too (80 bytes a result instead of 48) made the result's writes and reads the larger part of the
+  // border's cost.
   struct alignas(16) MirrorResult {
-    Vec3 force, torque, spring;
-    std::uint32_t touching, sliding;
+    Vec3 force, torque;
   };
   std::vector<MirrorResult> mirror_results_;
   // Each chunk's crossing entries (its rows' entries whose partner is in a later chunk), in row order, and

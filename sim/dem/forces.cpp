@@ -8,14 +8,15 @@
 // drag, velocity-Verlet).
 //
 // A contact whose row is in an earlier chunk than its partner crosses the border. The partner's thread
-// evaluates it, from its own copy of the contact state (a "mirror", copied from the entry whenever the lists
-// are rebuilt or the bounds move), before its own rows: it comes first in the partner's sum, as in one
-// thread's row order. The mirror streams out what the row's side needs (the force and torque on the row's
-// grain, the new contact state) and the chunk publishes that its mirrors are done. Rows are in ascending
+// evaluates it, from its own copy of the contact (a "mirror", copied from the entry whenever the lists are
+// rebuilt or the bounds move), before its own rows: it comes first in the partner's sum, as in one thread's
+// row order. The mirror keeps the contact's state, streams out what the row's side needs (the force and
+// torque on the row's grain), and the chunk publishes that its mirrors are done. Rows are in ascending
 // partner order, so a row's crossing entries are its last: the row's thread skips them in its sweep and,
 // after it, adds the mirrors' results to its grains' sums in entry order, which is where they come on one
-// thread, and copies the contact state into its entries. So every grain's sum is complete on its own thread,
-// no thread writes another's grains, and each contact is evaluated once.
+// thread. The entries get the mirrors' state back when a run ends and before the borders or the lists are
+// replaced. So every grain's sum is complete on its own thread, no thread writes another's grains, and each
+// contact is evaluated once.
 //
 // Nor does a thread read another's particle arrays. The grains of earlier chunks that a chunk's mirrors read
 // come from its own copies of them, its ghosts, in two buffers: sweep s reads buffer s % 2, and each grain's
@@ -197,7 +198,10 @@ void DemSystem::fill_ghosts() {
 
 void DemSystem::match_chunks_to_team() {
 #pragma omp single
-  if (chunk_count() != omp_get_num_threads()) compute_borders(omp_get_num_threads());
+  if (chunk_count() != omp_get_num_threads()) {
+    copy_mirror_state_to_entries();
+    compute_borders(omp_get_num_threads());
+  }
 }
 
 void DemSystem::balance_chunks() {
@@ -230,6 +234,7 @@ void DemSystem::balance_chunks() {
   }
   for (auto& clock : chunk_seconds_) clock.seconds = 0.0;
   if (largest_move * 200 < n) return;  // within 0.5 %: not worth new border lists
+  copy_mirror_state_to_entries();
   chunk_bounds_ = bounds;
   compute_borders(static_cast<int>(count));
 }
@@ -294,8 +299,7 @@ void DemSystem::flush_mirrors(ContactBatch& batch, const StepContext& step) {
     store_contact(mirrors_[batch.entry[c]].contact, spring, batch.sliding[c]);
     // the row's side of the contact, for the row's own thread (take_mirror_results)
     const MirrorResult result{Vec3(batch.force_x[c], batch.force_y[c], batch.force_z[c]),
-                              Vec3(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c]), spring, 1,
-                              batch.sliding[c]};
+                              Vec3(batch.torque_i_x[c], batch.torque_i_y[c], batch.torque_i_z[c])};
     stream_record(&mirror_results_[batch.entry[c]], &result);
   }
   batch.size = 0;
@@ -354,7 +358,7 @@ void DemSystem::sweep_mirrors(std::size_t chunk, const StepContext& step) {
     const double distance_sq = branch.squaredNorm();
     if (distance_sq >= reach * reach) {
       if (e.touching) forget_contact(e);
-      const MirrorResult apart{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 0, 0};
+      const MirrorResult apart{Vec3::Zero(), Vec3::Zero()};
       stream_record(&mirror_results_[q], &apart);
       continue;
     }
@@ -480,28 +484,32 @@ double DemSystem::take_mirror_results(std::size_t chunk, const StepContext& step
   double waited = 0.0;
   for (std::size_t later = chunk + 1; later < count; ++later)
     waited += wait_for_mirrors(later, step.sequence);
-  auto& nl = neighbours_;
   Vec3* const force = particles_.force.data();
   Vec3* const torque = particles_.torque.data();
+  Vec3* const contact_force = neighbours_.contact_force.data();
   // Each row's crossing entries are its last, so their contributions come last in its grain's sum, in entry
-  // order, as on one thread.
+  // order, as on one thread. A contact that does not touch adds zeros, which leave the sum's bits as they
+  // are: it started the step at +0 and so cannot be -0.
   for (std::size_t q = first; q < last; ++q) {
     const Crossing& c = crossing_[q];
     const MirrorResult& r = mirror_results_[c.mirror];
-    NeighbourEntry& e = nl.entries[c.entry];
-    if (!r.touching) {
-      if (e.touching) {
-        forget_contact(e);
-        nl.contact_force[c.entry].setZero();
-      }
-      continue;
-    }
     force[c.grain] += r.force;
     torque[c.grain] += r.torque;
-    if (step.record_contacts) nl.contact_force[c.entry] = r.force;
-    store_contact(e, r.spring, static_cast<std::uint8_t>(r.sliding));
+    if (step.record_contacts) contact_force[c.entry] = r.force;
   }
   return waited;
+}
+
+void DemSystem::copy_mirror_state_to_entries() {
+  auto& nl = neighbours_;
+  for (const Crossing& c : crossing_) {
+    const NeighbourEntry& m = mirrors_[c.mirror].contact;
+    NeighbourEntry& e = nl.entries[c.entry];
+    if (!m.touching) nl.contact_force[c.entry].setZero();  // as for a row's own contact that came apart
+    e.history = m.history;
+    e.touching = m.touching;
+    e.sliding = m.sliding;
+  }
 }
 
 double DemSystem::wait_for_mirrors(std::size_t chunk, std::uint64_t sequence) const {

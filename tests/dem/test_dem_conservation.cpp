@@ -116,11 +116,24 @@ void expect_identical_trajectories(const DemSystem& one, const DemSystem& other)
     ASSERT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "grain " << i;
   }
   EXPECT_EQ(stress(one).contact, stress(other).contact);
+  // Every pair's state as the measurements and the next rebuild see it. On several threads a crossing
+  // contact's state lives in its mirror during a run and goes back to the entry at the end (forces.cpp).
+  const auto& ea = one.neighbours().entries;
+  const auto& eb = other.neighbours().entries;
+  ASSERT_EQ(ea.size(), eb.size());
+  for (std::size_t k = 0; k < ea.size(); ++k) {
+    ASSERT_EQ(ea[k].j, eb[k].j) << "entry " << k;
+    ASSERT_EQ(ea[k].touching, eb[k].touching) << "entry " << k;
+    ASSERT_EQ(ea[k].sliding, eb[k].sliding) << "entry " << k;
+    ASSERT_EQ(ea[k].history.elastic_force, eb[k].history.elastic_force) << "entry " << k;
+    ASSERT_EQ(one.neighbours().contact_force[k], other.neighbours().contact_force[k]) << "entry " << k;
+  }
 }
 
 TEST(Threads, OneAndTwoThreadsGiveIdenticalTrajectories) {
   DemSystem one = threads_test_packing(1);
   DemSystem two = threads_test_packing(2);
+  expect_identical_trajectories(one, two);  // the forces evaluated at construction, before any step
   one.run(1000);
   two.run(1000);
   ASSERT_GT(one.neighbours().rebuild_count(), 1u) << "the run should cross neighbour-list rebuilds";
