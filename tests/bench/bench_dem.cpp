@@ -106,6 +106,9 @@ class CorePin {
 struct PairedRuns {
   std::vector<double> speedups;     // 2-thread rate over the pair's faster 1-thread run, sorted
   std::vector<double> core_ratios;  // the pair's slower 1-thread time over its faster, sorted
+  // 2-thread rate over the mean of the pair's two 1-thread rates, sorted: 2 is perfect however unequal the
+  // cores are, where over the faster core the most two threads can reach is 1 + faster / slower.
+  std::vector<double> over_mean_core;
 };
 PairedRuns paired_speedups(DemSystem& system, long segment, int rounds) {
   const auto timed = [&](int threads, int core) {
@@ -121,12 +124,15 @@ PairedRuns paired_speedups(DemSystem& system, long segment, int rounds) {
   PairedRuns runs;
   for (int r = 0; r < rounds; ++r) {
     const double core0 = timed(1, 0), core1 = timed(1, 1);
+    const double two = timed(2, -1);
     const double faster = std::min(core0, core1);
-    runs.speedups.push_back(faster / timed(2, -1));
+    runs.speedups.push_back(faster / two);
     runs.core_ratios.push_back(std::max(core0, core1) / faster);
+    runs.over_mean_core.push_back(2.0 / (two * (1.0 / core0 + 1.0 / core1)));
   }
   std::sort(runs.speedups.begin(), runs.speedups.end());
   std::sort(runs.core_ratios.begin(), runs.core_ratios.end());
+  std::sort(runs.over_mean_core.begin(), runs.over_mean_core.end());
   system.set_threads(1);
   return runs;
 }
@@ -140,16 +146,16 @@ double median_of(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// "median M, quartiles Q1-Q3, range MIN-MAX" of the paired speed-ups, and the median of the 1-thread runs'
-// core ratio (slower / faster).
+// "median M, quartiles Q1-Q3, range MIN-MAX" of the paired speed-ups, the median of the 1-thread runs' core
+// ratio (slower / faster), and the median speed-up over the mean core.
 std::string paired_spread(const PairedRuns& runs) {
   const std::vector<double>& sorted = runs.speedups;
-  char text[160];
+  char text[200];
   std::snprintf(text, sizeof text,
                 "median %.2f, quartiles %.2f-%.2f, range %.2f-%.2f (1-thread time, slower core / faster: "
-                "median %.2f)",
+                "median %.2f; over the mean of the two cores: median %.2f)",
                 sorted[sorted.size() / 2], sorted[sorted.size() / 4], sorted[sorted.size() * 3 / 4],
-                sorted.front(), sorted.back(), median_of(runs.core_ratios));
+                sorted.front(), sorted.back(), median_of(runs.core_ratios), median_of(runs.over_mean_core));
   return text;
 }
 
