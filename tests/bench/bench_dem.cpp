@@ -5,9 +5,9 @@
 // policy with LAMMPS on 2 MPI ranks (`mpirun -np 2`, if installed) between them, pressrig on 1 thread pinned
 // to each core, and two 1-thread copies at once (one per core: the machine's ceiling for 2 threads); then, in
 // this process, 15 rounds of 2000-step runs of one system on 1 thread pinned to each core and on 2 threads
-// (the paired speed-up, over the faster core of each round). Prints the contact (virial) pressure traces,
-// particle-steps/s per core (best and median), the ratios on 1 and on 2 cores, LAMMPS's own 2-rank speed-up
-// and its 1- and 2-rank final pressures. Not a test: figures only.
+// (the paired speed-up, over the faster core of each round and over the mean of its two cores). Prints the
+// contact (virial) pressure traces, particle-steps/s per core (best and median), the ratios on 1 and on 2
+// cores, LAMMPS's own 2-rank speed-up and its 1- and 2-rank final pressures. Not a test: figures only.
 //   bench_dem --scaling [packed.data] [lammps input]
 // Replicates the packing (N = 4000, 32k, 256k, 1M), lets the four systems take turns for 7 rounds and prints
 // the cost per particle-step on one thread pinned to core 0 (grains sorted by cell; best, median and range),
@@ -107,7 +107,8 @@ struct PairedRuns {
   std::vector<double> speedups;     // 2-thread rate over the pair's faster 1-thread run, sorted
   std::vector<double> core_ratios;  // the pair's slower 1-thread time over its faster, sorted
   // 2-thread rate over the mean of the pair's two 1-thread rates, sorted: 2 is perfect however unequal the
-  // cores are, where over the faster core the most two threads can reach is 1 + faster / slower.
+  // cores are, where over the faster core the most two threads can reach is 1 + (slower core's rate /
+  // faster core's rate).
   std::vector<double> over_mean_core;
 };
 PairedRuns paired_speedups(DemSystem& system, long segment, int rounds) {
