@@ -178,8 +178,8 @@ class DemSystem {
   // What each mirror found, for the row's own thread: the force and torque on the row's grain (zero when
   // the pair does not touch). Written by the mirror's thread (around the caches) before it publishes
   // mirrors_done_, read by the row's thread after its sweep. The contact state stays in the mirror: sending
-  // it too (80 bytes a result instead of 48) made the result's writes and reads the larger part of the
-  // border's cost.
+  // it too (80 bytes a result instead of 48) made the 2-thread step at N = 4000 about 3 % longer (this
+  // project's VM; docs/dem.md, Performance, step 5).
   struct alignas(16) MirrorResult {
     Vec3 force, torque;
   };
