@@ -1,7 +1,9 @@
 // Cell-list-built Verlet half list with skin, and the per-contact state that lives on its entries.
 // Lifecycle: owned by a DemSystem; rebuilt (serially, between steps) when a grain has moved more than half
 // the skin; the force loop then reads it and writes each entry's contact state from the thread that owns the
-// entry's row i (rows are split into one contiguous chunk per thread), so no entry is written by two threads.
+// entry's row i (rows are split into one contiguous chunk per thread), so no entry is written by two threads
+// at once. An entry whose partner is in a later chunk is evaluated there, on a copy, and gets its state back
+// from one thread between sweeps (DemSystem, forces.cpp).
 //
 // Each pair (i < j) appears once, in row i, tagged with the periodic image of j it interacts with. Tangential
 // history is carried across rebuilds by matching entries on (j, image offset between the unwrapped grains),
