@@ -110,6 +110,9 @@ struct PairedRuns {
   // cores are, where over the faster core the most two threads can reach is 1 + (slower core's rate /
   // faster core's rate).
   std::vector<double> over_mean_core;
+  // over the faster core, in the pairs whose two 1-thread runs were within 5 % of each other: there the
+  // machine gave two equal cores, and what is lost is the code's (sorted; may be empty)
+  std::vector<double> equal_cores;
 };
 PairedRuns paired_speedups(DemSystem& system, long segment, int rounds) {
   const auto timed = [&](int threads, int core) {
@@ -130,10 +133,12 @@ PairedRuns paired_speedups(DemSystem& system, long segment, int rounds) {
     runs.speedups.push_back(faster / two);
     runs.core_ratios.push_back(std::max(core0, core1) / faster);
     runs.over_mean_core.push_back(2.0 / (two * (1.0 / core0 + 1.0 / core1)));
+    if (std::max(core0, core1) <= 1.05 * faster) runs.equal_cores.push_back(faster / two);
   }
   std::sort(runs.speedups.begin(), runs.speedups.end());
   std::sort(runs.core_ratios.begin(), runs.core_ratios.end());
   std::sort(runs.over_mean_core.begin(), runs.over_mean_core.end());
+  std::sort(runs.equal_cores.begin(), runs.equal_cores.end());
   system.set_threads(1);
   return runs;
 }
@@ -148,15 +153,22 @@ double median_of(std::vector<double> v) {
 }
 
 // "median M, quartiles Q1-Q3, range MIN-MAX" of the paired speed-ups, the median of the 1-thread runs' core
-// ratio (slower / faster), and the median speed-up over the mean core.
+// ratio (slower / faster), the median speed-up over the mean core, and the median over the pairs whose cores
+// were equal.
 std::string paired_spread(const PairedRuns& runs) {
   const std::vector<double>& sorted = runs.speedups;
-  char text[200];
-  std::snprintf(text, sizeof text,
-                "median %.2f, quartiles %.2f-%.2f, range %.2f-%.2f (1-thread time, slower core / faster: "
-                "median %.2f; over the mean of the two cores: median %.2f)",
-                sorted[sorted.size() / 2], sorted[sorted.size() / 4], sorted[sorted.size() * 3 / 4],
-                sorted.front(), sorted.back(), median_of(runs.core_ratios), median_of(runs.over_mean_core));
+  char equal[64] = "none";
+  if (!runs.equal_cores.empty())
+    std::snprintf(equal, sizeof equal, "median %.2f", median_of(runs.equal_cores));
+  char text[320];
+  std::snprintf(
+      text, sizeof text,
+      "median %.2f, quartiles %.2f-%.2f, range %.2f-%.2f (1-thread time, slower core / faster: "
+      "median %.2f; over the mean of the two cores: median %.2f; in the %zu of %zu pairs whose cores "
+      "were within 5 %%: %s)",
+      sorted[sorted.size() / 2], sorted[sorted.size() / 4], sorted[sorted.size() * 3 / 4], sorted.front(),
+      sorted.back(), median_of(runs.core_ratios), median_of(runs.over_mean_core), runs.equal_cores.size(),
+      sorted.size(), equal);
   return text;
 }
 
