@@ -170,8 +170,7 @@ class DemSystem {
   // (copy_mirror_state_to_entries) when the run ends and before the borders or the lists are replaced.
   struct Mirror {
     NeighbourEntry contact;  // a copy of the row's entry (partner j in this chunk, its image, its state)
-    std::uint32_t i;         // the row's grain, in an earlier chunk
-    std::uint32_t ghost;     // grain i's ghost in this chunk (index into either ghost buffer)
+    std::uint32_t ghost;     // the row's grain's ghost in this chunk (index into either ghost buffer)
   };
   std::vector<Mirror> mirrors_;
   std::vector<std::size_t> mirror_offsets_;

@@ -141,7 +141,7 @@ void DemSystem::compute_borders(int chunks) {
       crossing_of[row_chunk].push_back({static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(i),
                                         partner_chunk,
                                         static_cast<std::uint32_t>(mirrors_of[partner_chunk].size())});
-      mirrors_of[partner_chunk].push_back({e, static_cast<std::uint32_t>(i), 0});  // ghost: set below
+      mirrors_of[partner_chunk].push_back({e, 0});  // ghost: set below, once the reads are sorted
       reads[partner_chunk].push_back(static_cast<std::uint32_t>(i));
       crossing_row_[i] = 1;
     }
@@ -155,14 +155,16 @@ void DemSystem::compute_borders(int chunks) {
   }
   for (auto& buffer : ghosts_) buffer.resize(ghost_grains_.size());
   ghost_shapes_.resize(ghost_grains_.size());
+  for (const auto& crossings : crossing_of)
+    for (const MirrorOf& m : crossings) {  // every mirror's row grain is among its chunk's reads
+      const auto& read = reads[m.chunk];
+      const auto at =
+          static_cast<std::size_t>(std::lower_bound(read.begin(), read.end(), m.grain) - read.begin());
+      mirrors_of[m.chunk][m.index].ghost = static_cast<std::uint32_t>(ghost_offsets_[m.chunk] + at);
+    }
   mirrors_.clear();
   mirror_offsets_.assign(count + 1, 0);
   for (std::size_t c = 0; c < count; ++c) {
-    for (Mirror& m : mirrors_of[c])  // every mirror's row grain is among its chunk's reads
-      m.ghost = static_cast<std::uint32_t>(
-          ghost_offsets_[c] +
-          static_cast<std::size_t>(std::lower_bound(reads[c].begin(), reads[c].end(), m.i) -
-                                   reads[c].begin()));
     mirrors_.insert(mirrors_.end(), mirrors_of[c].begin(), mirrors_of[c].end());
     mirror_offsets_[c + 1] = mirrors_.size();
   }
