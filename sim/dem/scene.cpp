@@ -88,6 +88,43 @@ Packing fcc(const Scene& scene) {
   return p;
 }
 
+void validate_listed(const Scene& s) {
+  const ParticleSource& src = s.particles;
+  if (src.grains.empty()) fail(s, "particles.grains: a listed source needs at least one grain");
+  try {
+    src.box.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(s, std::string("particles.box: ") + e.what());
+  }
+  std::vector<std::int64_t> ids;
+  for (std::size_t n = 0; n < src.grains.size(); ++n) {
+    const ListedGrain& g = src.grains[n];
+    const std::string where = "particles.grains[" + std::to_string(n) + "]: ";
+    if (!(g.radius > 0.0) || !std::isfinite(g.radius)) fail(s, where + "radius must be > 0 and finite");
+    if (!g.position.allFinite() || !g.velocity.allFinite() || !g.angular_velocity.allFinite())
+      fail(s, where + "position, velocity and angular_velocity must be finite");
+    for (int k = 0; k < 3; ++k)
+      if (g.position[k] < src.box.lo[k] || g.position[k] >= src.box.hi[k])
+        fail(s, where + "centre lies outside particles.box on axis " + std::to_string(k));
+    ids.push_back(g.id >= 0 ? g.id : static_cast<std::int64_t>(n + 1));
+  }
+  std::sort(ids.begin(), ids.end());
+  if (const auto twice = std::adjacent_find(ids.begin(), ids.end()); twice != ids.end())
+    fail(s, "particles.grains: grain id " + std::to_string(*twice) + " is used twice");
+}
+
+Packing listed(const Scene& scene) {
+  Packing p;
+  p.box = scene.particles.box;
+  const auto& grains = scene.particles.grains;
+  for (std::size_t n = 0; n < grains.size(); ++n) {
+    const ListedGrain& g = grains[n];
+    p.particles.add(g.position, g.radius, scene.material.density, g.velocity, g.angular_velocity,
+                    g.id >= 0 ? g.id : static_cast<std::int64_t>(n + 1));
+  }
+  return p;
+}
+
 ThermoRow thermo_row(const DemSystem& sys, int rattler_contacts) {
   const Stress st = stress(sys);
   const ContactStatistics cs = contact_statistics(sys, rattler_contacts);
@@ -122,6 +159,7 @@ void validate_scene(const Scene& s) {
     if (src.kind == Kind::fcc && src.fcc_cells < 1) fail(s, "particles.fcc_cells must be >= 1");
     if (!std::isfinite(src.speed) || src.speed < 0.0) fail(s, "particles.speed must be finite and >= 0");
   }
+  if (src.kind == Kind::listed) validate_listed(s);
   if (s.time_step < 0.0 || !std::isfinite(s.time_step))
     fail(s, "time_step must be >= 0 (0: from time_step_rayleigh)");
   if (s.time_step == 0.0 && !(s.time_step_rayleigh > 0.0 && s.time_step_rayleigh <= 1.0))
@@ -155,6 +193,7 @@ Packing build_packing(const Scene& s) {
     case ParticleSource::Kind::xyzr: p = read_xyzr_file(s.particles.path, s.material.density); break;
     case ParticleSource::Kind::random_gas: p = random_gas(s); break;
     case ParticleSource::Kind::fcc: p = fcc(s); break;
+    case ParticleSource::Kind::listed: p = listed(s); break;
   }
   if (s.particles.kind != ParticleSource::Kind::xyzr) p.box.periodic = s.periodic;
   return p;

@@ -13,14 +13,25 @@
 
 #include "sim/dem/box_control.hpp"
 #include "sim/dem/contact_law.hpp"
+#include "sim/dem/domain.hpp"
 #include "sim/dem/measurements.hpp"
 #include "sim/dem/packing_reader.hpp"
 #include "sim/dem/stability.hpp"
 
 namespace pressrig::dem {
 
+// One grain of a listed source, as the scene states it (its density is the material's).
+struct ListedGrain {
+  Vec3 position = Vec3::Zero();          // [m]
+  double radius = 0.0;                   // [m]
+  Vec3 velocity = Vec3::Zero();          // [m/s]
+  Vec3 angular_velocity = Vec3::Zero();  // [rad/s]
+  std::int64_t id = -1;                  // -1: its 1-based place in the list
+};
+
 struct ParticleSource {
-  enum class Kind : std::uint8_t { lammps_data, xyzr, random_gas, fcc };
+  // listed: a few grains given one by one, with their velocities (impacts, the verification cases)
+  enum class Kind : std::uint8_t { lammps_data, xyzr, random_gas, fcc, listed };
   Kind kind = Kind::random_gas;
   std::string path;              // lammps_data, xyzr
   std::size_t count = 1000;      // random_gas
@@ -30,6 +41,8 @@ struct ParticleSource {
   double polydispersity = 0.0;   // generators: radii uniform in r (1 +- p)
   double speed = 0.0;            // generators: velocity components uniform in +- speed/2 [m/s]
   std::uint64_t seed = 1;
+  std::vector<ListedGrain> grains;  // listed
+  Box box;                          // listed: the domain (periodic flags come from Scene::periodic)
 };
 
 struct Scene {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "dem_scene/load_scene.hpp"
 #include "dem_scene/scene_fields.hpp"
@@ -19,13 +20,20 @@ constexpr units::Dimension eta_n0_dim{-1, 0, -1};       // 1/(m s)
 // About 0.8 KB per grain (docs/dem.md): 1e8 grains is beyond this machine already; larger is a typo.
 constexpr std::uint64_t max_generated_grains = 100'000'000;
 
+// The stiffness may be given as the shear modulus G or as Young's modulus E (G = E / (2 (1 + nu))), the one
+// that tables of materials, and Chung and Ooi's benchmarks, give.
 void read_material(SceneFields f, dem::Material& m, bool rigid_allowed) {
-  if (!f.check_object({"shear_modulus", "poisson_ratio", "density"})) return;
-  f.read("shear_modulus", m.shear_modulus, dims::stress, rigid_allowed);
+  if (!f.check_object({"shear_modulus", "young_modulus", "poisson_ratio", "density"})) return;
   f.read("poisson_ratio", m.poisson_ratio, dims::dimensionless);
   f.read("density", m.density, dims::density);
-  f.require("shear_modulus", m.shear_modulus > 0.0 && (rigid_allowed || std::isfinite(m.shear_modulus)),
+  const char* stiffness = f.has("young_modulus") ? "young_modulus" : "shear_modulus";
+  if (f.has("young_modulus") && f.has("shear_modulus"))
+    f.error("young_modulus", "give either shear_modulus or young_modulus, not both");
+  double modulus = f.has("young_modulus") ? m.youngs_modulus() : m.shear_modulus;
+  f.read(stiffness, modulus, dims::stress, rigid_allowed);
+  f.require(stiffness, modulus > 0.0 && (rigid_allowed || std::isfinite(modulus)),
             rigid_allowed ? "must be > 0 (\"infinity\": rigid)" : "must be > 0 and finite");
+  m.shear_modulus = f.has("young_modulus") ? modulus / (2.0 * (1.0 + m.poisson_ratio)) : modulus;
   f.require("poisson_ratio", m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5, "must lie in (-1, 0.5)");
   f.require("density", m.density > 0.0 && std::isfinite(m.density), "must be > 0 and finite");
 }
@@ -62,14 +70,77 @@ void read_drag(SceneFields f, dem::GlobalDrag& d) {
             "give either viscosity (Stokes drag 6 pi eta r) or fixed_coefficient, not both");
 }
 
-void read_particles(SceneFields f, dem::ParticleSource& p, const std::filesystem::path& base_dir) {
+void read_listed_grain(SceneFields f, dem::ListedGrain& g) {
+  if (!f.check_object({"id", "position", "radius", "velocity", "angular_velocity"})) return;
+  if (auto id = f.integer("id")) {
+    g.id = *id;
+    f.require("id", *id >= 0, "must be >= 0");
+  }
+  if (auto x = f.vector("position", dims::length))
+    g.position = *x;
+  else if (!f.has("position"))
+    f.error("position", "missing: the grain's centre [x, y, z]");
+  if (!f.has("radius")) f.error("radius", "missing: the grain's radius");
+  f.read("radius", g.radius, dims::length);
+  f.require("radius", g.radius > 0.0 && std::isfinite(g.radius), "must be > 0 and finite");
+  if (auto v = f.vector("velocity", dims::velocity)) g.velocity = *v;
+  if (auto w = f.vector("angular_velocity", dims::frequency)) g.angular_velocity = *w;  // rad/s
+}
+
+// A listed source's grains and box: `grains` an array of grain objects, `box` {lo, hi}.
+void read_listed(const DiagnosticContext& context, SceneFields& f, dem::ParticleSource& p) {
+  if (const json* grains = f.raw("grains")) {
+    if (!grains->is_array() || grains->empty()) {
+      f.error("grains", "expected a non-empty array of grains, got " + quoted(*grains));
+    } else {
+      p.grains.resize(grains->size());
+      // the ids as the grains will carry them: given, or the place in the list
+      std::map<std::int64_t, std::size_t> first_with_id;
+      for (std::size_t k = 0; k < grains->size(); ++k) {
+        const std::string pointer = f.pointer_of("grains") + "/" + std::to_string(k);
+        read_listed_grain(SceneFields(context, pointer, (*grains)[k]), p.grains[k]);
+        const std::int64_t id = p.grains[k].id >= 0 ? p.grains[k].id : static_cast<std::int64_t>(k + 1);
+        if (const auto [at, fresh] = first_with_id.emplace(id, k); !fresh)
+          context.error(pointer, "grain id " + std::to_string(id) + " is already grain " +
+                                     std::to_string(at->second) +
+                                     "'s (ids default to the place in the list, from 1)");
+      }
+    }
+  } else {
+    f.error("grains", "missing: the grains, [{\"position\": [...], \"radius\": ...}, ...]");
+  }
+  if (const json* box = f.raw("box")) {
+    SceneFields b(context, f.pointer_of("box"), *box);
+    if (!b.check_object({"lo", "hi"})) return;
+    for (const char* corner : {"lo", "hi"})
+      if (!b.has(corner)) b.error(corner, "missing: the box's corner [x, y, z]");
+    const auto lo = b.vector("lo", dims::length), hi = b.vector("hi", dims::length);
+    if (lo) p.box.lo = *lo;
+    if (hi) p.box.hi = *hi;
+    if (!lo || !hi) return;
+    if (!(p.box.hi.array() > p.box.lo.array()).all()) {
+      b.error("hi", "must exceed lo on every axis");
+      return;
+    }
+    for (std::size_t k = 0; k < p.grains.size(); ++k)
+      if (!((p.grains[k].position.array() >= p.box.lo.array()).all() &&
+            (p.grains[k].position.array() < p.box.hi.array()).all()))
+        context.error(f.pointer_of("grains") + "/" + std::to_string(k) + "/position",
+                      "the grain's centre lies outside the box (/particles/box)");
+  } else {
+    f.error("box", "missing: the domain, {\"lo\": [x, y, z], \"hi\": [x, y, z]}");
+  }
+}
+
+void read_particles(const DiagnosticContext& context, SceneFields f, dem::ParticleSource& p,
+                    const std::filesystem::path& base_dir) {
   if (!f.check_object({"source", "path", "count", "fcc_cells", "volume_fraction", "radius", "polydispersity",
-                       "speed", "seed"}))
+                       "speed", "seed", "grains", "box"}))
     return;
   using Kind = dem::ParticleSource::Kind;
   const std::optional<std::string> source = f.text("source");
   if (!source) {
-    if (!f.has("source")) f.error("source", "missing: one of lammps_data, xyzr, random_gas, fcc");
+    if (!f.has("source")) f.error("source", "missing: one of lammps_data, xyzr, random_gas, fcc, list");
     return;
   }
   if (*source == "lammps_data")
@@ -80,8 +151,10 @@ void read_particles(SceneFields f, dem::ParticleSource& p, const std::filesystem
     p.kind = Kind::random_gas;
   else if (*source == "fcc")
     p.kind = Kind::fcc;
+  else if (*source == "list")
+    p.kind = Kind::listed;
   else {
-    f.error("source", "unknown source \"" + *source + "\" (one of lammps_data, xyzr, random_gas, fcc)");
+    f.error("source", "unknown source \"" + *source + "\" (one of lammps_data, xyzr, random_gas, fcc, list)");
     return;
   }
   const bool from_file = p.kind == Kind::lammps_data || p.kind == Kind::xyzr;
@@ -91,6 +164,13 @@ void read_particles(SceneFields f, dem::ParticleSource& p, const std::filesystem
   auto not_for_source = [&](const std::string& key) {
     if (f.has(key)) f.error(key, "does not apply to source \"" + *source + "\"");
   };
+  if (p.kind == Kind::listed) {
+    for (const auto& key : generator_keys) not_for_source(key);
+    for (const char* key : {"path", "count", "fcc_cells"}) not_for_source(key);
+    read_listed(context, f, p);
+    return;
+  }
+  for (const char* key : {"grains", "box"}) not_for_source(key);
   if (from_file) {
     for (const auto& key : generator_keys) not_for_source(key);
     not_for_source("count");
@@ -265,7 +345,7 @@ void read_scene(const DiagnosticContext& context, const json& document, const st
     return;
   if (auto name = f.text("name")) s.name = *name;
   if (const json* p = f.raw("particles"))
-    read_particles(SceneFields(context, "/particles", *p), s.particles, base_dir);
+    read_particles(context, SceneFields(context, "/particles", *p), s.particles, base_dir);
   else
     f.error("particles", "missing: where the grains come from ({\"source\": \"random_gas\", ...})");
   if (const json* m = f.raw("material"))

@@ -49,6 +49,40 @@ TEST(Scene, MalformedScenesGetClearErrors) {
   }
 }
 
+TEST(Scene, ListedGrainsAreCheckedAndBuilt) {
+  Scene s;
+  s.name = "pair";
+  s.particles.kind = ParticleSource::Kind::listed;
+  EXPECT_NE(error_of(s).find("Scene pair: particles.grains: a listed source needs at least one grain"),
+            std::string::npos)
+      << error_of(s);
+  s.particles.box.lo = Vec3::Constant(-1e-3);
+  s.particles.box.hi = Vec3::Constant(1e-3);
+  s.particles.grains = {{Vec3(-2e-4, 0, 0), 1e-4, Vec3(1, 0, 0), Vec3::Zero(), -1},
+                        {Vec3(2e-4, 0, 0), 1e-4, Vec3::Zero(), Vec3(0, 0, 5), 1}};
+  EXPECT_NE(error_of(s).find("grain id 1 is used twice"), std::string::npos) << error_of(s);
+  s.particles.grains[1].id = 2;
+  EXPECT_EQ(error_of(s), "no error");
+  s.particles.grains[1].position.x() = 1e-3;  // the box is [lo, hi)
+  EXPECT_NE(error_of(s).find("particles.grains[1]: centre lies outside particles.box on axis 0"),
+            std::string::npos)
+      << error_of(s);
+  s.particles.grains[1].position.x() = 2e-4;
+  s.particles.grains[0].radius = 0.0;
+  EXPECT_NE(error_of(s).find("particles.grains[0]: radius must be > 0"), std::string::npos) << error_of(s);
+  s.particles.grains[0].radius = 1e-4;
+  s.periodic = {false, true, true};
+  const Packing p = build_packing(s);
+  ASSERT_EQ(p.particles.size(), 2u);
+  EXPECT_EQ(p.particles.id[0], 1);
+  EXPECT_EQ(p.particles.velocity[0], Vec3(1, 0, 0));
+  EXPECT_EQ(p.particles.angular_velocity[1], Vec3(0, 0, 5));
+  EXPECT_DOUBLE_EQ(p.particles.mass[0], s.material.density * 4.0 / 3.0 * std::numbers::pi * 1e-12);
+  EXPECT_EQ(p.box.lo, s.particles.box.lo);
+  EXPECT_FALSE(p.box.periodic[0]);
+  EXPECT_TRUE(p.box.periodic[1]);
+}
+
 TEST(Scene, GeneratorsGiveTheRequestedPackings) {
   Scene s;
   s.particles.kind = ParticleSource::Kind::fcc;
@@ -117,7 +151,8 @@ TEST(Scene, UniaxialServoKeepsTheLateralAxesFixed) {
   EXPECT_EQ(r.last.box_length.x(), l0);
   EXPECT_EQ(r.last.box_length.y(), l0);
   EXPECT_LT(r.last.box_length.z(), 0.8 * l0);
-  std::printf("uniaxial servo: sigma_zz = %.4g Pa, sigma_xx = %.4g Pa\n", r.last.normal_stress.z(), r.last.normal_stress.x());
+  std::printf("uniaxial servo: sigma_zz = %.4g Pa, sigma_xx = %.4g Pa\n", r.last.normal_stress.z(),
+              r.last.normal_stress.x());
   EXPECT_NEAR(r.last.normal_stress.z() / 1e5, 1.0, 0.1);
 }
 

@@ -2,6 +2,7 @@
 set(DEM_SCENE_TESTS
   test_dem_scene_parse
   test_dem_scene_cli
+  test_dem_scene_verification
 )
 foreach(name IN LISTS DEM_SCENE_TESTS)
   add_executable(${name} ${name}.cpp)

@@ -232,7 +232,7 @@ TEST(DemCli, EveryShippedSceneRunsAFewStepsAndReadsBack) {
     for (double p : file.doubles("/thermo/pressure")) EXPECT_TRUE(std::isfinite(p));
     ++ran;
   }
-  EXPECT_EQ(ran, 4);
+  EXPECT_EQ(ran, 9);
 }
 
 TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {

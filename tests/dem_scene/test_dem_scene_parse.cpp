@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <set>
 #include <sstream>
 #include <string>
@@ -101,7 +102,7 @@ TEST(DemSceneParse, EveryShippedSceneParses) {
     EXPECT_EQ(loaded.sha256.size(), 64u);
     ++parsed;
   }
-  EXPECT_EQ(parsed, 4);
+  EXPECT_EQ(parsed, 9);
 }
 
 TEST(DemSceneParse, ShippedScenesCarryTheirStatedValues) {
@@ -118,6 +119,12 @@ TEST(DemSceneParse, ShippedScenesCarryTheirStatedValues) {
   EXPECT_DOUBLE_EQ(bench.time_step, 1.0e-8);
   EXPECT_DOUBLE_EQ(bench.contact.eta_n0, 1.0e11);
   EXPECT_FALSE(bench.drag.rotational);
+  const dem::Scene glass = load_scene_file(scene_path("impact_glass_spheres.json")).scene;
+  EXPECT_EQ(glass.particles.kind, dem::ParticleSource::Kind::listed);
+  ASSERT_EQ(glass.particles.grains.size(), 2u);
+  EXPECT_NEAR(glass.material.youngs_modulus(), 48.0e9, 1e-3);
+  EXPECT_DOUBLE_EQ(glass.particles.grains[1].velocity.x(), -10.0);
+  EXPECT_FALSE(glass.periodic[0] || glass.periodic[1] || glass.periodic[2]);
   const dem::Scene press = load_scene_file(scene_path("compress_isotropic_1mpa.json")).scene;
   EXPECT_TRUE(press.box_control.isotropic);
   EXPECT_EQ(press.contacts_every, 50000u);
@@ -291,6 +298,80 @@ TEST(DemSceneParse, MalformedParticleFileNamesItsLine) {
     EXPECT_NE(error.diagnostics()[0].message.find("grains.xyzr:2"), std::string::npos) << error.what();
     EXPECT_EQ(error.diagnostics()[0].pointer, "/particles");
   }
+}
+
+// Two grains given one by one, for impacts; the rest of the valid scene stays.
+const std::string listed_particles = R"("particles": { "source": "list",
+    "box": { "lo": ["-1 mm", "-1 mm", "-1 mm"], "hi": ["1 mm", "1 mm", "1 mm"] },
+    "grains": [ { "position": ["-0.2 mm", 0, 0], "radius": "0.1 mm", "velocity": ["1 m/s", 0, 0] },
+                { "id": 7, "position": [2.0e-4, 0, 0], "radius": 1.0e-4, "angular_velocity": [0, 0, 30] } ] })";
+
+std::string listed_scene() {
+  const auto from = valid_scene.find("\"particles\"");
+  const auto to = valid_scene.find("\"material\"");
+  return valid_scene.substr(0, from) + listed_particles + ",\n  " + valid_scene.substr(to);
+}
+
+TEST(DemSceneParse, ListedGrainsMapWithUnitsAndIds) {
+  const dem::Scene s = parse_scene(listed_scene(), "scene.json", ".");
+  EXPECT_EQ(s.particles.kind, dem::ParticleSource::Kind::listed);
+  ASSERT_EQ(s.particles.grains.size(), 2u);
+  EXPECT_NEAR(s.particles.grains[0].position.x(), -2e-4, 1e-18);
+  EXPECT_NEAR(s.particles.grains[0].radius, 1e-4, 1e-18);
+  EXPECT_DOUBLE_EQ(s.particles.grains[0].velocity.x(), 1.0);
+  EXPECT_EQ(s.particles.grains[0].id, -1);  // its place in the list, 1, when built
+  EXPECT_EQ(s.particles.grains[1].id, 7);
+  EXPECT_DOUBLE_EQ(s.particles.grains[1].angular_velocity.z(), 30.0);
+  EXPECT_NEAR(s.particles.box.hi.y(), 1e-3, 1e-18);
+  const dem::Packing built = dem::build_packing(s);
+  ASSERT_EQ(built.particles.size(), 2u);
+  EXPECT_EQ(built.particles.id, (std::vector<std::int64_t>{1, 7}));
+  EXPECT_DOUBLE_EQ(built.particles.velocity[0].x(), 1.0);
+  EXPECT_DOUBLE_EQ(built.particles.angular_velocity[1].z(), 30.0);
+  EXPECT_NEAR(built.particles.mass[0], 2500.0 * 4.0 / 3.0 * std::numbers::pi * 1e-12, 1e-20);  // the material's density
+}
+
+TEST(DemSceneParse, ListedGrainOutsideTheBox) {
+  expect_problem(replaced(listed_scene(), R"("position": [2.0e-4, 0, 0])", R"("position": [2.0e-3, 0, 0])"),
+                 "/particles/grains/1/position", "outside the box", "[2.0e-3");
+}
+
+TEST(DemSceneParse, ListedGrainWithoutRadius) {
+  expect_problem(replaced(listed_scene(), R"(, "radius": "0.1 mm")", ""), "/particles/grains/0/radius",
+                 "missing", "{ \"position\": [\"-0.2");
+}
+
+TEST(DemSceneParse, ListedGrainsWithTheSameId) {
+  expect_problem(replaced(listed_scene(), R"("id": 7)", R"("id": 1)"), "/particles/grains/1",
+                 "grain id 1 is already grain 0's", "{ \"id\": 1");
+}
+
+TEST(DemSceneParse, ListedSourceNeedsItsBox) {
+  const std::string text = listed_scene();
+  const auto from = text.find("\"box\"");
+  const auto to = text.find("\"grains\"");
+  expect_problem(text.substr(0, from) + text.substr(to), "/particles/box", "missing",
+                 "{ \"source\": \"list\"");
+}
+
+TEST(DemSceneParse, GrainsDoNotApplyToAGenerator) {
+  expect_problem(replaced(valid_scene, R"("seed": 3)", R"("seed": 3, "grains": [])"), "/particles/grains",
+                 "does not apply to source \"random_gas\"", "[]");
+}
+
+TEST(DemSceneParse, YoungsModulusGivesTheShearModulus) {
+  const std::string text =
+      replaced(valid_scene, R"("shear_modulus": "29 GPa")", R"("young_modulus": "48 GPa")");
+  const dem::Scene s = parse_scene(text, "scene.json", ".");
+  EXPECT_NEAR(s.material.shear_modulus, 20.0e9, 1e-3);  // E / (2 (1 + nu)), nu = 0.2
+  EXPECT_NEAR(s.material.youngs_modulus(), 48.0e9, 1e-3);
+  EXPECT_NEAR(s.wall_material.shear_modulus, 20.0e9, 1e-3);  // walls default to the grains' material
+}
+
+TEST(DemSceneParse, BothModuliAreAnError) {
+  expect_problem(replaced(valid_scene, R"("shear_modulus": "29 GPa")",
+                          R"("shear_modulus": "29 GPa", "young_modulus": "70 GPa")"),
+                 "/material/young_modulus", "either shear_modulus or young_modulus", "\"70 GPa\"");
 }
 
 TEST(DemSceneParse, UnreadableSceneIsAFileError) {
