@@ -72,12 +72,19 @@ ImpactRun run_impact_scene(const Scene& scene, const Hertz& theory) {
   return run;
 }
 
-void print_hertz_ratios(const char* name, const ImpactRun& run, const Hertz& theory) {
+// d_max within 0.1 %, F_max within 0.2 % and t_c within 0.5 % of Hertz (Chung & Ooi's tolerances are wider),
+// and the force-overlap curve Hertz's at every recorded step.
+void expect_hertz(const Scene& scene, const ImpactRun& run, const Hertz& theory) {
+  ASSERT_EQ(scene.contacts_every, 1u) << "the contact time is counted in snapshots";
+  const double contact_time = static_cast<double>(run.contact_snapshots) * run.result.time_step;
   std::printf("%s: d_max / Hertz %.6f, F_max / Hertz %.6f, t_c / Hertz %.6f, force-overlap deviation %.2e\n",
-              name, run.max_overlap / theory.max_overlap(),
-              run.max_normal_force / theory.force(theory.max_overlap()),
-              static_cast<double>(run.contact_snapshots) * run.result.time_step / theory.contact_time(),
+              scene.name.c_str(), run.max_overlap / theory.max_overlap(),
+              run.max_normal_force / theory.force(theory.max_overlap()), contact_time / theory.contact_time(),
               run.worst_hertz_deviation);
+  EXPECT_NEAR(run.max_overlap / theory.max_overlap(), 1.0, 1e-3);
+  EXPECT_NEAR(run.max_normal_force / theory.force(theory.max_overlap()), 1.0, 2e-3);
+  EXPECT_NEAR(contact_time / theory.contact_time(), 1.0, 5e-3);
+  EXPECT_LT(run.worst_hertz_deviation, 1e-9) << "the force-overlap curve is Hertz's at every step";
 }
 
 void expect_completed(const Scene& scene, const ImpactRun& run) {
@@ -96,15 +103,9 @@ TEST(VerificationScenes, GlassSpheresImpactFollowsHertz) {  // Chung & Ooi test 
   const double v = (a.velocity - b.velocity).norm();
   const Hertz theory{pair_moduli(scene.material, scene.material).e_star, a.radius / 2,
                      mass_of(scene, a.radius) / 2, v};
-  ASSERT_EQ(scene.contacts_every, 1u) << "the contact time is counted in snapshots";
   const ImpactRun run = run_impact_scene(scene, theory);
-  expect_completed(scene, run);
-  print_hertz_ratios(scene.name.c_str(), run, theory);
-  EXPECT_NEAR(run.max_overlap / theory.max_overlap(), 1.0, 1e-3);
-  EXPECT_NEAR(run.max_normal_force / theory.force(theory.max_overlap()), 1.0, 2e-3);
-  EXPECT_NEAR(static_cast<double>(run.contact_snapshots) * run.result.time_step / theory.contact_time(), 1.0,
-              5e-3);
-  EXPECT_LT(run.worst_hertz_deviation, 1e-9) << "the force-overlap curve is Hertz's at every step";
+  ASSERT_NO_FATAL_FAILURE(expect_completed(scene, run));
+  ASSERT_NO_FATAL_FAILURE(expect_hertz(scene, run, theory));
   // elastic and head-on: each sphere leaves with the other's incoming velocity, and without spin
   EXPECT_LT((run.last[0].velocity - b.velocity).norm(), 1e-4 * v);
   EXPECT_LT((run.last[1].velocity - a.velocity).norm(), 1e-4 * v);
@@ -125,13 +126,8 @@ TEST(VerificationScenes, AluminiumSphereOnARigidPlaneFollowsHertz) {  // Chung &
               scene.material.youngs_modulus() / (1.0 - std::pow(scene.material.poisson_ratio, 2)),
               1e-9 * theory.e_star);
   const ImpactRun run = run_impact_scene(scene, theory);
-  expect_completed(scene, run);
-  print_hertz_ratios(scene.name.c_str(), run, theory);
-  EXPECT_NEAR(run.max_overlap / theory.max_overlap(), 1.0, 1e-3);
-  EXPECT_NEAR(run.max_normal_force / theory.force(theory.max_overlap()), 1.0, 2e-3);
-  EXPECT_NEAR(static_cast<double>(run.contact_snapshots) * run.result.time_step / theory.contact_time(), 1.0,
-              5e-3);
-  EXPECT_LT(run.worst_hertz_deviation, 1e-9);
+  ASSERT_NO_FATAL_FAILURE(expect_completed(scene, run));
+  ASSERT_NO_FATAL_FAILURE(expect_hertz(scene, run, theory));
   EXPECT_LT((run.last[0].velocity + g.velocity).norm(), 1e-4 * v) << "rebounds at its incoming speed";
 }
 
@@ -147,7 +143,7 @@ TEST(VerificationScenes, ObliqueAluminaImpactSlidesAsRigidBodyTheorySays) {  // 
   const Hertz theory{pair_moduli(scene.material, scene.wall_material).e_star, g.radius,
                      mass_of(scene, g.radius), v_n};
   const ImpactRun run = run_impact_scene(scene, theory);
-  expect_completed(scene, run);
+  ASSERT_NO_FATAL_FAILURE(expect_completed(scene, run));
   const TrajectoryRow& after = run.last[0];
   const double e = after.velocity.z() / v_n;
   const double e_t = after.velocity.x() / v_t;
@@ -184,7 +180,7 @@ TEST(VerificationScenes, DampedGlassImpactRestitutionFollowsTheSeries) {
   EXPECT_NEAR(damping, 0.05, 1e-4) << "the damping strength the scene names";
   const double expected = 1.0 - 1.15344 * damping + 0.79826 * damping * damping;
   const ImpactRun run = run_impact_scene(scene, Hertz{e_star, r_eff, m_eff, v});
-  expect_completed(scene, run);
+  ASSERT_NO_FATAL_FAILURE(expect_completed(scene, run));
   const double e =
       (run.last[1].velocity - run.last[0].velocity).dot((b.position - a.position).normalized()) / v;
   std::printf("damped: e %.6f, series %.6f, (1 - e) / (1 - series) %.5f\n", e, expected,
