@@ -106,7 +106,7 @@ void validate_listed(const Scene& s) {
     for (int k = 0; k < 3; ++k)
       if (g.position[k] < src.box.lo[k] || g.position[k] >= src.box.hi[k])
         fail(s, where + "centre lies outside particles.box on axis " + std::to_string(k));
-    ids.push_back(g.id >= 0 ? g.id : static_cast<std::int64_t>(n + 1));
+    ids.push_back(g.id_at(n));
   }
   std::sort(ids.begin(), ids.end());
   if (const auto twice = std::adjacent_find(ids.begin(), ids.end()); twice != ids.end())
@@ -119,8 +119,7 @@ Packing listed(const Scene& scene) {
   const auto& grains = scene.particles.grains;
   for (std::size_t n = 0; n < grains.size(); ++n) {
     const ListedGrain& g = grains[n];
-    p.particles.add(g.position, g.radius, scene.material.density, g.velocity, g.angular_velocity,
-                    g.id >= 0 ? g.id : static_cast<std::int64_t>(n + 1));
+    p.particles.add(g.position, g.radius, scene.material.density, g.velocity, g.angular_velocity, g.id_at(n));
   }
   return p;
 }

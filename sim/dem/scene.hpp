@@ -26,7 +26,10 @@ struct ListedGrain {
   double radius = 0.0;                   // [m]
   Vec3 velocity = Vec3::Zero();          // [m/s]
   Vec3 angular_velocity = Vec3::Zero();  // [rad/s]
-  std::int64_t id = -1;                  // -1: its 1-based place in the list
+  std::int64_t id = -1;                  // negative: its place in the list, from 1
+
+  // The id the grain carries: its own, or its place in the list (`index` from 0) plus one.
+  std::int64_t id_at(std::size_t index) const { return id >= 0 ? id : static_cast<std::int64_t>(index + 1); }
 };
 
 struct ParticleSource {

@@ -99,7 +99,7 @@ void read_listed(const DiagnosticContext& context, SceneFields& f, dem::Particle
       for (std::size_t k = 0; k < grains->size(); ++k) {
         const std::string pointer = f.pointer_of("grains") + "/" + std::to_string(k);
         read_listed_grain(SceneFields(context, pointer, (*grains)[k]), p.grains[k]);
-        const std::int64_t id = p.grains[k].id >= 0 ? p.grains[k].id : static_cast<std::int64_t>(k + 1);
+        const std::int64_t id = p.grains[k].id_at(k);
         if (const auto [at, fresh] = first_with_id.emplace(id, k); !fresh)
           context.error(pointer, "grain id " + std::to_string(id) + " is already grain " +
                                      std::to_string(at->second) +
