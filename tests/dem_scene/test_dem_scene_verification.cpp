@@ -72,7 +72,7 @@ ImpactRun run_impact_scene(const Scene& scene, const Hertz& theory) {
   return run;
 }
 
-// d_max within 0.1 %, F_max within 0.2 % and t_c within 0.5 % of Hertz (Chung & Ooi's tolerances are wider),
+// d_max within 0.1 %, F_max within 0.2 % and t_c within 0.5 % of Hertz (as tests/dem holds the C++ cases),
 // and the force-overlap curve Hertz's at every recorded step.
 void expect_hertz(const Scene& scene, const ImpactRun& run, const Hertz& theory) {
   ASSERT_EQ(scene.contacts_every, 1u) << "the contact time is counted in snapshots";
