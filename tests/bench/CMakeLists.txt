@@ -21,6 +21,12 @@ target_link_libraries(bench_frame PRIVATE pressrig_sim)
 # speed-up at each size. bench_dem --paired [packed.data] [pairs]: the paired 2-thread speed-up alone.
 add_executable(bench_dem bench_dem.cpp)
 target_link_libraries(bench_dem PRIVATE pressrig_dem)
+# bench_dem_accuracy [packed.data]: accuracy against cost over a range of time steps, and where each case stops
+# running: the glass impact scene against Hertz, and the LAMMPS packing's pressure against the finest dt's.
+add_executable(bench_dem_accuracy bench_dem_accuracy.cpp)
+target_link_libraries(bench_dem_accuracy PRIVATE pressrig_dem pressrig_dem_scene)
+target_compile_definitions(bench_dem_accuracy PRIVATE PRESSRIG_DEM_SCENES_DIR="${PROJECT_SOURCE_DIR}/sim/dem/scenes"
+                                                      PRESSRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # --- dem bench end ---
 # --- wire bench begin ---
 # bench_wire: streaming at 1 kHz and at the highest rate the link holds, host CPU, PING round trip p50/p99,
