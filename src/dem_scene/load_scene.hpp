@@ -44,6 +44,10 @@ struct LoadedScene {
 // The largest time step accepted, in Rayleigh times of the smallest grain: the dt sweep of docs/dem.md shows
 // binary collisions failing above about 1.3 t_R; dense packings need 0.1-0.2 t_R.
 inline constexpr double max_time_step_rayleigh = 1.0;
+// Above this (in the same units) a scene runs but a dense packing's stresses drift from the converged values:
+// the LAMMPS packing's pressure is 2e-4 off at 0.4 t_R and 7.7 % off at 0.83 t_R, which the blow-up checks do
+// not see (docs/dem.md, "Stability and the time step"). `pressrig dem` warns above it.
+inline constexpr double accurate_time_step_rayleigh = 0.4;
 
 // Throws SceneFileError when `path` cannot be read, SceneError for anything wrong inside it.
 LoadedScene load_scene_file(const std::string& path);

@@ -116,6 +116,20 @@ TEST(DemCli, TimeStepAboveTheStabilityLimitExitsTwo) {
   EXPECT_NE(result.err.find("stability limit"), std::string::npos) << result.err;
 }
 
+TEST(DemCli, TimeStepAboveTheAccurateRangeRunsWithAWarning) {
+  ScratchDir dir;
+  std::string text = small_gas;
+  text.replace(text.find("\"time_step_rayleigh\": 0.1"), 25, "\"time_step_rayleigh\": 0.5");
+  const auto coarse = run_dem({dir.write("coarse.json", text), "--out", dir.file("coarse.h5")});
+  EXPECT_EQ(coarse.code, cli::exit_ok) << coarse.err;
+  EXPECT_NE(coarse.err.find("warning: dt"), std::string::npos) << coarse.err;
+  EXPECT_NE(coarse.err.find(" is 0.5 Rayleigh times of the smallest grain: above 0.4 t_R"), std::string::npos)
+      << coarse.err;
+  const auto usual = run_dem({dir.write("usual.json", small_gas), "--out", dir.file("usual.h5")});
+  EXPECT_EQ(usual.code, cli::exit_ok) << usual.err;
+  EXPECT_EQ(usual.err.find("warning"), std::string::npos) << usual.err;
+}
+
 TEST(DemCli, ShortRunFileHasTheTablesWithUnitsInStepOrder) {
   ScratchDir dir;
   const std::string scene = dir.write("gas.json", small_gas);
