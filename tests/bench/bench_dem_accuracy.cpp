@@ -1,10 +1,10 @@
 // bench_dem_accuracy: what a time step buys. For a range of dt, the cost of simulating a given time against
 // the error left, in two cases, and where each case stops running (the stability monitor):
 //  - the binary impact of sim/dem/scenes/impact_glass_spheres.json (Chung & Ooi test 1), run through the
-//    scene file: d_max, F_max, t_c and the rebound speed against Hertz, and the steps one contact takes;
+//    scene file: d_max, t_c and the rebound velocity against Hertz, and the steps one contact takes;
 //  - the LAMMPS comparison packing (packed.data, 4000 grains, damped, about 1 MPa) on one thread pinned to
 //    core 0: the contact pressure after 50 us against the finest dt's, and the wall time per simulated us.
-// Not a test: figures only (docs/dem.md, "Time step: accuracy against cost").
+// Not a test: figures only (docs/dem.md, "Stability and the time step").
 //   bench_dem_accuracy [packed.data]
 #include <sched.h>
 
@@ -12,6 +12,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -110,6 +112,11 @@ void impact_chart() {
                   steps_per_contact, result.stability.message.c_str());
       continue;
     }
+    if (overlaps.empty()) {
+      std::printf("%9.4f %9.4f %9.0f  the grains never touched\n", 1.0 / steps_per_contact, s.time_step / t_r,
+                  steps_per_contact);
+      continue;
+    }
     const double contact_time = (last_touch + last_overlap / relative_speed[last_step]) -
                                 (first_touch - first_overlap / relative_speed[first_step]);
     const double errors[3] = {std::abs(interpolated_peak(overlaps) / d_max - 1.0),
@@ -123,7 +130,7 @@ void impact_chart() {
 
 void packing_chart(const std::string& data) {
   constexpr double simulated = 5e-5;  // s: the LAMMPS case's pressure is on its plateau by then
-  const std::vector<double> steps_in_1e8 = {0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0};  // dt in units of 1e-8 s
+  const std::vector<double> dt_in_1e8_s = {0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0};
   DemSystem probe = bench::make_lammps_case(data, 1);
   const auto& radii = probe.particles().radius;
   const double r_min = *std::min_element(radii.begin(), radii.end());
@@ -135,7 +142,7 @@ void packing_chart(const std::string& data) {
   std::printf("%10s %8s %14s %16s %14s %11s  %s\n", "dt [s]", "dt/t_R", "steps", "wall s / sim us",
               "pressure [Pa]", "error", "log10 of the error, 1e-7 to 1");
   double reference = 0.0;
-  for (double unit : steps_in_1e8) {
+  for (double unit : dt_in_1e8_s) {
     DemSystem system = bench::make_lammps_case(data, 1);
     const double dt = unit * 1e-8;
     system.set_time_step(dt);
@@ -154,7 +161,7 @@ void packing_chart(const std::string& data) {
     const double error = std::abs(pressure / reference - 1.0);
     std::printf("%10.3g %8.3f %14llu %16.4f %14.2f %11.2e  |%s\n", dt, dt / t_r,
                 static_cast<unsigned long long>(steps), wall / (simulated * 1e6), pressure, error,
-                unit == steps_in_1e8.front() ? "(reference)" : log_bar(error).c_str());
+                unit == dt_in_1e8_s.front() ? "(reference)" : log_bar(error).c_str());
   }
 }
 
@@ -167,7 +174,12 @@ int main(int argc, char** argv) {
   sched_setaffinity(0, sizeof core0, &core0);
   const std::string data =
       argc > 1 ? argv[1] : std::string(PRESSRIG_SOURCE_DIR) + "/tests/data/lammps/packed.data";
-  impact_chart();
-  packing_chart(data);
+  try {
+    impact_chart();
+    packing_chart(data);
+  } catch (const std::exception& e) {  // a missing or malformed packing or scene file
+    std::fprintf(stderr, "bench_dem_accuracy: %s\n", e.what());
+    return 2;
+  }
   return 0;
 }
