@@ -122,8 +122,10 @@ void read_listed(const DiagnosticContext& context, SceneFields& f, dem::Particle
       b.error("hi", "must exceed lo on every axis");
       return;
     }
+    const json* grains = f.raw("grains");
     for (std::size_t k = 0; k < p.grains.size(); ++k)
-      if (!((p.grains[k].position.array() >= p.box.lo.array()).all() &&
+      if ((*grains)[k].is_object() && (*grains)[k].contains("position") &&  // else reported as missing
+          !((p.grains[k].position.array() >= p.box.lo.array()).all() &&
             (p.grains[k].position.array() < p.box.hi.array()).all()))
         context.error(f.pointer_of("grains") + "/" + std::to_string(k) + "/position",
                       "the grain's centre lies outside the box (/particles/box)");

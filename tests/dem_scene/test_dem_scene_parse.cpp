@@ -328,7 +328,8 @@ TEST(DemSceneParse, ListedGrainsMapWithUnitsAndIds) {
   EXPECT_EQ(built.particles.id, (std::vector<std::int64_t>{1, 7}));
   EXPECT_DOUBLE_EQ(built.particles.velocity[0].x(), 1.0);
   EXPECT_DOUBLE_EQ(built.particles.angular_velocity[1].z(), 30.0);
-  EXPECT_NEAR(built.particles.mass[0], 2500.0 * 4.0 / 3.0 * std::numbers::pi * 1e-12, 1e-20);  // the material's density
+  EXPECT_NEAR(built.particles.mass[0], 2500.0 * 4.0 / 3.0 * std::numbers::pi * 1e-12,
+              1e-20);  // the material's density
 }
 
 TEST(DemSceneParse, ListedGrainOutsideTheBox) {
@@ -339,6 +340,21 @@ TEST(DemSceneParse, ListedGrainOutsideTheBox) {
 TEST(DemSceneParse, ListedGrainWithoutRadius) {
   expect_problem(replaced(listed_scene(), R"(, "radius": "0.1 mm")", ""), "/particles/grains/0/radius",
                  "missing", "{ \"position\": [\"-0.2");
+}
+
+TEST(DemSceneParse, ListedGrainWithoutPositionIsReportedOnce) {
+  // the box moved off the origin, where a grain without a centre would sit: grain 0 (-0.2 mm) is outside
+  std::string text =
+      replaced(listed_scene(), R"("lo": ["-1 mm", "-1 mm", "-1 mm"])", R"("lo": ["1 mm", "-1 mm", "-1 mm"])");
+  text = replaced(text, R"("hi": ["1 mm", "1 mm", "1 mm"])", R"("hi": ["3 mm", "1 mm", "1 mm"])");
+  text = replaced(text, R"("position": [2.0e-4, 0, 0], )", "");
+  const auto problems = problems_of(text);
+  ASSERT_EQ(problems.size(), 2u) << protocol::format(problems);
+  EXPECT_EQ(problems[0].pointer, "/particles/grains/0/position");
+  EXPECT_NE(problems[0].message.find("outside the box"), std::string::npos);
+  EXPECT_EQ(problems[1].pointer, "/particles/grains/1/position");
+  EXPECT_NE(problems[1].message.find("missing"), std::string::npos)
+      << "missing, and not also outside the box";
 }
 
 TEST(DemSceneParse, ListedGrainsWithTheSameId) {
