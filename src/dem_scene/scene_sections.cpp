@@ -70,13 +70,15 @@ void read_drag(SceneFields f, dem::GlobalDrag& d) {
             "give either viscosity (Stokes drag 6 pi eta r) or fixed_coefficient, not both");
 }
 
-void read_listed_grain(SceneFields f, dem::ListedGrain& g) {
-  if (!f.check_object({"id", "position", "radius", "velocity", "angular_velocity"})) return;
+// Returns whether the grain's centre was read (a missing or malformed one is reported here, once).
+bool read_listed_grain(SceneFields f, dem::ListedGrain& g) {
+  if (!f.check_object({"id", "position", "radius", "velocity", "angular_velocity"})) return false;
   if (auto id = f.integer("id")) {
     g.id = *id;
     f.require("id", *id >= 0, "must be >= 0");
   }
-  if (auto x = f.vector("position", dims::length))
+  const auto x = f.vector("position", dims::length);
+  if (x)
     g.position = *x;
   else if (!f.has("position"))
     f.error("position", "missing: the grain's centre [x, y, z]");
@@ -85,20 +87,23 @@ void read_listed_grain(SceneFields f, dem::ListedGrain& g) {
   f.require("radius", g.radius > 0.0 && std::isfinite(g.radius), "must be > 0 and finite");
   if (auto v = f.vector("velocity", dims::velocity)) g.velocity = *v;
   if (auto w = f.vector("angular_velocity", dims::frequency)) g.angular_velocity = *w;  // rad/s
+  return x.has_value();
 }
 
 // A listed source's grains and box: `grains` an array of grain objects, `box` {lo, hi}.
 void read_listed(const DiagnosticContext& context, SceneFields& f, dem::ParticleSource& p) {
+  std::vector<bool> centred;  // per grain: its centre was read, so it can be checked against the box
   if (const json* grains = f.raw("grains")) {
     if (!grains->is_array() || grains->empty()) {
       f.error("grains", "expected a non-empty array of grains, got " + quoted(*grains));
     } else {
       p.grains.resize(grains->size());
+      centred.assign(grains->size(), false);
       // the ids as the grains will carry them: given, or the place in the list
       std::map<std::int64_t, std::size_t> first_with_id;
       for (std::size_t k = 0; k < grains->size(); ++k) {
         const std::string pointer = f.pointer_of("grains") + "/" + std::to_string(k);
-        read_listed_grain(SceneFields(context, pointer, (*grains)[k]), p.grains[k]);
+        centred[k] = read_listed_grain(SceneFields(context, pointer, (*grains)[k]), p.grains[k]);
         const std::int64_t id = p.grains[k].id_at(k);
         if (const auto [at, fresh] = first_with_id.emplace(id, k); !fresh)
           context.error(pointer, "grain id " + std::to_string(id) + " is already grain " +
@@ -122,11 +127,9 @@ void read_listed(const DiagnosticContext& context, SceneFields& f, dem::Particle
       b.error("hi", "must exceed lo on every axis");
       return;
     }
-    const json* grains = f.raw("grains");
     for (std::size_t k = 0; k < p.grains.size(); ++k)
-      if ((*grains)[k].is_object() && (*grains)[k].contains("position") &&  // else reported as missing
-          !((p.grains[k].position.array() >= p.box.lo.array()).all() &&
-            (p.grains[k].position.array() < p.box.hi.array()).all()))
+      if (centred[k] && !((p.grains[k].position.array() >= p.box.lo.array()).all() &&
+                          (p.grains[k].position.array() < p.box.hi.array()).all()))
         context.error(f.pointer_of("grains") + "/" + std::to_string(k) + "/position",
                       "the grain's centre lies outside the box (/particles/box)");
   } else {

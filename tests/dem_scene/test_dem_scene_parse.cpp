@@ -355,6 +355,14 @@ TEST(DemSceneParse, ListedGrainWithoutPositionIsReportedOnce) {
   EXPECT_EQ(problems[1].pointer, "/particles/grains/1/position");
   EXPECT_NE(problems[1].message.find("missing"), std::string::npos)
       << "missing, and not also outside the box";
+  // a centre in the wrong unit is reported for its unit only
+  text = replaced(text, R"("id": 7, )", R"("id": 7, "position": ["2 kg", 0, 0], )");
+  const auto wrong_unit = problems_of(text);
+  ASSERT_EQ(wrong_unit.size(), 2u) << protocol::format(wrong_unit);
+  EXPECT_EQ(wrong_unit[1].pointer.rfind("/particles/grains/1/position", 0), 0u)
+      << protocol::format(wrong_unit[1]);
+  EXPECT_NE(wrong_unit[1].message.find("expected a length"), std::string::npos)
+      << protocol::format(wrong_unit[1]);
 }
 
 TEST(DemSceneParse, ListedGrainsWithTheSameId) {
