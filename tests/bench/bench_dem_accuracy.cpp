@@ -22,6 +22,7 @@
 #include "sim/dem/stability.hpp"
 #include "sim/dem/time_scales.hpp"
 #include "tests/bench/bench_dem_lammps_case.hpp"
+#include "tests/dem/impact_runner.hpp"
 
 namespace {
 
@@ -55,12 +56,11 @@ void impact_chart() {
   const ListedGrain& a = base.particles.grains[0];
   const ListedGrain& b = base.particles.grains[1];
   const double v = (a.velocity - b.velocity).norm();
-  const double e_star = pair_moduli(base.material, base.material).e_star;
-  const double r_eff = a.radius / 2;
-  const double m_eff = base.material.density * 4.0 / 3.0 * std::numbers::pi * std::pow(a.radius, 3) / 2;
-  const double d_max = std::pow(15.0 * m_eff * v * v / (16.0 * e_star * std::sqrt(r_eff)), 0.4);
+  const testing::HertzImpact theory{pair_moduli(base.material, base.material).e_star, a.radius / 2,
+                                    testing::sphere_mass(a.radius, base.material.density) / 2, v};
+  const double d_max = theory.max_overlap();
   // exact: t_c = 2 (d_max / v) * integral_0^1 (1 - x^(5/2))^(-1/2) dx = 2.9432 d_max / v; written with the
-  // moduli it is 2.8683 (m*^2 / (R* E*^2 v))^(1/5), of which Chung & Ooi's 2.87 is the rounding
+  // moduli it is 2.8683 (m*^2 / (R* E*^2 v))^(1/5), of which Chung & Ooi's 2.87 (HertzImpact) is the rounding
   const double t_c = 2.0 * d_max / v * std::tgamma(1.4) * std::sqrt(std::numbers::pi) / std::tgamma(0.9);
   const double gap = (b.position - a.position).norm() - a.radius - b.radius;
   const double t_r = rayleigh_time(base.material, a.radius);

@@ -44,8 +44,9 @@ inline ImpactRecord run_impact(DemSystem& system, double hertz_stiffness_sqrt_r,
     }
   }
   for (const auto& [d, f] : curve)
-    rec.worst_hertz_deviation = std::max(
-        rec.worst_hertz_deviation, std::abs(f - hertz_stiffness_sqrt_r * std::pow(d, 1.5)) / rec.max_normal_force);
+    rec.worst_hertz_deviation =
+        std::max(rec.worst_hertz_deviation,
+                 std::abs(f - hertz_stiffness_sqrt_r * std::pow(d, 1.5)) / rec.max_normal_force);
   rec.contact_time = static_cast<double>(contact_steps) * system.settings().time_step;
   rec.velocity_after = system.particles().velocity[0];
   rec.spin_after = system.particles().angular_velocity[0];
@@ -56,11 +57,14 @@ inline ImpactRecord run_impact(DemSystem& system, double hertz_stiffness_sqrt_r,
 // Hertz theory of a normal elastic impact at approach speed v.
 struct HertzImpact {
   double e_star, r_eff, m_eff, v;
-  double max_overlap() const { return std::pow(15.0 * m_eff * v * v / (16.0 * e_star * std::sqrt(r_eff)), 0.4); }
-  double contact_time() const {
-    return 2.87 * std::pow(m_eff * m_eff / (r_eff * e_star * e_star * v), 0.2);
+  double max_overlap() const {
+    return std::pow(15.0 * m_eff * v * v / (16.0 * e_star * std::sqrt(r_eff)), 0.4);
   }
-  double max_force() const { return 4.0 / 3.0 * e_star * std::sqrt(r_eff) * std::pow(max_overlap(), 1.5); }
+  double contact_time() const { return 2.87 * std::pow(m_eff * m_eff / (r_eff * e_star * e_star * v), 0.2); }
+  double force(double overlap) const {
+    return 4.0 / 3.0 * e_star * std::sqrt(r_eff) * std::pow(overlap, 1.5);
+  }
+  double max_force() const { return force(max_overlap()); }
 };
 
 inline Material material_from_young(double e, double nu, double rho) {

@@ -15,6 +15,7 @@
 #include "dem_scene/load_scene.hpp"
 #include "sim/dem/material.hpp"
 #include "sim/dem/scene.hpp"
+#include "tests/dem/impact_runner.hpp"
 
 namespace pressrig::dem {
 namespace {
@@ -24,20 +25,10 @@ Scene shipped(const std::string& name) {
 }
 
 double mass_of(const Scene& s, double radius) {
-  return s.material.density * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
+  return testing::sphere_mass(radius, s.material.density);
 }
 
-// Hertz theory of a normal elastic impact at approach speed v (Chung & Ooi 2011, eqs. for d_max and t_c).
-struct Hertz {
-  double e_star, r_eff, m_eff, v;
-  double max_overlap() const {
-    return std::pow(15.0 * m_eff * v * v / (16.0 * e_star * std::sqrt(r_eff)), 0.4);
-  }
-  double contact_time() const { return 2.87 * std::pow(m_eff * m_eff / (r_eff * e_star * e_star * v), 0.2); }
-  double force(double overlap) const {
-    return 4.0 / 3.0 * e_star * std::sqrt(r_eff) * std::pow(overlap, 1.5);
-  }
-};
+using Hertz = testing::HertzImpact;  // Hertz theory of a normal elastic impact at approach speed v
 
 // What a run of an impact scene recorded: every contact snapshot and the tracked grains' last state.
 struct ImpactRun {
@@ -53,7 +44,7 @@ struct ImpactRun {
 ImpactRun run_impact_scene(const Scene& scene, const Hertz& theory) {
   ImpactRun run;
   SceneCallbacks callbacks;
-  const double peak = theory.force(theory.max_overlap());
+  const double peak = theory.max_force();
   callbacks.contacts = [&](std::uint64_t, double, const std::vector<ContactRow>& rows) {
     if (!rows.empty()) ++run.contact_snapshots;
     for (const ContactRow& c : rows) {
@@ -79,10 +70,10 @@ void expect_hertz(const Scene& scene, const ImpactRun& run, const Hertz& theory)
   const double contact_time = static_cast<double>(run.contact_snapshots) * run.result.time_step;
   std::printf("%s: d_max / Hertz %.6f, F_max / Hertz %.6f, t_c / Hertz %.6f, force-overlap deviation %.2e\n",
               scene.name.c_str(), run.max_overlap / theory.max_overlap(),
-              run.max_normal_force / theory.force(theory.max_overlap()), contact_time / theory.contact_time(),
+              run.max_normal_force / theory.max_force(), contact_time / theory.contact_time(),
               run.worst_hertz_deviation);
   EXPECT_NEAR(run.max_overlap / theory.max_overlap(), 1.0, 1e-3);
-  EXPECT_NEAR(run.max_normal_force / theory.force(theory.max_overlap()), 1.0, 2e-3);
+  EXPECT_NEAR(run.max_normal_force / theory.max_force(), 1.0, 2e-3);
   EXPECT_NEAR(contact_time / theory.contact_time(), 1.0, 5e-3);
   EXPECT_LT(run.worst_hertz_deviation, 1e-9) << "the force-overlap curve is Hertz's at every step";
 }
