@@ -110,7 +110,9 @@ std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& 
   }
   std::array<int, 3> cells{};
   for (int k = 0; k < 3; ++k)
-    cells[k] = std::max(1, static_cast<int>(std::floor(grid_length[k] / cell_size)));
+    // clamped before the cast: a box or a spread of grains 1e300 long must not overflow the int (the cap
+    // below then shrinks the grid to the grain count)
+    cells[k] = static_cast<int>(std::clamp(std::floor(grid_length[k] / cell_size), 1.0, 1048576.0));
   const double cap = 8.0 * static_cast<double>(n) + 64.0;
   const double total = static_cast<double>(cells[0]) * cells[1] * cells[2];
   if (total > cap) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -14,6 +15,12 @@ namespace {
 
 [[noreturn]] void fail(const Scene& s, const std::string& what) {
   throw std::invalid_argument("Scene " + s.name + ": " + what);
+}
+
+std::string metres(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g m", value);
+  return text;
 }
 
 double mean_volume(const ParticleSource& src) {
@@ -30,7 +37,11 @@ Packing random_gas(const Scene& scene) {
   Packing p;
   p.box.hi = Vec3::Constant(length);
   // random sequential addition on a coarse grid of buckets (minimum image)
-  const int buckets = std::max(1, static_cast<int>(length / (2.0 * src.radius * (1.0 + src.polydispersity))));
+  // Buckets at least a contact wide, and no more than about one per grain: a dilute gas would otherwise ask
+  // for a grid of (length / diameter)^3 buckets, 5e8 of them for 1000 grains at a volume fraction of 1e-6.
+  const double by_size = std::floor(length / (2.0 * src.radius * (1.0 + src.polydispersity)));
+  const double by_count = std::ceil(std::cbrt(static_cast<double>(src.count)));
+  const int buckets = static_cast<int>(std::clamp(std::min(by_size, by_count), 1.0, 1024.0));
   std::vector<std::vector<std::size_t>> grid(static_cast<std::size_t>(buckets) * buckets * buckets);
   auto bucket = [&](double x) { return std::clamp(static_cast<int>(x / length * buckets), 0, buckets - 1); };
   for (std::size_t n = 0; n < src.count; ++n) {
@@ -198,11 +209,8 @@ Packing build_packing(const Scene& s) {
   return p;
 }
 
-SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
-  validate_scene(s);
-  Packing packing = build_packing(s);
+DemSettings scene_settings(const Scene& s, const Packing& packing) {
   const auto& radii = packing.particles.radius;
-  if (radii.empty()) fail(s, "no grains");
   const double r_min = *std::min_element(radii.begin(), radii.end());
   double r_mean = 0.0;
   for (double r : radii) r_mean += r / static_cast<double>(radii.size());
@@ -212,6 +220,49 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   settings.skin = s.skin_radii * r_mean;
   settings.threads = s.threads;
   settings.sort_grains = s.sort_grains;
+  return settings;
+}
+
+void validate_packing(const Scene& s, const Packing& packing) {
+  const ParticleSystem& g = packing.particles;
+  if (g.size() == 0) fail(s, "no grains");
+  try {
+    packing.box.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(s, std::string("the packing's ") + e.what());
+  }
+  const double r_max = *std::max_element(g.radius.begin(), g.radius.end());
+  const double skin = scene_settings(s, packing).skin;
+  const Vec3 length = packing.box.length();
+  for (int k = 0; k < 3; ++k)
+    if (packing.box.periodic[static_cast<std::size_t>(k)] && !(2.0 * (2.0 * r_max + skin) < length[k]))
+      fail(s, "the periodic box is " + metres(length[k]) + " long on axis " + std::to_string(k) +
+                  ": too short for its largest grain (r = " + metres(r_max) + ") with the skin (" +
+                  metres(skin) + "); it needs more than 2 (2 r + skin)");
+  for (std::size_t i = 0; i < g.size(); ++i)
+    if (!(std::isfinite(g.inv_mass[i]) && g.inv_mass[i] > 0.0 && std::isfinite(g.inv_inertia[i]) &&
+          g.inv_inertia[i] > 0.0))
+      fail(s, "grain " + std::to_string(g.id[i]) + " (r = " + metres(g.radius[i]) +
+                  "): its mass or moment of inertia is not a positive finite number in double precision");
+}
+
+void validate_tracked_ids(const Scene& s, const Packing& packing) {
+  if (s.tracked_ids.empty()) return;
+  std::vector<std::int64_t> ids(packing.particles.id.begin(), packing.particles.id.end());
+  std::sort(ids.begin(), ids.end());
+  for (std::int64_t id : s.tracked_ids)
+    if (!std::binary_search(ids.begin(), ids.end(), id))
+      fail(s, "record.tracked_ids: no grain has id " + std::to_string(id));
+}
+
+SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
+  validate_scene(s);
+  Packing packing = build_packing(s);
+  validate_packing(s, packing);
+  validate_tracked_ids(s, packing);
+  const auto& radii = packing.particles.radius;
+  const double r_min = *std::min_element(radii.begin(), radii.end());
+  const DemSettings settings = scene_settings(s, packing);
   SceneResult result;
   result.time_step = settings.time_step;
   result.grains = radii.size();
@@ -259,6 +310,10 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   std::uint64_t step = 0;
   auto next_multiple = [&](std::uint64_t every) { return every ? (step / every + 1) * every : s.steps; };
   while (step < s.steps && result.stability.ok()) {
+    if (cb.stop_requested && cb.stop_requested()) {
+      result.stopped = true;
+      break;
+    }
     std::uint64_t target = s.steps;
     for (std::uint64_t every : {s.thermo_every, s.trajectory_every, s.contacts_every, s.check_every,
                                 s.box_control.active() ? s.box_control_every : 0})

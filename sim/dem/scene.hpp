@@ -105,7 +105,11 @@ struct ContactRow {
   bool sliding;
 };
 
+// Called on the thread that runs the scene. `stop_requested` is polled before each stretch of steps
+// (stretches end at every recording, check and box-control step: at most check_every steps apart); when it
+// returns true the run ends there, as stopped, with everything recorded so far.
 struct SceneCallbacks {
+  std::function<bool()> stop_requested;
   std::function<void(const ThermoRow&)> thermo;
   std::function<void(const std::vector<TrajectoryRow>&)> trajectory;
   std::function<void(std::uint64_t step, double time, const std::vector<ContactRow>&)> contacts;
@@ -113,6 +117,7 @@ struct SceneCallbacks {
 
 struct SceneResult {
   StabilityReport stability;  // ok() unless the run blew up
+  bool stopped = false;       // ended early because stop_requested returned true
   std::uint64_t steps_done = 0;
   double time_step = 0.0;
   std::size_t grains = 0;
@@ -125,5 +130,14 @@ SceneResult run_scene(const Scene& scene, const SceneCallbacks& callbacks = {});
 
 // The grains and box a scene starts from (files read, generators run); exposed for tests and tools.
 Packing build_packing(const Scene& scene);
+// What the scene's integrator runs with on this packing: dt from time_step or time_step_rayleigh and the
+// smallest grain, the skin from skin_radii and the mean radius. The packing must have grains.
+DemSettings scene_settings(const Scene& scene, const Packing& packing);
+// Throw std::invalid_argument("Scene <name>: ...") when the packing cannot be run as the scene says: no
+// grains, a box that is empty or too short on a periodic axis for its largest grain and the skin, or a grain
+// whose mass or moment of inertia is not a positive finite number; or when a tracked id is no grain's.
+// run_scene checks both; a caller checks them first to report a bad packing before it creates any output.
+void validate_packing(const Scene& scene, const Packing& packing);
+void validate_tracked_ids(const Scene& scene, const Packing& packing);
 
 }  // namespace pressrig::dem

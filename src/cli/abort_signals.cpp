@@ -1,13 +1,17 @@
 #include "cli/abort_signals.hpp"
 
-#include <csignal>
 #include <unistd.h>
+
+#include <csignal>
+#include <cstring>
 
 namespace pressrig::cli {
 
 namespace {
 
 std::atomic<bool>* abort_flag = nullptr;
+const char* abort_notice = "";
+std::size_t abort_notice_length = 0;
 struct sigaction previous_int {};
 struct sigaction previous_term {};
 
@@ -15,19 +19,24 @@ extern "C" void on_interrupt(int) {
   if (abort_flag == nullptr) return;
   const bool already = abort_flag->exchange(true);
   // Only async-signal-safe calls here: write(2), not iostreams.
-  static const char first[] = "\npressrig: interrupt: ending the run safely (unloading)...\n";
+  static const char first[] = "\npressrig: interrupt: ";
+  static const char ellipsis[] = "...\n";
   static const char again[] = "\npressrig: still ending safely; the file is kept\n";
   if (already) {
     [[maybe_unused]] auto n = ::write(STDERR_FILENO, again, sizeof again - 1);
   } else {
     [[maybe_unused]] auto n = ::write(STDERR_FILENO, first, sizeof first - 1);
+    n = ::write(STDERR_FILENO, abort_notice, abort_notice_length);
+    n = ::write(STDERR_FILENO, ellipsis, sizeof ellipsis - 1);
   }
 }
 
 }  // namespace
 
-AbortSignals::AbortSignals(std::atomic<bool>& flag) {
+AbortSignals::AbortSignals(std::atomic<bool>& flag, const char* notice) {
   abort_flag = &flag;
+  abort_notice = notice;
+  abort_notice_length = std::strlen(notice);
   struct sigaction action {};
   action.sa_handler = on_interrupt;
   sigemptyset(&action.sa_mask);

@@ -1,6 +1,7 @@
-// Operator interrupts: SIGINT (Ctrl-C) and SIGTERM set an abort flag that the run engine polls; the engine then
-// ends the run safely. A second interrupt while that is under way only repeats the notice: the unload finishes.
-// install() is called once from the main thread before the run; the handler only stores to the flag.
+// Operator interrupts: SIGINT (Ctrl-C) and SIGTERM set an abort flag that the run polls (the run engine, the
+// DEM scene loop); the run then ends safely. A second interrupt while that is under way only repeats a
+// notice: the ending finishes. Constructed on the main thread before the run; the handler only stores to the
+// flag and writes the notice, which must outlive the object (a string literal).
 #pragma once
 
 #include <atomic>
@@ -9,7 +10,7 @@ namespace pressrig::cli {
 
 class AbortSignals {
  public:
-  explicit AbortSignals(std::atomic<bool>& flag);
+  explicit AbortSignals(std::atomic<bool>& flag, const char* notice = "ending the run safely (unloading)");
   ~AbortSignals();  // restores the previous handlers
   AbortSignals(const AbortSignals&) = delete;
   AbortSignals& operator=(const AbortSignals&) = delete;

@@ -1,4 +1,5 @@
 // `pressrig dem SCENE.json --out FILE.h5`: runs a DEM scene (docs/dem.md) and records it in an HDF5 file.
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <iomanip>
@@ -8,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cli/abort_signals.hpp"
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
 #include "cli/option_parsing.hpp"
@@ -35,7 +37,8 @@ constexpr const char* dem_usage =
     "\n"
     "exit codes: 0 the run completed; 2 the scene (or its particle file) is malformed or unphysical;\n"
     "4 the run ended failed: the integration blew up (message and step in the file and on stderr);\n"
-    "5 the scene could not be read or the output could not be written; 64 a bad flag.\n";
+    "5 the scene could not be read or the output could not be written; 64 a bad flag;\n"
+    "130 interrupted (Ctrl-C, SIGTERM): the file keeps what was recorded, end_status aborted.\n";
 
 struct DemArgs {
   std::string scene;
@@ -157,9 +160,19 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   int code = exit_ok;
   std::string status = dem_scene::end_completed;
   const auto start = std::chrono::steady_clock::now();
+  std::atomic<bool> stop{false};
+  // Ctrl-C ends the run between stretches of steps, keeping its records
+  const AbortSignals signals(stop, "ending the DEM run after the current stretch of steps");
   try {
-    result = dem::run_scene(loaded.scene, file->callbacks());
-    if (!result.stability.ok()) {
+    dem::SceneCallbacks callbacks = file->callbacks();
+    callbacks.stop_requested = [&stop] { return stop.load(std::memory_order_relaxed); };
+    result = dem::run_scene(loaded.scene, callbacks);
+    if (result.stopped) {
+      status = dem_scene::end_aborted;
+      code = exit_aborted;
+      err << "pressrig dem: interrupted after step " << result.steps_done << " of " << loaded.scene.steps
+          << "; " << parsed.out << " keeps what was recorded until then\n";
+    } else if (!result.stability.ok()) {
       status = dem_scene::end_blown_up;
       code = exit_press_failure;
       err << "pressrig dem: " << loaded.path << ": the run blew up: " << result.stability.message << '\n';
@@ -182,7 +195,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what() << '\n';
     return exit_io_error;
   }
-  if (code == exit_ok || code == exit_press_failure)
+  if (code == exit_ok || code == exit_press_failure || code == exit_aborted)
     print_summary(out, loaded, prepared, result, seconds, parsed.out);
   return code;
 }

@@ -38,6 +38,7 @@ struct DemRunInfo {
 inline constexpr const char* end_completed = "completed";
 inline constexpr const char* end_blown_up = "blown_up";
 inline constexpr const char* end_failed = "failed";
+inline constexpr const char* end_aborted = "aborted";  // the operator interrupted it (Ctrl-C, SIGTERM)
 
 class DemRunFile {
  public:
@@ -57,8 +58,8 @@ class DemRunFile {
     std::vector<std::uint64_t> step;
     std::vector<double> time;
     std::vector<std::int64_t> i, j;
-    std::vector<double> force;  // 3 per row
-    std::vector<double> normal;  // 3 per row
+    std::vector<double> force;         // 3 per row
+    std::vector<double> normal;        // 3 per row
     std::vector<double> normal_force;  // force . normal, compression positive
     std::vector<double> overlap;
     std::vector<std::uint8_t> sliding;

@@ -40,6 +40,11 @@ dem::Scene parse_scene(std::string_view text, const std::string& file,
     const protocol::TextLocation where = protocol::location_of_offset(text, std::min(byte, text.size()));
     throw SceneError({{file, where.line, where.column, "",
                        "JSON syntax error: " + strip_exception_prefix(problem.what())}});
+  } catch (const json::exception& problem) {  // a number beyond a double's range
+    std::string message = problem.what();  // "[json.exception.out_of_range.406] number overflow parsing ..."
+    if (const auto bracket = message.find("] "); bracket != std::string::npos) message.erase(0, bracket + 2);
+    const protocol::TextLocation where = protocol::location_of_quoted_literal(text, message);
+    throw SceneError({{file, where.line, where.column, "", "JSON value out of range: " + message}});
   }
   const protocol::JsonLocator locator = protocol::JsonLocator::scan(text);
   const DiagnosticContext context{file, &locator, &diagnostics};
@@ -83,24 +88,33 @@ LoadedScene load_scene_file(const std::string& path) {
 PreparedScene prepare_scene(const LoadedScene& loaded) {
   const dem::Scene& s = loaded.scene;
   dem::Packing packing;
+  const auto at = [&](const std::string& pointer, const std::string& message) {
+    const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find(pointer);
+    return SceneError({{loaded.path, where.line, where.column, pointer, message}});
+  };
   try {
     packing = dem::build_packing(s);
   } catch (const std::exception& problem) {
     // particle file contents ("packing reader: FILE:LINE: ...") or a generator that could not place grains
-    const protocol::JsonLocator locator = protocol::JsonLocator::scan(loaded.text);
-    const protocol::TextLocation where = locator.find("/particles");
-    throw SceneError({{loaded.path, where.line, where.column, "/particles", problem.what()}});
+    throw at("/particles", problem.what());
+  }
+  // before the output file exists
+  try {
+    dem::validate_packing(s, packing);
+  } catch (const std::invalid_argument& problem) {
+    throw at("/particles", problem.what());
+  }
+  try {
+    dem::validate_tracked_ids(s, packing);
+  } catch (const std::invalid_argument& problem) {
+    throw at("/record/tracked_ids", problem.what());
   }
   const auto& radii = packing.particles.radius;
   PreparedScene prepared;
   prepared.grains = radii.size();
-  if (radii.empty()) {
-    const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find("/particles");
-    throw SceneError({{loaded.path, where.line, where.column, "/particles", "the scene has no grains"}});
-  }
   prepared.min_radius = *std::min_element(radii.begin(), radii.end());
   prepared.rayleigh_time = dem::rayleigh_time(s.material, prepared.min_radius);
-  prepared.time_step = s.time_step > 0.0 ? s.time_step : s.time_step_rayleigh * prepared.rayleigh_time;
+  prepared.time_step = dem::scene_settings(s, packing).time_step;
   if (!(prepared.time_step <= max_time_step_rayleigh * prepared.rayleigh_time)) {
     const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find("/time_step");
     std::ostringstream message;

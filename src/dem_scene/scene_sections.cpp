@@ -49,12 +49,11 @@ void read_contact(SceneFields f, dem::ContactParameters& c) {
   f.read("eta_tangential_ratio", c.eta_tangential_ratio, dims::dimensionless);
   f.read("forbid_attraction", c.forbid_attraction);
   f.require("friction", c.friction >= 0.0, "must be >= 0 (\"infinity\": no sliding)");
-  for (const char* key : {"gamma_n", "gamma_t", "eta_n0", "eta_tangential_ratio"}) {
-    const json* v = f.raw(key);
-    if (v && v->is_number())
-      f.require(key, v->get<double>() >= 0.0 && std::isfinite(v->get<double>()), "must be >= 0 and finite");
-  }
-  f.require("eta_n0", c.eta_n0 >= 0.0 && std::isfinite(c.eta_n0), "must be >= 0 and finite");
+  // the values as read, so that a quantity given as text ("-1") is checked as well as a number
+  for (const auto& [key, value] :
+       {std::pair{"gamma_n", c.gamma_n}, std::pair{"gamma_t", c.gamma_t}, std::pair{"eta_n0", c.eta_n0},
+        std::pair{"eta_tangential_ratio", c.eta_tangential_ratio}})
+    f.require(key, value >= 0.0 && std::isfinite(value), "must be >= 0 and finite");
 }
 
 void read_drag(SceneFields f, dem::GlobalDrag& d) {
@@ -365,6 +364,14 @@ void read_scene(const DiagnosticContext& context, const json& document, const st
   if (const json* d = f.raw("drag")) read_drag(SceneFields(context, "/drag", *d), s.drag);
   if (const json* w = f.raw("walls")) read_walls(context, *w, s.walls);
   if (const json* p = f.raw("periodic")) read_periodic(context, *p, s.periodic);
+  if (s.particles.kind == dem::ParticleSource::Kind::xyzr) {
+    // the box of a plain table is its grains' bounding box, open on every side
+    if (f.has("periodic") && (s.periodic[0] || s.periodic[1] || s.periodic[2]))
+      f.error("periodic",
+              "an xyzr packing has no periodic box (its box is the grains' bounding box); "
+              "give the grains as lammps_data for a periodic one");
+    s.periodic = {false, false, false};
+  }
   if (f.has("time_step") && f.has("time_step_rayleigh"))
     f.error("time_step_rayleigh", "give either time_step or time_step_rayleigh, not both");
   f.read("time_step", s.time_step, dims::time);

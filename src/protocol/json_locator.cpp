@@ -49,8 +49,8 @@ class Scanner {
         return string(ignored);
       }
       default:
-        while (!at_end() && peek() != ',' && peek() != '}' && peek() != ']' && peek() != ' ' && peek() != '\n' &&
-               peek() != '\t' && peek() != '\r') {
+        while (!at_end() && peek() != ',' && peek() != '}' && peek() != ']' && peek() != ' ' &&
+               peek() != '\n' && peek() != '\t' && peek() != '\r') {
           advance();
         }
         return true;
@@ -198,12 +198,23 @@ TextLocation location_of_offset(std::string_view text, std::size_t offset) {
   return location;
 }
 
+TextLocation location_of_quoted_literal(std::string_view text, std::string_view message) {
+  const auto open = message.find('\'');
+  const auto close = open == std::string_view::npos ? open : message.find('\'', open + 1);
+  if (close == std::string_view::npos || close == open + 1) return {};
+  const auto at = text.find(message.substr(open + 1, close - open - 1));
+  return at == std::string_view::npos ? TextLocation{} : location_of_offset(text, at);
+}
+
 std::string pointer_token(std::string_view key) {
   std::string token;
   for (const char c : key) {
-    if (c == '~') token += "~0";
-    else if (c == '/') token += "~1";
-    else token += c;
+    if (c == '~')
+      token += "~0";
+    else if (c == '/')
+      token += "~1";
+    else
+      token += c;
   }
   return token;
 }

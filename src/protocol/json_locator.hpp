@@ -35,6 +35,11 @@ class JsonLocator {
 // Line and column of a byte offset (0-based) in `text`.
 TextLocation location_of_offset(std::string_view text, std::size_t offset);
 
+// Where the literal that a parser's message quotes ("number overflow parsing '1e400'") first appears in
+// `text`; line 1, column 1 when the message quotes nothing that the text contains. nlohmann reports no
+// offset for a number beyond a double's range.
+TextLocation location_of_quoted_literal(std::string_view text, std::string_view message);
+
 // Escapes a key for use as a JSON pointer token ("~" -> "~0", "/" -> "~1").
 std::string pointer_token(std::string_view key);
 

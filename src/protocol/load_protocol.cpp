@@ -55,9 +55,18 @@ bool parse_source(SourceFile& file, DiagnosticSink& sink) {
   } catch (const json::parse_error& problem) {
     const TextLocation where = location_of_offset(file.text, start_of_bad_token(file.text, problem.byte));
     std::string message = problem.what();
-    // nlohmann's text reads "[json.exception.parse_error.101] parse error at line 3, column 5: syntax error ..."
-    if (const auto colon = message.find(": "); colon != std::string::npos) message = message.substr(colon + 2);
+    // nlohmann's text reads "[json.exception.parse_error.101] parse error at line 3, column 5: syntax error
+    // ..."
+    if (const auto colon = message.find(": "); colon != std::string::npos)
+      message = message.substr(colon + 2);
     sink.add({file.path, where.line, where.column, "", "JSON syntax error: " + message});
+    return false;
+  } catch (const json::exception& problem) {  // a number beyond a double's range
+    std::string message = problem.what();
+    if (const auto colon = message.find("] "); colon != std::string::npos)
+      message = message.substr(colon + 2);
+    const TextLocation where = location_of_quoted_literal(file.text, message);
+    sink.add({file.path, where.line, where.column, "", "JSON value out of range: " + message});
     return false;
   }
   file.locator = JsonLocator::scan(file.text);
@@ -74,20 +83,24 @@ bool follow_extends(std::vector<SourceFile>& chain, DiagnosticSink& sink) {
     if (!current.document.is_object() || !current.document.contains("extends")) return true;
     const json& extends = current.document.at("extends");
     if (!extends.is_string() || extends.get<std::string>().empty()) {
-      sink.error(current, "/extends", "expected the path of the protocol file this one extends, got " +
-                                          quoted(extends));
+      sink.error(current, "/extends",
+                 "expected the path of the protocol file this one extends, got " + quoted(extends));
       return false;
     }
     const auto base_path =
         (std::filesystem::path(current.path).parent_path() / extends.get<std::string>()).lexically_normal();
     for (const SourceFile& earlier : chain) {
       if (std::filesystem::path(earlier.path).lexically_normal() == base_path) {
-        sink.error(current, "/extends", std::string("\"").append(base_path.string()).append("\" is already in the extends chain (a cycle)"));
+        sink.error(current, "/extends",
+                   std::string("\"")
+                       .append(base_path.string())
+                       .append("\" is already in the extends chain (a cycle)"));
         return false;
       }
     }
     if (chain.size() > max_extends_depth) {
-      sink.error(current, "/extends", "more than " + std::to_string(max_extends_depth) + " levels of extends");
+      sink.error(current, "/extends",
+                 "more than " + std::to_string(max_extends_depth) + " levels of extends");
       return false;
     }
     auto text = read_text(base_path.string());

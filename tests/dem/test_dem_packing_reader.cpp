@@ -9,6 +9,17 @@
 namespace pressrig::dem {
 namespace {
 
+// What reading `text` as the LAMMPS data file "bad.data" throws, or "no error".
+std::string message(const std::string& text) {
+  std::istringstream in(text);
+  try {
+    read_lammps_data(in, "bad.data");
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 TEST(PackingReader, ReadsTheLammpsBenchPacking) {
   const Packing p = read_lammps_data_file(std::string(PRESSRIG_LAMMPS_BENCH_DIR) + "/packed.data");
   ASSERT_EQ(p.particles.size(), 4000u);
@@ -43,21 +54,42 @@ TEST(PackingReader, ReadsImagesAndVelocities) {
 }
 
 TEST(PackingReader, MalformedLammpsFilesNameTheLine) {
-  auto message = [](const std::string& text) {
-    std::istringstream in(text);
-    try {
-      read_lammps_data(in, "bad.data");
-    } catch (const std::runtime_error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
   const std::string head = "t\n\n1 atoms\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\n";
   EXPECT_NE(message(head + "Atoms # atomic\n\n1 1 0.5 0.5 0.5\n").find("bad.data:8"), std::string::npos);
-  EXPECT_NE(message(head + "Atoms # sphere\n\n1 1 0.1 x 0.5 0.5 0.5\n").find("bad.data:10"), std::string::npos);
+  EXPECT_NE(message(head + "Atoms # sphere\n\n1 1 0.1 x 0.5 0.5 0.5\n").find("bad.data:10"),
+            std::string::npos);
   EXPECT_NE(message(head + "Atoms # sphere\n\n").find("declares 1 atoms"), std::string::npos);
-  EXPECT_NE(message("t\n\n1 atoms\n0 1 xlo xhi\n\nAtoms # sphere\n").find("missing ylo yhi"), std::string::npos);
-  EXPECT_NE(message(head + "Atoms # sphere\n\n1 1 -0.1 2 0.5 0.5 0.5\n").find("must be > 0"), std::string::npos);
+  EXPECT_NE(message("t\n\n1 atoms\n0 1 xlo xhi\n\nAtoms # sphere\n").find("missing ylo yhi"),
+            std::string::npos);
+  EXPECT_NE(message(head + "Atoms # sphere\n\n1 1 -0.1 2 0.5 0.5 0.5\n").find("must be > 0"),
+            std::string::npos);
+}
+
+// A file that would run wrong or overflow later (a grain counted twice, a grain 1e12 box lengths away whose
+// wrap overflows the image counters, an empty box) is refused here, at the line that says so.
+TEST(PackingReader, LammpsFilesThatCannotRunAreRefusedAtTheirLine) {
+  auto says = [&](const std::string& text, const std::string& where, const std::string& what) {
+    const std::string m = message(text);
+    EXPECT_NE(m.find(where), std::string::npos) << m;
+    EXPECT_NE(m.find(what), std::string::npos) << m;
+  };
+  const std::string head2 = "t\n\n2 atoms\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\nAtoms # sphere\n\n";
+  const std::string first = "1 1 0.1 2 0.5 0.5 0.5\n";
+  says(head2 + first + "1 1 0.1 2 0.2 0.2 0.2\n", "bad.data:11", "atom id 1 is used twice (also on line 10)");
+  says(head2 + first + "2 1 0.1 2 1e12 0.2 0.2\n", "bad.data:11", "more than one box length outside xlo xhi");
+  says(head2 + first + "-2 1 0.1 2 0.2 0.2 0.2\n", "bad.data:11", "positive");
+  says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2 1 0\n", "bad.data:11", "three integer image flags");
+  says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2 0 0 0 junk\n", "bad.data:11",
+       "10 with three integer image flags");
+  says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2 0 0 99999999999\n", "bad.data:11", "image flags");
+  says("t\n\n1 atoms\n0 1 xlo xhi\n1 1 ylo yhi\n0 1 zlo zhi\n", "bad.data:5",
+       "ylo yhi: the upper bound must exceed");
+  says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2\n\nVelocities\n\n1 0 0 0 0 0 0\n3 0 0 0 0 0 0\n\n",
+       "bad.data:16", "velocity for unknown atom 3");
+  says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2\n\nVelocities\n\n1 0 0 0 0 0 0 5\n", "bad.data:15",
+       "expected: id vx vy vz wx wy wz");
+  // atoms a little outside the box, as LAMMPS may leave them, are still read
+  EXPECT_EQ(message(head2 + first + "2 1 0.1 2 -0.3 1.4 0.2 0 0 0\n"), "no error");
 }
 
 TEST(PackingReader, PlainXyzrTable) {
@@ -72,6 +104,8 @@ TEST(PackingReader, PlainXyzrTable) {
   EXPECT_THROW(read_xyzr(bad, "t.xyzr", 2500.0), std::runtime_error);
   std::istringstream extra("0 0 0 1 5\n");
   EXPECT_THROW(read_xyzr(extra, "t.xyzr", 2500.0), std::runtime_error);
+  std::istringstream infinite("0 0 0 1e-4\n1e400 0 0 1e-4\n");
+  EXPECT_THROW(read_xyzr(infinite, "t.xyzr", 2500.0), std::runtime_error);
 }
 
 }  // namespace

@@ -108,6 +108,52 @@ TEST(Scene, GeneratorsGiveTheRequestedPackings) {
     }
 }
 
+TEST(Scene, DiluteGasIsPlacedWithoutAGridPerGrainDiameter) {
+  // A box 8e3 grain diameters wide: a bucket grid of that many per axis would be 5e11 buckets.
+  Scene s;
+  s.particles.count = 1000;
+  s.particles.volume_fraction = 1e-9;
+  const Packing g = build_packing(s);
+  ASSERT_EQ(g.particles.size(), 1000u);
+  const double length = g.box.length().x();
+  EXPECT_GT(length / (2.0 * s.particles.radius), 8000.0);
+  for (std::size_t i = 0; i < g.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_GE(g.particles.position[i][k], 0.0);
+      ASSERT_LT(g.particles.position[i][k], length);
+    }
+}
+
+TEST(Scene, PackingsThatCannotRunAreRefusedBeforeTheSystemIsBuilt) {
+  Scene s;
+  s.name = "one_cell";
+  s.particles.kind = ParticleSource::Kind::fcc;
+  s.particles.fcc_cells = 1;  // 3.2 r long at phi 0.5
+  s.particles.volume_fraction = 0.5;
+  const Packing one_cell = build_packing(s);
+  try {
+    validate_packing(s, one_cell);
+    FAIL() << "accepted a periodic box too short for its grains";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("Scene one_cell: the periodic box is"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("too short for its largest grain"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(run_scene(s), std::invalid_argument);
+  s.particles.fcc_cells = 2;
+  const Packing two_cells = build_packing(s);
+  EXPECT_NO_THROW(validate_packing(s, two_cells));
+  s.tracked_ids = {1, 33};  // 32 grains
+  try {
+    validate_tracked_ids(s, two_cells);
+    FAIL() << "accepted a tracked id that no grain has";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no grain has id 33"), std::string::npos) << e.what();
+  }
+  s.tracked_ids = {1, 32};
+  EXPECT_NO_THROW(validate_tracked_ids(s, two_cells));
+}
+
 Scene servo_scene(double target, bool isotropic) {
   Scene s;
   s.name = isotropic ? "isotropic servo" : "uniaxial servo";

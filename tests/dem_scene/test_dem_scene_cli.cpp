@@ -1,15 +1,20 @@
 // `pressrig dem`: exit codes, the run file's layout and contents, the shipped scenes run for a few steps, and
 // a blow-up recorded with its message.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include "cli/exit_codes.hpp"
 #include "dem_scene/load_scene.hpp"
@@ -247,6 +252,66 @@ TEST(DemCli, EveryShippedSceneRunsAFewStepsAndReadsBack) {
     ++ran;
   }
   EXPECT_EQ(ran, 9);
+}
+
+TEST(DemCli, PackingThatCannotRunExitsTwoBeforeAnyOutput) {
+  ScratchDir dir;
+  std::string text = small_gas;
+  // one fcc cell (4 grains) is shorter than two grain diameters plus the skin: no periodic box holds it
+  text.replace(text.find(R"("source": "random_gas", "count": 60,)"), 36,
+               R"("source": "fcc", "fcc_cells": 1,)");
+  text.replace(text.find(R"("tracked_ids": [1, 5])"), 21, R"("tracked_ids": [1, 2])");
+  const std::string scene = dir.write("cell.json", text);
+  const auto result = run_dem({scene, "--out", dir.file("o.h5")});
+  EXPECT_EQ(result.code, cli::exit_invalid_input) << result.err;
+  EXPECT_NE(result.err.find(scene + ":3:"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("/particles: "), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("too short for its largest grain"), std::string::npos) << result.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("o.h5")));
+}
+
+// SIGINT while a long scene runs: the run ends at the next stretch of steps, exits 130, and the file keeps
+// every thermo row recorded until then, marked aborted.
+TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
+  ScratchDir dir;
+  std::string text = small_gas;
+  // 1.2e9 particle-steps, a minute's run; thermo only, so that even a run that failed to stop stays small
+  text.replace(text.find(R"("steps": 60)"), 11, R"("steps": 20000000)");
+  const auto record = text.find(R"("record")");
+  text.replace(record, text.find('}', record) + 1 - record, R"("record": { "thermo_every": 100 })");
+  const std::string scene = dir.write("long.json", text);
+  const std::string out = dir.file("long.h5");
+  std::atomic<bool> done{false};
+  std::thread interrupter([&] {
+    // once pressrig dem's handler is in place (the default one would end this test process), and the run has
+    // gone on for a while
+    for (int waited = 0; waited < 6000 && !done; ++waited) {
+      struct sigaction current {};
+      sigaction(SIGINT, nullptr, &current);
+      if (current.sa_handler != SIG_DFL) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        if (!done) ::kill(::getpid(), SIGINT);
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  const auto result = run_dem({scene, "--out", out});
+  done = true;
+  interrupter.join();
+  EXPECT_EQ(result.code, cli::exit_aborted) << result.err;
+  EXPECT_NE(result.err.find("interrupted after step"), std::string::npos) << result.err;
+  RunFileReader file(out);
+  ASSERT_TRUE(file.valid());
+  const auto root = file.root_attributes();
+  EXPECT_EQ(root.at("end_status"), "aborted");
+  const std::uint64_t steps_done = std::stoull(root.at("steps_done"));
+  EXPECT_GT(steps_done, 0u);
+  EXPECT_LT(steps_done, 20000000u);
+  const auto steps = file.uint64s("/thermo/step");
+  ASSERT_FALSE(steps.empty());
+  EXPECT_EQ(steps.size(), steps_done / 100 + 1);  // every 100 steps from step 0: none lost
+  EXPECT_EQ(steps.back(), steps_done / 100 * 100);
 }
 
 TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {

@@ -2,6 +2,7 @@
 // scenes give located diagnostics (file:line:col and JSON pointer), all of them at once.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -440,6 +441,94 @@ TEST(DemSceneParse, RigidGrainsAreRejected) {
 TEST(DemSceneParse, AbsurdGrainCount) {
   expect_problem(replaced(valid_scene, R"("count": 50)", R"("count": 1e12)"), "/particles/count", "[1, 1e8]",
                  "1e12");
+}
+
+TEST(DemSceneParse, NumberBeyondADoubleIsLocated) {
+  // nlohmann throws out_of_range, not parse_error, for it, with no offset
+  const std::string text = replaced(valid_scene, R"("time_step_rayleigh": 0.1)", R"("time_step": 1e400)");
+  const auto problems = problems_of(text);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].message.find("out of range"), std::string::npos) << protocol::format(problems[0]);
+  EXPECT_NE(problems[0].message.find("1e400"), std::string::npos) << protocol::format(problems[0]);
+  const protocol::TextLocation expected = protocol::location_of_offset(text, text.find("1e400"));
+  EXPECT_EQ(problems[0].line, expected.line);
+  EXPECT_EQ(problems[0].column, expected.column);
+}
+
+TEST(DemSceneParse, DampingRatioGivenAsTextIsCheckedToo) {
+  expect_problem(
+      replaced(valid_scene, R"("gamma_n": 2.0e-3)", R"("gamma_n": 2.0e-3, "eta_tangential_ratio": "-1")"),
+      "/contact/eta_tangential_ratio", "must be >= 0", "\"-1\"");
+}
+
+TEST(DemSceneParse, PlainTableHasNoPeriodicBox) {
+  ScratchDir dir;
+  dir.write("grains.xyzr", "0 0 0 1e-4\n1e-3 0 0 1e-4\n");
+  const std::string particles = R"({ "source": "xyzr", "path": "grains.xyzr" })";
+  const std::string text = R"({ "particles": )" + particles + R"(, "periodic": [true, false, false] })";
+  const auto problems = problems_of(text, "scene.json", dir.file(""));
+  ASSERT_EQ(problems.size(), 1u) << protocol::format(problems);
+  EXPECT_EQ(problems[0].pointer, "/periodic");
+  EXPECT_NE(problems[0].message.find("no periodic box"), std::string::npos) << protocol::format(problems[0]);
+  // box control needs periodic axes, which a plain table never has, though "periodic" defaults to true
+  const std::string controlled =
+      R"({ "particles": )" + particles +
+      R"(, "box_control": { "axes": [ { "mode": "stress", "target_stress": "1 MPa" },
+                                   { "mode": "fixed" }, { "mode": "fixed" } ] } })";
+  const auto control_problems = problems_of(controlled, "scene.json", dir.file(""));
+  ASSERT_EQ(control_problems.size(), 1u) << protocol::format(control_problems);
+  EXPECT_EQ(control_problems[0].pointer, "/box_control/axes/0");
+  const dem::Scene plain = parse_scene(R"({ "particles": )" + particles + "}", "scene.json", dir.file(""));
+  EXPECT_EQ(plain.periodic, (std::array<bool, 3>{false, false, false}));
+}
+
+// What parse_scene cannot know until the grains exist: checked by prepare_scene, before any output.
+std::vector<protocol::Diagnostic> preparation_problems_of(const std::string& text) {
+  LoadedScene loaded;
+  loaded.path = "scene.json";
+  loaded.text = text;
+  loaded.scene = parse_scene(loaded.text, loaded.path, ".");
+  try {
+    prepare_scene(loaded);
+  } catch (const SceneError& error) {
+    return error.diagnostics();
+  }
+  return {};
+}
+
+TEST(DemSceneParse, PeriodicBoxTooShortForItsGrainsIsReportedWhenPrepared) {
+  // one fcc cell at phi 0.5 is 3.2 r long: a grain would meet two images of one partner
+  const std::string text =
+      replaced(valid_scene, R"("source": "random_gas", "count": 50, "volume_fraction": 0.2,)",
+               R"("source": "fcc", "fcc_cells": 1, "volume_fraction": 0.5,)");
+  const auto problems = preparation_problems_of(text);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].pointer, "/particles");
+  EXPECT_NE(problems[0].message.find("too short for its largest grain"), std::string::npos)
+      << protocol::format(problems[0]);
+  EXPECT_TRUE(preparation_problems_of(replaced(text, R"("fcc_cells": 1)", R"("fcc_cells": 2)")).empty());
+}
+
+TEST(DemSceneParse, TrackedIdThatNoGrainHasIsReportedWhenPrepared) {
+  const std::string text = replaced(valid_scene, R"("thermo_every": 5)",
+                                    R"("thermo_every": 5, "trajectory_every": 5, "tracked_ids": [3, 51])");
+  const auto problems = preparation_problems_of(text);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].pointer, "/record/tracked_ids");
+  EXPECT_NE(problems[0].message.find("no grain has id 51"), std::string::npos)
+      << protocol::format(problems[0]);
+  EXPECT_TRUE(preparation_problems_of(replaced(text, "[3, 51]", "[3, 50]")).empty());
+}
+
+TEST(DemSceneParse, GrainTooSmallForItsInertiaIsReportedWhenPrepared) {
+  // m r^2 underflows: the inverse inertia is infinite and the first step would be NaN
+  std::string text = replaced(listed_scene(), R"("radius": 1.0e-4, "angular_velocity")",
+                              R"("radius": 1.0e-80, "angular_velocity")");
+  const auto problems = preparation_problems_of(text);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].message.find("grain 7"), std::string::npos) << protocol::format(problems[0]);
+  EXPECT_NE(problems[0].message.find("moment of inertia"), std::string::npos)
+      << protocol::format(problems[0]);
 }
 
 }  // namespace

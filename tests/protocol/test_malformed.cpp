@@ -25,6 +25,7 @@ const MalformedCase malformed_cases[] = {
     {"syntax-missing-colon", 3, 10, "", "JSON syntax error"},
     {"syntax-unterminated-string", 3, 16, "", "JSON syntax error"},
     {"syntax-bare-word", 13, 36, "", "JSON syntax error"},
+    {"number-overflow", 13, 36, "", "JSON value out of range: number overflow parsing '1e400'"},
     {"missing-format", 1, 1, "", "missing required key \"format\""},
     {"wrong-format-version", 2, 13, "/format", "unsupported format"},
     {"unknown-top-level-key", 8, 13, "/stagse", "unknown key \"stagse\""},
@@ -46,12 +47,16 @@ const MalformedCase malformed_cases[] = {
     {"condition-bad-comparison", 10, 15, "/stages/0/until", "expected the comparison >= or <="},
     {"condition-wrong-dimension", 10, 15, "/stages/0/until", "expected a stress (Pa), got a length (m)"},
     {"cycle-above-max-load", 12, 95, "/stages/2/amplitude", "stage \"oscillate\": the cycle's peak 12 MPa"},
-    {"rate-above-max-rate", 14, 81, "/stages/3/rate", "stage \"jump\": rate 0.1 1/s needs 457.2 mm/min, above the limit max rate 60 mm/min"},
-    {"position-beyond-stroke", 9, 93, "/stages/0/to", "stage \"approach\": target 25 mm is beyond the limit max stroke 20 mm"},
-    {"condition-above-max-load", 10, 15, "/stages/0/until", "stage \"approach\" waits for 400 kN, above the limit max load"},
+    {"rate-above-max-rate", 14, 81, "/stages/3/rate",
+     "stage \"jump\": rate 0.1 1/s needs 457.2 mm/min, above the limit max rate 60 mm/min"},
+    {"position-beyond-stroke", 9, 93, "/stages/0/to",
+     "stage \"approach\": target 25 mm is beyond the limit max stroke 20 mm"},
+    {"condition-above-max-load", 10, 15, "/stages/0/until",
+     "stage \"approach\" waits for 400 kN, above the limit max load"},
     {"tensile-load-target", 15, 63, "/stages/4/to", "a compression press cannot pull"},
     {"unknown-parameter", 10, 15, "/stages/0/until", "unknown parameter $confinig (known: $confining)"},
-    {"parameter-wrong-dimension", 12, 73, "/stages/2/mean", "got \"1 mm\", which is a length (m) (from $confining"},
+    {"parameter-wrong-dimension", 12, 73, "/stages/2/mean",
+     "got \"1 mm\", which is a length (m) (from $confining"},
     {"sweep-missing-values", 11, 5, "/stages/1", "missing required key \"values\""},
     {"sweep-empty-values", 11, 51, "/stages/1/values", "expected a non-empty array"},
     {"sweep-shadows-parameter", 11, 32, "/stages/1/for", "would hide the parameter"},
@@ -72,12 +77,17 @@ const MalformedCase malformed_cases[] = {
     {"cycle-missing-frequency", 12, 5, "/stages/2", "missing required key \"frequency\""},
     {"extends-cycle", 3, 29, "/extends", "already in the extends chain"},
     {"override-bad-type", 13, 36, "/stages/2/count", "expected a positive whole number, got \"1 MPa\""},
-    {"log-sampling-bad-first", 13, 73, "/stages/2/acquisition/log/first", "expected the first sample time (s)"},
+    {"log-sampling-bad-first", 13, 73, "/stages/2/acquisition/log/first",
+     "expected the first sample time (s)"},
 };
 
-void PrintTo(const MalformedCase& c, std::ostream* os) { *os << c.file; }
+void PrintTo(const MalformedCase& c, std::ostream* os) {
+  *os << c.file;
+}
 
-std::string path_of(const MalformedCase& c) { return std::string(PRESSRIG_MALFORMED_DIR) + "/" + c.file + ".json"; }
+std::string path_of(const MalformedCase& c) {
+  return std::string(PRESSRIG_MALFORMED_DIR) + "/" + c.file + ".json";
+}
 
 class MalformedProtocol : public testing::TestWithParam<MalformedCase> {};
 
