@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "dem_scene/load_scene.hpp"
@@ -263,9 +264,13 @@ void read_record(SceneFields f, dem::Scene& s) {
   f.read("contacts_every", s.contacts_every);
   f.require("thermo_every", s.thermo_every >= 1, "must be >= 1");
   if (const json* ids = f.raw("tracked_ids")) {
-    if (!ids->is_array() ||
-        !std::all_of(ids->begin(), ids->end(), [](const json& x) { return x.is_number_integer(); }))
-      f.error("tracked_ids", "expected an array of grain ids (integers), got " + quoted(*ids));
+    const auto is_id = [](const json& x) {  // an integer that fits the ids' int64
+      return x.is_number_integer() &&
+             !(x.is_number_unsigned() &&
+               x.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()));
+    };
+    if (!ids->is_array() || !std::all_of(ids->begin(), ids->end(), is_id))
+      f.error("tracked_ids", "expected an array of grain ids (integers below 2^63), got " + quoted(*ids));
     else
       for (const json& id : *ids) s.tracked_ids.push_back(id.get<std::int64_t>());
   }

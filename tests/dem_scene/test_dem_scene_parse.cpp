@@ -235,6 +235,13 @@ TEST(DemSceneParse, TrackedIdsWithoutTrajectoryInterval) {
                  "/record/tracked_ids", "trajectory_every", "[1, 2]");
 }
 
+TEST(DemSceneParse, TrackedIdBeyondTheIdRange) {
+  expect_problem(
+      replaced(valid_scene, R"("thermo_every": 5)",
+               R"("thermo_every": 5, "trajectory_every": 5, "tracked_ids": [1, 9223372036854775808])"),
+      "/record/tracked_ids", "below 2^63", "[1, 9223372036854775808]");
+}
+
 TEST(DemSceneParse, JsonSyntaxErrorIsLocated) {
   const std::string text = replaced(valid_scene, R"("steps": 20,)", R"("steps": 20)");  // missing comma
   const auto problems = problems_of(text);
