@@ -23,7 +23,8 @@ void SegmentGenerator::begin(const frame::Segment& segment, double start_setpoin
     case frame::SegmentKind::ramp:
     case frame::SegmentKind::step: {
       bounded_ = std::isfinite(segment.target);
-      target_ = bounded_ ? (segment.target_is_relative ? start_setpoint + segment.target : segment.target) : 0.0;
+      target_ =
+          bounded_ ? (segment.target_is_relative ? start_setpoint + segment.target : segment.target) : 0.0;
       jump_ = bounded_ && !std::isfinite(segment.rate);
       if (bounded_) {
         velocity_ = (target_ >= start_setpoint ? 1.0 : -1.0) * std::abs(segment.rate);

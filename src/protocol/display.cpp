@@ -12,15 +12,21 @@ std::string show_number(double value) {
   return buffer;
 }
 
-std::string show_position(double metres) { return show_number(metres * 1e3) + " mm"; }
-std::string show_speed(double metres_per_second) { return show_number(metres_per_second * 6e4) + " mm/min"; }
+std::string show_position(double metres) {
+  return show_number(metres * 1e3) + " mm";
+}
+std::string show_speed(double metres_per_second) {
+  return show_number(metres_per_second * 6e4) + " mm/min";
+}
 
 std::string show_load(double newtons) {
   if (std::abs(newtons) >= 1e3) return show_number(newtons / 1e3) + " kN";
   return show_number(newtons) + " N";
 }
 
-std::string show_load_rate(double newtons_per_second) { return show_number(newtons_per_second) + " N/s"; }
+std::string show_load_rate(double newtons_per_second) {
+  return show_number(newtons_per_second) + " N/s";
+}
 
 std::string show_stress(double pascals) {
   if (std::abs(pascals) < 1e5 && pascals != 0.0) return show_number(pascals / 1e3) + " kPa";
@@ -31,9 +37,15 @@ std::string show_stress_rate(double pascals_per_second) {
   return show_number(pascals_per_second / 1e6) + " MPa/s";
 }
 
-std::string show_strain(double strain) { return show_number(strain); }
-std::string show_strain_rate(double per_second) { return show_number(per_second) + " 1/s"; }
-std::string show_frequency(double hertz) { return show_number(hertz) + " Hz"; }
+std::string show_strain(double strain) {
+  return show_number(strain);
+}
+std::string show_strain_rate(double per_second) {
+  return show_number(per_second) + " 1/s";
+}
+std::string show_frequency(double hertz) {
+  return show_number(hertz) + " Hz";
+}
 
 std::string show_duration(double seconds) {
   if (!std::isfinite(seconds)) return "unknown";

@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <array>
-#include <cstring>
-#include <limits>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <limits>
 
 #include "record/file_layout.hpp"
 #include "record/h5_attributes.hpp"
@@ -19,7 +19,9 @@ namespace {
 using h5::check_status;
 using h5::Handle;
 
-std::string context_of(const std::string& path) { return "RunFile: '" + path + "'"; }
+std::string context_of(const std::string& path) {
+  return "RunFile: '" + path + "'";
+}
 
 // SWMR read first: it is the only mode that opens a file whose writer is still running or was killed (the
 // superblock still says "open for writing"); plain read-only covers files written without SWMR.
@@ -39,8 +41,8 @@ Handle open_file(const std::string& path) {
       if (!ignored && size < allocated)
         throw RecorderError(context + ": truncated: the file is " + std::to_string(size) +
                             " bytes but HDF5 allocated " + std::to_string(allocated) +
-                            " (a write failed, e.g. on a full disk); `truncate -s " + std::to_string(allocated) +
-                            "` on it makes it readable");
+                            " (a write failed, e.g. on a full disk); `truncate -s " +
+                            std::to_string(allocated) + "` on it makes it readable");
       throw RecorderError(context + ": not a readable HDF5 file (H5Fopen failed: " + swmr_error + ")");
     }
   }
@@ -53,8 +55,8 @@ std::map<std::string, std::string> read_run_attributes(hid_t file, const std::st
   if (format == attributes.end())
     throw RecorderError(context + ": not a pressrig run file (no root attribute 'format')");
   if (format->second != layout::format_name)
-    throw RecorderError(context + ": not a pressrig run file (format is '" + format->second + "', expected '" +
-                        layout::format_name + "')");
+    throw RecorderError(context + ": not a pressrig run file (format is '" + format->second +
+                        "', expected '" + layout::format_name + "')");
   return attributes;
 }
 
@@ -62,7 +64,8 @@ double read_scalar(hid_t group, const char* name, const std::string& context) {
   const std::string where = context + " dataset '/sample/" + name + "'";
   Handle dataset = h5::checked_dataset(H5Dopen2(group, name, H5P_DEFAULT), where, "H5Dopen2");
   double value = 0.0;
-  check_status(H5Dread(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value), where, "H5Dread");
+  check_status(H5Dread(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value), where,
+               "H5Dread");
   return value;
 }
 
@@ -89,7 +92,8 @@ std::string fixed_text(const char (&field)[N]) {
 hsize_t extent_of(hid_t dataset, const std::string& where) {
   Handle space = h5::checked_dataspace(H5Dget_space(dataset), where, "H5Dget_space");
   hsize_t size = 0;
-  if (H5Sget_simple_extent_ndims(space.get()) != 1) throw RecorderError(where + ": not a one-dimensional dataset");
+  if (H5Sget_simple_extent_ndims(space.get()) != 1)
+    throw RecorderError(where + ": not a one-dimensional dataset");
   check_status(H5Sget_simple_extent_dims(space.get(), &size, nullptr), where, "H5Sget_simple_extent_dims");
   return size;
 }
@@ -103,9 +107,10 @@ void read_rows(hid_t dataset, hid_t memory_type, hsize_t first, hsize_t count, s
   Handle file_space = h5::checked_dataspace(H5Dget_space(dataset), where, "H5Dget_space");
   check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &first, nullptr, &count, nullptr), where,
                "H5Sselect_hyperslab");
-  Handle memory_space = h5::checked_dataspace(H5Screate_simple(1, &count, nullptr), where, "H5Screate_simple");
-  check_status(H5Dread(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, out.data()), where,
-               "H5Dread");
+  Handle memory_space =
+      h5::checked_dataspace(H5Screate_simple(1, &count, nullptr), where, "H5Screate_simple");
+  check_status(H5Dread(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, out.data()),
+               where, "H5Dread");
 }
 
 template <typename Record>
@@ -121,9 +126,9 @@ std::vector<PlanRow> read_plan(hid_t file, const std::string& context) {
   Handle type = layout::plan_type();
   std::vector<PlanRow> plan;
   for (const auto& record : read_table<layout::PlanRecord>(file, layout::plan_dataset, type.get(), context)) {
-    plan.push_back(PlanRow{record.index, fixed_text(record.name), fixed_text(record.kind), fixed_text(record.control),
-                           record.target, record.rate, record.mean, record.amplitude, record.frequency, record.cycles,
-                           record.duration});
+    plan.push_back(PlanRow{record.index, fixed_text(record.name), fixed_text(record.kind),
+                           fixed_text(record.control), record.target, record.rate, record.mean,
+                           record.amplitude, record.frequency, record.cycles, record.duration});
   }
   return plan;
 }
@@ -131,8 +136,10 @@ std::vector<PlanRow> read_plan(hid_t file, const std::string& context) {
 std::vector<EventRow> read_events(hid_t file, const std::string& context) {
   Handle type = layout::event_type();
   std::vector<EventRow> events;
-  for (const auto& record : read_table<layout::EventRecord>(file, layout::events_dataset, type.get(), context))
-    events.push_back(EventRow{record.time, fixed_text(record.kind), record.stage, fixed_text(record.message)});
+  for (const auto& record :
+       read_table<layout::EventRecord>(file, layout::events_dataset, type.get(), context))
+    events.push_back(
+        EventRow{record.time, fixed_text(record.kind), record.stage, fixed_text(record.message)});
   return events;
 }
 
@@ -146,7 +153,8 @@ void read_new_samples(hid_t file, const std::string& context, SampleColumns& sam
   hsize_t rows = std::numeric_limits<hsize_t>::max();
   for (std::size_t i = 0; i < layout::column_count; ++i) {
     const std::string where = context + " dataset '/data/" + layout::columns[i].name + "'";
-    datasets[i] = h5::checked_dataset(H5Dopen2(group.get(), layout::columns[i].name, H5P_DEFAULT), where, "H5Dopen2");
+    datasets[i] =
+        h5::checked_dataset(H5Dopen2(group.get(), layout::columns[i].name, H5P_DEFAULT), where, "H5Dopen2");
     rows = std::min(rows, extent_of(datasets[i].get(), where));
   }
   const hsize_t first = samples.size();
@@ -159,12 +167,14 @@ void read_new_samples(hid_t file, const std::string& context, SampleColumns& sam
   for (std::size_t i = 0; i < doubles.size(); ++i)
     read_rows(datasets[i].get(), H5T_NATIVE_DOUBLE, first, count, *doubles[i],
               context + " dataset '/data/" + layout::columns[i].name + "'");
-  read_rows(datasets[6].get(), H5T_NATIVE_UINT32, first, count, fresh.stage, context + " dataset '/data/stage'");
+  read_rows(datasets[6].get(), H5T_NATIVE_UINT32, first, count, fresh.stage,
+            context + " dataset '/data/stage'");
   read_rows(datasets[7].get(), H5T_NATIVE_UINT64, first, count, fresh.sequence,
             context + " dataset '/data/sequence'");
 
   std::size_t written = 0;
-  while (written < count && !std::isnan(fresh.time[written]) && fresh.stage[written] != layout::unwritten_stage &&
+  while (written < count && !std::isnan(fresh.time[written]) &&
+         fresh.stage[written] != layout::unwritten_stage &&
          fresh.sequence[written] != layout::unwritten_sequence)
     ++written;
   auto append = [written](auto& to, auto& from) {

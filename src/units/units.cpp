@@ -8,8 +8,12 @@
 
 namespace pressrig::units {
 
-Dimension operator*(Dimension a, Dimension b) { return {a.m + b.m, a.kg + b.kg, a.s + b.s}; }
-Dimension operator/(Dimension a, Dimension b) { return {a.m - b.m, a.kg - b.kg, a.s - b.s}; }
+Dimension operator*(Dimension a, Dimension b) {
+  return {a.m + b.m, a.kg + b.kg, a.s + b.s};
+}
+Dimension operator/(Dimension a, Dimension b) {
+  return {a.m - b.m, a.kg - b.kg, a.s - b.s};
+}
 
 namespace {
 
@@ -58,7 +62,9 @@ struct Term {
   throw UnitError("\"" + std::string(text) + "\": " + what);
 }
 
-Dimension power(Dimension d, int exponent) { return {d.m * exponent, d.kg * exponent, d.s * exponent}; }
+Dimension power(Dimension d, int exponent) {
+  return {d.m * exponent, d.kg * exponent, d.s * exponent};
+}
 
 std::optional<Term> lookup_symbol(std::string_view word) {
   for (const auto& unit : unit_symbols) {
@@ -79,7 +85,9 @@ bool is_letter(char c) {
   return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || byte >= 0x80;  // UTF-8 bytes for µ/μ
 }
 
-bool is_digit(char c) { return c >= '0' && c <= '9'; }
+bool is_digit(char c) {
+  return c >= '0' && c <= '9';
+}
 
 // Parses the unit expression after the number; `whole` is the original text for messages.
 class UnitExpressionParser {
@@ -101,7 +109,8 @@ class UnitExpressionParser {
     }
     if (pos_ < units_.size()) {
       if (units_[pos_] == '/') fail(whole_, "more than one '/' in the unit");
-      fail(whole_, "unexpected '" + std::string(1, units_[pos_]) + "' in the unit \"" + std::string(units_) + "\"");
+      fail(whole_,
+           "unexpected '" + std::string(1, units_[pos_]) + "' in the unit \"" + std::string(units_) + "\"");
     }
     return result;
   }
@@ -166,12 +175,13 @@ Quantity parse_quantity(std::string_view text) {
   if (trimmed.empty()) fail(text, "empty quantity");
   std::string_view number_text = trimmed;
   if (number_text.front() == '+') number_text.remove_prefix(1);
-  if (number_text.empty() || !(is_digit(number_text.front()) || number_text.front() == '.' ||
-                               number_text.front() == '-')) {
+  if (number_text.empty() ||
+      !(is_digit(number_text.front()) || number_text.front() == '.' || number_text.front() == '-')) {
     fail(text, "expected a number first");
   }
   double value = 0.0;
-  const auto [end, error] = std::from_chars(number_text.data(), number_text.data() + number_text.size(), value);
+  const auto [end, error] =
+      std::from_chars(number_text.data(), number_text.data() + number_text.size(), value);
   if (error != std::errc{}) fail(text, "expected a number first");
   if (!std::isfinite(value)) fail(text, "the number must be finite");
   auto units = std::string_view(end, static_cast<std::size_t>(number_text.data() + number_text.size() - end));
@@ -200,10 +210,18 @@ std::string si_unit(Dimension d) {
     const char* unit;
   };
   static constexpr std::array<Named, 12> named{{
-      {dims::dimensionless, "1"}, {dims::length, "m"},      {dims::mass, "kg"},
-      {dims::time, "s"},          {dims::area, "m^2"},       {dims::velocity, "m/s"},
-      {dims::frequency, "1/s"},   {dims::force, "N"},        {dims::force_rate, "N/s"},
-      {dims::stress, "Pa"},       {dims::stress_rate, "Pa/s"}, {dims::density, "kg/m^3"},
+      {dims::dimensionless, "1"},
+      {dims::length, "m"},
+      {dims::mass, "kg"},
+      {dims::time, "s"},
+      {dims::area, "m^2"},
+      {dims::velocity, "m/s"},
+      {dims::frequency, "1/s"},
+      {dims::force, "N"},
+      {dims::force_rate, "N/s"},
+      {dims::stress, "Pa"},
+      {dims::stress_rate, "Pa/s"},
+      {dims::density, "kg/m^3"},
   }};
   for (const auto& entry : named) {
     if (entry.dimension == d) return entry.unit;
@@ -227,12 +245,18 @@ std::string describe(Dimension d) {
     const char* noun;
   };
   static constexpr std::array<Noun, 12> nouns{{
-      {dims::dimensionless, "a dimensionless number"}, {dims::length, "a length"},
-      {dims::mass, "a mass"},                          {dims::time, "a time"},
-      {dims::area, "an area"},                         {dims::velocity, "a speed"},
-      {dims::frequency, "a frequency or rate"},        {dims::force, "a force"},
-      {dims::force_rate, "a force rate"},              {dims::stress, "a stress"},
-      {dims::stress_rate, "a stress rate"},            {dims::density, "a density"},
+      {dims::dimensionless, "a dimensionless number"},
+      {dims::length, "a length"},
+      {dims::mass, "a mass"},
+      {dims::time, "a time"},
+      {dims::area, "an area"},
+      {dims::velocity, "a speed"},
+      {dims::frequency, "a frequency or rate"},
+      {dims::force, "a force"},
+      {dims::force_rate, "a force rate"},
+      {dims::stress, "a stress"},
+      {dims::stress_rate, "a stress rate"},
+      {dims::density, "a density"},
   }};
   for (const auto& entry : nouns) {
     if (entry.dimension == d) return std::string(entry.noun) + " (" + si_unit(d) + ")";

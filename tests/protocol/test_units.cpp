@@ -29,26 +29,27 @@ TEST_P(ParsesQuantity, ToSiValueAndDimension) {
 
 INSTANTIATE_TEST_SUITE_P(
     Brief, ParsesQuantity,
-    testing::Values(GoodCase{"0.1 mm/min", 0.1e-3 / 60, dims::velocity}, GoodCase{"0.5 MPa", 0.5e6, dims::stress},
-                    GoodCase{"9.8e-3 1/s", 9.8e-3, dims::frequency}, GoodCase{"1 Hz", 1.0, dims::frequency},
-                    GoodCase{"1.8e-3", 1.8e-3, dims::dimensionless}, GoodCase{"300 kN", 3e5, dims::force},
-                    GoodCase{"5.08 cm", 0.0508, dims::length}, GoodCase{"355 um", 355e-6, dims::length},
-                    GoodCase{"355 \xC2\xB5m", 355e-6, dims::length}, GoodCase{"355 \xCE\xBCm", 355e-6, dims::length},
-                    GoodCase{"20.27 cm2", 20.27e-4, dims::area}, GoodCase{"20.27 cm^2", 20.27e-4, dims::area},
-                    GoodCase{"2500 kg/m3", 2500.0, dims::density}, GoodCase{"1 h", 3600.0, dims::time},
-                    GoodCase{"3600 s", 3600.0, dims::time}, GoodCase{"10 ms", 0.01, dims::time},
-                    GoodCase{"100 Hz", 100.0, dims::frequency}, GoodCase{"2 min", 120.0, dims::time},
-                    GoodCase{"0.232 kg", 0.232, dims::mass}, GoodCase{"5 g", 5e-3, dims::mass},
-                    GoodCase{"20 N/s", 20.0, dims::force_rate}, GoodCase{"0.5 MPa/s", 0.5e6, dims::stress_rate},
-                    GoodCase{"2 N*m", 2.0, Dimension{2, 1, -2}}, GoodCase{"2 N.m", 2.0, Dimension{2, 1, -2}},
-                    GoodCase{"3 m/s^2", 3.0, Dimension{1, 0, -2}}, GoodCase{"4 m^-1", 4.0, Dimension{-1, 0, 0}},
-                    GoodCase{"7 mHz", 7e-3, dims::frequency},
-                    GoodCase{"1 GPa", 1e9, dims::stress}, GoodCase{"29 GPa", 29e9, dims::stress},
-                    GoodCase{"3 nm", 3e-9, dims::length}, GoodCase{"-2 mm", -2e-3, dims::length},
-                    GoodCase{"+2 mm", 2e-3, dims::length}, GoodCase{"  4 MPa  ", 4e6, dims::stress},
-                    GoodCase{"5mm", 5e-3, dims::length}, GoodCase{".5 s", 0.5, dims::time},
-                    GoodCase{"1e3 N", 1e3, dims::force}, GoodCase{"2 Mg", 2e3, dims::mass},
-                    GoodCase{"6.6e-5 1/s", 6.6e-5, dims::frequency}, GoodCase{"1 kN/min", 1e3 / 60, dims::force_rate}));
+    testing::Values(
+        GoodCase{"0.1 mm/min", 0.1e-3 / 60, dims::velocity}, GoodCase{"0.5 MPa", 0.5e6, dims::stress},
+        GoodCase{"9.8e-3 1/s", 9.8e-3, dims::frequency}, GoodCase{"1 Hz", 1.0, dims::frequency},
+        GoodCase{"1.8e-3", 1.8e-3, dims::dimensionless}, GoodCase{"300 kN", 3e5, dims::force},
+        GoodCase{"5.08 cm", 0.0508, dims::length}, GoodCase{"355 um", 355e-6, dims::length},
+        GoodCase{"355 \xC2\xB5m", 355e-6, dims::length}, GoodCase{"355 \xCE\xBCm", 355e-6, dims::length},
+        GoodCase{"20.27 cm2", 20.27e-4, dims::area}, GoodCase{"20.27 cm^2", 20.27e-4, dims::area},
+        GoodCase{"2500 kg/m3", 2500.0, dims::density}, GoodCase{"1 h", 3600.0, dims::time},
+        GoodCase{"3600 s", 3600.0, dims::time}, GoodCase{"10 ms", 0.01, dims::time},
+        GoodCase{"100 Hz", 100.0, dims::frequency}, GoodCase{"2 min", 120.0, dims::time},
+        GoodCase{"0.232 kg", 0.232, dims::mass}, GoodCase{"5 g", 5e-3, dims::mass},
+        GoodCase{"20 N/s", 20.0, dims::force_rate}, GoodCase{"0.5 MPa/s", 0.5e6, dims::stress_rate},
+        GoodCase{"2 N*m", 2.0, Dimension{2, 1, -2}}, GoodCase{"2 N.m", 2.0, Dimension{2, 1, -2}},
+        GoodCase{"3 m/s^2", 3.0, Dimension{1, 0, -2}}, GoodCase{"4 m^-1", 4.0, Dimension{-1, 0, 0}},
+        GoodCase{"7 mHz", 7e-3, dims::frequency}, GoodCase{"1 GPa", 1e9, dims::stress},
+        GoodCase{"29 GPa", 29e9, dims::stress}, GoodCase{"3 nm", 3e-9, dims::length},
+        GoodCase{"-2 mm", -2e-3, dims::length}, GoodCase{"+2 mm", 2e-3, dims::length},
+        GoodCase{"  4 MPa  ", 4e6, dims::stress}, GoodCase{"5mm", 5e-3, dims::length},
+        GoodCase{".5 s", 0.5, dims::time}, GoodCase{"1e3 N", 1e3, dims::force},
+        GoodCase{"2 Mg", 2e3, dims::mass}, GoodCase{"6.6e-5 1/s", 6.6e-5, dims::frequency},
+        GoodCase{"1 kN/min", 1e3 / 60, dims::force_rate}));
 
 struct BadCase {
   const char* text;
@@ -65,7 +66,8 @@ TEST_P(RejectsQuantity, WithMessageNamingTheProblem) {
   } catch (const UnitError& error) {
     const std::string message = error.what();
     EXPECT_NE(message.find(c.fragment), std::string::npos) << message;
-    EXPECT_NE(message.find(std::string("\"") + c.text + "\""), std::string::npos) << "names the text: " << message;
+    EXPECT_NE(message.find(std::string("\"") + c.text + "\""), std::string::npos)
+        << "names the text: " << message;
   }
 }
 
@@ -73,14 +75,15 @@ INSTANTIATE_TEST_SUITE_P(
     Junk, RejectsQuantity,
     testing::Values(BadCase{"", "empty"}, BadCase{"   ", "empty"}, BadCase{"mm", "expected a number"},
                     BadCase{"nan", "expected a number"}, BadCase{"inf MPa", "expected a number"},
-                    BadCase{"1e999 Pa", "expected a number"}, BadCase{"5 furlongs", "unknown unit \"furlongs\""},
-                    BadCase{"5 mm mm", "unexpected ' '"}, BadCase{"5 mm)", "unexpected ')'"},
-                    BadCase{"5 m/s/s", "more than one '/'"}, BadCase{"5 m^", "missing exponent"},
-                    BadCase{"5 m^0", "exponent must be 1 to 9"}, BadCase{"5 kmin", "unknown unit \"kmin\""},
-                    BadCase{"5 kh", "unknown unit \"kh\""}, BadCase{"5 %", "expected a unit symbol"},
-                    BadCase{"5 m*", "expected a unit symbol"}, BadCase{"5 /s", "expected a unit symbol"},
-                    BadCase{"5,0 m", "unexpected ','"}, BadCase{"1/s", "unexpected '/'"},
-                    BadCase{"0x10 m", "unknown unit \"x\""}, BadCase{"5 Kg", "unknown unit \"Kg\""}));
+                    BadCase{"1e999 Pa", "expected a number"},
+                    BadCase{"5 furlongs", "unknown unit \"furlongs\""}, BadCase{"5 mm mm", "unexpected ' '"},
+                    BadCase{"5 mm)", "unexpected ')'"}, BadCase{"5 m/s/s", "more than one '/'"},
+                    BadCase{"5 m^", "missing exponent"}, BadCase{"5 m^0", "exponent must be 1 to 9"},
+                    BadCase{"5 kmin", "unknown unit \"kmin\""}, BadCase{"5 kh", "unknown unit \"kh\""},
+                    BadCase{"5 %", "expected a unit symbol"}, BadCase{"5 m*", "expected a unit symbol"},
+                    BadCase{"5 /s", "expected a unit symbol"}, BadCase{"5,0 m", "unexpected ','"},
+                    BadCase{"1/s", "unexpected '/'"}, BadCase{"0x10 m", "unknown unit \"x\""},
+                    BadCase{"5 Kg", "unknown unit \"Kg\""}));
 
 TEST(ParseAs, ReturnsSiValueForTheExpectedDimension) {
   EXPECT_DOUBLE_EQ(parse_as("0.5 MPa", dims::stress), 5e5);

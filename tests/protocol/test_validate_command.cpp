@@ -12,7 +12,9 @@ namespace {
 using pressrig::cli::validate_command;
 namespace cli = pressrig::cli;
 
-std::string shipped(const std::string& name) { return std::string(PRESSRIG_SOURCE_DIR) + "/protocols/" + name; }
+std::string shipped(const std::string& name) {
+  return std::string(PRESSRIG_SOURCE_DIR) + "/protocols/" + name;
+}
 
 struct Result {
   int code;
@@ -32,7 +34,8 @@ TEST(ValidateCommand, PrintsTheDryRunSummary) {
   EXPECT_NE(r.out.find("  3  step  step strain  by 0.00176, at 0.0098 1/s"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("log-spaced sampling"), std::string::npos);
   EXPECT_NE(r.out.find("duration  0:53:20"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("peak      load 16.21 kN (stress 8 MPa) of limit 20.27 kN (10 MPa)"), std::string::npos)
+  EXPECT_NE(r.out.find("peak      load 16.21 kN (stress 8 MPa) of limit 20.27 kN (10 MPa)"),
+            std::string::npos)
       << r.out;
 }
 
@@ -82,8 +85,8 @@ TEST(ValidateCommand, JsonOutputForValidAndInvalidFiles) {
   EXPECT_EQ(report.at("stages").size(), 7u);
   EXPECT_EQ(report.at("sha256").get<std::string>().size(), 64u);
 
-  const auto invalid =
-      run({std::string(PRESSRIG_SOURCE_DIR) + "/tests/protocol/malformed/rate-wrong-dimension.json", "--json"});
+  const auto invalid = run(
+      {std::string(PRESSRIG_SOURCE_DIR) + "/tests/protocol/malformed/rate-wrong-dimension.json", "--json"});
   EXPECT_EQ(invalid.code, cli::exit_invalid_input);
   const auto problems = nlohmann::json::parse(invalid.out);
   EXPECT_FALSE(problems.at("valid").get<bool>());

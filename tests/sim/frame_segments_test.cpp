@@ -36,8 +36,8 @@ TEST(FrameSegments, PositionRampReachesItsTargetAtTheCommandedRate) {
 TEST(FrameSegments, LoadRampAndHoldOnTheSpecimen) {
   auto frame = testing::make_frame();
   ASSERT_TRUE(frame->activate({}).accepted);
-  testing::run_segments(*frame, {testing::ramp(ControlMode::load, 2000.0, 1000.0),
-                                 testing::hold(ControlMode::load, 1.0)});
+  testing::run_segments(
+      *frame, {testing::ramp(ControlMode::load, 2000.0, 1000.0), testing::hold(ControlMode::load, 1.0)});
   Recording recording;
   testing::run_for(*frame, 3.5, recording);
   const auto done = recording.of_kind(FrameEventKind::segment_done);
@@ -46,7 +46,8 @@ TEST(FrameSegments, LoadRampAndHoldOnTheSpecimen) {
   EXPECT_EQ(done[1].segment_end, SegmentEnd::duration);
   EXPECT_NEAR(done[1].time - done[0].time, 1.0, 1e-9);
   // Load noise is 0.5 N rms; the hold keeps the load within 5 N of 2 kN.
-  for (const auto& s : recording.between(done[0].time + 0.05, 3.5)) EXPECT_NEAR(s.load, 2000.0, 5.0) << s.time;
+  for (const auto& s : recording.between(done[0].time + 0.05, 3.5))
+    EXPECT_NEAR(s.load, 2000.0, 5.0) << s.time;
 }
 
 TEST(FrameSegments, StepInStrainAndImmediateStepInPosition) {
@@ -130,7 +131,8 @@ TEST(FrameSegments, FirstEndConditionWins) {
   ASSERT_EQ(done.size(), 1u);
   EXPECT_EQ(done[0].segment_end, SegmentEnd::duration);
   EXPECT_NEAR(done[0].time, 0.25, 1e-9);
-  EXPECT_NEAR(frame->setpoint(), 25e-6, 0.2e-6) << "holds where the ramp was when it ended (the ramp began at the measured position)";
+  EXPECT_NEAR(frame->setpoint(), 25e-6, 0.2e-6)
+      << "holds where the ramp was when it ended (the ramp began at the measured position)";
 }
 
 TEST(FrameSegments, RelativeTargetsResolveAtSegmentStart) {
@@ -158,7 +160,8 @@ TEST(FrameSegments, ModeSwitchIsBumpless) {
   recording = {};
   testing::run_for(*frame, 0.3, recording);
   ASSERT_FALSE(recording.samples.empty());
-  EXPECT_NEAR(recording.samples.front().setpoint, load_at_switch, 5.0) << "load setpoint starts at the measured load";
+  EXPECT_NEAR(recording.samples.front().setpoint, load_at_switch, 5.0)
+      << "load setpoint starts at the measured load";
   for (const auto& s : recording.samples) EXPECT_NEAR(s.load, load_at_switch, 6.0) << s.time;
 }
 
@@ -183,8 +186,8 @@ TEST(FrameSegments, HoldFreezesTheSegmentClockAndResumeContinues) {
 TEST(FrameSegments, StopEmptiesTheQueueAndHoldsPosition) {
   auto frame = testing::make_frame();
   ASSERT_TRUE(frame->activate({}).accepted);
-  testing::run_segments(*frame, {testing::ramp(ControlMode::load, 3000.0, 1000.0),
-                                 testing::hold(ControlMode::load, 10.0)});
+  testing::run_segments(
+      *frame, {testing::ramp(ControlMode::load, 3000.0, 1000.0), testing::hold(ControlMode::load, 10.0)});
   Recording recording;
   testing::run_for(*frame, 1.0, recording);
   ASSERT_TRUE(frame->stop().accepted);
@@ -208,7 +211,8 @@ TEST(FrameSegments, CommandsAreRejectedWithReasons) {
   EXPECT_FALSE(empty.reason.empty());
   EXPECT_FALSE(frame->queue(testing::hold(ControlMode::position, 1.0, 300.0)).accepted) << "300 Hz !| 1 kHz";
   EXPECT_FALSE(frame->queue(testing::ramp(ControlMode::load, 100.0, 0.0)).accepted) << "zero rate";
-  EXPECT_FALSE(frame->queue(testing::sine(ControlMode::load, 100.0, 10.0, 0.0, 1)).accepted) << "no frequency";
+  EXPECT_FALSE(frame->queue(testing::sine(ControlMode::load, 100.0, 10.0, 0.0, 1)).accepted)
+      << "no frequency";
   EXPECT_FALSE(frame->resume().accepted);
   EXPECT_TRUE(frame->deactivate().accepted);
   EXPECT_FALSE(frame->start().accepted);
