@@ -1,11 +1,17 @@
 #include "sim/frame/segment_generator.hpp"
 
+#include <limits>
+
 namespace pressrig::sim {
 namespace {
 
-// Whole ticks needed to cover `seconds`, tolerant of the rounding in e.g. 0.3 * 1000.
+// Whole ticks needed to cover `seconds`, tolerant of the rounding in e.g. 0.3 * 1000. Saturates: a duration
+// beyond 2^63 ticks (2.9e8 years at 1 kHz) runs as long as one without an end, where the plain cast would be
+// undefined and in practice gave 0, a stage that ended at once.
 std::uint64_t ticks_covering(double seconds, double servo_rate) {
-  return static_cast<std::uint64_t>(std::ceil(seconds * servo_rate - 1e-6));
+  const double ticks = std::ceil(seconds * servo_rate - 1e-6);
+  if (!(ticks < 9.2e18)) return std::numeric_limits<std::uint64_t>::max();
+  return ticks > 0.0 ? static_cast<std::uint64_t>(ticks) : 0;
 }
 
 }  // namespace

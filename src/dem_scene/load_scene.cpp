@@ -33,6 +33,11 @@ dem::Scene parse_scene(std::string_view text, const std::string& file,
                        const std::filesystem::path& base_dir) {
   std::vector<protocol::Diagnostic> diagnostics;
   json document;
+  if (const auto deep = protocol::offset_beyond_nesting(text); deep != std::string_view::npos) {
+    const protocol::TextLocation where = protocol::location_of_offset(text, deep);
+    throw SceneError({{file, where.line, where.column, "",
+                       "JSON nested deeper than " + std::to_string(protocol::max_json_nesting) + " levels"}});
+  }
   try {
     document = json::parse(text);
   } catch (const json::parse_error& problem) {

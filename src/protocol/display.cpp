@@ -55,6 +55,10 @@ std::string show_duration(double seconds) {
     std::snprintf(buffer, sizeof buffer, "0:00:0%.2f", seconds);
     return buffer;
   }
+  if (seconds >= 3.6e15) {  // a million million hours: beyond what llround and the h:mm:ss columns hold
+    std::snprintf(buffer, sizeof buffer, "%.3g h", seconds / 3600.0);
+    return buffer;
+  }
   const auto total = static_cast<long long>(std::llround(seconds));
   std::snprintf(buffer, sizeof buffer, "%lld:%02lld:%02lld", total / 3600, (total / 60) % 60, total % 60);
   return buffer;

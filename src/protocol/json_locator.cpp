@@ -198,6 +198,27 @@ TextLocation location_of_offset(std::string_view text, std::size_t offset) {
   return location;
 }
 
+std::size_t offset_beyond_nesting(std::string_view text, std::size_t max_depth) {
+  std::size_t depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;  // the escaped character cannot end the string
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_depth) return i;
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return std::string_view::npos;
+}
+
 TextLocation location_of_quoted_literal(std::string_view text, std::string_view message) {
   const auto open = message.find('\'');
   const auto close = open == std::string_view::npos ? open : message.find('\'', open + 1);

@@ -40,6 +40,12 @@ TextLocation location_of_offset(std::string_view text, std::size_t offset);
 // offset for a number beyond a double's range.
 TextLocation location_of_quoted_literal(std::string_view text, std::string_view message);
 
+// The byte offset of the first '[' or '{' (outside strings) that opens a level deeper than `max_depth`, or
+// npos. Checked before parsing: the locator and nlohmann's dump() recurse once per level, and 30 000 nested
+// arrays overflowed the stack.
+inline constexpr std::size_t max_json_nesting = 64;
+std::size_t offset_beyond_nesting(std::string_view text, std::size_t max_depth = max_json_nesting);
+
 // Escapes a key for use as a JSON pointer token ("~" -> "~0", "/" -> "~1").
 std::string pointer_token(std::string_view key);
 

@@ -50,6 +50,12 @@ std::size_t start_of_bad_token(const std::string& text, std::size_t byte) {
 
 // Parses one file; syntax errors and duplicate keys go to `sink` with their line and column.
 bool parse_source(SourceFile& file, DiagnosticSink& sink) {
+  if (const auto deep = offset_beyond_nesting(file.text); deep != std::string::npos) {
+    const TextLocation where = location_of_offset(file.text, deep);
+    sink.add({file.path, where.line, where.column, "",
+              "JSON nested deeper than " + std::to_string(max_json_nesting) + " levels"});
+    return false;
+  }
   try {
     file.document = json::parse(file.text);
   } catch (const json::parse_error& problem) {

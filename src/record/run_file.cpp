@@ -23,6 +23,8 @@ std::string context_of(const std::string& path) {
   return "RunFile: '" + path + "'";
 }
 
+constexpr unsigned swmr_metadata_read_attempts = 20;
+
 // SWMR read first: it is the only mode that opens a file whose writer is still running or was killed (the
 // superblock still says "open for writing"); plain read-only covers files written without SWMR.
 Handle open_file(const std::string& path) {
@@ -30,7 +32,13 @@ Handle open_file(const std::string& path) {
   std::error_code ignored;
   if (!std::filesystem::exists(path, ignored)) throw RecorderError(context + ": no such file");
   if (std::filesystem::is_directory(path, ignored)) throw RecorderError(context + ": is a directory");
-  hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+  // A SWMR reader retries a metadata block whose checksum fails, in case it caught the writer mid-update,
+  // sleeping twice as long before each retry: HDF5's default of 100 attempts never ends on a corrupt block.
+  // 20 attempts sleep about a millisecond in all, far longer than a writer's update takes.
+  const Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  check_status(H5Pset_metadata_read_attempts(access.get(), swmr_metadata_read_attempts), context,
+               "H5Pset_metadata_read_attempts");
+  hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, access.get());
   if (id < 0) {
     const std::string swmr_error = h5::take_error_stack();
     id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);

@@ -192,6 +192,9 @@ Quantity parse_quantity(std::string_view text) {
     fail(text, "unexpected '" + std::string(1, units.front()) + "' after the number");
   }
   const Term term = UnitExpressionParser(units, text).parse();
+  // "1e308 km" is finite as written but not in SI; an infinite limit or duration would pass for "none"
+  if (!std::isfinite(value * term.factor))
+    fail(text, "the value is beyond the range of a double in SI units");
   return {value * term.factor, term.dimension};
 }
 

@@ -462,6 +462,19 @@ TEST(DemSceneParse, NumberBeyondADoubleIsLocated) {
   EXPECT_EQ(problems[0].column, expected.column);
 }
 
+TEST(DemSceneParse, NestingBeyondSixtyFourLevelsIsRefusedBeforeParsing) {
+  // 30 000 nested arrays overflowed the stack of the locator's recursive scan
+  const std::string deep = std::string(30000, '[') + std::string(30000, ']');
+  const std::string text = replaced(valid_scene, R"("steps": 20)", R"("steps": 20, "comment": )" + deep);
+  const auto problems = problems_of(text);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].message.find("nested deeper than 64 levels"), std::string::npos)
+      << problems[0].message.substr(0, 200);
+  const protocol::TextLocation expected = protocol::location_of_offset(text, text.find('[') + 63);
+  EXPECT_EQ(problems[0].line, expected.line);
+  EXPECT_EQ(problems[0].column, expected.column);
+}
+
 TEST(DemSceneParse, DampingRatioGivenAsTextIsCheckedToo) {
   expect_problem(
       replaced(valid_scene, R"("gamma_n": 2.0e-3)", R"("gamma_n": 2.0e-3, "eta_tangential_ratio": "-1")"),

@@ -26,6 +26,7 @@ const MalformedCase malformed_cases[] = {
     {"syntax-unterminated-string", 3, 16, "", "JSON syntax error"},
     {"syntax-bare-word", 13, 36, "", "JSON syntax error"},
     {"number-overflow", 13, 36, "", "JSON value out of range: number overflow parsing '1e400'"},
+    {"nested-too-deep", 4, 77, "", "JSON nested deeper than 64 levels"},
     {"missing-format", 1, 1, "", "missing required key \"format\""},
     {"wrong-format-version", 2, 13, "/format", "unsupported format"},
     {"unknown-top-level-key", 8, 13, "/stagse", "unknown key \"stagse\""},

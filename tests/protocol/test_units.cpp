@@ -83,7 +83,10 @@ INSTANTIATE_TEST_SUITE_P(
                     BadCase{"5 %", "expected a unit symbol"}, BadCase{"5 m*", "expected a unit symbol"},
                     BadCase{"5 /s", "expected a unit symbol"}, BadCase{"5,0 m", "unexpected ','"},
                     BadCase{"1/s", "unexpected '/'"}, BadCase{"0x10 m", "unknown unit \"x\""},
-                    BadCase{"5 Kg", "unknown unit \"Kg\""}));
+                    BadCase{"5 Kg", "unknown unit \"Kg\""},
+                    // finite as written, infinite in SI: a limit or a duration would read as none
+                    BadCase{"1e308 km", "beyond the range of a double"},
+                    BadCase{"1e306 h", "beyond the range of a double"}));
 
 TEST(ParseAs, ReturnsSiValueForTheExpectedDimension) {
   EXPECT_DOUBLE_EQ(parse_as("0.5 MPa", dims::stress), 5e5);

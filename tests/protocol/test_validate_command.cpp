@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -37,6 +40,28 @@ TEST(ValidateCommand, PrintsTheDryRunSummary) {
   EXPECT_NE(r.out.find("peak      load 16.21 kN (stress 8 MPa) of limit 20.27 kN (10 MPa)"),
             std::string::npos)
       << r.out;
+}
+
+TEST(ValidateCommand, AHoldOfAstronomicalLengthIsShownInHours) {
+  // 1e300 s is beyond llround and the h:mm:ss columns, which printed -2562047788015215:-30:-8
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("pressrig_validate_long_hold_" + std::to_string(::getpid()) + ".json"))
+                               .string();
+  std::ofstream(path) << R"({
+  "format": "pressrig-protocol/1", "name": "long",
+  "sample": {"cup_diameter": "5.08 cm", "height": "7.62 cm", "mass": "0.232 kg",
+             "material": {"name": "glass", "density": "2500 kg/m3"}},
+  "limits": {"max_load": "300 kN", "max_stress": "10 MPa", "max_stroke": "20 mm", "max_rate": "60 mm/min"},
+  "stages": [
+    {"name": "approach", "kind": "ramp", "control": "position", "rate": "0.1 mm/min", "until": "stress >= 1 MPa"},
+    {"name": "settle", "kind": "hold", "control": "stress", "duration": "1e300 s"}
+  ]
+})";
+  const auto r = run({path});
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.code, cli::exit_ok) << r.err;
+  EXPECT_NE(r.out.find("for 2.78e+296 h"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(":-"), std::string::npos) << r.out;
 }
 
 TEST(ValidateCommand, SetOverridesAParameter) {

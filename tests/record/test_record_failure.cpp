@@ -111,5 +111,33 @@ TEST(RunRecorderFailure, ADiskStillFullAtFinishIsReportedWithTheRepairThatMakesT
   expect_failed_run_with_consistent_prefix(path);
 }
 
+// One flipped bit in the superblock's checksum (bytes 44-47 of a version 2 or 3 superblock with 8-byte
+// addresses, as SWMR files have): HDF5's SWMR reader retried it with doubling sleeps and never returned.
+TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("flipped.h5");
+  {
+    auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+    for (std::uint64_t i = 0; i < 100; ++i) recorder->append(synthetic_sample(i));
+    std::string error;
+    ASSERT_TRUE(recorder->finish(EndStatus::completed, "", error)) << error;
+  }
+  ASSERT_EQ(RunFile::open(path).samples().size(), 100u);
+  {
+    std::fstream file(path, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekg(44);
+    char byte = 0;
+    file.read(&byte, 1);
+    byte ^= 1;
+    file.seekp(44);
+    file.write(&byte, 1);
+  }
+  try {
+    RunFile::open(path);
+    FAIL() << "opened a file whose superblock checksum fails";
+  } catch (const RecorderError& failure) {
+    EXPECT_NE(std::string(failure.what()).find("checksum"), std::string::npos) << failure.what();
+  }
+}
 }  // namespace
 }  // namespace pressrig::record

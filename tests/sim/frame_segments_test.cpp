@@ -50,6 +50,18 @@ TEST(FrameSegments, LoadRampAndHoldOnTheSpecimen) {
     EXPECT_NEAR(s.load, 2000.0, 5.0) << s.time;
 }
 
+TEST(FrameSegments, HoldLongerThanTheTickCounterRunsOnInsteadOfEndingAtOnce) {
+  // 1e17 s is 1e20 ticks at 1 kHz, beyond a uint64 counter: once cast to 0 ticks, the hold ended at once
+  auto frame = testing::make_frame();
+  ASSERT_TRUE(frame->activate({}).accepted);
+  testing::run_segments(
+      *frame, {testing::hold(ControlMode::position, 1e17), testing::hold(ControlMode::position, 1.0)});
+  Recording recording;
+  testing::run_for(*frame, 0.5, recording);
+  EXPECT_TRUE(recording.of_kind(FrameEventKind::segment_done).empty());
+  EXPECT_FALSE(frame->idle());
+}
+
 TEST(FrameSegments, StepInStrainAndImmediateStepInPosition) {
   auto frame = testing::make_frame();
   ASSERT_TRUE(frame->activate({}).accepted);
