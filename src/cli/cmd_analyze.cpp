@@ -100,7 +100,9 @@ int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
 
     const analysis::RunAnalysis result = analysis::analyze_run(input);
     if (options.json) {
-      out << analysis::to_json(result, input.sample, options.path).dump(2) << "\n";
+      out << analysis::to_json(result, input.sample, options.path)
+                 .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
+          << "\n";
     } else {
       analysis::write_text_report(out, result, input.sample, options.path);
     }

@@ -172,7 +172,7 @@ int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
     const auto run = record::RunFile::open(options.path);
     const auto summary = record::summarize(run);
     if (options.json) {
-      out << to_json(run, summary).dump(2) << "\n";
+      out << to_json(run, summary).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     } else {
       print_text(run, summary, out);
     }

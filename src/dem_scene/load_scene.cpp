@@ -46,10 +46,9 @@ dem::Scene parse_scene(std::string_view text, const std::string& file,
     throw SceneError({{file, where.line, where.column, "",
                        "JSON syntax error: " + strip_exception_prefix(problem.what())}});
   } catch (const json::exception& problem) {  // a number beyond a double's range
-    std::string message = problem.what();  // "[json.exception.out_of_range.406] number overflow parsing ..."
-    if (const auto bracket = message.find("] "); bracket != std::string::npos) message.erase(0, bracket + 2);
-    const protocol::TextLocation where = protocol::location_of_quoted_literal(text, message);
-    throw SceneError({{file, where.line, where.column, "", "JSON value out of range: " + message}});
+    const protocol::TextLocation where = protocol::location_of_quoted_literal(text, problem.what());
+    throw SceneError({{file, where.line, where.column, "",
+                       "JSON value out of range: " + protocol::json_error_message(problem.what())}});
   }
   const protocol::JsonLocator locator = protocol::JsonLocator::scan(text);
   const DiagnosticContext context{file, &locator, &diagnostics};

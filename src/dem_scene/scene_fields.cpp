@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "protocol/field_reader.hpp"
+
 namespace pressrig::dem_scene {
 
 using nlohmann::json;
@@ -13,9 +15,7 @@ void DiagnosticContext::error(const std::string& pointer, std::string message) c
 }
 
 std::string quoted(const json& value) {
-  std::string text = value.dump();
-  if (text.size() > 60) text = text.substr(0, 57) + "...";
-  return text;
+  return protocol::quoted(value);
 }
 
 SceneFields::SceneFields(const DiagnosticContext& context, std::string pointer, const json& object)

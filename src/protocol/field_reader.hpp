@@ -84,6 +84,6 @@ class FieldReader {
   DiagnosticSink& sink_;
 };
 
-std::string quoted(const nlohmann::json& value);  // JSON text of a value, for messages
+std::string quoted(const nlohmann::json& value);  // JSON text of a value, cut to 60 bytes, for messages
 
 }  // namespace pressrig::protocol

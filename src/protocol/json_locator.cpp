@@ -219,6 +219,15 @@ std::size_t offset_beyond_nesting(std::string_view text, std::size_t max_depth) 
   return std::string_view::npos;
 }
 
+std::string json_error_message(std::string_view what) {
+  if (const auto bracket = what.find("] "); bracket != std::string_view::npos)
+    what.remove_prefix(bracket + 2);
+  if (what.size() <= 100) return std::string(what);
+  std::size_t cut = 97;
+  while (cut > 0 && (static_cast<unsigned char>(what[cut]) & 0xC0) == 0x80) --cut;
+  return std::string(what.substr(0, cut)) + "...";
+}
+
 TextLocation location_of_quoted_literal(std::string_view text, std::string_view message) {
   const auto open = message.find('\'');
   const auto close = open == std::string_view::npos ? open : message.find('\'', open + 1);

@@ -68,11 +68,9 @@ bool parse_source(SourceFile& file, DiagnosticSink& sink) {
     sink.add({file.path, where.line, where.column, "", "JSON syntax error: " + message});
     return false;
   } catch (const json::exception& problem) {  // a number beyond a double's range
-    std::string message = problem.what();
-    if (const auto colon = message.find("] "); colon != std::string::npos)
-      message = message.substr(colon + 2);
-    const TextLocation where = location_of_quoted_literal(file.text, message);
-    sink.add({file.path, where.line, where.column, "", "JSON value out of range: " + message});
+    const TextLocation where = location_of_quoted_literal(file.text, problem.what());
+    sink.add({file.path, where.line, where.column, "",
+              "JSON value out of range: " + json_error_message(problem.what())});
     return false;
   }
   file.locator = JsonLocator::scan(file.text);

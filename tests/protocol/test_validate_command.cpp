@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -77,6 +78,35 @@ TEST(ValidateCommand, UnknownParameterIsInvalidInput) {
   const auto r = run({shipped("relaxation-fast.json"), "--set", "confinement=1 MPa"});
   EXPECT_EQ(r.code, cli::exit_invalid_input);
   EXPECT_NE(r.err.find("--set confinement: no such parameter"), std::string::npos) << r.err;
+}
+
+TEST(ValidateCommand, HugeWrongValuesAreQuotedShortInTheirMessages) {
+  // a 20 kB value was repeated whole in its diagnostic: a string where a count belongs, and a number of
+  // 20 000 digits, beyond a double
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("pressrig_validate_huge_value_" + std::to_string(::getpid()) + ".json"))
+                               .string();
+  const std::string protocol = R"({
+  "format": "pressrig-protocol/1", "name": "huge",
+  "sample": {"cup_diameter": "5.08 cm", "height": "7.62 cm", "mass": "0.232 kg",
+             "material": {"name": "glass", "density": "2500 kg/m3"}},
+  "limits": {"max_load": "300 kN", "max_stress": "10 MPa", "max_stroke": "20 mm", "max_rate": "60 mm/min"},
+  "stages": [
+    {"name": "approach", "kind": "ramp", "control": "position", "rate": "0.1 mm/min", "until": "stress >= 1 MPa"},
+    {"name": "oscillate", "kind": "cycle", "control": "stress", "mean": "1 MPa", "amplitude": "0.5 MPa",
+     "frequency": "1 Hz", "count": COUNT}
+  ]
+})";
+  for (const std::string& count : {"[\"" + std::string(20000, 'x') + "\"]", std::string(20000, '7')}) {
+    std::string text = protocol;
+    text.replace(text.find("COUNT"), 5, count);
+    std::ofstream(path) << text;
+    const auto r = run({path});
+    EXPECT_EQ(r.code, cli::exit_invalid_input) << r.err.substr(0, 300);
+    EXPECT_NE(r.err.find("..."), std::string::npos) << r.err.substr(0, 300);
+    EXPECT_LT(r.err.size(), 1000u) << r.err.substr(0, 300);
+  }
+  std::filesystem::remove(path);
 }
 
 TEST(ValidateCommand, BadFlagsAreUsageErrors) {

@@ -87,6 +87,24 @@ TEST(InspectCommand, JsonCarriesTheSameSummary) {
   EXPECT_EQ(report["sample"]["cup_diameter"].get<double>(), 0.0508);
 }
 
+TEST(InspectCommand, JsonOfAFileWithInvalidUtf8IsStillJson) {
+  // a stored string with a byte that is not UTF-8 (a file edited or corrupted by hand) made nlohmann's
+  // dump() throw, and inspect --json exit 1 as an internal error
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("latin1.h5");
+  auto recorder =
+      record::RunRecorder::create(path, record::testing::compaction_plan(), record::testing::run_metadata());
+  recorder->add_event({0.0, record::EventKind::run_start, -1, "caf\xe9 started"});
+  for (std::uint64_t i = 0; i < 10; ++i) recorder->append(synthetic_sample(i));
+  std::string error;
+  ASSERT_TRUE(recorder->finish(record::EndStatus::completed, "", error)) << error;
+  const Outcome result = inspect({"--json", path});
+  ASSERT_EQ(result.code, exit_ok) << result.err;
+  const auto report = nlohmann::json::parse(result.out);
+  EXPECT_NE(result.out.find("caf\xef\xbf\xbd started"), std::string::npos) << "U+FFFD in place of the byte";
+  EXPECT_EQ(report["end_status"], "completed");
+}
+
 TEST(InspectCommand, SaysClearlyThatAKilledRunIsInterrupted) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("interrupted.h5");
