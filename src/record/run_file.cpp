@@ -107,9 +107,26 @@ hsize_t extent_of(hid_t dataset, const std::string& where) {
 }
 
 // Reads rows [first, first + count) of a one-dimensional dataset into `out` (resized to `count`).
+// The datasets are not compressed, so a column cannot hold more rows than the file has bytes, beyond the few
+// a writer killed between extending and filling it leaves (one flush, at most a few MB). A damaged extent of
+// 2^40 rows would otherwise be allocated before the read fails.
+void check_rows_fit_the_file(hid_t dataset, hsize_t first, hsize_t count, std::size_t row_bytes,
+                             const std::string& where) {
+  constexpr hsize_t unfilled_slack = 64ull << 20;
+  const Handle file(H5Iget_file_id(dataset), H5Fclose);
+  hsize_t file_bytes = 0;
+  check_status(H5Fget_filesize(file.get(), &file_bytes), where, "H5Fget_filesize");
+  const hsize_t limit = (file_bytes + unfilled_slack) / row_bytes;
+  if (first > limit || count > limit - first)
+    throw RecorderError(where + ": declares " + std::to_string(first + count) +
+                        " rows, more than the file's " + std::to_string(file_bytes) +
+                        " bytes can hold (a damaged file)");
+}
+
 template <typename T>
 void read_rows(hid_t dataset, hid_t memory_type, hsize_t first, hsize_t count, std::vector<T>& out,
                const std::string& where) {
+  check_rows_fit_the_file(dataset, first, count, sizeof(T), where);
   out.resize(count);
   if (count == 0) return;
   Handle file_space = h5::checked_dataspace(H5Dget_space(dataset), where, "H5Dget_space");

@@ -1,14 +1,17 @@
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
 #include <thread>
 
+#include "record/file_layout.hpp"
 #include "record/run_file.hpp"
 #include "record_fixtures.hpp"
 
@@ -137,6 +140,40 @@ TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
     FAIL() << "opened a file whose superblock checksum fails";
   } catch (const RecorderError& failure) {
     EXPECT_NE(std::string(failure.what()).find("checksum"), std::string::npos) << failure.what();
+  }
+}
+
+// Every sample column's extent raised to 2^40 rows without writing them (the chunks stay unallocated, so the
+// file stays small): what a damaged dataspace declares. The reader allocated the 8 TB before reading.
+TEST(RunFileCorruption, AnExtentLargerThanTheFileIsAnErrorNotAnAllocation) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("extent.h5");
+  {
+    auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+    for (std::uint64_t i = 0; i < 100; ++i) recorder->append(synthetic_sample(i));
+    std::string error;
+    ASSERT_TRUE(recorder->finish(EndStatus::completed, "", error)) << error;
+  }
+  {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    const hsize_t rows = 1ull << 40;
+    for (const auto& column : layout::columns) {
+      const hid_t dataset =
+          H5Dopen2(file, (std::string(layout::data_group) + "/" + column.name).c_str(), H5P_DEFAULT);
+      ASSERT_GE(dataset, 0) << column.name;
+      EXPECT_GE(H5Dset_extent(dataset, &rows), 0) << column.name;
+      H5Dclose(dataset);
+    }
+    H5Fclose(file);
+  }
+  EXPECT_LT(std::filesystem::file_size(path), 10u << 20);
+  try {
+    RunFile::open(path);
+    FAIL() << "read a file whose columns declare 2^40 rows";
+  } catch (const RecorderError& failure) {
+    EXPECT_NE(std::string(failure.what()).find("declares 1099511627776 rows"), std::string::npos)
+        << failure.what();
   }
 }
 }  // namespace
