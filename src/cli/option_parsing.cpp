@@ -1,5 +1,6 @@
 #include "cli/option_parsing.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -37,7 +38,8 @@ void add_specimen_parameter(const std::string& assignment, std::map<std::string,
 std::uint64_t parse_seed(const std::string& text) {
   try {
     std::size_t used = 0;
-    if (!text.empty() && text[0] != '-') {
+    // digits only: stoull would skip leading blanks and wrap " -1" to 2^64 - 1
+    if (!text.empty() && std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; })) {
       const std::uint64_t seed = std::stoull(text, &used);
       if (used == text.size()) return seed;
     }

@@ -59,6 +59,7 @@ TEST_F(CliTest, RunRejectsBadFlagsNamingThem) {
       {{"run", smoke, "--speed", "-3x"}, "--speed \"-3x\""},
       {{"run", smoke, "--seed", "-1"}, "--seed \"-1\""},
       {{"run", smoke, "--seed", "12abc"}, "--seed \"12abc\""},
+      {{"run", smoke, "--seed", " -1"}, "--seed \" -1\""},  // stoull skips the blank and wraps -1
       {{"run", smoke, "--bogus"}, "unknown option \"--bogus\""},
       {{"run", smoke, "--set", "confining"}, "--set \"confining\""},
       {{"run", smoke, "--specimen-param", "tau1=soon"}, "--specimen-param tau1"},

@@ -66,6 +66,8 @@ TEST(DemCli, HelpAndBadFlags) {
   EXPECT_EQ(run_dem({"a.json", "--out", "a.h5", "--bogus"}).code, cli::exit_usage);
   EXPECT_EQ(run_dem({"a.json", "--out", "a.h5", "--threads", "0"}).code, cli::exit_usage);
   EXPECT_EQ(run_dem({"a.json", "--out", "a.h5", "--steps", "ten"}).code, cli::exit_usage);
+  EXPECT_EQ(run_dem({"a.json", "--out", "a.h5", "--steps", " -1"}).code, cli::exit_usage);
+  EXPECT_EQ(run_dem({"a.json", "--out", "a.h5", "--threads", " 2"}).code, cli::exit_usage);
   EXPECT_EQ(run_dem({"a.json", "b.json", "--out", "a.h5"}).code, cli::exit_usage);
   const auto missing_value = run_dem({"a.json", "--out"});
   EXPECT_EQ(missing_value.code, cli::exit_usage);
