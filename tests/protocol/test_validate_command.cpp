@@ -32,6 +32,30 @@ Result run(const cli::Args& args) {
   return {code, out.str(), err.str()};
 }
 
+// Writes `text` as a protocol file in the temp directory and returns its path (the caller removes it).
+std::string scratch_protocol(const std::string& name, const std::string& text) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("pressrig_validate_" + name + "_" + std::to_string(::getpid()) + ".json"))
+                               .string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+// A protocol that ramps to 1 MPa and then runs `stage` (a JSON object).
+std::string approach_then(const std::string& stage) {
+  return R"({
+  "format": "pressrig-protocol/1", "name": "scratch",
+  "sample": {"cup_diameter": "5.08 cm", "height": "7.62 cm", "mass": "0.232 kg",
+             "material": {"name": "glass", "density": "2500 kg/m3"}},
+  "limits": {"max_load": "300 kN", "max_stress": "10 MPa", "max_stroke": "20 mm", "max_rate": "60 mm/min"},
+  "stages": [
+    {"name": "approach", "kind": "ramp", "control": "position", "rate": "0.1 mm/min", "until": "stress >= 1 MPa"},
+    )" + stage +
+         R"(
+  ]
+})";
+}
+
 TEST(ValidateCommand, PrintsTheDryRunSummary) {
   const auto r = run({shipped("relaxation-fast.json")});
   EXPECT_EQ(r.code, cli::exit_ok) << r.err;
@@ -45,19 +69,9 @@ TEST(ValidateCommand, PrintsTheDryRunSummary) {
 
 TEST(ValidateCommand, AHoldOfAstronomicalLengthIsShownInHours) {
   // 1e300 s is beyond llround and the h:mm:ss columns, which printed -2562047788015215:-30:-8
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("pressrig_validate_long_hold_" + std::to_string(::getpid()) + ".json"))
-                               .string();
-  std::ofstream(path) << R"({
-  "format": "pressrig-protocol/1", "name": "long",
-  "sample": {"cup_diameter": "5.08 cm", "height": "7.62 cm", "mass": "0.232 kg",
-             "material": {"name": "glass", "density": "2500 kg/m3"}},
-  "limits": {"max_load": "300 kN", "max_stress": "10 MPa", "max_stroke": "20 mm", "max_rate": "60 mm/min"},
-  "stages": [
-    {"name": "approach", "kind": "ramp", "control": "position", "rate": "0.1 mm/min", "until": "stress >= 1 MPa"},
-    {"name": "settle", "kind": "hold", "control": "stress", "duration": "1e300 s"}
-  ]
-})";
+  const std::string path = scratch_protocol(
+      "long_hold",
+      approach_then(R"({"name": "settle", "kind": "hold", "control": "stress", "duration": "1e300 s"})"));
   const auto r = run({path});
   std::filesystem::remove(path);
   EXPECT_EQ(r.code, cli::exit_ok) << r.err;
@@ -83,30 +97,19 @@ TEST(ValidateCommand, UnknownParameterIsInvalidInput) {
 TEST(ValidateCommand, HugeWrongValuesAreQuotedShortInTheirMessages) {
   // a 20 kB value was repeated whole in its diagnostic: a string where a count belongs, and a number of
   // 20 000 digits, beyond a double
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("pressrig_validate_huge_value_" + std::to_string(::getpid()) + ".json"))
-                               .string();
-  const std::string protocol = R"({
-  "format": "pressrig-protocol/1", "name": "huge",
-  "sample": {"cup_diameter": "5.08 cm", "height": "7.62 cm", "mass": "0.232 kg",
-             "material": {"name": "glass", "density": "2500 kg/m3"}},
-  "limits": {"max_load": "300 kN", "max_stress": "10 MPa", "max_stroke": "20 mm", "max_rate": "60 mm/min"},
-  "stages": [
-    {"name": "approach", "kind": "ramp", "control": "position", "rate": "0.1 mm/min", "until": "stress >= 1 MPa"},
-    {"name": "oscillate", "kind": "cycle", "control": "stress", "mean": "1 MPa", "amplitude": "0.5 MPa",
-     "frequency": "1 Hz", "count": COUNT}
-  ]
-})";
+  const std::string protocol = approach_then(
+      R"({"name": "oscillate", "kind": "cycle", "control": "stress", "mean": "1 MPa", "amplitude": "0.5 MPa",
+          "frequency": "1 Hz", "count": COUNT})");
   for (const std::string& count : {"[\"" + std::string(20000, 'x') + "\"]", std::string(20000, '7')}) {
     std::string text = protocol;
     text.replace(text.find("COUNT"), 5, count);
-    std::ofstream(path) << text;
+    const std::string path = scratch_protocol("huge_value", text);
     const auto r = run({path});
+    std::filesystem::remove(path);
     EXPECT_EQ(r.code, cli::exit_invalid_input) << r.err.substr(0, 300);
     EXPECT_NE(r.err.find("..."), std::string::npos) << r.err.substr(0, 300);
     EXPECT_LT(r.err.size(), 1000u) << r.err.substr(0, 300);
   }
-  std::filesystem::remove(path);
 }
 
 TEST(ValidateCommand, BadFlagsAreUsageErrors) {

@@ -114,17 +114,20 @@ TEST(RunRecorderFailure, ADiskStillFullAtFinishIsReportedWithTheRepairThatMakesT
   expect_failed_run_with_consistent_prefix(path);
 }
 
+// A completed run of 100 samples, for the corruption tests to damage.
+void write_completed_run_of_100_samples(const std::string& path) {
+  auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+  for (std::uint64_t i = 0; i < 100; ++i) recorder->append(synthetic_sample(i));
+  std::string error;
+  ASSERT_TRUE(recorder->finish(EndStatus::completed, "", error)) << error;
+}
+
 // One flipped bit in the superblock's checksum (bytes 44-47 of a version 2 or 3 superblock with 8-byte
 // addresses, as SWMR files have): HDF5's SWMR reader retried it with doubling sleeps and never returned.
 TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("flipped.h5");
-  {
-    auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
-    for (std::uint64_t i = 0; i < 100; ++i) recorder->append(synthetic_sample(i));
-    std::string error;
-    ASSERT_TRUE(recorder->finish(EndStatus::completed, "", error)) << error;
-  }
+  write_completed_run_of_100_samples(path);
   ASSERT_EQ(RunFile::open(path).samples().size(), 100u);
   {
     std::fstream file(path, std::ios::in | std::ios::out | std::ios::binary);
@@ -148,12 +151,7 @@ TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
 TEST(RunFileCorruption, AnExtentLargerThanTheFileIsAnErrorNotAnAllocation) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("extent.h5");
-  {
-    auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
-    for (std::uint64_t i = 0; i < 100; ++i) recorder->append(synthetic_sample(i));
-    std::string error;
-    ASSERT_TRUE(recorder->finish(EndStatus::completed, "", error)) << error;
-  }
+  write_completed_run_of_100_samples(path);
   {
     const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     ASSERT_GE(file, 0);
