@@ -33,8 +33,9 @@ Handle open_file(const std::string& path) {
   if (!std::filesystem::exists(path, ignored)) throw RecorderError(context + ": no such file");
   if (std::filesystem::is_directory(path, ignored)) throw RecorderError(context + ": is a directory");
   // A SWMR reader retries a metadata block whose checksum fails, in case it caught the writer mid-update,
-  // sleeping twice as long before each retry: HDF5's default of 100 attempts never ends on a corrupt block.
-  // 20 attempts sleep about a millisecond in all, far longer than a writer's update takes.
+  // sleeping twice as long before each retry: with HDF5's default of 100 attempts a corrupt block kept
+  // inspect waiting for good (killed after 20 s). With 20, such a file is refused at once (inspect exits 5 in
+  // 0.03 s), and the live-reading tests, which follow a writer through its updates, still pass.
   const Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
   check_status(H5Pset_metadata_read_attempts(access.get(), swmr_metadata_read_attempts), context,
                "H5Pset_metadata_read_attempts");
