@@ -1,5 +1,4 @@
 // `pressrig dem SCENE.json --out FILE.h5`: runs a DEM scene (docs/dem.md) and records it in an HDF5 file.
-#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -53,9 +52,7 @@ std::uint64_t count_option(const std::string& flag, const std::string& text, std
   try {
     std::size_t used = 0;
     const unsigned long long value = std::stoull(text, &used);
-    const bool digits_only =
-        !text.empty() && std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
-    if (digits_only && used == text.size() && value >= 1 && value <= max) return value;
+    if (is_digits(text) && used == text.size() && value >= 1 && value <= max) return value;
   } catch (const std::exception&) {
   }
   throw UsageError{flag + " \"" + text + "\": expected an integer from 1 to " + std::to_string(max)};

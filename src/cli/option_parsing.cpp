@@ -35,11 +35,14 @@ void add_specimen_parameter(const std::string& assignment, std::map<std::string,
   throw UsageError{"--specimen-param " + name + ": \"" + value + "\" is not a number (SI value expected)"};
 }
 
+bool is_digits(const std::string& text) {
+  return !text.empty() && std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
 std::uint64_t parse_seed(const std::string& text) {
   try {
     std::size_t used = 0;
-    // digits only: stoull would skip leading blanks and wrap " -1" to 2^64 - 1
-    if (!text.empty() && std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    if (is_digits(text)) {
       const std::uint64_t seed = std::stoull(text, &used);
       if (used == text.size()) return seed;
     }

@@ -25,6 +25,9 @@ bool split_assignment(const std::string& text, std::string& name, std::string& v
 // --specimen-param NAME=VALUE (an SI number) into `into`.
 void add_specimen_parameter(const std::string& assignment, std::map<std::string, double>& into);
 
+// True when `text` is a non-empty run of decimal digits: stoull alone would skip leading blanks and wrap "
+// -1" to 2^64 - 1.
+bool is_digits(const std::string& text);
 std::uint64_t parse_seed(const std::string& text);  // --seed: a non-negative integer
 
 // --speed: "max" -> 0 (as fast as it computes), "realtime" -> 1, "Fx" -> F > 0.

@@ -9,22 +9,13 @@
 #include "dem_scene/scene_fields.hpp"
 #include "dem_scene/scene_sections.hpp"
 #include "protocol/json_locator.hpp"
+#include "protocol/json_text.hpp"
 #include "protocol/sha256.hpp"
 #include "sim/dem/time_scales.hpp"
 
 namespace pressrig::dem_scene {
 
 using nlohmann::json;
-
-namespace {
-
-std::string strip_exception_prefix(const std::string& message) {
-  // nlohmann: "[json.exception.parse_error.101] parse error at line 3, column 5: syntax error ..."
-  const auto colon = message.find(": ");
-  return colon == std::string::npos ? message : message.substr(colon + 2);
-}
-
-}  // namespace
 
 SceneError::SceneError(std::vector<protocol::Diagnostic> diagnostics)
     : std::runtime_error(protocol::format(diagnostics)), diagnostics_(std::move(diagnostics)) {}
@@ -33,22 +24,9 @@ dem::Scene parse_scene(std::string_view text, const std::string& file,
                        const std::filesystem::path& base_dir) {
   std::vector<protocol::Diagnostic> diagnostics;
   json document;
-  if (const auto deep = protocol::offset_beyond_nesting(text); deep != std::string_view::npos) {
-    const protocol::TextLocation where = protocol::location_of_offset(text, deep);
-    throw SceneError({{file, where.line, where.column, "",
-                       "JSON nested deeper than " + std::to_string(protocol::max_json_nesting) + " levels"}});
-  }
-  try {
-    document = json::parse(text);
-  } catch (const json::parse_error& problem) {
-    const std::size_t byte = problem.byte > 0 ? problem.byte - 1 : 0;
-    const protocol::TextLocation where = protocol::location_of_offset(text, std::min(byte, text.size()));
-    throw SceneError({{file, where.line, where.column, "",
-                       "JSON syntax error: " + strip_exception_prefix(problem.what())}});
-  } catch (const json::exception& problem) {  // a number beyond a double's range
-    const protocol::TextLocation where = protocol::location_of_quoted_literal(text, problem.what());
-    throw SceneError({{file, where.line, where.column, "",
-                       "JSON value out of range: " + protocol::json_error_message(problem.what())}});
+  if (const auto problem = protocol::parse_json_text(text, document)) {
+    const protocol::TextLocation where = protocol::location_of_offset(text, problem->offset);
+    throw SceneError({{file, where.line, where.column, "", problem->message}});
   }
   const protocol::JsonLocator locator = protocol::JsonLocator::scan(text);
   const DiagnosticContext context{file, &locator, &diagnostics};

@@ -3,8 +3,6 @@
 #include <cmath>
 #include <limits>
 
-#include "protocol/field_reader.hpp"
-
 namespace pressrig::dem_scene {
 
 using nlohmann::json;
@@ -12,10 +10,6 @@ using nlohmann::json;
 void DiagnosticContext::error(const std::string& pointer, std::string message) const {
   const protocol::TextLocation where = locator ? locator->find(pointer) : protocol::TextLocation{};
   diagnostics->push_back({file, where.line, where.column, pointer, std::move(message)});
-}
-
-std::string quoted(const json& value) {
-  return protocol::quoted(value);
 }
 
 SceneFields::SceneFields(const DiagnosticContext& context, std::string pointer, const json& object)

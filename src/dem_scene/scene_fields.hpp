@@ -15,6 +15,7 @@
 
 #include "protocol/diagnostic.hpp"
 #include "protocol/json_locator.hpp"
+#include "protocol/json_text.hpp"
 #include "sim/dem/vec3.hpp"
 #include "units/units.hpp"
 
@@ -69,6 +70,6 @@ class SceneFields {
   const nlohmann::json& object_;
 };
 
-std::string quoted(const nlohmann::json& value);  // JSON text of a value, shortened for messages
+using protocol::quoted;  // JSON text of a value, shortened for messages
 
 }  // namespace pressrig::dem_scene

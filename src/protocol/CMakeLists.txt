@@ -7,6 +7,7 @@ add_library(pressrig_protocol STATIC
   display.cpp
   field_reader.cpp
   json_locator.cpp
+  json_text.cpp
   load_protocol.cpp
   plan_summary.cpp
   sha256.cpp

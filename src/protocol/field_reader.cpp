@@ -16,15 +16,6 @@ void DiagnosticSink::error_without_place(std::string file, std::string message) 
   diagnostics_.push_back({std::move(file), 0, 0, "", std::move(message)});
 }
 
-std::string quoted(const json& value) {
-  std::string text = value.dump();
-  if (text.size() <= 60) return text;
-  // cut at a character boundary, so that the message stays valid UTF-8
-  std::size_t cut = 57;
-  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
-  return text.substr(0, cut) + "...";
-}
-
 FieldReader::FieldReader(const SourceFile& file, std::string pointer, const json& object, const Scope& scope,
                          DiagnosticSink& sink)
     : file_(file), pointer_(std::move(pointer)), object_(object), scope_(scope), sink_(sink) {}

@@ -7,15 +7,15 @@
 #include <cstdint>
 #include <initializer_list>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "protocol/compile.hpp"
 #include "protocol/diagnostic.hpp"
+#include "protocol/json_text.hpp"  // quoted()
 #include "units/units.hpp"
 
 namespace pressrig::protocol {
@@ -83,7 +83,5 @@ class FieldReader {
   const Scope& scope_;
   DiagnosticSink& sink_;
 };
-
-std::string quoted(const nlohmann::json& value);  // JSON text of a value, cut to 60 bytes, for messages
 
 }  // namespace pressrig::protocol

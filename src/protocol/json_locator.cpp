@@ -198,44 +198,6 @@ TextLocation location_of_offset(std::string_view text, std::size_t offset) {
   return location;
 }
 
-std::size_t offset_beyond_nesting(std::string_view text, std::size_t max_depth) {
-  std::size_t depth = 0;
-  bool in_string = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (in_string) {
-      if (c == '\\')
-        ++i;  // the escaped character cannot end the string
-      else if (c == '"')
-        in_string = false;
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      if (++depth > max_depth) return i;
-    } else if ((c == ']' || c == '}') && depth > 0) {
-      --depth;
-    }
-  }
-  return std::string_view::npos;
-}
-
-std::string json_error_message(std::string_view what) {
-  if (const auto bracket = what.find("] "); bracket != std::string_view::npos)
-    what.remove_prefix(bracket + 2);
-  if (what.size() <= 100) return std::string(what);
-  std::size_t cut = 97;
-  while (cut > 0 && (static_cast<unsigned char>(what[cut]) & 0xC0) == 0x80) --cut;
-  return std::string(what.substr(0, cut)) + "...";
-}
-
-TextLocation location_of_quoted_literal(std::string_view text, std::string_view message) {
-  const auto open = message.find('\'');
-  const auto close = open == std::string_view::npos ? open : message.find('\'', open + 1);
-  if (close == std::string_view::npos || close == open + 1) return {};
-  const auto at = text.find(message.substr(open + 1, close - open - 1));
-  return at == std::string_view::npos ? TextLocation{} : location_of_offset(text, at);
-}
-
 std::string pointer_token(std::string_view key) {
   std::string token;
   for (const char c : key) {

@@ -35,20 +35,6 @@ class JsonLocator {
 // Line and column of a byte offset (0-based) in `text`.
 TextLocation location_of_offset(std::string_view text, std::size_t offset);
 
-// Where the literal that a parser's message quotes ("number overflow parsing '1e400'") first appears in
-// `text`; line 1, column 1 when the message quotes nothing that the text contains. nlohmann reports no
-// offset for a number beyond a double's range.
-TextLocation location_of_quoted_literal(std::string_view text, std::string_view message);
-// nlohmann's exception text without its "[json.exception.out_of_range.406] " prefix, cut to 100 bytes: the
-// literal it quotes may be 20 000 digits long.
-std::string json_error_message(std::string_view what);
-
-// The byte offset of the first '[' or '{' (outside strings) that opens a level deeper than `max_depth`, or
-// npos. Checked before parsing: the locator and nlohmann's dump() recurse once per level, and 30 000 nested
-// arrays overflowed the stack.
-inline constexpr std::size_t max_json_nesting = 64;
-std::size_t offset_beyond_nesting(std::string_view text, std::size_t max_depth = max_json_nesting);
-
 // Escapes a key for use as a JSON pointer token ("~" -> "~0", "/" -> "~1").
 std::string pointer_token(std::string_view key);
 

@@ -8,6 +8,7 @@
 
 #include "protocol/compile.hpp"
 #include "protocol/field_reader.hpp"
+#include "protocol/json_text.hpp"
 
 namespace pressrig::protocol {
 
@@ -34,9 +35,9 @@ bool is_literal_char(char c) {
 
 // nlohmann reports the position of the last character it read; an operator wants the start of the token
 // that was wrong ("bad" in `"name" "bad"`, `ten` in `"count": ten`).
-std::size_t start_of_bad_token(const std::string& text, std::size_t byte) {
+std::size_t start_of_bad_token(const std::string& text, std::size_t last_read) {
   if (text.empty()) return 0;
-  std::size_t last = std::min(byte > 0 ? byte - 1 : 0, text.size() - 1);
+  std::size_t last = std::min(last_read, text.size() - 1);
   if (text[last] == '"' && last > 0) {
     for (std::size_t i = last; i-- > 0;) {
       if (text[i] == '"' && (i == 0 || text[i - 1] != '\\')) return i;
@@ -50,27 +51,11 @@ std::size_t start_of_bad_token(const std::string& text, std::size_t byte) {
 
 // Parses one file; syntax errors and duplicate keys go to `sink` with their line and column.
 bool parse_source(SourceFile& file, DiagnosticSink& sink) {
-  if (const auto deep = offset_beyond_nesting(file.text); deep != std::string::npos) {
-    const TextLocation where = location_of_offset(file.text, deep);
-    sink.add({file.path, where.line, where.column, "",
-              "JSON nested deeper than " + std::to_string(max_json_nesting) + " levels"});
-    return false;
-  }
-  try {
-    file.document = json::parse(file.text);
-  } catch (const json::parse_error& problem) {
-    const TextLocation where = location_of_offset(file.text, start_of_bad_token(file.text, problem.byte));
-    std::string message = problem.what();
-    // nlohmann's text reads "[json.exception.parse_error.101] parse error at line 3, column 5: syntax error
-    // ..."
-    if (const auto colon = message.find(": "); colon != std::string::npos)
-      message = message.substr(colon + 2);
-    sink.add({file.path, where.line, where.column, "", "JSON syntax error: " + message});
-    return false;
-  } catch (const json::exception& problem) {  // a number beyond a double's range
-    const TextLocation where = location_of_quoted_literal(file.text, problem.what());
-    sink.add({file.path, where.line, where.column, "",
-              "JSON value out of range: " + json_error_message(problem.what())});
+  if (const auto problem = parse_json_text(file.text, file.document)) {
+    const bool syntax = problem->kind == JsonTextProblem::Kind::syntax;
+    const TextLocation where = location_of_offset(
+        file.text, syntax ? start_of_bad_token(file.text, problem->offset) : problem->offset);
+    sink.add({file.path, where.line, where.column, "", problem->message});
     return false;
   }
   file.locator = JsonLocator::scan(file.text);

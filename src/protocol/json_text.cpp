@@ -1,0 +1,78 @@
+#include "protocol/json_text.hpp"
+
+namespace pressrig::protocol {
+
+namespace {
+
+// The offset of the first '[' or '{' (outside strings) that opens a level deeper than `max_depth`, or npos.
+std::size_t offset_beyond_nesting(std::string_view text, std::size_t max_depth) {
+  std::size_t depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;  // the escaped character cannot end the string
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_depth) return i;
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return std::string_view::npos;
+}
+
+// nlohmann's message without its "[json.exception.parse_error.101] " prefix, and for a parse error without
+// "parse error at line 3, column 5: " either (the loaders give the place themselves).
+std::string without_prefix(std::string_view what, bool parse_error) {
+  const auto cut = parse_error ? what.find(": ") : what.find("] ");
+  return std::string(cut == std::string_view::npos ? what : what.substr(cut + 2));
+}
+
+// Where the literal that a message quotes ("number overflow parsing '1e400'") first appears in `text`, or 0:
+// nlohmann reports no offset for a number beyond a double's range.
+std::size_t offset_of_quoted_literal(std::string_view text, std::string_view message) {
+  const auto open = message.find('\'');
+  const auto close = open == std::string_view::npos ? open : message.find('\'', open + 1);
+  if (close == std::string_view::npos || close == open + 1) return 0;
+  const auto at = text.find(message.substr(open + 1, close - open - 1));
+  return at == std::string_view::npos ? 0 : at;
+}
+
+}  // namespace
+
+std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::json& document) {
+  using Kind = JsonTextProblem::Kind;
+  if (const auto deep = offset_beyond_nesting(text, max_json_nesting); deep != std::string_view::npos)
+    return JsonTextProblem{Kind::too_deep, deep,
+                           "JSON nested deeper than " + std::to_string(max_json_nesting) + " levels"};
+  try {
+    document = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& problem) {
+    const std::size_t last_read = problem.byte > 0 ? problem.byte - 1 : 0;
+    return JsonTextProblem{Kind::syntax, std::min(last_read, text.size()),
+                           "JSON syntax error: " + without_prefix(problem.what(), true)};
+  } catch (const nlohmann::json::exception& problem) {  // a number beyond a double's range
+    return JsonTextProblem{
+        Kind::out_of_range, offset_of_quoted_literal(text, problem.what()),
+        "JSON value out of range: " + shortened(without_prefix(problem.what(), false), 100)};
+  }
+  return std::nullopt;
+}
+
+std::string quoted(const nlohmann::json& value) {
+  return shortened(value.dump(), 60);
+}
+
+std::string shortened(std::string_view text, std::size_t max_bytes) {
+  if (text.size() <= max_bytes) return std::string(text);
+  std::size_t cut = max_bytes >= 3 ? max_bytes - 3 : 0;
+  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+  return std::string(text.substr(0, cut)) + "...";
+}
+
+}  // namespace pressrig::protocol

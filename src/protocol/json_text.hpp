@@ -1,0 +1,38 @@
+// Parsing the text of a JSON file (a protocol, a scene) with the checks every loader needs before it looks at
+// the values: nesting depth, syntax, and numbers a double cannot hold. Configuration-time code, called on the
+// loading thread; no state.
+#pragma once
+
+#include <cstddef>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace pressrig::protocol {
+
+// Deeper nesting is refused before parsing: the locator and nlohmann's dump() recurse once per level, and
+// 30 000 nested arrays overflowed the stack.
+inline constexpr std::size_t max_json_nesting = 64;
+
+struct JsonTextProblem {
+  enum class Kind { too_deep, syntax, out_of_range };
+  Kind kind;
+  // 0-based byte offset in the text: the bracket that goes too deep, the last character the parser read
+  // (syntax; a loader may move back to the start of the token), or the literal that is out of range
+  std::size_t offset;
+  std::string message;  // "JSON nested deeper than 64 levels", "JSON syntax error: ...", "JSON value out of
+                        // range: ..."
+};
+
+// Parses `text` into `document`, or says why it cannot.
+std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::json& document);
+
+// The JSON text of a value for a message, cut to 60 bytes.
+std::string quoted(const nlohmann::json& value);
+
+// `text` cut to at most `max_bytes` (with "..."), at a character boundary so that it stays valid UTF-8: for
+// values quoted in messages, which may be 20 kB long.
+std::string shortened(std::string_view text, std::size_t max_bytes);
+
+}  // namespace pressrig::protocol
