@@ -34,14 +34,9 @@ DemSystem::DemSystem(ParticleSystem particles, Box box, std::vector<Wall> walls,
   drag_.validate();
   validate_settings(settings_);
   for (const auto& w : walls_) w.validate();
-  const Vec3 length = box_.length();
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
-    for (int k = 0; k < 3; ++k)
-      if (box_.periodic[k] && 2.0 * particles_.radius[i] + settings_.skin >= 0.5 * length[k])
-        throw std::invalid_argument("DemSystem: periodic box axis " + std::to_string(k) +
-                                    " is too short for grain " + std::to_string(particles_.id[i]) +
-                                    " (needs L > 2 (2 r + skin))");
-  }
+  if (particles_.size() > 0)
+    box_.check_periodic_room(*std::max_element(particles_.radius.begin(), particles_.radius.end()),
+                             settings_.skin);
   refresh();
 }
 

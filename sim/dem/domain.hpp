@@ -23,6 +23,9 @@ struct Box {
     return l.x() * l.y() * l.z();
   }
   void validate() const;  // throws std::invalid_argument("Box: ...")
+  // Throws std::invalid_argument("Box: ...") when a periodic axis is too short for a grain of `max_radius`
+  // with this skin: a grain must not meet two images of one partner, so L > 2 (2 r + skin).
+  void check_periodic_room(double max_radius, double skin) const;
 };
 
 enum class WallShape : std::uint8_t { plane, cylinder };

@@ -228,17 +228,11 @@ void validate_packing(const Scene& s, const Packing& packing) {
   if (g.size() == 0) fail(s, "no grains");
   try {
     packing.box.validate();
+    packing.box.check_periodic_room(*std::max_element(g.radius.begin(), g.radius.end()),
+                                    scene_settings(s, packing).skin);
   } catch (const std::invalid_argument& e) {
     fail(s, std::string("the packing's ") + e.what());
   }
-  const double r_max = *std::max_element(g.radius.begin(), g.radius.end());
-  const double skin = scene_settings(s, packing).skin;
-  const Vec3 length = packing.box.length();
-  for (int k = 0; k < 3; ++k)
-    if (packing.box.periodic[static_cast<std::size_t>(k)] && !(2.0 * (2.0 * r_max + skin) < length[k]))
-      fail(s, "the periodic box is " + metres(length[k]) + " long on axis " + std::to_string(k) +
-                  ": too short for its largest grain (r = " + metres(r_max) + ") with the skin (" +
-                  metres(skin) + "); it needs more than 2 (2 r + skin)");
   for (std::size_t i = 0; i < g.size(); ++i)
     if (!(std::isfinite(g.inv_mass[i]) && g.inv_mass[i] > 0.0 && std::isfinite(g.inv_inertia[i]) &&
           g.inv_inertia[i] > 0.0))

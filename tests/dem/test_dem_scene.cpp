@@ -135,7 +135,8 @@ TEST(Scene, PackingsThatCannotRunAreRefusedBeforeTheSystemIsBuilt) {
     validate_packing(s, one_cell);
     FAIL() << "accepted a periodic box too short for its grains";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("Scene one_cell: the periodic box is"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("Scene one_cell: the packing's Box: periodic axis 0 is"),
+              std::string::npos)
         << e.what();
     EXPECT_NE(std::string(e.what()).find("too short for its largest grain"), std::string::npos) << e.what();
   }
