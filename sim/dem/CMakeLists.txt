@@ -9,6 +9,7 @@ add_library(pressrig_dem STATIC
   neighbour_list.cpp
   dem_system.cpp
   forces.cpp
+  text_lines.cpp
   packing_reader.cpp
   measurements.cpp
   time_scales.cpp

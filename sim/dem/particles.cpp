@@ -32,6 +32,13 @@ std::size_t ParticleSystem::add(const Vec3& x, double radius_m, double density, 
   return radius.size() - 1;
 }
 
+void ParticleSystem::reserve(std::size_t count) {
+  for (auto* vectors : {&position, &velocity, &angular_velocity, &force, &torque}) vectors->reserve(count);
+  for (auto* scalars : {&radius, &mass, &inv_mass, &inv_inertia}) scalars->reserve(count);
+  image.reserve(count);
+  id.reserve(count);
+}
+
 Vec3 ParticleSystem::unwrapped(std::size_t i, const Vec3& box_length) const {
   const auto& im = image[i];
   return position[i] + Vec3(im[0] * box_length.x(), im[1] * box_length.y(), im[2] * box_length.z());

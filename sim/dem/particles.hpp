@@ -33,6 +33,8 @@ struct ParticleSystem {
   std::vector<std::int64_t> id;                    // caller's identifier (for example the LAMMPS atom id)
 
   std::size_t size() const { return radius.size(); }
+  // Room for `count` spheres in every array, so that adding them moves nothing (a million-grain file).
+  void reserve(std::size_t count);
   // Appends one sphere of the given density. Throws std::invalid_argument on a non-positive radius/density.
   std::size_t add(const Vec3& x, double radius_m, double density, const Vec3& v = Vec3::Zero(),
                   const Vec3& omega = Vec3::Zero(), std::int64_t caller_id = -1);

@@ -1,6 +1,7 @@
 #include "sim/dem/scene.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -251,7 +252,12 @@ void validate_tracked_ids(const Scene& s, const Packing& packing) {
 
 SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   validate_scene(s);
-  Packing packing = build_packing(s);
+  return run_scene(s, build_packing(s), cb);
+}
+
+SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb) {
+  const auto start = std::chrono::steady_clock::now();
+  validate_scene(s);
   validate_packing(s, packing);
   validate_tracked_ids(s, packing);
   const auto& radii = packing.particles.radius;
@@ -274,6 +280,8 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   StabilityLimits limits = s.stability;
   if (s.box_control.active()) limits.check_energy = false;  // the box does work the monitor cannot book
   StabilityMonitor monitor(limits, s.material, r_min);
+  std::vector<std::int64_t> tracked = s.tracked_ids;  // sorted: a million grains each look their id up
+  std::sort(tracked.begin(), tracked.end());
   auto report = [&](std::uint64_t step) {
     if (step % s.thermo_every == 0) {
       result.last = thermo_row(sys, rattler_min_contacts(s.contact.friction));
@@ -283,7 +291,7 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
       std::vector<TrajectoryRow> rows;
       const auto& g = sys.particles();
       for (std::size_t i = 0; i < g.size(); ++i)
-        if (std::find(s.tracked_ids.begin(), s.tracked_ids.end(), g.id[i]) != s.tracked_ids.end())
+        if (std::binary_search(tracked.begin(), tracked.end(), g.id[i]))
           rows.push_back({step, sys.time(), g.id[i], g.unwrapped(i, sys.box().length()), g.velocity[i],
                           g.angular_velocity[i]});
       cb.trajectory(rows);
@@ -300,6 +308,7 @@ SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   };
   report(0);
   result.stability = monitor.check(sys);
+  result.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // advance in chunks that end on every event boundary
   std::uint64_t step = 0;
   auto next_multiple = [&](std::uint64_t every) { return every ? (step / every + 1) * every : s.steps; };

@@ -122,11 +122,17 @@ struct SceneResult {
   double time_step = 0.0;
   std::size_t grains = 0;
   ThermoRow last{};
+  // Wall time before the first step: building the system (neighbour list, first forces) and the step-0
+  // records. The rest of a run's time is its steps and their records.
+  double setup_seconds = 0.0;
 };
 
 // Throws std::invalid_argument("Scene <name>: ...") when the scene is malformed or unphysical.
 void validate_scene(const Scene& scene);
 SceneResult run_scene(const Scene& scene, const SceneCallbacks& callbacks = {});
+// The same, from a packing the caller has already built with build_packing(scene) (and perhaps checked),
+// so that a large particle file is read once. It is checked again here: the checks cost little.
+SceneResult run_scene(const Scene& scene, Packing packing, const SceneCallbacks& callbacks = {});
 
 // The grains and box a scene starts from (files read, generators run); exposed for tests and tools.
 Packing build_packing(const Scene& scene);

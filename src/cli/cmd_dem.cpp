@@ -1,4 +1,5 @@
 // `pressrig dem SCENE.json --out FILE.h5`: runs a DEM scene (docs/dem.md) and records it in an HDF5 file.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -97,7 +98,10 @@ void print_summary(std::ostream& out, const dem_scene::LoadedScene& loaded,
   out << "final: pressure " << std::setprecision(6) << last.pressure << std::setprecision(4)
       << " Pa, coordination " << last.coordination << " (" << last.coordination_without_rattlers
       << " without rattlers), sliding fraction " << last.sliding_fraction << '\n';
-  out << "speed: " << (seconds > 0.0 ? particle_steps / seconds : 0.0) << " particle-steps/s (" << seconds
+  // the steps' rate apart from the setup, which a short run of a large system would otherwise be mostly
+  const double stepping = std::max(0.0, seconds - result.setup_seconds);
+  out << "speed: " << (stepping > 0.0 ? particle_steps / stepping : 0.0) << " particle-steps/s (" << stepping
+      << " s stepping and recording, after " << result.setup_seconds << " s building the system; " << seconds
       << " s wall)\n";
   out << "wrote " << path << '\n';
 }
@@ -166,7 +170,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   try {
     dem::SceneCallbacks callbacks = file->callbacks();
     callbacks.stop_requested = [&stop] { return stop.load(std::memory_order_relaxed); };
-    result = dem::run_scene(loaded.scene, callbacks);
+    result = dem::run_scene(loaded.scene, std::move(prepared.packing), callbacks);
     if (result.stopped) {
       status = dem_scene::end_aborted;
       code = exit_aborted;

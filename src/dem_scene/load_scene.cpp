@@ -91,12 +91,13 @@ PreparedScene prepare_scene(const LoadedScene& loaded) {
   } catch (const std::invalid_argument& problem) {
     throw at("/record/tracked_ids", problem.what());
   }
-  const auto& radii = packing.particles.radius;
   PreparedScene prepared;
+  prepared.packing = std::move(packing);
+  const auto& radii = prepared.packing.particles.radius;
   prepared.grains = radii.size();
   prepared.min_radius = *std::min_element(radii.begin(), radii.end());
   prepared.rayleigh_time = dem::rayleigh_time(s.material, prepared.min_radius);
-  prepared.time_step = dem::scene_settings(s, packing).time_step;
+  prepared.time_step = dem::scene_settings(s, prepared.packing).time_step;
   if (!(prepared.time_step <= max_time_step_rayleigh * prepared.rayleigh_time)) {
     const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find("/time_step");
     std::ostringstream message;

@@ -55,13 +55,14 @@ LoadedScene load_scene_file(const std::string& path);
 dem::Scene parse_scene(std::string_view text, const std::string& file, const std::filesystem::path& base_dir);
 
 struct PreparedScene {
+  dem::Packing packing;  // built and checked; run_scene(scene, std::move(packing)) starts from it
   std::size_t grains = 0;
   double min_radius = 0.0;     // [m]
   double time_step = 0.0;      // [s], as run_scene will choose it
   double rayleigh_time = 0.0;  // [s], of the smallest grain
 };
 
-// Builds the packing once (reading the particle file or running the generator) and checks the time step;
+// Builds the packing (reading the particle file or running the generator), checks it and the time step;
 // throws SceneError with the particle file's line or the time step's place in the scene file.
 PreparedScene prepare_scene(const LoadedScene& loaded);
 

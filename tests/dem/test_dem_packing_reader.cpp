@@ -1,10 +1,14 @@
 // Packing readers: LAMMPS `Atoms # sphere` data files and plain x y z r tables.
 #include <gtest/gtest.h>
 
+#include <cctype>
+#include <cstdlib>
+#include <fstream>
 #include <numbers>
 #include <sstream>
 
 #include "sim/dem/packing_reader.hpp"
+#include "sim/dem/text_lines.hpp"
 
 namespace pressrig::dem {
 namespace {
@@ -90,6 +94,70 @@ TEST(PackingReader, LammpsFilesThatCannotRunAreRefusedAtTheirLine) {
        "expected: id vx vy vz wx wy wz");
   // atoms a little outside the box, as LAMMPS may leave them, are still read
   EXPECT_EQ(message(head2 + first + "2 1 0.1 2 -0.3 1.4 0.2 0 0 0\n"), "no error");
+}
+
+// The numbers are the doubles strtod gives for the file's text, to the bit: the LAMMPS comparison and any run
+// from a file depend on it.
+TEST(PackingReader, NumbersAreReadToTheBit) {
+  const std::string path = std::string(PRESSRIG_LAMMPS_BENCH_DIR) + "/packed.data";
+  const Packing p = read_lammps_data_file(path);
+  std::ifstream in(path);
+  std::string line;
+  std::size_t atom = 0;
+  bool in_atoms = false;
+  while (std::getline(in, line) && atom < p.particles.size()) {
+    if (line.rfind("Atoms", 0) == 0) in_atoms = true;
+    if (!in_atoms || line.empty() || !std::isdigit(static_cast<unsigned char>(line[0]))) continue;
+    std::istringstream fields(line);
+    std::string id, type, diameter, density, x, y, z;
+    fields >> id >> type >> diameter >> density >> x >> y >> z;
+    ASSERT_EQ(p.particles.id[atom], std::stoll(id));
+    EXPECT_EQ(p.particles.radius[atom], 0.5 * std::strtod(diameter.c_str(), nullptr)) << line;
+    EXPECT_EQ(p.particles.position[atom],
+              Vec3(std::strtod(x.c_str(), nullptr), std::strtod(y.c_str(), nullptr),
+                   std::strtod(z.c_str(), nullptr)))
+        << line;
+    ++atom;
+  }
+  EXPECT_EQ(atom, 4000u);
+}
+
+TEST(PackingReader, AcceptsWhatStreamsAcceptedAndRefusesTheRestAtItsLine) {
+  const std::string head =
+      "t\r\n\r\n1 atoms\r\n0 1 xlo xhi\r\n0 1 ylo yhi\r\n0 1 zlo zhi\r\n\r\nAtoms # sphere\r\n\r\n";
+  std::istringstream windows(head + "+3 1 +0.1 2e3 +.5 0.5 5e-1 0 +1 -1\r\n");  // CRLF and explicit signs
+  const Packing p = read_lammps_data(windows, "windows.data");
+  ASSERT_EQ(p.particles.size(), 1u);
+  EXPECT_EQ(p.particles.id[0], 3);
+  EXPECT_EQ(p.particles.radius[0], 0.05);
+  EXPECT_EQ(p.particles.position[0], Vec3(0.5, 0.5, 0.5));
+  EXPECT_EQ(p.particles.image[0][1], 1);
+  // what from_chars reads but a packing must not hold
+  EXPECT_NE(message(head + "1 1 inf 2 0.5 0.5 0.5\n")
+                .find("bad.data:10: diameter and density must be > 0 and finite"),
+            std::string::npos);
+  EXPECT_NE(
+      message(head + "1 1 0.1 2 nan 0.5 0.5\n").find("bad.data:10: atom 1 lies more than one box length"),
+      std::string::npos);
+  EXPECT_NE(message(head + "1 1 0.1 2 0.5 0.5 1e400\n").find("bad.data:10: expected: id type"),
+            std::string::npos);
+  EXPECT_NE(message(head + "1 1 0.1 2 0.5 0.5 ++0.5\n").find("bad.data:10: expected: id type"),
+            std::string::npos);
+  EXPECT_NE(message(head + "1.5 1 0.1 2 0.5 0.5 0.5\n").find("bad.data:10: expected: id type"),
+            std::string::npos);
+  // one damaged "line" of gigabytes is refused at its start, not read whole
+  const std::string endless(max_line_length + 1, '7');
+  EXPECT_NE(message(head + "1 1 0.1 2 0.5 0.5 " + endless + "\n").find("bad.data:10: line longer than 65536"),
+            std::string::npos);
+  EXPECT_EQ(message(head + "1 1 0.1 2 0.5 0.5 0.5 # " + std::string(max_line_length - 30, 'c') + "\n"),
+            "no error");
+  std::istringstream long_table("0 0 0 1e-4 #" + endless + "\n");
+  try {
+    read_xyzr(long_table, "t.xyzr", 2500.0);
+    FAIL() << "read a line longer than the limit";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("t.xyzr:1: line longer than"), std::string::npos) << e.what();
+  }
 }
 
 TEST(PackingReader, PlainXyzrTable) {

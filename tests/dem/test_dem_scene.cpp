@@ -211,7 +211,7 @@ TEST(Scene, StrainRateAxisAndTrajectories) {
   s.thermo_every = 500;
   s.trajectory_every = 1000;
   s.contacts_every = 1000;
-  s.tracked_ids = {3, 7};
+  s.tracked_ids = {7, 3};  // in no particular order
   s.box_control.axes[0] = {AxisMode::strain_rate, -50.0, 0.0};
   s.box_control_every = 10;
   const double l0 = build_packing(s).box.length().x();
@@ -228,6 +228,28 @@ TEST(Scene, StrainRateAxisAndTrajectories) {
   EXPECT_EQ(snapshots, 3u);
   EXPECT_NEAR(r.last.box_length.x() / l0, std::exp(-50.0 * 2000 * r.time_step), 1e-9);
   EXPECT_EQ(r.last.box_length.y(), l0);
+}
+
+// `pressrig dem` reads a particle file once: the packing it built and checked is the one run_scene runs.
+TEST(Scene, RunsFromThePackingItIsGiven) {
+  Scene s;
+  s.name = "given packing";
+  s.particles.count = 100;
+  s.particles.speed = 1.0;
+  s.steps = 200;
+  s.thermo_every = 100;
+  const SceneResult built_here = run_scene(s);
+  const SceneResult given = run_scene(s, build_packing(s));
+  EXPECT_EQ(given.last.kinetic_energy, built_here.last.kinetic_energy);
+  EXPECT_EQ(given.last.pressure, built_here.last.pressure);
+  EXPECT_EQ(given.steps_done, 200u);
+  EXPECT_GT(given.setup_seconds, 0.0);
+
+  Packing faster = build_packing(s);
+  for (auto& v : faster.particles.velocity) v *= 2.0;
+  EXPECT_GT(run_scene(s, std::move(faster)).last.kinetic_energy, 2.0 * built_here.last.kinetic_energy);
+  // and it is checked as a built one is
+  EXPECT_THROW(run_scene(s, Packing{}), std::invalid_argument);
 }
 
 }  // namespace

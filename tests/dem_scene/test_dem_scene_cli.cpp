@@ -146,6 +146,7 @@ TEST(DemCli, ShortRunFileHasTheTablesWithUnitsInStepOrder) {
   EXPECT_NE(result.out.find("60 grains"), std::string::npos) << result.out;
   EXPECT_NE(result.out.find("0.1 t_R"), std::string::npos) << result.out;
   EXPECT_NE(result.out.find("particle-steps/s"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("s building the system"), std::string::npos) << result.out;
 
   RunFileReader file(out);
   ASSERT_TRUE(file.valid());
