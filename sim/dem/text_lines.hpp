@@ -2,8 +2,8 @@
 // whitespace-separated fields read as numbers with std::from_chars.
 //
 // from_chars rather than a stringstream per line: the same correctly rounded doubles, and a million-grain
-// LAMMPS file read in 1.5 s instead of 4.3 s. A line longer than max_line_length is refused instead of read whole, so a
-// damaged file (one multi-gigabyte "line") cannot exhaust memory.
+// LAMMPS file read in 1.5 s instead of 4.3 s. A line longer than max_line_length is refused instead of read
+// whole, so a damaged file (one multi-gigabyte "line") cannot exhaust memory.
 //
 // Lifecycle: a LineReader reads one stream from its current position to its end; the views it returns stay
 // valid until its next call. LineFields parses one view, which must outlive it. One thread each.
