@@ -16,7 +16,7 @@ namespace pressrig::dem {
 
 namespace {
 
-constexpr long long max_reserved_atoms = 1LL << 23;
+constexpr long long max_reserved_atoms = 1LL << 21;
 
 // A LAMMPS data file's section keyword ("Atoms", "Velocities", ...) when the line starts one, else "".
 std::string_view section_keyword(std::string_view body) {
@@ -92,8 +92,8 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
     std::size_t line;
   };
   std::vector<std::size_t> atom_lines;  // each grain's line, for the messages
-  // Room for the declared atoms, unless the header claims more than any plausible file holds: the
-  // reservation is only address space until a line fills it, and the count is checked at the end.
+  // Room for the declared atoms, up to two million: a damaged header may declare more than its file holds
+  // (the count is checked at the end), and larger files still grow as they are read.
   const auto expected = static_cast<std::size_t>(std::min(declared_atoms, max_reserved_atoms));
   packing.particles.reserve(expected);
   atom_lines.reserve(expected);
