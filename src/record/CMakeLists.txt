@@ -5,6 +5,7 @@ add_library(pressrig_record STATIC
   file_layout.cpp
   record_names.cpp
   sample_handoff.cpp
+  h5_extendible.cpp
   run_file_writer.cpp
   hdf5_run_recorder.cpp
   run_file.cpp

@@ -2,11 +2,10 @@
 
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <limits>
 
 #include "record/h5_attributes.hpp"
-#include "record/superblock.hpp"
+#include "record/h5_extendible.hpp"
 
 namespace pressrig::record {
 
@@ -118,18 +117,6 @@ void write_plan(hid_t file, const protocol::StagePlan& plan, const std::string& 
   h5::write_string_attribute(dataset.get(), "duration_units", "s (NaN = no time bound)", where);
 }
 
-Handle create_extendible(hid_t location, const char* name, hid_t type, hsize_t chunk_rows, const void* fill,
-                         const std::string& where) {
-  const hsize_t initial = 0;
-  const hsize_t unlimited = H5S_UNLIMITED;
-  Handle space = h5::checked_dataspace(H5Screate_simple(1, &initial, &unlimited), where, "H5Screate_simple");
-  Handle properties = h5::checked_plist(H5Pcreate(H5P_DATASET_CREATE), where, "H5Pcreate");
-  check_status(H5Pset_chunk(properties.get(), 1, &chunk_rows), where, "H5Pset_chunk");
-  if (fill != nullptr) check_status(H5Pset_fill_value(properties.get(), type, fill), where, "H5Pset_fill_value");
-  return h5::checked_dataset(H5Dcreate2(location, name, type, space.get(), H5P_DEFAULT, properties.get(), H5P_DEFAULT),
-                             where, "H5Dcreate2");
-}
-
 const void* fill_value(layout::ColumnType type) {
   static const double nan = std::numeric_limits<double>::quiet_NaN();
   static const std::uint32_t stage = layout::unwritten_stage;
@@ -140,19 +127,6 @@ const void* fill_value(layout::ColumnType type) {
     case layout::ColumnType::uint64: return &sequence;
   }
   return nullptr;
-}
-
-void extend_and_write(hid_t dataset, hid_t type, std::uint64_t first_row, std::size_t count, const void* data,
-                      const std::string& where) {
-  const hsize_t new_size = first_row + count;
-  check_status(H5Dset_extent(dataset, &new_size), where, "H5Dset_extent");
-  Handle file_space = h5::checked_dataspace(H5Dget_space(dataset), where, "H5Dget_space");
-  const hsize_t start = first_row;
-  const hsize_t rows = count;
-  check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &start, nullptr, &rows, nullptr), where,
-               "H5Sselect_hyperslab");
-  Handle memory_space = h5::checked_dataspace(H5Screate_simple(1, &rows, nullptr), where, "H5Screate_simple");
-  check_status(H5Dwrite(dataset, type, memory_space.get(), file_space.get(), H5P_DEFAULT, data), where, "H5Dwrite");
 }
 
 const void* column_data(const SampleBlock& block, std::size_t column, std::size_t first) {
@@ -195,16 +169,16 @@ std::unique_ptr<RunFileWriter> RunFileWriter::create(const std::string& path, co
   for (std::size_t i = 0; i < layout::column_count; ++i) {
     const auto& column = layout::columns[i];
     const std::string where = context + " dataset '/data/" + column.name + "'";
-    writer->columns_[i] = create_extendible(data.get(), column.name, layout::native_type(column.type),
-                                            layout::sample_chunk_rows, fill_value(column.type), where);
+    writer->columns_[i] = h5::create_extendible(data.get(), column.name, layout::native_type(column.type),
+                                                layout::sample_chunk_rows, fill_value(column.type), where);
     h5::write_string_attribute(writer->columns_[i].get(), "units", column.units, where);
     h5::write_string_attribute(writer->columns_[i].get(), "long_name", column.long_name, where);
   }
 
   const std::string events_where = context + " dataset '/events'";
   Handle event_type = layout::event_type();
-  writer->events_ = create_extendible(file, "events", event_type.get(), layout::event_chunk_rows, nullptr,
-                                      events_where);
+  writer->events_ = h5::create_extendible(file, "events", event_type.get(), layout::event_chunk_rows, nullptr,
+                                          events_where);
   h5::write_string_attribute(writer->events_.get(), "time_units", "s", events_where);
   h5::write_string_attribute(writer->events_.get(), "description",
                              "run events: kind is run_start, stage_start, stage_end, limit_trip, abort, "
@@ -220,8 +194,9 @@ void RunFileWriter::append_columns(const SampleBlock& block, std::size_t first, 
   for (std::size_t step = 0; step < layout::column_count; ++step) {
     const std::size_t i = (step + 1) % layout::column_count;
     const auto& column = layout::columns[i];
-    extend_and_write(columns_[i].get(), layout::native_type(column.type), rows_, count,
-                     column_data(block, i, first), "run file '" + path_ + "' dataset '/data/" + column.name + "'");
+    h5::extend_and_write(columns_[i].get(), layout::native_type(column.type), rows_, count,
+                         column_data(block, i, first),
+                         "run file '" + path_ + "' dataset '/data/" + column.name + "'");
   }
   rows_ += count;
 }
@@ -246,8 +221,8 @@ void RunFileWriter::append_event_rows(const std::vector<RunEvent>& events) {
     copy_fixed(rows[i].message, sizeof rows[i].message, events[i].message);
   }
   Handle type = layout::event_type();
-  extend_and_write(events_.get(), type.get(), event_rows_, rows.size(), rows.data(),
-                   "run file '" + path_ + "' dataset '/events'");
+  h5::extend_and_write(events_.get(), type.get(), event_rows_, rows.size(), rows.data(),
+                       "run file '" + path_ + "' dataset '/events'");
   event_rows_ += rows.size();
 }
 
@@ -290,27 +265,6 @@ void RunFileWriter::cut_to_durable_rows(std::string& error) {
   }
 }
 
-namespace {
-
-// A write that failed for lack of space leaves the file shorter than the space HDF5 allocated in it, and HDF5
-// refuses to open such a file ("truncated file"). Extending it (sparsely: no disk blocks needed) makes it
-// readable; the rows beyond the last flush were cut from the datasets, so the zeros there are never read.
-void extend_to_allocation(const std::string& path, std::string& error) {
-  std::error_code failure;
-  const auto size = std::filesystem::file_size(path, failure);
-  const std::uint64_t allocated = superblock_end_of_file(path);
-  if (failure || size >= allocated) return;
-  std::filesystem::resize_file(path, allocated, failure);
-  if (failure) {
-    if (!error.empty()) error += "; ";
-    error += "run file '" + path + "' is " + std::to_string(size) + " bytes but HDF5 allocated " +
-             std::to_string(allocated) + " (" + failure.message() + "); once there is room, `truncate -s " +
-             std::to_string(allocated) + "` on it makes it readable";
-  }
-}
-
-}  // namespace
-
 void RunFileWriter::write_end_attributes(const std::string& end_status, const std::string& end_message,
                                          const std::string& end_time_utc) {
   const std::string context = "run file '" + path_ + "'";
@@ -348,7 +302,7 @@ bool RunFileWriter::finish(const std::string& end_status, const std::string& end
     error += "run file '" + path_ + "': H5Fclose failed: " + h5::take_error_stack();
     ok = false;
   }
-  if (recording_failed) extend_to_allocation(path_, error);
+  if (recording_failed) h5::extend_to_allocation(path_, error);
   return ok && !recording_failed;
 }
 
