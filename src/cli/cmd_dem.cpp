@@ -169,9 +169,14 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   const AbortSignals signals(stop, "ending the DEM run after the current stretch of steps");
   try {
     dem::SceneCallbacks callbacks = file->callbacks();
-    callbacks.stop_requested = [&stop] { return stop.load(std::memory_order_relaxed); };
+    // the run also ends once its file cannot be written: steps whose rows would be lost are not worth running
+    callbacks.stop_requested = [&stop, &file] {
+      return stop.load(std::memory_order_relaxed) || file->failed();
+    };
     result = dem::run_scene(loaded.scene, std::move(prepared.packing), callbacks);
-    if (result.stopped) {
+    if (file->failed()) {
+      status = dem_scene::end_failed;  // finish() reports it
+    } else if (result.stopped) {
       status = dem_scene::end_aborted;
       code = exit_aborted;
       err << "pressrig dem: interrupted after step " << result.steps_done << " of " << loaded.scene.steps
@@ -196,7 +201,8 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   try {
     file->finish(result, status, dem_scene::utc_now_iso8601());
   } catch (const record::RecorderError& unwritable) {
-    err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what() << '\n';
+    err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what()
+        << "\npressrig dem: the file keeps the rows written before the failure, marked failed\n";
     return exit_io_error;
   }
   if (code == exit_ok || code == exit_press_failure || code == exit_aborted)

@@ -1,10 +1,9 @@
 #include "dem_scene/dem_run_file.hpp"
 
-#include <chrono>
 #include <ctime>
-#include <functional>
 
 #include "record/h5_attributes.hpp"
+#include "record/h5_extendible.hpp"
 #include "record/run_recorder.hpp"
 
 namespace pressrig::dem_scene {
@@ -12,6 +11,20 @@ namespace pressrig::dem_scene {
 namespace h5 = record::h5;
 
 namespace {
+
+constexpr std::size_t end_status_bytes = 16;
+constexpr std::size_t end_time_bytes = 40;
+constexpr std::size_t message_bytes = 1024;
+// A thermo row is written every thermo_every steps, trajectories a few rows at a time, a contact snapshot
+// thousands to millions of rows at once.
+constexpr hsize_t thermo_chunk_rows = 256;
+constexpr hsize_t trajectory_chunk_rows = 1024;
+constexpr hsize_t contact_chunk_rows = 16384;
+// Rows reach the file (and SWMR readers) at most this long after they were recorded, or as soon as a table
+// has this many bytes waiting (a large contact snapshot). Writing each row as it comes cost 25 us a row (15
+// datasets extended and written), four times the steps of a 60-grain gas recorded every step.
+constexpr auto flush_interval = std::chrono::seconds(1);
+constexpr std::size_t write_block_bytes = std::size_t{4} << 20;
 
 void write_double_attribute(hid_t object, const std::string& name, double value, const std::string& context) {
   const std::string where = context + " attribute '" + name + "'";
@@ -22,62 +35,58 @@ void write_double_attribute(hid_t object, const std::string& name, double value,
   h5::check_status(H5Awrite(attribute.get(), H5T_NATIVE_DOUBLE, &value), where, "H5Awrite");
 }
 
-// A dataset of `rows` x `columns` (columns 1: one-dimensional) with its `units` attribute.
-void write_table(hid_t group, const std::string& name, hid_t file_type, hid_t memory_type, const void* data,
-                 std::size_t rows, std::size_t columns, const std::string& units,
-                 const std::string& context) {
-  const std::string where = context + " dataset '" + name + "'";
-  const hsize_t dims[2] = {static_cast<hsize_t>(rows), static_cast<hsize_t>(columns)};
-  h5::Handle space =
-      h5::checked_dataspace(H5Screate_simple(columns == 1 ? 1 : 2, dims, nullptr), where, "H5Screate_simple");
-  h5::Handle dataset = h5::checked_dataset(
-      H5Dcreate2(group, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), where,
-      "H5Dcreate2");
-  if (rows > 0)
-    h5::check_status(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), where,
-                     "H5Dwrite");
-  h5::write_string_attribute(dataset.get(), "units", units, where);
+struct ColumnSpec {
+  const char* name;
+  hid_t file_type;
+  hid_t memory_type;
+  hsize_t width;  // values per row: 1, or 3 for a vector
+  const char* units;
+};
+
+std::vector<ColumnSpec> thermo_columns() {
+  std::vector<ColumnSpec> columns{{"step", H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, "1"}};
+  for (const auto& [name, units] :
+       std::initializer_list<std::pair<const char*, const char*>>{{"time", "s"},
+                                                                  {"kinetic_energy", "J"},
+                                                                  {"elastic_energy", "J"},
+                                                                  {"pressure", "Pa"},
+                                                                  {"contact_pressure", "Pa"},
+                                                                  {"sigma_xx", "Pa"},
+                                                                  {"sigma_yy", "Pa"},
+                                                                  {"sigma_zz", "Pa"},
+                                                                  {"box_length_x", "m"},
+                                                                  {"box_length_y", "m"},
+                                                                  {"box_length_z", "m"},
+                                                                  {"coordination", "1"},
+                                                                  {"coordination_without_rattlers", "1"},
+                                                                  {"sliding_fraction", "1"}})
+    columns.push_back({name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, units});
+  return columns;
 }
 
-void write_doubles(hid_t group, const std::string& name, const std::vector<double>& values,
-                   std::size_t columns, const std::string& units, const std::string& context) {
-  write_table(group, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(), values.size() / columns, columns,
-              units, context);
+std::vector<ColumnSpec> trajectory_columns() {
+  return {{"step", H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, "1"},
+          {"time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "s"},
+          {"id", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, "1"},
+          {"position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "m"},
+          {"velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "m/s"},
+          {"angular_velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "rad/s"}};
 }
 
-void write_uint64s(hid_t group, const std::string& name, const std::vector<std::uint64_t>& values,
-                   const std::string& context) {
-  write_table(group, name, H5T_STD_U64LE, H5T_NATIVE_UINT64, values.data(), values.size(), 1, "1", context);
+std::vector<ColumnSpec> contact_columns() {
+  return {{"step", H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, "1"},
+          {"time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "s"},
+          {"i", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, "1"},
+          {"j", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, "1"},
+          {"force_on_i", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "N"},
+          {"normal", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "1"},
+          {"normal_force", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "N"},
+          {"overlap", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "m"},
+          {"sliding", H5T_STD_U8LE, H5T_NATIVE_UINT8, 1, "1"}};
 }
 
-void write_int64s(hid_t group, const std::string& name, const std::vector<std::int64_t>& values,
-                  const std::string& context) {
-  write_table(group, name, H5T_STD_I64LE, H5T_NATIVE_INT64, values.data(), values.size(), 1, "1", context);
-}
-
-template <class Row>
-std::vector<double> column(const std::vector<Row>& rows, const std::function<double(const Row&)>& get) {
-  std::vector<double> out;
-  out.reserve(rows.size());
-  for (const Row& row : rows) out.push_back(get(row));
-  return out;
-}
-
-template <class Row>
-std::vector<double> vector_column(const std::vector<Row>& rows,
-                                  const std::function<dem::Vec3(const Row&)>& get) {
-  std::vector<double> out;
-  out.reserve(3 * rows.size());
-  for (const Row& row : rows) {
-    const dem::Vec3 v = get(row);
-    out.insert(out.end(), {v.x(), v.y(), v.z()});
-  }
-  return out;
-}
-
-h5::Handle make_group(hid_t parent, const std::string& name, const std::string& context) {
-  return h5::checked_group(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                           context + " group '" + name + "'", "H5Gcreate2");
+void push_vector(std::vector<double>& out, const dem::Vec3& v) {
+  out.insert(out.end(), {v.x(), v.y(), v.z()});
 }
 
 }  // namespace
@@ -94,7 +103,10 @@ std::string utc_now_iso8601() {
 DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::move(path)) {
   h5::silence_error_printing();
   const std::string context = "DEM run file " + path_;
-  file_ = h5::checked_file(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), context,
+  h5::Handle access = h5::checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
+  h5::check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), context,
+                   "H5Pset_libver_bounds");
+  file_ = h5::checked_file(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()), context,
                            "H5Fcreate");
   const hid_t root = file_.get();
   h5::write_string_attribute(root, "format", dem_run_format, context);
@@ -110,112 +122,190 @@ DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::mo
   write_double_attribute(root, "rayleigh_time", info.rayleigh_time, context);
   h5::write_uint64_attribute(root, "steps_requested", info.steps_requested, context);
   h5::write_int64_attribute(root, "threads", info.threads, context);
-  // Rewritten by finish(); a file that still says "running" comes from a run that never finished.
-  h5::write_fixed_string_attribute(root, "end_status", "running", 16, context);
-  h5::check_status(H5Fflush(root, H5F_SCOPE_GLOBAL), context, "H5Fflush");
+  // Created now with room for their final values (SWMR write mode forbids creating attributes) and rewritten
+  // by finish(): a file that still says "running" comes from a run that never finished.
+  h5::write_fixed_string_attribute(root, "end_status", "running", end_status_bytes, context);
+  h5::write_fixed_string_attribute(root, "end_time", "", end_time_bytes, context);
+  h5::write_fixed_string_attribute(root, "blowup_message", "", message_bytes, context);
+  h5::write_uint64_attribute(root, "blowup_step", 0, context);
+  h5::write_uint64_attribute(root, "steps_done", 0, context);
+
+  const auto create = [&](Table& table, const char* group_name, const std::vector<ColumnSpec>& columns,
+                          hsize_t chunk_rows) {
+    const std::string where = context + " /" + group_name;
+    h5::Handle group = h5::checked_group(H5Gcreate2(root, group_name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                                         where, "H5Gcreate2");
+    for (const ColumnSpec& spec : columns) {
+      const std::string dataset_where = where + "/" + spec.name;
+      h5::Handle dataset = h5::create_extendible(group.get(), spec.name, spec.file_type, chunk_rows, nullptr,
+                                                 dataset_where, spec.width);
+      h5::write_string_attribute(dataset.get(), "units", spec.units, dataset_where);
+      table.columns.push_back(
+          {std::move(dataset), spec.memory_type, spec.width, H5Tget_size(spec.memory_type), {}});
+    }
+  };
+  create(thermo_, "thermo", thermo_columns(), thermo_chunk_rows);
+  create(trajectories_, "trajectories", trajectory_columns(), trajectory_chunk_rows);
+  create(contacts_, "contacts", contact_columns(), contact_chunk_rows);
+  h5::check_status(H5Fstart_swmr_write(root), context, "H5Fstart_swmr_write");
+  last_flush_ = std::chrono::steady_clock::now();
+}
+
+void DemRunFile::append(Table& table, std::size_t rows, const std::vector<const void*>& column_data) {
+  if (rows == 0) return;
+  std::size_t pending_bytes = 0;
+  for (std::size_t k = 0; k < table.columns.size(); ++k) {
+    Column& column = table.columns[k];
+    const auto* bytes = static_cast<const unsigned char*>(column_data[k]);
+    column.pending.insert(column.pending.end(), bytes, bytes + rows * column.width * column.value_bytes);
+    pending_bytes += column.pending.size();
+  }
+  table.pending_rows += rows;
+  if (pending_bytes >= write_block_bytes) write_pending(table);
+}
+
+void DemRunFile::write_pending(Table& table) {
+  if (table.pending_rows == 0) return;
+  for (Column& column : table.columns) {
+    h5::extend_and_write(column.dataset.get(), column.memory_type, table.rows, table.pending_rows,
+                         column.pending.data(), "DEM run file " + path_, column.width);
+    column.pending.clear();
+  }
+  table.rows += table.pending_rows;
+  table.pending_rows = 0;
+}
+
+void DemRunFile::flush() {
+  for (Table* table : {&thermo_, &trajectories_, &contacts_}) write_pending(*table);
+  h5::check_status(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "DEM run file " + path_, "H5Fflush");
+  for (Table* table : {&thermo_, &trajectories_, &contacts_}) table->durable_rows = table->rows;
+  last_flush_ = std::chrono::steady_clock::now();
+}
+
+void DemRunFile::flush_if_due() {
+  if (std::chrono::steady_clock::now() - last_flush_ >= flush_interval) flush();
+}
+
+template <class Write>
+void DemRunFile::record(Write&& write) {
+  if (failed()) return;
+  try {
+    // before the append: a step's records (thermo, trajectories, contacts) come in a row, so a flush here
+    // makes every table durable up to the same step
+    flush_if_due();
+    write();
+  } catch (const record::RecorderError& failure) {
+    failure_ = failure.what();
+  }
 }
 
 dem::SceneCallbacks DemRunFile::callbacks() {
   dem::SceneCallbacks cb;
-  cb.thermo = [this](const dem::ThermoRow& row) { thermo_.push_back(row); };
+  cb.thermo = [this](const dem::ThermoRow& row) {
+    record([&] {
+      const double values[] = {row.time,
+                               row.kinetic_energy,
+                               row.elastic_energy,
+                               row.pressure,
+                               row.contact_pressure,
+                               row.normal_stress.x(),
+                               row.normal_stress.y(),
+                               row.normal_stress.z(),
+                               row.box_length.x(),
+                               row.box_length.y(),
+                               row.box_length.z(),
+                               row.coordination,
+                               row.coordination_without_rattlers,
+                               row.sliding_fraction};
+      std::vector<const void*> columns{&row.step};
+      for (const double& value : values) columns.push_back(&value);
+      append(thermo_, 1, columns);
+    });
+  };
   cb.trajectory = [this](const std::vector<dem::TrajectoryRow>& rows) {
-    trajectories_.insert(trajectories_.end(), rows.begin(), rows.end());
+    record([&] {
+      std::vector<std::uint64_t> steps;
+      std::vector<std::int64_t> ids;
+      std::vector<double> times, positions, velocities, spins;
+      for (const dem::TrajectoryRow& row : rows) {
+        steps.push_back(row.step);
+        times.push_back(row.time);
+        ids.push_back(row.id);
+        push_vector(positions, row.position);
+        push_vector(velocities, row.velocity);
+        push_vector(spins, row.angular_velocity);
+      }
+      append(trajectories_, rows.size(),
+             {steps.data(), times.data(), ids.data(), positions.data(), velocities.data(), spins.data()});
+    });
   };
   cb.contacts = [this](std::uint64_t step, double time, const std::vector<dem::ContactRow>& rows) {
-    for (const dem::ContactRow& row : rows) {
-      contacts_.step.push_back(step);
-      contacts_.time.push_back(time);
-      contacts_.i.push_back(row.id_i);
-      contacts_.j.push_back(row.id_j);
-      contacts_.force.insert(contacts_.force.end(),
-                             {row.force_on_i.x(), row.force_on_i.y(), row.force_on_i.z()});
-      contacts_.normal.insert(contacts_.normal.end(), {row.normal.x(), row.normal.y(), row.normal.z()});
-      contacts_.normal_force.push_back(row.force_on_i.dot(row.normal));
-      contacts_.overlap.push_back(row.overlap);
-      contacts_.sliding.push_back(row.sliding ? 1 : 0);
-    }
+    record([&] {
+      const std::vector<std::uint64_t> steps(rows.size(), step);
+      const std::vector<double> times(rows.size(), time);
+      std::vector<std::int64_t> i, j;
+      std::vector<double> forces, normals, normal_forces, overlaps;
+      std::vector<std::uint8_t> sliding;
+      for (const dem::ContactRow& row : rows) {
+        i.push_back(row.id_i);
+        j.push_back(row.id_j);
+        push_vector(forces, row.force_on_i);
+        push_vector(normals, row.normal);
+        normal_forces.push_back(row.force_on_i.dot(row.normal));
+        overlaps.push_back(row.overlap);
+        sliding.push_back(row.sliding ? 1 : 0);
+      }
+      append(contacts_, rows.size(),
+             {steps.data(), times.data(), i.data(), j.data(), forces.data(), normals.data(),
+              normal_forces.data(), overlaps.data(), sliding.data()});
+    });
   };
   return cb;
 }
 
 void DemRunFile::finish(const dem::SceneResult& result, const std::string& end_status,
                         const std::string& end_time) {
+  h5::silence_error_printing();
   const std::string context = "DEM run file " + path_;
+  if (!file_.valid()) throw record::RecorderError(context + ": already closed");
+  if (!failed()) {
+    try {
+      flush();
+    } catch (const record::RecorderError& failure) {
+      failure_ = failure.what();
+    }
+  }
+  const bool recording_failed = failed();
+  std::string status = end_status;
+  std::string message = result.stability.message;
+  if (recording_failed) {
+    // back to the rows the last flush made durable: a row past it may be partly written
+    for (Table* table : {&thermo_, &trajectories_, &contacts_})
+      for (const Column& column : table->columns) {
+        const hsize_t extent[2] = {table->durable_rows, column.width};
+        H5Dset_extent(column.dataset.get(), extent);
+      }
+    status = end_failed;
+    message = "recording failed (run ended " + end_status + "): " + failure_;
+  }
   const hid_t root = file_.get();
-  using T = dem::ThermoRow;
-  {
-    h5::Handle g = make_group(root, "thermo", context);
-    const std::string where = context + " /thermo";
-    std::vector<std::uint64_t> steps;
-    for (const T& row : thermo_) steps.push_back(row.step);
-    write_uint64s(g.get(), "step", steps, where);
-    write_doubles(g.get(), "time", column<T>(thermo_, [](const T& r) { return r.time; }), 1, "s", where);
-    write_doubles(g.get(), "kinetic_energy", column<T>(thermo_, [](const T& r) { return r.kinetic_energy; }),
-                  1, "J", where);
-    write_doubles(g.get(), "elastic_energy", column<T>(thermo_, [](const T& r) { return r.elastic_energy; }),
-                  1, "J", where);
-    write_doubles(g.get(), "pressure", column<T>(thermo_, [](const T& r) { return r.pressure; }), 1, "Pa",
-                  where);
-    write_doubles(g.get(), "contact_pressure",
-                  column<T>(thermo_, [](const T& r) { return r.contact_pressure; }), 1, "Pa", where);
-    const char* stress_names[3] = {"sigma_xx", "sigma_yy", "sigma_zz"};
-    const char* box_names[3] = {"box_length_x", "box_length_y", "box_length_z"};
-    for (int k = 0; k < 3; ++k) {
-      write_doubles(g.get(), stress_names[k],
-                    column<T>(thermo_, [k](const T& r) { return r.normal_stress[k]; }), 1, "Pa", where);
-      write_doubles(g.get(), box_names[k], column<T>(thermo_, [k](const T& r) { return r.box_length[k]; }), 1,
-                    "m", where);
-    }
-    write_doubles(g.get(), "coordination", column<T>(thermo_, [](const T& r) { return r.coordination; }), 1,
-                  "1", where);
-    write_doubles(g.get(), "coordination_without_rattlers",
-                  column<T>(thermo_, [](const T& r) { return r.coordination_without_rattlers; }), 1, "1",
-                  where);
-    write_doubles(g.get(), "sliding_fraction",
-                  column<T>(thermo_, [](const T& r) { return r.sliding_fraction; }), 1, "1", where);
+  try {
+    h5::rewrite_fixed_string_attribute(root, "end_time", end_time, context);
+    h5::rewrite_fixed_string_attribute(root, "blowup_message", message, context);
+    h5::rewrite_uint64_attribute(root, "blowup_step", result.stability.ok() ? 0 : result.stability.step,
+                                 context);
+    h5::rewrite_uint64_attribute(root, "steps_done", result.steps_done, context);
+    // The status goes last: a file that says "completed" has the rest of the end attributes too.
+    h5::rewrite_fixed_string_attribute(root, "end_status", status, context);
+  } catch (const record::RecorderError& failure) {
+    failure_ += (failure_.empty() ? "" : "; ") + std::string(failure.what());
   }
-  using R = dem::TrajectoryRow;
-  {
-    h5::Handle g = make_group(root, "trajectories", context);
-    const std::string where = context + " /trajectories";
-    std::vector<std::uint64_t> steps;
-    std::vector<std::int64_t> ids;
-    for (const R& row : trajectories_) {
-      steps.push_back(row.step);
-      ids.push_back(row.id);
-    }
-    write_uint64s(g.get(), "step", steps, where);
-    write_doubles(g.get(), "time", column<R>(trajectories_, [](const R& r) { return r.time; }), 1, "s",
-                  where);
-    write_int64s(g.get(), "id", ids, where);
-    write_doubles(g.get(), "position", vector_column<R>(trajectories_, [](const R& r) { return r.position; }),
-                  3, "m", where);
-    write_doubles(g.get(), "velocity", vector_column<R>(trajectories_, [](const R& r) { return r.velocity; }),
-                  3, "m/s", where);
-    write_doubles(g.get(), "angular_velocity",
-                  vector_column<R>(trajectories_, [](const R& r) { return r.angular_velocity; }), 3, "rad/s",
-                  where);
-  }
-  {
-    h5::Handle g = make_group(root, "contacts", context);
-    const std::string where = context + " /contacts";
-    write_uint64s(g.get(), "step", contacts_.step, where);
-    write_doubles(g.get(), "time", contacts_.time, 1, "s", where);
-    write_int64s(g.get(), "i", contacts_.i, where);
-    write_int64s(g.get(), "j", contacts_.j, where);
-    write_doubles(g.get(), "force_on_i", contacts_.force, 3, "N", where);
-    write_doubles(g.get(), "normal", contacts_.normal, 3, "1", where);
-    write_doubles(g.get(), "normal_force", contacts_.normal_force, 1, "N", where);
-    write_doubles(g.get(), "overlap", contacts_.overlap, 1, "m", where);
-    write_table(g.get(), "sliding", H5T_STD_U8LE, H5T_NATIVE_UINT8, contacts_.sliding.data(),
-                contacts_.sliding.size(), 1, "1", where);
-  }
-  h5::rewrite_fixed_string_attribute(root, "end_status", end_status, context);
-  h5::write_string_attribute(root, "end_time", end_time, context);
-  h5::write_string_attribute(root, "blowup_message", result.stability.message, context);
-  h5::write_uint64_attribute(root, "blowup_step", result.stability.ok() ? 0 : result.stability.step, context);
-  h5::write_uint64_attribute(root, "steps_done", result.steps_done, context);
-  h5::check_status(file_.close(), context, "H5Fclose");
+  for (Table* table : {&thermo_, &trajectories_, &contacts_})
+    for (Column& column : table->columns) column.dataset.close();
+  if (file_.close() < 0)
+    failure_ += (failure_.empty() ? "" : "; ") + context + ": H5Fclose failed: " + h5::take_error_stack();
+  if (recording_failed) h5::extend_to_allocation(path_, failure_);
+  if (failed()) throw record::RecorderError(failure_);
 }
 
 }  // namespace pressrig::dem_scene

@@ -2,12 +2,21 @@
 // the scene and how the run ended, /thermo (one dataset per column, each with a `units` attribute),
 // /trajectories and /contacts (flat row tables).
 //
-// Lifecycle: construct before the run (creates the file, so an unwritable path fails before any step is run
-// and a crashed run leaves a file marked "running"); hand callbacks() to dem::run_scene, which calls them on
-// the running thread; then finish() once, which writes the tables and the end attributes and closes the file.
-// Rows are kept in memory until finish(). One thread. Errors: record::RecorderError naming the file.
+// Written as the run goes, in SWMR mode, like the press's run files: a reader may follow a running file
+// (h5py: File(path, "r", swmr=True)), and a run that is killed or crashes keeps every row up to the last
+// flush, with `end_status` still "running".
+//
+// Lifecycle: construct before the run (creates the file with every table empty, so an unwritable path fails
+// before any step is run); hand callbacks() to dem::run_scene, which appends rows on the running thread; rows
+// are gathered in memory and written and flushed in blocks, at least once a second (a block of 4 MB at once)
+// and at finish(); then finish() once, which writes the end attributes and
+// closes the file. One thread. Errors: the constructor and finish() throw record::RecorderError naming the
+// file. The callbacks do not throw into the run: a write that fails ends the recording, failed() becomes true
+// (the caller should stop the run), and finish() cuts the tables back to the last flush, stamps the run
+// "failed" and throws the failure.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -18,7 +27,9 @@
 namespace pressrig::dem_scene {
 
 inline constexpr const char* dem_run_format = "pressrig-dem-run";
-inline constexpr std::int64_t dem_run_format_version = 1;
+// 2 (2026-12-21): written as the run goes (chunked tables, SWMR); `end_time` and `blowup_message` are
+// fixed-length strings (40 and 1024 bytes), created at the start as SWMR requires.
+inline constexpr std::int64_t dem_run_format_version = 2;
 
 struct DemRunInfo {
   std::string scene_name;
@@ -48,28 +59,44 @@ class DemRunFile {
 
   // Callbacks that append rows to this file's tables; valid while the DemRunFile lives.
   dem::SceneCallbacks callbacks();
-  // Writes the tables, end status, blow-up step and message (empty when none), steps done and end time.
+  // True once a write has failed; failure() says what failed.
+  bool failed() const { return !failure_.empty(); }
+  const std::string& failure() const { return failure_; }
+  // Flushes, writes the end status, blow-up step and message (empty when none), steps done and end time, and
+  // closes the file. After a failed write the status is "failed", the message the failure, and it throws.
   void finish(const dem::SceneResult& result, const std::string& end_status, const std::string& end_time);
 
   const std::string& path() const { return path_; }
 
  private:
-  struct ContactTable {
-    std::vector<std::uint64_t> step;
-    std::vector<double> time;
-    std::vector<std::int64_t> i, j;
-    std::vector<double> force;         // 3 per row
-    std::vector<double> normal;        // 3 per row
-    std::vector<double> normal_force;  // force . normal, compression positive
-    std::vector<double> overlap;
-    std::vector<std::uint8_t> sliding;
+  // One growing dataset of a table: `width` values of `memory_type` (`value_bytes` each) per row, and the
+  // rows recorded since the last write, which go to the file in one block.
+  struct Column {
+    record::h5::Handle dataset;
+    hid_t memory_type;
+    hsize_t width;
+    std::size_t value_bytes;
+    std::vector<unsigned char> pending;
   };
+  struct Table {
+    std::vector<Column> columns;
+    std::uint64_t rows = 0;          // in the file
+    std::uint64_t pending_rows = 0;  // in the columns' `pending`
+    std::uint64_t durable_rows = 0;  // rows at the last successful flush
+  };
+
+  template <class Write>
+  void record(Write&& write);  // runs a table append unless recording has failed; keeps its failure
+  void append(Table& table, std::size_t rows, const std::vector<const void*>& column_data);
+  void write_pending(Table& table);
+  void flush_if_due();
+  void flush();
 
   std::string path_;
   record::h5::Handle file_;
-  std::vector<dem::ThermoRow> thermo_;
-  std::vector<dem::TrajectoryRow> trajectories_;
-  ContactTable contacts_;
+  Table thermo_, trajectories_, contacts_;
+  std::chrono::steady_clock::time_point last_flush_;
+  std::string failure_;
 };
 
 // Current UTC time as "2026-12-15T00:42:22Z".

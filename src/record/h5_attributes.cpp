@@ -140,6 +140,13 @@ void write_uint64_attribute(hid_t object, const std::string& name, std::uint64_t
   write_attribute(object, name, H5T_NATIVE_UINT64, &value, context);
 }
 
+void rewrite_uint64_attribute(hid_t object, const std::string& name, std::uint64_t value,
+                              const std::string& context) {
+  const std::string where = context + " attribute '" + name + "'";
+  Handle attribute = checked_attribute(H5Aopen(object, name.c_str(), H5P_DEFAULT), where, "H5Aopen");
+  check_status(H5Awrite(attribute.get(), H5T_NATIVE_UINT64, &value), where, "H5Awrite");
+}
+
 std::map<std::string, std::string> read_attributes(hid_t object, const std::string& context) {
   std::map<std::string, std::string> values;
   ReadState state{&values, &context, {}};

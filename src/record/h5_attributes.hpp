@@ -25,6 +25,9 @@ void rewrite_fixed_string_attribute(hid_t object, const std::string& name, const
 void write_int64_attribute(hid_t object, const std::string& name, std::int64_t value, const std::string& context);
 void write_uint64_attribute(hid_t object, const std::string& name, std::uint64_t value,
                             const std::string& context);
+// Overwrites an existing integer attribute (allowed in SWMR write mode, unlike creating one).
+void rewrite_uint64_attribute(hid_t object, const std::string& name, std::uint64_t value,
+                              const std::string& context);
 
 // Every scalar attribute of `object` as text: strings as they are, integers and floats in decimal.
 // Attributes of other shapes or classes are skipped.

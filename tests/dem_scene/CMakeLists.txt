@@ -3,6 +3,7 @@ set(DEM_SCENE_TESTS
   test_dem_scene_parse
   test_dem_scene_cli
   test_dem_scene_verification
+  test_dem_run_file
 )
 foreach(name IN LISTS DEM_SCENE_TESTS)
   add_executable(${name} ${name}.cpp)

@@ -60,8 +60,11 @@ inline std::string scene_path(const std::string& name) {
 
 class RunFileReader {
  public:
-  explicit RunFileReader(const std::string& path)
-      : file_(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose) {}
+  // `swmr`: as a reader of a file whose writer may still be running or was killed (its superblock still says
+  // it is being written, which a plain open refuses).
+  explicit RunFileReader(const std::string& path, bool swmr = false)
+      : file_(H5Fopen(path.c_str(), swmr ? H5F_ACC_RDONLY | H5F_ACC_SWMR_READ : H5F_ACC_RDONLY, H5P_DEFAULT),
+              H5Fclose) {}
   bool valid() const { return file_.valid(); }
   bool exists(const std::string& path) const { return H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0; }
 

@@ -1,6 +1,8 @@
 // `pressrig dem`: exit codes, the run file's layout and contents, the shipped scenes run for a few steps, and
 // a blow-up recorded with its message.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -315,6 +317,88 @@ TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
   ASSERT_FALSE(steps.empty());
   EXPECT_EQ(steps.size(), steps_done / 100 + 1);  // every 100 steps from step 0: none lost
   EXPECT_EQ(steps.back(), steps_done / 100 * 100);
+}
+
+// A run killed outright (SIGKILL, a crash, the machine going down) keeps every row up to its last flush, at
+// most a second old, in a file marked "running" that a SWMR reader opens.
+TEST(DemCli, AKilledRunKeepsTheRowsItFlushed) {
+  ScratchDir dir;
+  std::string text = small_gas;
+  text.replace(text.find(R"("steps": 60)"), 11, R"("steps": 2000000000)");
+  const auto record = text.find(R"("record")");
+  text.replace(record, text.find('}', record) + 1 - record,
+               R"("record": { "thermo_every": 1000, "trajectory_every": 1000, "tracked_ids": [1, 5] })");
+  const std::string scene = dir.write("endless.json", text);
+  const std::string out = dir.file("endless.h5");
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::ostringstream discard;
+    cli::dem_command({scene, "--out", out}, discard, discard);
+    _exit(0);  // not reached: the run outlasts the test
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status));
+
+  RunFileReader file(out, true);
+  ASSERT_TRUE(file.valid());
+  const auto root = file.root_attributes();
+  EXPECT_EQ(root.at("end_status"), "running");
+  EXPECT_EQ(root.at("format_version"), "2");
+  const auto steps = file.uint64s("/thermo/step");
+  ASSERT_GE(steps.size(), 2u);  // flushed at least once, a second into the run
+  for (std::size_t row = 0; row < steps.size(); ++row) ASSERT_EQ(steps[row], 1000 * row) << "row " << row;
+  for (const char* column : thermo_columns)
+    EXPECT_EQ(file.shape(std::string("/thermo/") + column)[0], steps.size()) << column;
+  // the tracked grains' rows of the same steps (a SWMR reader may see a little more than the last flush)
+  const auto trajectory_steps = file.uint64s("/trajectories/step");
+  EXPECT_GE(trajectory_steps.size() + 2, 2 * steps.size());
+  EXPECT_LE(trajectory_steps.size(), 2 * steps.size() + 2);
+  for (std::size_t row = 0; row < trajectory_steps.size(); ++row)
+    ASSERT_EQ(trajectory_steps[row], 1000 * (row / 2)) << "row " << row;
+  EXPECT_EQ(file.shape("/trajectories/position"), (std::vector<hsize_t>{trajectory_steps.size(), 3}));
+}
+
+// A disk that fills up mid-run (the file size capped with RLIMIT_FSIZE, in a child process) ends the run
+// at the next stretch of steps, with exit code 5 and the reason, instead of running on without a record.
+TEST(DemCli, AFileThatCannotBeWrittenEndsTheRunWithExitFive) {
+  ScratchDir dir;
+  std::string text = small_gas;
+  text.replace(text.find(R"("steps": 60)"), 11, R"("steps": 2000000000)");
+  const auto record = text.find(R"("record")");
+  text.replace(record, text.find('}', record) + 1 - record, R"("record": { "thermo_every": 1 })");
+  const std::string scene = dir.write("endless.json", text);
+  const std::string out = dir.file("endless.h5");
+  const std::string err_path = dir.file("err.txt");
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    signal(SIGXFSZ, SIG_IGN);  // writes past the cap fail with EFBIG instead of ending the process
+    const rlimit cap{1 << 20, RLIM_INFINITY};
+    setrlimit(RLIMIT_FSIZE, &cap);
+    std::ostringstream out_text, err_text;
+    const int code = cli::dem_command({scene, "--out", out}, out_text, err_text);
+    const rlimit lifted{RLIM_INFINITY, RLIM_INFINITY};
+    setrlimit(RLIMIT_FSIZE, &lifted);
+    std::ofstream(err_path) << err_text.str();
+    _exit(code);
+  }
+  int status = 0;
+  for (int waited = 0; waited < 600 && waitpid(child, &status, WNOHANG) == 0; ++waited)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (waitpid(child, &status, WNOHANG) == 0) {  // still running after 30 s: it did not stop
+    ::kill(child, SIGKILL);
+    waitpid(child, &status, 0);
+    FAIL() << "the run went on after its file could no longer be written";
+  }
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), cli::exit_io_error);
+  std::ostringstream err;
+  err << std::ifstream(err_path).rdbuf();
+  EXPECT_NE(err.str().find("pressrig dem: cannot write " + out), std::string::npos) << err.str();
 }
 
 TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {
