@@ -43,6 +43,15 @@ const std::string small_gas = R"({
   "threads": 1
 })";
 
+// small_gas run for `steps` steps, recording only `record` (the "record" object's text).
+std::string long_gas(const std::string& steps, const std::string& record) {
+  std::string text = small_gas;
+  text.replace(text.find(R"("steps": 60)"), 11, R"("steps": )" + steps);
+  const auto at = text.find(R"("record")");
+  text.replace(at, text.find('}', at) + 1 - at, R"("record": )" + record);
+  return text;
+}
+
 const char* thermo_columns[] = {"step",
                                 "time",
                                 "kinetic_energy",
@@ -279,12 +288,8 @@ TEST(DemCli, PackingThatCannotRunExitsTwoBeforeAnyOutput) {
 // every thermo row recorded until then, marked aborted.
 TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
   ScratchDir dir;
-  std::string text = small_gas;
   // 1.2e9 particle-steps, a minute's run; thermo only, so that even a run that failed to stop stays small
-  text.replace(text.find(R"("steps": 60)"), 11, R"("steps": 20000000)");
-  const auto record = text.find(R"("record")");
-  text.replace(record, text.find('}', record) + 1 - record, R"("record": { "thermo_every": 100 })");
-  const std::string scene = dir.write("long.json", text);
+  const std::string scene = dir.write("long.json", long_gas("20000000", R"({ "thermo_every": 100 })"));
   const std::string out = dir.file("long.h5");
   std::atomic<bool> done{false};
   std::thread interrupter([&] {
@@ -323,12 +328,9 @@ TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
 // most a second old, in a file marked "running" that a SWMR reader opens.
 TEST(DemCli, AKilledRunKeepsTheRowsItFlushed) {
   ScratchDir dir;
-  std::string text = small_gas;
-  text.replace(text.find(R"("steps": 60)"), 11, R"("steps": 2000000000)");
-  const auto record = text.find(R"("record")");
-  text.replace(record, text.find('}', record) + 1 - record,
-               R"("record": { "thermo_every": 1000, "trajectory_every": 1000, "tracked_ids": [1, 5] })");
-  const std::string scene = dir.write("endless.json", text);
+  const std::string scene = dir.write(
+      "endless.json",
+      long_gas("2000000000", R"({ "thermo_every": 1000, "trajectory_every": 1000, "tracked_ids": [1, 5] })"));
   const std::string out = dir.file("endless.h5");
   const pid_t child = fork();
   ASSERT_GE(child, 0);
@@ -366,11 +368,7 @@ TEST(DemCli, AKilledRunKeepsTheRowsItFlushed) {
 // at the next stretch of steps, with exit code 5 and the reason, instead of running on without a record.
 TEST(DemCli, AFileThatCannotBeWrittenEndsTheRunWithExitFive) {
   ScratchDir dir;
-  std::string text = small_gas;
-  text.replace(text.find(R"("steps": 60)"), 11, R"("steps": 2000000000)");
-  const auto record = text.find(R"("record")");
-  text.replace(record, text.find('}', record) + 1 - record, R"("record": { "thermo_every": 1 })");
-  const std::string scene = dir.write("endless.json", text);
+  const std::string scene = dir.write("endless.json", long_gas("2000000000", R"({ "thermo_every": 1 })"));
   const std::string out = dir.file("endless.h5");
   const std::string err_path = dir.file("err.txt");
   const pid_t child = fork();
