@@ -305,6 +305,7 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
       });
       cb.contacts(step, sys.time(), rows);
     }
+    if (cb.records_done) cb.records_done(step);
   };
   report(0);
   result.stability = monitor.check(sys);

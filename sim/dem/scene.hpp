@@ -113,6 +113,9 @@ struct SceneCallbacks {
   std::function<void(const ThermoRow&)> thermo;
   std::function<void(const std::vector<TrajectoryRow>&)> trajectory;
   std::function<void(std::uint64_t step, double time, const std::vector<ContactRow>&)> contacts;
+  // After the records of a step (thermo, trajectories, contacts: whichever were due, perhaps none), before
+  // the next steps run: where a recorder can make them durable together.
+  std::function<void(std::uint64_t step)> records_done;
 };
 
 struct SceneResult {

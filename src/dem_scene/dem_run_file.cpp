@@ -20,9 +20,10 @@ constexpr std::size_t message_bytes = 1024;
 constexpr hsize_t thermo_chunk_rows = 256;
 constexpr hsize_t trajectory_chunk_rows = 1024;
 constexpr hsize_t contact_chunk_rows = 16384;
-// Rows reach the file (and SWMR readers) at most this long after they were recorded, or as soon as a table
-// has this many bytes waiting (a large contact snapshot). Writing each row as it comes cost 25 us a row (15
-// datasets extended and written), four times the steps of a 60-grain gas recorded every step.
+// Rows are flushed (and reach SWMR readers) after a step's records once this long has passed since the last
+// flush; a table with this many bytes waiting (a large contact snapshot) is written at once. Writing each row
+// as it comes cost 25 us a row (15 datasets extended and written), four times the steps of a 60-grain gas
+// recorded every step.
 constexpr auto flush_interval = std::chrono::seconds(1);
 constexpr std::size_t write_block_bytes = std::size_t{4} << 20;
 
@@ -161,6 +162,7 @@ void DemRunFile::append(Table& table, std::size_t rows, const std::vector<const 
     pending_bytes += column.pending.size();
   }
   table.pending_rows += rows;
+  unflushed_ = true;
   if (pending_bytes >= write_block_bytes) write_pending(table);
 }
 
@@ -180,19 +182,17 @@ void DemRunFile::flush() {
   h5::check_status(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "DEM run file " + path_, "H5Fflush");
   for (Table* table : {&thermo_, &trajectories_, &contacts_}) table->durable_rows = table->rows;
   last_flush_ = std::chrono::steady_clock::now();
+  unflushed_ = false;
 }
 
 void DemRunFile::flush_if_due() {
-  if (std::chrono::steady_clock::now() - last_flush_ >= flush_interval) flush();
+  if (unflushed_ && std::chrono::steady_clock::now() - last_flush_ >= flush_interval) flush();
 }
 
 template <class Write>
 void DemRunFile::record(Write&& write) {
   if (failed()) return;
   try {
-    // before the append: a step's records (thermo, trajectories, contacts) come in a row, so a flush here
-    // makes every table durable up to the same step
-    flush_if_due();
     write();
   } catch (const record::RecorderError& failure) {
     failure_ = failure.what();
@@ -260,6 +260,9 @@ dem::SceneCallbacks DemRunFile::callbacks() {
               normal_forces.data(), overlaps.data(), sliding.data()});
     });
   };
+  // A step's records are complete here, so every table is durable up to the same step. Records more than a
+  // second apart are each flushed as they come; closer ones, about once a second.
+  cb.records_done = [this](std::uint64_t) { record([&] { flush_if_due(); }); };
   return cb;
 }
 

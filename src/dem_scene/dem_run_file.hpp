@@ -4,16 +4,16 @@
 //
 // Written as the run goes, in SWMR mode, like the press's run files: a reader may follow a running file
 // (h5py: File(path, "r", swmr=True)), and a run that is killed or crashes keeps every row up to the last
-// flush, with `end_status` still "running".
+// flush (the same step in every table), with `end_status` still "running".
 //
 // Lifecycle: construct before the run (creates the file with every table empty, so an unwritable path fails
 // before any step is run); hand callbacks() to dem::run_scene, which appends rows on the running thread; rows
-// are gathered in memory and written and flushed in blocks, at least once a second (a block of 4 MB at once)
-// and at finish(); then finish() once, which writes the end attributes and
-// closes the file. One thread. Errors: the constructor and finish() throw record::RecorderError naming the
-// file. The callbacks do not throw into the run: a write that fails ends the recording, failed() becomes true
-// (the caller should stop the run), and finish() cuts the tables back to the last flush, stamps the run
-// "failed" and throws the failure.
+// are gathered in memory and written and flushed in blocks: after a step's records once a second has passed
+// since the last flush (a table's 4 MB at once), and at finish(); then finish() once, which writes the end
+// attributes and closes the file. One thread. Errors: the constructor and finish() throw
+// record::RecorderError naming the file. The callbacks do not throw into the run: a write that fails ends the
+// recording, failed() becomes true (the caller should stop the run), and finish() cuts the tables back to the
+// last flush, stamps the run "failed" and throws the failure.
 #pragma once
 
 #include <chrono>
@@ -96,6 +96,7 @@ class DemRunFile {
   record::h5::Handle file_;
   Table thermo_, trajectories_, contacts_;
   std::chrono::steady_clock::time_point last_flush_;
+  bool unflushed_ = false;  // rows appended since the last flush
   std::string failure_;
 };
 

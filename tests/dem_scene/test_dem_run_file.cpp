@@ -1,5 +1,6 @@
-// The DEM run file when the disk fills up mid-run: the recording stops, the tables are cut back to the last
-// flush, the file says "failed" with the reason, and finish() reports it.
+// The DEM run file's flushing: sparse records durable as they come; and when the disk fills up mid-run, the
+// recording stops, the tables are cut back to the last flush, the file says "failed" with the reason, and
+// finish() reports it.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -36,7 +37,7 @@ dem::ThermoRow thermo_row(std::uint64_t step) {
   return row;
 }
 
-// In a child process: 11 thermo rows written and flushed, a 12th written, then the file size capped
+// In a child process: 11 thermo rows recorded and flushed, a 12th recorded, then the file size capped
 // (RLIMIT_FSIZE, so that writes fail with EFBIG as on a full disk) before a contact snapshot of 19 MB, then
 // more rows, then finish() with the cap lifted. The child writes finish()'s message to `message_path`.
 int record_onto_a_full_disk(const std::string& path, const std::string& message_path) {
@@ -48,9 +49,13 @@ int record_onto_a_full_disk(const std::string& path, const std::string& message_
       DemRunFile file(path, DemRunInfo{"full_disk", "full.json", "{}", "", "test", "2026-12-21T00:00:00Z",
                                        4000, 1e-8, 1e-7, 1000, 1});
       const dem::SceneCallbacks cb = file.callbacks();
-      for (std::uint64_t step = 0; step < flushed_rows; ++step) cb.thermo(thermo_row(step));
+      for (std::uint64_t step = 0; step < flushed_rows; ++step) {
+        cb.thermo(thermo_row(step));
+        cb.records_done(step);  // as run_scene calls it after each step's records: not due yet
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(1100));
-      cb.thermo(thermo_row(flushed_rows));  // a second since the start: the rows before it are flushed first
+      cb.records_done(flushed_rows - 1);  // a second since the start: flushes the 11 rows
+      cb.thermo(thermo_row(flushed_rows));
       const rlimit cap{std::filesystem::file_size(path) + 65536, RLIM_INFINITY};
       setrlimit(RLIMIT_FSIZE, &cap);
       const std::vector<dem::ContactRow> snapshot(200'000,
@@ -59,6 +64,7 @@ int record_onto_a_full_disk(const std::string& path, const std::string& message_
       for (std::uint64_t step = flushed_rows + 1; step < 100; ++step) cb.thermo(thermo_row(step));
       std::this_thread::sleep_for(std::chrono::milliseconds(1100));
       cb.thermo(thermo_row(100));
+      cb.records_done(100);
       const bool failed_before_finish = file.failed();
       const rlimit lifted{RLIM_INFINITY, RLIM_INFINITY};
       setrlimit(RLIMIT_FSIZE, &lifted);
@@ -102,6 +108,41 @@ TEST(DemRunFileFailure, AFullDiskEndsTheRecordingAndKeepsTheFlushedRowsReadable)
   EXPECT_EQ(file.doubles("/thermo/pressure").back(), 1e6 + 10);
   EXPECT_EQ(file.uint64s("/contacts/step").size(), 0u);
   EXPECT_EQ(file.shape("/contacts/force_on_i"), (std::vector<hsize_t>{0, 3}));
+}
+
+// Records more than a second apart (a large system's thermo rows) are each durable once their step's records
+// are done, not a record later: read by a SWMR reader while the writer, in a child process, waits.
+TEST(DemRunFileFlush, SparseRecordsAreFlushedAsTheyCome) {
+  ScratchDir dir;
+  const std::string path = dir.file("sparse.h5");
+  const std::string written = dir.file("written");
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    try {
+      DemRunFile file(path, DemRunInfo{"sparse", "sparse.json", "{}", "", "test", "2026-12-21T00:00:00Z",
+                                       4000, 1e-8, 1e-7, 1000, 1});
+      const dem::SceneCallbacks cb = file.callbacks();
+      for (std::uint64_t step = 0; step < 3; ++step) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1050));
+        cb.thermo(thermo_row(step));
+        cb.records_done(step);
+      }
+      std::ofstream(written) << "3 rows";
+      std::this_thread::sleep_for(std::chrono::seconds(60));  // until killed, with the file open for writing
+    } catch (...) {
+    }
+    _exit(setup_failed);
+  }
+  for (int waited = 0; waited < 200 && !std::filesystem::exists(written); ++waited)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const bool wrote = std::filesystem::exists(written);
+  std::vector<std::uint64_t> steps;
+  if (wrote) steps = RunFileReader(path, true).uint64s("/thermo/step");
+  ::kill(child, SIGKILL);
+  waitpid(child, nullptr, 0);
+  ASSERT_TRUE(wrote);
+  EXPECT_EQ(steps, (std::vector<std::uint64_t>{0, 1, 2}));
 }
 
 }  // namespace

@@ -355,10 +355,9 @@ TEST(DemCli, AKilledRunKeepsTheRowsItFlushed) {
   for (std::size_t row = 0; row < steps.size(); ++row) ASSERT_EQ(steps[row], 1000 * row) << "row " << row;
   for (const char* column : thermo_columns)
     EXPECT_EQ(file.shape(std::string("/thermo/") + column)[0], steps.size()) << column;
-  // the tracked grains' rows of the same steps (a SWMR reader may see a little more than the last flush)
+  // and the tracked grains' rows of the same steps: a flush comes after a step's records
   const auto trajectory_steps = file.uint64s("/trajectories/step");
-  EXPECT_GE(trajectory_steps.size() + 2, 2 * steps.size());
-  EXPECT_LE(trajectory_steps.size(), 2 * steps.size() + 2);
+  EXPECT_EQ(trajectory_steps.size(), 2 * steps.size());
   for (std::size_t row = 0; row < trajectory_steps.size(); ++row)
     ASSERT_EQ(trajectory_steps[row], 1000 * (row / 2)) << "row " << row;
   EXPECT_EQ(file.shape("/trajectories/position"), (std::vector<hsize_t>{trajectory_steps.size(), 3}));
