@@ -154,6 +154,14 @@ DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::mo
 
 void DemRunFile::append(Table& table, std::size_t rows, const std::vector<const void*>& column_data) {
   if (rows == 0) return;
+  unflushed_ = true;
+  std::size_t block_bytes = 0;
+  for (const Column& column : table.columns) block_bytes += rows * column.width * column.value_bytes;
+  if (table.pending_rows == 0 && block_bytes >= write_block_bytes) {
+    // a large block (a million-grain contact snapshot is 200 MB) goes to the file without a copy
+    write_rows(table, rows, column_data);
+    return;
+  }
   std::size_t pending_bytes = 0;
   for (std::size_t k = 0; k < table.columns.size(); ++k) {
     Column& column = table.columns[k];
@@ -162,18 +170,22 @@ void DemRunFile::append(Table& table, std::size_t rows, const std::vector<const 
     pending_bytes += column.pending.size();
   }
   table.pending_rows += rows;
-  unflushed_ = true;
   if (pending_bytes >= write_block_bytes) write_pending(table);
+}
+
+void DemRunFile::write_rows(Table& table, std::size_t rows, const std::vector<const void*>& column_data) {
+  for (std::size_t k = 0; k < table.columns.size(); ++k)
+    h5::extend_and_write(table.columns[k].dataset.get(), table.columns[k].memory_type, table.rows, rows,
+                         column_data[k], "DEM run file " + path_, table.columns[k].width);
+  table.rows += rows;
 }
 
 void DemRunFile::write_pending(Table& table) {
   if (table.pending_rows == 0) return;
-  for (Column& column : table.columns) {
-    h5::extend_and_write(column.dataset.get(), column.memory_type, table.rows, table.pending_rows,
-                         column.pending.data(), "DEM run file " + path_, column.width);
-    column.pending.clear();
-  }
-  table.rows += table.pending_rows;
+  std::vector<const void*> column_data;
+  for (const Column& column : table.columns) column_data.push_back(column.pending.data());
+  write_rows(table, table.pending_rows, column_data);
+  for (Column& column : table.columns) column.pending.clear();
   table.pending_rows = 0;
 }
 

@@ -88,6 +88,7 @@ class DemRunFile {
   template <class Write>
   void record(Write&& write);  // runs a table append unless recording has failed; keeps its failure
   void append(Table& table, std::size_t rows, const std::vector<const void*>& column_data);
+  void write_rows(Table& table, std::size_t rows, const std::vector<const void*>& column_data);
   void write_pending(Table& table);
   void flush_if_due();
   void flush();
