@@ -258,6 +258,10 @@ dem::SceneCallbacks DemRunFile::callbacks() {
       std::vector<std::int64_t> i, j;
       std::vector<double> forces, normals, normal_forces, overlaps;
       std::vector<std::uint8_t> sliding;
+      for (auto* ids : {&i, &j}) ids->reserve(rows.size());
+      for (auto* vectors : {&forces, &normals}) vectors->reserve(3 * rows.size());
+      for (auto* scalars : {&normal_forces, &overlaps}) scalars->reserve(rows.size());
+      sliding.reserve(rows.size());
       for (const dem::ContactRow& row : rows) {
         i.push_back(row.id_i);
         j.push_back(row.id_j);
