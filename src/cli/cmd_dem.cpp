@@ -202,7 +202,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     file->finish(result, status, dem_scene::utc_now_iso8601());
   } catch (const record::RecorderError& unwritable) {
     err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what()
-        << "\npressrig dem: the file keeps the rows written before the failure, marked failed\n";
+        << "\npressrig dem: the file keeps the rows flushed before the failure\n";
     return exit_io_error;
   }
   if (code == exit_ok || code == exit_press_failure || code == exit_aborted)

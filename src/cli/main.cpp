@@ -6,6 +6,7 @@
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
 #include "cli/version.hpp"
+#include "record/h5_handle.hpp"
 
 namespace {
 
@@ -27,6 +28,7 @@ void print_usage(std::ostream& out) {
 
 int main(int argc, char** argv) {
   using namespace pressrig::cli;
+  pressrig::record::h5::skip_library_shutdown_at_exit();
   if (argc < 2) {
     print_usage(std::cerr);
     return exit_usage;

@@ -305,7 +305,8 @@ void DemRunFile::finish(const dem::SceneResult& result, const std::string& end_s
         H5Dset_extent(column.dataset.get(), extent);
       }
     status = end_failed;
-    message = "recording failed (run ended " + end_status + "): " + failure_;
+    message = end_status == end_failed ? "recording failed: " + failure_
+                                       : "recording failed (run ended " + end_status + "): " + failure_;
   }
   const hid_t root = file_.get();
   try {

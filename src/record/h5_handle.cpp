@@ -1,5 +1,6 @@
 #include "record/h5_handle.hpp"
 
+#include "record/h5_attributes.hpp"
 #include "record/run_recorder.hpp"
 
 namespace pressrig::record::h5 {
@@ -22,6 +23,8 @@ herr_t Handle::close() {
 }
 
 void silence_error_printing() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+void skip_library_shutdown_at_exit() { H5dont_atexit(); }
 
 namespace {
 
@@ -53,7 +56,11 @@ std::string take_error_stack() {
   // Upward starts from the innermost function, which holds the concrete reason (errno text, missing object).
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, collect_description, &text);
   H5Eclear2(H5E_DEFAULT);
-  return text.empty() ? "no HDF5 error detail" : text;
+  if (text.empty()) return "no HDF5 error detail";
+  // A write that fails on a full disk leaves one such chain per chunk it could not flush, several kB of the
+  // same reason: the first entries say it.
+  constexpr std::size_t max_bytes = 1000;
+  return text.size() <= max_bytes ? text : truncate_utf8(text, max_bytes) + " ...";
 }
 
 hid_t check(hid_t id, const std::string& context, const char* call) {

@@ -1,5 +1,5 @@
-// Private to pressrig_record: RAII ownership of HDF5 identifiers and conversion of HDF5's error stack into
-// messages.
+// RAII ownership of HDF5 identifiers and conversion of HDF5's error stack into messages, for pressrig_record and the
+// DEM run file (src/dem_scene).
 //
 // Lifecycle: a Handle owns one hid_t from the moment an H5*create/open call returns it until it is destroyed or
 // close() is called. Threading: a Handle is used by one thread at a time (the library is built thread-safe, but
@@ -37,6 +37,10 @@ class Handle {
 
 // Turns off HDF5's printing of error stacks to stderr for the calling thread: errors become messages instead.
 void silence_error_printing();
+// For executables, before their first HDF5 call. At exit HDF5 closes what is still open, and a file whose
+// H5Fclose failed (its metadata could not be written to a full disk) makes that shutdown crash (HDF5 1.10.8:
+// SIGSEGV in H5F__close_cb). pressrig closes every file itself, so it has nothing to lose by skipping it.
+void skip_library_shutdown_at_exit();
 
 // The HDF5 error stack of the calling thread as one line (the innermost cause first), then clears it.
 std::string take_error_stack();

@@ -28,10 +28,12 @@ inline std::string scratch_path(const std::string& suffix) {
   return "/tmp/pressrig-wire-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + suffix;
 }
 
+// `in_child` runs in the child before the exec (resource limits, signal dispositions the exec keeps).
 inline pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const std::string& out_path,
-                   const std::string& err_path) {
+                   const std::string& err_path, void (*in_child)() = nullptr) {
   const pid_t child = ::fork();
   if (child == 0) {
+    if (in_child != nullptr) in_child();
     const int out_fd = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int err_fd = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(out_fd, STDOUT_FILENO);
