@@ -24,9 +24,8 @@ const std::string test_protocols = source_dir + "/tests/cli/protocols/";
 struct CliTest : ::testing::Test {
   fs::path dir;
   void SetUp() override {
-    dir = fs::temp_directory_path() /
-          ("pressrig-cli-" + std::to_string(::getpid()) + "-" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir = fs::temp_directory_path() / ("pressrig-cli-" + std::to_string(::getpid()) + "-" +
+                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir);
     fs::create_directories(dir);
   }
@@ -71,13 +70,15 @@ TEST_F(CliTest, RunRejectsBadFlagsNamingThem) {
   for (const auto& [args, message] : cases) {
     const auto result = run_process(exe, args);
     EXPECT_EQ(result.exit_code, 64) << message;
-    EXPECT_NE(result.err.find(message), std::string::npos) << "expected \"" << message << "\" in: " << result.err;
+    EXPECT_NE(result.err.find(message), std::string::npos)
+        << "expected \"" << message << "\" in: " << result.err;
   }
 }
 
 TEST_F(CliTest, SmokeRunCompletesAndTheFileSaysSo) {
   const std::string file = out("smoke.h5");
-  const auto run = run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file, "--seed", "3"});
+  const auto run =
+      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file, "--seed", "3"});
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
   EXPECT_NE(run.out.find("completed"), std::string::npos);
 
@@ -95,21 +96,25 @@ TEST_F(CliTest, SmokeRunCompletesAndTheFileSaysSo) {
   const auto again = run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file});
   EXPECT_EQ(again.exit_code, 5);
   EXPECT_NE(again.err.find("--overwrite"), std::string::npos) << again.err;
-  EXPECT_EQ(run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file, "--overwrite", "--quiet"})
-                .exit_code,
-            0);
+  EXPECT_EQ(
+      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file, "--overwrite", "--quiet"})
+          .exit_code,
+      0);
 }
 
 TEST_F(CliTest, TheFileRecordsEverythingThePlanWasCompiledFrom) {
   const std::string file = out("fast.h5");
-  const auto run = run_process(exe, {"run", source_dir + "/protocols/relaxation-fast.json", "--set", "confining=1 MPa",
-                                     "--set", "settle_time=1 s", "--set", "relax_time=10 s", "--quiet", "--out", file});
+  const auto run =
+      run_process(exe, {"run", source_dir + "/protocols/relaxation-fast.json", "--set", "confining=1 MPa",
+                        "--set", "settle_time=1 s", "--set", "relax_time=10 s", "--quiet", "--out", file});
   ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
   const auto runfile = record::RunFile::open(file);
-  EXPECT_NE(runfile.attribute("protocol_text").find("\"extends\": \"step-relaxation.json\""), std::string::npos);
+  EXPECT_NE(runfile.attribute("protocol_text").find("\"extends\": \"step-relaxation.json\""),
+            std::string::npos);
   EXPECT_EQ(runfile.attribute("protocol_extends"), "1");
   EXPECT_NE(runfile.attribute("protocol_base1_path").find("step-relaxation.json"), std::string::npos);
-  EXPECT_NE(runfile.attribute("protocol_base1_text").find("\"name\": \"step-relaxation\""), std::string::npos);
+  EXPECT_NE(runfile.attribute("protocol_base1_text").find("\"name\": \"step-relaxation\""),
+            std::string::npos);
   EXPECT_EQ(runfile.attribute("protocol_base1_sha256").size(), 64u);
   EXPECT_EQ(runfile.attribute("protocol_overrides"), "confining=1 MPa\nrelax_time=10 s\nsettle_time=1 s\n");
 }
@@ -131,32 +136,34 @@ TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
 }
 
 TEST_F(CliTest, UnknownSpecimenModelIsAnInputError) {
-  const auto result =
-      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--specimen", "jelly", "--out", out("x.h5")});
+  const auto result = run_process(
+      exe, {"run", source_dir + "/protocols/smoke.json", "--specimen", "jelly", "--out", out("x.h5")});
   EXPECT_EQ(result.exit_code, 2);
   EXPECT_NE(result.err.find("jelly"), std::string::npos) << result.err;
-  const auto bad_param = run_process(
-      exe, {"run", source_dir + "/protocols/smoke.json", "--specimen-param", "no_such=1", "--out", out("y.h5")});
+  const auto bad_param = run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--specimen-param",
+                                           "no_such=1", "--out", out("y.h5")});
   EXPECT_EQ(bad_param.exit_code, 2);
   EXPECT_NE(bad_param.err.find("no_such"), std::string::npos) << bad_param.err;
 }
 
 TEST_F(CliTest, LimitTripEndsSafelyWithExitThree) {
   const std::string file = out("trip.h5");
-  const auto run = run_process(exe, {"run", test_protocols + "limit-trip.json", "--specimen", "elastic", "--out", file});
+  const auto run =
+      run_process(exe, {"run", test_protocols + "limit-trip.json", "--specimen", "elastic", "--out", file});
   EXPECT_EQ(run.exit_code, 3) << run.out << run.err;
   const auto runfile = record::RunFile::open(file);
   EXPECT_EQ(runfile.attribute("end_status"), "limit_tripped");
   const auto& events = runfile.events();
-  EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const auto& e) { return e.kind == "limit_trip"; }));
+  EXPECT_TRUE(
+      std::any_of(events.begin(), events.end(), [](const auto& e) { return e.kind == "limit_trip"; }));
   EXPECT_LT(runfile.samples().load.back(), 10.0);  // unloaded
 }
 
 TEST_F(CliTest, InterruptEndsSafelyAndKeepsACompleteFile) {
   const std::string file = out("interrupted.h5");
-  const auto run = run_process(exe,
-                               {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file, "--seed", "2"},
-                               SIGINT, "stage 2/2", std::chrono::milliseconds(300));
+  const auto run = run_process(
+      exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file, "--seed", "2"}, SIGINT,
+      "stage 2/2", std::chrono::milliseconds(300));
   EXPECT_EQ(run.exit_code, 130) << run.out << run.err;
   EXPECT_NE(run.err.find("ending the run safely"), std::string::npos) << run.err;
   const auto runfile = record::RunFile::open(file);
@@ -166,14 +173,15 @@ TEST_F(CliTest, InterruptEndsSafelyAndKeepsACompleteFile) {
   EXPECT_EQ(events.back().kind, "run_end");
   const auto& samples = runfile.samples();
   ASSERT_GT(samples.size(), 10u);
-  EXPECT_LT(samples.load.back(), 10.0);      // the safe ending unloaded the specimen
-  EXPECT_EQ(samples.stage.back(), 2u);        // and its samples carry the safe-ending tag
+  EXPECT_LT(samples.load.back(), 10.0);  // the safe ending unloaded the specimen
+  EXPECT_EQ(samples.stage.back(), 2u);   // and its samples carry the safe-ending tag
 }
 
 TEST_F(CliTest, KillNineLeavesAReadableFile) {
   const std::string file = out("killed.h5");
-  const auto run = run_process(exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file},
-                               SIGKILL, "stage 2/2", std::chrono::milliseconds(2500));
+  const auto run =
+      run_process(exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file}, SIGKILL,
+                  "stage 2/2", std::chrono::milliseconds(2500));
   EXPECT_EQ(run.signal, SIGKILL);
   const auto runfile = record::RunFile::open(file);
   EXPECT_EQ(runfile.attribute("end_status"), "running");  // the writer never finished: an interrupted run
