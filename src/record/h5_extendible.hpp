@@ -27,8 +27,9 @@ void extend_and_write(hid_t dataset, hid_t memory_type, std::uint64_t first_row,
                       const void* data, const std::string& where, hsize_t columns = 1);
 
 // A write that failed for lack of space leaves the file shorter than the space HDF5 allocated in it, and HDF5
-// refuses to open such a file ("truncated file"). Extends it (sparsely: no disk blocks needed) to that size
-// once it is closed; on failure adds to `error` what to run once there is room.
+// refuses to open such a file ("truncated file"). Extends it (sparsely: no disk blocks needed) to that size,
+// once it is closed; the caller has cut its datasets back to the rows of the last flush, so the zeros there
+// are never read. On failure adds to `error` what to run once there is room.
 void extend_to_allocation(const std::string& path, std::string& error);
 
 }  // namespace pressrig::record::h5
