@@ -6,6 +6,7 @@ add_library(pressrig_record STATIC
   record_names.cpp
   sample_handoff.cpp
   h5_extendible.cpp
+  h5_read.cpp
   run_file_writer.cpp
   hdf5_run_recorder.cpp
   run_file.cpp

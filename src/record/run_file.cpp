@@ -4,13 +4,12 @@
 #include <array>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <limits>
 
 #include "record/file_layout.hpp"
 #include "record/h5_attributes.hpp"
 #include "record/h5_handle.hpp"
-#include "record/superblock.hpp"
+#include "record/h5_read.hpp"
 
 namespace pressrig::record {
 
@@ -21,41 +20,6 @@ using h5::Handle;
 
 std::string context_of(const std::string& path) {
   return "RunFile: '" + path + "'";
-}
-
-constexpr unsigned swmr_metadata_read_attempts = 20;
-
-// SWMR read first: it is the only mode that opens a file whose writer is still running or was killed (the
-// superblock still says "open for writing"); plain read-only covers files written without SWMR.
-Handle open_file(const std::string& path) {
-  const std::string context = context_of(path);
-  std::error_code ignored;
-  if (!std::filesystem::exists(path, ignored)) throw RecorderError(context + ": no such file");
-  if (std::filesystem::is_directory(path, ignored)) throw RecorderError(context + ": is a directory");
-  // A SWMR reader retries a metadata block whose checksum fails, in case it caught the writer mid-update,
-  // sleeping twice as long before each retry: with HDF5's default of 100 attempts a corrupt block kept
-  // inspect waiting for good (killed after 20 s). With 20, such a file is refused at once (inspect exits 5 in
-  // 0.03 s), and the live-reading tests, which follow a writer through its updates, still pass.
-  const Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  check_status(H5Pset_metadata_read_attempts(access.get(), swmr_metadata_read_attempts), context,
-               "H5Pset_metadata_read_attempts");
-  hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, access.get());
-  if (id < 0) {
-    const std::string swmr_error = h5::take_error_stack();
-    id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (id < 0) {
-      h5::take_error_stack();
-      const auto size = std::filesystem::file_size(path, ignored);
-      const std::uint64_t allocated = superblock_end_of_file(path);
-      if (!ignored && size < allocated)
-        throw RecorderError(context + ": truncated: the file is " + std::to_string(size) +
-                            " bytes but HDF5 allocated " + std::to_string(allocated) +
-                            " (a write failed, e.g. on a full disk); `truncate -s " +
-                            std::to_string(allocated) + "` on it makes it readable");
-      throw RecorderError(context + ": not a readable HDF5 file (H5Fopen failed: " + swmr_error + ")");
-    }
-  }
-  return Handle(id, H5Fclose);
 }
 
 std::map<std::string, std::string> read_run_attributes(hid_t file, const std::string& context) {
@@ -98,53 +62,12 @@ std::string fixed_text(const char (&field)[N]) {
   return std::string(field, strnlen(field, N));
 }
 
-hsize_t extent_of(hid_t dataset, const std::string& where) {
-  Handle space = h5::checked_dataspace(H5Dget_space(dataset), where, "H5Dget_space");
-  hsize_t size = 0;
-  if (H5Sget_simple_extent_ndims(space.get()) != 1)
-    throw RecorderError(where + ": not a one-dimensional dataset");
-  check_status(H5Sget_simple_extent_dims(space.get(), &size, nullptr), where, "H5Sget_simple_extent_dims");
-  return size;
-}
-
-// Reads rows [first, first + count) of a one-dimensional dataset into `out` (resized to `count`).
-// The datasets are not compressed, so a column cannot hold more rows than the file has bytes, beyond the few
-// a writer killed between extending and filling it leaves (one flush, at most a few MB). A damaged extent of
-// 2^40 rows would otherwise be allocated before the read fails.
-void check_rows_fit_the_file(hid_t dataset, hsize_t first, hsize_t count, std::size_t row_bytes,
-                             const std::string& where) {
-  constexpr hsize_t unfilled_slack = 64ull << 20;
-  const Handle file(H5Iget_file_id(dataset), H5Fclose);
-  hsize_t file_bytes = 0;
-  check_status(H5Fget_filesize(file.get(), &file_bytes), where, "H5Fget_filesize");
-  const hsize_t limit = (file_bytes + unfilled_slack) / row_bytes;
-  if (first > limit || count > limit - first)
-    throw RecorderError(where + ": declares " + std::to_string(first + count) +
-                        " rows, more than the file's " + std::to_string(file_bytes) +
-                        " bytes can hold (a damaged file)");
-}
-
-template <typename T>
-void read_rows(hid_t dataset, hid_t memory_type, hsize_t first, hsize_t count, std::vector<T>& out,
-               const std::string& where) {
-  check_rows_fit_the_file(dataset, first, count, sizeof(T), where);
-  out.resize(count);
-  if (count == 0) return;
-  Handle file_space = h5::checked_dataspace(H5Dget_space(dataset), where, "H5Dget_space");
-  check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &first, nullptr, &count, nullptr), where,
-               "H5Sselect_hyperslab");
-  Handle memory_space =
-      h5::checked_dataspace(H5Screate_simple(1, &count, nullptr), where, "H5Screate_simple");
-  check_status(H5Dread(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, out.data()),
-               where, "H5Dread");
-}
-
 template <typename Record>
 std::vector<Record> read_table(hid_t file, const char* name, hid_t type, const std::string& context) {
   const std::string where = context + " dataset '" + name + "'";
   Handle dataset = h5::checked_dataset(H5Dopen2(file, name, H5P_DEFAULT), where, "H5Dopen2");
   std::vector<Record> rows;
-  read_rows(dataset.get(), type, 0, extent_of(dataset.get(), where), rows, where);
+  h5::read_rows(dataset.get(), type, 0, h5::extent_of(dataset.get(), where), rows, where);
   return rows;
 }
 
@@ -181,7 +104,7 @@ void read_new_samples(hid_t file, const std::string& context, SampleColumns& sam
     const std::string where = context + " dataset '/data/" + layout::columns[i].name + "'";
     datasets[i] =
         h5::checked_dataset(H5Dopen2(group.get(), layout::columns[i].name, H5P_DEFAULT), where, "H5Dopen2");
-    rows = std::min(rows, extent_of(datasets[i].get(), where));
+    rows = std::min(rows, h5::extent_of(datasets[i].get(), where));
   }
   const hsize_t first = samples.size();
   if (rows <= first) return;
@@ -191,12 +114,12 @@ void read_new_samples(hid_t file, const std::string& context, SampleColumns& sam
   std::array<std::vector<double>*, 6> doubles{&fresh.time,   &fresh.position, &fresh.load,
                                               &fresh.stress, &fresh.strain,   &fresh.setpoint};
   for (std::size_t i = 0; i < doubles.size(); ++i)
-    read_rows(datasets[i].get(), H5T_NATIVE_DOUBLE, first, count, *doubles[i],
-              context + " dataset '/data/" + layout::columns[i].name + "'");
-  read_rows(datasets[6].get(), H5T_NATIVE_UINT32, first, count, fresh.stage,
-            context + " dataset '/data/stage'");
-  read_rows(datasets[7].get(), H5T_NATIVE_UINT64, first, count, fresh.sequence,
-            context + " dataset '/data/sequence'");
+    h5::read_rows(datasets[i].get(), H5T_NATIVE_DOUBLE, first, count, *doubles[i],
+                  context + " dataset '/data/" + layout::columns[i].name + "'");
+  h5::read_rows(datasets[6].get(), H5T_NATIVE_UINT32, first, count, fresh.stage,
+                context + " dataset '/data/stage'");
+  h5::read_rows(datasets[7].get(), H5T_NATIVE_UINT64, first, count, fresh.sequence,
+                context + " dataset '/data/sequence'");
 
   std::size_t written = 0;
   while (written < count && !std::isnan(fresh.time[written]) &&
@@ -226,7 +149,7 @@ void read_new_samples(hid_t file, const std::string& context, SampleColumns& sam
 RunFile RunFile::open(const std::string& path) {
   h5::silence_error_printing();
   const std::string context = context_of(path);
-  Handle file = open_file(path);
+  Handle file = h5::open_for_reading(path, context);
   RunFile run;
   run.path_ = path;
   run.attributes_ = read_run_attributes(file.get(), context);
@@ -241,7 +164,7 @@ void RunFile::refresh() {
   h5::silence_error_printing();
   const std::string context = context_of(path_);
   // A fresh open sees everything the writer has flushed; the end attributes and events may have changed too.
-  Handle file = open_file(path_);
+  Handle file = h5::open_for_reading(path_, context);
   attributes_ = read_run_attributes(file.get(), context);
   events_ = read_events(file.get(), context);
   read_new_samples(file.get(), context, samples_);

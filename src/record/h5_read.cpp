@@ -1,0 +1,71 @@
+#include "record/h5_read.hpp"
+
+#include <filesystem>
+
+#include "record/run_recorder.hpp"
+#include "record/superblock.hpp"
+
+namespace pressrig::record::h5 {
+
+namespace {
+constexpr unsigned swmr_metadata_read_attempts = 20;
+}  // namespace
+
+// SWMR read first: it is the only mode that opens a file whose writer is still running or was killed (the
+// superblock still says "open for writing"); plain read-only covers files written without SWMR.
+Handle open_for_reading(const std::string& path, const std::string& context) {
+  std::error_code ignored;
+  if (!std::filesystem::exists(path, ignored)) throw RecorderError(context + ": no such file");
+  if (std::filesystem::is_directory(path, ignored)) throw RecorderError(context + ": is a directory");
+  // A SWMR reader retries a metadata block whose checksum fails, in case it caught the writer mid-update,
+  // sleeping twice as long before each retry: with HDF5's default of 100 attempts a corrupt block kept
+  // inspect waiting for good (killed after 20 s). With 20, such a file is refused at once (inspect exits 5 in
+  // 0.03 s), and the live-reading tests, which follow a writer through its updates, still pass.
+  const Handle access(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  check_status(H5Pset_metadata_read_attempts(access.get(), swmr_metadata_read_attempts), context,
+               "H5Pset_metadata_read_attempts");
+  hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, access.get());
+  if (id < 0) {
+    const std::string swmr_error = take_error_stack();
+    id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (id < 0) {
+      take_error_stack();
+      const auto size = std::filesystem::file_size(path, ignored);
+      const std::uint64_t allocated = superblock_end_of_file(path);
+      if (!ignored && size < allocated)
+        throw RecorderError(context + ": truncated: the file is " + std::to_string(size) +
+                            " bytes but HDF5 allocated " + std::to_string(allocated) +
+                            " (a write failed, e.g. on a full disk); `truncate -s " +
+                            std::to_string(allocated) + "` on it makes it readable");
+      throw RecorderError(context + ": not a readable HDF5 file (H5Fopen failed: " + swmr_error + ")");
+    }
+  }
+  return Handle(id, H5Fclose);
+}
+
+hsize_t extent_of(hid_t dataset, const std::string& where) {
+  Handle space = checked_dataspace(H5Dget_space(dataset), where, "H5Dget_space");
+  hsize_t size = 0;
+  if (H5Sget_simple_extent_ndims(space.get()) != 1)
+    throw RecorderError(where + ": not a one-dimensional dataset");
+  check_status(H5Sget_simple_extent_dims(space.get(), &size, nullptr), where, "H5Sget_simple_extent_dims");
+  return size;
+}
+
+// The datasets are not compressed, so a column cannot hold more rows than the file has bytes, beyond the few
+// a writer killed between extending and filling it leaves (one flush, at most a few MB). A damaged extent of
+// 2^40 rows would otherwise be allocated before the read fails.
+void check_rows_fit_the_file(hid_t dataset, hsize_t first, hsize_t count, std::size_t row_bytes,
+                             const std::string& where) {
+  constexpr hsize_t unfilled_slack = 64ull << 20;
+  const Handle file(H5Iget_file_id(dataset), H5Fclose);
+  hsize_t file_bytes = 0;
+  check_status(H5Fget_filesize(file.get(), &file_bytes), where, "H5Fget_filesize");
+  const hsize_t limit = (file_bytes + unfilled_slack) / row_bytes;
+  if (first > limit || count > limit - first)
+    throw RecorderError(where + ": declares " + std::to_string(first + count) +
+                        " rows, more than the file's " + std::to_string(file_bytes) +
+                        " bytes can hold (a damaged file)");
+}
+
+}  // namespace pressrig::record::h5

@@ -1,0 +1,45 @@
+// Reading run files that may still be being written, or whose writer was killed: opening them (SWMR read
+// first), the extent of a growing dataset, and a block of its rows, refused when a damaged extent claims
+// more rows than the file can hold. Used by RunFile (press runs) and by the DEM run reader.
+//
+// Stateless helpers; whichever thread reads the file calls them. Errors: RecorderError naming `context` or
+// `where`.
+#pragma once
+
+#include <hdf5.h>
+
+#include <string>
+#include <vector>
+
+#include "record/h5_handle.hpp"
+
+namespace pressrig::record::h5 {
+
+// The file opened read-only: as a SWMR reader when it was written in SWMR mode (the only way to open a file
+// whose writer is still running or was killed), else plainly. Says so when it is missing, a directory or
+// truncated by a failed write (with the repair).
+Handle open_for_reading(const std::string& path, const std::string& context);
+
+// The number of rows of a one-dimensional dataset.
+hsize_t extent_of(hid_t dataset, const std::string& where);
+
+// Throws when rows [first, first + count) of `row_bytes` each could not fit in the file (a damaged extent).
+void check_rows_fit_the_file(hid_t dataset, hsize_t first, hsize_t count, std::size_t row_bytes,
+                             const std::string& where);
+
+// Reads rows [first, first + count) of a one-dimensional dataset into `out` (resized to `count`).
+template <typename T>
+void read_rows(hid_t dataset, hid_t memory_type, hsize_t first, hsize_t count, std::vector<T>& out,
+               const std::string& where) {
+  check_rows_fit_the_file(dataset, first, count, sizeof(T), where);
+  out.resize(count);
+  if (count == 0) return;
+  Handle file_space = checked_dataspace(H5Dget_space(dataset), where, "H5Dget_space");
+  check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &first, nullptr, &count, nullptr), where,
+               "H5Sselect_hyperslab");
+  Handle memory_space = checked_dataspace(H5Screate_simple(1, &count, nullptr), where, "H5Screate_simple");
+  check_status(H5Dread(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, out.data()),
+               where, "H5Dread");
+}
+
+}  // namespace pressrig::record::h5
