@@ -3,12 +3,14 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
-#include <ostream>
-
 #include <nlohmann/json.hpp>
+#include <ostream>
 
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "cli/inspect_dem.hpp"
+#include "dem_scene/dem_run_file.hpp"
+#include "dem_scene/dem_run_reader.hpp"
 #include "record/run_file.hpp"
 #include "record/run_summary.hpp"
 
@@ -19,7 +21,8 @@ namespace {
 constexpr const char* usage_text =
     "usage: pressrig inspect FILE.h5 [--json]\n"
     "Summarizes a pressrig run file: protocol, times, end status (and whether the run was interrupted),\n"
-    "press, sample, samples per stage, events, load and stress ranges.\n"
+    "press, sample, samples per stage, events, load and stress ranges. For the file of a `pressrig dem`\n"
+    "run: its scene, end status, grains, time step, steps, tables and first and last thermo rows.\n"
     "  --json   print the same as one JSON object\n"
     "  --help   print this help\n";
 
@@ -169,6 +172,8 @@ int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_ok;
   }
   try {
+    if (dem_scene::read_file_format(options.path) == dem_scene::dem_run_format)
+      return inspect_dem_run(options.path, options.json, out, err);
     const auto run = record::RunFile::open(options.path);
     const auto summary = record::summarize(run);
     if (options.json) {

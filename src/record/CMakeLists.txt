@@ -18,5 +18,6 @@ target_compile_definitions(pressrig_record PUBLIC ${HDF5_C_DEFINITIONS})
 # pressrig_protocol provides protocol::Sample's and to_string(StageKind/StageControl)'s definitions.
 target_link_libraries(pressrig_record PUBLIC ${HDF5_C_LIBRARIES} Threads::Threads pressrig_protocol)
 
-add_library(pressrig_cmd_inspect STATIC ${PROJECT_SOURCE_DIR}/src/cli/cmd_inspect.cpp)
-target_link_libraries(pressrig_cmd_inspect PUBLIC pressrig_record nlohmann_json::nlohmann_json)
+add_library(pressrig_cmd_inspect STATIC ${PROJECT_SOURCE_DIR}/src/cli/cmd_inspect.cpp
+                                        ${PROJECT_SOURCE_DIR}/src/cli/inspect_dem.cpp)
+target_link_libraries(pressrig_cmd_inspect PUBLIC pressrig_record pressrig_dem_scene nlohmann_json::nlohmann_json)

@@ -7,7 +7,7 @@ set(DEM_SCENE_TESTS
 )
 foreach(name IN LISTS DEM_SCENE_TESTS)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE pressrig_dem_scene pressrig_cmd_dem GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE pressrig_dem_scene pressrig_cmd_dem pressrig_cmd_inspect GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE PRESSRIG_DEM_SCENES_DIR="${PROJECT_SOURCE_DIR}/sim/dem/scenes")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
 endforeach()

@@ -361,6 +361,13 @@ TEST(DemCli, AKilledRunKeepsTheRowsItFlushed) {
   for (std::size_t row = 0; row < trajectory_steps.size(); ++row)
     ASSERT_EQ(trajectory_steps[row], 1000 * (row / 2)) << "row " << row;
   EXPECT_EQ(file.shape("/trajectories/position"), (std::vector<hsize_t>{trajectory_steps.size(), 3}));
+
+  std::ostringstream text, err;
+  EXPECT_EQ(cli::inspect_command({out}, text, err), cli::exit_ok);
+  EXPECT_NE(text.str().find("INTERRUPTED"), std::string::npos) << text.str();
+  EXPECT_NE(text.str().find("thermo          " + std::to_string(steps.size()) + " rows"), std::string::npos)
+      << text.str();
+  EXPECT_NE(err.str().find("is an interrupted run"), std::string::npos) << err.str();
 }
 
 // A disk that fills up mid-run (the file size capped with RLIMIT_FSIZE, in a child process) ends the run
@@ -396,6 +403,47 @@ TEST(DemCli, AFileThatCannotBeWrittenEndsTheRunWithExitFive) {
   std::ostringstream err;
   err << std::ifstream(err_path).rdbuf();
   EXPECT_NE(err.str().find("pressrig dem: cannot write " + out), std::string::npos) << err.str();
+}
+
+// `pressrig inspect` on a DEM run file: its scene, end, time step, tables and first and last thermo rows,
+// read from the file (the same numbers as the file's own datasets), as text and as JSON.
+TEST(DemCli, InspectSummarisesADemRunFile) {
+  ScratchDir dir;
+  const std::string out = dir.file("gas.h5");
+  ASSERT_EQ(run_dem({dir.write("gas.json", small_gas), "--out", out}).code, cli::exit_ok);
+  std::size_t contact_steps = 0;
+  std::vector<double> pressures;
+  {
+    RunFileReader file(out);
+    auto steps = file.uint64s("/contacts/step");
+    contact_steps = static_cast<std::size_t>(std::unique(steps.begin(), steps.end()) - steps.begin());
+    pressures = file.doubles("/thermo/pressure");
+  }
+  std::ostringstream text, err;
+  ASSERT_EQ(cli::inspect_command({out}, text, err), cli::exit_ok) << err.str();
+  for (const std::string& line : std::vector<std::string>{
+           "DEM scene       small_gas", "end status      completed", "grains          60 on 1 thread(s)",
+           "steps           60 of 60", "thermo          7 rows", "trajectories    8 rows of 2 grain(s)",
+           "0.1 Rayleigh times", "rows at " + std::to_string(contact_steps) + " step(s)"})
+    EXPECT_NE(text.str().find(line), std::string::npos) << line << " in:\n" << text.str();
+
+  std::ostringstream json;
+  ASSERT_EQ(cli::inspect_command({out, "--json"}, json, err), cli::exit_ok) << err.str();
+  const auto report = nlohmann::json::parse(json.str());
+  EXPECT_EQ(report.at("format"), "pressrig-dem-run");
+  EXPECT_EQ(report.at("format_version"), 2);
+  EXPECT_EQ(report.at("end_status"), "completed");
+  EXPECT_FALSE(report.at("interrupted").get<bool>());
+  EXPECT_EQ(report.at("grains"), 60);
+  EXPECT_EQ(report.at("steps_done"), 60);
+  EXPECT_EQ(report.at("thermo").at("rows"), 7);
+  EXPECT_EQ(report.at("thermo").at("first").at("step"), 0);
+  EXPECT_EQ(report.at("thermo").at("last").at("step"), 60);
+  EXPECT_EQ(report.at("thermo").at("first").at("pressure").get<double>(), pressures.front());
+  EXPECT_EQ(report.at("thermo").at("last").at("pressure").get<double>(), pressures.back());
+  EXPECT_EQ(report.at("trajectories").at("grains"), 2);
+  EXPECT_EQ(report.at("contacts").at("steps"), contact_steps);
+  EXPECT_EQ(report.at("units").at("pressure"), "Pa");
 }
 
 TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {

@@ -1,0 +1,140 @@
+#include "cli/inspect_dem.hpp"
+
+#include <charconv>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <nlohmann/json.hpp>
+
+#include "cli/exit_codes.hpp"
+#include "dem_scene/dem_run_reader.hpp"
+#include "record/run_recorder.hpp"
+
+namespace pressrig::cli {
+
+namespace {
+
+using dem_scene::DemRunSummary;
+using dem_scene::DemThermoPoint;
+
+std::string plain(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
+std::string number(double value, const char* unit) {
+  return plain(value) + " " + unit;
+}
+
+std::uint64_t unsigned_attribute(const DemRunSummary& run, const char* name) {
+  const std::string text = run.attribute(name);
+  std::uint64_t value = 0;
+  std::from_chars(text.data(), text.data() + text.size(), value);
+  return value;
+}
+
+double double_attribute(const DemRunSummary& run, const char* name) {
+  return std::strtod(run.attribute(name).c_str(), nullptr);
+}
+
+std::string thermo_text(const DemThermoPoint& row) {
+  return "step " + std::to_string(row.step) + ", " + number(row.time, "s") + ": pressure " +
+         number(row.pressure, "Pa") + ", kinetic energy " + number(row.kinetic_energy, "J") +
+         ", coordination " + plain(row.coordination) + " (" + plain(row.coordination_without_rattlers) +
+         " without rattlers), sliding fraction " + plain(row.sliding_fraction);
+}
+
+void print_text(const DemRunSummary& run, std::ostream& out) {
+  const auto attribute = [&run](const char* name) { return run.attribute(name); };
+  out << "run file        " << run.path << "\n"
+      << "DEM scene       " << attribute("scene_name") << " (" << attribute("scene_file") << ")\n"
+      << "scene sha256    " << attribute("scene_sha256") << "\n"
+      << "started         " << attribute("start_time") << "\n";
+  if (run.interrupted()) {
+    out << "end status      INTERRUPTED: end_status is still 'running' - the run never finished this file "
+           "(the "
+           "process crashed or was killed, or it is still running); the rows below are what reached the "
+           "disk\n";
+  } else {
+    out << "ended           " << attribute("end_time") << "\n"
+        << "end status      " << attribute("end_status");
+    if (attribute("end_status") == "blown_up") out << " at step " << attribute("blowup_step");
+    if (!attribute("blowup_message").empty()) out << ": " << attribute("blowup_message");
+    out << "\n";
+  }
+  const double dt = double_attribute(run, "time_step"), rayleigh = double_attribute(run, "rayleigh_time");
+  out << "software        " << attribute("software_version") << "\n"
+      << "grains          " << attribute("grains") << " on " << attribute("threads") << " thread(s)\n"
+      << "time step       " << number(dt, "s") << " = " << plain(dt / rayleigh) << " Rayleigh times (t_R "
+      << number(rayleigh, "s") << " of the smallest grain)\n"
+      << "steps           "
+      << (run.interrupted() ? std::string("unknown (the run did not finish)") : attribute("steps_done"))
+      << " of " << attribute("steps_requested") << "\n"
+      << "thermo          " << run.thermo_rows << " rows\n";
+  if (run.first) out << "  first         " << thermo_text(*run.first) << "\n";
+  if (run.last) {
+    out << "  last          " << thermo_text(*run.last) << "\n"
+        << "  box           " << plain(run.last->box_length[0]) << " x " << plain(run.last->box_length[1])
+        << " x " << number(run.last->box_length[2], "m") << " at the last row\n";
+  }
+  out << "trajectories    " << run.trajectory_rows << " rows of " << run.tracked_grains << " grain(s)\n"
+      << "contacts        " << run.contact_rows << " rows at " << run.contact_steps << " step(s)\n";
+}
+
+nlohmann::json thermo_json(const DemThermoPoint& row) {
+  return {{"step", row.step},
+          {"time", row.time},
+          {"pressure", row.pressure},
+          {"kinetic_energy", row.kinetic_energy},
+          {"coordination", row.coordination},
+          {"coordination_without_rattlers", row.coordination_without_rattlers},
+          {"sliding_fraction", row.sliding_fraction},
+          {"box_length", row.box_length}};
+}
+
+nlohmann::json to_json(const DemRunSummary& run) {
+  nlohmann::json report;
+  report["file"] = run.path;
+  for (const char* name : {"format", "scene_name", "scene_file", "scene_sha256", "software_version",
+                           "start_time", "end_time", "end_status", "blowup_message"})
+    report[name] = run.attribute(name);
+  for (const char* name :
+       {"format_version", "grains", "threads", "steps_requested", "steps_done", "blowup_step"})
+    report[name] = unsigned_attribute(run, name);
+  report["time_step"] = double_attribute(run, "time_step");
+  report["rayleigh_time"] = double_attribute(run, "rayleigh_time");
+  report["interrupted"] = run.interrupted();
+  report["units"] = {{"time_step", "s"}, {"rayleigh_time", "s"},  {"time", "s"},
+                     {"pressure", "Pa"}, {"kinetic_energy", "J"}, {"box_length", "m"}};
+  report["thermo"] = {{"rows", run.thermo_rows}};
+  if (run.first) report["thermo"]["first"] = thermo_json(*run.first);
+  if (run.last) report["thermo"]["last"] = thermo_json(*run.last);
+  report["trajectories"] = {{"rows", run.trajectory_rows}, {"grains", run.tracked_grains}};
+  report["contacts"] = {{"rows", run.contact_rows}, {"steps", run.contact_steps}};
+  return report;
+}
+
+}  // namespace
+
+int inspect_dem_run(const std::string& path, bool json, std::ostream& out, std::ostream& err) {
+  try {
+    const DemRunSummary run = dem_scene::read_dem_run(path);
+    if (json) {
+      out << to_json(run).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+    } else {
+      print_text(run, out);
+    }
+    if (run.interrupted()) err << "pressrig inspect: '" << path << "' is an interrupted run\n";
+    return exit_ok;
+  } catch (const record::RecorderError& error) {
+    err << "pressrig inspect: " << error.what() << "\n";
+    return exit_io_error;
+  } catch (const std::exception& error) {
+    err << "pressrig inspect: internal error reading '" << path << "': " << error.what() << "\n";
+    return exit_internal_error;
+  }
+}
+
+}  // namespace pressrig::cli

@@ -1,0 +1,106 @@
+#include "dem_scene/dem_run_reader.hpp"
+
+#include <algorithm>
+#include <vector>
+
+#include "dem_scene/dem_run_file.hpp"
+#include "record/h5_attributes.hpp"
+#include "record/h5_read.hpp"
+#include "record/run_recorder.hpp"
+
+namespace pressrig::dem_scene {
+
+namespace h5 = record::h5;
+
+namespace {
+
+struct Dataset {
+  h5::Handle handle;
+  hsize_t rows;
+};
+
+Dataset open_column(hid_t file, const std::string& path, const std::string& context) {
+  const std::string where = context + " dataset '" + path + "'";
+  h5::Handle dataset = h5::checked_dataset(H5Dopen2(file, path.c_str(), H5P_DEFAULT), where, "H5Dopen2");
+  const hsize_t rows = h5::extent_of(dataset.get(), where);
+  return {std::move(dataset), rows};
+}
+
+template <typename T>
+T value_at(hid_t file, const std::string& path, hid_t memory_type, hsize_t row, const std::string& context) {
+  const Dataset column = open_column(file, path, context);
+  if (row >= column.rows)
+    throw record::RecorderError(context + " dataset '" + path + "': " + std::to_string(column.rows) +
+                                " rows, fewer than /thermo/step's (a damaged file)");
+  std::vector<T> value;
+  h5::read_rows(column.handle.get(), memory_type, row, 1, value, context + " dataset '" + path + "'");
+  return value.front();
+}
+
+DemThermoPoint thermo_point(hid_t file, hsize_t row, const std::string& context) {
+  const auto number = [&](const char* name) {
+    return value_at<double>(file, std::string("/thermo/") + name, H5T_NATIVE_DOUBLE, row, context);
+  };
+  DemThermoPoint point;
+  point.step = value_at<std::uint64_t>(file, "/thermo/step", H5T_NATIVE_UINT64, row, context);
+  point.time = number("time");
+  point.pressure = number("pressure");
+  point.kinetic_energy = number("kinetic_energy");
+  point.coordination = number("coordination");
+  point.coordination_without_rattlers = number("coordination_without_rattlers");
+  point.sliding_fraction = number("sliding_fraction");
+  point.box_length = {number("box_length_x"), number("box_length_y"), number("box_length_z")};
+  return point;
+}
+
+template <typename T>
+std::uint64_t distinct_values(const Dataset& column, hid_t memory_type, const std::string& where) {
+  std::vector<T> values;
+  h5::read_rows(column.handle.get(), memory_type, 0, column.rows, values, where);
+  std::sort(values.begin(), values.end());
+  return static_cast<std::uint64_t>(std::unique(values.begin(), values.end()) - values.begin());
+}
+
+}  // namespace
+
+std::string DemRunSummary::attribute(const std::string& name) const {
+  const auto found = attributes.find(name);
+  return found == attributes.end() ? std::string() : found->second;
+}
+
+std::string read_file_format(const std::string& path) {
+  h5::silence_error_printing();
+  const std::string context = "run file '" + path + "'";
+  const h5::Handle file = h5::open_for_reading(path, context);
+  const auto attributes = h5::read_attributes(file.get(), context);
+  const auto format = attributes.find("format");
+  return format == attributes.end() ? std::string() : format->second;
+}
+
+DemRunSummary read_dem_run(const std::string& path) {
+  h5::silence_error_printing();
+  const std::string context = "DEM run file '" + path + "'";
+  const h5::Handle file = h5::open_for_reading(path, context);
+  DemRunSummary summary;
+  summary.path = path;
+  summary.attributes = h5::read_attributes(file.get(), context);
+  if (summary.attribute("format") != dem_run_format)
+    throw record::RecorderError(context + ": not a pressrig DEM run file (format '" +
+                                summary.attribute("format") + "')");
+  summary.thermo_rows = open_column(file.get(), "/thermo/step", context).rows;
+  if (summary.thermo_rows > 0) {
+    summary.first = thermo_point(file.get(), 0, context);
+    summary.last = thermo_point(file.get(), summary.thermo_rows - 1, context);
+  }
+  const Dataset ids = open_column(file.get(), "/trajectories/id", context);
+  summary.trajectory_rows = ids.rows;
+  summary.tracked_grains =
+      distinct_values<std::int64_t>(ids, H5T_NATIVE_INT64, context + " dataset '/trajectories/id'");
+  const Dataset steps = open_column(file.get(), "/contacts/step", context);
+  summary.contact_rows = steps.rows;
+  summary.contact_steps =
+      distinct_values<std::uint64_t>(steps, H5T_NATIVE_UINT64, context + " dataset '/contacts/step'");
+  return summary;
+}
+
+}  // namespace pressrig::dem_scene

@@ -1,0 +1,47 @@
+// Reads a `pressrig dem` run file (dem_run_file.hpp), finished or not, for `pressrig inspect`: the root
+// attributes, how many rows each table holds, and the first and last thermo rows.
+//
+// Lifecycle: read_dem_run() opens the file (as a SWMR reader when its writer was killed or still runs), reads
+// and closes it. Stateless; any thread. Errors: record::RecorderError naming the file and the object.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+
+namespace pressrig::dem_scene {
+
+struct DemThermoPoint {
+  std::uint64_t step = 0;
+  double time = 0.0;            // [s]
+  double pressure = 0.0;        // [Pa]
+  double kinetic_energy = 0.0;  // [J]
+  double coordination = 0.0;
+  double coordination_without_rattlers = 0.0;
+  double sliding_fraction = 0.0;
+  std::array<double, 3> box_length{};  // [m]
+};
+
+struct DemRunSummary {
+  std::string path;
+  std::map<std::string, std::string> attributes;  // root attributes as text
+  std::uint64_t thermo_rows = 0;
+  std::uint64_t trajectory_rows = 0;
+  std::uint64_t tracked_grains = 0;  // distinct ids in /trajectories
+  std::uint64_t contact_rows = 0;
+  std::uint64_t contact_steps = 0;  // distinct steps in /contacts (a snapshot without contacts has no rows)
+  std::optional<DemThermoPoint> first, last;  // thermo rows; none when the table is empty
+
+  std::string attribute(const std::string& name) const;  // "" when absent
+  // The run never finished its file: it was killed, crashed, or is still running.
+  bool interrupted() const { return attribute("end_status") == "running"; }
+};
+
+DemRunSummary read_dem_run(const std::string& path);
+
+// The `format` root attribute of an HDF5 file ("pressrig-run", "pressrig-dem-run", ...), "" when it has none.
+std::string read_file_format(const std::string& path);
+
+}  // namespace pressrig::dem_scene
