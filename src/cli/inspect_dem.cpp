@@ -39,6 +39,10 @@ double double_attribute(const DemRunSummary& run, const char* name) {
   return std::strtod(run.attribute(name).c_str(), nullptr);
 }
 
+constexpr const char* interrupted_text =
+    "INTERRUPTED: end_status is still 'running' - the run never finished this file (the process crashed or "
+    "was killed, or it is still running); the rows below are what reached the disk";
+
 std::string thermo_text(const DemThermoPoint& row) {
   return "step " + std::to_string(row.step) + ", " + number(row.time, "s") + ": pressure " +
          number(row.pressure, "Pa") + ", kinetic energy " + number(row.kinetic_energy, "J") +
@@ -53,10 +57,7 @@ void print_text(const DemRunSummary& run, std::ostream& out) {
       << "scene sha256    " << attribute("scene_sha256") << "\n"
       << "started         " << attribute("start_time") << "\n";
   if (run.interrupted()) {
-    out << "end status      INTERRUPTED: end_status is still 'running' - the run never finished this file "
-           "(the "
-           "process crashed or was killed, or it is still running); the rows below are what reached the "
-           "disk\n";
+    out << "end status      " << interrupted_text << "\n";
   } else {
     out << "ended           " << attribute("end_time") << "\n"
         << "end status      " << attribute("end_status");
