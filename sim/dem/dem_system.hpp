@@ -92,9 +92,13 @@ class DemSystem {
   double time() const { return time_; }
   std::uint64_t step_count() const { return steps_; }
 
-  // Visits every contact that was active at the last force evaluation, in a fixed order.
+  // Visits every contact that was active at the last force evaluation, in a fixed order: the grain pairs
+  // row by row, then the wall contacts wall by wall.
   template <class Visitor>
   void for_each_contact(Visitor&& visit) const;
+  // The wall contacts alone, in the same order.
+  template <class Visitor>
+  void for_each_wall_contact(Visitor&& visit) const;
 
  private:
   // What the force loop needs to know about the step it evaluates.
@@ -241,6 +245,12 @@ void DemSystem::for_each_contact(Visitor&& visit) const {
                         std::sqrt(r_eff * std::max(overlap, 0.0)), nl.entries[k].sliding != 0});
     }
   }
+  for_each_wall_contact(visit);
+}
+
+template <class Visitor>
+void DemSystem::for_each_wall_contact(Visitor&& visit) const {
+  const auto& p = particles_;
   for (std::size_t w = 0; w < walls_.size(); ++w) {
     const auto& wc = wall_contacts_[w];
     for (std::size_t i = 0; i < p.size(); ++i) {

@@ -28,10 +28,35 @@ double contact_elastic_energy(const DemSystem& system) {
 Stress stress(const DemSystem& system, double volume) {
   const double v = volume > 0.0 ? volume : system.box().volume();
   Stress s;
-  system.for_each_contact([&](const ContactView& c) { s.contact += c.branch * c.force_on_i.transpose(); });
-  const auto& p = system.particles();
+  // The grain pairs straight from the list: the virial needs only each branch and its recorded force, and
+  // the normal, overlap and contact radius for_each_contact also forms cost four times the sum (100 us
+  // against 23 at N = 4000, half a step, paid at every box-control step). The same terms in the same order as
+  // for_each_contact, so the same bits.
+  const ParticleSystem& p = system.particles();
+  const NeighbourList& list = system.neighbours();
+  double sum[3][3] = {};  // plain doubles: a Matrix3d += outer product cost twice the whole loop
   for (std::size_t i = 0; i < p.size(); ++i)
-    s.kinetic += p.mass[i] * p.velocity[i] * p.velocity[i].transpose();
+    for (std::size_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
+      const NeighbourEntry& entry = list.entries[k];
+      if (!entry.touching) continue;
+      const Vec3 branch =
+          p.position[i] - p.position[static_cast<std::size_t>(entry.j)] - list.shift(entry.shift_code);
+      const Vec3& force = list.contact_force[k];
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) sum[a][b] += branch[a] * force[b];
+    }
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) s.contact(a, b) = sum[a][b];
+  system.for_each_wall_contact(
+      [&](const ContactView& c) { s.contact += c.branch * c.force_on_i.transpose(); });
+  double kinetic[3][3] = {};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 momentum = p.mass[i] * p.velocity[i];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) kinetic[a][b] += momentum[a] * p.velocity[i][b];
+  }
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) s.kinetic(a, b) = kinetic[a][b];
   s.contact /= v;
   s.kinetic /= v;
   return s;

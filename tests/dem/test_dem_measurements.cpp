@@ -66,6 +66,50 @@ TEST(Measurements, PeriodicImageContactsCountInTheVirial) {
   EXPECT_NEAR(sb.contact_pressure() / sa.contact_pressure(), 1.0, 1e-6);
 }
 
+// stress() sums the grain pairs straight from the neighbour list, for speed: it must give, bit for bit, the
+// sum over every contact for_each_contact visits (grain pairs, then walls), on a dense packing with walls.
+TEST(Measurements, StressIsTheContactVirialBitForBit) {
+  const Material glass;
+  ContactParameters parameters;
+  parameters.friction = 0.3;
+  parameters.eta_n0 = 1e11;
+  const ContactLaw law = make_contact_law(glass, glass, parameters, "virial test");
+  RandomPackingSpec spec;
+  spec.n = 400;
+  spec.volume_fraction = 0.3;
+  auto [grains, box] = random_packing(spec, glass);
+  box.periodic = {true, true, false};  // walls at both z ends, pressed into the grains
+  const double length = box.hi.z();
+  std::vector<Wall> walls(2);
+  walls[0].point = Vec3(0, 0, 0.3 * spec.radius);
+  walls[0].normal = Vec3::UnitZ();
+  walls[1].point = Vec3(0, 0, length - 0.3 * spec.radius);
+  walls[1].normal = -Vec3::UnitZ();
+  DemSettings settings;
+  settings.time_step = 1e-9;
+  settings.skin = 0.2 * spec.radius;
+  DemSystem system(std::move(grains), box, walls, law, law, GlobalDrag{}, settings);
+  system.run(400);  // contacts form and slide; the last step records their forces
+
+  Mat3 contact = Mat3::Zero(), kinetic = Mat3::Zero();
+  std::size_t pairs = 0, wall_contacts = 0;
+  system.for_each_contact([&](const ContactView& c) {
+    contact += c.branch * c.force_on_i.transpose();
+    ++(c.j >= 0 ? pairs : wall_contacts);
+  });
+  const auto& p = system.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) kinetic += p.mass[i] * p.velocity[i] * p.velocity[i].transpose();
+  ASSERT_GT(pairs, 20u);
+  ASSERT_GT(wall_contacts, 0u);
+  const Stress measured = stress(system);
+  const double volume = system.box().volume();
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) {
+      EXPECT_EQ(measured.contact(a, b), contact(a, b) / volume) << a << b;
+      EXPECT_EQ(measured.kinetic(a, b), kinetic(a, b) / volume) << a << b;
+    }
+}
+
 TEST(Measurements, CoordinationWithAndWithoutRattlers) {
   // A compressed tetrahedron (every grain has 3 contacts), a compressed 5-grain cluster where the centre
   // has 4 contacts, plus one free grain.
