@@ -99,13 +99,12 @@ PreparedScene prepare_scene(const LoadedScene& loaded) {
   prepared.rayleigh_time = dem::rayleigh_time(s.material, prepared.min_radius);
   prepared.time_step = dem::scene_settings(s, prepared.packing).time_step;
   if (!(prepared.time_step <= max_time_step_rayleigh * prepared.rayleigh_time)) {
-    const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find("/time_step");
     std::ostringstream message;
     message << "time step " << prepared.time_step << " s is " << prepared.time_step / prepared.rayleigh_time
             << " Rayleigh times of the smallest grain (t_R = " << prepared.rayleigh_time
             << " s, r = " << prepared.min_radius << " m); above the stability limit of "
             << max_time_step_rayleigh << " t_R (dense packings need 0.1-0.2 t_R)";
-    throw SceneError({{loaded.path, where.line, where.column, "/time_step", message.str()}});
+    throw at("/time_step", message.str());
   }
   return prepared;
 }
