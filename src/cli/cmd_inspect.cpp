@@ -1,7 +1,5 @@
 // `pressrig inspect FILE.h5 [--json]`: summary of a run file, as text or JSON.
-#include <charconv>
 #include <cstdint>
-#include <cstdio>
 #include <exception>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -9,6 +7,7 @@
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
 #include "cli/inspect_dem.hpp"
+#include "cli/report_text.hpp"
 #include "dem_scene/dem_run_file.hpp"
 #include "dem_scene/dem_run_reader.hpp"
 #include "record/run_file.hpp"
@@ -49,12 +48,6 @@ std::string parse(const Args& args, InspectOptions& options) {
   }
   if (options.path.empty() && !options.help) return "missing run file";
   return "";
-}
-
-std::string number(double value, const char* unit) {
-  char text[48];
-  std::snprintf(text, sizeof text, "%.6g %s", value, unit);
-  return text;
 }
 
 std::string interruption_note() {
@@ -112,15 +105,6 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, s
   }
 }
 
-// Numeric attributes come back as decimal text; 0 when absent or not a number.
-template <typename Integer>
-Integer integer_attribute(const record::RunFile& run, const char* name) {
-  const std::string text = run.attribute(name);
-  Integer value = 0;
-  std::from_chars(text.data(), text.data() + text.size(), value);
-  return value;
-}
-
 nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& summary) {
   using nlohmann::json;
   json report;
@@ -129,8 +113,8 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
                            "press_uri", "specimen_model", "speed", "protocol_name", "protocol_path",
                            "protocol_sha256"})
     report[name] = run.attribute(name);
-  report["format_version"] = integer_attribute<std::int64_t>(run, "format_version");
-  report["seed"] = integer_attribute<std::uint64_t>(run, "seed");
+  report["format_version"] = integer_from_text<std::int64_t>(run.attribute("format_version"));
+  report["seed"] = integer_from_text<std::uint64_t>(run.attribute("seed"));
   report["end_status"] = summary.end_status;
   report["interrupted"] = summary.interrupted;
   const auto& sample = run.sample();

@@ -1,13 +1,12 @@
 #include "cli/inspect_dem.hpp"
 
-#include <charconv>
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <nlohmann/json.hpp>
 
 #include "cli/exit_codes.hpp"
+#include "cli/report_text.hpp"
 #include "dem_scene/dem_run_reader.hpp"
 #include "record/run_recorder.hpp"
 
@@ -17,23 +16,6 @@ namespace {
 
 using dem_scene::DemRunSummary;
 using dem_scene::DemThermoPoint;
-
-std::string plain(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.6g", value);
-  return text;
-}
-
-std::string number(double value, const char* unit) {
-  return plain(value) + " " + unit;
-}
-
-std::uint64_t unsigned_attribute(const DemRunSummary& run, const char* name) {
-  const std::string text = run.attribute(name);
-  std::uint64_t value = 0;
-  std::from_chars(text.data(), text.data() + text.size(), value);
-  return value;
-}
 
 double double_attribute(const DemRunSummary& run, const char* name) {
   return std::strtod(run.attribute(name).c_str(), nullptr);
@@ -46,8 +28,9 @@ constexpr const char* interrupted_text =
 std::string thermo_text(const DemThermoPoint& row) {
   return "step " + std::to_string(row.step) + ", " + number(row.time, "s") + ": pressure " +
          number(row.pressure, "Pa") + ", kinetic energy " + number(row.kinetic_energy, "J") +
-         ", coordination " + plain(row.coordination) + " (" + plain(row.coordination_without_rattlers) +
-         " without rattlers), sliding fraction " + plain(row.sliding_fraction);
+         ", coordination " + plain_number(row.coordination) + " (" +
+         plain_number(row.coordination_without_rattlers) + " without rattlers), sliding fraction " +
+         plain_number(row.sliding_fraction);
 }
 
 void print_text(const DemRunSummary& run, std::ostream& out) {
@@ -68,8 +51,8 @@ void print_text(const DemRunSummary& run, std::ostream& out) {
   const double dt = double_attribute(run, "time_step"), rayleigh = double_attribute(run, "rayleigh_time");
   out << "software        " << attribute("software_version") << "\n"
       << "grains          " << attribute("grains") << " on " << attribute("threads") << " thread(s)\n"
-      << "time step       " << number(dt, "s") << " = " << plain(dt / rayleigh) << " Rayleigh times (t_R "
-      << number(rayleigh, "s") << " of the smallest grain)\n"
+      << "time step       " << number(dt, "s") << " = " << plain_number(dt / rayleigh)
+      << " Rayleigh times (t_R " << number(rayleigh, "s") << " of the smallest grain)\n"
       << "steps           "
       << (run.interrupted() ? std::string("unknown (the run did not finish)") : attribute("steps_done"))
       << " of " << attribute("steps_requested") << "\n"
@@ -77,8 +60,9 @@ void print_text(const DemRunSummary& run, std::ostream& out) {
   if (run.first) out << "  first         " << thermo_text(*run.first) << "\n";
   if (run.last) {
     out << "  last          " << thermo_text(*run.last) << "\n"
-        << "  box           " << plain(run.last->box_length[0]) << " x " << plain(run.last->box_length[1])
-        << " x " << number(run.last->box_length[2], "m") << " at the last row\n";
+        << "  box           " << plain_number(run.last->box_length[0]) << " x "
+        << plain_number(run.last->box_length[1]) << " x " << number(run.last->box_length[2], "m")
+        << " at the last row\n";
   }
   out << "trajectories    " << run.trajectory_rows << " rows of " << run.tracked_grains << " grain(s)\n"
       << "contacts        " << run.contact_rows << " rows at " << run.contact_steps << " step(s)\n";
@@ -103,7 +87,7 @@ nlohmann::json to_json(const DemRunSummary& run) {
     report[name] = run.attribute(name);
   for (const char* name :
        {"format_version", "grains", "threads", "steps_requested", "steps_done", "blowup_step"})
-    report[name] = unsigned_attribute(run, name);
+    report[name] = integer_from_text<std::uint64_t>(run.attribute(name));
   report["time_step"] = double_attribute(run, "time_step");
   report["rayleigh_time"] = double_attribute(run, "rayleigh_time");
   report["interrupted"] = run.interrupted();
