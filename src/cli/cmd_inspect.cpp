@@ -9,7 +9,7 @@
 #include "cli/inspect_dem.hpp"
 #include "cli/report_text.hpp"
 #include "dem_scene/dem_run_file.hpp"
-#include "dem_scene/dem_run_reader.hpp"
+#include "record/h5_read.hpp"
 #include "record/run_file.hpp"
 #include "record/run_summary.hpp"
 
@@ -156,7 +156,8 @@ int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_ok;
   }
   try {
-    if (dem_scene::read_file_format(options.path) == dem_scene::dem_run_format)
+    record::h5::silence_error_printing();
+    if (record::h5::read_format(options.path, "run file '" + options.path + "'") == dem_scene::dem_run_format)
       return inspect_dem_run(options.path, options.json, out, err);
     const auto run = record::RunFile::open(options.path);
     const auto summary = record::summarize(run);

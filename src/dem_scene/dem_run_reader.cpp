@@ -68,15 +68,6 @@ std::string DemRunSummary::attribute(const std::string& name) const {
   return found == attributes.end() ? std::string() : found->second;
 }
 
-std::string read_file_format(const std::string& path) {
-  h5::silence_error_printing();
-  const std::string context = "run file '" + path + "'";
-  const h5::Handle file = h5::open_for_reading(path, context);
-  const auto attributes = h5::read_attributes(file.get(), context);
-  const auto format = attributes.find("format");
-  return format == attributes.end() ? std::string() : format->second;
-}
-
 DemRunSummary read_dem_run(const std::string& path) {
   h5::silence_error_printing();
   const std::string context = "DEM run file '" + path + "'";

@@ -41,7 +41,4 @@ struct DemRunSummary {
 
 DemRunSummary read_dem_run(const std::string& path);
 
-// The `format` root attribute of an HDF5 file ("pressrig-run", "pressrig-dem-run", ...), "" when it has none.
-std::string read_file_format(const std::string& path);
-
 }  // namespace pressrig::dem_scene

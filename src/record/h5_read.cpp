@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "record/h5_attributes.hpp"
 #include "record/run_recorder.hpp"
 #include "record/superblock.hpp"
 
@@ -41,6 +42,13 @@ Handle open_for_reading(const std::string& path, const std::string& context) {
     }
   }
   return Handle(id, H5Fclose);
+}
+
+std::string read_format(const std::string& path, const std::string& context) {
+  const Handle file = open_for_reading(path, context);
+  const auto attributes = read_attributes(file.get(), context);
+  const auto format = attributes.find("format");
+  return format == attributes.end() ? std::string() : format->second;
 }
 
 hsize_t extent_of(hid_t dataset, const std::string& where) {

@@ -20,6 +20,10 @@ namespace pressrig::record::h5 {
 // truncated by a failed write (with the repair).
 Handle open_for_reading(const std::string& path, const std::string& context);
 
+// The `format` root attribute of a run file ("pressrig-run", "pressrig-dem-run"), "" when it has none: which
+// reader the file wants.
+std::string read_format(const std::string& path, const std::string& context);
+
 // The number of rows of a one-dimensional dataset.
 hsize_t extent_of(hid_t dataset, const std::string& where);
 
