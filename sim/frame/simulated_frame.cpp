@@ -84,6 +84,17 @@ FrameStatus SimulatedFrame::deactivate() {
   return FrameStatus::ok();
 }
 
+// Names the rates the frame can stream at, so that the operator can pick one for the protocol.
+std::string SimulatedFrame::stream_rate_refusal(double asked) const {
+  std::ostringstream text;
+  text.precision(6);
+  text << "stream rate " << asked << " Hz: this frame streams at its servo rate of " << parameters_.servo_rate
+       << " Hz divided by a whole number (";
+  for (int n = 1; n <= 5; ++n) text << parameters_.servo_rate / n << ", ";
+  text << "... Hz)";
+  return text.str();
+}
+
 FrameStatus SimulatedFrame::validate(const frame::Segment& s) const {
   const auto reject = [&](const std::string& what) {
     return FrameStatus::rejected(frame::to_string(s.kind) + " segment (tag " + std::to_string(s.tag) +
@@ -92,7 +103,7 @@ FrameStatus SimulatedFrame::validate(const frame::Segment& s) const {
   const double divider = parameters_.servo_rate / s.stream_rate;
   if (!(s.stream_rate > 0.0) || s.stream_rate > parameters_.servo_rate ||
       std::abs(divider - std::round(divider)) > 1e-6 * divider)
-    return reject("stream_rate " + std::to_string(s.stream_rate) + " Hz must divide the servo rate");
+    return reject(stream_rate_refusal(s.stream_rate));
   if (!std::isnan(s.duration) && !(s.duration >= 0.0)) return reject("duration must be >= 0 s or unset");
   if (std::isinf(s.target)) return reject("target must be finite or unset");
   for (const auto& condition : s.until)

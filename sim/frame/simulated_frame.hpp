@@ -84,6 +84,7 @@ class SimulatedFrame {
   frame::FrameEvent event(frame::FrameEventKind kind) const;
   FrameStatus check_commandable() const;
   FrameStatus validate(const frame::Segment& segment) const;
+  std::string stream_rate_refusal(double asked) const;
 
   FrameParameters parameters_;
   std::unique_ptr<SpecimenModel> specimen_;

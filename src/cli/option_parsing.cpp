@@ -65,13 +65,22 @@ double parse_non_negative(const std::string& flag, const std::string& text, bool
 double parse_speed(const std::string& text) {
   if (text == "max") return 0.0;
   if (text == "realtime") return 1.0;
+  double factor = 0.0;
   if (text.size() >= 2 && text.back() == 'x') {
     try {
-      return parse_non_negative("--speed", text.substr(0, text.size() - 1), false);
+      factor = parse_non_negative("--speed", text.substr(0, text.size() - 1), false);
     } catch (const UsageError&) {
     }
   }
-  throw UsageError{"--speed \"" + text + "\": expected max, realtime or a factor such as 10x"};
+  if (!(factor > 0.0))
+    throw UsageError{"--speed \"" + text + "\": expected max, realtime or a factor such as 10x"};
+  // The press streams at least protocol::min_stream_rate (10 Hz) and the engine fails a run after 10 s of
+  // host time without a sample; at 0.1x a sample still comes every second.
+  if (factor < slowest_speed)
+    throw UsageError{"--speed \"" + text +
+                     "\": the slowest pace offered is 0.1x (slower, the press could go " +
+                     "quiet for longer than the 10 s after which a run fails)"};
+  return factor;
 }
 
 }  // namespace pressrig::cli

@@ -30,7 +30,8 @@ void add_specimen_parameter(const std::string& assignment, std::map<std::string,
 bool is_digits(const std::string& text);
 std::uint64_t parse_seed(const std::string& text);  // --seed: a non-negative integer
 
-// --speed: "max" -> 0 (as fast as it computes), "realtime" -> 1, "Fx" -> F > 0.
+// --speed: "max" -> 0 (as fast as it computes), "realtime" -> 1, "Fx" -> F >= slowest_speed.
+inline constexpr double slowest_speed = 0.1;
 double parse_speed(const std::string& text);
 
 // A finite number >= 0 (> 0 when !allow_zero) for `flag`.

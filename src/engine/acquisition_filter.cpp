@@ -11,15 +11,26 @@ void AcquisitionFilter::begin_stage(const protocol::Acquisition& acquisition, do
   first_pending_ = true;
   next_offset_ = std::max(acquisition.log_first, 1e-9);
   growth_ = std::pow(10.0, 1.0 / std::max(acquisition.log_per_decade, 1));
+  thinned_ = !acquisition.log_spaced && acquisition.rate < acquisition.stream_rate();
+  if (thinned_) {
+    next_offset_ = 1.0 / acquisition.rate;
+    slack_ = 0.5 / acquisition.stream_rate();
+  }
 }
 
 bool AcquisitionFilter::keep(double time) {
-  if (!acquisition_.log_spaced) return true;
   if (first_pending_) {
     first_pending_ = false;
     return true;
   }
   const double offset = time - stage_start_;
+  if (thinned_) {
+    if (offset < next_offset_ - slack_) return false;
+    // The next instant after this sample; computed from its index, so that a long stage does not drift.
+    next_offset_ = (std::floor((offset + slack_) * acquisition_.rate) + 1.0) / acquisition_.rate;
+    return true;
+  }
+  if (!acquisition_.log_spaced) return true;
   if (offset + 1e-12 < next_offset_) return false;
   // Skip the instants this sample already passed: the stream may be coarser than the early log spacing.
   while (next_offset_ <= offset + 1e-12) next_offset_ *= growth_;

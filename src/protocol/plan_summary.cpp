@@ -52,7 +52,12 @@ std::string stage_figures(const PlannedStage& stage, double area) {
     add("log-spaced sampling from " + show_number(stage.acquisition.log_first) + " s, " +
         std::to_string(stage.acquisition.log_per_decade) + "/decade");
   } else {
-    add("sampling " + show_frequency(stage.acquisition.rate));
+    const double rate = stage.acquisition.rate;
+    const double stream_rate = stage.acquisition.stream_rate();
+    std::string sampling = "sampling " + show_frequency(rate);
+    if (rate < 1.0) sampling += " (every " + show_number(1.0 / rate) + " s)";  // reads better as a period
+    if (stream_rate != rate) sampling += ", streamed at " + show_frequency(stream_rate);
+    add(sampling);
   }
   return figures;
 }

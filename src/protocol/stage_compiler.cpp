@@ -15,7 +15,6 @@ namespace dims = units::dims;
 
 namespace {
 
-constexpr double log_stream_rate = 1000.0;  // Hz; the engine decimates to the log-spaced times
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 
 // How a `control` value is written in the file and what it becomes on the frame.
@@ -151,7 +150,7 @@ class StageBuilder {
       return std::nullopt;
     }
     stage_.segment.tag = index;
-    stage_.segment.stream_rate = stage_.acquisition.log_spaced ? log_stream_rate : stage_.acquisition.rate;
+    stage_.segment.stream_rate = stage_.acquisition.stream_rate();
     finish_state();
     return stage_;
   }

@@ -6,6 +6,7 @@
 // height as gauge length.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -20,11 +21,20 @@ enum class StageKind : std::uint8_t { ramp, hold, cycle, step };
 // The control the file asked for. `stress` runs as frame load control.
 enum class StageControl : std::uint8_t { position, load, stress, strain };
 
+// Log-spaced stages stream this fast and the engine keeps the samples nearest the log-spaced times.
+inline constexpr double log_stream_rate = 1000.0;  // Hz
+// No stage streams slower: the link watchdog allows a few seconds without a sample, and the software limits
+// should see the press at least this often. Slower uniform sampling is thinned by the engine.
+inline constexpr double min_stream_rate = 10.0;  // Hz
+
 struct Acquisition {
-  double rate = 100.0;          // Hz: uniform sampling, also the frame stream rate
+  double rate = 100.0;          // Hz: uniform sampling (log-spaced: log_stream_rate)
   bool log_spaced = false;      // keep samples at log-spaced times from the stage start instead
   double log_first = 1e-3;      // s: first log-spaced sample after stage start
   int log_per_decade = 20;      // log-spaced samples per decade of time
+
+  // The rate the frame streams at during the stage; the engine keeps the samples the settings ask for.
+  double stream_rate() const { return log_spaced ? log_stream_rate : std::max(rate, min_stream_rate); }
 };
 
 struct PlannedStage {

@@ -13,6 +13,29 @@ TEST(AcquisitionFilter, UniformKeepsEverySample) {
   for (int i = 0; i < 100; ++i) EXPECT_TRUE(filter.keep(3.0 + 0.01 * i));
 }
 
+TEST(AcquisitionFilter, UniformSlowerThanTheStreamKeepsOneSamplePerPeriod) {
+  protocol::Acquisition slow;
+  slow.rate = 0.05;  // one sample every 20 s, streamed at min_stream_rate
+  AcquisitionFilter filter;
+  filter.begin_stage(slow, 3.0);
+  std::vector<double> kept;
+  for (int i = 0; i <= 1000; ++i) {
+    // A stream at 10 Hz whose timestamps wobble by up to +-10 ms around the ticks.
+    const double t = 3.0 + 0.1 * i + 0.01 * std::sin(1.7 * i);
+    if (filter.keep(t)) kept.push_back(t - 3.0);
+  }
+  ASSERT_EQ(kept.size(), 6u);  // the stage start, then 20, 40, 60, 80 and 100 s
+  for (std::size_t k = 0; k < kept.size(); ++k) EXPECT_NEAR(kept[k], 20.0 * k, 0.011) << "at " << k;
+}
+
+TEST(AcquisitionFilter, UniformAtTheStreamRateKeepsEverySampleEvenWhenTheyWobble) {
+  protocol::Acquisition at_floor;
+  at_floor.rate = protocol::min_stream_rate;
+  AcquisitionFilter filter;
+  filter.begin_stage(at_floor, 0.0);
+  for (int i = 0; i < 100; ++i) EXPECT_TRUE(filter.keep(0.1 * i + 0.03 * std::sin(2.3 * i))) << "at " << i;
+}
+
 TEST(AcquisitionFilter, LogSpacedKeepsOnePerInstantOnADenseStream) {
   protocol::Acquisition log;
   log.log_spaced = true;

@@ -208,6 +208,28 @@ TEST_F(EngineFixture, LogSpacedStageKeepsDenseEarlyAndSparseLateSamples) {
   EXPECT_GT(late_gap, 100 * early_gap);
 }
 
+TEST_F(EngineFixture, SlowUniformStageIsThinnedButSupervisedOnEveryStreamedSample) {
+  auto stage = hold_stage(0, 100.0, protocol::min_stream_rate);
+  stage.acquisition.rate = 0.1;  // a sample every 10 s
+  run(plan_of({stage}));
+  // The stage start, 10 .. 100 s, and nothing else: the last instant is the stage's last sample.
+  ASSERT_EQ(observer.samples.size(), 11u);
+  for (std::size_t k = 0; k < observer.samples.size(); ++k)
+    EXPECT_NEAR(observer.samples[k].time, 10.0 * static_cast<double>(k), 0.002) << "at " << k;
+
+  // The software limits see the 10 Hz stream, not the thinned samples: a load crossing the limit at 12.34 s
+  // trips within a tenth of a second, not at the next kept sample.
+  observer = CollectingObserver{};
+  press = test::ScriptedPress{};
+  press.load_at = [](double t) { return t < 12.34 ? 100.0 : 200.0; };
+  const auto outcome = run(plan_of({stage}, 150.0));
+  EXPECT_EQ(outcome.status, EndStatus::limit_tripped);
+  const auto trip = std::find_if(observer.events.begin(), observer.events.end(),
+                                 [](const auto& e) { return e.kind == EventKind::limit_trip; });
+  ASSERT_NE(trip, observer.events.end());
+  EXPECT_NEAR(trip->time, 12.4, 0.06);
+}
+
 TEST_F(EngineFixture, ProgressCountsCyclesAndRemainingTime) {
   auto cycle = hold_stage(0, 10.0);
   cycle.kind = protocol::StageKind::cycle;

@@ -286,6 +286,17 @@ TEST(Compile, AcquisitionDefaultsAndLogSpacing) {
   EXPECT_DOUBLE_EQ(plan.stages[2].segment.stream_rate, 1000.0);
 }
 
+TEST(Compile, SlowUniformSamplingStreamsAtTheFloorAndKeepsItsRate) {
+  const auto plan = compile(protocol_with(R"([
+    {"name": "creep", "kind": "hold", "control": "load", "duration": "1 h", "acquisition": {"rate": "1 1/min"}},
+    {"name": "edge", "kind": "hold", "control": "load", "duration": "1 s", "acquisition": {"rate": "10 Hz"}}])"));
+  // A stage sampled once a minute still streams 10 times a second, so the link watchdog and the software
+  // limits hear from the press; the engine keeps one sample a minute.
+  EXPECT_DOUBLE_EQ(plan.stages[0].segment.stream_rate, min_stream_rate);
+  EXPECT_DOUBLE_EQ(plan.stages[0].acquisition.rate, 1.0 / 60.0);
+  EXPECT_DOUBLE_EQ(plan.stages[1].segment.stream_rate, 10.0);
+}
+
 TEST(Compile, RecordsTheSourceAndItsDigest) {
   const std::string text = protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])");
   const auto plan = compile(text);

@@ -79,6 +79,16 @@ TEST(ValidateCommand, AHoldOfAstronomicalLengthIsShownInHours) {
   EXPECT_EQ(r.out.find(":-"), std::string::npos) << r.out;
 }
 
+TEST(ValidateCommand, ASlowSamplingRateIsShownAsAPeriodAndItsStream) {
+  const std::string path = scratch_protocol(
+      "creep", approach_then(R"({"name": "creep", "kind": "hold", "control": "stress", "duration": "1 h",
+                                 "acquisition": {"rate": "2 1/min"}})"));
+  const auto r = run({path});
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.code, cli::exit_ok) << r.err;
+  EXPECT_NE(r.out.find("sampling 0.03333 Hz (every 30 s), streamed at 10 Hz"), std::string::npos) << r.out;
+}
+
 TEST(ValidateCommand, SetOverridesAParameter) {
   const auto r = run({shipped("relaxation-fast.json"), "--set", "confining=1 MPa"});
   EXPECT_EQ(r.code, cli::exit_ok) << r.err;

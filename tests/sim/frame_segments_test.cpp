@@ -221,7 +221,14 @@ TEST(FrameSegments, CommandsAreRejectedWithReasons) {
   const auto empty = frame->start();
   EXPECT_FALSE(empty.accepted);
   EXPECT_FALSE(empty.reason.empty());
-  EXPECT_FALSE(frame->queue(testing::hold(ControlMode::position, 1.0, 300.0)).accepted) << "300 Hz !| 1 kHz";
+  const auto odd_rate = frame->queue(testing::hold(ControlMode::position, 1.0, 300.0));
+  EXPECT_FALSE(odd_rate.accepted) << "300 Hz !| 1 kHz";
+  // The refusal tells the operator which rates would do.
+  EXPECT_NE(
+      odd_rate.reason.find("stream rate 300 Hz: this frame streams at its servo rate of 1000 Hz divided by "
+                           "a whole number (1000, 500, 333.333, 250, 200, ... Hz)"),
+      std::string::npos)
+      << odd_rate.reason;
   EXPECT_FALSE(frame->queue(testing::ramp(ControlMode::load, 100.0, 0.0)).accepted) << "zero rate";
   EXPECT_FALSE(frame->queue(testing::sine(ControlMode::load, 100.0, 10.0, 0.0, 1)).accepted)
       << "no frequency";
