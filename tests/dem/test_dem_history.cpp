@@ -90,6 +90,24 @@ TEST(History, SurvivesNeighbourListRebuilds) {
   EXPECT_GT(tangential.norm(), 0.05 * std::abs(last.force.z()));
 }
 
+TEST(History, APairInABoxAKilometreWideLoadsItsSpringAsInASmallBox) {
+  // 1 km is 4e6 cells of 2 r + skin on each axis, 6e19 in all: the grid is capped near the grain count (and
+  // each axis clamped before its int cast), so the list is built from a handful of cells.
+  const double small = 20 * kRadius, huge = 1000.0;
+  DemSystem reference = sheared_pair(Vec3::Constant(small / 2), small, 0.5 * kRadius);
+  DemSystem wide = sheared_pair(Vec3::Constant(huge / 2), huge, 0.5 * kRadius);
+  wide.force_rebuild_every_step(true);
+  drive(reference, 300);
+  drive(wide, 300);
+  const ContactSnapshot a = contact_of(reference), b = contact_of(wide);
+  ASSERT_EQ(b.count, 1);
+  EXPECT_EQ(wide.neighbours().size(), 1u);
+  // At 500 m a position carries 1e-13 m of round-off, a millionth of the 1e-6 m overlap.
+  EXPECT_LT((a.force - b.force).norm(), 1e-5 * a.force.norm())
+      << a.force.transpose() << " | " << b.force.transpose();
+  EXPECT_EQ(a.sliding, b.sliding);
+}
+
 TEST(History, SurvivesPeriodicWrapsAndReachesTheCoulombLimit) {
   const double length = 20 * kRadius;
   // one pair in the middle, one next to the periodic x boundary, which its lower grain crosses first
