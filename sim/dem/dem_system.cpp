@@ -110,7 +110,7 @@ void DemSystem::run(std::uint64_t steps) {
   }
   // One parallel region for the whole run and one barrier per step, at the end of the force sweep (which also
   // performs the next step's first kick and drift; see forces.cpp). The rebuild decision is taken by every
-  // thread from the same reduced displacement; only an actual rebuild adds a barrier (`omp single`). Three
+  // thread from the same reduced displacement and the same list; only an actual rebuild adds barriers. Three
   // displacement slots rotate: step s reduces into slot s % 3 while every thread reads slot (s - 1) % 3, and
   // the master clears slot (s + 1) % 3, which nobody touches during step s.
   double max_displacement_sq[3] = {0.0, 0.0, 0.0};
@@ -124,6 +124,11 @@ void DemSystem::run(std::uint64_t steps) {
     for (std::uint64_t s = 0; s < steps; ++s) {
       const double current = max_displacement_sq[(s + 2) % 3];
       if (rebuild_every_step_ || neighbours_.needs_rebuild(current, box_)) {
+        // The rebuild replaces the reference positions the decision reads. Until every thread has decided, a
+        // thread still on its way out of the last barrier (woken late: a busy host, OMP_WAIT_POLICY=passive)
+        // would find the new list, decide against the rebuild and sweep, while the rebuilding thread waited
+        // at the single's barrier for it and it waited for that thread's mirrors: the team hung.
+#pragma omp barrier
 #pragma omp single
         rebuild_neighbours();
       } else if (s % balance_interval == balance_interval - 1) {

@@ -24,3 +24,10 @@ endforeach()
 # The batch test compares bits with the one-contact law compiled into the test itself: no contraction there
 # either (the DEM library is built the same way).
 target_compile_options(test_dem_contact_batch PRIVATE -ffp-contract=off)
+
+# Rebuild decisions on two threads with a thread that leaves every barrier late (see the test's header):
+# OpenMP reads the wait policy when the program starts, so ctest sets it.
+add_executable(test_dem_rebuild_agreement test_dem_rebuild_agreement.cpp)
+target_link_libraries(test_dem_rebuild_agreement PRIVATE pressrig_dem GTest::gtest_main)
+gtest_discover_tests(test_dem_rebuild_agreement DISCOVERY_TIMEOUT 30
+                     PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive" TIMEOUT 300)
