@@ -103,7 +103,10 @@ class RunEngine::Session {
     last_sample_ = sample;
     if (sample.tag != current_stage_) begin_stage(sample.tag, sample.time);
 
-    if (phase_ == Phase::running) {
+    // A NaN passes every limit comparison, and an unload needs the load the frame can no longer report: a
+    // measurement that is not a number ends the run where the frame stands (kept in the file as evidence).
+    const char* broken = non_finite_channel(sample);
+    if (!broken && phase_ == Phase::running) {
       if (auto trip = supervisor_.check(sample))
         begin_safe_ending(EndStatus::limit_tripped, EventKind::limit_trip, "software limit: " + trip->what);
     }
@@ -116,6 +119,13 @@ class RunEngine::Session {
     converted.setpoint = sample.setpoint;
     converted.stage = sample.tag;
     converted.sequence = sample.sequence;
+    if (broken) {
+      unkept_tail_.reset();
+      keep(converted);
+      fail(std::string("the press reported a non-finite ") + broken + " in sample " +
+           std::to_string(sample.sequence) + ": its measurements can no longer be trusted");
+      return;
+    }
     if (!filter_.keep(sample.time)) {
       // A thinned stage still ends on its last sample, so its span in the file is the stage's span.
       unkept_tail_ = converted;
@@ -123,6 +133,14 @@ class RunEngine::Session {
     }
     unkept_tail_.reset();
     keep(converted);
+  }
+
+  static const char* non_finite_channel(const frame::Sample& sample) {
+    if (!std::isfinite(sample.time)) return "time";
+    if (!std::isfinite(sample.load)) return "load";
+    if (!std::isfinite(sample.position)) return "position";
+    if (!std::isfinite(sample.strain)) return "strain";
+    return nullptr;
   }
 
   void keep(const record::RecordedSample& sample) {

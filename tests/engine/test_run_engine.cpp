@@ -173,6 +173,21 @@ TEST_F(EngineFixture, LostLinkFailsTheRunAndKeepsTheSamplesBeforeIt) {
   EXPECT_FALSE(queued_unload());  // nothing can be commanded over a dead link
 }
 
+TEST_F(EngineFixture, ANotANumberLoadFailsTheRunWhereTheFrameStandsAndIsKept) {
+  // NaN compares false with every limit: without its own check it would pass the software limits unseen.
+  press.load_at = [](double t) { return t < 1.0 ? 100.0 : std::nan(""); };
+  const auto outcome = run(plan_of({hold_stage(0, 5.0), hold_stage(1, 5.0)}, 150.0));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("non-finite load"), std::string::npos) << outcome.message;
+  const auto first_nan = std::find_if(observer.samples.begin(), observer.samples.end(),
+                                      [](const auto& s) { return std::isnan(s.load); });
+  ASSERT_NE(first_nan, observer.samples.end()) << "the evidence belongs in the file";
+  EXPECT_NEAR(first_nan->time, 1.0, 0.011);
+  EXPECT_LT(observer.samples.back().time, 2.0);  // what the press had sent by then, no more
+  EXPECT_FALSE(queued_unload());  // an unload would need the load the frame no longer reports
+  EXPECT_NE(std::find(press.commands.begin(), press.commands.end(), "stop"), press.commands.end());
+}
+
 TEST_F(EngineFixture, FrameFaultFailsTheRun) {
   press.fault_at = 0.4;
   const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
