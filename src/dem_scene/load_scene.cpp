@@ -11,6 +11,7 @@
 #include "protocol/json_locator.hpp"
 #include "protocol/json_text.hpp"
 #include "protocol/sha256.hpp"
+#include "protocol/text_file.hpp"
 #include "sim/dem/time_scales.hpp"
 
 namespace pressrig::dem_scene {
@@ -51,17 +52,15 @@ dem::Scene parse_scene(std::string_view text, const std::string& file,
 }
 
 LoadedScene load_scene_file(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw SceneFileError("cannot read scene " + path + ": is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneFileError("cannot read scene " + path + ": no such file or not readable");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw SceneFileError("cannot read scene " + path + ": read error");
+  // Large packings belong in a particle file; an inline "list" of a few hundred thousand grains fits.
+  constexpr std::size_t max_scene_bytes = std::size_t{256} << 20;
+  protocol::TextFile file = protocol::read_text_file(path, max_scene_bytes);
+  if (file.problem != protocol::TextFileProblem::none)
+    throw SceneFileError("cannot read scene " + path + ": " +
+                         protocol::describe(file.problem, max_scene_bytes));
   LoadedScene loaded;
   loaded.path = path;
-  loaded.text = buffer.str();
+  loaded.text = std::move(file.text);
   loaded.sha256 = protocol::sha256_hex(loaded.text);
   loaded.scene = parse_scene(loaded.text, path, std::filesystem::path(path).parent_path());
   return loaded;

@@ -13,6 +13,7 @@ add_library(pressrig_protocol STATIC
   sha256.cpp
   stage_compiler.cpp
   stage_plan.cpp
+  text_file.cpp
 )
 target_link_libraries(pressrig_protocol PUBLIC nlohmann_json::nlohmann_json pressrig_frame_types)
 

@@ -14,6 +14,9 @@ class Scanner {
       : text_(text), locations_(locations), duplicates_(duplicates) {}
 
   void run() {
+    // Editors on Windows may start a UTF-8 file with a byte-order mark; the JSON parser skips it, and so
+    // must the locator, or every location would be the file's first character.
+    if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
     skip_whitespace();
     value("");
   }
@@ -186,7 +189,8 @@ TextLocation JsonLocator::find(const std::string& pointer) const {
 
 TextLocation location_of_offset(std::string_view text, std::size_t offset) {
   TextLocation location;
-  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
+  const std::size_t start = text.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;  // a byte-order mark takes no column
+  for (std::size_t i = start; i < offset && i < text.size(); ++i) {
     const auto byte = static_cast<unsigned char>(text[i]);
     if (byte == '\n') {
       ++location.line;

@@ -9,6 +9,7 @@
 #include "protocol/compile.hpp"
 #include "protocol/field_reader.hpp"
 #include "protocol/json_text.hpp"
+#include "protocol/text_file.hpp"
 
 namespace pressrig::protocol {
 
@@ -18,15 +19,11 @@ namespace {
 
 constexpr std::size_t max_extends_depth = 8;
 
-std::optional<std::string> read_text(const std::string& path) {
-  std::error_code error;
-  if (std::filesystem::is_directory(path, error)) return std::nullopt;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return std::nullopt;
-  return text.str();
+// A protocol is a few kB of text; the cap keeps a wrong path (a device, a data file) from filling memory.
+constexpr std::size_t max_protocol_bytes = std::size_t{16} << 20;
+
+TextFile read_protocol_text(const std::string& path) {
+  return read_text_file(path, max_protocol_bytes);
 }
 
 bool is_literal_char(char c) {
@@ -92,12 +89,13 @@ bool follow_extends(std::vector<SourceFile>& chain, DiagnosticSink& sink) {
                  "more than " + std::to_string(max_extends_depth) + " levels of extends");
       return false;
     }
-    auto text = read_text(base_path.string());
-    if (!text) {
-      sink.error(current, "/extends", "cannot read \"" + base_path.string() + "\"");
+    TextFile text = read_protocol_text(base_path.string());
+    if (text.problem != TextFileProblem::none) {
+      sink.error(current, "/extends",
+                 "cannot read \"" + base_path.string() + "\": " + describe(text.problem, max_protocol_bytes));
       return false;
     }
-    SourceFile base{base_path.string(), std::move(*text), {}, {}};
+    SourceFile base{base_path.string(), std::move(text.text), {}, {}};
     const bool parsed = parse_source(base, sink);
     chain.push_back(std::move(base));
     if (!parsed) return false;
@@ -123,9 +121,11 @@ StagePlan load_protocol_text(const std::string& text, const std::string& path, c
 }
 
 StagePlan load_protocol(const std::string& path, const LoadOptions& options) {
-  auto text = read_text(path);
-  if (!text) throw ProtocolIoError("cannot read protocol file \"" + path + "\"");
-  return load_protocol_text(*text, path, options);
+  TextFile text = read_protocol_text(path);
+  if (text.problem != TextFileProblem::none)
+    throw ProtocolIoError("cannot read protocol file \"" + path +
+                          "\": " + describe(text.problem, max_protocol_bytes));
+  return load_protocol_text(text.text, path, options);
 }
 
 }  // namespace pressrig::protocol

@@ -49,6 +49,16 @@ TEST(JsonLocator, CountsCharactersNotBytes) {
   EXPECT_EQ(locator.find("/b").column, 18);
 }
 
+TEST(JsonLocator, AByteOrderMarkTakesNoColumn) {
+  const std::string with_mark = std::string("\xEF\xBB\xBF") + text;
+  const auto locator = JsonLocator::scan(with_mark);
+  EXPECT_EQ(locator.find("/a").line, 2);
+  EXPECT_EQ(locator.find("/a").column, 8);
+  EXPECT_EQ(locator.find("/nested/deep/0").line, 6);
+  EXPECT_EQ(location_of_offset(with_mark, 4).column, 2);  // the '\n' after the opening brace
+  EXPECT_EQ(location_of_offset(with_mark, 3).column, 1);
+}
+
 TEST(JsonLocator, ReportsDuplicateKeys) {
   const auto locator = JsonLocator::scan("{\"a\": 1, \"b\": {\"c\": 1, \"c\": 2}, \"a\": 3}");
   ASSERT_EQ(locator.duplicate_keys().size(), 2u);

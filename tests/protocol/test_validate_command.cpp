@@ -145,6 +145,13 @@ TEST(ValidateCommand, UnreadableFileIsAnIoError) {
   EXPECT_NE(r.err.find("cannot read protocol file"), std::string::npos);
 }
 
+TEST(ValidateCommand, ADeviceThatNeverEndsIsRefusedNotReadForever) {
+  const auto r = run({"/dev/zero"});
+  EXPECT_EQ(r.code, cli::exit_io_error);
+  EXPECT_NE(r.err.find("cannot read protocol file \"/dev/zero\": more than 16 MiB"), std::string::npos)
+      << r.err;
+}
+
 TEST(ValidateCommand, JsonOutputForValidAndInvalidFiles) {
   const auto valid = run({shipped("smoke.json"), "--json"});
   EXPECT_EQ(valid.code, cli::exit_ok);
