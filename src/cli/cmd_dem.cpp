@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <iomanip>
 #include <limits>
 #include <optional>
@@ -31,7 +32,7 @@ constexpr const char* dem_usage =
     "file\").\n"
     "\n"
     "options:\n"
-    "  --out FILE.h5   the run file to write (required; replaced if it exists)\n"
+    "  --out FILE.h5   the run file to write (required; replaced if it exists, unless it is an input)\n"
     "  --threads N     OpenMP threads, overriding the scene's `threads`\n"
     "  --steps N       number of steps, overriding the scene's `steps`\n"
     "  --help          this text\n"
@@ -86,6 +87,18 @@ DemArgs parse_dem_args(const Args& args) {
   return parsed;
 }
 
+// The input files that `out` names: the run file would replace them, and a particle file is not kept in it.
+std::string input_named_by(const std::string& out, const dem_scene::LoadedScene& loaded) {
+  std::error_code error;
+  if (std::filesystem::equivalent(out, loaded.path, error)) return "the scene file";
+  const auto& particles = loaded.scene.particles;
+  const bool from_file = particles.kind == dem::ParticleSource::Kind::lammps_data ||
+                         particles.kind == dem::ParticleSource::Kind::xyzr;
+  if (from_file && std::filesystem::equivalent(out, particles.path, error))
+    return "the scene's particle file";
+  return "";
+}
+
 void print_summary(std::ostream& out, const dem_scene::LoadedScene& loaded,
                    const dem_scene::PreparedScene& prepared, const dem::SceneResult& result, double seconds,
                    const std::string& path) {
@@ -124,6 +137,10 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   dem_scene::PreparedScene prepared;
   try {
     loaded = dem_scene::load_scene_file(parsed.scene);
+    if (const std::string input = input_named_by(parsed.out, loaded); !input.empty()) {
+      err << "pressrig dem: --out " << parsed.out << " is " << input << "; name a new FILE.h5\n";
+      return exit_usage;
+    }
     if (parsed.threads) loaded.scene.threads = *parsed.threads;
     if (parsed.steps) loaded.scene.steps = *parsed.steps;
     prepared = dem_scene::prepare_scene(loaded);

@@ -234,5 +234,33 @@ TEST_F(CliTest, DemOntoAFullDiskExitsFiveWithoutCrashing) {
   EXPECT_LT(err.size(), 4000u) << "the reason, not HDF5's whole error stack";
 }
 
+// `--out` naming one of the run's inputs would replace it with the run file (the particle file is not kept in
+// it): refused as a bad flag, the inputs left as they were.
+TEST_F(CliTest, DemAndRunRefuseAnOutputThatIsOneOfTheirInputs) {
+  const std::string grains = out("pair.xyzr"), scene = out("pair.json");
+  const std::string grains_text = "0 0 0 0.0001\n0.00025 0 0 0.0001\n";
+  std::ofstream(grains) << grains_text;
+  const std::string scene_text =
+      R"({ "name": "pair", "particles": { "source": "xyzr", "path": "pair.xyzr" }, "steps": 10 })";
+  std::ofstream(scene) << scene_text;
+  for (const auto& [target, named] :
+       {std::pair{grains, "the scene's particle file"}, {scene, "the scene file"}}) {
+    const auto result = run_process(exe, {"dem", scene, "--out", target});
+    EXPECT_EQ(result.exit_code, 64) << result.err;
+    EXPECT_NE(result.err.find("--out " + target + " is " + named), std::string::npos) << result.err;
+  }
+  EXPECT_EQ(test::read_text(grains), grains_text);
+  EXPECT_EQ(test::read_text(scene), scene_text);
+  const auto fine = run_process(exe, {"dem", scene, "--out", out("pair.h5")});
+  EXPECT_EQ(fine.exit_code, 0) << fine.err;
+
+  const std::string protocol = out("smoke.json");
+  fs::copy_file(source_dir + "/protocols/smoke.json", protocol);
+  const auto onto_protocol = run_process(exe, {"run", protocol, "--out", protocol, "--overwrite"});
+  EXPECT_EQ(onto_protocol.exit_code, 64) << onto_protocol.err;
+  EXPECT_NE(onto_protocol.err.find("is the protocol file"), std::string::npos) << onto_protocol.err;
+  EXPECT_EQ(test::read_text(protocol), test::read_text(source_dir + "/protocols/smoke.json"));
+}
+
 }  // namespace
 }  // namespace pressrig
