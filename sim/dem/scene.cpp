@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <numbers>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 #include "sim/dem/time_scales.hpp"
@@ -324,8 +325,20 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
       target = std::min(target, next_multiple(every));
     sys.run(target - step);
     step = target;
-    if (s.box_control.active() && step % s.box_control_every == 0)
-      s.box_control.apply(sys, static_cast<double>(s.box_control_every) * settings.time_step);
+    if (s.box_control.active() && step % s.box_control_every == 0) {
+      try {
+        s.box_control.apply(sys, static_cast<double>(s.box_control_every) * settings.time_step);
+      } catch (const std::invalid_argument& impossible) {  // set_box: lengths overflowed or collapsed
+        std::ostringstream what;
+        what << "DEM blow-up at step " << step << " (t = " << sys.time() << " s): the box servo asked for an "
+             << "impossible box (" << impossible.what()
+             << "); its strain rate, or its stress gain, is far too "
+             << "large for this time step";
+        result.stability = {StabilityStatus::runaway_box, step, what.str()};
+        report(step);
+        break;
+      }
+    }
     if (step % s.check_every == 0 || step == s.steps) result.stability = monitor.check(sys);
     report(step);
   }

@@ -46,6 +46,18 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
       return fail(StabilityStatus::non_finite, "grain " + std::to_string(p.id[i]) + " has a non-finite state",
                   dt_ratio > 0.3 ? "time step too large for the contact stiffness"
                                  : "a NaN/Inf parameter or an extreme overlap in the initial packing");
+    // finite, but so fast that its energy (and with it the kinetic stress) overflows
+    const double energy = p.mass[i] * (p.velocity[i].squaredNorm() +
+                                       p.angular_velocity[i].squaredNorm() * p.radius[i] * p.radius[i]);
+    if (!std::isfinite(energy)) {
+      std::ostringstream what;
+      what << "grain " << p.id[i] << " has velocity components up to " << p.velocity[i].cwiseAbs().maxCoeff()
+           << " m/s and spin components up to " << p.angular_velocity[i].cwiseAbs().maxCoeff()
+           << " rad/s: its kinetic energy is not a finite number";
+      return fail(
+          StabilityStatus::non_finite, what.str(),
+          "a grain's velocity or spin in the scene is absurdly large, or the time step far too large");
+    }
   }
   double worst = 0.0;
   std::string worst_pair;

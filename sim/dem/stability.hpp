@@ -19,7 +19,14 @@ struct StabilityLimits {
   bool check_energy = true;
 };
 
-enum class StabilityStatus : std::uint8_t { stable, non_finite, excessive_overlap, energy_growth };
+// runaway_box: a scene's box servo drove the box to lengths no box can have (run_scene reports it).
+enum class StabilityStatus : std::uint8_t {
+  stable,
+  non_finite,
+  excessive_overlap,
+  energy_growth,
+  runaway_box
+};
 
 struct StabilityReport {
   StabilityStatus status = StabilityStatus::stable;

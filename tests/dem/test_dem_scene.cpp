@@ -230,6 +230,28 @@ TEST(Scene, StrainRateAxisAndTrajectories) {
   EXPECT_EQ(r.last.box_length.y(), l0);
 }
 
+// A servo that drives the box beyond what a box can be (here its lengths overflow within a few corrections)
+// ends the run as a blow-up at that step, with the rows up to it, instead of throwing out of run_scene (which
+// the CLI took for an invalid scene: exit 2, "0 of 100 steps").
+TEST(Scene, ARunawayBoxServoEndsTheRunAtItsStep) {
+  Scene s;
+  s.particles.count = 100;
+  s.steps = 1000;
+  s.thermo_every = 10;
+  for (auto& axis : s.box_control.axes) axis = {AxisMode::strain_rate, 1e9, 0.0};
+  s.box_control_every = 10;
+  std::uint64_t last_thermo_step = 0;
+  SceneCallbacks cb;
+  cb.thermo = [&](const ThermoRow& row) { last_thermo_step = row.step; };
+  const SceneResult r = run_scene(s, cb);
+  ASSERT_EQ(r.stability.status, StabilityStatus::runaway_box) << r.stability.message;
+  EXPECT_LT(r.steps_done, s.steps);
+  EXPECT_EQ(r.stability.step, r.steps_done);
+  EXPECT_EQ(last_thermo_step, r.steps_done);  // the row of the failing step is reported too
+  EXPECT_NE(r.stability.message.find("the box servo asked for an impossible box"), std::string::npos)
+      << r.stability.message;
+}
+
 // `pressrig dem` reads a particle file once: the packing it built and checked is the one run_scene runs.
 TEST(Scene, RunsFromThePackingItIsGiven) {
   Scene s;

@@ -40,6 +40,17 @@ TEST(Stability, DetectsNonFiniteState) {
   EXPECT_NE(r.message.find("grain 4"), std::string::npos) << r.message;
 }
 
+TEST(Stability, AGrainWhoseEnergyOverflowsIsABlowUp) {
+  // 1e300 m/s is a finite number, but m v^2 is not: the run "completed" with an infinite pressure
+  DemSystem system = gas(5e-9, 5.0);
+  system.mutable_particles().velocity[3] = Vec3(1e300, 0.0, 0.0);
+  StabilityMonitor monitor({}, Material{}, 0.95e-4);
+  const StabilityReport r = monitor.check(system);
+  ASSERT_EQ(r.status, StabilityStatus::non_finite);
+  EXPECT_NE(r.message.find("grain 4 has velocity components up to 1e+300 m/s"), std::string::npos)
+      << r.message;
+}
+
 TEST(Stability, DetectsExcessiveOverlapAndNamesThePair) {
   const Material glass;
   ParticleSystem g;
