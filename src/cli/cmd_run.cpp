@@ -1,8 +1,7 @@
 // pressrig run: compile a protocol, run it on a press, record it to HDF5.
-#include <unistd.h>
-
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -21,6 +20,7 @@
 #include "cli/recording_observer.hpp"
 #include "cli/version.hpp"
 #include "drivers/press_factory.hpp"
+#include "drivers/wire/wire_uri.hpp"
 #include "engine/run_engine.hpp"
 #include "engine/terminal_progress.hpp"
 #include "protocol/display.hpp"
@@ -91,6 +91,7 @@ RunArgs parse_run_args(const Args& args) {
       parsed.parameters[name] = value;
     } else if (arg == "--out") {
       parsed.out = option_value(args, i);
+      if (parsed.out.empty()) throw UsageError{"--out \"\": expected a file name"};
     } else if (arg == "--overwrite") {
       parsed.overwrite = true;
     } else if (arg == "--quiet") {
@@ -106,6 +107,20 @@ RunArgs parse_run_args(const Args& args) {
     }
   }
   if (!parsed.help && parsed.protocol.empty()) throw UsageError{"no protocol file given"};
+  if (parsed.help) return parsed;
+  // Which press and which simulated specimen are command-line choices: a mistake in them is a bad option,
+  // found before the protocol is read.
+  if (parsed.press != "sim") {
+    if (!wire::is_wire_uri(parsed.press))
+      throw UsageError{"--press \"" + parsed.press +
+                       "\": expected sim, tcp://HOST:PORT or serial:DEVICE[?baud=N]"};
+    try {
+      wire::parse_wire_uri(parsed.press);
+    } catch (const PressError& malformed) {
+      throw UsageError{std::string("--press: ") + malformed.what()};
+    }
+  }
+  check_specimen_options(parsed.sim.specimen_model, parsed.sim.specimen_parameters);
   return parsed;
 }
 

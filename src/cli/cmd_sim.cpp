@@ -48,7 +48,8 @@ constexpr const char* sim_usage =
     "  --trip-limit-at T         stop and report a limit trip (detector 0) at T\n"
     "  --break-at T              stop and report a specimen break at T\n"
     "\n"
-    "exit codes: 0 stopped, 2 bad specimen, 5 cannot listen, 64 bad option\n";
+    "exit codes: 0 stopped, 2 a frame setting refused, 5 cannot listen, 64 bad option (--specimen "
+    "included)\n";
 
 struct SimArgs {
   std::string listen;
@@ -131,8 +132,13 @@ int sim_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_ok;
   }
   try {
-    sim::FrameSession probe(
-        parsed.session);  // a bad specimen or parameter is an input error, before listening
+    check_specimen_options(parsed.session.specimen_model, parsed.session.specimen_parameters);
+  } catch (const UsageError& error) {
+    err << "pressrig sim: " << error.message << "\n\n" << sim_usage;
+    return exit_usage;
+  }
+  try {
+    sim::FrameSession probe(parsed.session);  // whatever else the frame refuses, before listening
   } catch (const std::invalid_argument& error) {
     err << "pressrig sim: " << error.what() << '\n';
     return exit_invalid_input;

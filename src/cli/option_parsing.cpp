@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
+
+#include "sim/specimen/specimen_factory.hpp"
 
 namespace pressrig::cli {
 
@@ -33,6 +36,20 @@ void add_specimen_parameter(const std::string& assignment, std::map<std::string,
   } catch (const std::exception&) {
   }
   throw UsageError{"--specimen-param " + name + ": \"" + value + "\" is not a number (SI value expected)"};
+}
+
+void check_specimen_options(const std::string& model, const std::map<std::string, double>& parameters) {
+  const std::vector<std::string> known = sim::specimen_model_names();
+  if (std::find(known.begin(), known.end(), model) == known.end()) {
+    std::string names;
+    for (const auto& name : known) names += (names.empty() ? "" : ", ") + name;
+    throw UsageError{"--specimen \"" + model + "\": no such model (known: " + names + ")"};
+  }
+  try {
+    sim::ParameterValues(model, sim::specimen_parameters(model), parameters);
+  } catch (const std::invalid_argument& refused) {
+    throw UsageError{std::string("--specimen-param: ") + refused.what()};
+  }
 }
 
 bool is_digits(const std::string& text) {

@@ -30,6 +30,10 @@ void add_specimen_parameter(const std::string& assignment, std::map<std::string,
 bool is_digits(const std::string& text);
 std::uint64_t parse_seed(const std::string& text);  // --seed: a non-negative integer
 
+// --specimen and --specimen-param: throws UsageError naming an unknown model, or a parameter the model does
+// not have or a value it cannot take.
+void check_specimen_options(const std::string& model, const std::map<std::string, double>& parameters);
+
 // --speed: "max" -> 0 (as fast as it computes), "realtime" -> 1, "Fx" -> F >= slowest_speed.
 inline constexpr double slowest_speed = 0.1;
 double parse_speed(const std::string& text);

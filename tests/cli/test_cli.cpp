@@ -136,15 +136,27 @@ TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
   EXPECT_NE(unwritable.err.find("no/such/dir/x.h5"), std::string::npos) << unwritable.err;
 }
 
-TEST_F(CliTest, UnknownSpecimenModelIsAnInputError) {
-  const auto result = run_process(
-      exe, {"run", source_dir + "/protocols/smoke.json", "--specimen", "jelly", "--out", out("x.h5")});
-  EXPECT_EQ(result.exit_code, 2);
-  EXPECT_NE(result.err.find("jelly"), std::string::npos) << result.err;
-  const auto bad_param = run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--specimen-param",
-                                           "no_such=1", "--out", out("y.h5")});
-  EXPECT_EQ(bad_param.exit_code, 2);
-  EXPECT_NE(bad_param.err.find("no_such"), std::string::npos) << bad_param.err;
+// The specimen and the press are command-line choices: a mistake in them is a bad option (64), found before
+// the protocol is read or a link is opened.
+TEST_F(CliTest, AnUnknownSpecimenOrAMalformedPressUriIsABadOption) {
+  const std::string smoke = source_dir + "/protocols/smoke.json";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--specimen", "jelly"}, "--specimen \"jelly\": no such model (known: elastic, granular)"},
+      {{"--specimen-param", "no_such=1"}, "--specimen-param: granular: unknown parameter 'no_such'"},
+      {{"--specimen", "elastic", "--specimen-param", "tau1=1"}, "elastic: unknown parameter 'tau1'"},
+      {{"--press", "foo://bar"}, "--press \"foo://bar\": expected sim, tcp://HOST:PORT"},
+      {{"--press", "tcp://127.0.0.1:99999"}, "--press: "},
+      {{"--press", "tcp://:5025"}, "--press: "},
+      {{"--out", ""}, "--out \"\": expected a file name"},
+  };
+  for (const auto& [flags, message] : cases) {
+    std::vector<std::string> args = {"run", smoke, "--out", out("x.h5")};
+    args.insert(args.end(), flags.begin(), flags.end());
+    const auto result = run_process(exe, args);
+    EXPECT_EQ(result.exit_code, 64) << message << ": " << result.err;
+    EXPECT_NE(result.err.find(message), std::string::npos) << result.err;
+  }
+  EXPECT_FALSE(fs::exists(out("x.h5")));
 }
 
 TEST_F(CliTest, LimitTripEndsSafelyWithExitThree) {

@@ -125,7 +125,7 @@ TEST(SimCommand, BadFlagsAreUsageErrors) {
   EXPECT_EQ(run_to_end(exe, {"sim"}).exit_code, 64);
   EXPECT_EQ(run_to_end(exe, {"sim", "--listen", "udp://x:1"}).exit_code, 64);
   EXPECT_EQ(run_to_end(exe, {"sim", "--listen", "tcp://127.0.0.1:0", "--drop-after", "soon"}).exit_code, 64);
-  EXPECT_EQ(run_to_end(exe, {"sim", "--listen", "tcp://127.0.0.1:0", "--specimen", "jelly"}).exit_code, 2);
+  EXPECT_EQ(run_to_end(exe, {"sim", "--listen", "tcp://127.0.0.1:0", "--specimen", "jelly"}).exit_code, 64);
   const Finished help = run_to_end(exe, {"sim", "--help"});
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--trip-limit-at"), std::string::npos);
