@@ -101,6 +101,14 @@ class RunEngine::Session {
     ++outcome_.samples_streamed;
     outcome_.frame_time = sample.time;
     last_sample_ = sample;
+    // A tag the engine never queued (the stages are 0 .. n-1, the safe ending n) is a frame that has lost
+    // track of its queue: what it measures can no longer be tied to a stage.
+    if (sample.tag > engine_.safe_ending_tag()) {
+      fail("the press sent sample " + std::to_string(sample.sequence) + " with segment tag " +
+           std::to_string(sample.tag) + ", which was never queued (the run has tags 0 to " +
+           std::to_string(engine_.safe_ending_tag()) + ")");
+      return;
+    }
     if (sample.tag != current_stage_) begin_stage(sample.tag, sample.time);
 
     // A NaN passes every limit comparison, and an unload needs the load the frame can no longer report: a

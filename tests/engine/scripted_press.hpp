@@ -22,6 +22,7 @@ class ScriptedPress : public Press {
   double link_lost_at = INFINITY;
   double fault_at = INFINITY;
   double frame_limit_trip_at = INFINITY;
+  double stray_tag_at = INFINITY;             // from then on, samples carry a tag that was never queued
   std::vector<std::string> commands;          // "activate", "queue ramp 3", "start", "stop", ...
   std::vector<frame::Segment> queued;
   std::vector<frame::LimitDetector> detectors;
@@ -148,7 +149,7 @@ class ScriptedPress : public Press {
     sample.load = load_at(time_);
     sample.position = 1e-4 * time_;
     sample.strain = sample.position / (geometry_.height > 0 ? geometry_.height : 1.0);
-    sample.tag = tag;
+    sample.tag = time_ >= stray_tag_at ? 4294967295u : tag;
     out.samples.push_back(sample);
   }
 

@@ -188,6 +188,18 @@ TEST_F(EngineFixture, ANotANumberLoadFailsTheRunWhereTheFrameStandsAndIsKept) {
   EXPECT_NE(std::find(press.commands.begin(), press.commands.end(), "stop"), press.commands.end());
 }
 
+TEST_F(EngineFixture, ASampleOfASegmentNeverQueuedFailsTheRun) {
+  press.stray_tag_at = 2.0;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0), hold_stage(1, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("segment tag 4294967295, which was never queued (the run has tags 0 to 2)"),
+            std::string::npos)
+      << outcome.message;
+  ASSERT_FALSE(observer.samples.empty());
+  EXPECT_LT(observer.samples.back().time, 2.0);  // the stray sample is not filed under a stage it is not in
+  for (const auto& sample : observer.samples) EXPECT_LE(sample.stage, 2u);
+}
+
 TEST_F(EngineFixture, FrameFaultFailsTheRun) {
   press.fault_at = 0.4;
   const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
