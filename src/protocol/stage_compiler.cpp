@@ -272,6 +272,27 @@ class StageBuilder {
     if (info_.mode == frame::ControlMode::load) peak_load_ = std::max(peak_load_, value);
   }
 
+  // An increment from a start the plan cannot know (after a ramp "until"): wherever the stage starts within
+  // the limits, an increment wider than the whole range they allow (load 0 .. max, position -max .. max)
+  // cannot be reached.
+  void check_increment(double increment, const std::string& key) {
+    const Limits& limits = context_.limits;
+    const std::string shown = show_setpoint(info_.control, increment, area_);
+    const double travel = info_.mode == frame::ControlMode::strain
+                              ? std::abs(increment) * context_.sample.height
+                              : std::abs(increment);
+    if (info_.mode == frame::ControlMode::load && travel > limits.max_load * (1 + 1e-12)) {
+      reader_.error(key, stage_label() + ": increment " + shown +
+                             " is more than the whole load range (0 to " + show_load(limits.max_load) +
+                             "), from any start");
+    } else if (info_.mode != frame::ControlMode::load && travel > 2.0 * limits.max_stroke) {
+      reader_.error(key, stage_label() + ": increment " + shown + " needs " + show_position(travel) +
+                             " of travel, more than the whole stroke range (-" +
+                             show_position(limits.max_stroke) + " to " + show_position(limits.max_stroke) +
+                             "), from any start");
+    }
+  }
+
   void check_rate(double rate, const std::string& key) {
     const double height = context_.sample.height;
     double speed = nan;
@@ -377,7 +398,11 @@ class StageBuilder {
       if (!increment) return;
       stage_.segment.target = to_segment(*increment);
       stage_.segment.target_is_relative = true;
-      if (start) check_setpoint(*start + stage_.segment.target, "by", "target");
+      if (start) {
+        check_setpoint(*start + stage_.segment.target, "by", "target");
+      } else {
+        check_increment(stage_.segment.target, "by");
+      }
       estimate(rate ? std::abs(stage_.segment.target) / *rate : nan);
     }
   }

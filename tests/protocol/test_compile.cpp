@@ -168,6 +168,27 @@ TEST(Compile, RelativeStepsCheckTheAbsoluteTargetWhenTheStartIsKnown) {
       << all_messages(too_far);
 }
 
+TEST(Compile, AnIncrementWiderThanTheWholeRangeIsRefusedWhereverTheStageStarts) {
+  // After a ramp "until", the start is not known; 0.6 of a 76.2 mm sample is 45.7 mm, more than the 40 mm
+  // between -20 mm and 20 mm, and 400 kN is more than the whole 0 .. 300 kN.
+  const auto found = problems(protocol_with(R"([
+    {"name": "seat", "kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "load >= 1 kN"},
+    {"name": "jump", "kind": "step", "control": "strain", "by": "0.6", "rate": "1e-3 1/s"},
+    {"name": "heave", "kind": "step", "control": "load", "by": "400 kN", "rate": "1 kN/s"}])"));
+  EXPECT_TRUE(
+      has_problem(found, "/stages/1/by",
+                  "stage \"jump\": increment 0.6 needs 45.72 mm of travel, more than the whole stroke "
+                  "range (-20 mm to 20 mm), from any start"))
+      << all_messages(found);
+  EXPECT_TRUE(has_problem(found, "/stages/2/by",
+                          "stage \"heave\": increment 400 kN is more than the whole load range"))
+      << all_messages(found);
+  // within the range, the start decides, and only the run's limits can tell
+  compile(protocol_with(R"([
+    {"name": "seat", "kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "load >= 1 kN"},
+    {"name": "jump", "kind": "step", "control": "strain", "by": "0.3", "rate": "1e-3 1/s"}])"));
+}
+
 TEST(Compile, ReportsEveryLimitViolationWithTheStageNamed) {
   const auto found = problems(protocol_with(R"([
     {"name": "fast", "kind": "ramp", "control": "position", "rate": "2 mm/s", "until": "load >= 1 kN"},
