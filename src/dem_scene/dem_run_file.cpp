@@ -107,8 +107,7 @@ DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::mo
   h5::Handle access = h5::checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
   h5::check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), context,
                    "H5Pset_libver_bounds");
-  file_ = h5::checked_file(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()), context,
-                           "H5Fcreate");
+  file_ = h5::create_file(path_, access.get(), context);
   const hid_t root = file_.get();
   h5::write_string_attribute(root, "format", dem_run_format, context);
   h5::write_int64_attribute(root, "format_version", dem_run_format_version, context);

@@ -1,5 +1,8 @@
 #include "record/h5_handle.hpp"
 
+#include <cerrno>
+#include <cstring>
+
 #include "record/h5_attributes.hpp"
 #include "record/run_recorder.hpp"
 
@@ -70,6 +73,17 @@ hid_t check(hid_t id, const std::string& context, const char* call) {
 
 void check_status(herr_t status, const std::string& context, const char* call) {
   if (status < 0) fail(context, call);
+}
+
+Handle create_file(const std::string& path, hid_t access, const std::string& context) {
+  errno = 0;
+  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
+  const int reason = errno;  // set by the open() inside HDF5's file driver
+  if (id < 0 && reason != 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw RecorderError(context + ": cannot create the file: " + std::strerror(reason));
+  }
+  return checked_file(id, context, "H5Fcreate");
 }
 
 Handle checked_file(hid_t id, const std::string& context, const char* call) {

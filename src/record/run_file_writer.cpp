@@ -153,8 +153,7 @@ std::unique_ptr<RunFileWriter> RunFileWriter::create(const std::string& path, co
   Handle access = h5::checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
   check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), context,
                "H5Pset_libver_bounds");
-  writer->file_ = h5::checked_file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()), context,
-                                   "H5Fcreate");
+  writer->file_ = h5::create_file(path, access.get(), context);
   const hid_t file = writer->file_.get();
   write_root_attributes(file, plan, meta, context);
   write_sample_group(file, plan.sample, context);

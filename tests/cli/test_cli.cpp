@@ -134,6 +134,15 @@ TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
       run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", out("no/such/dir/x.h5")});
   EXPECT_EQ(unwritable.exit_code, 5);
   EXPECT_NE(unwritable.err.find("no/such/dir/x.h5"), std::string::npos) << unwritable.err;
+  // the system's reason, not HDF5's stack of it (flags, o_flags, the functions it passed through)
+  EXPECT_NE(unwritable.err.find("cannot create the file: No such file or directory"), std::string::npos)
+      << unwritable.err;
+  EXPECT_EQ(unwritable.err.find("o_flags"), std::string::npos) << unwritable.err;
+  const auto onto_a_directory = run_process(
+      exe, {"dem", source_dir + "/sim/dem/scenes/impact_glass_spheres.json", "--out", dir.string()});
+  EXPECT_EQ(onto_a_directory.exit_code, 5);
+  EXPECT_NE(onto_a_directory.err.find("cannot create the file: Is a directory"), std::string::npos)
+      << onto_a_directory.err;
 }
 
 // The specimen and the press are command-line choices: a mistake in them is a bad option (64), found before

@@ -179,7 +179,7 @@ TEST(RunRecorderStrings, LongMessagesAreCutAtACharacterBoundary) {
   EXPECT_EQ(run.attribute("end_message").size(), 1022u);
 }
 
-TEST(RunRecorderErrors, CreateInAMissingDirectoryNamesThePathAndTheCall) {
+TEST(RunRecorderErrors, CreateInAMissingDirectoryNamesThePathAndTheSystemsReason) {
   const std::string path = "/nonexistent-pressrig-dir/sub/run.h5";
   try {
     RunRecorder::create(path, compaction_plan(), run_metadata());
@@ -187,7 +187,8 @@ TEST(RunRecorderErrors, CreateInAMissingDirectoryNamesThePathAndTheCall) {
   } catch (const RecorderError& error) {
     const std::string message = error.what();
     EXPECT_NE(message.find(path), std::string::npos) << message;
-    EXPECT_NE(message.find("H5Fcreate"), std::string::npos) << message;
+    EXPECT_NE(message.find("cannot create the file: No such file or directory"), std::string::npos)
+        << message;
   }
 }
 
