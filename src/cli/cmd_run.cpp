@@ -245,8 +245,13 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   std::string finish_error;
   const bool finished = recorder->finish(outcome.status, outcome.message, finish_error);
   out << "pressrig run: " << record::to_string(outcome.status) << ": " << outcome.message << '\n'
-      << "  protocol time " << protocol::show_duration(outcome.frame_time) << ", " << outcome.samples_kept
-      << " samples recorded to " << parsed.out << '\n';
+      << "  protocol time " << protocol::show_duration(outcome.frame_time) << ", ";
+  if (finished) {
+    out << outcome.samples_kept << " samples recorded to " << parsed.out << '\n';
+  } else {  // what reached the file, not what the engine kept
+    out << recorder->samples_in_file() << " of " << outcome.samples_kept << " samples in " << parsed.out
+        << " (its last flush before writing failed)\n";
+  }
   if (!finished) {
     err << "pressrig run: the file could not be completed: " << finish_error << '\n';
     return exit_io_error;

@@ -38,6 +38,7 @@ class RunFileWriter {
               bool recording_failed, std::string& error);
 
   std::uint64_t rows() const { return rows_; }
+  std::uint64_t durable_rows() const { return durable_rows_; }  // at the last successful flush
 
  private:
   explicit RunFileWriter(std::string path) : path_(std::move(path)) {}

@@ -84,6 +84,8 @@ class RunRecorder {
   virtual bool finish(EndStatus status, const std::string& message, std::string& error) = 0;
 
   virtual std::uint64_t samples_written() const = 0;
+  // After finish(): the samples the file holds, which after a write error are those of its last flush.
+  virtual std::uint64_t samples_in_file() const = 0;
 };
 
 }  // namespace pressrig::record

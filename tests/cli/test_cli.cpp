@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -253,6 +254,33 @@ TEST_F(CliTest, DemOntoAFullDiskExitsFiveWithoutCrashing) {
   EXPECT_EQ(WEXITSTATUS(status), 5) << err;
   EXPECT_NE(err.find("pressrig dem: cannot write " + file), std::string::npos) << err;
   EXPECT_LT(err.size(), 4000u) << "the reason, not HDF5's whole error stack";
+}
+
+// A press run whose file stops taking writes (capped as above) still runs to its end, and then says how
+// many samples the file holds, those of its last flush, rather than how many the engine kept.
+TEST_F(CliTest, RunOntoAFullDiskSaysHowManySamplesTheFileHolds) {
+  const std::string file = out("full.h5");
+  const std::string out_path = out("run.out"), err_path = out("run.err");
+  const pid_t child = test::spawn(
+      exe, {"run", test_protocols + "long-hold.json", "--speed", "200x", "--quiet", "--out", file}, out_path,
+      err_path, [] {
+        ::signal(SIGXFSZ, SIG_IGN);
+        const rlimit cap{2 << 20, RLIM_INFINITY};
+        ::setrlimit(RLIMIT_FSIZE, &cap);
+      });
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 5) << test::read_text(err_path);
+  const std::string said = test::read_text(out_path);
+  unsigned long in_file = 0, kept = 0;
+  const auto at = said.find("protocol time");
+  ASSERT_NE(at, std::string::npos) << said;
+  ASSERT_EQ(std::sscanf(said.c_str() + said.find(", ", at) + 2, "%lu of %lu samples in", &in_file, &kept), 2)
+      << said;
+  EXPECT_NE(said.find("(its last flush before writing failed)"), std::string::npos) << said;
+  EXPECT_GT(in_file, 0u) << said;
+  EXPECT_LT(in_file, kept) << said;
 }
 
 // `--out` naming one of the run's inputs would replace it with the run file (the particle file is not kept in
