@@ -57,7 +57,12 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
   lines.next_line(body);  // first line is a title
   std::string section;
   while (lines.next_body(body)) {
-    section = section_keyword(body);
+    // a bounds line whose first number is damaged ("nan 0.001 xlo xhi") starts with a letter, like a
+    // section keyword: it is still a bounds line
+    const bool bounds_line =
+        std::any_of(std::begin(bound_names), std::end(bound_names),
+                    [&](const char* name) { return body.find(name) != std::string_view::npos; });
+    section = bounds_line ? std::string() : section_keyword(body);
     if (!section.empty()) break;
     LineFields fields(body);
     if (body.find("atoms") != std::string_view::npos && body.find("atom types") == std::string_view::npos) {
@@ -70,8 +75,9 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
       if (body.find(bound_names[k]) != std::string_view::npos) {
         if (!fields.next(packing.box.lo[k]) || !fields.next(packing.box.hi[k]))
           lines.fail(std::string("bad ") + bound_names[k] + " line");
-        if (!std::isfinite(packing.box.lo[k]) || !std::isfinite(packing.box.hi[k]) ||
-            !(packing.box.hi[k] > packing.box.lo[k]))
+        if (!std::isfinite(packing.box.lo[k]) || !std::isfinite(packing.box.hi[k]))
+          lines.fail(std::string(bound_names[k]) + ": the bounds must be finite numbers");
+        if (!(packing.box.hi[k] > packing.box.lo[k]))
           lines.fail(std::string(bound_names[k]) + ": the upper bound must exceed the lower");
         have_bounds[k] = true;
         bound_lines[k] = lines.line_number();
@@ -124,6 +130,8 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
         if (id < 1) lines.fail("atom ids must be positive integers");
         if (!(diameter > 0.0) || !(density > 0.0) || !std::isfinite(diameter) || !std::isfinite(density))
           lines.fail("diameter and density must be > 0 and finite");
+        if (!x.allFinite())
+          lines.fail("atom " + std::to_string(id) + ": its position is not a finite number");
         for (int k = 0; k < 3; ++k)
           // LAMMPS keeps atoms in the box (write_data wraps them); one box length of slack, not more, so that
           // the periodic wrap stays far from integer overflow

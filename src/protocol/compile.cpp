@@ -171,6 +171,12 @@ class Compiler {
     if (!reader.check_object({"cup_diameter", "height", "grain_diameter", "mass", "material", "comment"})) return;
     Sample& out = plan_.sample;
     out.cup_diameter = positive(reader, "cup_diameter", {dims::length, "the cup diameter"}, true).value_or(0.0);
+    // Every stress becomes a load through the area: a diameter whose area is no finite number (1e200 m) would
+    // turn up later as "target ? MPa (inf kN)" at some stage.
+    if (!std::isfinite(out.area())) {
+      reader.error("cup_diameter", "the cup's area (pi d^2 / 4) is not a finite number");
+      out.cup_diameter = 0.0;
+    }
     out.height = positive(reader, "height", {dims::length, "the fill height"}, true).value_or(0.0);
     out.grain_diameter = positive(reader, "grain_diameter", {dims::length, "the grain diameter"}, false).value_or(0.0);
     out.mass = positive(reader, "mass", {dims::mass, "the sample mass"}, false).value_or(0.0);

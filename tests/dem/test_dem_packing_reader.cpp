@@ -88,6 +88,9 @@ TEST(PackingReader, LammpsFilesThatCannotRunAreRefusedAtTheirLine) {
   says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2 0 0 99999999999\n", "bad.data:11", "image flags");
   says("t\n\n1 atoms\n0 1 xlo xhi\n1 1 ylo yhi\n0 1 zlo zhi\n", "bad.data:5",
        "ylo yhi: the upper bound must exceed");
+  // a bounds line starting with a letter, like a section's, was taken for one: "missing xlo xhi line"
+  says("t\n\n1 atoms\nnan 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n", "bad.data:4",
+       "xlo xhi: the bounds must be finite numbers");
   says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2\n\nVelocities\n\n1 0 0 0 0 0 0\n3 0 0 0 0 0 0\n\n",
        "bad.data:16", "velocity for unknown atom 3");
   says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2\n\nVelocities\n\n1 0 0 0 0 0 0 5\n", "bad.data:15",
@@ -136,9 +139,9 @@ TEST(PackingReader, AcceptsWhatStreamsAcceptedAndRefusesTheRestAtItsLine) {
   EXPECT_NE(message(head + "1 1 inf 2 0.5 0.5 0.5\n")
                 .find("bad.data:10: diameter and density must be > 0 and finite"),
             std::string::npos);
-  EXPECT_NE(
-      message(head + "1 1 0.1 2 nan 0.5 0.5\n").find("bad.data:10: atom 1 lies more than one box length"),
-      std::string::npos);
+  EXPECT_NE(message(head + "1 1 0.1 2 nan 0.5 0.5\n")
+                .find("bad.data:10: atom 1: its position is not a finite number"),
+            std::string::npos);
   EXPECT_NE(message(head + "1 1 0.1 2 0.5 0.5 1e400\n").find("bad.data:10: expected: id type"),
             std::string::npos);
   EXPECT_NE(message(head + "1 1 0.1 2 0.5 0.5 ++0.5\n").find("bad.data:10: expected: id type"),

@@ -318,6 +318,16 @@ TEST(Compile, SlowUniformSamplingStreamsAtTheFloorAndKeepsItsRate) {
   EXPECT_DOUBLE_EQ(plan.stages[1].segment.stream_rate, 10.0);
 }
 
+TEST(Compile, ACupWhoseAreaOverflowsIsRefusedAtItsDiameter) {
+  std::string text = protocol_with(R"([
+    {"name": "press", "kind": "step", "control": "stress", "to": "1 MPa", "rate": "1 MPa/s"}])");
+  text.replace(text.find("5.08 cm"), 7, "1e200 m");
+  const auto found = problems(text);
+  EXPECT_TRUE(
+      has_problem(found, "/sample/cup_diameter", "the cup's area (pi d^2 / 4) is not a finite number"))
+      << all_messages(found);
+}
+
 TEST(Compile, RecordsTheSourceAndItsDigest) {
   const std::string text = protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])");
   const auto plan = compile(text);
