@@ -6,6 +6,7 @@
 #include <cmath>
 #include <exception>
 #include <optional>
+#include <sstream>
 #include <utility>
 
 #include "engine/acquisition_filter.hpp"
@@ -98,6 +99,16 @@ class RunEngine::Session {
   }
 
   void handle_sample(const frame::Sample& sample) {
+    // The frame's timestamps are the only clock a run follows (stage spans, log-spaced sampling, the file):
+    // one that runs backwards cannot be followed.
+    if (sample.time < outcome_.frame_time) {
+      std::ostringstream what;
+      what.precision(10);
+      what << "the press's clock went backwards: sample " << sample.sequence << " at " << sample.time
+           << " s, after one at " << outcome_.frame_time << " s";
+      fail(what.str());
+      return;
+    }
     ++outcome_.samples_streamed;
     outcome_.frame_time = sample.time;
     last_sample_ = sample;

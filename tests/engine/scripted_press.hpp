@@ -23,6 +23,7 @@ class ScriptedPress : public Press {
   double fault_at = INFINITY;
   double frame_limit_trip_at = INFINITY;
   double stray_tag_at = INFINITY;             // from then on, samples carry a tag that was never queued
+  double clock_back_at = INFINITY;            // the sample due then is stamped a second early
   std::vector<std::string> commands;          // "activate", "queue ramp 3", "start", "stop", ...
   std::vector<frame::Segment> queued;
   std::vector<frame::LimitDetector> detectors;
@@ -146,6 +147,10 @@ class ScriptedPress : public Press {
     frame::Sample sample;
     sample.sequence = sequence_++;
     sample.time = time_;
+    if (time_ >= clock_back_at) {
+      sample.time -= 1.0;
+      clock_back_at = INFINITY;
+    }
     sample.load = load_at(time_);
     sample.position = 1e-4 * time_;
     sample.strain = sample.position / (geometry_.height > 0 ? geometry_.height : 1.0);

@@ -200,6 +200,19 @@ TEST_F(EngineFixture, ASampleOfASegmentNeverQueuedFailsTheRun) {
   for (const auto& sample : observer.samples) EXPECT_LE(sample.stage, 2u);
 }
 
+TEST_F(EngineFixture, AClockThatGoesBackwardsFailsTheRun) {
+  press.clock_back_at = 2.5;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  // the sample due at 2.5 s, stamped 1.5 s (the scripted clock steps by 0.01 s, with its round-off)
+  EXPECT_NE(
+      outcome.message.find("the press's clock went backwards: sample 251 at 1.51 s, after one at 2.5 s"),
+      std::string::npos)
+      << outcome.message;
+  for (std::size_t k = 1; k < observer.samples.size(); ++k)
+    EXPECT_GE(observer.samples[k].time, observer.samples[k - 1].time) << "at " << k;
+}
+
 TEST_F(EngineFixture, FrameFaultFailsTheRun) {
   press.fault_at = 0.4;
   const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
