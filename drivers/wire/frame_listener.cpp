@@ -105,8 +105,15 @@ void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOption
   asio::io_context io;
   asio::ip::tcp::acceptor acceptor(io);
   const std::string where = "tcp://" + host + ":" + std::to_string(port);
+  boost::system::error_code not_an_address;
+  const asio::ip::address address = asio::ip::make_address(host, not_an_address);
+  if (not_an_address)
+    throw ListenerError(
+        where + ": cannot listen: \"" + host +
+        "\" is not a numeric IP address (listen on 127.0.0.1, 0.0.0.0, ::1 or an address of this "
+        "host; names are not resolved)");
   try {
-    const asio::ip::tcp::endpoint endpoint(asio::ip::make_address(host), port);
+    const asio::ip::tcp::endpoint endpoint(address, port);
     acceptor.open(endpoint.protocol());
     acceptor.set_option(asio::ip::tcp::acceptor::reuse_address(true));
     acceptor.bind(endpoint);

@@ -121,6 +121,13 @@ TEST(WireLink, NobodyListeningIsAPressFailure) {
   EXPECT_NE(run.err.find("tcp://127.0.0.1:1"), std::string::npos) << run.err;
 }
 
+TEST(SimCommand, AHostNameToListenOnIsRefusedSayingWhy) {
+  const Finished refused = run_to_end(exe, {"sim", "--listen", "tcp://nosuchhost.invalid:5025"});
+  EXPECT_EQ(refused.exit_code, 5);
+  EXPECT_NE(refused.err.find("\"nosuchhost.invalid\" is not a numeric IP address"), std::string::npos)
+      << refused.err;
+}
+
 TEST(SimCommand, BadFlagsAreUsageErrors) {
   EXPECT_EQ(run_to_end(exe, {"sim"}).exit_code, 64);
   EXPECT_EQ(run_to_end(exe, {"sim", "--listen", "udp://x:1"}).exit_code, 64);
