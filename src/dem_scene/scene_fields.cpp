@@ -128,9 +128,15 @@ std::optional<bool> SceneFields::flag(const std::string& key) {
 std::optional<std::string> SceneFields::text(const std::string& key) {
   const json* value = raw(key);
   if (!value) return std::nullopt;
-  if (value->is_string()) return value->get<std::string>();
-  error(key, "expected a string, got " + quoted(*value));
-  return std::nullopt;
+  if (!value->is_string()) {
+    error(key, "expected a string, got " + quoted(*value));
+    return std::nullopt;
+  }
+  if (const std::string bad = protocol::control_character_in(value->get<std::string>()); !bad.empty()) {
+    error(key, "the text holds a control character (" + bad + ")");
+    return std::nullopt;
+  }
+  return value->get<std::string>();
 }
 
 std::optional<dem::Vec3> SceneFields::vector(const std::string& key, units::Dimension dimension) {

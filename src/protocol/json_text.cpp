@@ -1,5 +1,7 @@
 #include "protocol/json_text.hpp"
 
+#include <cstdio>
+
 namespace pressrig::protocol {
 
 namespace {
@@ -62,6 +64,19 @@ std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::
         "JSON value out of range: " + shortened(without_prefix(problem.what(), false), 100)};
   }
   return std::nullopt;
+}
+
+std::string control_character_in(std::string_view text, bool allow_line_breaks) {
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (allow_line_breaks && (c == '\n' || c == '\t' || c == '\r')) continue;
+    if (byte < 0x20 || byte == 0x7F) {
+      char name[8];
+      std::snprintf(name, sizeof name, "U+%04X", byte);
+      return name;
+    }
+  }
+  return "";
 }
 
 std::string quoted(const nlohmann::json& value) {

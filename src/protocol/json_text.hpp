@@ -31,6 +31,11 @@ std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::
 // The JSON text of a value for a message, cut to 60 bytes.
 std::string quoted(const nlohmann::json& value);
 
+// The first control character of `text` ("U+001B"), or "" when it has none; `allow_line_breaks` lets
+// newlines and tabs through (a description). Names are printed on terminals, where an escape sequence
+// would act, and stored in HDF5 attributes, where a NUL would cut them.
+std::string control_character_in(std::string_view text, bool allow_line_breaks = false);
+
 // `text` cut to at most `max_bytes` (with "..."), at a character boundary so that it stays valid UTF-8: for
 // values quoted in messages, which may be 20 kB long.
 std::string shortened(std::string_view text, std::size_t max_bytes);

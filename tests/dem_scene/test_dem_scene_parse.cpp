@@ -137,6 +137,12 @@ TEST(DemSceneParse, UnknownTopLevelKey) {
                  "20");
 }
 
+TEST(DemSceneParse, ANameWithAControlCharacterIsRefused) {
+  // printed on the terminal by `pressrig dem`, stored in the run file's attributes
+  expect_problem(replaced(valid_scene, R"("name": "small_gas")", R"("name": "small\u0007gas")"), "/name",
+                 "the text holds a control character (U+0007)", "\"small");
+}
+
 TEST(DemSceneParse, UnknownNestedKey) {
   expect_problem(replaced(valid_scene, R"("density": 2500.0)", R"("densty": 2500.0)"), "/material/densty",
                  "unknown key", "2500.0");

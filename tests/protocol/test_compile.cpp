@@ -328,6 +328,22 @@ TEST(Compile, ACupWhoseAreaOverflowsIsRefusedAtItsDiameter) {
       << all_messages(found);
 }
 
+TEST(Compile, NamesWithControlCharactersAreRefused) {
+  // an escape sequence in a name acts on the operator's terminal; a NUL cuts it short in the HDF5 attribute
+  std::string text = protocol_with(R"([{"name": "con\u0000tact", "kind": "hold", "control": "load",
+                                        "duration": "1 s"}])");
+  text.replace(text.find("\"name\": \"test\""), 14, "\"name\": \"te\\u001b[31mst\"");
+  const auto found = problems(text);
+  EXPECT_TRUE(has_problem(found, "/name", "the name holds a control character (U+001B)"))
+      << all_messages(found);
+  EXPECT_TRUE(has_problem(found, "/stages/0/name", "the text holds a control character (U+0000)"))
+      << all_messages(found);
+  // a description may run over several lines
+  std::string described = protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])",
+                                        R"("description": "line one\nline two\tand a tab",)");
+  EXPECT_EQ(compile(described).description, "line one\nline two\tand a tab");
+}
+
 TEST(Compile, RecordsTheSourceAndItsDigest) {
   const std::string text = protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])");
   const auto plan = compile(text);
