@@ -182,6 +182,13 @@ Quantity parse_quantity(std::string_view text) {
   double value = 0.0;
   const auto [end, error] =
       std::from_chars(number_text.data(), number_text.data() + number_text.size(), value);
+  if (error == std::errc::result_out_of_range) {
+    // from_chars refuses both 1e400 and 1e-400; the second is a number too small to mean anything either
+    const bool tiny =
+        number_text.find("e-") != std::string_view::npos || number_text.find("E-") != std::string_view::npos;
+    fail(text, tiny ? "the number is too small for a double (below about 1e-308)"
+                    : "the number is beyond the range of a double (about 1.8e308)");
+  }
   if (error != std::errc{}) fail(text, "expected a number first");
   if (!std::isfinite(value)) fail(text, "the number must be finite");
   auto units = std::string_view(end, static_cast<std::size_t>(number_text.data() + number_text.size() - end));
