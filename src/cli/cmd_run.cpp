@@ -42,7 +42,7 @@ constexpr const char* run_usage =
     "  --specimen-param NAME=V   override a specimen model parameter (SI value), repeatable\n"
     "  --seed N                  seed of the simulated press (default 1)\n"
     "  --speed max|realtime|Fx   pace of the simulated press: as fast as it computes (default), real time,\n"
-    "                            or F times real time (e.g. 10x; at least 0.1x)\n"
+    "                            or F times real time (e.g. 10x; at least 0.5x)\n"
     "  --set NAME=VALUE          set a protocol parameter, e.g. --set confining=\"1 MPa\", repeatable\n"
     "  --out FILE.h5             output file (default: PROTOCOL-STEM-<UTC time>.h5 in the current "
     "directory)\n"

@@ -34,7 +34,7 @@ constexpr const char* sim_usage =
     "  --specimen-param NAME=V   override a specimen model parameter (SI value), repeatable\n"
     "  --seed N                  seed of the simulated frame (default 1)\n"
     "  --speed max|realtime|Fx   max (default): virtual clock run on the host's credit, lock-step;\n"
-    "                            realtime or F times real time (F >= 0.1): paced by the host clock\n"
+    "                            realtime or F times real time (F >= 0.5): paced by the host clock\n"
     "  --once                    exit when the first host is gone (TCP: its connection closed;\n"
     "                            pty: the line hung up by --drop-after); otherwise serve until interrupted\n"
     "\n"

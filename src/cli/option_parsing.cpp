@@ -91,11 +91,11 @@ double parse_speed(const std::string& text) {
   }
   if (!(factor > 0.0))
     throw UsageError{"--speed \"" + text + "\": expected max, realtime or a factor such as 10x"};
-  // The press streams at least protocol::min_stream_rate (10 Hz) and the engine fails a run after 10 s of
-  // host time without a sample; at 0.1x a sample still comes every second.
+  // A stage streams at 1 Hz at the least (protocol::thin_below_rate) and the engine fails a run after 10 s
+  // of host time without a sample; at 0.5x a sample still comes every 2 s.
   if (factor < slowest_speed)
     throw UsageError{"--speed \"" + text +
-                     "\": the slowest pace offered is 0.1x (slower, the press could go " +
+                     "\": the slowest pace offered is 0.5x (slower, the press could go " +
                      "quiet for longer than the 10 s after which a run fails)"};
   return factor;
 }

@@ -35,7 +35,7 @@ std::uint64_t parse_seed(const std::string& text);  // --seed: a non-negative in
 void check_specimen_options(const std::string& model, const std::map<std::string, double>& parameters);
 
 // --speed: "max" -> 0 (as fast as it computes), "realtime" -> 1, "Fx" -> F >= slowest_speed.
-inline constexpr double slowest_speed = 0.1;
+inline constexpr double slowest_speed = 0.5;
 double parse_speed(const std::string& text);
 
 // A finite number >= 0 (> 0 when !allow_zero) for `flag`.

@@ -13,7 +13,7 @@ void AcquisitionFilter::begin_stage(const protocol::Acquisition& acquisition, do
   growth_ = std::pow(10.0, 1.0 / std::max(acquisition.log_per_decade, 1));
   thinned_ = !acquisition.log_spaced && acquisition.rate < acquisition.stream_rate();
   if (thinned_) {
-    next_offset_ = 1.0 / acquisition.rate;
+    instant_ = 1.0;
     slack_ = 0.5 / acquisition.stream_rate();
   }
 }
@@ -25,9 +25,11 @@ bool AcquisitionFilter::keep(double time) {
   }
   const double offset = time - stage_start_;
   if (thinned_) {
-    if (offset < next_offset_ - slack_) return false;
-    // The next instant after this sample; computed from its index, so that a long stage does not drift.
-    next_offset_ = (std::floor((offset + slack_) * acquisition_.rate) + 1.0) / acquisition_.rate;
+    if (offset < instant_ / acquisition_.rate - slack_) return false;
+    // The next instant after the ones this sample stands for (a gap in the stream may pass several). Kept as
+    // an index, so that a long stage does not drift, and advanced by one at least, so that a sample on a tie
+    // between two ticks cannot leave the next one standing for the same instant.
+    instant_ = std::max(instant_ + 1.0, std::floor((offset + slack_) * acquisition_.rate) + 1.0);
     return true;
   }
   if (!acquisition_.log_spaced) return true;

@@ -1,9 +1,10 @@
 // AcquisitionFilter: decides which streamed samples of a stage are kept, per the stage's acquisition
 // settings.
 //
-// Every stage keeps its first sample. Uniform acquisition at or above protocol::min_stream_rate keeps every
-// sample (the frame streams at the stage's rate); slower, the frame streams at min_stream_rate and the filter
-// keeps the first sample within half a stream period of each instant k / rate after the stage start.
+// Every stage keeps its first sample. Uniform acquisition at protocol::thin_below_rate or above keeps every
+// sample (the frame streams at the stage's rate); slower, the frame streams at protocol::slow_stream_rate and
+// the filter keeps, for each instant k / rate after the stage start, the first sample within half a stream
+// period before it or after it (one sample per instant; exact when the stream rate is a multiple of the rate).
 // Log-spaced acquisition keeps one sample per log-spaced instant after the stage start, so a relaxation hold
 // is dense after the step and sparse later. Owned and called by the engine's thread only.
 #pragma once
@@ -26,6 +27,7 @@ class AcquisitionFilter {
   double growth_ = 1.0;       // ratio between successive log-spaced instants
   bool thinned_ = false;      // uniform sampling slower than the stream
   double slack_ = 0.0;        // s: a sample this much before an instant counts as at it (thinned)
+  double instant_ = 1.0;      // index k of the next instant k / rate to keep a sample at (thinned)
 };
 
 }  // namespace pressrig::engine

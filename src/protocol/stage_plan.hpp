@@ -6,7 +6,6 @@
 // height as gauge length.
 #pragma once
 
-#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -23,9 +22,12 @@ enum class StageControl : std::uint8_t { position, load, stress, strain };
 
 // Log-spaced stages stream this fast and the engine keeps the samples nearest the log-spaced times.
 inline constexpr double log_stream_rate = 1000.0;  // Hz
-// No stage streams slower: the link watchdog allows a few seconds without a sample, and the software limits
-// should see the press at least this often. Slower uniform sampling is thinned by the engine.
-inline constexpr double min_stream_rate = 10.0;  // Hz
+// Uniform sampling slower than thin_below_rate streams at slow_stream_rate and is thinned by the engine, so that
+// the link watchdog (a run fails after 10 s without a sample) and the software limits hear from the press ten
+// times a second however rarely the file takes a sample. At thin_below_rate and above the frame streams at
+// the sampling rate itself, every sample kept: a 4 Hz stage is 4 Hz exactly, as a frame can give it.
+inline constexpr double thin_below_rate = 1.0;    // Hz
+inline constexpr double slow_stream_rate = 10.0;  // Hz
 
 struct Acquisition {
   double rate = 100.0;          // Hz: uniform sampling (log-spaced: log_stream_rate)
@@ -34,7 +36,10 @@ struct Acquisition {
   int log_per_decade = 20;      // log-spaced samples per decade of time
 
   // The rate the frame streams at during the stage; the engine keeps the samples the settings ask for.
-  double stream_rate() const { return log_spaced ? log_stream_rate : std::max(rate, min_stream_rate); }
+  double stream_rate() const {
+    if (log_spaced) return log_stream_rate;
+    return rate < thin_below_rate ? slow_stream_rate : rate;
+  }
 };
 
 struct PlannedStage {

@@ -59,7 +59,7 @@ TEST_F(CliTest, RunRejectsBadFlagsNamingThem) {
       {{"run"}, "no protocol file"},
       {{"run", smoke, "--speed", "fast"}, "--speed \"fast\""},
       {{"run", smoke, "--speed", "-3x"}, "--speed \"-3x\""},
-      {{"run", smoke, "--speed", "1e-300x"}, "the slowest pace offered is 0.1x"},
+      {{"run", smoke, "--speed", "1e-300x"}, "the slowest pace offered is 0.5x"},
       {{"run", smoke, "--seed", "-1"}, "--seed \"-1\""},
       {{"run", smoke, "--seed", "12abc"}, "--seed \"12abc\""},
       {{"run", smoke, "--seed", " -1"}, "--seed \" -1\""},  // stoull skips the blank and wraps -1

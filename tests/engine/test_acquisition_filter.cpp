@@ -15,7 +15,7 @@ TEST(AcquisitionFilter, UniformKeepsEverySample) {
 
 TEST(AcquisitionFilter, UniformSlowerThanTheStreamKeepsOneSamplePerPeriod) {
   protocol::Acquisition slow;
-  slow.rate = 0.05;  // one sample every 20 s, streamed at min_stream_rate
+  slow.rate = 0.05;  // one sample every 20 s, streamed at slow_stream_rate
   AcquisitionFilter filter;
   filter.begin_stage(slow, 3.0);
   std::vector<double> kept;
@@ -28,12 +28,30 @@ TEST(AcquisitionFilter, UniformSlowerThanTheStreamKeepsOneSamplePerPeriod) {
   for (std::size_t k = 0; k < kept.size(); ++k) EXPECT_NEAR(kept[k], 20.0 * k, 0.011) << "at " << k;
 }
 
-TEST(AcquisitionFilter, UniformAtTheStreamRateKeepsEverySampleEvenWhenTheyWobble) {
-  protocol::Acquisition at_floor;
-  at_floor.rate = protocol::min_stream_rate;
+TEST(AcquisitionFilter, ThinningKeepsOneSamplePerInstantWhenInstantsFallBetweenTicks) {
+  // 0.3 Hz on a 10 Hz stream: the instants 3.333.., 6.666.., 10 s fall a third of a tick from one tick, and
+  // 0.4 Hz puts every odd instant (2.5, 7.5 s) exactly halfway between two
+  for (const double rate : {0.3, 0.4, 0.8}) {
+    protocol::Acquisition slow;
+    slow.rate = rate;
+    AcquisitionFilter filter;
+    filter.begin_stage(slow, 0.0);
+    std::vector<double> kept;
+    for (int i = 0; i <= 1000; ++i)
+      if (filter.keep(0.1 * i)) kept.push_back(0.1 * i);
+    ASSERT_EQ(kept.size(), static_cast<std::size_t>(std::floor(100.0 * rate + 1e-9)) + 1) << rate << " Hz";
+    for (std::size_t k = 1; k < kept.size(); ++k)
+      EXPECT_NEAR(kept[k], static_cast<double>(k) / rate, 0.05 + 1e-9) << rate << " Hz, instant " << k;
+  }
+}
+
+TEST(AcquisitionFilter, FromOneHertzUpEverySampleIsKept) {
+  protocol::Acquisition exact;
+  exact.rate = protocol::thin_below_rate;
+  EXPECT_EQ(exact.stream_rate(), exact.rate);
   AcquisitionFilter filter;
-  filter.begin_stage(at_floor, 0.0);
-  for (int i = 0; i < 100; ++i) EXPECT_TRUE(filter.keep(0.1 * i + 0.03 * std::sin(2.3 * i))) << "at " << i;
+  filter.begin_stage(exact, 0.0);
+  for (int i = 0; i < 100; ++i) EXPECT_TRUE(filter.keep(1.0 * i + 0.3 * std::sin(2.3 * i))) << "at " << i;
 }
 
 TEST(AcquisitionFilter, LogSpacedKeepsOnePerInstantOnADenseStream) {

@@ -249,7 +249,7 @@ TEST_F(EngineFixture, LogSpacedStageKeepsDenseEarlyAndSparseLateSamples) {
 }
 
 TEST_F(EngineFixture, SlowUniformStageIsThinnedButSupervisedOnEveryStreamedSample) {
-  auto stage = hold_stage(0, 100.0, protocol::min_stream_rate);
+  auto stage = hold_stage(0, 100.0, protocol::slow_stream_rate);
   stage.acquisition.rate = 0.1;  // a sample every 10 s
   run(plan_of({stage}));
   // The stage start, 10 .. 100 s, and nothing else: the last instant is the stage's last sample.

@@ -307,15 +307,17 @@ TEST(Compile, AcquisitionDefaultsAndLogSpacing) {
   EXPECT_DOUBLE_EQ(plan.stages[2].segment.stream_rate, 1000.0);
 }
 
-TEST(Compile, SlowUniformSamplingStreamsAtTheFloorAndKeepsItsRate) {
+TEST(Compile, SlowUniformSamplingStreamsFasterAndKeepsItsRate) {
   const auto plan = compile(protocol_with(R"([
     {"name": "creep", "kind": "hold", "control": "load", "duration": "1 h", "acquisition": {"rate": "1 1/min"}},
-    {"name": "edge", "kind": "hold", "control": "load", "duration": "1 s", "acquisition": {"rate": "10 Hz"}}])"));
+    {"name": "edge", "kind": "hold", "control": "load", "duration": "1 s", "acquisition": {"rate": "1 Hz"}},
+    {"name": "four", "kind": "hold", "control": "load", "duration": "1 s", "acquisition": {"rate": "4 Hz"}}])"));
   // A stage sampled once a minute still streams 10 times a second, so the link watchdog and the software
-  // limits hear from the press; the engine keeps one sample a minute.
-  EXPECT_DOUBLE_EQ(plan.stages[0].segment.stream_rate, min_stream_rate);
+  // limits hear from the press; the engine keeps one sample a minute. From 1 Hz up the stream is the rate.
+  EXPECT_DOUBLE_EQ(plan.stages[0].segment.stream_rate, slow_stream_rate);
   EXPECT_DOUBLE_EQ(plan.stages[0].acquisition.rate, 1.0 / 60.0);
-  EXPECT_DOUBLE_EQ(plan.stages[1].segment.stream_rate, 10.0);
+  EXPECT_DOUBLE_EQ(plan.stages[1].segment.stream_rate, 1.0);
+  EXPECT_DOUBLE_EQ(plan.stages[2].segment.stream_rate, 4.0);
 }
 
 TEST(Compile, ACupWhoseAreaOverflowsIsRefusedAtItsDiameter) {
