@@ -99,6 +99,17 @@ class RunEngine::Session {
   }
 
   void handle_sample(const frame::Sample& sample) {
+    // After a sample the run cannot trust, the rest of the press's poll is no measurement either.
+    if (distrusted_) return;
+    const record::RecordedSample converted = converted_sample(sample);
+    // A NaN passes every limit comparison, and an unload needs the load the frame can no longer report: a
+    // measurement that is not a number ends the run where the frame stands, kept in the file as evidence.
+    if (const char* broken = non_finite_channel(sample)) {
+      distrust(std::string("the press reported a non-finite ") + broken + " in sample " +
+                   std::to_string(sample.sequence) + ": its measurements can no longer be trusted",
+               &converted);
+      return;
+    }
     // The frame's timestamps are the only clock a run follows (stage spans, log-spaced sampling, the file):
     // one that runs backwards cannot be followed.
     if (sample.time < outcome_.frame_time) {
@@ -106,29 +117,38 @@ class RunEngine::Session {
       what.precision(10);
       what << "the press's clock went backwards: sample " << sample.sequence << " at " << sample.time
            << " s, after one at " << outcome_.frame_time << " s";
-      fail(what.str());
+      distrust(what.str(), nullptr);
+      return;
+    }
+    // A tag the engine never queued (the stages are 0 .. n-1, and the safe ending n once it has begun) is a
+    // frame that has lost track of its queue: what it measures can no longer be tied to a stage.
+    const std::uint32_t safe_ending = engine_.safe_ending_tag();
+    if (sample.tag > safe_ending || (sample.tag == safe_ending && phase_ == Phase::running)) {
+      distrust("the press sent sample " + std::to_string(sample.sequence) + " with segment tag " +
+                   std::to_string(sample.tag) + ", which was never queued (the stages are tags 0 to " +
+                   std::to_string(safe_ending - 1) + ", a safe ending " + std::to_string(safe_ending) + ")",
+               nullptr);
       return;
     }
     ++outcome_.samples_streamed;
     outcome_.frame_time = sample.time;
     last_sample_ = sample;
-    // A tag the engine never queued (the stages are 0 .. n-1, the safe ending n) is a frame that has lost
-    // track of its queue: what it measures can no longer be tied to a stage.
-    if (sample.tag > engine_.safe_ending_tag()) {
-      fail("the press sent sample " + std::to_string(sample.sequence) + " with segment tag " +
-           std::to_string(sample.tag) + ", which was never queued (the run has tags 0 to " +
-           std::to_string(engine_.safe_ending_tag()) + ")");
-      return;
-    }
     if (sample.tag != current_stage_) begin_stage(sample.tag, sample.time);
 
-    // A NaN passes every limit comparison, and an unload needs the load the frame can no longer report: a
-    // measurement that is not a number ends the run where the frame stands (kept in the file as evidence).
-    const char* broken = non_finite_channel(sample);
-    if (!broken && phase_ == Phase::running) {
+    if (phase_ == Phase::running) {
       if (auto trip = supervisor_.check(sample))
         begin_safe_ending(EndStatus::limit_tripped, EventKind::limit_trip, "software limit: " + trip->what);
     }
+    if (!filter_.keep(sample.time)) {
+      // A thinned stage still ends on its last sample, so its span in the file is the stage's span.
+      unkept_tail_ = converted;
+      return;
+    }
+    unkept_tail_.reset();
+    keep(converted);
+  }
+
+  record::RecordedSample converted_sample(const frame::Sample& sample) const {
     record::RecordedSample converted;
     converted.time = sample.time;
     converted.position = sample.position;
@@ -138,20 +158,16 @@ class RunEngine::Session {
     converted.setpoint = sample.setpoint;
     converted.stage = sample.tag;
     converted.sequence = sample.sequence;
-    if (broken) {
-      unkept_tail_.reset();
-      keep(converted);
-      fail(std::string("the press reported a non-finite ") + broken + " in sample " +
-           std::to_string(sample.sequence) + ": its measurements can no longer be trusted");
-      return;
-    }
-    if (!filter_.keep(sample.time)) {
-      // A thinned stage still ends on its last sample, so its span in the file is the stage's span.
-      unkept_tail_ = converted;
-      return;
-    }
-    unkept_tail_.reset();
-    keep(converted);
+    return converted;
+  }
+
+  // Ends the run on a sample it cannot trust: the last good sample of a thinned stage is kept, then
+  // `evidence` (the broken sample itself, when its tag and clock still place it), and nothing after it.
+  void distrust(std::string reason, const record::RecordedSample* evidence) {
+    distrusted_ = true;
+    flush_unkept_tail();
+    if (evidence && evidence->stage == current_stage_) keep(*evidence);
+    fail(std::move(reason));
   }
 
   static const char* non_finite_channel(const frame::Sample& sample) {
@@ -362,6 +378,7 @@ class RunEngine::Session {
   const std::atomic<bool>& abort_requested_;
   LimitSupervisor supervisor_;
   AcquisitionFilter filter_;
+  bool distrusted_ = false;  // a sample the run could not trust ended it: later samples are not kept
   double area_ = plan_.sample.area();
 
   Phase phase_ = Phase::running;

@@ -23,7 +23,8 @@ class ScriptedPress : public Press {
   double fault_at = INFINITY;
   double frame_limit_trip_at = INFINITY;
   double stray_tag_at = INFINITY;             // from then on, samples carry a tag that was never queued
-  double clock_back_at = INFINITY;            // the sample due then is stamped a second early
+  double clock_back_at = INFINITY;            // the sample due then is stamped clock_back_by early
+  double clock_back_by = 1.0;
   std::vector<std::string> commands;          // "activate", "queue ramp 3", "start", "stop", ...
   std::vector<frame::Segment> queued;
   std::vector<frame::LimitDetector> detectors;
@@ -148,7 +149,7 @@ class ScriptedPress : public Press {
     sample.sequence = sequence_++;
     sample.time = time_;
     if (time_ >= clock_back_at) {
-      sample.time -= 1.0;
+      sample.time -= clock_back_by;
       clock_back_at = INFINITY;
     }
     sample.load = load_at(time_);

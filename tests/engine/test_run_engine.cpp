@@ -183,7 +183,7 @@ TEST_F(EngineFixture, ANotANumberLoadFailsTheRunWhereTheFrameStandsAndIsKept) {
                                       [](const auto& s) { return std::isnan(s.load); });
   ASSERT_NE(first_nan, observer.samples.end()) << "the evidence belongs in the file";
   EXPECT_NEAR(first_nan->time, 1.0, 0.011);
-  EXPECT_LT(observer.samples.back().time, 2.0);  // what the press had sent by then, no more
+  EXPECT_EQ(first_nan + 1, observer.samples.end()) << "nothing after it is a measurement";
   EXPECT_FALSE(queued_unload());  // an unload would need the load the frame no longer reports
   EXPECT_NE(std::find(press.commands.begin(), press.commands.end(), "stop"), press.commands.end());
 }
@@ -192,8 +192,10 @@ TEST_F(EngineFixture, ASampleOfASegmentNeverQueuedFailsTheRun) {
   press.stray_tag_at = 2.0;
   const auto outcome = run(plan_of({hold_stage(0, 5.0), hold_stage(1, 5.0)}));
   EXPECT_EQ(outcome.status, EndStatus::failed);
-  EXPECT_NE(outcome.message.find("segment tag 4294967295, which was never queued (the run has tags 0 to 2)"),
-            std::string::npos)
+  EXPECT_NE(
+      outcome.message.find("segment tag 4294967295, which was never queued (the stages are tags 0 to 1, "
+                           "a safe ending 2)"),
+      std::string::npos)
       << outcome.message;
   ASSERT_FALSE(observer.samples.empty());
   EXPECT_LT(observer.samples.back().time, 2.0);  // the stray sample is not filed under a stage it is not in
@@ -211,6 +213,19 @@ TEST_F(EngineFixture, AClockThatGoesBackwardsFailsTheRun) {
       << outcome.message;
   for (std::size_t k = 1; k < observer.samples.size(); ++k)
     EXPECT_GE(observer.samples[k].time, observer.samples[k - 1].time) << "at " << k;
+  ASSERT_FALSE(observer.samples.empty());
+  EXPECT_NEAR(observer.samples.back().time, 2.5, 0.005);  // the last good sample, and none after the jump
+}
+
+TEST_F(EngineFixture, ANotANumberTimeFailsTheRunAndLeavesItsClockAlone) {
+  press.clock_back_at = 2.5;
+  press.clock_back_by = std::nan("");
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("non-finite time"), std::string::npos) << outcome.message;
+  EXPECT_NEAR(outcome.frame_time, 2.5, 0.005);  // the run's clock is its last good sample's
+  ASSERT_FALSE(observer.events.empty());
+  EXPECT_TRUE(std::isfinite(observer.events.back().time));
 }
 
 TEST_F(EngineFixture, FrameFaultFailsTheRun) {
