@@ -87,16 +87,14 @@ DemArgs parse_dem_args(const Args& args) {
   return parsed;
 }
 
-// The input files that `out` names: the run file would replace them, and a particle file is not kept in it.
-std::string input_named_by(const std::string& out, const dem_scene::LoadedScene& loaded) {
-  std::error_code error;
-  if (std::filesystem::equivalent(out, loaded.path, error)) return "the scene file";
+// The scene and, when it names one, its particle file: a particle file is not kept in the run file.
+std::vector<InputFile> scene_inputs(const dem_scene::LoadedScene& loaded) {
+  std::vector<InputFile> inputs = {{loaded.path, "the scene file"}};
   const auto& particles = loaded.scene.particles;
-  const bool from_file = particles.kind == dem::ParticleSource::Kind::lammps_data ||
-                         particles.kind == dem::ParticleSource::Kind::xyzr;
-  if (from_file && std::filesystem::equivalent(out, particles.path, error))
-    return "the scene's particle file";
-  return "";
+  if (particles.kind == dem::ParticleSource::Kind::lammps_data ||
+      particles.kind == dem::ParticleSource::Kind::xyzr)
+    inputs.push_back({particles.path, "the scene's particle file"});
+  return inputs;
 }
 
 void print_summary(std::ostream& out, const dem_scene::LoadedScene& loaded,
@@ -137,7 +135,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   dem_scene::PreparedScene prepared;
   try {
     loaded = dem_scene::load_scene_file(parsed.scene);
-    if (const std::string input = input_named_by(parsed.out, loaded); !input.empty()) {
+    if (const std::string input = input_named_by(parsed.out, scene_inputs(loaded)); !input.empty()) {
       err << "pressrig dem: --out " << parsed.out << " is " << input << "; name a new FILE.h5\n";
       return exit_usage;
     }

@@ -174,8 +174,10 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   if (parsed.out.empty()) {
     parsed.out = std::filesystem::path(parsed.protocol).stem().string() + "-" + utc_now("%Y%m%dT%H%M%SZ") + ".h5";
   }
-  if (std::error_code error; std::filesystem::equivalent(parsed.out, parsed.protocol, error)) {
-    err << "pressrig run: --out " << parsed.out << " is the protocol file; name a new FILE.h5\n";
+  std::vector<InputFile> inputs = {{parsed.protocol, "the protocol file"}};
+  for (const auto& base : plan.base_sources) inputs.push_back({base.path, "a file the protocol extends"});
+  if (const std::string input = input_named_by(parsed.out, inputs); !input.empty()) {
+    err << "pressrig run: --out " << parsed.out << " is " << input << "; name a new FILE.h5\n";
     return exit_usage;
   }
   if (!parsed.overwrite && std::filesystem::exists(parsed.out)) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <stdexcept>
 #include <vector>
 
@@ -47,9 +48,22 @@ void check_specimen_options(const std::string& model, const std::map<std::string
   }
   try {
     sim::ParameterValues(model, sim::specimen_parameters(model), parameters);
+    // and what the model checks across its parameters (A + B < 1, the relaxation spectrum's span), on the
+    // paper's cup: the geometry is the protocol's, but no check of the parameters depends on it
+    frame::SpecimenGeometry cup;
+    cup.height = 0.0762;
+    cup.area = 2.027e-3;
+    cup.grain_diameter = 355e-6;
+    sim::make_specimen(model, cup, parameters);
   } catch (const std::invalid_argument& refused) {
     throw UsageError{std::string("--specimen-param: ") + refused.what()};
   }
+}
+
+std::string input_named_by(const std::string& out, const std::vector<InputFile>& inputs) {
+  for (const InputFile& input : inputs)
+    if (std::error_code error; std::filesystem::equivalent(out, input.path, error)) return input.role;
+  return "";
 }
 
 bool is_digits(const std::string& text) {

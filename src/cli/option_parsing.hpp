@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "cli/commands.hpp"
 
@@ -33,6 +34,15 @@ std::uint64_t parse_seed(const std::string& text);  // --seed: a non-negative in
 // --specimen and --specimen-param: throws UsageError naming an unknown model, or a parameter the model does
 // not have or a value it cannot take.
 void check_specimen_options(const std::string& model, const std::map<std::string, double>& parameters);
+
+// One of a run's input files, and what it is to the run ("the protocol file").
+struct InputFile {
+  std::string path;
+  std::string role;
+};
+// The role of the input that `out` names (the same file, through any path), or "" when it names none: the run
+// file would replace it.
+std::string input_named_by(const std::string& out, const std::vector<InputFile>& inputs);
 
 // --speed: "max" -> 0 (as fast as it computes), "realtime" -> 1, "Fx" -> F >= slowest_speed.
 inline constexpr double slowest_speed = 0.5;

@@ -154,6 +154,7 @@ TEST_F(CliTest, AnUnknownSpecimenOrAMalformedPressUriIsABadOption) {
       {{"--specimen", "jelly"}, "--specimen \"jelly\": no such model (known: elastic, granular)"},
       {{"--specimen-param", "no_such=1"}, "--specimen-param: granular: unknown parameter 'no_such'"},
       {{"--specimen", "elastic", "--specimen-param", "tau1=1"}, "elastic: unknown parameter 'tau1'"},
+      {{"--specimen-param", "A=0.95"}, "A + B must be < 1"},  // checked across the parameters
       {{"--press", "foo://bar"}, "--press \"foo://bar\": expected sim, tcp://HOST:PORT"},
       {{"--press", "tcp://127.0.0.1:99999"}, "--press: "},
       {{"--press", "tcp://:5025"}, "--press: "},
@@ -308,6 +309,12 @@ TEST_F(CliTest, DemAndRunRefuseAnOutputThatIsOneOfTheirInputs) {
   const auto onto_protocol = run_process(exe, {"run", protocol, "--out", protocol, "--overwrite"});
   EXPECT_EQ(onto_protocol.exit_code, 64) << onto_protocol.err;
   EXPECT_NE(onto_protocol.err.find("is the protocol file"), std::string::npos) << onto_protocol.err;
+  EXPECT_EQ(test::read_text(protocol), test::read_text(source_dir + "/protocols/smoke.json"));
+  const std::string child = out("child.json");
+  std::ofstream(child) << R"({"format": "pressrig-protocol/1", "extends": "smoke.json", "name": "child"})";
+  const auto onto_base = run_process(exe, {"run", child, "--out", protocol, "--overwrite"});
+  EXPECT_EQ(onto_base.exit_code, 64) << onto_base.err;
+  EXPECT_NE(onto_base.err.find("is a file the protocol extends"), std::string::npos) << onto_base.err;
   EXPECT_EQ(test::read_text(protocol), test::read_text(source_dir + "/protocols/smoke.json"));
 }
 
