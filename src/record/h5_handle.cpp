@@ -78,12 +78,30 @@ void check_status(herr_t status, const std::string& context, const char* call) {
 Handle create_file(const std::string& path, hid_t access, const std::string& context) {
   errno = 0;
   const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
-  const int reason = errno;  // set by the open() inside HDF5's file driver
-  if (id < 0 && reason != 0) {
-    H5Eclear2(H5E_DEFAULT);
-    throw RecorderError(context + ": cannot create the file: " + std::strerror(reason));
+  const int reason = errno;  // set by the open() inside HDF5's file driver, or by its file lock
+  if (id >= 0) return Handle(id, H5Fclose);
+  switch (reason) {
+    case ENOENT:
+    case ENOTDIR:
+    case EISDIR:
+    case EACCES:
+    case EPERM:
+    case EROFS:
+    case ENOSPC:
+    case EDQUOT:
+    case ENAMETOOLONG:
+    case ELOOP:  // what open() says about the path: the system's words are the reason
+      H5Eclear2(H5E_DEFAULT);
+      throw RecorderError(context + ": cannot create the file: " + std::strerror(reason));
+    case EAGAIN:  // == EWOULDBLOCK on Linux
+      H5Eclear2(H5E_DEFAULT);
+      throw RecorderError(context +
+                          ": cannot create the file: another program has it open (HDF5 locks a file " +
+                          "while it is open; close the viewer, or write to a new file)");
+    default:  // file locking unsupported (ENOSYS on some network file systems) and the rest: HDF5's own
+              // account
+      return checked_file(id, context, "H5Fcreate");
   }
-  return checked_file(id, context, "H5Fcreate");
 }
 
 Handle checked_file(hid_t id, const std::string& context, const char* call) {
