@@ -3,6 +3,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <optional>
 #include <string>
 
@@ -183,10 +184,10 @@ Quantity parse_quantity(std::string_view text) {
   const auto [end, error] =
       std::from_chars(number_text.data(), number_text.data() + number_text.size(), value);
   if (error == std::errc::result_out_of_range) {
-    // from_chars refuses both 1e400 and 1e-400; the second is a number too small to mean anything either
-    const bool tiny =
-        number_text.find("e-") != std::string_view::npos || number_text.find("E-") != std::string_view::npos;
-    fail(text, tiny ? "the number is too small for a double (below about 1e-308)"
+    // from_chars refuses both 1e400 and 1e-400 (and 0.000...1 with 400 zeros); strtod tells them apart
+    const std::string matched(number_text.data(), end);
+    const bool tiny = std::abs(std::strtod(matched.c_str(), nullptr)) < 1.0;
+    fail(text, tiny ? "the number is too small for a double (below about 5e-324)"
                     : "the number is beyond the range of a double (about 1.8e308)");
   }
   if (error != std::errc{}) fail(text, "expected a number first");

@@ -77,6 +77,7 @@ INSTANTIATE_TEST_SUITE_P(
                     BadCase{"nan", "expected a number"}, BadCase{"inf MPa", "expected a number"},
                     BadCase{"1e999 Pa", "the number is beyond the range of a double"},
                     BadCase{"1e-999 Pa", "the number is too small for a double"},
+                    BadCase{"1e999 e-m", "the number is beyond the range of a double"},  // not the unit's "e-"
                     BadCase{"5 furlongs", "unknown unit \"furlongs\""}, BadCase{"5 mm mm", "unexpected ' '"},
                     BadCase{"5 mm)", "unexpected ')'"}, BadCase{"5 m/s/s", "more than one '/'"},
                     BadCase{"5 m^", "missing exponent"}, BadCase{"5 m^0", "exponent must be 1 to 9"},
