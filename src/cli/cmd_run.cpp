@@ -252,7 +252,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     out << outcome.samples_kept << " samples recorded to " << parsed.out << '\n';
   } else {  // what reached the file, not what the engine kept
     out << recorder->samples_in_file() << " of " << outcome.samples_kept << " samples in " << parsed.out
-        << " (its last flush before writing failed)\n";
+        << " (those of its last successful flush)\n";
   }
   if (!finished) {
     err << "pressrig run: the file could not be completed: " << finish_error << '\n';

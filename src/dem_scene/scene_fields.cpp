@@ -132,8 +132,8 @@ std::optional<std::string> SceneFields::text(const std::string& key) {
     error(key, "expected a string, got " + quoted(*value));
     return std::nullopt;
   }
-  if (const std::string bad = protocol::control_character_in(value->get<std::string>()); !bad.empty()) {
-    error(key, "the text holds a control character (" + bad + ")");
+  if (const std::string bad = protocol::control_character_problem(value->get<std::string>()); !bad.empty()) {
+    error(key, bad);
     return std::nullopt;
   }
   return value->get<std::string>();

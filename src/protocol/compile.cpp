@@ -138,18 +138,19 @@ class Compiler {
       sink_.error(chain_.front(), "", "missing required key \"name\"");
     } else if (!name->value->is_string() || name->value->get<std::string>().empty()) {
       sink_.error(*name->file, "/name", "expected a non-empty string, got " + quoted(*name->value));
-    } else if (const std::string bad = control_character_in(name->value->get<std::string>()); !bad.empty()) {
-      sink_.error(*name->file, "/name", "the name holds a control character (" + bad + ")");
+    } else if (const std::string bad = control_character_problem(name->value->get<std::string>());
+               !bad.empty()) {
+      sink_.error(*name->file, "/name", bad);
     } else {
       plan_.name = name->value->get<std::string>();
     }
     if (const Member* description = member("description")) {
       if (!description->value->is_string()) {
         sink_.error(*description->file, "/description", "expected a string, got " + quoted(*description->value));
-      } else if (const std::string bad = control_character_in(description->value->get<std::string>(), true);
+      } else if (const std::string bad =
+                     control_character_problem(description->value->get<std::string>(), true);
                  !bad.empty()) {
-        sink_.error(*description->file, "/description",
-                    "the description holds a control character (" + bad + "); line breaks and tabs are fine");
+        sink_.error(*description->file, "/description", bad);
       } else {
         plan_.description = description->value->get<std::string>();
       }

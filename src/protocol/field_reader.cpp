@@ -145,8 +145,8 @@ std::optional<std::string> FieldReader::text(const std::string& key) {
     error(key, "expected a string, got " + quoted(*resolved) + note);
     return std::nullopt;
   }
-  if (const std::string bad = control_character_in(resolved->get<std::string>()); !bad.empty()) {
-    error(key, "the text holds a control character (" + bad + ")" + note);
+  if (const std::string bad = control_character_problem(resolved->get<std::string>()); !bad.empty()) {
+    error(key, bad + note);
     return std::nullopt;
   }
   return resolved->get<std::string>();

@@ -35,6 +35,8 @@ std::string quoted(const nlohmann::json& value);
 // newlines and tabs through (a description). Names are printed on terminals, where an escape sequence
 // would act, and stored in HDF5 attributes, where a NUL would cut them.
 std::string control_character_in(std::string_view text, bool allow_line_breaks = false);
+// The message for a field that holds one ("the text holds a control character (U+001B)"), or "".
+std::string control_character_problem(std::string_view text, bool allow_line_breaks = false);
 
 // `text` cut to at most `max_bytes` (with "..."), at a character boundary so that it stays valid UTF-8: for
 // values quoted in messages, which may be 20 kB long.

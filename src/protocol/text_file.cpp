@@ -41,7 +41,10 @@ std::string describe(TextFileProblem problem, std::size_t max_bytes) {
     case TextFileProblem::unreadable: return "no such file or not readable";
     case TextFileProblem::read_error: return "read error";
     case TextFileProblem::too_large:
-      return "more than " + std::to_string(max_bytes >> 20) + " MiB (is this the right file?)";
+      return "more than " +
+             (max_bytes >= (std::size_t{1} << 20) ? std::to_string(max_bytes >> 20) + " MiB"
+                                                  : std::to_string(max_bytes) + " bytes") +
+             " (is this the right file?)";
   }
   return "unknown problem";
 }

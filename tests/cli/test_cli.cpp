@@ -270,7 +270,14 @@ TEST_F(CliTest, RunOntoAFullDiskSaysHowManySamplesTheFileHolds) {
         ::setrlimit(RLIMIT_FSIZE, &cap);
       });
   int status = 0;
-  ::waitpid(child, &status, 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (::waitpid(child, &status, WNOHANG) == 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (std::chrono::steady_clock::now() >= deadline) {
+    ::kill(child, SIGKILL);
+    ::waitpid(child, &status, 0);
+    FAIL() << "pressrig run ran on for a minute onto a full disk";
+  }
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 5) << test::read_text(err_path);
   const std::string said = test::read_text(out_path);
@@ -279,7 +286,7 @@ TEST_F(CliTest, RunOntoAFullDiskSaysHowManySamplesTheFileHolds) {
   ASSERT_NE(at, std::string::npos) << said;
   ASSERT_EQ(std::sscanf(said.c_str() + said.find(", ", at) + 2, "%lu of %lu samples in", &in_file, &kept), 2)
       << said;
-  EXPECT_NE(said.find("(its last flush before writing failed)"), std::string::npos) << said;
+  EXPECT_NE(said.find("(those of its last successful flush)"), std::string::npos) << said;
   EXPECT_GT(in_file, 0u) << said;
   EXPECT_LT(in_file, kept) << said;
 }

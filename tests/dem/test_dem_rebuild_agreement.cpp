@@ -7,6 +7,7 @@
 // within 30k steps, under that policy; 3 of 6 on a busy host without it).
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -42,8 +43,9 @@ DemSystem fast_gas(int threads) {
 // decision measures, so a thread that read the list after another had rebuilt it decided otherwise. (With
 // a fixed box the decision reads only the displacement, which a rebuild does not change.) A small system
 // rebuilds in less time than a sleeping thread takes to wake.
-void run_in_short_stretches(DemSystem& system, int stretches) {
+void run_in_short_stretches(DemSystem& system, int stretches, std::atomic<int>* done = nullptr) {
   for (int r = 0; r < stretches; ++r) {
+    if (done) done->store(r, std::memory_order_relaxed);
     system.run(7);
     const double factor = (r / 100) % 2 == 0 ? 1.0 - 5e-4 : 1.0 / (1.0 - 5e-4);
     Box changed = system.box();
@@ -55,14 +57,22 @@ void run_in_short_stretches(DemSystem& system, int stretches) {
 TEST(RebuildAgreement, TwoThreadsCrossHundredsOfRebuildsWithoutHangingAndMatchOneThread) {
   constexpr int stretches = 4000;
   DemSystem two = fast_gas(2);
-  auto finished = std::async(std::launch::async, [&] { run_in_short_stretches(two, stretches); });
-  if (finished.wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
-    // The team is stuck and cannot be joined: say so and leave, rather than let ctest's timeout guess.
-    std::fprintf(stderr,
-                 "RebuildAgreement: 2 threads still running after 60 s (%zu rebuilds so far): the team "
-                 "deadlocked at a neighbour-list rebuild\n",
-                 two.neighbours().rebuild_count());
-    std::_Exit(1);
+  std::atomic<int> done{0};
+  auto finished = std::async(std::launch::async, [&] { run_in_short_stretches(two, stretches, &done); });
+  // A hung team makes no progress at all; a busy host (ctest -j2 beside a CPU-bound test) only slows it.
+  int seen = -1;
+  while (finished.wait_for(std::chrono::seconds(30)) != std::future_status::ready) {
+    const int now = done.load(std::memory_order_relaxed);
+    if (now == seen) {
+      // The team is stuck and cannot be joined: say so and leave, rather than let ctest's timeout guess.
+      std::fprintf(
+          stderr,
+          "RebuildAgreement: 2 threads made no progress for 30 s, at run %d of %d: the team deadlocked at "
+          "a neighbour-list rebuild\n",
+          now, stretches);
+      std::_Exit(1);
+    }
+    seen = now;
   }
   finished.get();
   ASSERT_GT(two.neighbours().rebuild_count(), 300u) << "the runs should cross many rebuilds";

@@ -336,10 +336,14 @@ TEST(Compile, NamesWithControlCharactersAreRefused) {
                                         "duration": "1 s"}])");
   text.replace(text.find("\"name\": \"test\""), 14, "\"name\": \"te\\u001b[31mst\"");
   const auto found = problems(text);
-  EXPECT_TRUE(has_problem(found, "/name", "the name holds a control character (U+001B)"))
+  EXPECT_TRUE(has_problem(found, "/name", "the text holds a control character (U+001B)"))
       << all_messages(found);
   EXPECT_TRUE(has_problem(found, "/stages/0/name", "the text holds a control character (U+0000)"))
       << all_messages(found);
+  // a C1 control (CSI, U+009B, acts as ESC [ on some terminals), in UTF-8
+  std::string c1 =
+      protocol_with(R"([{"name": "a\u009bb", "kind": "hold", "control": "load", "duration": "1 s"}])");
+  EXPECT_TRUE(has_problem(problems(c1), "/stages/0/name", "the text holds a control character (U+009B)"));
   // a description may run over several lines
   std::string described = protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])",
                                         R"("description": "line one\nline two\tand a tab",)");

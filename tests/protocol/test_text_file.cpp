@@ -1,5 +1,6 @@
 // Whole-file reads for protocols and scenes: the size cap, and what is reported when a read cannot be done.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -10,7 +11,9 @@ namespace pressrig::protocol {
 namespace {
 
 std::string scratch(const std::string& name, std::size_t bytes) {
-  const auto path = (std::filesystem::temp_directory_path() / ("pressrig_text_file_" + name)).string();
+  const auto path = (std::filesystem::temp_directory_path() /
+                     ("pressrig_text_file_" + std::to_string(::getpid()) + "_" + name))
+                        .string();
   std::ofstream(path, std::ios::binary) << std::string(bytes, 'x');
   return path;
 }
@@ -36,6 +39,7 @@ TEST(TextFile, ADeviceThatNeverEndsIsRefusedAtTheCap) {
   const TextFile file = read_text_file("/dev/zero", std::size_t{1} << 20);
   EXPECT_EQ(file.problem, TextFileProblem::too_large);
   EXPECT_EQ(describe(file.problem, std::size_t{1} << 20), "more than 1 MiB (is this the right file?)");
+  EXPECT_EQ(describe(file.problem, 200000), "more than 200000 bytes (is this the right file?)");
 }
 
 TEST(TextFile, NamesDirectoriesAndMissingFiles) {
