@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <thread>
 
 #include "record/run_file.hpp"
@@ -222,6 +223,29 @@ TEST_F(CliTest, KillNineLeavesAReadableFile) {
   EXPECT_NE(said.find("interrupted"), std::string::npos) << said;
 }
 
+// Runs pressrig with its files capped at `cap` bytes (RLIMIT_FSIZE, SIGXFSZ ignored, so that writes fail with
+// EFBIG as on a full disk). Its wait status, or nothing when it ran on for a minute (it is killed then).
+template <rlim_t cap>
+std::optional<int> run_onto_a_full_disk(const std::vector<std::string>& args, const std::string& out_path,
+                                        const std::string& err_path) {
+  const pid_t child = test::spawn(exe, args, out_path, err_path, [] {
+    ::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{cap, RLIM_INFINITY};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+  });
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (::waitpid(child, &status, WNOHANG) == 0)
+    if (std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    } else {
+      ::kill(child, SIGKILL);
+      ::waitpid(child, &status, 0);
+      return std::nullopt;
+    }
+  return status;
+}
+
 // A disk that fills up during `pressrig dem` (the child's file size capped with RLIMIT_FSIZE, SIGXFSZ ignored
 // so that writes fail with EFBIG as on a full disk): exit 5 with the reason. HDF5's own shutdown at exit
 // used to fault on the file whose close had failed (SIGSEGV in H5F__close_cb).
@@ -235,20 +259,9 @@ TEST_F(CliTest, DemOntoAFullDiskExitsFiveWithoutCrashing) {
 })";
   const std::string file = out("full.h5");
   const std::string out_path = out("dem.out"), err_path = out("dem.err");
-  const pid_t child = test::spawn(exe, {"dem", scene, "--out", file}, out_path, err_path, [] {
-    ::signal(SIGXFSZ, SIG_IGN);
-    const rlimit cap{1 << 20, RLIM_INFINITY};
-    ::setrlimit(RLIMIT_FSIZE, &cap);
-  });
-  int status = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (::waitpid(child, &status, WNOHANG) == 0 && std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  if (std::chrono::steady_clock::now() >= deadline) {
-    ::kill(child, SIGKILL);
-    ::waitpid(child, &status, 0);
-    FAIL() << "pressrig dem ran on for a minute onto a full disk";
-  }
+  const auto ended = run_onto_a_full_disk<1 << 20>({"dem", scene, "--out", file}, out_path, err_path);
+  ASSERT_TRUE(ended) << "pressrig dem ran on for a minute onto a full disk";
+  const int status = *ended;
   const std::string err = test::read_text(err_path);
   ASSERT_TRUE(WIFEXITED(status)) << "ended by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0) << "\n"
                                  << err;
@@ -257,27 +270,16 @@ TEST_F(CliTest, DemOntoAFullDiskExitsFiveWithoutCrashing) {
   EXPECT_LT(err.size(), 4000u) << "the reason, not HDF5's whole error stack";
 }
 
-// A press run whose file stops taking writes (capped as above) still runs to its end, and then says how
+// A press run whose file stops taking writes still runs to its end, and then says how
 // many samples the file holds, those of its last flush, rather than how many the engine kept.
 TEST_F(CliTest, RunOntoAFullDiskSaysHowManySamplesTheFileHolds) {
   const std::string file = out("full.h5");
   const std::string out_path = out("run.out"), err_path = out("run.err");
-  const pid_t child = test::spawn(
-      exe, {"run", test_protocols + "long-hold.json", "--speed", "200x", "--quiet", "--out", file}, out_path,
-      err_path, [] {
-        ::signal(SIGXFSZ, SIG_IGN);
-        const rlimit cap{2 << 20, RLIM_INFINITY};
-        ::setrlimit(RLIMIT_FSIZE, &cap);
-      });
-  int status = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (::waitpid(child, &status, WNOHANG) == 0 && std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  if (std::chrono::steady_clock::now() >= deadline) {
-    ::kill(child, SIGKILL);
-    ::waitpid(child, &status, 0);
-    FAIL() << "pressrig run ran on for a minute onto a full disk";
-  }
+  const auto ended = run_onto_a_full_disk<2 << 20>(
+      {"run", test_protocols + "long-hold.json", "--speed", "200x", "--quiet", "--out", file}, out_path,
+      err_path);
+  ASSERT_TRUE(ended) << "pressrig run ran on for a minute onto a full disk";
+  const int status = *ended;
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 5) << test::read_text(err_path);
   const std::string said = test::read_text(out_path);
