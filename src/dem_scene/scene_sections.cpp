@@ -273,6 +273,11 @@ void read_record(SceneFields f, dem::Scene& s) {
       f.error("tracked_ids", "expected an array of grain ids (integers below 2^63), got " + quoted(*ids));
     else
       for (const json& id : *ids) s.tracked_ids.push_back(id.get<std::int64_t>());
+    // a grain listed twice would be recorded once (rows are found by grain), not twice as the list reads
+    std::vector<std::int64_t> sorted = s.tracked_ids;
+    std::sort(sorted.begin(), sorted.end());
+    if (const auto twice = std::adjacent_find(sorted.begin(), sorted.end()); twice != sorted.end())
+      f.error("tracked_ids", "grain id " + std::to_string(*twice) + " is listed more than once");
   }
   if (!s.tracked_ids.empty() && s.trajectory_every == 0)
     f.error("tracked_ids", "trajectories are recorded only with trajectory_every >= 1");

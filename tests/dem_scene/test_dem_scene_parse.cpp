@@ -241,6 +241,12 @@ TEST(DemSceneParse, TrackedIdsWithoutTrajectoryInterval) {
                  "/record/tracked_ids", "trajectory_every", "[1, 2]");
 }
 
+TEST(DemSceneParse, ATrackedIdListedTwice) {
+  expect_problem(replaced(valid_scene, R"("thermo_every": 5)",
+                          R"("thermo_every": 5, "trajectory_every": 5, "tracked_ids": [3, 1, 3])"),
+                 "/record/tracked_ids", "grain id 3 is listed more than once", "[3, 1, 3]");
+}
+
 TEST(DemSceneParse, TrackedIdBeyondTheIdRange) {
   expect_problem(
       replaced(valid_scene, R"("thermo_every": 5)",
