@@ -104,10 +104,7 @@ std::string utc_now_iso8601() {
 DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::move(path)) {
   h5::silence_error_printing();
   const std::string context = "DEM run file " + path_;
-  h5::Handle access = h5::checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
-  h5::check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), context,
-                   "H5Pset_libver_bounds");
-  file_ = h5::create_file(path_, access.get(), context);
+  file_ = h5::create_file(path_, context);
   const hid_t root = file_.get();
   h5::write_string_attribute(root, "format", dem_run_format, context);
   h5::write_int64_attribute(root, "format_version", dem_run_format_version, context);

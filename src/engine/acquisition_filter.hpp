@@ -23,7 +23,7 @@ class AcquisitionFilter {
   protocol::Acquisition acquisition_;
   double stage_start_ = 0.0;
   bool first_pending_ = true;
-  double next_offset_ = 0.0;  // s after stage start of the next instant to keep a sample at
+  double next_offset_ = 0.0;  // s after stage start of the next log-spaced instant
   double growth_ = 1.0;       // ratio between successive log-spaced instants
   bool thinned_ = false;      // uniform sampling slower than the stream
   double slack_ = 0.0;        // s: a sample this much before an instant counts as at it (thinned)

@@ -45,6 +45,27 @@ std::size_t offset_of_quoted_literal(std::string_view text, std::string_view mes
   return at == std::string_view::npos ? 0 : at;
 }
 
+// The first control character of `text` as "U+001B", or "".
+std::string control_character_in(std::string_view text, bool allow_line_breaks) {
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto byte = static_cast<unsigned char>(text[i]);
+    if (allow_line_breaks && (byte == '\n' || byte == '\t' || byte == '\r')) continue;
+    unsigned code = 0x110000;  // none
+    if (byte < 0x20 || byte == 0x7F) code = byte;
+    // C1 controls, U+0080..U+009F (UTF-8 C2 80..C2 9F): U+009B begins an escape sequence on some terminals
+    if (byte == 0xC2 && i + 1 < text.size()) {
+      const auto next = static_cast<unsigned char>(text[i + 1]);
+      if (next >= 0x80 && next <= 0x9F) code = next;
+    }
+    if (code != 0x110000) {
+      char name[8];
+      std::snprintf(name, sizeof name, "U+%04X", code);
+      return name;
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::json& document) {
@@ -64,26 +85,6 @@ std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::
         "JSON value out of range: " + shortened(without_prefix(problem.what(), false), 100)};
   }
   return std::nullopt;
-}
-
-std::string control_character_in(std::string_view text, bool allow_line_breaks) {
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const auto byte = static_cast<unsigned char>(text[i]);
-    if (allow_line_breaks && (byte == '\n' || byte == '\t' || byte == '\r')) continue;
-    unsigned code = 0x110000;  // none
-    if (byte < 0x20 || byte == 0x7F) code = byte;
-    // C1 controls, U+0080..U+009F (UTF-8 C2 80..C2 9F): U+009B begins an escape sequence on some terminals
-    if (byte == 0xC2 && i + 1 < text.size()) {
-      const auto next = static_cast<unsigned char>(text[i + 1]);
-      if (next >= 0x80 && next <= 0x9F) code = next;
-    }
-    if (code != 0x110000) {
-      char name[8];
-      std::snprintf(name, sizeof name, "U+%04X", code);
-      return name;
-    }
-  }
-  return "";
 }
 
 std::string control_character_problem(std::string_view text, bool allow_line_breaks) {

@@ -31,11 +31,10 @@ std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::
 // The JSON text of a value for a message, cut to 60 bytes.
 std::string quoted(const nlohmann::json& value);
 
-// The first control character of `text` ("U+001B"), or "" when it has none; `allow_line_breaks` lets
-// newlines and tabs through (a description). Names are printed on terminals, where an escape sequence
-// would act, and stored in HDF5 attributes, where a NUL would cut them.
-std::string control_character_in(std::string_view text, bool allow_line_breaks = false);
-// The message for a field that holds one ("the text holds a control character (U+001B)"), or "".
+// For a text field holding a control character ("the text holds a control character (U+001B)"), or "" when
+// it holds none. C0, DEL and C1 (U+0080..U+009F) count; `allow_line_breaks` lets newlines and tabs through (a
+// description). Names are printed on terminals, where an escape sequence would act, and stored in HDF5
+// attributes, where a NUL would cut them.
 std::string control_character_problem(std::string_view text, bool allow_line_breaks = false);
 
 // `text` cut to at most `max_bytes` (with "..."), at a character boundary so that it stays valid UTF-8: for

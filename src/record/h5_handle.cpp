@@ -75,9 +75,12 @@ void check_status(herr_t status, const std::string& context, const char* call) {
   if (status < 0) fail(context, call);
 }
 
-Handle create_file(const std::string& path, hid_t access, const std::string& context) {
+Handle create_file(const std::string& path, const std::string& context) {
+  const Handle access = checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
+  check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), context,
+               "H5Pset_libver_bounds");
   errno = 0;
-  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
+  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get());
   const int reason = errno;  // set by the open() inside HDF5's file driver, or by its file lock
   if (id >= 0) return Handle(id, H5Fclose);
   switch (reason) {

@@ -49,10 +49,11 @@ std::string take_error_stack();
 hid_t check(hid_t id, const std::string& context, const char* call);
 void check_status(herr_t status, const std::string& context, const char* call);
 
-// H5Fcreate (truncating) with `access`. When the system refused the file (no such directory, permission,
-// read-only or full file system, a directory in the way), throws RecorderError "<context>: cannot create
-// the file: <the system's reason>" instead of HDF5's stack of the same.
-Handle create_file(const std::string& path, hid_t access, const std::string& context);
+// Creates (truncating) a file in the latest format, which SWMR writing needs: both run files are read while
+// written. When the system refused the file (no such directory, permission, read-only or full file system, a
+// directory in the way), throws RecorderError "<context>: cannot create the file: <the system's reason>"
+// instead of HDF5's stack of the same.
+Handle create_file(const std::string& path, const std::string& context);
 
 // Owning wrappers that throw RecorderError with `context` when the call failed.
 Handle checked_file(hid_t id, const std::string& context, const char* call);

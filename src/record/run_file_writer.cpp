@@ -150,10 +150,7 @@ std::unique_ptr<RunFileWriter> RunFileWriter::create(const std::string& path, co
   const std::string context = "RunRecorder: run file '" + path + "'";
   std::unique_ptr<RunFileWriter> writer(new RunFileWriter(path));
 
-  Handle access = h5::checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
-  check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), context,
-               "H5Pset_libver_bounds");
-  writer->file_ = h5::create_file(path, access.get(), context);
+  writer->file_ = h5::create_file(path, context);
   const hid_t file = writer->file_.get();
   write_root_attributes(file, plan, meta, context);
   write_sample_group(file, plan.sample, context);
