@@ -108,13 +108,8 @@ DemSystem threads_test_packing(int threads) {
 }
 
 void expect_identical_trajectories(const DemSystem& one, const DemSystem& other) {
-  const auto& a = one.particles();
-  const auto& b = other.particles();
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a.position[i], b.position[i]) << "grain " << i;
-    ASSERT_EQ(a.velocity[i], b.velocity[i]) << "grain " << i;
-    ASSERT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "grain " << i;
-  }
+  expect_identical_grains(one, other);
+  if (::testing::Test::HasFatalFailure()) return;
   EXPECT_EQ(stress(one).contact, stress(other).contact);
   // Every pair's state as the measurements and the next rebuild see it. On several threads a crossing
   // contact's state lives in its mirror during a run and goes back to the entry at the end (forces.cpp).

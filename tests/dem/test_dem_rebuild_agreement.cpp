@@ -80,13 +80,7 @@ TEST(RebuildAgreement, TwoThreadsCrossHundredsOfRebuildsWithoutHangingAndMatchOn
   DemSystem one = fast_gas(1);
   run_in_short_stretches(one, stretches);
   ASSERT_EQ(one.neighbours().rebuild_count(), two.neighbours().rebuild_count());
-  const auto& a = one.particles();
-  const auto& b = two.particles();
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a.position[i], b.position[i]) << "grain " << i;
-    ASSERT_EQ(a.velocity[i], b.velocity[i]) << "grain " << i;
-    ASSERT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "grain " << i;
-  }
+  expect_identical_grains(one, two);
 }
 
 }  // namespace
