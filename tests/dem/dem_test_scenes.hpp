@@ -1,8 +1,6 @@
 // Small scenes shared by the DEM tests: two-body impacts and random periodic packings.
 #pragma once
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -65,19 +63,6 @@ inline std::pair<ParticleSystem, Box> random_packing(const RandomPackingSpec& sp
     p.add(x, r, m.density, v, w);
   }
   return {std::move(p), box};
-}
-
-// Every grain of `one` and `other` at the same position, velocity and spin, to the bit (a fatal failure names
-// the first grain that differs).
-inline void expect_identical_grains(const DemSystem& one, const DemSystem& other) {
-  const auto& a = one.particles();
-  const auto& b = other.particles();
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a.position[i], b.position[i]) << "grain " << i;
-    ASSERT_EQ(a.velocity[i], b.velocity[i]) << "grain " << i;
-    ASSERT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "grain " << i;
-  }
 }
 
 }  // namespace pressrig::dem::testing

@@ -7,6 +7,7 @@
 
 #include "sim/dem/measurements.hpp"
 #include "tests/dem/dem_test_scenes.hpp"
+#include "tests/dem/expect_identical_grains.hpp"
 
 namespace pressrig::dem {
 namespace {

@@ -14,6 +14,7 @@
 #include <future>
 
 #include "tests/dem/dem_test_scenes.hpp"
+#include "tests/dem/expect_identical_grains.hpp"
 
 namespace pressrig::dem {
 namespace {

@@ -1,0 +1,24 @@
+// A GoogleTest check shared by the DEM thread tests (kept apart from dem_test_scenes.hpp, which the
+// benchmarks include without GoogleTest).
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include "sim/dem/dem_system.hpp"
+
+namespace pressrig::dem::testing {
+
+// Every grain of `one` and `other` at the same position, velocity and spin, to the bit (a fatal failure names
+// the first grain that differs).
+inline void expect_identical_grains(const DemSystem& one, const DemSystem& other) {
+  const auto& a = one.particles();
+  const auto& b = other.particles();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.position[i], b.position[i]) << "grain " << i;
+    ASSERT_EQ(a.velocity[i], b.velocity[i]) << "grain " << i;
+    ASSERT_EQ(a.angular_velocity[i], b.angular_velocity[i]) << "grain " << i;
+  }
+}
+
+}  // namespace pressrig::dem::testing
