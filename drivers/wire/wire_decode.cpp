@@ -1,6 +1,7 @@
 // Decoders: line bodies -> values. Strict: every field is checked in full (number syntax and range, known
 // names, no unknown or repeated keys), so a corrupted line that slipped past the checksum is still refused.
 #include <array>
+#include <cmath>
 #include <string>
 #include <utility>
 
@@ -85,7 +86,13 @@ bool read_segment(FieldMap& fields, frame::Segment& s, std::string& why) {
 bool read_command_fields(FieldMap& fields, Command& c, std::string& why) {
   switch (c.verb) {
     case Verb::hello:
-      return fields.take_unsigned("version", c.version, true) && fields.take_number("resume", c.resume_after);
+      if (!fields.take_unsigned("version", c.version, true) || !fields.take_number("resume", c.resume_after))
+        return false;
+      // Without `resume` the session starts afresh: a mark of nan must not quietly mean that.
+      if (fields.has("resume") && !(std::isfinite(c.resume_after) && c.resume_after >= 0.0))
+        return fields.fail("resume=" + format_number(c.resume_after) +
+                           " is not a clock mark (a time >= 0 s)");
+      return true;
     case Verb::specimen:
       return fields.take_number("height", c.specimen.height, true) &&
              fields.take_number("area", c.specimen.area, true) &&

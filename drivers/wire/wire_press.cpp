@@ -1,6 +1,7 @@
 #include "drivers/wire/wire_press.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <thread>
 
@@ -248,6 +249,11 @@ void WirePress::on_frame_line(const FrameLine& line) {
       if (!line.reply.id_known) {
         fail(PressStatusCode::protocol_error,
              "the frame could not read a line we sent " + when() + ": " + line.reply.message);
+      } else if (line.reply.id >= next_id_) {
+        // A reply to nothing we sent would otherwise be dropped in silence: the link is not ours to trust.
+        fail(PressStatusCode::protocol_error, "a reply to command " + std::to_string(line.reply.id) + " " +
+                                                  when() + ", which this host never sent (the last was " +
+                                                  std::to_string(next_id_ - 1) + ")");
       } else if (line.reply.id == awaited_id_) {
         reply_ = line.reply;
       }
@@ -275,6 +281,15 @@ void WirePress::on_frame_line(const FrameLine& line) {
     case FrameLine::Type::clock:
       last_stream_line_ = Clock::now();
       if (!active_) return;
+      // A resume names the last mark; a mark that is not a time, or runs backwards, would name the wrong
+      // slice.
+      if (!std::isfinite(line.clock) || line.clock < last_clock_mark_) {
+        fail(PressStatusCode::protocol_error,
+             "clock mark " + seconds(line.clock) + " " + when() + " after the mark at " +
+                 seconds(last_clock_mark_) +
+                 ": the frame's clock must be a time that does not run backwards");
+        return;
+      }
       last_frame_time_ = std::max(last_frame_time_, line.clock);
       if (outstanding_credit_ > 0) --outstanding_credit_;
       last_clock_mark_ = line.clock;

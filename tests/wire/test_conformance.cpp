@@ -202,6 +202,7 @@ TEST_P(Conformance, ResumeReplaysTheStreamAfterTheGivenClockMark) {
     marks += line->type == FrameLine::Type::clock;
   }
   expect_error("HELLO version=1 resume=0.05", ErrorCode::wrong_state);  // not a clock mark it sent
+  expect_error("HELLO version=1 resume=nan", ErrorCode::bad_argument);  // not a time: no fresh start either
   auto resumed = client_->command("HELLO version=1 resume=0.1");
   ASSERT_TRUE(resumed && resumed->ok());
   EXPECT_EQ(resumed->fields["resumed"], "1");

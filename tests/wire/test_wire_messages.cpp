@@ -232,5 +232,18 @@ TEST(WireMessages, StrictDecoderRefusesWhatItDoesNotKnow) {
   EXPECT_FALSE(detail.empty());
 }
 
+TEST(WireMessages, HelloResumeMustNameAClockMark) {
+  Command command;
+  std::string detail;
+  ASSERT_EQ(decode_command("1 HELLO version=1 resume=0.2", command, detail), DecodeStatus::ok) << detail;
+  EXPECT_EQ(command.resume_after, 0.2);
+  for (const char* mark : {"nan", "-0.1", "inf"}) {
+    EXPECT_EQ(decode_command(std::string("1 HELLO version=1 resume=") + mark, command, detail),
+              DecodeStatus::bad_field)
+        << mark;
+    EXPECT_NE(detail.find("is not a clock mark"), std::string::npos) << detail;
+  }
+}
+
 }  // namespace
 }  // namespace pressrig::wire

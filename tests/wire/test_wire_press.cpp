@@ -4,7 +4,9 @@
 
 #include <chrono>
 #include <functional>
+#include <memory>
 
+#include "drivers/wire/line_framing.hpp"
 #include "drivers/wire/wire_press.hpp"
 #include "drivers/wire/wire_uri.hpp"
 #include "sim/wire_server/frame_session.hpp"
@@ -118,6 +120,40 @@ TEST(WirePress, DamagedSampleFailsThePressForGoodAfterHandingOverWhatCameBefore)
   EXPECT_NE(status.message.find("frame time"), std::string::npos) << status.message;
   EXPECT_TRUE(after.empty());  // the damaged line was the first of the slice
   EXPECT_EQ(bench.press->start().code, PressStatusCode::protocol_error);  // sticky
+}
+
+// Lines a misbehaving frame adds after what the session sent, each sealed with a good checksum.
+std::function<void(std::string&)> append_once(std::string body) {
+  auto pending = std::make_shared<bool>(true);
+  return [pending, line = seal(body)](std::string& bytes) {
+    if (*pending && !bytes.empty()) {
+      bytes += line;
+      *pending = false;
+    }
+  };
+}
+
+TEST(WirePress, ClockMarkThatIsNotATimeOrRunsBackwardsFailsThePress) {
+  for (const char* mark : {"C nan", "C -1", "C 0.05"}) {
+    Bench bench;
+    PressStatus status;
+    ASSERT_EQ(bench.poll(2, status).size(), 20u) << mark;  // marks at 0.1 and 0.2 s
+    bench.link->damage = append_once(mark);
+    bench.poll(5, status);
+    EXPECT_EQ(status.code, PressStatusCode::protocol_error) << mark;
+    EXPECT_NE(status.message.find("does not run backwards"), std::string::npos) << status.message;
+  }
+}
+
+TEST(WirePress, ReplyToACommandNeverSentFailsThePress) {
+  Bench bench;
+  PressStatus status;
+  ASSERT_TRUE(bench.poll(2, status).size() == 20u && status.ok()) << status.message;
+  bench.link->damage = append_once("R 99999 OK");
+  bench.poll(5, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error);
+  EXPECT_NE(status.message.find("a reply to command 99999"), std::string::npos) << status.message;
+  EXPECT_NE(status.message.find("never sent"), std::string::npos) << status.message;
 }
 
 TEST(WirePress, SequenceGapIsDetectedAndSaysHowManyWereLost) {
