@@ -100,18 +100,24 @@ void open_pty(Pty& pty, const std::string& link_path) {
 
 }  // namespace
 
+std::string listen_host_problem(const std::string& host) {
+  boost::system::error_code not_an_address;
+  asio::ip::make_address(host, not_an_address);
+  if (!not_an_address) return {};
+  return "\"" + host +
+         "\" is not a numeric IP address (listen on 127.0.0.1, 0.0.0.0, ::1 or an address of this host; "
+         "names "
+         "are not resolved)";
+}
+
 void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOptions& options,
                const std::atomic<bool>& stop) {
   asio::io_context io;
   asio::ip::tcp::acceptor acceptor(io);
   const std::string where = "tcp://" + host + ":" + std::to_string(port);
-  boost::system::error_code not_an_address;
-  const asio::ip::address address = asio::ip::make_address(host, not_an_address);
-  if (not_an_address)
-    throw ListenerError(
-        where + ": cannot listen: \"" + host +
-        "\" is not a numeric IP address (listen on 127.0.0.1, 0.0.0.0, ::1 or an address of this "
-        "host; names are not resolved)");
+  if (const std::string problem = listen_host_problem(host); !problem.empty())
+    throw ListenerError(where + ": cannot listen: " + problem);
+  const asio::ip::address address = asio::ip::make_address(host);
   try {
     const asio::ip::tcp::endpoint endpoint(address, port);
     acceptor.open(endpoint.protocol());

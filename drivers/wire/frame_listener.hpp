@@ -32,6 +32,10 @@ struct ListenerOptions {
   std::function<void(const std::string& note)> on_note;  // connection opened / closed, for the operator
 };
 
+// Why `host` cannot be listened on as written (it must be a numeric IP address), or empty when it can.
+// serve_tcp() refuses such a host too; a command line checks it first, as a usage error.
+std::string listen_host_problem(const std::string& host);
+
 void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOptions& options,
                const std::atomic<bool>& stop);
 void serve_pty(const std::string& link_path, const ListenerOptions& options, const std::atomic<bool>& stop);

@@ -48,8 +48,8 @@ constexpr const char* sim_usage =
     "  --trip-limit-at T         stop and report a limit trip (detector 0) at T\n"
     "  --break-at T              stop and report a specimen break at T\n"
     "\n"
-    "exit codes: 0 stopped, 2 a frame setting refused, 5 cannot listen, 64 bad option (--specimen "
-    "included)\n";
+    "exit codes: 0 stopped, 2 a frame setting refused, 5 cannot listen (port in use...), 64 bad option "
+    "(--specimen and a --listen host that is not a numeric address included)\n";
 
 struct SimArgs {
   std::string listen;
@@ -111,6 +111,8 @@ int sim_command(const Args& args, std::ostream& out, std::ostream& err) {
       if (!uri.starts_with("tcp://") || colon == std::string::npos || colon < 6)
         throw UsageError{"--listen \"" + uri + "\": expected tcp://HOST:PORT"};
       host = uri.substr(6, colon - 6);
+      if (const std::string problem = wire::listen_host_problem(host); !problem.empty())
+        throw UsageError{"--listen \"" + uri + "\": " + problem};
       const std::string port_text = uri.substr(colon + 1);
       std::size_t used = 0;
       unsigned long number = 0;

@@ -123,7 +123,7 @@ TEST(WireLink, NobodyListeningIsAPressFailure) {
 
 TEST(SimCommand, AHostNameToListenOnIsRefusedSayingWhy) {
   const Finished refused = run_to_end(exe, {"sim", "--listen", "tcp://nosuchhost.invalid:5025"});
-  EXPECT_EQ(refused.exit_code, 5);
+  EXPECT_EQ(refused.exit_code, 64);  // a bad flag, before anything is set up
   EXPECT_NE(refused.err.find("\"nosuchhost.invalid\" is not a numeric IP address"), std::string::npos)
       << refused.err;
 }
