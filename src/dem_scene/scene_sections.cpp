@@ -232,6 +232,12 @@ void read_walls(const DiagnosticContext& context, const json& walls, std::vector
       f.error("normal", "give the cylinder's axis once (axis or normal)");
     if (w.shape == dem::WallShape::plane && f.has("axis"))
       f.error("axis", "a plane has a normal, not an axis");
+    // No default direction: a wall facing the wrong way pushes every grain out of the scene.
+    if (!f.has(direction))
+      f.error(w.shape == dem::WallShape::cylinder ? "axis" : "normal",
+              w.shape == dem::WallShape::cylinder
+                  ? "missing: the cylinder's axis (a direction, e.g. [0, 0, 1]; `normal` is taken too)"
+                  : "missing: the plane's normal (a direction into the grains' side, e.g. [0, 0, 1])");
     if (auto v = f.vector(direction, dims::dimensionless)) {
       if (!(v->norm() > 0.0) || !v->allFinite())
         f.error(direction, direction + " must be a non-zero vector");

@@ -452,6 +452,15 @@ TEST(DemSceneParse, CylinderWithoutRadius) {
                  "/walls/0/radius", "missing", "{ \"shape\"");
 }
 
+TEST(DemSceneParse, WallWithoutDirection) {
+  expect_problem(replaced(valid_scene, R"("steps": 20)",
+                          R"("steps": 20, "walls": [ { "shape": "cylinder", "radius": "1 cm" } ])"),
+                 "/walls/0/axis", "missing: the cylinder's axis", "{ \"shape\"");
+  expect_problem(replaced(valid_scene, R"("steps": 20)",
+                          R"("steps": 20, "walls": [ { "shape": "plane", "point": [0, 0, 0] } ])"),
+                 "/walls/0/normal", "missing: the plane's normal", "{ \"shape\"");
+}
+
 TEST(DemSceneParse, RigidGrainsAreRejected) {
   expect_problem(replaced(valid_scene, R"("shear_modulus": "29 GPa")", R"("shear_modulus": "infinity")"),
                  "/material/shear_modulus", "only for friction and a wall material", "\"infinity\"");
