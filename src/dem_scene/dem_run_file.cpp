@@ -104,7 +104,7 @@ std::string utc_now_iso8601() {
 DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::move(path)) {
   h5::silence_error_printing();
   const std::string context = "DEM run file " + path_;
-  file_ = h5::create_file(path_, context);
+  file_ = h5::create_file(path_, context, lock_);
   const hid_t root = file_.get();
   h5::write_string_attribute(root, "format", dem_run_format, context);
   h5::write_int64_attribute(root, "format_version", dem_run_format_version, context);

@@ -94,6 +94,7 @@ class DemRunFile {
   void flush();
 
   std::string path_;
+  record::WriterLock lock_;  // before file_: released after the file is closed
   record::h5::Handle file_;
   Table thermo_, trajectories_, contacts_;
   std::chrono::steady_clock::time_point last_flush_;

@@ -1,6 +1,7 @@
 # pressrig_record: the HDF5 run recorder (writer thread, SWMR) and reader; pressrig_cmd_inspect: `pressrig inspect`.
 add_library(pressrig_record STATIC
   h5_handle.cpp
+  writer_lock.cpp
   h5_attributes.cpp
   file_layout.cpp
   record_names.cpp

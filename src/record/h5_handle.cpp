@@ -1,6 +1,7 @@
 #include "record/h5_handle.hpp"
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 #include "record/h5_attributes.hpp"
@@ -75,13 +76,23 @@ void check_status(herr_t status, const std::string& context, const char* call) {
   if (status < 0) fail(context, call);
 }
 
-Handle create_file(const std::string& path, const std::string& context) {
+Handle create_file(const std::string& path, const std::string& context, WriterLock& lock) {
   const Handle access = checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
   check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), context,
                "H5Pset_libver_bounds");
+  lock = WriterLock::acquire(path, context);  // before H5F_ACC_TRUNC can empty another run's file
+  struct RemoveIfNotCreated {
+    const std::string& path;
+    const WriterLock& lock;
+    bool created = false;
+    ~RemoveIfNotCreated() {
+      if (!created && lock.created_file()) std::remove(path.c_str());
+    }
+  } cleanup{path, lock};
   errno = 0;
   const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get());
   const int reason = errno;  // set by the open() inside HDF5's file driver, or by its file lock
+  cleanup.created = id >= 0;
   if (id >= 0) return Handle(id, H5Fclose);
   switch (reason) {
     case ENOENT:

@@ -11,6 +11,8 @@
 
 #include <string>
 
+#include "record/writer_lock.hpp"
+
 namespace pressrig::record::h5 {
 
 class Handle {
@@ -52,8 +54,9 @@ void check_status(herr_t status, const std::string& context, const char* call);
 // Creates (truncating) a file in the latest format, which SWMR writing needs: both run files are read while
 // written. When the system refused the file (no such directory, permission, read-only or full file system, a
 // directory in the way), throws RecorderError "<context>: cannot create the file: <the system's reason>"
-// instead of HDF5's stack of the same.
-Handle create_file(const std::string& path, const std::string& context);
+// instead of HDF5's stack of the same. `lock` is taken on the path first (see writer_lock.hpp): the caller
+// keeps it for as long as it writes the file.
+Handle create_file(const std::string& path, const std::string& context, WriterLock& lock);
 
 // Owning wrappers that throw RecorderError with `context` when the call failed.
 Handle checked_file(hid_t id, const std::string& context, const char* call);

@@ -150,7 +150,7 @@ std::unique_ptr<RunFileWriter> RunFileWriter::create(const std::string& path, co
   const std::string context = "RunRecorder: run file '" + path + "'";
   std::unique_ptr<RunFileWriter> writer(new RunFileWriter(path));
 
-  writer->file_ = h5::create_file(path, context);
+  writer->file_ = h5::create_file(path, context, writer->lock_);
   const hid_t file = writer->file_.get();
   write_root_attributes(file, plan, meta, context);
   write_sample_group(file, plan.sample, context);

@@ -49,6 +49,7 @@ class RunFileWriter {
                             const std::string& end_time_utc);
 
   std::string path_;
+  WriterLock lock_;  // before file_: released after the file is closed
   h5::Handle file_;
   std::array<h5::Handle, layout::column_count> columns_;
   h5::Handle events_;

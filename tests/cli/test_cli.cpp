@@ -202,6 +202,34 @@ TEST_F(CliTest, InterruptEndsSafelyAndKeepsACompleteFile) {
   EXPECT_EQ(samples.stage.back(), 2u);   // and its samples carry the safe-ending tag
 }
 
+TEST_F(CliTest, OverwritingAFileAnotherRunIsWritingIsRefusedAndLeavesItsSamples) {
+  const std::string file = out("shared.h5");
+  const std::string first_out = test::scratch_path(".out"), first_err = test::scratch_path(".err");
+  const pid_t first = test::spawn(
+      exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file}, first_out, first_err);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (test::read_text(first_out).find("stage 2/2") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const test::Finished second = test::run_to_end(
+      exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file, "--overwrite"});
+  ::kill(first, SIGINT);
+  const int first_exit = test::wait_bounded(first, std::chrono::milliseconds(60000));
+  EXPECT_EQ(second.exit_code, 5) << second.out << second.err;
+  EXPECT_NE(second.err.find("another pressrig run is writing it"), std::string::npos) << second.err;
+  EXPECT_EQ(first_exit, 130) << test::read_text(first_err);
+  const auto runfile = record::RunFile::open(file);  // the first run's file, whole
+  EXPECT_EQ(runfile.attribute("end_status"), "aborted");
+  EXPECT_GT(runfile.samples().size(), 10u);
+  EXPECT_EQ(runfile.samples().sequence.front(), 0u);
+  ::unlink(first_out.c_str());
+  ::unlink(first_err.c_str());
+  // Once that run has ended, the file is anyone's to overwrite.
+  EXPECT_EQ(test::run_to_end(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file, "--overwrite"})
+                .exit_code,
+            0);
+}
+
 TEST_F(CliTest, KillNineLeavesAReadableFile) {
   const std::string file = out("killed.h5");
   const auto run =

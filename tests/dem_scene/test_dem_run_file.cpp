@@ -145,5 +145,50 @@ TEST(DemRunFileFlush, SparseRecordsAreFlushedAsTheyCome) {
   EXPECT_EQ(steps, (std::vector<std::uint64_t>{0, 1, 2}));
 }
 
+// The first writer runs in a child process, as a second `pressrig dem` onto the same file would meet it: in
+// one process HDF5 itself refuses to truncate a file it has open, across processes nothing of HDF5's does
+// once the file is written in SWMR mode.
+TEST(DemRunFileWriters, ASecondWriterOfTheSameFileIsRefusedAndTheFirstFinishesIntact) {
+  ScratchDir dir;
+  const std::string path = dir.file("shared.h5"), ready = dir.file("ready"), go = dir.file("go");
+  const DemRunInfo info{"shared", "shared.json", "{}", "",   "test", "2026-12-21T00:00:00Z",
+                        4000,     1e-8,          1e-7, 1000, 1};
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    try {
+      DemRunFile first(path, info);
+      const dem::SceneCallbacks cb = first.callbacks();
+      for (std::uint64_t step = 0; step < 5; ++step) cb.thermo(thermo_row(step));
+      std::ofstream(ready) << "writing";
+      for (int waited = 0; waited < 400 && !std::filesystem::exists(go); ++waited)
+        std::this_thread::sleep_for(std::chrono::milliseconds(25));
+      for (std::uint64_t step = 5; step < 8; ++step) cb.thermo(thermo_row(step));
+      dem::SceneResult result;
+      result.steps_done = 8;
+      first.finish(result, end_completed, "2026-12-21T00:00:01Z");
+      _exit(0);
+    } catch (...) {
+      _exit(setup_failed);
+    }
+  }
+  for (int waited = 0; waited < 400 && !std::filesystem::exists(ready); ++waited)
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  std::string refusal = "no refusal";
+  try {
+    DemRunFile second(path, info);
+  } catch (const record::RecorderError& refused) {
+    refusal = refused.what();
+  }
+  std::ofstream(go) << "finish";
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_NE(refusal.find("another pressrig run is writing it"), std::string::npos) << refusal;
+  EXPECT_EQ(RunFileReader(path).uint64s("/thermo/step"),
+            (std::vector<std::uint64_t>{0, 1, 2, 3, 4, 5, 6, 7}));
+  EXPECT_NO_THROW(DemRunFile(path, info));  // the first has ended: the file may be replaced
+}
+
 }  // namespace
 }  // namespace pressrig::dem_scene

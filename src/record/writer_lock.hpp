@@ -1,0 +1,38 @@
+// One writer per run file. HDF5 locks a file while it is open, but a SWMR writer drops that lock (so readers
+// can follow the run), and a second `--overwrite` run onto the same path would then truncate the first run's
+// file under it. A WriterLock is an open-file-description lock (fcntl F_OFD_SETLK) on the whole file, which
+// HDF5's own flock() neither takes nor releases, and which readers never ask for.
+//
+// Lifecycle: acquire() opens (creating if needed) and locks the path, before the file is created; the lock is
+// held until the WriterLock is destroyed, so a writer declares it before its HDF5 file handle. Threading:
+// owned by the thread that creates the file; it does nothing after acquire().
+#pragma once
+
+#include <string>
+
+namespace pressrig::record {
+
+class WriterLock {
+ public:
+  WriterLock() = default;
+  WriterLock(const WriterLock&) = delete;
+  WriterLock& operator=(const WriterLock&) = delete;
+  WriterLock(WriterLock&& other) noexcept;
+  WriterLock& operator=(WriterLock&& other) noexcept;
+  ~WriterLock();
+
+  // Throws RecorderError "<context>: cannot create the file: <reason>" when the path cannot be opened for
+  // writing (the system's reason) or another writer holds it. File systems without such locks (ENOLCK,
+  // EINVAL) are written unlocked, as before.
+  static WriterLock acquire(const std::string& path, const std::string& context);
+
+  // Whether acquire() created the file (an empty one): a writer whose creation then fails removes it, so that
+  // a failed attempt does not leave a file a later run would refuse to overwrite.
+  bool created_file() const { return created_; }
+
+ private:
+  int fd_ = -1;
+  bool created_ = false;
+};
+
+}  // namespace pressrig::record
