@@ -7,13 +7,19 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/write.hpp>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <memory>
+
+#include "drivers/wire/line_framing.hpp"
+#include "drivers/wire/wire_messages.hpp"
 
 namespace pressrig::wire {
 
@@ -27,12 +33,19 @@ double host_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-enum class SessionEnd { host_gone, close_requested, stopped };
+enum class SessionEnd { host_gone, close_requested, stopped, superseded };
 
-// Serves one session on a non-blocking descriptor until the host goes, the session asks to close, or stop.
-SessionEnd pump(int fd, sim::FrameSession& session, const std::atomic<bool>& stop) {
+// Called when another host is waiting to connect, with how long the served host has been silent (host s);
+// returns true to end the served session for the waiting host.
+using AnotherHostWaiting = std::function<bool(double silent_for)>;
+
+// Serves one session on a non-blocking descriptor until the host goes, the session asks to close, stop, or
+// (with an `acceptor` descriptor) `another_host_waiting` says the waiting host takes over.
+SessionEnd pump(int fd, sim::FrameSession& session, const std::atomic<bool>& stop, int acceptor = -1,
+                const AnotherHostWaiting& another_host_waiting = {}) {
   std::string unsent;
   char buffer[65536];
+  double last_read = host_seconds();
   while (!stop.load()) {
     const double now = host_seconds();
     if (unsent.size() < high_water) session.step(now);
@@ -41,15 +54,24 @@ SessionEnd pump(int fd, sim::FrameSession& session, const std::atomic<bool>& sto
 
     // A host that sends but never reads gets no more reading from us either: memory stays bounded.
     const bool can_take = unsent.size() < high_water;
-    pollfd descriptor{fd, static_cast<short>((can_take ? POLLIN : 0) | (unsent.empty() ? 0 : POLLOUT)), 0};
+    pollfd descriptors[2] = {
+        {fd, static_cast<short>((can_take ? POLLIN : 0) | (unsent.empty() ? 0 : POLLOUT)), 0},
+        {acceptor, POLLIN, 0}};
+    pollfd& descriptor = descriptors[0];
     const int timeout_ms = session.streaming() || session.has_output() ? 1 : 20;
-    if (::poll(&descriptor, 1, unsent.empty() ? timeout_ms : 20) < 0 && errno != EINTR)
+    if (::poll(descriptors, acceptor >= 0 ? 2 : 1, unsent.empty() ? timeout_ms : 20) < 0 && errno != EINTR)
       return SessionEnd::host_gone;
+    if (acceptor >= 0 && (descriptors[1].revents & POLLIN) &&
+        another_host_waiting(host_seconds() - last_read))
+      return SessionEnd::superseded;
     if (descriptor.revents & POLLIN) {
       const ssize_t got = ::read(fd, buffer, sizeof buffer);
       if (got == 0) return SessionEnd::host_gone;
       if (got < 0 && errno != EAGAIN && errno != EINTR) return SessionEnd::host_gone;
-      if (got > 0) session.receive(std::string_view(buffer, static_cast<std::size_t>(got)), host_seconds());
+      if (got > 0) {
+        last_read = host_seconds();
+        session.receive(std::string_view(buffer, static_cast<std::size_t>(got)), last_read);
+      }
     } else if (descriptor.revents & (POLLHUP | POLLERR)) {
       return SessionEnd::host_gone;
     }
@@ -153,12 +175,45 @@ void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOption
     socket.non_blocking(true, error);
     const std::string peer = socket.remote_endpoint(error).address().to_string();
     note(options, "host connected from " + peer);
-    const SessionEnd end = pump(socket.native_handle(), *session, stop);
+    // One host at a time, as a frame's one control port. A host that calls while the served one is talking
+    // is told so and turned away; once the served one has been silent for longer than its own watchdog
+    // period (at least 2 s), it is taken for gone (a link that broke without a word reaching us: the host
+    // coming back to resume is the caller), and the caller is served.
+    const auto another_host_waiting = [&](double silent_for) {
+      const double presumed_gone_after = std::max(2.0, session->watchdog_timeout());
+      if (silent_for > presumed_gone_after) return true;
+      asio::ip::tcp::socket caller(io);
+      boost::system::error_code ignored;
+      acceptor.accept(caller, ignored);
+      if (ignored) return false;
+      wire::Reply busy;
+      busy.id_known = false;
+      busy.error = wire::ErrorCode::busy;
+      busy.message = "busy: this frame serves the host connected from " + peer + " (one host at a time)";
+      const std::string line = wire::seal(wire::encode(busy));
+      asio::write(caller, asio::buffer(line), ignored);
+      const std::string caller_address = caller.remote_endpoint(ignored).address().to_string();
+      // Closing with the caller's command unread would reset the connection, and a reset can discard the
+      // line before the caller reads it: end our side, and take what it sends for a moment (at most 50 ms).
+      caller.shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
+      const double give_up = host_seconds() + 0.05;
+      char unread[4096];
+      for (pollfd waiting{caller.native_handle(), POLLIN, 0}; host_seconds() < give_up;) {
+        if (::poll(&waiting, 1, 10) > 0 && ::read(caller.native_handle(), unread, sizeof unread) <= 0) break;
+      }
+      caller.close(ignored);
+      note(options, "turned away a host from " + caller_address + ": serving " + peer);
+      return false;
+    };
+    const SessionEnd end =
+        pump(socket.native_handle(), *session, stop, acceptor.native_handle(), another_host_waiting);
     socket.close(error);
     session->detach();
-    note(options,
-         end == SessionEnd::close_requested ? "connection dropped (injected fault)" : "host disconnected");
-    if (options.once) return;
+    note(options, end == SessionEnd::close_requested ? "connection dropped (injected fault)"
+                  : end == SessionEnd::superseded
+                      ? "host from " + peer + " silent, taken for gone: serving the host now calling"
+                      : "host disconnected");
+    if (options.once && end != SessionEnd::superseded) return;
   }
 }
 

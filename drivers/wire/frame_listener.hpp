@@ -2,8 +2,10 @@
 // (posix_openpt, its slave linked at a path so the serial driver opens it like a tty).
 //
 // Lifecycle: serve_tcp()/serve_pty() block the calling thread, one host at a time (one frame session for
-// all connections: a HELLO starts afresh, HELLO resume=T resumes), until `stop` is set (from any thread or a
-// signal handler; it is checked at least every 20 ms) or, with `once`, the first host is gone (TCP: the
+// all connections: a HELLO starts afresh, HELLO resume=T resumes; on TCP a caller is turned away with
+// `R ? ERR 32` while the served host talks, and served instead once that host has been silent longer than its
+// watchdog period, at least 2 s: a link broken on the host's side only), until `stop` is set (from any thread
+// or a signal handler; it is checked at least every 20 ms) or, with `once`, the first host is gone (TCP: the
 // connection closed; pty: the line was hung up by an injected drop, since a pty does not tell when its slave
 // is closed). `on_ready` is called once the endpoint exists, with its URI ("tcp://127.0.0.1:41234",
 // "serial:/tmp/press"). Throws ListenerError naming the endpoint when it cannot be set up; a host's

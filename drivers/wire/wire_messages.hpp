@@ -67,6 +67,7 @@ enum class ErrorCode : std::uint16_t {
   unsupported_version = 22,
   wrong_state = 30,  // e.g. QUEUE before ACTIVATE
   rejected = 31,     // the frame refused the command (out of range, unsupported)
+  busy = 32,         // sent as `R ?` on a connection the frame will not serve: it serves another host
   estopped = 40,     // e-stopped: RESET first
   internal = 50,
 };

@@ -246,7 +246,10 @@ void WirePress::dispatch(const std::string& line) {
 void WirePress::on_frame_line(const FrameLine& line) {
   switch (line.type) {
     case FrameLine::Type::reply:
-      if (!line.reply.id_known) {
+      if (!line.reply.id_known && line.reply.error == ErrorCode::busy) {
+        turned_away_ = true;
+        fail(PressStatusCode::link_lost, "the frame turned this connection away: " + line.reply.message);
+      } else if (!line.reply.id_known) {
         fail(PressStatusCode::protocol_error,
              "the frame could not read a line we sent " + when() + ": " + line.reply.message);
       } else if (line.reply.id >= next_id_) {
@@ -328,15 +331,21 @@ bool WirePress::try_resume() {
     hello.verb = Verb::hello;
     hello.resume_after = last_clock_mark_;
     Reply reply;
+    turned_away_ = false;
     if (transact(hello, &reply).ok() && reply.fields["resumed"] == "1") {
       ++resumes_;
       last_stream_line_ = Clock::now();
       return true;
     }
-    break;
+    // The frame may still be serving our broken connection, until it takes it for gone: call again.
+    if (!turned_away_) break;
+    transport_->close();
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  const std::string tried =
-      failure_ && failure_->message != broken.message ? " (" + failure_->message + ")" : "";
+  std::string tried = failure_ && failure_->message != broken.message ? failure_->message : "";
+  if (const std::string endpoint = transport_->endpoint() + ": "; tried.starts_with(endpoint))
+    tried.erase(0, endpoint.size());  // the message names the endpoint already
+  if (!tried.empty()) tried = " (" + tried + ")";
   failure_ = PressStatus{broken.code, broken.message + "; could not resume within " +
                                           std::to_string(options_.resume_within.count()) + " ms" + tried};
   return false;

@@ -94,6 +94,7 @@ class WirePress : public Press {
 
   std::uint32_t next_id_ = 1;
   std::uint32_t awaited_id_ = 0;
+  bool turned_away_ = false;  // the frame answered `R ? ERR 32`: it serves another host
   std::optional<Reply> reply_;
 
   std::string received_;

@@ -57,6 +57,7 @@ class FrameSession {
   bool has_output() const { return !output_.empty(); }
   bool wants_close() const { return close_requested_; }
   bool streaming() const;  // active and not stalled: step() may produce output
+  double watchdog_timeout() const { return watchdog_timeout_; }  // host s the host asked for, 0 = off
 
   // The host's link broke: what was on its way is lost, the frame keeps its state so a host can come back
   // with `HELLO resume=T` and get the stream again from the slice after clock mark T.

@@ -24,3 +24,7 @@ gtest_discover_tests(test_wire_faults DISCOVERY_TIMEOUT 30)
 add_executable(test_wire_press test_wire_press.cpp)
 target_link_libraries(test_wire_press PRIVATE pressrig_wire pressrig_sim_server GTest::gtest_main)
 gtest_discover_tests(test_wire_press DISCOVERY_TIMEOUT 30)
+
+add_executable(test_wire_listener_hosts test_listener_hosts.cpp)
+target_link_libraries(test_wire_listener_hosts PRIVATE pressrig_wire pressrig_wire_listener GTest::gtest_main)
+gtest_discover_tests(test_wire_listener_hosts DISCOVERY_TIMEOUT 30)
