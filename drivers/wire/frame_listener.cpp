@@ -127,9 +127,8 @@ std::string listen_host_problem(const std::string& host) {
   asio::ip::make_address(host, not_an_address);
   if (!not_an_address) return {};
   return "\"" + host +
-         "\" is not a numeric IP address (listen on 127.0.0.1, 0.0.0.0, ::1 or an address of this host; "
-         "names "
-         "are not resolved)";
+         "\" is not a numeric IP address (listen on 127.0.0.1, 0.0.0.0, ::1 or an address of this host;"
+         " names are not resolved)";
 }
 
 void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOptions& options,
