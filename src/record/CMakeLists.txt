@@ -2,6 +2,7 @@
 add_library(pressrig_record STATIC
   h5_handle.cpp
   writer_lock.cpp
+  global_heap_check.cpp
   h5_attributes.cpp
   file_layout.cpp
   record_names.cpp

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "record/global_heap_check.hpp"
 #include "record/h5_attributes.hpp"
 #include "record/run_recorder.hpp"
 #include "record/superblock.hpp"
@@ -18,6 +19,9 @@ Handle open_for_reading(const std::string& path, const std::string& context) {
   std::error_code ignored;
   if (!std::filesystem::exists(path, ignored)) throw RecorderError(context + ": no such file");
   if (std::filesystem::is_directory(path, ignored)) throw RecorderError(context + ": is a directory");
+  // Before HDF5 reads a string attribute from a damaged collection, which would crash it.
+  if (const std::string problem = global_heap_problem(path); !problem.empty())
+    throw RecorderError(context + ": damaged file: " + problem);
   // A SWMR reader retries a metadata block whose checksum fails, in case it caught the writer mid-update,
   // sleeping twice as long before each retry: with HDF5's default of 100 attempts a corrupt block kept
   // inspect waiting for good (killed after 20 s). With 20, such a file is refused at once (inspect exits 5 in

@@ -146,6 +146,35 @@ TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
   }
 }
 
+// A variable-length string's size in HDF5's global heap, which has no checksum, raised to 2 GB: HDF5 1.10
+// copied that many bytes and the reader crashed (a segmentation fault in H5HG_read). The text "GCOL" in the
+// file's own strings and events, spelling the collections' signature, is not taken for one.
+TEST(RunFileCorruption, ADamagedGlobalHeapObjectIsAnErrorNotACrash) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("heap.h5");
+  {
+    auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+    for (std::uint64_t i = 0; i < 100; ++i) recorder->append(synthetic_sample(i));
+    recorder->add_event({0.5, EventKind::press_event, 0, "GCOL"});
+    std::string error;
+    ASSERT_TRUE(recorder->finish(EndStatus::completed, "GCOL GCOL", error)) << error;
+  }
+  ASSERT_EQ(RunFile::open(path).samples().size(), 100u);
+  std::string bytes = read_text(path);
+  std::size_t collection = bytes.find("GCOL\x01");
+  ASSERT_NE(collection, std::string::npos);
+  bytes[collection + 16 + 8 + 3] = 0x7a;  // the first object's size: 16-byte headers, the size at byte 8 of 8
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  try {
+    RunFile::open(path);
+    FAIL() << "opened a file whose global heap is damaged";
+  } catch (const RecorderError& failure) {
+    EXPECT_NE(std::string(failure.what()).find("damaged file: a global heap object at byte"),
+              std::string::npos)
+        << failure.what();
+  }
+}
+
 // Every sample column's extent raised to 2^40 rows without writing them (the chunks stay unallocated, so the
 // file stays small): what a damaged dataspace declares. The reader allocated the 8 TB before reading.
 TEST(RunFileCorruption, AnExtentLargerThanTheFileIsAnErrorNotAnAllocation) {
