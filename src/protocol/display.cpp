@@ -50,8 +50,8 @@ std::string show_frequency(double hertz) {
 std::string show_duration(double seconds) {
   if (!std::isfinite(seconds)) return "unknown";
   char buffer[48];
-  if (seconds < 10.0) {
-    // short stages (a fast step lasts 0.18 s) would all read 0:00:00
+  if (seconds < 9.995) {
+    // short stages (a fast step lasts 0.18 s) would all read 0:00:00; from 9.995 s on, "%.2f" gives 10.00
     std::snprintf(buffer, sizeof buffer, "0:00:0%.2f", seconds);
     return buffer;
   }

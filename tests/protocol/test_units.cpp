@@ -2,6 +2,7 @@
 
 #include <string>
 
+#include "protocol/display.hpp"
 #include "units/units.hpp"
 
 namespace {
@@ -114,6 +115,17 @@ TEST(SiUnit, WritesNamedAndComposedUnits) {
   EXPECT_EQ(pressrig::units::si_unit(dims::frequency), "1/s");
   EXPECT_EQ(pressrig::units::si_unit(Dimension{1, 0, -2}), "m*s^-2");
   EXPECT_EQ(pressrig::units::describe(dims::length), "a length (m)");
+}
+
+// Durations as `validate` shows them: hundredths below 10 s, h:mm:ss from there, with no 0:00:010.00 between.
+TEST(ShowDuration, ShortStagesInHundredthsAndLongerOnesInWholeSeconds) {
+  using pressrig::protocol::show_duration;
+  EXPECT_EQ(show_duration(0.18), "0:00:00.18");
+  EXPECT_EQ(show_duration(9.99), "0:00:09.99");
+  EXPECT_EQ(show_duration(9.996), "0:00:10");
+  EXPECT_EQ(show_duration(9.999), "0:00:10");
+  EXPECT_EQ(show_duration(59.999), "0:01:00");
+  EXPECT_EQ(show_duration(3600 * 17.7), "17:42:00");
 }
 
 }  // namespace
