@@ -78,6 +78,12 @@ DemRunSummary read_dem_run(const std::string& path) {
   if (summary.attribute("format") != dem_run_format)
     throw record::RecorderError(context + ": not a pressrig DEM run file (format '" +
                                 summary.attribute("format") + "')");
+  h5::check_format_version(summary.attributes, dem_run_format_version, context);
+  const std::string end = summary.attribute("end_status");
+  if (end != "running" && end != end_completed && end != end_blown_up && end != end_failed &&
+      end != end_aborted)
+    throw record::RecorderError(context + ": damaged file: end_status '" + end +
+                                "' is none of completed, blown_up, failed, aborted, running");
   summary.thermo_rows = open_column(file.get(), "/thermo/step", context).rows;
   if (summary.thermo_rows > 0) {
     summary.first = thermo_point(file.get(), 0, context);

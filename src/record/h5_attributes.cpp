@@ -14,10 +14,10 @@ Handle scalar_space(const std::string& context) {
   return checked_dataspace(H5Screate(H5S_SCALAR), context, "H5Screate");
 }
 
-Handle string_type(std::size_t size, const std::string& context) {
+Handle string_type(std::size_t size, const std::string& context, H5T_cset_t cset = H5T_CSET_UTF8) {
   Handle type = checked_type(H5Tcopy(H5T_C_S1), context, "H5Tcopy");
   check_status(H5Tset_size(type.get(), size), context, "H5Tset_size");
-  check_status(H5Tset_cset(type.get(), H5T_CSET_UTF8), context, "H5Tset_cset");
+  check_status(H5Tset_cset(type.get(), cset), context, "H5Tset_cset");
   check_status(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), context, "H5Tset_strpad");
   return type;
 }
@@ -32,8 +32,11 @@ void write_attribute(hid_t object, const std::string& name, hid_t type, const vo
 }
 
 std::string read_string_value(hid_t attribute, hid_t file_type, const std::string& where) {
+  // In the file's character set: HDF5 converts neither way between ASCII (what C, MATLAB and h5py's byte
+  // strings write) and UTF-8 (what pressrig writes), and ASCII is UTF-8 already.
+  const H5T_cset_t cset = H5Tget_cset(file_type) == H5T_CSET_ASCII ? H5T_CSET_ASCII : H5T_CSET_UTF8;
   if (H5Tis_variable_str(file_type) > 0) {
-    Handle memory_type = string_type(H5T_VARIABLE, where);
+    Handle memory_type = string_type(H5T_VARIABLE, where, cset);
     char* value = nullptr;
     check_status(H5Aread(attribute, memory_type.get(), &value), where, "H5Aread");
     std::string text = value != nullptr ? value : "";
@@ -42,7 +45,7 @@ std::string read_string_value(hid_t attribute, hid_t file_type, const std::strin
     return text;
   }
   const std::size_t size = H5Tget_size(file_type);
-  Handle memory_type = string_type(size + 1, where);
+  Handle memory_type = string_type(size + 1, where, cset);
   std::vector<char> buffer(size + 1, '\0');
   check_status(H5Aread(attribute, memory_type.get(), buffer.data()), where, "H5Aread");
   return std::string(buffer.data());

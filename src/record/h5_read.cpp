@@ -1,5 +1,7 @@
 #include "record/h5_read.hpp"
 
+#include <cerrno>
+#include <cstdlib>
 #include <filesystem>
 
 #include "record/global_heap_check.hpp"
@@ -78,6 +80,23 @@ void check_rows_fit_the_file(hid_t dataset, hsize_t first, hsize_t count, std::s
     throw RecorderError(where + ": declares " + std::to_string(first + count) +
                         " rows, more than the file's " + std::to_string(file_bytes) +
                         " bytes can hold (a damaged file)");
+}
+
+void check_format_version(const std::map<std::string, std::string>& attributes, std::int64_t supported,
+                          const std::string& context) {
+  const auto found = attributes.find("format_version");
+  if (found == attributes.end())
+    throw RecorderError(context + ": damaged file: no root attribute 'format_version'");
+  const std::string& text = found->second;
+  char* end = nullptr;
+  errno = 0;
+  const long long version = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno != 0 || version < 1)
+    throw RecorderError(context + ": damaged file: format_version '" + text + "' is not a version number");
+  if (version > supported)
+    throw RecorderError(context + ": format_version " + text + " is newer than this pressrig reads (" +
+                        std::to_string(supported) +
+                        "): read it with the pressrig that wrote it, or a later one");
 }
 
 }  // namespace pressrig::record::h5

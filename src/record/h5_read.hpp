@@ -8,6 +8,8 @@
 
 #include <hdf5.h>
 
+#include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,11 @@ Handle open_for_reading(const std::string& path, const std::string& context);
 // The `format` root attribute of a run file ("pressrig-run", "pressrig-dem-run"), "" when it has none: which
 // reader the file wants.
 std::string read_format(const std::string& path, const std::string& context);
+
+// Throws RecorderError when the root attributes' `format_version` is missing, not a positive integer, or
+// newer than `supported`, the version this pressrig writes.
+void check_format_version(const std::map<std::string, std::string>& attributes, std::int64_t supported,
+                          const std::string& context);
 
 // The number of rows of a one-dimensional dataset.
 hsize_t extent_of(hid_t dataset, const std::string& where);

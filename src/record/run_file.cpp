@@ -30,6 +30,16 @@ std::map<std::string, std::string> read_run_attributes(hid_t file, const std::st
   if (format->second != layout::format_name)
     throw RecorderError(context + ": not a pressrig run file (format is '" + format->second +
                         "', expected '" + layout::format_name + "')");
+  h5::check_format_version(attributes, layout::format_version, context);
+  // How the run ended is what a reader is told first; a file that does not say is damaged, not "completed".
+  const std::string end = attributes.count("end_status") ? attributes.at("end_status") : "";
+  bool known = end == layout::running_status;
+  for (const EndStatus status :
+       {EndStatus::completed, EndStatus::aborted, EndStatus::limit_tripped, EndStatus::failed})
+    known = known || end == to_string(status);
+  if (!known)
+    throw RecorderError(context + ": damaged file: end_status '" + end +
+                        "' is none of completed, aborted, limit_tripped, failed, running");
   return attributes;
 }
 

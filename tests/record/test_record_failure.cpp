@@ -10,6 +10,7 @@
 #include <regex>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "record/file_layout.hpp"
 #include "record/run_file.hpp"
@@ -172,6 +173,64 @@ TEST(RunFileCorruption, ADamagedGlobalHeapObjectIsAnErrorNotACrash) {
     EXPECT_NE(std::string(failure.what()).find("damaged file: a global heap object at byte"),
               std::string::npos)
         << failure.what();
+  }
+}
+
+// Replaces (or with `value` empty, deletes) a root attribute of a closed run file: an integer when `value`
+// reads as one, else a string.
+void set_root_attribute(const std::string& path, const char* name, const std::string& value) {
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  if (H5Aexists(file, name) > 0) {
+    ASSERT_GE(H5Adelete(file, name), 0);
+  }
+  if (!value.empty()) {
+    const hid_t space = H5Screate(H5S_SCALAR);
+    char* end = nullptr;
+    const long long number = std::strtoll(value.c_str(), &end, 10);
+    if (*end == '\0') {
+      const hid_t attribute = H5Acreate2(file, name, H5T_NATIVE_INT64, space, H5P_DEFAULT, H5P_DEFAULT);
+      H5Awrite(attribute, H5T_NATIVE_INT64, &number);
+      H5Aclose(attribute);
+    } else {
+      const hid_t type = H5Tcopy(H5T_C_S1);
+      H5Tset_size(type, value.size() + 1);
+      const hid_t attribute = H5Acreate2(file, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+      H5Awrite(attribute, type, value.c_str());
+      H5Aclose(attribute);
+      H5Tclose(type);
+    }
+    H5Sclose(space);
+  }
+  H5Fclose(file);
+}
+
+std::string open_error(const std::string& path) {
+  try {
+    RunFile::open(path);
+  } catch (const RecorderError& failure) {
+    return failure.what();
+  }
+  return "opened";
+}
+
+TEST(RunFileCorruption, AVersionThisReaderDoesNotKnowOrAMissingEndStatusIsRefused) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("attributes.h5");
+  const std::vector<std::tuple<const char*, std::string, std::string>> cases = {
+      {"format_version", "2", "format_version 2 is newer than this pressrig reads (1)"},
+      {"format_version", "-1", "format_version '-1' is not a version number"},
+      {"format_version", "", "no root attribute 'format_version'"},
+      {"end_status", "", "end_status '' is none of completed"},
+      {"end_status", "5", "end_status '5' is none of completed"},
+      {"end_status", "completed", "opened"},  // as an ASCII string, as C and MATLAB write them
+      {"format", "pressrig-run", "opened"},
+  };
+  for (const auto& [name, value, expected] : cases) {
+    write_completed_run_of_100_samples(path);
+    set_root_attribute(path, name, value);
+    const std::string error = open_error(path);
+    EXPECT_NE(error.find(expected), std::string::npos) << name << " = '" << value << "': " << error;
   }
 }
 
