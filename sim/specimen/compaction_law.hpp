@@ -25,6 +25,8 @@
 // Lifecycle: configured once, update() once per tick by the owning specimen; single-threaded, no allocation.
 #pragma once
 
+#include <algorithm>
+
 namespace pressrig::sim {
 
 struct CompactionParameters {
@@ -49,6 +51,13 @@ class CompactionLaw {
   double reversible_strain() const { return reversible_; }
   double plastic_strain() const { return irreversible_ + reversible_; }
   double history_max_stress() const { return history_max_; }
+  // The signed stress travel update(skeleton_stress) would register (0 inside the play); does not change
+  // state.
+  double travel_towards(double skeleton_stress) const {
+    return std::clamp(played_stress_, skeleton_stress - parameters_.travel_threshold,
+                      skeleton_stress + parameters_.travel_threshold) -
+           played_stress_;
+  }
 
  private:
   void raise_history(double stress);

@@ -1,6 +1,7 @@
 #include "sim/specimen/granular_specimen.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace pressrig::sim {
 namespace {
@@ -52,10 +53,28 @@ GranularSpecimen::GranularSpecimen(const frame::SpecimenGeometry& geometry, cons
       initial_volume_fraction_(parameters["volume_fraction"]),
       stiffness_per_modulus_(geometry.area / geometry.height) {}
 
+// Compaction and skeleton stress are coupled: s = Y (e - e_p)^(3/2) with e_p driven by this tick's stress
+// travel. Feeding the law the previous tick's stress (explicit) is a fixed-point iteration whose gain is
+// Y' de_p/dxi; on a packing loaded past its stress history that is ~5 (1 MPa, first loading), so in position
+// or strain control every tick overshoots the last, the swings outgrow the play and the load collapses to 0
+// while the platen advances. Instead the travel is solved implicitly, linearised about the trial stress s*
+// (elastic at the old e_p): travel = travel(s*) / (1 + Y' de_p/dxi). Exact for loading; on unloading it damps
+// the compaction feedback (ratio Y'k / (1 + Y'k) < 1 per tick) instead of letting it run away.
 double GranularSpecimen::step(double compression, double dt) {
   compression_ = compression;
-  const double plastic = compaction_.update(skeleton_stress_);
-  const double elastic_strain = compression / geometry_.height - plastic;
+  const double strain = compression / geometry_.height;
+  const double trial_elastic = strain - compaction_.plastic_strain();
+  const double trial_stress = skeleton_.stress(trial_elastic);
+  double driving_stress = trial_stress;
+  if (const double trial_travel = compaction_.travel_towards(trial_stress); trial_travel != 0.0) {
+    CompactionLaw probe = compaction_;  // value type: a copy, no allocation
+    const double per_travel =
+        std::abs(probe.update(trial_stress) - compaction_.plastic_strain()) / std::abs(trial_travel);
+    const double feedback = skeleton_.tangent_modulus(trial_elastic) * per_travel;
+    driving_stress = trial_stress - trial_travel * feedback / (1.0 + feedback);
+  }
+  const double plastic = compaction_.update(driving_stress);
+  const double elastic_strain = strain - plastic;
   skeleton_stress_ = skeleton_.stress(elastic_strain);
   const double stress = spectrum_.update(skeleton_stress_, dt);
   if (elastic_strain <= 0.0) {

@@ -4,7 +4,7 @@
 //   skeleton stress s   = Y e_e^(3/2)         (HertzSkeleton, Y from effective-medium theory)
 //   stress          sigma = Boltzmann superposition of s over RelaxationSpectrum, clamped at >= 0
 //   force           = sigma * area; 0 when e_e <= 0 (platen off the packing)
-// The compaction uses the skeleton stress of the previous tick (explicit, lagging by one tick).
+// The compaction is driven by this tick's stress travel, solved implicitly (linearised; see step()).
 // Equations and parameter choices: docs/specimen-models.md. Lifecycle and threading as SpecimenModel.
 #pragma once
 

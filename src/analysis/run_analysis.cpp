@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 namespace pressrig::analysis {
@@ -28,6 +29,12 @@ bool is(const StageRow& row, const char* kind, const char* control) {
 
 bool is_force_control(const std::string& control) {
   return control == "load" || control == "stress";
+}
+
+std::string four_digits(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", x);
+  return text;
 }
 
 std::string stage_label(const StageRow& row) {
@@ -142,7 +149,15 @@ RunAnalysis analyze_run(const RunInput& in, const AnalysisOptions& options) {
     } else if (step->first == 0) {
       analysis.notes.push_back(stage_label(rows[i]) + ": no sample before the step, so no baseline stress");
     } else {
-      analysis.relaxations.push_back(analyze_relaxation(input, rows[i - 1], rows[i], *step, *hold, options));
+      const RelaxationResult& result = analysis.relaxations.emplace_back(
+          analyze_relaxation(input, rows[i - 1], rows[i], *step, *hold, options));
+      // A compressive step that leaves the stress lower (or the reverse) was not carried by the specimen: its
+      // Ds(t)/Ds(0) is no relaxation, though the fit still runs.
+      if (result.step_strain * result.step_stress < 0.0)
+        analysis.notes.push_back(stage_label(rows[i]) + ": the stress jumped by " +
+                                 four_digits(result.step_stress * 1e-6) + " MPa against the strain step of " +
+                                 four_digits(result.step_strain) +
+                                 ": the specimen did not carry the step, so its fit is no relaxation");
     }
   }
 

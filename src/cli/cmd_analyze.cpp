@@ -1,5 +1,7 @@
 // `pressrig analyze FILE.h5 [--json]`: relaxation fits, compaction slopes and volume fractions of a run.
+#include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <optional>
 #include <ostream>
@@ -9,6 +11,7 @@
 #include "analysis/run_analysis.hpp"
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "record/file_layout.hpp"
 #include "record/run_file.hpp"
 
 namespace pressrig::cli {
@@ -60,6 +63,34 @@ analysis::StageRow stage_row(const record::PlanRow& row) {
           row.mean,  row.amplitude, row.frequency, analysis::not_available};
 }
 
+// What a reader of the figures must know first when the run did not complete: the stage it ended in was cut
+// short, and any stage after it has no figures.
+std::string early_end_note(const record::RunFile& file) {
+  const std::string status = file.attribute("end_status");
+  if (status == "completed") return "";
+  const record::SampleColumns& samples = file.samples();
+  // The last stage of the plan with samples (those after it may carry the safe ending's tag).
+  std::string where = "before its first sample";
+  for (std::size_t i = samples.size(); i-- > 0;) {
+    const std::uint32_t stage = samples.stage[i];
+    const auto row = std::find_if(file.plan().begin(), file.plan().end(),
+                                  [stage](const record::PlanRow& r) { return r.index == stage; });
+    if (row == file.plan().end()) continue;
+    char time[32];
+    std::snprintf(time, sizeof time, "%.6g", samples.time[i]);
+    where = "in stage " + std::to_string(stage) + (row->name.empty() ? "" : " (" + row->name + ")") +
+            ", its last sample at frame time " + time + " s";
+    break;
+  }
+  if (status == record::layout::running_status)
+    return "the file was never finished (INTERRUPTED: the recorder was killed or is still writing); it "
+           "ends " +
+           where + ", so that stage's figures cover only what reached the disk";
+  const std::string message = file.attribute("end_message");
+  return "the run ended " + status + (message.empty() ? "" : " (" + message + ")") + " " + where +
+         ": that stage's figures cover only what was recorded of it";
+}
+
 }  // namespace
 
 int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
@@ -98,7 +129,9 @@ int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
     input.strain = columns.strain;
     input.stage = columns.stage;
 
-    const analysis::RunAnalysis result = analysis::analyze_run(input);
+    analysis::RunAnalysis result = analysis::analyze_run(input);
+    if (const std::string note = early_end_note(*file); !note.empty())
+      result.notes.insert(result.notes.begin(), note);
     if (options.json) {
       out << analysis::to_json(result, input.sample, options.path)
                  .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)

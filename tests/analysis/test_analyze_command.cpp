@@ -60,7 +60,8 @@ protocol::PlannedStage stage(std::uint32_t index, const char* name, protocol::St
 }
 
 // Cycles at 0.5 MPa, a release to zero, then a 0.18 s strain step and a log-spaced relaxation hold.
-void write_run(const std::string& file, bool with_analysable_stages) {
+void write_run(const std::string& file, bool with_analysable_stages,
+               record::EndStatus end = record::EndStatus::completed, const std::string& end_message = "") {
   using protocol::StageControl;
   using protocol::StageKind;
   protocol::StagePlan plan;
@@ -118,7 +119,7 @@ void write_run(const std::string& file, bool with_analysable_stages) {
     }
   }
   std::string error;
-  ASSERT_TRUE(recorder->finish(record::EndStatus::completed, "", error)) << error;
+  ASSERT_TRUE(recorder->finish(end, end_message, error)) << error;
 }
 
 TEST_F(AnalyzeCommand, HelpAndUsageErrors) {
@@ -167,6 +168,23 @@ TEST_F(AnalyzeCommand, ReportsFitsSlopesAndVolumeFraction) {
   ASSERT_EQ(json["releases"].size(), 1u);
   EXPECT_NEAR(json["releases"][0]["volume_fraction"].get<double>(), 0.6 / 0.99, 1e-6);
   EXPECT_NEAR(json["volume_fraction_vs_amplitude"][0]["stress_amplitude_Pa"].get<double>(), 0.5e6, 1.0);
+}
+
+TEST_F(AnalyzeCommand, ARunThatEndedEarlySaysSoFirst) {
+  write_run(path("run.h5"), true);
+  ASSERT_EQ(run({path("run.h5")}), exit_ok) << err_.str();
+  EXPECT_EQ(out_.str().find("the run ended"), std::string::npos) << out_.str();  // completed: no such note
+
+  write_run(path("aborted.h5"), true, record::EndStatus::aborted, "operator abort");
+  ASSERT_EQ(run({path("aborted.h5"), "--json"}), exit_ok) << err_.str();
+  const nlohmann::json json = nlohmann::json::parse(out_.str());
+  ASSERT_FALSE(json["notes"].empty());
+  const std::string note = json["notes"][0];
+  EXPECT_NE(
+      note.find("the run ended aborted (operator abort) in stage 4 (relax), its last sample at frame time"),
+      std::string::npos)
+      << note;
+  EXPECT_EQ(json["relaxations"].size(), 1u);  // what was recorded is still analysed
 }
 
 TEST_F(AnalyzeCommand, NothingToAnalyseIsNotAnError) {

@@ -77,7 +77,9 @@ SyntheticRun ladder_and_relaxation() {
   }
   for (int i = 0; i < 100; ++i) run.add(3, 0.1, confinement * (i + 1) / 100.0, released_strain + 1e-3);
   for (int i = 0; i < 10; ++i) run.add(4, 0.1, confinement, released_strain + 1e-3);
-  for (int i = 0; i < 18; ++i) run.add(5, 0.01, confinement + step_stress * (i + 1) / 18.0, 0.0);
+  for (int i = 0; i < 18; ++i)
+    run.add(5, 0.01, confinement + step_stress * (i + 1) / 18.0,
+            released_strain + 1e-3 + 1.76e-3 * (i + 1) / 18.0);
   const double step_end = run.clock;
   for (int k = 0; k <= 100; ++k) {
     const double t = 1e-2 * std::pow(10.0, k / 20.0);
@@ -128,6 +130,25 @@ TEST(RunAnalysis, FindsCyclesReleaseAndRelaxation) {
   EXPECT_NEAR(relax.fit.B.value, 0.09, 1e-5);
   EXPECT_NEAR(relax.fit.C.value, 2e-3, 1e-7);
   EXPECT_NEAR(relax.fit.tau1.value, 1.4, 1e-4);
+  EXPECT_TRUE(analysis.notes.empty()) << analysis.notes.front();
+}
+
+// A compressive strain step after which the stress is lower (the specimen gave way): the fit still runs, and
+// a note says that it is no relaxation.
+TEST(RunAnalysis, AStressJumpAgainstTheStrainStepIsNoted) {
+  SyntheticRun run = ladder_and_relaxation();
+  for (std::size_t i = 0; i < run.stage.size(); ++i) {
+    if (run.stage[i] >= 5) run.stress[i] = 2 * confinement - run.stress[i];  // mirrored about the baseline
+  }
+  const RunAnalysis analysis = analyze_run(run.input());
+  ASSERT_EQ(analysis.relaxations.size(), 1u);
+  EXPECT_LT(analysis.relaxations[0].step_stress, 0.0);
+  ASSERT_EQ(analysis.notes.size(), 1u);
+  EXPECT_NE(
+      analysis.notes[0].find("stage 6 (relax): the stress jumped by -0.2 MPa against the strain step of "
+                             "0.00176: the specimen did not carry the step"),
+      std::string::npos)
+      << analysis.notes[0];
 }
 
 TEST(RunAnalysis, CyclesThatDoNotUnloadHaveNoRelease) {

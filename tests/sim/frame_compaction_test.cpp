@@ -2,6 +2,7 @@
 // the paper's compaction stage shortened to 300 cycles.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -43,6 +44,41 @@ TEST(FrameCompaction, CycleAveragedStrainGrowsLogarithmically) {
   EXPECT_GT(first_cycle_gain, (averaged[299] - averaged[298]) * 20.0);
   // The specimen is denser now.
   EXPECT_GT(frame->specimen().volume_fraction(), 0.6);
+}
+
+// Regression: a fresh packing brought into contact quickly (0.2 mm/s to 1 MPa) and then stepped in strain
+// (1e-3 at the press's fastest 9.8e-3 1/s) is loaded past its stress history, where the compaction feedback
+// Y' de_p/dxi is ~5. With the compaction fed the previous tick's stress the load oscillated, outgrew the play
+// and collapsed to ~0 N within 10 ms of a compressive step, and strain control then retracted the crosshead.
+TEST(FrameCompaction, StrainStepOnAFreshPackingLoadsItMonotonically) {
+  auto frame = testing::make_frame("granular");
+  ASSERT_TRUE(frame->activate({}).accepted);
+  auto contact = testing::ramp(ControlMode::position, 0.0, 0.2e-3, 1000.0, 1);
+  contact.target = frame::no_value;
+  contact.until.push_back({frame::Channel::load, frame::Comparison::greater_equal, 2027.0});
+  auto step = testing::ramp(ControlMode::strain, 1e-3, 9.8e-3, 1000.0, 2);
+  step.kind = frame::SegmentKind::step;
+  step.target_is_relative = true;
+  testing::run_segments(*frame, {contact, step, testing::hold(ControlMode::strain, 0.5, 1000.0, 3)});
+  Recording recording;
+  testing::run_for(*frame, 2.0, recording);
+  ASSERT_EQ(recording.of_kind(frame::FrameEventKind::segment_done).size(), 3u);
+
+  double before = 0.0, lowest = 1e300, highest_position = 0.0, after = 0.0, off = 0.0, retraction = 0.0;
+  for (const auto& s : recording.samples) {
+    if (s.tag == 1) before = s.load;
+    if (s.tag != 2) continue;
+    lowest = std::min(lowest, s.load);
+    highest_position = std::max(highest_position, s.position);
+    retraction = std::max(retraction, highest_position - s.position);
+    after = s.load;
+    off = std::max(off, std::abs(s.strain - s.setpoint));
+  }
+  ASSERT_GT(before, 2000.0);
+  EXPECT_GT(lowest, before - 20.0) << "the load must not drop during a compressive step";
+  EXPECT_GT(after, before + 100.0);
+  EXPECT_LT(retraction, 1e-6) << "the crosshead must not retract";
+  EXPECT_LT(off, 1e-4) << "strain follows its setpoint";
 }
 
 }  // namespace
