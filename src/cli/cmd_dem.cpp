@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <limits>
+#include <new>
 #include <optional>
 #include <ostream>
 #include <stdexcept>
@@ -206,6 +207,12 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     result.stability.message = invalid.what();
     code = exit_invalid_input;
     err << "pressrig dem: " << loaded.path << ": " << invalid.what() << '\n';
+  } catch (const std::bad_alloc&) {
+    status = dem_scene::end_failed;
+    result.stability.message = "out of memory: the system refused an allocation";
+    code = exit_internal_error;
+    err << "pressrig dem: " << loaded.path << ": out of memory after " << result.steps_done
+        << " steps (the system refused an allocation; fewer grains, or a machine with more memory)\n";
   } catch (const std::exception& unexpected) {
     status = dem_scene::end_failed;
     result.stability.message = unexpected.what();

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <new>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -66,6 +68,28 @@ LoadedScene load_scene_file(const std::string& path) {
   return loaded;
 }
 
+std::uint64_t available_memory_bytes() {
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  std::uint64_t kilobytes = 0;
+  std::string unit;
+  while (meminfo >> key >> kilobytes >> unit)
+    if (key == "MemAvailable:") return kilobytes * 1024;
+  return 0;  // unknown: no check
+}
+
+std::string memory_problem(std::uint64_t grains, std::uint64_t available_bytes) {
+  const double needed = static_cast<double>(grains) * peak_bytes_per_grain;
+  if (available_bytes == 0 || needed <= static_cast<double>(available_bytes)) return "";
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "%.3g grains need about %.3g GB (up to %.0f bytes each, built and running), and this machine "
+                "has %.3g GB available",
+                static_cast<double>(grains), needed * 1e-9, peak_bytes_per_grain,
+                static_cast<double>(available_bytes) * 1e-9);
+  return text;
+}
+
 PreparedScene prepare_scene(const LoadedScene& loaded) {
   const dem::Scene& s = loaded.scene;
   dem::Packing packing;
@@ -73,8 +97,19 @@ PreparedScene prepare_scene(const LoadedScene& loaded) {
     const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find(pointer);
     return SceneError({{loaded.path, where.line, where.column, pointer, message}});
   };
+  // A generator's grain count is known before a byte is allocated: refuse a scene this machine cannot hold,
+  // rather than meet the allocator's failure (or the kernel's OOM killer) minutes later.
+  const std::uint64_t generated =
+      s.particles.kind == dem::ParticleSource::Kind::random_gas ? s.particles.count
+      : s.particles.kind == dem::ParticleSource::Kind::fcc
+          ? 4 * std::uint64_t(s.particles.fcc_cells) * s.particles.fcc_cells * s.particles.fcc_cells
+          : 0;
+  if (const std::string problem = memory_problem(generated, available_memory_bytes()); !problem.empty())
+    throw at("/particles", problem);
   try {
     packing = dem::build_packing(s);
+  } catch (const std::bad_alloc&) {
+    throw at("/particles", "out of memory while building the grains");
   } catch (const std::exception& problem) {
     // particle file contents ("packing reader: FILE:LINE: ...") or a generator that could not place grains
     throw at("/particles", problem.what());

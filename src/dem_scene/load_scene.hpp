@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -65,5 +66,14 @@ struct PreparedScene {
 // Builds the packing (reading the particle file or running the generator), checks it and the time step;
 // throws SceneError with the particle file's line or the time step's place in the scene file.
 PreparedScene prepare_scene(const LoadedScene& loaded);
+
+// The memory a grain may take, built and running: the bound, twice what 1M grains of the LAMMPS
+// packing hold while stepping (489 B), for the building's temporaries.
+inline constexpr double peak_bytes_per_grain = 1024.0;
+// MemAvailable of /proc/meminfo in bytes; 0 when unknown.
+std::uint64_t available_memory_bytes();
+// Why `grains` do not fit in `available_bytes` (empty when they do, or when `available_bytes` is 0);
+// prepare_scene refuses a generator's scene with it at /particles.
+std::string memory_problem(std::uint64_t grains, std::uint64_t available_bytes);
 
 }  // namespace pressrig::dem_scene

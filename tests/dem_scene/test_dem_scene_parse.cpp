@@ -561,6 +561,29 @@ TEST(DemSceneParse, TrackedIdThatNoGrainHasIsReportedWhenPrepared) {
   EXPECT_TRUE(preparation_problems_of(replaced(text, "[3, 51]", "[3, 50]")).empty());
 }
 
+// The largest generator the scene format takes (fcc_cells 292: 9.96e7 grains) needs about 100 GB: refused at
+// once, naming the need and what the machine has, where building it had run for 17 s into bad_alloc (or the
+// OOM killer) and then called the scene malformed.
+TEST(DemSceneParse, AGeneratorThisMachineCannotHoldIsRefusedBeforeBuilding) {
+  const std::string problem = memory_problem(99'588'352, std::uint64_t{24} << 30);
+  EXPECT_NE(problem.find("9.96e+07 grains need about 102 GB (up to 1024 bytes each"), std::string::npos)
+      << problem;
+  EXPECT_NE(problem.find("this machine has 25.8 GB available"), std::string::npos) << problem;
+  EXPECT_TRUE(memory_problem(1'000'000, std::uint64_t{24} << 30).empty());
+  EXPECT_TRUE(memory_problem(99'588'352, 0).empty());  // unknown: not refused
+
+  const std::string text = replaced(valid_scene, R"("source": "random_gas", "count": 50,)",
+                                    R"("source": "fcc", "fcc_cells": 292,)");
+  const std::uint64_t available = available_memory_bytes();
+  if (available == 0 || available > std::uint64_t{100} << 30)
+    GTEST_SKIP() << "this machine holds 1e8 grains, or does not say how much memory it has";
+  const auto problems = preparation_problems_of(text);  // before building: building would take 100 GB
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].pointer, "/particles");
+  EXPECT_NE(problems[0].message.find("grains need about"), std::string::npos)
+      << protocol::format(problems[0]);
+}
+
 TEST(DemSceneParse, GrainTooSmallForItsInertiaIsReportedWhenPrepared) {
   // m r^2 underflows: the inverse inertia is infinite and the first step would be NaN
   std::string text = replaced(listed_scene(), R"("radius": 1.0e-4, "angular_velocity")",
