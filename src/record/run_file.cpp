@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
@@ -17,6 +18,12 @@ namespace {
 
 using h5::check_status;
 using h5::Handle;
+
+std::string six_digits(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
 
 std::string context_of(const std::string& path) {
   return "RunFile: '" + path + "'";
@@ -61,6 +68,25 @@ protocol::Sample read_sample(hid_t file, const std::string& context) {
   sample.grain_diameter = read_scalar(group.get(), "grain_diameter", context);
   sample.mass = read_scalar(group.get(), "mass", context);
   sample.density = read_scalar(group.get(), "density", context);
+  // What a protocol can give (docs/protocol-format.md): a file holding anything else was damaged or edited,
+  // and would print as a 300-digit volume fraction or a load amplitude without a unit.
+  const auto check = [&](const char* name, double value, bool required) {
+    const bool ok = std::isfinite(value) && (required ? value > 0.0 : value >= 0.0);
+    if (!ok)
+      throw RecorderError(context + ": damaged file: /sample/" + name + " is " + six_digits(value) +
+                          (required ? ", not a length > 0" : ", neither > 0 nor 0 (unknown)"));
+  };
+  check("cup_diameter", sample.cup_diameter, true);
+  check("height", sample.height, true);
+  check("grain_diameter", sample.grain_diameter, false);
+  check("mass", sample.mass, false);
+  check("density", sample.density, false);
+  if (!std::isfinite(sample.area()))
+    throw RecorderError(context + ": damaged file: /sample/cup_diameter " + six_digits(sample.cup_diameter) +
+                        " m gives no finite area");
+  if (sample.mass > 0.0 && sample.density > 0.0 && !(sample.volume_fraction(sample.height) < 1.0))
+    throw RecorderError(context + ": damaged file: /sample/mass and /density give a volume fraction of " +
+                        six_digits(sample.volume_fraction(sample.height)) + " at the fill height");
   const auto attributes = h5::read_attributes(group.get(), where);
   if (const auto material = attributes.find("material"); material != attributes.end())
     sample.material = material->second;

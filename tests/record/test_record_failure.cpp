@@ -5,8 +5,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -231,6 +233,38 @@ TEST(RunFileCorruption, AVersionThisReaderDoesNotKnowOrAMissingEndStatusIsRefuse
     set_root_attribute(path, name, value);
     const std::string error = open_error(path);
     EXPECT_NE(error.find(expected), std::string::npos) << name << " = '" << value << "': " << error;
+  }
+}
+
+void set_sample_value(const std::string& path, const char* name, double value) {
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const hid_t dataset = H5Dopen2(file, (std::string("/sample/") + name).c_str(), H5P_DEFAULT);
+  ASSERT_GE(dataset, 0);
+  EXPECT_GE(H5Dwrite(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value), 0);
+  H5Dclose(dataset);
+  H5Fclose(file);
+}
+
+// What no protocol can give, in /sample: printed, it made a 300-digit volume fraction or a load amplitude
+// without a unit.
+TEST(RunFileCorruption, ASampleNoProtocolCouldDescribeIsRefused) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("sample.h5");
+  const std::vector<std::tuple<const char*, double, std::string>> cases = {
+      {"height", 0.0, "/sample/height is 0, not a length > 0"},
+      {"cup_diameter", -0.05, "/sample/cup_diameter is -0.05, not a length > 0"},
+      {"cup_diameter", 1e200, "/sample/cup_diameter 1e+200 m gives no finite area"},
+      {"mass", std::numeric_limits<double>::infinity(), "/sample/mass is inf"},
+      {"density", 1e-300, "give a volume fraction of"},
+      {"density", std::nan(""), "/sample/density is nan"},
+      {"density", 0.0, "opened"},  // unknown
+  };
+  for (const auto& [name, value, expected] : cases) {
+    write_completed_run_of_100_samples(path);
+    set_sample_value(path, name, value);
+    const std::string error = open_error(path);
+    EXPECT_NE(error.find(expected), std::string::npos) << name << " = " << value << ": " << error;
   }
 }
 
