@@ -178,9 +178,13 @@ void SimulatedFrame::check_limits(std::vector<frame::FrameEvent>& events) {
     auto tripped = event(frame::FrameEventKind::limit_tripped);
     tripped.limit_id = detector.id;
     tripped.value = value;
+    const char* unit = detector.channel == frame::Channel::load       ? " N"
+                       : detector.channel == frame::Channel::position ? " m"
+                       : detector.channel == frame::Channel::time     ? " s"
+                                                                      : "";  // strain: a ratio
     std::ostringstream why;
-    why << "limit " << detector.id << ": " << frame::to_string(detector.channel) << " = " << value
-        << " outside [" << detector.lower << ", " << detector.upper << "], action "
+    why << "limit " << detector.id << ": " << frame::to_string(detector.channel) << " = " << value << unit
+        << " outside [" << detector.lower << ", " << detector.upper << "]" << unit << ", action "
         << frame::to_string(detector.action);
     tripped.message = why.str();
     events.push_back(tripped);

@@ -23,7 +23,9 @@ constexpr const char* usage_text =
     "press, sample, samples per stage, events, load and stress ranges. For the file of a `pressrig dem`\n"
     "run: its scene, end status, grains, time step, steps, tables and first and last thermo rows.\n"
     "  --json   print the same as one JSON object\n"
-    "  --help   print this help\n";
+    "  --help   print this help\n"
+    "exit codes: 0 summarised (an interrupted run too, said on stderr), 5 not a readable or not a pressrig\n"
+    "run file (damaged, truncated, foreign), 64 bad arguments, 1 internal error\n";
 
 struct InspectOptions {
   std::string path;

@@ -38,7 +38,10 @@ void expect_tripped_once(const Recording& recording) {
   EXPECT_EQ(tripped[0].limit_id, 5u);
   EXPECT_GT(tripped[0].value, 2000.0);
   EXPECT_NEAR(tripped[0].time, 2.0, 0.01) << "the load passes 2 kN 2 s into a 1 kN/s ramp";
-  EXPECT_FALSE(tripped[0].message.empty());
+  // The value and the bounds with their unit, as the operator reads it in the run's events.
+  EXPECT_NE(tripped[0].message.find("load = 2000"), std::string::npos) << tripped[0].message;
+  EXPECT_NE(tripped[0].message.find(" N outside ["), std::string::npos) << tripped[0].message;
+  EXPECT_NE(tripped[0].message.find("2000] N"), std::string::npos) << tripped[0].message;
 }
 
 TEST(FrameLimits, IndicateOnlyReports) {
