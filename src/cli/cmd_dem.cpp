@@ -35,7 +35,7 @@ constexpr const char* dem_usage =
     "options:\n"
     "  --out FILE.h5   the run file to write (required; replaced if it exists, unless it is an input)\n"
     "  --threads N     OpenMP threads, overriding the scene's `threads`\n"
-    "  --steps N       number of steps, overriding the scene's `steps`\n"
+    "  --steps N       number of steps, overriding the scene's `steps` (0: the grains as built, recorded)\n"
     "  --help          this text\n"
     "\n"
     "exit codes: 0 the run completed; 2 the scene (or its particle file) is malformed or unphysical;\n"
@@ -51,14 +51,16 @@ struct DemArgs {
   bool help = false;
 };
 
-std::uint64_t count_option(const std::string& flag, const std::string& text, std::uint64_t max) {
+std::uint64_t count_option(const std::string& flag, const std::string& text, std::uint64_t min,
+                           std::uint64_t max) {
   try {
     std::size_t used = 0;
     const unsigned long long value = std::stoull(text, &used);
-    if (is_digits(text) && used == text.size() && value >= 1 && value <= max) return value;
+    if (is_digits(text) && used == text.size() && value >= min && value <= max) return value;
   } catch (const std::exception&) {
   }
-  throw UsageError{flag + " \"" + text + "\": expected an integer from 1 to " + std::to_string(max)};
+  throw UsageError{flag + " \"" + text + "\": expected an integer from " + std::to_string(min) + " to " +
+                   std::to_string(max)};
 }
 
 DemArgs parse_dem_args(const Args& args) {
@@ -71,9 +73,10 @@ DemArgs parse_dem_args(const Args& args) {
     } else if (arg == "--out") {
       parsed.out = value_of(i);
     } else if (arg == "--threads") {
-      parsed.threads = static_cast<int>(count_option(arg, value_of(i), 1024));
+      parsed.threads = static_cast<int>(count_option(arg, value_of(i), 1, 1024));
     } else if (arg == "--steps") {
-      parsed.steps = count_option(arg, value_of(i), std::numeric_limits<std::uint64_t>::max() / 2);
+      // 0, as in a scene's "steps": the grains as built, recorded, without a step
+      parsed.steps = count_option(arg, value_of(i), 0, std::numeric_limits<std::uint64_t>::max() / 2);
     } else if (!arg.empty() && arg[0] == '-') {
       throw UsageError{"unknown option " + arg};
     } else if (parsed.scene.empty()) {

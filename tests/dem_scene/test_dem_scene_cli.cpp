@@ -241,6 +241,13 @@ TEST(DemCli, FlagsOverrideStepsAndThreads) {
   EXPECT_EQ(root.at("threads"), "2");
   // thermo rows on multiples of thermo_every only
   EXPECT_EQ(file.uint64s("/thermo/step"), (std::vector<std::uint64_t>{0, 10, 20}));
+
+  // --steps 0, as "steps": 0 in a scene: the grains as built, recorded at step 0
+  const std::string as_built = dir.file("built.h5");
+  const auto built = run_dem({scene, "--out", as_built, "--steps", "0"});
+  ASSERT_EQ(built.code, cli::exit_ok) << built.err;
+  EXPECT_EQ(RunFileReader(as_built).root_attributes().at("steps_done"), "0");
+  EXPECT_EQ(RunFileReader(as_built).uint64s("/thermo/step"), (std::vector<std::uint64_t>{0}));
 }
 
 TEST(DemCli, EveryShippedSceneRunsAFewStepsAndReadsBack) {
