@@ -69,7 +69,9 @@ class RunEngine::Session {
 
     if (const PressStatus deactivated = press_.deactivate(); !deactivated.ok())
       log_.warn("RunEngine: deactivate failed: {}", deactivated.message);
-    emit(EventKind::run_end, outcome_.frame_time, -1, record::to_string(outcome_.status) + ": " + outcome_.message);
+    // Not before the events it closes: a stage's end can come after the last sample handed over.
+    emit(EventKind::run_end, std::max(outcome_.frame_time, last_event_time_), -1,
+         record::to_string(outcome_.status) + ": " + outcome_.message);
     return outcome_;
   }
 
@@ -91,6 +93,9 @@ class RunEngine::Session {
     while (s < polled.samples.size() || e < polled.events.size()) {
       const bool event_next =
           e < polled.events.size() && (s >= polled.samples.size() || polled.events[e].time <= polled.samples[s].time);
+      // What the frame streamed after the protocol's last stage was done belongs to no stage: it would
+      // lengthen that stage in the file past its end. (The sample of the end's own instant is kept.)
+      if (!event_next && ended_on_schedule_ && polled.samples[s].time > schedule_end_time_) break;
       if (event_next)
         handle_event(polled.events[e++]);
       else
@@ -202,13 +207,15 @@ class RunEngine::Session {
         emit(EventKind::stage_end, event.time, static_cast<std::int32_t>(event.tag),
              stage_label(event.tag) + " ended: " + to_string(event.segment_end));
         if (event.tag == engine_.safe_ending_tag() && phase_ == Phase::unloading) {
-          phase_ = Phase::finished;
+          phase_ = Phase::finished;  // what follows shows the unloaded specimen: kept
         } else if (phase_ == Phase::running && event.tag < plan_.stages.size()) {
           outcome_.stages_completed = event.tag + 1;
           if (event.tag + 1 == plan_.stages.size()) {
             outcome_.status = EndStatus::completed;
             outcome_.message = "all " + std::to_string(plan_.stages.size()) + " stages completed";
             phase_ = Phase::finished;
+            ended_on_schedule_ = true;
+            schedule_end_time_ = event.time;
           }
         }
         break;
@@ -218,11 +225,12 @@ class RunEngine::Session {
       case FrameEventKind::limit_tripped:
         begin_safe_ending(EndStatus::limit_tripped, EventKind::limit_trip,
                           "frame limit detector " + std::to_string(event.limit_id) + " tripped" +
-                              (event.message.empty() ? "" : ": " + event.message));
+                              (event.message.empty() ? "" : ": " + event.message),
+                          event.time);
         break;
       case FrameEventKind::specimen_break:
         begin_safe_ending(EndStatus::failed, EventKind::press_event,
-                          "specimen break" + (event.message.empty() ? "" : ": " + event.message));
+                          "specimen break" + (event.message.empty() ? "" : ": " + event.message), event.time);
         break;
       case FrameEventKind::watchdog:
       case FrameEventKind::estop:
@@ -245,12 +253,14 @@ class RunEngine::Session {
   }
 
   // Stop what runs, then retract until the load is near zero; the same path for a limit trip and an abort.
-  void begin_safe_ending(EndStatus status, EventKind kind, std::string reason) {
+  // `when`: the frame time of the cause (a frame's event carries its own); NaN: the last sample's.
+  void begin_safe_ending(EndStatus status, EventKind kind, std::string reason, double when = std::nan("")) {
     if (phase_ != Phase::running) return;
     outcome_.status = status;
     outcome_.message = std::move(reason);
     log_.warn("RunEngine: {}", outcome_.message);
-    emit(kind, outcome_.frame_time, static_cast<std::int32_t>(current_stage_), outcome_.message);
+    emit(kind, std::isfinite(when) ? when : outcome_.frame_time, static_cast<std::int32_t>(current_stage_),
+         outcome_.message);
 
     if (const PressStatus stopped = press_.stop(); !stopped.ok()) {
       fail("could not stop the frame: " + stopped.message);
@@ -346,6 +356,7 @@ class RunEngine::Session {
   }
 
   void emit(EventKind kind, double time, std::int32_t stage, std::string message) {
+    if (std::isfinite(time)) last_event_time_ = std::max(last_event_time_, time);
     record::RunEvent event{time, kind, stage, std::move(message)};
     notify([&](RunObserver& o) { o.on_event(event); });
   }
@@ -378,6 +389,9 @@ class RunEngine::Session {
   const std::atomic<bool>& abort_requested_;
   LimitSupervisor supervisor_;
   AcquisitionFilter filter_;
+  bool ended_on_schedule_ = false;  // the protocol's last stage is done
+  double schedule_end_time_ = 0.0;  // frame s of that end
+  double last_event_time_ = 0.0;    // frame s of the latest event emitted
   bool distrusted_ = false;  // a sample the run could not trust ended it: later samples are not kept
   double area_ = plan_.sample.area();
 

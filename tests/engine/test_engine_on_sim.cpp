@@ -170,6 +170,44 @@ TEST(EngineOnSim, SameSeedSameSamplesOtherSeedOtherNoise) {
   EXPECT_GT(differing, n / 2);
 }
 
+// The protocol's last stage ends where its samples do: what the frame streams between that end and the
+// engine's stop (up to a slice, 0.1 s) belongs to no stage, and once lengthened a 0.93 s hold to 1 s in the
+// file. The run's end is not stamped before the events it closes.
+TEST(EngineOnSim, TheLastStageEndsWhereItsSamplesEnd) {
+  SimRun run;
+  run_on_sim(run, contact_stage +
+                      R"(, {"name": "hold", "kind": "hold", "control": "position", "duration": "0.93 s"})");
+  ASSERT_EQ(run.outcome.status, record::EndStatus::completed) << run.outcome.message;
+  double last_stage_end = -1.0, latest_event = -1.0, run_end = -1.0;
+  for (const auto& e : run.recorded.events) {
+    if (e.kind == record::EventKind::stage_end && e.stage == 1) last_stage_end = e.time;
+    if (e.kind == record::EventKind::run_end)
+      run_end = e.time;
+    else
+      latest_event = std::max(latest_event, e.time);
+  }
+  ASSERT_GT(last_stage_end, 0.0);
+  EXPECT_LE(run.recorded.samples.back().time, last_stage_end);
+  EXPECT_GT(run.recorded.samples.back().time, last_stage_end - 0.0101);  // its last sample at 100 Hz
+  EXPECT_GE(run_end, latest_event);
+  const auto hold = run.recorded.stage(1);
+  EXPECT_NEAR(hold.back().time - hold.front().time, 0.92, 0.011);
+}
+
+// A trip of the frame's own detector is stamped with the frame's time of the trip, not the last sample the
+// engine had seen (0 s, before the first sample, when it trips at once).
+TEST(EngineOnSim, AFrameLimitTripIsStampedWithTheFramesTime) {
+  SimRun run;
+  run_on_sim(run, R"({"kind": "ramp", "control": "position", "to": "1 mm", "rate": "0.05 mm/s"})", 1,
+             R"({"max_load": "0.1 N", "max_stroke": "10 mm", "max_rate": "120 mm/min"})");
+  EXPECT_EQ(run.outcome.status, record::EndStatus::limit_tripped) << run.outcome.message;
+  const auto trip = std::find_if(run.recorded.events.begin(), run.recorded.events.end(),
+                                 [](const auto& e) { return e.kind == record::EventKind::limit_trip; });
+  ASSERT_NE(trip, run.recorded.events.end());
+  EXPECT_GT(trip->time, 0.0) << trip->message;
+  EXPECT_LE(trip->time, run.recorded.samples.back().time);
+}
+
 TEST(EngineOnSim, LoadLimitTripUnloadsTheSpecimen) {
   SimRun run;
   run_on_sim(run, R"({"kind": "ramp", "control": "position", "to": "1 mm", "rate": "0.05 mm/s"})", 1,
