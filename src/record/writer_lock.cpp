@@ -1,6 +1,7 @@
 #include "record/writer_lock.hpp"
 
 #include <fcntl.h>
+#include <sys/vfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -10,6 +11,16 @@
 #include "record/run_recorder.hpp"
 
 namespace pressrig::record {
+
+namespace {
+
+bool is_network_file_system(long type) {
+  constexpr long nfs = 0x6969, smb = 0x517B, cifs = 0xFF534D42L, smb2 = 0xFE534D42L;
+  const long magic = type & 0xFFFFFFFFL;  // f_type is signed on some platforms: compare the 32-bit magic
+  return magic == nfs || magic == smb || magic == cifs || magic == smb2;
+}
+
+}  // namespace
 
 WriterLock::WriterLock(WriterLock&& other) noexcept
     : fd_(std::exchange(other.fd_, -1)), created_(std::exchange(other.created_, false)) {}
@@ -33,6 +44,10 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   lock.created_ = lock.fd_ >= 0;
   if (lock.fd_ < 0 && errno == EEXIST) lock.fd_ = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
   if (lock.fd_ < 0) throw RecorderError(context + ": cannot create the file: " + std::strerror(errno));
+  // On NFS and SMB the kernel emulates flock() with byte-range locks, so this lock would refuse HDF5's own
+  // flock() on the file: there the file is written as before, with HDF5's lock only.
+  if (struct statfs where{}; ::fstatfs(lock.fd_, &where) == 0 && is_network_file_system(where.f_type))
+    return lock;
   struct flock whole_file {};
   whole_file.l_type = F_WRLCK;
   whole_file.l_whence = SEEK_SET;  // l_start 0, l_len 0: every byte, however long the file grows

@@ -1,7 +1,8 @@
 // One writer per run file. HDF5 locks a file while it is open, but a SWMR writer drops that lock (so readers
 // can follow the run), and a second `--overwrite` run onto the same path would then truncate the first run's
 // file under it. A WriterLock is an open-file-description lock (fcntl F_OFD_SETLK) on the whole file, which
-// HDF5's own flock() neither takes nor releases, and which readers never ask for.
+// HDF5's own flock() neither takes nor releases, and which readers never ask for. Not on NFS or SMB, where
+// the kernel emulates flock() with byte-range locks that would collide with it: there HDF5's lock is all.
 //
 // Lifecycle: acquire() opens (creating if needed) and locks the path, before the file is created; the lock is
 // held until the WriterLock is destroyed, so a writer declares it before its HDF5 file handle. Threading:
