@@ -175,11 +175,13 @@ void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOption
     const std::string peer = socket.remote_endpoint(error).address().to_string();
     note(options, "host connected from " + peer);
     // One host at a time, as a frame's one control port. A host that calls while the served one is talking
-    // is told so and turned away; once the served one has been silent for longer than its own watchdog
-    // period (at least 2 s), it is taken for gone (a link that broke without a word reaching us: the host
-    // coming back to resume is the caller), and the caller is served.
+    // is told so and turned away; once the served one has been silent for half its watchdog period (at least
+    // 1 s; 2 s without a watchdog), it is taken for gone (a link that broke without a word reaching us: the
+    // host coming back to resume is the caller), and the caller is served, before the watchdog holds the
+    // frame.
     const auto another_host_waiting = [&](double silent_for) {
-      const double presumed_gone_after = std::max(2.0, session->watchdog_timeout());
+      const double watchdog = session->watchdog_timeout();
+      const double presumed_gone_after = watchdog > 0.0 ? std::max(1.0, 0.5 * watchdog) : 2.0;
       if (silent_for > presumed_gone_after) return true;
       asio::ip::tcp::socket caller(io);
       boost::system::error_code ignored;

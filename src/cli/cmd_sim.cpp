@@ -24,7 +24,7 @@ constexpr const char* sim_usage =
     "\n"
     "Serves the simulated press over the pressrig wire protocol (docs/wire-protocol.md), one host\n"
     "at a time (a caller is turned away with ERR 32 while the served host talks, and served once\n"
-    "that host has been silent past its watchdog period), until interrupted. Hosts connect with\n"
+    "that host has been silent for half its watchdog period), until interrupted. Hosts connect with\n"
     "`pressrig run --press tcp://HOST:PORT` or `--press serial:PATH`; the frame outlives a broken\n"
     "link, so a host can reconnect and resume (`--press tcp://HOST:PORT?resume=5`).\n"
     "\n"

@@ -1,7 +1,7 @@
 // The TCP frame serves one host at a time: a caller while the served host talks is turned away with
-// `R ? ERR 32`; once the served host has been silent longer than its watchdog period (at least 2 s), the
-// caller is served instead. That is what lets a host whose link broke without a word reaching the frame (a
-// half-open connection) come back and resume.
+// `R ? ERR 32`; once the served host has been silent for half its watchdog period (at least 1 s, 2 s without
+// a watchdog), the caller is served instead, before the watchdog holds the frame. That is what lets a host
+// whose link broke without a word reaching the frame (a half-open connection) come back and resume.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -28,6 +28,8 @@ TEST(ListenerHosts, ACallerWhileTheHostTalksIsTurnedAwayAndACallerAfterItFellSil
   ASSERT_TRUE(frame.failure().empty()) << frame.failure();
   RawClient served(frame.connect());
   ASSERT_TRUE(served.command("HELLO version=1").value_or(wire::Reply{}).ok());
+  ASSERT_TRUE(
+      served.command("WATCHDOG timeout=2").value_or(wire::Reply{}).ok());  // gone after 1 s of silence
 
   RawClient caller(frame.connect());
   const auto refusal = caller.next();
@@ -39,11 +41,11 @@ TEST(ListenerHosts, ACallerWhileTheHostTalksIsTurnedAwayAndACallerAfterItFellSil
   const auto still = served.command("PING");
   ASSERT_TRUE(still && still->ok());  // the served host keeps its frame
 
-  std::this_thread::sleep_for(std::chrono::milliseconds(2300));  // silent past the 2 s floor
+  std::this_thread::sleep_for(std::chrono::milliseconds(1300));  // silent past half its watchdog period
   RawClient next_host(frame.connect());
   const auto hello = next_host.command("HELLO version=1");
   ASSERT_TRUE(hello && hello->ok());
-  EXPECT_FALSE(served.next(std::chrono::milliseconds(300)));  // its connection was closed
+  EXPECT_TRUE(served.closed_by_frame());
 }
 
 // A link that breaks on the host's side only: reads and writes fail for the host, while the connection
@@ -87,11 +89,14 @@ TEST(ListenerHosts, AHostWhoseLinkBrokeHalfOpenResumesOnceTheFrameTakesItForGone
   ASSERT_TRUE(press.queue(hold).ok());
   ASSERT_TRUE(press.start().ok());
   std::uint64_t next_sequence = 0;
+  std::size_t watchdog_events = 0;
   auto poll_samples = [&](int polls) {
     for (int i = 0; i < polls; ++i) {
       PollResult result;
       press.poll(result, std::chrono::milliseconds(100));
       for (const frame::Sample& sample : result.samples) EXPECT_EQ(sample.sequence, next_sequence++);
+      for (const frame::FrameEvent& event : result.events)
+        watchdog_events += event.kind == frame::FrameEventKind::watchdog;
       if (!result.status.ok()) return result.status;
     }
     return PressStatus::success();
@@ -102,6 +107,7 @@ TEST(ListenerHosts, AHostWhoseLinkBrokeHalfOpenResumesOnceTheFrameTakesItForGone
   EXPECT_TRUE(status.ok()) << status.message;
   EXPECT_EQ(press.resumes(), 1u);
   EXPECT_GT(next_sequence, 30u);
+  EXPECT_EQ(watchdog_events, 0u) << "resumed before the frame's watchdog (2 s) held it";
 }
 
 }  // namespace

@@ -115,6 +115,21 @@ class RawClient {
     }
   }
 
+  // Whether the frame closed the connection within `patience` (lines still arriving are read and dropped).
+  bool closed_by_frame(std::chrono::milliseconds patience = std::chrono::milliseconds(2000)) {
+    const auto deadline = std::chrono::steady_clock::now() + patience;
+    for (auto now = std::chrono::steady_clock::now(); now < deadline;
+         now = std::chrono::steady_clock::now()) {
+      std::string received;
+      const auto status = transport_->read_some(
+          received, std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now));
+      if (status.code == wire::TransportStatus::Code::closed ||
+          status.code == wire::TransportStatus::Code::error)
+        return true;
+    }
+    return false;
+  }
+
   // Skips stream lines until the reply; nullopt on timeout.
   std::optional<wire::Reply> reply(std::chrono::milliseconds patience = std::chrono::milliseconds(2000)) {
     while (auto line = next(patience))
