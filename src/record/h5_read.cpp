@@ -17,12 +17,12 @@ constexpr unsigned swmr_metadata_read_attempts = 20;
 
 // SWMR read first: it is the only mode that opens a file whose writer is still running or was killed (the
 // superblock still says "open for writing"); plain read-only covers files written without SWMR.
-Handle open_for_reading(const std::string& path, const std::string& context) {
+Handle open_for_reading(const std::string& path, const std::string& context, bool heaps_checked) {
   std::error_code ignored;
   if (!std::filesystem::exists(path, ignored)) throw RecorderError(context + ": no such file");
   if (std::filesystem::is_directory(path, ignored)) throw RecorderError(context + ": is a directory");
   // Before HDF5 reads a string attribute from a damaged collection, which would crash it.
-  if (const std::string problem = global_heap_problem(path); !problem.empty())
+  if (const std::string problem = heaps_checked ? "" : global_heap_problem(path); !problem.empty())
     throw RecorderError(context + ": damaged file: " + problem);
   // A SWMR reader retries a metadata block whose checksum fails, in case it caught the writer mid-update,
   // sleeping twice as long before each retry: with HDF5's default of 100 attempts a corrupt block kept

@@ -19,8 +19,10 @@ namespace pressrig::record::h5 {
 
 // The file opened read-only: as a SWMR reader when it was written in SWMR mode (the only way to open a file
 // whose writer is still running or was killed), else plainly. Says so when it is missing, a directory or
-// truncated by a failed write (with the repair).
-Handle open_for_reading(const std::string& path, const std::string& context);
+// truncated by a failed write (with the repair). First, unless `heaps_checked` (a file this process opened
+// before, whose strings pressrig's writers never add to once they write in SWMR mode), its global heap is
+// checked (global_heap_check.hpp): a damaged one is refused.
+Handle open_for_reading(const std::string& path, const std::string& context, bool heaps_checked = false);
 
 // The `format` root attribute of a run file ("pressrig-run", "pressrig-dem-run"), "" when it has none: which
 // reader the file wants.

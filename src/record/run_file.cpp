@@ -200,7 +200,7 @@ void RunFile::refresh() {
   h5::silence_error_printing();
   const std::string context = context_of(path_);
   // A fresh open sees everything the writer has flushed; the end attributes and events may have changed too.
-  Handle file = h5::open_for_reading(path_, context);
+  Handle file = h5::open_for_reading(path_, context, true);
   attributes_ = read_run_attributes(file.get(), context);
   events_ = read_events(file.get(), context);
   read_new_samples(file.get(), context, samples_);
