@@ -38,7 +38,8 @@ constexpr const char* dem_usage =
     "  --steps N       number of steps, overriding the scene's `steps` (0: the grains as built, recorded)\n"
     "  --help          this text\n"
     "\n"
-    "exit codes: 0 the run completed; 2 the scene (or its particle file) is malformed or unphysical;\n"
+    "exit codes: 0 the run completed; 2 the scene (or its particle file) is malformed or unphysical, or\n"
+    "its grains need more memory than this machine has; 1 out of memory during the run (or a bug);\n"
     "4 the run ended failed: the integration blew up (message and step in the file and on stderr);\n"
     "5 the scene could not be read or the output could not be written; 64 a bad flag;\n"
     "130 interrupted (Ctrl-C, SIGTERM): the file keeps what was recorded, end_status aborted.\n";
@@ -192,6 +193,11 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     callbacks.stop_requested = [&stop, &file] {
       return stop.load(std::memory_order_relaxed) || file->failed();
     };
+    // the last step recorded, for a run that ends in an exception (no SceneResult comes back)
+    callbacks.records_done = [&result, recorded = callbacks.records_done](std::uint64_t step) {
+      result.steps_done = step;
+      if (recorded) recorded(step);
+    };
     result = dem::run_scene(loaded.scene, std::move(prepared.packing), callbacks);
     if (file->failed()) {
       status = dem_scene::end_failed;  // finish() reports it
@@ -214,8 +220,8 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     status = dem_scene::end_failed;
     result.stability.message = "out of memory: the system refused an allocation";
     code = exit_internal_error;
-    err << "pressrig dem: " << loaded.path << ": out of memory after " << result.steps_done
-        << " steps (the system refused an allocation; fewer grains, or a machine with more memory)\n";
+    err << "pressrig dem: " << loaded.path << ": out of memory after step " << result.steps_done
+        << " (the system refused an allocation; fewer grains, or a machine with more memory)\n";
   } catch (const std::exception& unexpected) {
     status = dem_scene::end_failed;
     result.stability.message = unexpected.what();

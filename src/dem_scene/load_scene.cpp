@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <new>
 #include <nlohmann/json.hpp>
@@ -68,14 +69,50 @@ LoadedScene load_scene_file(const std::string& path) {
   return loaded;
 }
 
+namespace {
+
+// What this process's memory cgroup still allows, or 0 when it sets no limit or there is none: a container's
+// or a batch job's limit is the one the kernel enforces, whatever the machine has. cgroup v2 (the "0::" line
+// of /proc/self/cgroup) or v1 (the "memory" controller's line).
+std::uint64_t cgroup_headroom_bytes() {
+  std::ifstream membership("/proc/self/cgroup");
+  std::string line;
+  std::string limit_file, usage_file;
+  while (std::getline(membership, line)) {
+    if (line.rfind("0::", 0) == 0 && limit_file.empty()) {
+      const std::string path = line.substr(3);
+      const std::string directory = "/sys/fs/cgroup" + (path == "/" ? std::string() : path);
+      limit_file = directory + "/memory.max";
+      usage_file = directory + "/memory.current";
+    }
+    if (const auto at = line.find(":memory:"); at != std::string::npos) {
+      const std::string path = line.substr(at + 8);
+      const std::string directory = "/sys/fs/cgroup/memory" + (path == "/" ? std::string() : path);
+      limit_file = directory + "/memory.limit_in_bytes";
+      usage_file = directory + "/memory.usage_in_bytes";
+    }
+  }
+  std::string limit_text;
+  std::uint64_t usage = 0;
+  if (!(std::ifstream(limit_file) >> limit_text) || limit_text == "max") return 0;
+  if (!(std::ifstream(usage_file) >> usage)) return 0;
+  const std::uint64_t limit = std::strtoull(limit_text.c_str(), nullptr, 10);
+  if (limit >= (std::uint64_t{1} << 62)) return 0;  // v1's "no limit" is a page-rounded 2^63
+  return limit > usage ? limit - usage : 1;
+}
+
+}  // namespace
+
 std::uint64_t available_memory_bytes() {
+  std::uint64_t available = 0;
   std::ifstream meminfo("/proc/meminfo");
-  std::string key;
+  std::string key, unit;
   std::uint64_t kilobytes = 0;
-  std::string unit;
   while (meminfo >> key >> kilobytes >> unit)
-    if (key == "MemAvailable:") return kilobytes * 1024;
-  return 0;  // unknown: no check
+    if (key == "MemAvailable:") available = kilobytes * 1024;
+  if (const std::uint64_t headroom = cgroup_headroom_bytes(); headroom > 0)
+    available = available == 0 ? headroom : std::min(available, headroom);
+  return available;  // 0: unknown, no check
 }
 
 std::string memory_problem(std::uint64_t grains, std::uint64_t available_bytes) {

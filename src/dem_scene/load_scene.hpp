@@ -70,7 +70,8 @@ PreparedScene prepare_scene(const LoadedScene& loaded);
 // The memory a grain may take, built and running: the bound, twice what 1M grains of the LAMMPS
 // packing hold while stepping (489 B), for the building's temporaries.
 inline constexpr double peak_bytes_per_grain = 1024.0;
-// MemAvailable of /proc/meminfo in bytes; 0 when unknown.
+// MemAvailable of /proc/meminfo, or what this process's memory cgroup still allows if less, in bytes; 0 when
+// unknown.
 std::uint64_t available_memory_bytes();
 // Why `grains` do not fit in `available_bytes` (empty when they do, or when `available_bytes` is 0);
 // prepare_scene refuses a generator's scene with it at /particles.
