@@ -14,6 +14,7 @@ const char* abort_notice = "";
 std::size_t abort_notice_length = 0;
 struct sigaction previous_int {};
 struct sigaction previous_term {};
+struct sigaction previous_hangup {};
 
 extern "C" void on_interrupt(int) {
   if (abort_flag == nullptr) return;
@@ -43,11 +44,15 @@ AbortSignals::AbortSignals(std::atomic<bool>& flag, const char* notice) {
   action.sa_flags = SA_RESTART;
   sigaction(SIGINT, &action, &previous_int);
   sigaction(SIGTERM, &action, &previous_term);
+  // A closed terminal (or a lost ssh session) ends the run as an interrupt does, not by the default kill,
+  // which left the frame loaded and the file unfinished.
+  sigaction(SIGHUP, &action, &previous_hangup);
 }
 
 AbortSignals::~AbortSignals() {
   sigaction(SIGINT, &previous_int, nullptr);
   sigaction(SIGTERM, &previous_term, nullptr);
+  sigaction(SIGHUP, &previous_hangup, nullptr);
   abort_flag = nullptr;
 }
 

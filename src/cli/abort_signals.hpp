@@ -1,7 +1,7 @@
-// Operator interrupts: SIGINT (Ctrl-C) and SIGTERM set an abort flag that the run polls (the run engine, the
-// DEM scene loop); the run then ends safely. A second interrupt while that is under way only repeats a
-// notice: the ending finishes. Constructed on the main thread before the run; the handler only stores to the
-// flag and writes the notice, which must outlive the object (a string literal).
+// Operator interrupts: SIGINT (Ctrl-C), SIGTERM and SIGHUP (the terminal closed) set an abort flag that the
+// run polls (the run engine, the DEM scene loop); the run then ends safely. A second interrupt while that is
+// under way only repeats a notice: the ending finishes. Constructed on the main thread before the run; the
+// handler only stores to the flag and writes the notice, which must outlive the object (a string literal).
 #pragma once
 
 #include <atomic>

@@ -67,7 +67,7 @@ analysis::StageRow stage_row(const record::PlanRow& row) {
 // short, and any stage after it has no figures.
 std::string early_end_note(const record::RunFile& file) {
   const std::string status = file.attribute("end_status");
-  if (status == "completed") return "";
+  if (status == record::to_string(record::EndStatus::completed)) return "";
   const record::SampleColumns& samples = file.samples();
   // The last stage of the plan with samples (those after it may carry the safe ending's tag).
   std::string where = "before its first sample";

@@ -160,7 +160,7 @@ int sim_command(const Args& args, std::ostream& out, std::ostream& err) {
     out << "pressrig sim: " << note << std::endl;
   };
   std::atomic<bool> stop{false};
-  AbortSignals signals(stop);
+  AbortSignals signals(stop, "stopping the simulated frame");
   try {
     if (!parsed.listen.empty())
       wire::serve_tcp(host, port, options, stop);

@@ -1,6 +1,7 @@
 #include "cli/option_parsing.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
@@ -83,7 +84,11 @@ std::uint64_t parse_seed(const std::string& text) {
 }
 
 double parse_non_negative(const std::string& flag, const std::string& text, bool allow_zero) {
+  // A plain decimal (1, 0.5, 2e-3): stod alone also takes leading spaces, hexadecimal and "inf".
+  const bool plain = !text.empty() && (std::isdigit(static_cast<unsigned char>(text[0])) || text[0] == '.') &&
+                     text.find_first_not_of("0123456789.eE+-") == std::string::npos;
   try {
+    if (!plain) throw std::invalid_argument("not a plain decimal");
     std::size_t used = 0;
     const double value = std::stod(text, &used);
     if (used == text.size() && std::isfinite(value) && (value > 0.0 || (allow_zero && value == 0.0)))

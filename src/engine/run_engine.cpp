@@ -95,7 +95,10 @@ class RunEngine::Session {
           e < polled.events.size() && (s >= polled.samples.size() || polled.events[e].time <= polled.samples[s].time);
       // What the frame streamed after the protocol's last stage was done belongs to no stage: it would
       // lengthen that stage in the file past its end. (The sample of the end's own instant is kept.)
-      if (!event_next && ended_on_schedule_ && polled.samples[s].time > schedule_end_time_) break;
+      if (!event_next && ended_on_schedule_ && polled.samples[s].time > schedule_end_time_) {
+        ++s;  // the poll's later events (a fault, an e-stop) are still the run's
+        continue;
+      }
       if (event_next)
         handle_event(polled.events[e++]);
       else

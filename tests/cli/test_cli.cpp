@@ -60,6 +60,8 @@ TEST_F(CliTest, RunRejectsBadFlagsNamingThem) {
       {{"run"}, "no protocol file"},
       {{"run", smoke, "--speed", "fast"}, "--speed \"fast\""},
       {{"run", smoke, "--speed", "-3x"}, "--speed \"-3x\""},
+      {{"run", smoke, "--speed", "0x1x"}, "--speed \"0x1x\""},  // hexadecimal, which stod takes
+      {{"run", smoke, "--speed", " 10x"}, "--speed \" 10x\""},
       {{"run", smoke, "--speed", "1e-300x"}, "the slowest pace offered is 0.5x"},
       {{"run", smoke, "--seed", "-1"}, "--seed \"-1\""},
       {{"run", smoke, "--seed", "12abc"}, "--seed \"12abc\""},
@@ -228,6 +230,20 @@ TEST_F(CliTest, OverwritingAFileAnotherRunIsWritingIsRefusedAndLeavesItsSamples)
   EXPECT_EQ(test::run_to_end(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file, "--overwrite"})
                 .exit_code,
             0);
+}
+
+// A closed terminal (SIGHUP) ends the run as Ctrl-C does: unloaded, the file finished. It was the default
+// kill: exit 129, the frame left loaded, the file still "running".
+TEST_F(CliTest, HangupEndsSafelyAsAnInterruptDoes) {
+  const std::string file = out("hangup.h5");
+  const auto run =
+      run_process(exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file}, SIGHUP,
+                  "stage 2/2", std::chrono::milliseconds(300));
+  EXPECT_EQ(run.exit_code, 130) << run.out << run.err;
+  const auto runfile = record::RunFile::open(file);
+  EXPECT_EQ(runfile.attribute("end_status"), "aborted");
+  ASSERT_GT(runfile.samples().size(), 10u);
+  EXPECT_LT(runfile.samples().load.back(), 10.0);  // unloaded
 }
 
 TEST_F(CliTest, KillNineLeavesAReadableFile) {

@@ -204,6 +204,7 @@ TEST(EngineOnSim, AFrameLimitTripIsStampedWithTheFramesTime) {
   const auto trip = std::find_if(run.recorded.events.begin(), run.recorded.events.end(),
                                  [](const auto& e) { return e.kind == record::EventKind::limit_trip; });
   ASSERT_NE(trip, run.recorded.events.end());
+  ASSERT_NE(trip->message.find("frame limit detector"), std::string::npos) << trip->message;
   EXPECT_GT(trip->time, 0.0) << trip->message;
   EXPECT_LE(trip->time, run.recorded.samples.back().time);
 }
