@@ -20,12 +20,18 @@ double CompactionLaw::update(double skeleton_stress) {
   const double played = std::clamp(played_stress_, skeleton_stress - parameters_.travel_threshold,
                                    skeleton_stress + parameters_.travel_threshold);
   const double travel = std::abs(played - played_stress_);
+  // The irreversible part counts loading travel only, twice: a symmetric cycle compacts the packing as much
+  // as its whole travel would, but an unloading does not. Driven by unloading too, its feedback in strain
+  // control (more compaction, so less stress, so more travel) has a gain of Y' de_i/dxi, about 5 on a fresh
+  // packing: the continuous law then has no solution, and the load collapsed to 0 within 15 ms of a slow
+  // unloading.
+  const double loading_travel = 2.0 * std::max(played - played_stress_, 0.0);
   played_stress_ = played;
   if (skeleton_stress > history_max_) raise_history(skeleton_stress);
   if (travel == 0.0) return plastic_strain();
 
   // Irreversible: exact update of the linear law in u, then e_i follows u logarithmically.
-  const double shaken = std::min(1.0, parameters_.rate / parameters_.log_strain * travel);
+  const double shaken = std::min(1.0, parameters_.rate / parameters_.log_strain * loading_travel);
   const double old_activation = activation_;
   activation_ += (1.0 - activation_) * shaken;
   const double ratio = (activation_ - old_activation) / old_activation;  // >= 0 since u <= 1

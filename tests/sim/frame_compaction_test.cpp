@@ -81,5 +81,29 @@ TEST(FrameCompaction, StrainStepOnAFreshPackingLoadsItMonotonically) {
   EXPECT_LT(off, 1e-4) << "strain follows its setpoint";
 }
 
+// Regression: a slow unloading in strain control (1e-5 1/s after a ramp to 1.5e-3) of a fresh packing. With
+// unloading travel driving the irreversible compaction too, its feedback (less stress, more compaction, less
+// stress) had a gain of ~5: the load fell from 1679 N to 0.1 N within 15 ms, 3 s into the unloading.
+TEST(FrameCompaction, SlowStrainUnloadingOfAFreshPackingLowersTheLoadSmoothly) {
+  auto frame = testing::make_frame("granular");
+  ASSERT_TRUE(frame->activate({}).accepted);
+  auto unload = testing::ramp(ControlMode::strain, 0.0, -1e-5, 1000.0, 2);
+  unload.duration = 3.0;
+  testing::run_segments(*frame, {testing::ramp(ControlMode::strain, 1.5e-3, 1e-4, 1000.0, 1), unload});
+  Recording recording;
+  testing::run_for(*frame, 19.0, recording);
+  ASSERT_EQ(recording.of_kind(frame::FrameEventKind::segment_done).size(), 2u);
+  double peak = 0.0, last = 0.0, steepest_fall = 0.0, previous = -1.0;
+  for (const auto& s : recording.samples) {
+    if (s.tag != 2) continue;
+    peak = std::max(peak, s.load);
+    if (previous >= 0.0) steepest_fall = std::max(steepest_fall, previous - s.load);
+    previous = last = s.load;
+  }
+  ASSERT_GT(peak, 1000.0);
+  EXPECT_GT(last, 0.8 * peak) << "3e-5 of strain off 1.5e-3 unloads a few percent of the load, not all of it";
+  EXPECT_LT(steepest_fall, 10.0) << "per 1 ms sample";
+}
+
 }  // namespace
 }  // namespace pressrig::sim

@@ -56,7 +56,9 @@ TEST(FrameTracking, LoadSineToSixteenKilonewtonsOnTheGranularColumn) {
 TEST(FrameTracking, LoadSineZeroToTwoKilonewtonsOnTheGranularColumn) {
   const auto error = load_sine_error("granular", 1000.0, 3);
   EXPECT_LT(error.max, 12.0) << "0.6% of the 2 kN range, through the zero-stiffness minimum";
-  EXPECT_LT(error.rms, 3.0);
+  // 0.2 % of the range: a fresh packing's first cycles compact it during each rise (3.4 N since the
+  // compaction counts loading only; 2.9 N when the falls compacted it too)
+  EXPECT_LT(error.rms, 4.0);
 }
 
 // The paper's fast step: 9.8e-3 1/s for 0.18 s at a 4 MPa confining stress (8.1 kN on the cup). Returns the
