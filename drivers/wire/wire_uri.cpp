@@ -1,6 +1,8 @@
 #include "drivers/wire/wire_uri.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "drivers/wire/wire_text.hpp"
 
@@ -12,33 +14,54 @@ namespace {
   throw PressError("press URI \"" + uri + "\": " + why);
 }
 
+// `least`: the shortest time the option can work with (s); 0 is also taken when `zero_is_off`.
 std::chrono::milliseconds duration_option(const std::string& uri, const std::string& key,
-                                          const std::string& value) {
+                                          const std::string& value, double least, bool zero_is_off,
+                                          const char* why_least) {
   double seconds = 0.0;
   if (!parse_number(value, seconds) || !(seconds >= 0.0) || seconds > 86400.0)
     bad(uri, key + "=" + value + ": expected seconds between 0 and 86400");
+  if (!(zero_is_off && seconds == 0.0) && seconds < least)
+    bad(uri, key + "=" + value + ": at least " + format_number(least) + " s" +
+                 (zero_is_off ? " (or 0: off)" : "") + ", " + why_least);
   return std::chrono::milliseconds(static_cast<long long>(std::llround(seconds * 1000.0)));
+}
+
+// The rates a serial port's termios setting offers (Linux), the ones a frame's line can run at.
+bool is_serial_rate(std::uint64_t baud) {
+  for (const std::uint64_t rate :
+       {50,     75,     110,     134,     150,     200,     300,     600,     1200,    1800,
+        2400,   4800,   9600,    19200,   38400,   57600,   115200,  230400,  460800,  500000,
+        576000, 921600, 1000000, 1152000, 1500000, 2000000, 2500000, 3000000, 3500000, 4000000})
+    if (rate == baud) return true;
+  return false;
 }
 
 void apply_option(const std::string& uri, WireUri& parsed, const std::string& key, const std::string& value) {
   std::uint64_t number = 0;
   if (key == "timeout") {
-    parsed.options.io_timeout = duration_option(uri, key, value);
+    parsed.options.io_timeout = duration_option(uri, key, value, 0.05, false, "the time a reply may take");
   } else if (key == "stall") {
-    parsed.options.stream_timeout = duration_option(uri, key, value);
+    parsed.options.stream_timeout =
+        duration_option(uri, key, value, 0.2, false, "longer than a slice of the stream (0.1 s)");
   } else if (key == "resume") {
-    parsed.options.resume_within = duration_option(uri, key, value);
+    parsed.options.resume_within = duration_option(uri, key, value, 0.0, true, "");
   } else if (key == "connect") {
-    parsed.connect_timeout = duration_option(uri, key, value);
+    parsed.connect_timeout = duration_option(uri, key, value, 0.05, false, "the time a connection may take");
   } else if (key == "watchdog") {
-    parsed.options.frame_watchdog = static_cast<double>(duration_option(uri, key, value).count()) / 1000.0;
+    // The host sends a heartbeat after 0.5 s without a line: a shorter watchdog holds the frame between them.
+    parsed.options.frame_watchdog =
+        static_cast<double>(
+            duration_option(uri, key, value, 1.0, true, "twice the host's 0.5 s heartbeat").count()) /
+        1000.0;
   } else if (key == "window") {
     if (!parse_unsigned(value, number) || number == 0 || number > 10000)
       bad(uri, "window: expected 1..10000");
     parsed.options.credit_window = static_cast<std::uint32_t>(number);
   } else if (parsed.kind == WireUri::Kind::serial && key == "baud") {
-    if (!parse_unsigned(value, number) || number < 50 || number > 4000000)
-      bad(uri, "baud: expected 50..4000000");
+    if (!parse_unsigned(value, number) || !is_serial_rate(number))
+      bad(uri, "baud=" + value +
+                   ": expected a serial line rate such as 9600, 19200, 38400, 57600, 115200 or 921600");
     parsed.serial.baud = static_cast<unsigned>(number);
   } else if (parsed.kind == WireUri::Kind::serial && key == "parity") {
     if (value == "none")
@@ -98,13 +121,17 @@ WireUri parse_wire_uri(const std::string& uri) {
   }
   if (question == std::string::npos) return parsed;
   std::string query = uri.substr(question + 1);
+  std::vector<std::string> given;
   std::size_t start = 0;
   while (start <= query.size()) {
     const std::size_t amp = query.find('&', start);
     const std::string item = query.substr(start, amp == std::string::npos ? std::string::npos : amp - start);
     const std::size_t equals = item.find('=');
     if (equals == std::string::npos || equals == 0) bad(uri, "option \"" + item + "\" is not KEY=VALUE");
-    apply_option(uri, parsed, item.substr(0, equals), item.substr(equals + 1));
+    const std::string key = item.substr(0, equals);
+    if (std::find(given.begin(), given.end(), key) != given.end()) bad(uri, key + " is given twice");
+    given.push_back(key);
+    apply_option(uri, parsed, key, item.substr(equals + 1));
     if (amp == std::string::npos) break;
     start = amp + 1;
   }

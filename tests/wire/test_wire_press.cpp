@@ -248,6 +248,27 @@ TEST(WireUri, MalformedUrisThrowNamingTheUri) {
   }
 }
 
+// Values that parse but make a run impossible: each refused naming the option and what it needs.
+TEST(WireUri, OptionsNoRunCanWorkWithAreRefusedSayingWhy) {
+  const std::vector<std::pair<const char*, const char*>> cases = {
+      {"tcp://h:1?timeout=0", "timeout=0: at least 0.05 s"},
+      {"tcp://h:1?stall=0", "stall=0: at least 0.2 s"},
+      {"tcp://h:1?watchdog=0.1", "watchdog=0.1: at least 1 s (or 0: off), twice the host's 0.5 s heartbeat"},
+      {"tcp://h:1?timeout=1&timeout=2", "timeout is given twice"},
+      {"serial:/dev/x?baud=12345", "baud=12345: expected a serial line rate"},
+  };
+  for (const auto& [uri, expected] : cases) {
+    try {
+      parse_wire_uri(uri);
+      ADD_FAILURE() << uri << " was accepted";
+    } catch (const PressError& error) {
+      EXPECT_NE(std::string(error.what()).find(expected), std::string::npos) << error.what();
+    }
+  }
+  EXPECT_EQ(parse_wire_uri("tcp://h:1?watchdog=0").options.frame_watchdog, 0.0);  // off
+  EXPECT_EQ(parse_wire_uri("serial:/dev/x?baud=921600").serial.baud, 921600u);
+}
+
 TEST(WireUri, SerialDeviceThatDoesNotExistIsAPressError) {
   EXPECT_THROW(open_wire_press("serial:/nonexistent/tty?baud=115200"), PressError);
 }
