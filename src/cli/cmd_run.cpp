@@ -37,7 +37,9 @@ constexpr const char* run_usage =
     "Runs a protocol file on a press and records the run to one HDF5 file.\n"
     "\n"
     "options:\n"
-    "  --press URI               sim (default: the embedded simulated press)\n"
+    "  --press URI               sim (default: the embedded simulated press), tcp://HOST:PORT or\n"
+    "                            serial:DEVICE (docs/wire-protocol.md); the next four options are the\n"
+    "                            embedded press's (a frame on the wire has its own: `pressrig sim`)\n"
     "  --specimen MODEL          simulated specimen: granular (default) or elastic\n"
     "  --specimen-param NAME=V   override a specimen model parameter (SI value), repeatable\n"
     "  --seed N                  seed of the simulated press (default 1)\n"
@@ -68,9 +70,12 @@ struct RunArgs {
 
 RunArgs parse_run_args(const Args& args) {
   RunArgs parsed;
+  std::vector<std::string> simulator_options;  // given, and meaningful for the embedded press only
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& arg = args[i];
     std::string name, value;
+    if (arg == "--specimen" || arg == "--specimen-param" || arg == "--seed" || arg == "--speed")
+      simulator_options.push_back(arg);
     if (arg == "--help" || arg == "-h") {
       parsed.help = true;
     } else if (arg == "--press") {
@@ -119,6 +124,11 @@ RunArgs parse_run_args(const Args& args) {
     } catch (const PressError& malformed) {
       throw UsageError{std::string("--press: ") + malformed.what()};
     }
+    // The frame at the other end has its own specimen, seed and pace: taken here they would be ignored, and
+    // written into the file as if they had been used.
+    if (!simulator_options.empty())
+      throw UsageError{simulator_options.front() + " applies to the embedded simulated press; a frame at " +
+                       parsed.press + " has its own (give them to `pressrig sim`)"};
   }
   check_specimen_options(parsed.sim.specimen_model, parsed.sim.specimen_parameters);
   return parsed;

@@ -60,6 +60,8 @@ TEST_F(CliTest, RunRejectsBadFlagsNamingThem) {
       {{"run"}, "no protocol file"},
       {{"run", smoke, "--speed", "fast"}, "--speed \"fast\""},
       {{"run", smoke, "--speed", "-3x"}, "--speed \"-3x\""},
+      {{"run", smoke, "--press", "tcp://127.0.0.1:9", "--seed", "9"},
+       "--seed applies to the embedded simulated press"},
       {{"run", smoke, "--speed", "0x1x"}, "--speed \"0x1x\""},  // hexadecimal, which stod takes
       {{"run", smoke, "--speed", " 10x"}, "--speed \" 10x\""},
       {{"run", smoke, "--speed", "1e-300x"}, "the slowest pace offered is 0.5x"},

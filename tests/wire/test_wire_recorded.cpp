@@ -22,10 +22,10 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
 record::SampleColumns record_run(const std::string& press, const std::vector<std::string>& server_flags = {},
                                  const std::string& uri_options = "") {
   const std::string file = scratch_path(".h5");
-  std::vector<std::string> args{"run", smoke,   "--specimen", "granular", "--seed",
-                                "5",   "--out", file,         "--quiet"};
+  std::vector<std::string> args{"run", smoke, "--out", file, "--quiet"};
   Finished run;
   if (press == "sim") {
+    args.insert(args.end(), {"--specimen", "granular", "--seed", "5"});  // the server's own, on the wire
     run = run_to_end(exe, args);
   } else {
     // No --once: a host that resumes comes back on a second connection.
