@@ -25,6 +25,7 @@
 #include "engine/terminal_progress.hpp"
 #include "protocol/display.hpp"
 #include "protocol/load_protocol.hpp"
+#include "protocol/plan_summary.hpp"
 #include "record/run_recorder.hpp"
 
 namespace pressrig::cli {
@@ -227,6 +228,9 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_io_error;
   }
 
+  for (const auto& stage : plan.stages)  // even with --quiet: a run that may not end by itself
+    if (const std::string why = protocol::open_ended(stage); !why.empty())
+      err << "pressrig run: warning: " << why << '\n';
   if (!parsed.quiet) {
     out << "pressrig run: " << plan.name << " (" << plan.stages.size() << " stages, "
         << protocol::show_duration(plan.estimated_duration) << " of protocol time) on " << press->description()

@@ -35,10 +35,15 @@ std::string TerminalProgress::status_line(const RunProgress& progress) const {
   std::string cycles;
   if (progress.cycle_count > 0)
     cycles = "  cycle " + std::to_string(progress.cycle) + "/" + std::to_string(progress.cycle_count);
-  std::snprintf(text, sizeof text, "%s%s  t %s  left %s%s  load %.4g kN  stress %.4g MPa", progress.stage_name.c_str(),
-                cycles.c_str(), protocol::show_duration(progress.elapsed).c_str(),
-                progress.remaining_is_lower_bound ? ">" : "", protocol::show_duration(progress.remaining).c_str(),
-                progress.load * 1e-3, progress.stress * 1e-6);
+  // What is left of stages whose length depends on the specimen is unknown: "> 0:00:00.00" said nothing.
+  const std::string left = progress.remaining_is_lower_bound && !(progress.remaining > 0.0)
+                               ? "unknown"
+                               : std::string(progress.remaining_is_lower_bound ? ">" : "") +
+                                     protocol::show_duration(progress.remaining);
+  std::snprintf(text, sizeof text, "%s%s  t %s  left %s  load %.4g kN  stress %.4g MPa",
+                progress.stage_name.c_str(), cycles.c_str(),
+                protocol::show_duration(progress.elapsed).c_str(), left.c_str(), progress.load * 1e-3,
+                progress.stress * 1e-6);
   return text;
 }
 

@@ -64,6 +64,18 @@ std::string stage_figures(const PlannedStage& stage, double area) {
 
 }  // namespace
 
+std::string open_ended(const PlannedStage& stage) {
+  const frame::Segment& segment = stage.segment;
+  if (std::isfinite(segment.duration) && segment.duration > 0.0) return "";
+  const bool holds = segment.kind == frame::SegmentKind::hold;
+  const bool cycles_on = segment.kind == frame::SegmentKind::sine && segment.cycles == 0;
+  if (!holds && !cycles_on) return "";
+  const std::string what = holds ? "holds" : "cycles";
+  return "stage " + std::to_string(stage.index) + " (" + stage.name + ") " + what +
+         (segment.until.empty() ? " with no end" : " until its `until` is met, with no duration") +
+         ": if the specimen never gets there it " + what + " until stopped (give it a duration as a bound)";
+}
+
 void print_plan_summary(const StagePlan& plan, std::ostream& out) {
   const double area = plan.sample.area();
   out << "protocol  " << plan.name << "\n";
@@ -89,6 +101,8 @@ void print_plan_summary(const StagePlan& plan, std::ostream& out) {
       << ")\n";
   out << "limits    stroke " << show_position(plan.limits.max_stroke) << ", speed "
       << show_speed(plan.limits.max_rate) << "\n";
+  for (const auto& stage : plan.stages)
+    if (const std::string why = open_ended(stage); !why.empty()) out << "warning   " << why << "\n";
 }
 
 nlohmann::json plan_summary_json(const StagePlan& plan) {
@@ -103,7 +117,12 @@ nlohmann::json plan_summary_json(const StagePlan& plan) {
                       {"pointer", stage.source_pointer},
                       {"estimated_duration_s", std::isfinite(duration) ? nlohmann::json(duration) : nlohmann::json()}});
   }
+  nlohmann::json open = nlohmann::json::array();
+  for (const auto& stage : plan.stages)
+    if (const std::string why = open_ended(stage); !why.empty())
+      open.push_back({{"index", stage.index}, {"why", why}});
   return {{"name", plan.name},
+          {"open_ended_stages", open},
           {"source", plan.source_path},
           {"sha256", plan.source_sha256},
           {"stages", stages},

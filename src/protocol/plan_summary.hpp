@@ -16,4 +16,8 @@ void print_plan_summary(const StagePlan& plan, std::ostream& out);
 // The same content as JSON, SI values (for `validate --json` and scripts).
 nlohmann::json plan_summary_json(const StagePlan& plan);
 
+// Why `stage` may never end (a hold, or cycles without a count, bounded by no duration: only its `until`
+// ends it, or nothing), or empty. Ramps end at their target or run into a limit.
+std::string open_ended(const PlannedStage& stage);
+
 }  // namespace pressrig::protocol

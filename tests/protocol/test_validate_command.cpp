@@ -89,6 +89,31 @@ TEST(ValidateCommand, ASlowSamplingRateIsShownAsAPeriodAndItsStream) {
   EXPECT_NE(r.out.find("sampling 0.03333 Hz (every 30 s), streamed at 10 Hz"), std::string::npos) << r.out;
 }
 
+// A hold that only its `until` ends: at --speed max on the embedded press one ran 33 h of frame time into
+// a 713 MB file in 20 s. Valid, with a warning; with a duration as its bound, no warning.
+TEST(ValidateCommand, AHoldThatOnlyItsUntilEndsIsWarnedOf) {
+  const std::string path = scratch_protocol(
+      "open_hold",
+      approach_then(R"({"name": "wait", "kind": "hold", "control": "stress", "until": "position >= 5 mm"})"));
+  const auto r = run({path});
+  EXPECT_EQ(r.code, cli::exit_ok) << r.err;
+  EXPECT_NE(r.out.find("warning   stage 1 (wait) holds until its `until` is met, with no duration"),
+            std::string::npos)
+      << r.out;
+  const auto json = run({path, "--json"});
+  std::filesystem::remove(path);
+  EXPECT_NE(json.out.find("\"open_ended_stages\""), std::string::npos) << json.out;
+  EXPECT_NE(json.out.find("\"index\": 1"), std::string::npos) << json.out;
+
+  const std::string bounded = scratch_protocol(
+      "bounded_hold",
+      approach_then(R"({"name": "wait", "kind": "hold", "control": "stress", "duration": "1 h",
+                                        "until": "position >= 5 mm"})"));
+  const auto b = run({bounded});
+  std::filesystem::remove(bounded);
+  EXPECT_EQ(b.out.find("warning"), std::string::npos) << b.out;
+}
+
 TEST(ValidateCommand, SetOverridesAParameter) {
   const auto r = run({shipped("relaxation-fast.json"), "--set", "confining=1 MPa"});
   EXPECT_EQ(r.code, cli::exit_ok) << r.err;
