@@ -23,8 +23,8 @@ double CompactionLaw::update(double skeleton_stress) {
   // The irreversible part counts loading travel only, twice: a symmetric cycle compacts the packing as much
   // as its whole travel would, but an unloading does not. Driven by unloading too, its feedback in strain
   // control (more compaction, so less stress, so more travel) has a gain of Y' de_i/dxi, about 5 on a fresh
-  // packing: the continuous law then has no solution, and the load collapsed to 0 within 15 ms of a slow
-  // unloading.
+  // packing: the continuous law then has no solution, and 3 s into a slow unloading the load fell from
+  // 1679 N to 0 within 15 ms.
   const double loading_travel = 2.0 * std::max(played - played_stress_, 0.0);
   played_stress_ = played;
   if (skeleton_stress > history_max_) raise_history(skeleton_stress);
