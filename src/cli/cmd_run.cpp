@@ -197,7 +197,10 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   }
 
   auto logger = std::make_shared<spdlog::logger>("engine", std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
-  logger->set_level(parsed.verbose ? spdlog::level::debug : spdlog::level::err);
+  // --quiet: the summary alone says how the run ended (the engine's error line only repeated it)
+  logger->set_level(parsed.verbose ? spdlog::level::debug
+                    : parsed.quiet ? spdlog::level::off
+                                   : spdlog::level::err);
 
   std::unique_ptr<Press> press;
   std::optional<engine::RunEngine> engine;

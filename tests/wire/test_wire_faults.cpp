@@ -55,6 +55,8 @@ TEST_P(WireFaults, RunEndsAsDocumentedAndTheFileKeepsWhatArrived) {
   run_with_fault(transport, fault, result);
   EXPECT_EQ(result.run.exit_code, fault.exit_code) << result.run.out << result.run.err;
   EXPECT_NE(result.run.out.find(fault.message), std::string::npos) << result.run.out << result.run.err;
+  // --quiet: the summary says it once; the engine's log line no longer repeats it on stderr
+  EXPECT_EQ(result.run.err.find("[engine]"), std::string::npos) << result.run.err;
 
   const record::RunFile file = record::RunFile::open(result.file);
   EXPECT_EQ(file.attribute("end_status"), fault.exit_code == 3 ? "limit_tripped" : "failed");
