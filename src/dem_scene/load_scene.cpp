@@ -128,6 +128,10 @@ std::string memory_problem(std::uint64_t grains, std::uint64_t available_bytes) 
 }
 
 PreparedScene prepare_scene(const LoadedScene& loaded) {
+  return prepare_scene(loaded, available_memory_bytes());
+}
+
+PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_bytes) {
   const dem::Scene& s = loaded.scene;
   dem::Packing packing;
   const auto at = [&](const std::string& pointer, const std::string& message) {
@@ -141,7 +145,7 @@ PreparedScene prepare_scene(const LoadedScene& loaded) {
       : s.particles.kind == dem::ParticleSource::Kind::fcc
           ? 4 * std::uint64_t(s.particles.fcc_cells) * s.particles.fcc_cells * s.particles.fcc_cells
           : 0;
-  if (const std::string problem = memory_problem(generated, available_memory_bytes()); !problem.empty())
+  if (const std::string problem = memory_problem(generated, available_bytes); !problem.empty())
     throw at("/particles", problem);
   try {
     packing = dem::build_packing(s);

@@ -64,8 +64,10 @@ struct PreparedScene {
 };
 
 // Builds the packing (reading the particle file or running the generator), checks it and the time step;
-// throws SceneError with the particle file's line or the time step's place in the scene file.
-PreparedScene prepare_scene(const LoadedScene& loaded);
+// throws SceneError with the particle file's line or the time step's place in the scene file. A generator
+// whose grains `available_bytes` cannot hold (memory_problem below) is refused before it runs.
+PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_bytes);
+PreparedScene prepare_scene(const LoadedScene& loaded);  // with available_memory_bytes()
 
 // The memory a grain may take, built and running: the bound, twice what 1M grains of the LAMMPS
 // packing hold while stepping (489 B), for the building's temporaries.

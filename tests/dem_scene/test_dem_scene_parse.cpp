@@ -524,13 +524,18 @@ TEST(DemSceneParse, PlainTableHasNoPeriodicBox) {
 }
 
 // What parse_scene cannot know until the grains exist: checked by prepare_scene, before any output.
-std::vector<protocol::Diagnostic> preparation_problems_of(const std::string& text) {
+// `available_bytes`: the memory prepare_scene takes the machine to have (0: this machine's own).
+std::vector<protocol::Diagnostic> preparation_problems_of(const std::string& text,
+                                                          std::uint64_t available_bytes = 0) {
   LoadedScene loaded;
   loaded.path = "scene.json";
   loaded.text = text;
   loaded.scene = parse_scene(loaded.text, loaded.path, ".");
   try {
-    prepare_scene(loaded);
+    if (available_bytes > 0)
+      prepare_scene(loaded, available_bytes);
+    else
+      prepare_scene(loaded);
   } catch (const SceneError& error) {
     return error.diagnostics();
   }
@@ -574,13 +579,11 @@ TEST(DemSceneParse, AGeneratorThisMachineCannotHoldIsRefusedBeforeBuilding) {
 
   const std::string text = replaced(valid_scene, R"("source": "random_gas", "count": 50,)",
                                     R"("source": "fcc", "fcc_cells": 292,)");
-  const std::uint64_t available = available_memory_bytes();
-  if (available == 0 || available > std::uint64_t{100} << 30)
-    GTEST_SKIP() << "this machine holds 1e8 grains, or does not say how much memory it has";
-  const auto problems = preparation_problems_of(text);  // before building: building would take 100 GB
+  // on a machine of this project's kind (24 GiB): refused before building, which would take 100 GB
+  const auto problems = preparation_problems_of(text, std::uint64_t{24} << 30);
   ASSERT_EQ(problems.size(), 1u);
   EXPECT_EQ(problems[0].pointer, "/particles");
-  EXPECT_NE(problems[0].message.find("grains need about"), std::string::npos)
+  EXPECT_NE(problems[0].message.find("9.96e+07 grains need about 102 GB"), std::string::npos)
       << protocol::format(problems[0]);
 }
 
