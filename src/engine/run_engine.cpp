@@ -95,7 +95,7 @@ class RunEngine::Session {
           e < polled.events.size() && (s >= polled.samples.size() || polled.events[e].time <= polled.samples[s].time);
       // What the frame streamed after the protocol's last stage was done belongs to no stage: it would
       // lengthen that stage in the file past its end. (The sample of the end's own instant is kept.)
-      if (!event_next && ended_on_schedule_ && polled.samples[s].time > schedule_end_time_) {
+      if (!event_next && last_stage_end_ && polled.samples[s].time > *last_stage_end_) {
         ++s;  // the poll's later events (a fault, an e-stop) are still the run's
         continue;
       }
@@ -217,8 +217,7 @@ class RunEngine::Session {
             outcome_.status = EndStatus::completed;
             outcome_.message = "all " + std::to_string(plan_.stages.size()) + " stages completed";
             phase_ = Phase::finished;
-            ended_on_schedule_ = true;
-            schedule_end_time_ = event.time;
+            last_stage_end_ = event.time;
           }
         }
         break;
@@ -392,8 +391,7 @@ class RunEngine::Session {
   const std::atomic<bool>& abort_requested_;
   LimitSupervisor supervisor_;
   AcquisitionFilter filter_;
-  bool ended_on_schedule_ = false;  // the protocol's last stage is done
-  double schedule_end_time_ = 0.0;  // frame s of that end
+  std::optional<double> last_stage_end_;  // frame s at which the protocol's last stage was done
   double last_event_time_ = 0.0;    // frame s of the latest event emitted
   bool distrusted_ = false;  // a sample the run could not trust ended it: later samples are not kept
   double area_ = plan_.sample.area();

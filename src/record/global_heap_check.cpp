@@ -9,6 +9,8 @@
 #include <cstring>
 #include <vector>
 
+#include "record/superblock.hpp"
+
 namespace pressrig::record {
 
 namespace {
@@ -79,11 +81,8 @@ std::string global_heap_problem(const std::string& path) {
     return {};
   }
   const auto file_size = static_cast<std::uint64_t>(status.st_size);
-  // The layout read below has 8-byte lengths (superblock versions 2 and 3, byte 10): our files, and most.
-  unsigned char superblock[11] = {};
-  static const unsigned char signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-  if (::pread(fd, superblock, sizeof superblock, 0) != static_cast<ssize_t>(sizeof superblock) ||
-      std::memcmp(superblock, signature, sizeof signature) != 0 || superblock[8] < 2 || superblock[10] != 8) {
+  // The layout read below has 8-byte lengths: our files, and most.
+  if (superblock_size_of_lengths(path) != 8) {
     ::close(fd);
     return {};
   }

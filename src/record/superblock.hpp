@@ -1,5 +1,5 @@
-// Private to pressrig_record: reads the one superblock field HDF5's API cannot give for a file it refuses to
-// open. Stateless; any thread.
+// Private to pressrig_record: reads superblock fields HDF5's API cannot give (for a file it refuses to open,
+// or before it reads one). Stateless; any thread.
 #pragma once
 
 #include <cstdint>
@@ -10,5 +10,9 @@ namespace pressrig::record {
 // The end-of-file address stored in the superblock of a run file (the space HDF5 allocated in it, in bytes);
 // 0 when the file is unreadable or not a version 2/3 superblock with 8-byte offsets.
 std::uint64_t superblock_end_of_file(const std::string& path);
+
+// The superblock's size of lengths in bytes (the width of every stored size, global heap objects' included);
+// 0 when the file is unreadable or not a version 2/3 superblock.
+unsigned superblock_size_of_lengths(const std::string& path);
 
 }  // namespace pressrig::record
