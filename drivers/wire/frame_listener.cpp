@@ -120,6 +120,31 @@ void open_pty(Pty& pty, const std::string& link_path) {
   if (::symlink(slave_name, link_path.c_str()) != 0) fail(std::string("symlink to ") + slave_name);
 }
 
+// Accepts the host calling on `acceptor` and tells it, with `R ? ERR 32`, that the frame serves `peer`.
+void turn_away(asio::ip::tcp::acceptor& acceptor, const std::string& peer, const ListenerOptions& options) {
+  asio::ip::tcp::socket caller(acceptor.get_executor());
+  boost::system::error_code ignored;
+  acceptor.accept(caller, ignored);
+  if (ignored) return;
+  wire::Reply busy;
+  busy.id_known = false;
+  busy.error = wire::ErrorCode::busy;
+  busy.message = "busy: this frame serves the host connected from " + peer + " (one host at a time)";
+  const std::string line = wire::seal(wire::encode(busy));
+  asio::write(caller, asio::buffer(line), ignored);
+  const std::string caller_address = caller.remote_endpoint(ignored).address().to_string();
+  // Closing with the caller's command unread would reset the connection, and a reset can discard the line
+  // before the caller reads it: end our side, and take what it sends for a moment (at most 50 ms).
+  caller.shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
+  const double give_up = host_seconds() + 0.05;
+  char unread[4096];
+  for (pollfd waiting{caller.native_handle(), POLLIN, 0}; host_seconds() < give_up;) {
+    if (::poll(&waiting, 1, 10) > 0 && ::read(caller.native_handle(), unread, sizeof unread) <= 0) break;
+  }
+  caller.close(ignored);
+  note(options, "turned away a host from " + caller_address + ": serving " + peer);
+}
+
 }  // namespace
 
 std::string listen_host_problem(const std::string& host) {
@@ -183,27 +208,7 @@ void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOption
       const double watchdog = session->watchdog_timeout();
       const double presumed_gone_after = watchdog > 0.0 ? std::max(1.0, 0.5 * watchdog) : 2.0;
       if (silent_for > presumed_gone_after) return true;
-      asio::ip::tcp::socket caller(io);
-      boost::system::error_code ignored;
-      acceptor.accept(caller, ignored);
-      if (ignored) return false;
-      wire::Reply busy;
-      busy.id_known = false;
-      busy.error = wire::ErrorCode::busy;
-      busy.message = "busy: this frame serves the host connected from " + peer + " (one host at a time)";
-      const std::string line = wire::seal(wire::encode(busy));
-      asio::write(caller, asio::buffer(line), ignored);
-      const std::string caller_address = caller.remote_endpoint(ignored).address().to_string();
-      // Closing with the caller's command unread would reset the connection, and a reset can discard the
-      // line before the caller reads it: end our side, and take what it sends for a moment (at most 50 ms).
-      caller.shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
-      const double give_up = host_seconds() + 0.05;
-      char unread[4096];
-      for (pollfd waiting{caller.native_handle(), POLLIN, 0}; host_seconds() < give_up;) {
-        if (::poll(&waiting, 1, 10) > 0 && ::read(caller.native_handle(), unread, sizeof unread) <= 0) break;
-      }
-      caller.close(ignored);
-      note(options, "turned away a host from " + caller_address + ": serving " + peer);
+      turn_away(acceptor, peer, options);
       return false;
     };
     const SessionEnd end =
