@@ -41,6 +41,17 @@ std::string stage_label(const StageRow& row) {
   return "stage " + std::to_string(row.index) + (row.name.empty() ? "" : " (" + row.name + ")");
 }
 
+// The sample of the tick on which the step reached its target is tagged with the hold, which begins on that
+// tick (a sample at a stage boundary belongs to the stage that starts there). It is the state just after the
+// perturbation, the paper's Ds(0); the step's own last sample is a tick short of the target.
+std::size_t step_end_index(const RunInput& in, const StageRow& hold, const SampleRange& step_range,
+                           const SampleRange& hold_range) {
+  constexpr double same_tick = 1e-6;  // s: far below any tick or sampling interval
+  const bool hold_starts_with_a_sample =
+      std::isfinite(hold.start_time) && std::abs(in.time[hold_range.first] - hold.start_time) <= same_tick;
+  return hold_starts_with_a_sample ? hold_range.first : step_range.last;
+}
+
 RelaxationResult analyze_relaxation(const RunInput& in, const StageRow& step, const StageRow& hold,
                                     const SampleRange& step_range, const SampleRange& hold_range,
                                     const AnalysisOptions& options) {
@@ -50,9 +61,10 @@ RelaxationResult analyze_relaxation(const RunInput& in, const StageRow& step, co
   result.name = hold.name;
   const std::size_t baseline_index = step_range.first - 1;  // caller ensures step_range.first > 0
   result.baseline_stress = in.stress[baseline_index];
-  result.step_end_time = in.time[step_range.last];
-  result.step_stress = in.stress[step_range.last] - result.baseline_stress;
-  result.step_strain = in.strain[step_range.last] - in.strain[baseline_index];
+  const std::size_t end_index = step_end_index(in, hold, step_range, hold_range);
+  result.step_end_time = std::isfinite(hold.start_time) ? hold.start_time : in.time[end_index];
+  result.step_stress = in.stress[end_index] - result.baseline_stress;
+  result.step_strain = in.strain[end_index] - in.strain[baseline_index];
   if (!(std::abs(result.step_stress) > 0.0) || !std::isfinite(result.step_stress)) {
     result.fit.status = RelaxationFitStatus::degenerate;
     result.fit.message = "no stress step: Ds(0) is zero or not finite, so Ds(t)/Ds(0) is undefined";
@@ -61,7 +73,8 @@ RelaxationResult analyze_relaxation(const RunInput& in, const StageRow& step, co
   const RelaxationSeries series =
       relaxation_series(in.time, in.stress, result.baseline_stress, result.step_stress, result.step_end_time,
                         hold_range.first, hold_range.last + 1);
-  result.step_duration = result.step_end_time - in.time[baseline_index];
+  const double step_start = std::isfinite(step.start_time) ? step.start_time : in.time[baseline_index];
+  result.step_duration = result.step_end_time - step_start;
   RelaxationFitOptions fit_options = options.relaxation;
   if (options.skip_step_duration && std::isfinite(result.step_duration)) {
     fit_options.min_time = std::max(fit_options.min_time, result.step_duration);

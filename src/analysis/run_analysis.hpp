@@ -7,8 +7,10 @@
 //
 // Stage identification (from the plan rows, the /plan table):
 //   relaxation hold: a "hold" stage in "strain" control directly after a "step" stage in "strain" control;
-//     baseline = stress of the last sample before the step, t = 0 and Ds(0) at the step's last sample; the
-//     fit starts at t = the step's duration.
+//     baseline = stress of the last sample before the step; t = 0 at the hold's start_time, where the step
+//     reached its target, and Ds(0) from the sample of that tick (the hold's first; the step's last sample
+//     when the hold has none there or its start is unknown); the fit starts at t = the step's duration
+//     (start_time to start_time; from the baseline sample when the step's start is unknown).
 //   cycle stage: any "cycle" stage; t = 0 at its start_time (the first sample's time when unknown).
 //   release: after a cycle stage (and before the next one), the first "load"/"stress"/"position" stage whose
 //     last sample's |load| is below release_load_fraction of the cycle stage's peak load. Its final height is
@@ -70,8 +72,8 @@ struct RelaxationResult {
   double baseline_stress = not_available;  // Pa
   double step_stress = not_available;      // Ds(0), Pa
   double step_strain = not_available;      // strain change over the step
-  double step_end_time = not_available;    // s, frame clock: t = 0 of the fit
-  double step_duration = not_available;    // s, from the baseline sample to the step's last sample
+  double step_end_time = not_available;    // s, frame clock: t = 0 of the fit (the hold's stage_start)
+  double step_duration = not_available;    // s, stage_start of the step to that of the hold
   RelaxationFit fit;
 };
 

@@ -151,6 +151,39 @@ TEST(RunAnalysis, AStressJumpAgainstTheStrainStepIsNoted) {
       << analysis.notes[0];
 }
 
+// As the engine records a step: the sample of the tick on which the strain reached its target is the hold's
+// first, at the hold's stage_start, and the step's own samples stop a tick short of the target. An elastic
+// specimen, whose stress follows the strain and then stays, must give Ds(t)/Ds(0) = 1 and the whole step.
+TEST(RunAnalysis, DsZeroIsTakenWhereTheStepReachedItsTarget) {
+  SyntheticRun run;
+  run.stages = {
+      {0, "settle", "hold", "stress"}, {1, "step", "step", "strain"}, {2, "relax", "hold", "strain"}};
+  const double modulus = step_stress / 1.76e-3;                                // Pa per unit strain
+  for (int i = 0; i < 20; ++i) run.add(0, 0.1, confinement, released_strain);  // 10 Hz, the last at 2.0 s
+  run.stages[1].start_time = 2.05;  // between two settle samples, as on a frame
+  run.clock = 2.05;
+  const int ticks = 180;  // 0.18 s at 1 kHz
+  for (int i = 1; i <= ticks; ++i) {
+    const double strain = 1.76e-3 * i / ticks;
+    run.add(i < ticks ? 1 : 2, 1e-3, confinement + modulus * strain, released_strain + strain);
+  }
+  run.stages[2].start_time = run.time.back();
+  for (int k = 1; k <= 100; ++k) {
+    run.add(2, run.stages[2].start_time + 1e-3 * std::pow(10.0, k / 20.0) - run.clock,
+            confinement + step_stress, released_strain + 1.76e-3);
+  }
+  const RunAnalysis analysis = analyze_run(run.input());
+  ASSERT_EQ(analysis.relaxations.size(), 1u);
+  const RelaxationResult& relax = analysis.relaxations[0];
+  EXPECT_NEAR(relax.step_strain, 1.76e-3, 1e-12);
+  EXPECT_NEAR(relax.step_stress, step_stress, 1e-6);
+  EXPECT_DOUBLE_EQ(relax.step_end_time, run.stages[2].start_time);
+  EXPECT_NEAR(relax.step_duration, 0.18, 1e-9);  // from the step's start, not from the settle's last sample
+  ASSERT_NE(relax.fit.status, RelaxationFitStatus::degenerate) << relax.fit.message;
+  EXPECT_NEAR(relax.fit.A.value, 1.0, 1e-9);
+  EXPECT_NEAR(relax.fit.t_first, 0.18, 0.02);  // the fit starts after the step's duration
+}
+
 TEST(RunAnalysis, CyclesThatDoNotUnloadHaveNoRelease) {
   SyntheticRun run = ladder_and_relaxation();
   for (std::size_t i = 0; i < run.stage.size(); ++i) {

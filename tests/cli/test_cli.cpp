@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
 
@@ -124,6 +125,24 @@ TEST_F(CliTest, TheFileRecordsEverythingThePlanWasCompiledFrom) {
             std::string::npos);
   EXPECT_EQ(runfile.attribute("protocol_base1_sha256").size(), 64u);
   EXPECT_EQ(runfile.attribute("protocol_overrides"), "confining=1 MPa\nrelax_time=10 s\nsettle_time=1 s\n");
+}
+
+// The whole pipeline on a specimen that cannot relax: the paper's fast step, recorded by the engine and
+// fitted by `analyze`, must come out as the step the protocol asked for and a ratio Ds(t)/Ds(0) of exactly 1.
+TEST_F(CliTest, AnElasticSpecimenRelaxesNotAtAll) {
+  const std::string file = out("elastic.h5");
+  const auto run =
+      run_process(exe, {"run", source_dir + "/protocols/relaxation-fast.json", "--specimen", "elastic",
+                        "--set", "settle_time=1 s", "--set", "relax_time=100 s", "--quiet", "--out", file});
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  const auto analyzed = run_process(exe, {"analyze", file, "--json"});
+  ASSERT_EQ(analyzed.exit_code, 0) << analyzed.err;
+  const nlohmann::json json = nlohmann::json::parse(analyzed.out);
+  ASSERT_EQ(json["relaxations"].size(), 1u) << analyzed.out;
+  const auto& relax = json["relaxations"][0];
+  EXPECT_NEAR(relax["step_strain"].get<double>(), 1.76e-3, 1e-6);
+  EXPECT_NEAR(relax["step_duration_s"].get<double>(), 0.18, 2e-3);
+  EXPECT_NEAR(relax["fit"]["A"]["value"].get<double>(), 1.0, 2e-4) << relax.dump();
 }
 
 TEST_F(CliTest, InvalidProtocolGivesItsPlaceAndExitTwo) {
