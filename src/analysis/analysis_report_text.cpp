@@ -113,8 +113,10 @@ void write_text_report(std::ostream& out, const RunAnalysis& analysis, const Sam
       << value(sample.cup_diameter * 1e3) << " mm, mass " << value(sample.mass) << " kg, grain density "
       << value(sample.density) << " kg/m^3\n";
   if (analysis.empty()) {
+    // A run cut short can plan such stages and record none of them: the notes name those.
     out << "Nothing to analyse: no relaxation hold (strain hold after a strain step), cycle stage or release "
-           "in this run.\n";
+           "with samples in this run"
+        << (analysis.notes.empty() ? ".\n" : "; see the notes below.\n");
   }
   write_relaxations(out, analysis);
   write_compactions(out, analysis);

@@ -221,5 +221,18 @@ TEST(AnalysisReport, LadderTableListsEachRelease) {
   EXPECT_TRUE(json["releases"][0]["final_load_N"].is_null());  // NaN is written as null
 }
 
+// A run cut short before its relaxation hold: the report says there is nothing with samples, and points to
+// the note that names the hold, instead of denying that the run has one.
+TEST(AnalysisReport, NothingToAnalysePointsToTheNotesWhenAStageHadNoSamples) {
+  analysis::RunAnalysis result;
+  result.notes.push_back("stage 4 (relax): relaxation hold without samples (run ended early?)");
+  std::ostringstream text;
+  analysis::write_text_report(text, result, {fill_height, diameter, 0.2, 2500.0}, "cut.h5");
+  EXPECT_NE(text.str().find("Nothing to analyse: no relaxation hold (strain hold after a strain step), cycle "
+                            "stage or release with samples in this run; see the notes below."),
+            std::string::npos)
+      << text.str();
+}
+
 }  // namespace
 }  // namespace pressrig::cli
