@@ -26,9 +26,16 @@ SimulatedFrame::SimulatedFrame(const FrameParameters& parameters, std::unique_pt
   compliance_ = 1.0 / parameters_.frame_stiffness;
   integral_gain_ = 4.0 * std::numbers::pi * std::numbers::pi * parameters_.control_bandwidth *
                    parameters_.integral_bandwidth;
-  identity_ = {"pressrig", "SimulatedFrame (" + specimen_->name() + " specimen)", parameters_.serial,
-               "pressrig-sim 1", parameters_.load_capacity, parameters_.stroke, parameters_.max_speed,
-               parameters_.servo_rate, parameters_.servo_rate};
+  // The seed is in the identity so that a host driving this frame over the wire can record it.
+  identity_ = {"pressrig",
+               "SimulatedFrame (" + specimen_->name() + ", seed " + std::to_string(seed) + ")",
+               parameters_.serial,
+               "pressrig-sim 1",
+               parameters_.load_capacity,
+               parameters_.stroke,
+               parameters_.max_speed,
+               parameters_.servo_rate,
+               parameters_.servo_rate};
   stream_divider_ = static_cast<std::uint32_t>(std::max(1.0, std::round(parameters_.servo_rate / 100.0)));
   measure();
 }

@@ -71,10 +71,14 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, s
     if (!attribute("end_message").empty()) out << ": " << attribute("end_message");
     out << "\n";
   }
-  out << "press           " << attribute("press") << " (" << attribute("press_uri") << ")\n"
-      << "specimen model  " << attribute("specimen_model") << ", seed " << attribute("seed") << ", speed "
-      << attribute("speed") << "\n"
-      << "software        " << attribute("software_version") << "\n";
+  out << "press           " << attribute("press") << " (" << attribute("press_uri") << ")\n";
+  if (attribute("seed").empty()) {
+    out << "specimen model  not recorded: the frame was on the wire (its own is in press)\n";
+  } else {
+    out << "specimen model  " << attribute("specimen_model") << ", seed " << attribute("seed") << ", speed "
+        << attribute("speed") << "\n";
+  }
+  out << "software        " << attribute("software_version") << "\n";
 
   const auto& sample = run.sample();
   out << "sample          " << sample.material << ": cup diameter " << number(sample.cup_diameter, "m")
@@ -116,7 +120,11 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
                            "protocol_sha256"})
     report[name] = run.attribute(name);
   report["format_version"] = integer_from_text<std::int64_t>(run.attribute("format_version"));
-  report["seed"] = integer_from_text<std::uint64_t>(run.attribute("seed"));
+  if (run.attribute("seed").empty()) {
+    report["seed"] = nullptr;  // a frame on the wire: its seed is not the host's to know
+  } else {
+    report["seed"] = integer_from_text<std::uint64_t>(run.attribute("seed"));
+  }
   report["end_status"] = summary.end_status;
   report["interrupted"] = summary.interrupted;
   const auto& sample = run.sample();

@@ -219,9 +219,11 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   meta.start_time_utc = utc_now("%Y-%m-%dT%H:%M:%SZ");
   meta.press = press->description();
   meta.press_uri = parsed.press;
-  meta.specimen_model = parsed.press == "sim" ? parsed.sim.specimen_model : "";
-  meta.seed = parsed.sim.seed;
-  meta.speed = parsed.speed_text;
+  if (parsed.press == "sim") {
+    meta.specimen_model = parsed.sim.specimen_model;
+    meta.seed = parsed.sim.seed;
+    meta.speed = parsed.speed_text;
+  }
 
   std::unique_ptr<record::RunRecorder> recorder;
   try {

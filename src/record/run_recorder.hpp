@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -63,8 +64,10 @@ struct RunMetadata {
   std::string press;           // Press::description()
   std::string press_uri;       // "sim", "tcp://..."
   std::string specimen_model;  // "elastic", "granular", "" for hardware
-  std::uint64_t seed = 0;
-  std::string speed;           // "max", "realtime", "10x"
+  // The embedded simulated press's: a frame on the wire has its own, which this host cannot know (pressrig's
+  // simulated frame names its specimen and seed in `press`). Not written when empty.
+  std::optional<std::uint64_t> seed;
+  std::string speed;  // "max", "realtime", "10x"
 };
 
 enum class EndStatus : std::uint8_t { completed, aborted, limit_tripped, failed };

@@ -58,6 +58,35 @@ TEST(InspectCommand, SummarizesACompletedRunAsText) {
   EXPECT_EQ(result.out.find("INTERRUPTED"), std::string::npos);
 }
 
+// A run on a frame over the wire: the host knows no seed or pace of that frame, so the file has none, and
+// inspect says where the frame's own identity is instead of printing the embedded press's defaults.
+TEST(InspectCommand, AWirePressRunRecordsNoSeedOfItsOwn) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("wire.h5");
+  record::RunMetadata meta = record::testing::run_metadata();
+  meta.press = "wire press tcp://127.0.0.1:5025 (pressrig SimulatedFrame (elastic, seed 5))";
+  meta.press_uri = "tcp://127.0.0.1:5025";
+  meta.specimen_model.clear();
+  meta.seed.reset();
+  meta.speed.clear();
+  auto recorder = record::RunRecorder::create(path, record::testing::compaction_plan(), meta);
+  for (std::uint64_t i = 0; i < 10; ++i) recorder->append(synthetic_sample(i));
+  std::string error;
+  ASSERT_TRUE(recorder->finish(record::EndStatus::completed, "done", error)) << error;
+
+  const Outcome text = inspect({path});
+  ASSERT_EQ(text.code, exit_ok) << text.err;
+  EXPECT_NE(text.out.find("specimen model  not recorded: the frame was on the wire (its own is in press)"),
+            std::string::npos)
+      << text.out;
+  EXPECT_EQ(text.out.find("seed 1,"), std::string::npos) << text.out;
+  const Outcome json = inspect({"--json", path});
+  ASSERT_EQ(json.code, exit_ok) << json.err;
+  const auto report = nlohmann::json::parse(json.out);
+  EXPECT_TRUE(report["seed"].is_null());
+  EXPECT_EQ(report["speed"], "");
+}
+
 TEST(InspectCommand, JsonCarriesTheSameSummary) {
   ScratchDirectory scratch;
   const std::string path = write_completed_run(scratch);

@@ -119,13 +119,17 @@ TEST(FrameStream, DifferentSeedGivesDifferentNoise) {
 }
 
 TEST(FrameStream, IdentityDescribesTheFrame) {
-  auto frame = testing::make_frame("granular");
+  auto frame = testing::make_frame("granular", 18446744073709551557ULL);
   const auto& identity = frame->identity();
   EXPECT_EQ(identity.load_capacity, 300e3);
   EXPECT_EQ(identity.stroke, 0.1);
   EXPECT_GE(identity.max_speed, 1e-3) << "faster than the paper's 0.75 mm/s step";
   EXPECT_EQ(identity.servo_rate, 1000.0);
   EXPECT_NE(identity.model.find("granular"), std::string::npos);
+  // A host on the wire records the identity, not its own --seed: the seed must be in it, whole, and the
+  // model must fit the 60 characters the wire carries.
+  EXPECT_NE(identity.model.find("seed 18446744073709551557"), std::string::npos) << identity.model;
+  EXPECT_LE(identity.model.size(), 60u) << identity.model;
 }
 
 }  // namespace

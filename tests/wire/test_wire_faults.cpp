@@ -109,6 +109,21 @@ TEST(WireFaultsTiming, SlowRepliesWithinTheTimeoutStillComplete) {
   std::remove(result.file.c_str());
 }
 
+// The frame on the wire has its own specimen and seed (5 here); the host's --seed default (1) and pace are
+// not the frame's, so the file records the frame's identity and none of the host's own.
+TEST(WireRunFile, RecordsTheFramesSeedNotTheHosts) {
+  FaultRun result;
+  run_with_fault("tcp", FaultCase{"none", {}, "", 0, "completed"}, result);
+  ASSERT_EQ(result.run.exit_code, 0) << result.run.out << result.run.err;
+  const record::RunFile file = record::RunFile::open(result.file);
+  EXPECT_NE(file.attribute("press").find("SimulatedFrame (granular, seed 5)"), std::string::npos)
+      << file.attribute("press");
+  EXPECT_EQ(file.attribute("seed"), "");
+  EXPECT_EQ(file.attribute("speed"), "");
+  EXPECT_EQ(file.attribute("specimen_model"), "");
+  std::remove(result.file.c_str());
+}
+
 TEST(WireFaultsTiming, RepliesLaterThanTheTimeoutFailTheLinkBeforeAnyFile) {
   FaultRun result;
   run_with_fault("tcp", FaultCase{"delay", {"--delay-replies", "1"}, "?timeout=0.2", 4, ""}, result);
