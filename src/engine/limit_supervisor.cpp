@@ -18,12 +18,35 @@ bool is_set(double limit) { return std::isfinite(limit) && limit > 0.0; }
 
 }  // namespace
 
-std::optional<LimitTrip> LimitSupervisor::check(const frame::Sample& sample) const {
+std::optional<LimitTrip> LimitSupervisor::check(const frame::Sample& sample) {
   if (is_set(limits_.max_load) && std::abs(sample.load) > limits_.max_load)
     return LimitTrip{describe("load", sample.load, limits_.max_load, "kN", 1e-3)};
   if (is_set(limits_.max_stroke) && std::abs(sample.position) > limits_.max_stroke)
     return LimitTrip{describe("position", sample.position, limits_.max_stroke, "mm", 1e3)};
-  return std::nullopt;
+  return check_speed(sample);
+}
+
+std::optional<LimitTrip> LimitSupervisor::check_speed(const frame::Sample& sample) {
+  if (!is_set(limits_.max_rate) || !std::isfinite(sample.time) || !std::isfinite(sample.position))
+    return std::nullopt;
+  if (!span_started_) {
+    span_started_ = true;
+    span_time_ = sample.time;
+    span_position_ = sample.position;
+    return std::nullopt;
+  }
+  const double span = sample.time - span_time_;
+  if (span < speed_span) return std::nullopt;
+  const double travel = std::abs(sample.position - span_position_);
+  span_time_ = sample.time;
+  span_position_ = sample.position;
+  const double limit = runaway_factor * limits_.max_rate;
+  if (travel <= limit * span + position_allowance) return std::nullopt;
+  std::ostringstream text;
+  text.precision(4);
+  text << "crosshead speed " << travel / span * 60e3 << " mm/min over " << span << " s exceeds "
+       << runaway_factor << " x the limit max rate " << limits_.max_rate * 60e3 << " mm/min";
+  return LimitTrip{text.str()};
 }
 
 std::vector<frame::LimitDetector> LimitSupervisor::frame_detectors(double margin) const {

@@ -1,8 +1,17 @@
 // LimitSupervisor: the host's watch over the protocol's software limits, sample by sample.
 //
-// The frame's own limit detectors (armed from the same limits, slightly wider, see frame_detectors()) act first
-// and in the controller; this is the second line that ends the run when a sample leaves the envelope. Owned and
-// called by the engine's thread; check() is on the sample path, so it only compares numbers.
+// The frame's own limit detectors (armed from the same limits, slightly wider, see frame_detectors()) act
+// first and in the controller; this is the second line that ends the run when a sample leaves the envelope.
+// Owned and called by the engine's thread; check() is on the sample path, so it only compares numbers. It is
+// given every streamed sample in order and keeps where the current crosshead-speed span began.
+//
+// Crosshead speed is measured over spans of at least speed_span of frame time: a difference of two samples 1
+// ms apart is the position sensor's noise (1 um of it reads as 60 mm/min). It trips above
+// runaway_factor times max_rate, plus position_allowance over the span. max_rate bounds what a stage commands
+// (checked at load time); in load, stress and strain control the crosshead also takes up the frame's
+// deflection and runs faster than the commanded rate (the paper's 0.18 s step, 44.8 mm/min of strain rate
+// times height, moves it at 64.5 mm/min), so only a runaway trips this: a specimen giving way in load
+// control, a servo gone wrong.
 #pragma once
 
 #include <optional>
@@ -20,16 +29,25 @@ struct LimitTrip {
 
 class LimitSupervisor {
  public:
+  static constexpr double speed_span = 0.1;           // s of frame time
+  static constexpr double runaway_factor = 2.0;       // times max_rate
+  static constexpr double position_allowance = 5e-6;  // m over a span: a few um of sensor noise
+
   explicit LimitSupervisor(const protocol::Limits& limits) : limits_(limits) {}
 
-  std::optional<LimitTrip> check(const frame::Sample& sample) const;
+  std::optional<LimitTrip> check(const frame::Sample& sample);
 
   // Detectors for the frame controller: the same envelope widened by `margin` (a fraction), action unload, so
   // the frame itself unloads if the host is too slow to react.
   std::vector<frame::LimitDetector> frame_detectors(double margin = 0.05) const;
 
  private:
+  std::optional<LimitTrip> check_speed(const frame::Sample& sample);
+
   protocol::Limits limits_;
+  bool span_started_ = false;
+  double span_time_ = 0.0;      // s, frame clock
+  double span_position_ = 0.0;  // m
 };
 
 }  // namespace pressrig::engine

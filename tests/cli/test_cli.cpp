@@ -207,6 +207,19 @@ TEST_F(CliTest, LimitTripEndsSafelyWithExitThree) {
   EXPECT_LT(runfile.samples().load.back(), 10.0);  // unloaded
 }
 
+// A load step whose load stays within every limit drives the crosshead at hundreds of mm/min: the crosshead
+// speed limit, which no load-time check can bound in load control, trips it, and the run ends unloaded.
+TEST_F(CliTest, ACrossheadRunawayTripsTheSpeedLimit) {
+  const std::string file = out("runaway.h5");
+  const auto run = run_process(
+      exe, {"run", test_protocols + "runaway-speed.json", "--specimen", "elastic", "--out", file, "--quiet"});
+  EXPECT_EQ(run.exit_code, 3) << run.out << run.err;
+  EXPECT_NE(run.out.find("crosshead speed"), std::string::npos) << run.out;
+  const auto runfile = record::RunFile::open(file);
+  EXPECT_EQ(runfile.attribute("end_status"), "limit_tripped");
+  EXPECT_LT(runfile.samples().load.back(), 10.0);  // unloaded
+}
+
 TEST_F(CliTest, InterruptEndsSafelyAndKeepsACompleteFile) {
   const std::string file = out("interrupted.h5");
   const auto run = run_process(
