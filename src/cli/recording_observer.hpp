@@ -12,6 +12,10 @@ class RecordingObserver : public engine::RunObserver {
   explicit RecordingObserver(record::RunRecorder& recorder) : recorder_(recorder) {}
   void on_sample(const record::RecordedSample& sample) override { recorder_.append(sample); }
   void on_event(const record::RunEvent& event) override { recorder_.add_event(event); }
+  std::string failure() const override {
+    const std::string failed = recorder_.write_failure();
+    return failed.empty() ? failed : "recording failed: " + failed;
+  }
 
  private:
   record::RunRecorder& recorder_;

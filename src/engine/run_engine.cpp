@@ -64,6 +64,9 @@ class RunEngine::Session {
       watch_link(polled);
       if (phase_ == Phase::running && abort_requested_.load())
         begin_safe_ending(EndStatus::aborted, EventKind::abort, "operator abort: ending safely");
+      if (phase_ == Phase::running)
+        if (const std::string failed = observer_failure(); !failed.empty())
+          begin_safe_ending(EndStatus::failed, EventKind::error, failed + "; ending safely");
       publish_progress();
     }
 
@@ -374,6 +377,12 @@ class RunEngine::Session {
         observer_failed("unknown exception");
       }
     }
+  }
+
+  std::string observer_failure() const {
+    for (const RunObserver* observer : engine_.observers_)
+      if (std::string failed = observer->failure(); !failed.empty()) return failed;
+    return {};
   }
 
   void observer_failed(const std::string& what) {

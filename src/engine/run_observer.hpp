@@ -36,6 +36,9 @@ class RunObserver {
   virtual void on_event(const record::RunEvent& event) = 0;
   // Called at most once per poll of the press.
   virtual void on_progress(const RunProgress&) {}
+  // Asked once per poll: non-empty when this observer can no longer do its job (the recorder cannot write any
+  // more), and what failed. The engine then ends the run safely rather than run on with nothing recorded.
+  virtual std::string failure() const { return {}; }
 };
 
 }  // namespace pressrig::engine

@@ -1,5 +1,6 @@
 #include "record/h5_handle.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -44,6 +45,24 @@ herr_t collect_description(unsigned depth, const H5E_error2_t* entry, void* clie
   return 0;
 }
 
+// A failed system call (a full disk, an I/O error) is described by HDF5's innermost entry as "file write
+// failed: time = ..., filename = ..., errno = 28, error message = 'No space left on device', ...", followed
+// by a dozen layers that add nothing an operator can act on: the system's reason is what they need.
+std::string system_reason(const std::string& chain) {
+  const std::string errno_key = "errno = ";
+  const std::string message_key = "error message = '";
+  const std::size_t at_errno = chain.find(errno_key);
+  const std::size_t at_message = chain.find(message_key);
+  if (at_errno == std::string::npos || at_message == std::string::npos) return {};
+  const std::size_t message_begin = at_message + message_key.size();
+  const std::size_t message_end = chain.find('\'', message_begin);
+  if (message_end == std::string::npos) return {};
+  const std::size_t errno_begin = at_errno + errno_key.size();
+  const std::size_t errno_end = chain.find_first_not_of("0123456789", errno_begin);
+  return chain.substr(message_begin, message_end - message_begin) + " (errno " +
+         chain.substr(errno_begin, errno_end - errno_begin) + ")";
+}
+
 [[noreturn]] void fail(const std::string& context, const char* call) {
   throw RecorderError(context + ": " + call + " failed: " + take_error_stack());
 }
@@ -61,6 +80,8 @@ std::string take_error_stack() {
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, collect_description, &text);
   H5Eclear2(H5E_DEFAULT);
   if (text.empty()) return "no HDF5 error detail";
+  if (std::string reason = system_reason(text); !reason.empty()) return reason;
+  std::replace(text.begin(), text.end(), '\n', ' ');  // one message, one line
   // A write that fails on a full disk leaves one such chain per chunk it could not flush, several kB of the
   // same reason: the first entries say it.
   constexpr std::size_t max_bytes = 1000;

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <ctime>
+#include <mutex>
 #include <thread>
 
 #include "record/run_file_writer.hpp"
@@ -66,15 +67,24 @@ class Hdf5RunRecorder final : public RunRecorder {
     std::string end_message = message;
     error.clear();
     if (!write_error_.empty()) {
-      // The run's own ending is kept in the message; the file says it is incomplete.
+      // The run's own ending is kept in the message (unless it already names the failure, as a run that ended
+      // because of it does); the file says it is incomplete.
       end_status = to_string(EndStatus::failed);
-      end_message = "recording failed (run ended " + to_string(status) + ": " + message + "): " + write_error_;
+      if (message.find(write_error_) == std::string::npos)
+        end_message =
+            "recording failed (run ended " + to_string(status) + ": " + message + "): " + write_error_;
       error = write_error_;
     }
     std::string close_error;
     const bool closed = file_->finish(end_status, end_message, utc_now(), !write_error_.empty(), close_error);
-    if (!closed) error += (error.empty() ? "" : "; ") + close_error;
+    if (!close_error.empty()) error += (error.empty() ? "" : "; ") + close_error;
     return closed && write_error_.empty();
+  }
+
+  std::string write_failure() const override {
+    if (!write_failed_.load(std::memory_order_acquire)) return {};
+    const std::lock_guard lock(failure_mutex_);
+    return failure_;
   }
 
   std::uint64_t samples_written() const override { return written_.load(std::memory_order_relaxed); }
@@ -110,8 +120,19 @@ class Hdf5RunRecorder final : public RunRecorder {
         if (write_error_.empty()) file_->flush(write_error_);
         next_flush = now + flush_interval;
       }
+      publish_failure();
       if (work.closed) return;
     }
+  }
+
+  // Writer thread: the first write error, for write_failure() on the run's thread.
+  void publish_failure() {
+    if (write_error_.empty() || write_failed_.load(std::memory_order_relaxed)) return;
+    {
+      const std::lock_guard lock(failure_mutex_);
+      failure_ = write_error_;
+    }
+    write_failed_.store(true, std::memory_order_release);
   }
 
   // Writes rows [rows_taken_, end) of the block whose rows come next in the file.
@@ -127,6 +148,9 @@ class Hdf5RunRecorder final : public RunRecorder {
   std::unique_ptr<SampleBlock> block_;  // the producer's block being filled
   std::atomic<std::uint64_t> written_{0};
   std::string write_error_;  // writer thread's until it is joined
+  std::atomic<bool> write_failed_{false};
+  mutable std::mutex failure_mutex_;
+  std::string failure_;            // a copy of the first write error, under failure_mutex_
   std::uint64_t next_serial_ = 0;  // writer thread: serial of the block whose rows come next
   std::size_t rows_taken_ = 0;     // writer thread: rows of that block already in the file
   bool finished_ = false;

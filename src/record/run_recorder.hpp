@@ -86,6 +86,10 @@ class RunRecorder {
   // Returns false (and says why in `error`) if the file could not be completed; samples written so far stay.
   virtual bool finish(EndStatus status, const std::string& message, std::string& error) = 0;
 
+  // Empty while the file is being written; once a write has failed (a full disk), what failed. Safe from any
+  // thread: the run's thread asks, so that it can end the run instead of running on unrecorded.
+  virtual std::string write_failure() const = 0;
+
   virtual std::uint64_t samples_written() const = 0;
   // After finish(): the samples the file holds, which after a write error are those of its last flush.
   virtual std::uint64_t samples_in_file() const = 0;

@@ -348,9 +348,10 @@ TEST_F(CliTest, DemOntoAFullDiskExitsFiveWithoutCrashing) {
   EXPECT_LT(err.size(), 4000u) << "the reason, not HDF5's whole error stack";
 }
 
-// A press run whose file stops taking writes still runs to its end, and then says how
-// many samples the file holds, those of its last flush, rather than how many the engine kept.
-TEST_F(CliTest, RunOntoAFullDiskSaysHowManySamplesTheFileHolds) {
+// A press run whose file stops taking writes ends safely at once, rather than run on unrecorded to the end of
+// its 10 min hold, says why in one line, and says how many samples the file holds, those of its last flush,
+// rather than how many the engine kept.
+TEST_F(CliTest, RunOntoAFullDiskEndsSafelyAndSaysHowManySamplesTheFileHolds) {
   const std::string file = out("full.h5");
   const std::string out_path = out("run.out"), err_path = out("run.err");
   const auto ended = run_onto_a_full_disk<2 << 20>(
@@ -369,6 +370,12 @@ TEST_F(CliTest, RunOntoAFullDiskSaysHowManySamplesTheFileHolds) {
   EXPECT_NE(said.find("(those of its last successful flush)"), std::string::npos) << said;
   EXPECT_GT(in_file, 0u) << said;
   EXPECT_LT(in_file, kept) << said;
+  EXPECT_NE(said.find("failed: recording failed: "), std::string::npos) << said;
+  EXPECT_NE(said.find("File too large (errno 27); ending safely"), std::string::npos) << said;
+  // At 100 Hz the whole 600 s hold is 60 000 samples; the 2 MB cap is full after about 30 000.
+  EXPECT_LT(kept, 50'000u) << "ran on unrecorded: " << said;
+  const std::string err = test::read_text(err_path);
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line, not HDF5's error stack: " << err;
 }
 
 // `--out` naming one of the run's inputs would replace it with the run file (the particle file is not kept in
