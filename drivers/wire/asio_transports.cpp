@@ -2,12 +2,19 @@
 // then cancel() dance either way.
 #include "drivers/wire/asio_transports.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <termios.h>
+#include <unistd.h>
+
 #include <array>
 #include <boost/asio/connect.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/serial_port.hpp>
 #include <boost/asio/write.hpp>
+#include <cerrno>
+#include <cstring>
 
 namespace pressrig::wire {
 
@@ -22,6 +29,31 @@ TransportStatus from_error(const error_code& error, const std::string& endpoint)
       error == asio::error::broken_pipe)
     return {TransportStatus::Code::closed, endpoint + ": closed by the other end (" + error.message() + ")"};
   return {TransportStatus::Code::error, endpoint + ": " + error.message()};
+}
+
+// Opens a serial device as Asio's serial_port::open() would (raw, 8N1), but takes an exclusive lock on it
+// first: a serial line cannot tell two hosts apart, so a second one's HELLO would reset the frame under a
+// run, and Asio's open() already changes the line settings of the host that holds it. The lock (flock, the
+// convention of serial tools, pyserial's exclusive=True among them; TIOCEXCL does not stop root) goes with
+// the descriptor: closing it releases it, a reconnect takes it again.
+int open_locked(const std::string& device, const std::string& endpoint) {
+  const int fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw TransportError(endpoint + ": cannot open: " + std::strerror(errno));
+  auto refuse = [&](const std::string& why) {
+    ::close(fd);
+    throw TransportError(endpoint + ": cannot open: " + why);
+  };
+  // Any other failure means no such locks there: the device is used unlocked, as before.
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK)
+    refuse(
+        "another process holds this device (an exclusive lock on it: one host per line); nothing was sent");
+  termios line{};
+  if (::tcgetattr(fd, &line) != 0) refuse(std::strerror(errno));
+  ::cfmakeraw(&line);
+  line.c_iflag |= IGNPAR;
+  line.c_cflag |= CREAD | CLOCAL;
+  if (::tcsetattr(fd, TCSANOW, &line) != 0) refuse(std::strerror(errno));
+  return fd;
 }
 
 template <typename Stream>
@@ -122,8 +154,12 @@ std::unique_ptr<ByteTransport> open_serial(const std::string& device, const Seri
   auto io = std::make_unique<asio::io_context>();
   asio::serial_port port(*io);
   error_code error;
-  port.open(device, error);
-  if (error) throw TransportError(endpoint + ": cannot open: " + error.message());
+  const int fd = open_locked(device, endpoint);
+  port.assign(fd, error);
+  if (error) {
+    ::close(fd);
+    throw TransportError(endpoint + ": cannot open: " + error.message());
+  }
   using asio::serial_port_base;
   const auto parity = settings.parity == SerialSettings::Parity::none   ? serial_port_base::parity::none
                       : settings.parity == SerialSettings::Parity::even ? serial_port_base::parity::even

@@ -24,6 +24,9 @@ struct SerialSettings {
   unsigned stop_bits = 1;  // 1 or 2
 };
 
+// Locks the device (flock, exclusive) before it touches the line, until close(): while one host holds it,
+// another opener (this driver, or a tool that keeps the convention) gets TransportError "another process
+// holds this device", having sent nothing.
 std::unique_ptr<ByteTransport> open_serial(const std::string& device, const SerialSettings& settings);
 
 }  // namespace pressrig::wire

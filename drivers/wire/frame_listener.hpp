@@ -4,8 +4,9 @@
 // Lifecycle: serve_tcp()/serve_pty() block the calling thread, one host at a time (one frame session for
 // all connections: a HELLO starts afresh, HELLO resume=T resumes; on TCP a caller is turned away with
 // `R ? ERR 32` while the served host talks, and served instead once that host has been silent for half its
-// watchdog period, at least 1 s, or 2 s without one: a link broken on the host's side only), until `stop` is
-// set (from any thread or a signal handler; it is checked at least every 20 ms) or, with `once`, the first
+// watchdog period, at least 1 s, or 2 s without one: a link broken on the host's side only; a pty cannot
+// tell who opened its slave, so there the hosts' own lock on the device keeps a second one off), until `stop`
+// is set (from any thread or a signal handler; it is checked at least every 20 ms) or, with `once`, the first
 // host is gone (TCP: the connection closed; pty: the line was hung up by an injected drop, since a pty does
 // not tell when its slave is closed). `on_ready` is called once the endpoint exists, with its URI
 // ("tcp://127.0.0.1:41234", "serial:/tmp/press"). Throws ListenerError naming the endpoint when it cannot be

@@ -1,14 +1,18 @@
 // The TCP frame serves one host at a time: a caller while the served host talks is turned away with
 // `R ? ERR 32`; once the served host has been silent for half its watchdog period (at least 1 s, 2 s without
 // a watchdog), the caller is served instead, before the watchdog holds the frame. That is what lets a host
-// whose link broke without a word reaching the frame (a half-open connection) come back and resume.
+// whose link broke without a word reaching the frame (a half-open connection) come back and resume. A serial
+// line (a pty here) cannot tell two hosts apart: there the driver's exclusive lock on the device keeps a
+// second host off the line before it sends anything.
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <filesystem>
 #include <memory>
 #include <thread>
 
 #include "drivers/wire/wire_press.hpp"
+#include "drivers/wire/wire_uri.hpp"
 #include "wire_test_support.hpp"
 
 namespace pressrig::test {
@@ -108,6 +112,94 @@ TEST(ListenerHosts, AHostWhoseLinkBrokeHalfOpenResumesOnceTheFrameTakesItForGone
   EXPECT_EQ(press.resumes(), 1u);
   EXPECT_GT(next_sequence, 30u);
   EXPECT_EQ(watchdog_events, 0u) << "resumed before the frame's watchdog (2 s) held it";
+}
+
+// A press on the line, its stream started; polls until a failure or `polls` polls, checking the sequence.
+struct RunningPress {
+  wire::WirePress press;
+  std::uint64_t next_sequence = 0;
+
+  RunningPress(std::unique_ptr<wire::ByteTransport> link, wire::WireOptions options = {})
+      : press(std::move(link), std::move(options)) {
+    press.configure({0.0762, 2.027e-3, 0.0});
+    EXPECT_TRUE(press.activate({}).ok());
+    frame::Segment hold;
+    hold.kind = frame::SegmentKind::hold;
+    hold.duration = 100.0;
+    EXPECT_TRUE(press.queue(hold).ok());
+    EXPECT_TRUE(press.start().ok());
+  }
+
+  PressStatus poll(int polls) {
+    for (int i = 0; i < polls; ++i) {
+      PollResult result;
+      press.poll(result, std::chrono::milliseconds(100));
+      for (const frame::Sample& sample : result.samples) EXPECT_EQ(sample.sequence, next_sequence++);
+      if (!result.status.ok()) return result.status;
+    }
+    return PressStatus::success();
+  }
+};
+
+// What a second host opening `device` is told, or empty when it got the line.
+std::string refusal_of_second_opener(const std::string& device) {
+  try {
+    wire::open_serial(device, {});
+  } catch (const wire::TransportError& refused) {
+    return refused.what();
+  }
+  return {};
+}
+
+TEST(ListenerHosts, ASecondHostOnTheSerialLineIsRefusedBeforeItSendsAndTheFirstRunsOn) {
+  ListenerThread frame("pty", elastic_frame());
+  ASSERT_TRUE(frame.failure().empty()) << frame.failure();
+  const std::string link = frame.uri().substr(7);  // "serial:PATH"
+  const std::string tty = std::filesystem::canonical(link).string();
+  ASSERT_TRUE(tty.starts_with("/dev/pts/")) << tty;
+  {
+    RunningPress first(frame.connect());
+    ASSERT_TRUE(first.poll(3).ok());
+    try {
+      wire::open_wire_press(frame.uri());
+      ADD_FAILURE() << "a second host got the line the first one holds";
+    } catch (const PressError& refused) {
+      EXPECT_NE(std::string(refused.what()).find("serial:" + link + " "), std::string::npos)
+          << refused.what();
+      EXPECT_NE(std::string(refused.what()).find("another process holds this device"), std::string::npos)
+          << refused.what();
+    }
+    // The same device by its own name (the pty's slave) is the same lock.
+    const std::string by_name = refusal_of_second_opener(tty);
+    EXPECT_NE(by_name.find("serial:" + tty + " "), std::string::npos) << by_name;
+    EXPECT_NE(by_name.find("another process holds this device"), std::string::npos) << by_name;
+    // Nothing reached the frame: the first host's session and stream go on (a HELLO would have reset it).
+    const PressStatus status = first.poll(3);
+    EXPECT_TRUE(status.ok()) << status.message;
+    EXPECT_EQ(first.next_sequence, 60u);
+  }
+  EXPECT_EQ(refusal_of_second_opener(link), "") << "the lock outlived the press that held it";
+}
+
+TEST(ListenerHosts, AResumedSerialLinkHoldsTheLockOnItsNewDescriptor) {
+  sim::SessionOptions session = elastic_frame();
+  session.faults.drop_at = 0.3;  // the pty hangs up; a new one takes its place at the same path
+  ListenerThread frame("pty", session);
+  ASSERT_TRUE(frame.failure().empty()) << frame.failure();
+  const std::string link = frame.uri().substr(7);
+  wire::WireOptions options;
+  options.resume_within = std::chrono::milliseconds(3000);
+  options.reconnect = [&] { return frame.connect(); };
+  {
+    RunningPress press(frame.connect(), options);
+    for (int i = 0; i < 50 && press.press.resumes() == 0; ++i) ASSERT_TRUE(press.poll(1).ok());
+    ASSERT_EQ(press.press.resumes(), 1u);
+    ASSERT_TRUE(press.poll(2).ok());
+    EXPECT_NE(refusal_of_second_opener(link).find("another process holds this device"), std::string::npos);
+    const PressStatus status = press.poll(2);
+    EXPECT_TRUE(status.ok()) << status.message;
+  }
+  EXPECT_EQ(refusal_of_second_opener(link), "") << "the lock outlived the press that held it";
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 
 #include "record/run_file.hpp"
 #include "tests/support/child_process.hpp"
@@ -136,6 +138,30 @@ TEST(WireLink, NobodyListeningIsAPressFailure) {
       run_to_end(exe, {"run", smoke, "--press", "tcp://127.0.0.1:1", "--out", scratch_path(".h5")});
   EXPECT_EQ(run.exit_code, 4);
   EXPECT_NE(run.err.find("tcp://127.0.0.1:1"), std::string::npos) << run.err;
+}
+
+// A second run on the serial line a run is using (the pty `pressrig sim` serves) is refused at once, naming
+// the device; the first run completes, its frame untouched (the second's HELLO had reset it under the run).
+TEST(WireLink, ASecondRunOnTheSerialLineARunUsesIsRefusedAndTheFirstCompletes) {
+  const std::string pty = scratch_path(".pty");
+  SimServer server(exe, {"sim", "--specimen", "granular", "--seed", "5", "--speed", "5x", "--pty", pty});
+  ASSERT_FALSE(server.uri().empty()) << server.errors();
+  const std::string file = scratch_path(".h5"), out = scratch_path(".out"), err = scratch_path(".err");
+  const pid_t first = spawn(exe, {"run", smoke, "--press", server.uri(), "--out", file}, out, err);
+  // It names its file once it has configured the frame: from then on it holds the line.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (read_text(out).find("recording to") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const Finished second =
+      run_to_end(exe, {"run", smoke, "--press", server.uri(), "--out", scratch_path(".h5"), "--quiet"});
+  EXPECT_EQ(second.exit_code, 4) << second.out << second.err;
+  EXPECT_NE(second.err.find("serial:" + pty + " "), std::string::npos) << second.err;
+  EXPECT_NE(second.err.find("another process holds this device"), std::string::npos) << second.err;
+  EXPECT_LT(second.seconds, 1.5);  // at once, not after a HELLO's reply timeout (2 s)
+  EXPECT_EQ(wait_bounded(first, std::chrono::seconds(30)), 0) << read_text(out) << read_text(err);
+  EXPECT_EQ(record::RunFile::open(file).attribute("end_status"), "completed");
+  for (const std::string& path : {file, out, err}) std::remove(path.c_str());
 }
 
 TEST(SimCommand, AHostNameToListenOnIsRefusedSayingWhy) {
