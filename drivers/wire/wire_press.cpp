@@ -309,12 +309,21 @@ bool WirePress::try_resume() {
   if (options_.resume_within.count() <= 0 || !options_.reconnect) return false;
   const PressStatus broken = *failure_;
   const auto give_up = Clock::now() + options_.resume_within;
+  const std::string endpoint = transport_->endpoint() + ": ";
+  // What the last try met, without the endpoint (the message names it already).
+  auto unnamed = [&](std::string what) {
+    if (what.starts_with(endpoint)) what.erase(0, endpoint.size());
+    return what;
+  };
+  std::string last_try;
+  bool gave_up_early = false;  // the frame said no, or nothing: calling again would not change that
   transport_->close();
   while (Clock::now() < give_up) {
     std::unique_ptr<ByteTransport> fresh;
     try {
       fresh = options_.reconnect();
-    } catch (const TransportError&) {
+    } catch (const TransportError& error) {
+      last_try = unnamed(error.what());
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       continue;
     }
@@ -332,22 +341,31 @@ bool WirePress::try_resume() {
     hello.resume_after = last_clock_mark_;
     Reply reply;
     turned_away_ = false;
-    if (transact(hello, &reply).ok() && reply.fields["resumed"] == "1") {
+    const PressStatus status = transact(hello, &reply);
+    if (status.ok() && reply.fields["resumed"] == "1") {
       ++resumes_;
       last_stream_line_ = Clock::now();
       return true;
     }
+    last_try = unnamed(status.message);
     // The frame may still be serving our broken connection, until it takes it for gone: call again.
-    if (!turned_away_) break;
-    transport_->close();
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (turned_away_) {
+      transport_->close();
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      continue;
+    }
+    gave_up_early = true;
+    if (status.code == PressStatusCode::rejected && reply_)
+      last_try = "the frame answered ERR " + std::to_string(static_cast<unsigned>(reply_->error)) + " " +
+                 reply_->message;
+    else if (status.ok())
+      last_try = "the frame started afresh (its HELLO reply has no resumed=1)";
+    break;
   }
-  std::string tried = failure_ && failure_->message != broken.message ? failure_->message : "";
-  if (const std::string endpoint = transport_->endpoint() + ": "; tried.starts_with(endpoint))
-    tried.erase(0, endpoint.size());  // the message names the endpoint already
-  if (!tried.empty()) tried = " (" + tried + ")";
-  failure_ = PressStatus{broken.code, broken.message + "; could not resume within " +
-                                          std::to_string(options_.resume_within.count()) + " ms" + tried};
+  const std::string why = gave_up_early ? ": " + last_try
+                                        : " within " + std::to_string(options_.resume_within.count()) +
+                                              " ms" + (last_try.empty() ? "" : " (" + last_try + ")");
+  failure_ = PressStatus{broken.code, broken.message + "; could not resume" + why};
   return false;
 }
 

@@ -38,8 +38,9 @@ struct WireOptions {
   std::chrono::milliseconds heartbeat{500};  // real-clock frames: send HB when idle this long
   std::uint32_t credit_window = 1;           // virtual clock: slices granted ahead (1 = lock-step)
   // Reconnect-and-resume: when the link breaks while the engine polls, open a new link with `reconnect` for
-  // at most `resume_within` and ask the frame (HELLO resume=T) for the stream after the last clock mark.
-  // 0 = a broken link fails the press at once.
+  // at most `resume_within` and ask the frame (HELLO resume=T) for the stream after the last clock mark; any
+  // answer but "resumed" or "busy" (no reply too) ends the tries at once, the failure quoting it. 0 = a
+  // broken link fails the press at once.
   std::chrono::milliseconds resume_within{0};
   std::function<std::unique_ptr<ByteTransport>()> reconnect;
 };

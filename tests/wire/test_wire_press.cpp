@@ -207,9 +207,63 @@ TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
   PressStatus status;
   bench.poll(20, status);
   EXPECT_EQ(status.code, PressStatusCode::link_lost);
-  EXPECT_NE(status.message.find("could not resume within 200 ms"), std::string::npos) << status.message;
+  EXPECT_NE(status.message.find("could not resume within 200 ms (nobody there)"), std::string::npos)
+      << status.message;
   EXPECT_GT(attempts, 1);
   EXPECT_EQ(bench.press->resumes(), 0u);
+}
+
+// The frame restarted while the link was down: the new one is not active, and answers the resume so.
+std::unique_ptr<ByteTransport> restarted_frame() {
+  sim::SessionOptions options;
+  options.specimen_model = "elastic";
+  return std::make_unique<LoopbackTransport>(options);
+}
+
+TEST(WirePress, ResumeTheFrameRefusesFailsAtOnceSayingWhatItAnswered) {
+  sim::SessionOptions options;
+  options.faults.drop_at = 0.3;
+  WireOptions wire;
+  wire.resume_within = std::chrono::milliseconds(20000);
+  wire.reconnect = restarted_frame;
+  Bench bench(options, wire);
+  PressStatus status;
+  const auto started = std::chrono::steady_clock::now();
+  bench.poll(20, status);
+  EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(2));
+  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  EXPECT_NE(status.message.find("link lost at frame time"), std::string::npos) << status.message;
+  EXPECT_NE(status.message.find(
+                "; could not resume: the frame answered ERR 30 nothing to resume: the frame is not active"),
+            std::string::npos)
+      << status.message;
+  EXPECT_EQ(status.message.find("within"), std::string::npos) << "it did not wait: " << status.message;
+  EXPECT_EQ(bench.press->resumes(), 0u);
+}
+
+TEST(WirePress, ResumeTheFrameTakesForAFreshStartSaysSo) {
+  sim::SessionOptions options;
+  options.faults.drop_at = 0.3;
+  WireOptions wire;
+  wire.resume_within = std::chrono::milliseconds(20000);
+  wire.reconnect = [] {
+    auto link = restarted_frame();
+    // A frame that ignores `resume`: an OK, without resumed=1, in place of its reply.
+    static_cast<LoopbackTransport&>(*link).damage = [](std::string& bytes) {
+      if (bytes.starts_with("R "))
+        bytes =
+            seal("R " + bytes.substr(2, bytes.find(' ', 2) - 2) + " OK clock=virtual slice=0.1 version=1");
+    };
+    return link;
+  };
+  Bench bench(options, wire);
+  PressStatus status;
+  bench.poll(20, status);
+  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  EXPECT_NE(
+      status.message.find("; could not resume: the frame started afresh (its HELLO reply has no resumed=1)"),
+      std::string::npos)
+      << status.message;
 }
 
 TEST(WireUri, ParsesTcpAndSerialWithOptions) {
