@@ -56,7 +56,9 @@ void TerminalProgress::on_progress(const RunProgress& progress) {
     out_ << "\r\033[2K" << status_line(progress) << std::flush;
     line_open_ = true;
   } else {
-    out_ << status_line(progress) << '\n';
+    // Flushed: a plain line goes to a log or a pipe, which someone tails through an hour-long hold, and which
+    // would otherwise hold it until the run ends (or lose it to a kill).
+    out_ << status_line(progress) << std::endl;
   }
 }
 

@@ -29,5 +29,30 @@ TEST(TerminalProgress, WhatIsLeftIsATimeALowerBoundOrUnknown) {
       << first_status_line(progress);
 }
 
+// A stream buffer that counts how often it is flushed, as a pipe or a log file is.
+class CountingFlushes : public std::stringbuf {
+ public:
+  int flushes = 0;
+
+ protected:
+  int sync() override {
+    ++flushes;
+    return std::stringbuf::sync();
+  }
+};
+
+TEST(TerminalProgress, APlainStatusLineIsFlushedAsItIsWritten) {
+  CountingFlushes buffer;
+  std::ostream out(&buffer);
+  TerminalProgress terminal(out, false, 0.0);  // a line at every report
+  RunProgress progress;
+  progress.stage_name = "stage 1/1 hold";
+  terminal.on_progress(progress);
+  EXPECT_EQ(buffer.flushes, 1);
+  terminal.on_progress(progress);
+  EXPECT_EQ(buffer.flushes, 2);
+  EXPECT_NE(buffer.str().find("stage 1/1 hold"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace pressrig::engine
