@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "drivers/wire/wire_text.hpp"
@@ -246,8 +247,10 @@ void FrameSession::step(double host_now) {
     event.kind = frame::FrameEventKind::watchdog;
     event.time = frame_->time();
     event.tag = frame_->current().tag;
-    event.message = "no line from the host for " + wire::format_number(host_now - last_heard_) +
-                    " s (timeout " + wire::format_number(watchdog_timeout_) + " s): holding";
+    char silent[32];  // for a person: "2 s", not the wire's round-trip digits "2.000239804998273 s"
+    std::snprintf(silent, sizeof silent, "%.3g", host_now - last_heard_);
+    event.message = "no line from the host for " + std::string(silent) + " s (timeout " +
+                    wire::format_number(watchdog_timeout_) + " s): holding";
     send_stream(wire::encode(event), false);
   }
   double until = frame_->time() + options_.slice;

@@ -303,7 +303,9 @@ class RunEngine::Session {
     else outcome_.message += "; then " + reason;
     outcome_.status = EndStatus::failed;
     log_.error("RunEngine: {}", outcome_.message);
-    emit(EventKind::error, outcome_.frame_time, static_cast<std::int32_t>(current_stage_), outcome_.message);
+    // Not before an event it follows: the frame may have reported one (a watchdog hold) past its last sample.
+    emit(EventKind::error, std::max(outcome_.frame_time, last_event_time_),
+         static_cast<std::int32_t>(current_stage_), outcome_.message);
     press_.stop();
     phase_ = Phase::finished;
   }

@@ -21,6 +21,8 @@ class ScriptedPress : public Press {
   std::function<double(double)> load_at = [](double) { return 100.0; };
   double link_lost_at = INFINITY;
   double fault_at = INFINITY;
+  double fault_lead = 0.0;  // s: the fault is stamped this far past the sample due, as a frame whose clock
+                            // runs ahead of its stream stamps a watchdog hold
   double frame_limit_trip_at = INFINITY;
   double stray_tag_at = INFINITY;             // from then on, samples carry a tag that was never queued
   double clock_back_at = INFINITY;            // the sample due then is stamped clock_back_by early
@@ -130,6 +132,7 @@ class ScriptedPress : public Press {
     if (time_ >= fault_at) {
       fault_at = INFINITY;
       frame::FrameEvent fault = make_event(frame::FrameEventKind::fault);
+      fault.time += fault_lead;
       fault.message = "scripted amplifier fault";
       out.events.push_back(fault);
     }

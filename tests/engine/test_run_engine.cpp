@@ -236,6 +236,21 @@ TEST_F(EngineFixture, FrameFaultFailsTheRun) {
   EXPECT_EQ(observer.count(EventKind::press_event), 1u);
 }
 
+// The frame reports a fault stamped past its last streamed sample, then the link goes: the error comes after
+// the fault in the events, as it happened, not at the last sample's time before it.
+TEST_F(EngineFixture, AFailureAfterAFrameEventIsNotStampedBeforeIt) {
+  press.fault_at = 0.4;
+  press.fault_lead = 0.005;
+  press.link_lost_at = 0.42;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  ASSERT_GE(observer.events.size(), 2u);
+  for (std::size_t i = 1; i < observer.events.size(); ++i)
+    EXPECT_GE(observer.events[i].time, observer.events[i - 1].time)
+        << record::to_string(observer.events[i].kind) << " after "
+        << record::to_string(observer.events[i - 1].kind);
+}
+
 TEST_F(EngineFixture, ObserverExceptionEndsTheRunSafelyInsteadOfEscaping) {
   observer.on_each_sample = [](const record::RecordedSample& s) {
     if (s.time > 0.5) throw std::runtime_error("disk on fire");
