@@ -321,6 +321,8 @@ void DemRunFile::finish(const dem::SceneResult& result, const std::string& end_s
   if (file_.close() < 0)
     failure_ += (failure_.empty() ? "" : "; ") + context + ": H5Fclose failed: " + h5::take_error_stack();
   if (recording_failed) h5::extend_to_allocation(path_, failure_);
+  if (const std::string replaced = lock_.replaced_file_message(path_, context); !replaced.empty())
+    failure_ += (failure_.empty() ? "" : "; ") + replaced;
   if (failed()) throw record::RecorderError(failure_);
 }
 

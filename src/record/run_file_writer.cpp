@@ -299,6 +299,12 @@ bool RunFileWriter::finish(const std::string& end_status, const std::string& end
     ok = false;
   }
   if (recording_failed) h5::extend_to_allocation(path_, error);
+  if (const std::string replaced = lock_.replaced_file_message(path_, "run file '" + path_ + "'");
+      !replaced.empty()) {
+    error += (error.empty() ? "" : "; ") + replaced;
+    durable_rows_ = 0;  // what the file at the path holds: none of this run's samples
+    ok = false;
+  }
   return ok && !recording_failed;
 }
 

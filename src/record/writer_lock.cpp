@@ -1,6 +1,7 @@
 #include "record/writer_lock.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <sys/vfs.h>
 #include <unistd.h>
 
@@ -57,6 +58,19 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
                         ": cannot create the file: another pressrig run is writing it (write to a new file, "
                         "or wait until that run has ended)");
   return lock;  // no such locks on this file system: unlocked, as HDF5 itself would be
+}
+
+bool WriterLock::names_the_file_at(const std::string& path) const {
+  struct stat opened {
+  }, named{};
+  if (fd_ < 0 || ::fstat(fd_, &opened) != 0) return true;
+  return ::stat(path.c_str(), &named) == 0 && named.st_dev == opened.st_dev && named.st_ino == opened.st_ino;
+}
+
+std::string WriterLock::replaced_file_message(const std::string& path, const std::string& context) const {
+  if (names_the_file_at(path)) return {};
+  return context + ": the file was removed or replaced while it was written; what was recorded is not at " +
+         path;
 }
 
 }  // namespace pressrig::record

@@ -31,6 +31,13 @@ class WriterLock {
   // a failed attempt does not leave a file a later run would refuse to overwrite.
   bool created_file() const { return created_; }
 
+  // Whether `path` still names the file acquire() opened. One removed or replaced while it was written (rm,
+  // mv) took the run's samples with it, and the run must not say they were recorded there. True when unknown.
+  bool names_the_file_at(const std::string& path) const;
+
+  // "<context>: the file was removed or replaced while it was written; ..." when it was, else empty.
+  std::string replaced_file_message(const std::string& path, const std::string& context) const;
+
  private:
   int fd_ = -1;
   bool created_ = false;

@@ -127,6 +127,23 @@ void write_completed_run_of_100_samples(const std::string& path) {
 
 // One flipped bit in the superblock's checksum (bytes 44-47 of a version 2 or 3 superblock with 8-byte
 // addresses, as SWMR files have): HDF5's SWMR reader retried it with doubling sleeps and never returned.
+// The file is removed while the run writes it (an operator cleaning a directory): finish() must not report a
+// recording the path no longer holds.
+TEST(RunRecorderFailure, AFileRemovedWhileItWasWrittenIsReported) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("removed.h5");
+  auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+  for (std::uint64_t i = 0; i < 1000; ++i) recorder->append(synthetic_sample(i));
+  std::filesystem::remove(path);
+  std::string error;
+  EXPECT_FALSE(recorder->finish(EndStatus::completed, "done", error));
+  EXPECT_NE(error.find("the file was removed or replaced while it was written; what was recorded is not at " +
+                       path),
+            std::string::npos)
+      << error;
+  EXPECT_EQ(recorder->samples_in_file(), 0u);
+}
+
 TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("flipped.h5");
