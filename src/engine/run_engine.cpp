@@ -238,6 +238,13 @@ class RunEngine::Session {
                           "specimen break" + (event.message.empty() ? "" : ": " + event.message), event.time);
         break;
       case FrameEventKind::watchdog:
+        // The frame held because it heard nothing from this host for a while (a stalled host, a paused
+        // process). The event itself shows the link carries again, so the specimen is unloaded, not left
+        // loaded where the frame held it; if the frame refuses, the safe ending says so and fails.
+        begin_safe_ending(EndStatus::failed, EventKind::press_event,
+                          "the frame reported watchdog" + (event.message.empty() ? "" : ": " + event.message),
+                          event.time);
+        break;
       case FrameEventKind::estop:
       case FrameEventKind::fault:
         emit(EventKind::press_event, event.time, static_cast<std::int32_t>(event.tag),

@@ -24,6 +24,7 @@ class ScriptedPress : public Press {
   double fault_lead = 0.0;  // s: the fault is stamped this far past the sample due, as a frame whose clock
                             // runs ahead of its stream stamps a watchdog hold
   double frame_limit_trip_at = INFINITY;
+  double watchdog_at = INFINITY;              // the frame holds: it heard nothing from the host
   double stray_tag_at = INFINITY;             // from then on, samples carry a tag that was never queued
   double clock_back_at = INFINITY;            // the sample due then is stamped clock_back_by early
   double clock_back_by = 1.0;
@@ -135,6 +136,12 @@ class ScriptedPress : public Press {
       fault.time += fault_lead;
       fault.message = "scripted amplifier fault";
       out.events.push_back(fault);
+    }
+    if (time_ >= watchdog_at) {
+      watchdog_at = INFINITY;
+      frame::FrameEvent held = make_event(frame::FrameEventKind::watchdog);
+      held.message = "no line from the host for 2 s (timeout 2 s): holding";
+      out.events.push_back(held);
     }
     if (time_ >= frame_limit_trip_at) {
       frame_limit_trip_at = INFINITY;

@@ -150,6 +150,18 @@ TEST_F(EngineFixture, FrameLimitTripEndsSafely) {
   EXPECT_TRUE(queued_unload());
 }
 
+// The frame held because the host went quiet (a paused process); the event shows the link carries again, so
+// the run fails with the specimen unloaded rather than left where the frame held it.
+TEST_F(EngineFixture, AWatchdogHoldFailsTheRunAndUnloads) {
+  press.watchdog_at = 0.7;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("the frame reported watchdog: no line from the host"), std::string::npos)
+      << outcome.message;
+  EXPECT_EQ(observer.count(EventKind::press_event), 1u);
+  EXPECT_TRUE(queued_unload());
+}
+
 TEST_F(EngineFixture, OperatorAbortTakesTheSameSafeEnding) {
   observer.on_each_sample = [&](const record::RecordedSample& s) {
     if (s.time > 0.8) abort_flag = true;
