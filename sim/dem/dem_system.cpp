@@ -49,6 +49,7 @@ void DemSystem::sync_wall_state() {
     wc.sliding.resize(n, 0);
     wc.history.resize(n, TangentialHistory{});
     wc.force.resize(n, Vec3::Zero());
+    wc.work.resize(n, 0.0);
   }
 }
 
@@ -65,6 +66,7 @@ void DemSystem::rebuild_neighbours() {
       sorted.sliding[i] = wc.sliding[order[i]];
       sorted.history[i] = wc.history[order[i]];
       sorted.force[i] = wc.force[order[i]];
+      sorted.work[i] = wc.work[order[i]];
     }
     wc = std::move(sorted);
   }

@@ -44,6 +44,9 @@ struct WallContacts {
   std::vector<std::uint8_t> sliding;
   std::vector<TangentialHistory> history;
   std::vector<Vec3> force;  // force of the wall on the grain at the last evaluation [N]
+  // Work the wall has done on the grain since the system was built [J]: force times wall velocity times dt,
+  // booked at every step's evaluation (a contact can open and close between two stability checks).
+  std::vector<double> work;
 };
 
 // One contact as measurements see it.

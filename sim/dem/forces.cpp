@@ -559,6 +559,7 @@ Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i,
   torque -= distance * g.normal.cross(r.tangential_force);
   wc.touching[i] = 1;
   wc.force[i] = f;
+  wc.work[i] += history_dt * f.dot(wall.velocity);  // the set-up evaluation (history_dt 0) does none
   return f;
 }
 

@@ -25,6 +25,13 @@ double contact_elastic_energy(const DemSystem& system) {
   return energy;
 }
 
+double wall_work(const DemSystem& system) {
+  double work = 0.0;  // in grain order, so the same bits on any number of threads
+  for (const WallContacts& wc : system.wall_contacts())
+    for (double w : wc.work) work += w;
+  return work;
+}
+
 Stress stress(const DemSystem& system, double volume) {
   const double v = volume > 0.0 ? volume : system.box().volume();
   Stress s;

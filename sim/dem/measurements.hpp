@@ -19,6 +19,8 @@ KineticEnergy kinetic_energy(const ParticleSystem& particles);
 
 // Elastic energy stored in contacts: Hertz 2/5 k a d^2 plus the Mindlin spring |F_t|^2 / (2 * 8 G* a) [J].
 double contact_elastic_energy(const DemSystem& system);
+// Work the walls have done on the grains since the system was built, booked every step [J].
+double wall_work(const DemSystem& system);
 
 // Stress, positive in compression: sigma = (1/V) [sum_c b_c (x) f_c + sum_i m_i v_i (x) v_i], with b_c the
 // branch vector (x_i - x_j, or x_i - contact point at a wall) and f_c the force on i.

@@ -9,20 +9,6 @@
 
 namespace pressrig::dem {
 
-namespace {
-
-double wall_power(const DemSystem& s) {
-  double power = 0.0;
-  for (std::size_t w = 0; w < s.walls().size(); ++w) {
-    const auto& wc = s.wall_contacts()[w];
-    for (std::size_t i = 0; i < wc.force.size(); ++i)
-      if (wc.touching[i]) power += wc.force[i].dot(s.walls()[w].velocity);
-  }
-  return power;
-}
-
-}  // namespace
-
 StabilityMonitor::StabilityMonitor(StabilityLimits limits, const Material& material, double min_radius)
     : limits_(limits), rayleigh_time_(rayleigh_time(material, min_radius)) {}
 
@@ -82,9 +68,11 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
   }
   if (limits_.check_energy) {
     const double energy = kinetic_energy(p).total() + contact_elastic_energy(system);
-    const double power = wall_power(system);
+    // Booked by the force loop at every step: sampling the walls' power at the checks alone missed a contact
+    // that opened and closed between two of them (a plate's whole impact, taken for a blow-up).
+    const double work_so_far = wall_work(system);
     if (primed_) {
-      const double work = 0.5 * (power + last_wall_power_) * (system.time() - last_time_);
+      const double work = work_so_far - last_wall_work_;
       const double scale = std::max({last_energy_, 1e-3 * first_energy_, 1e-300});
       if (energy - last_energy_ - work > limits_.max_energy_growth * scale) {
         std::ostringstream what;
@@ -99,8 +87,7 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
       primed_ = true;
     }
     last_energy_ = energy;
-    last_wall_power_ = power;
-    last_time_ = system.time();
+    last_wall_work_ = work_so_far;
   }
   return report;
 }

@@ -47,8 +47,7 @@ class StabilityMonitor {
   bool primed_ = false;
   double last_energy_ = 0.0;
   double first_energy_ = 0.0;
-  double last_time_ = 0.0;
-  double last_wall_power_ = 0.0;
+  double last_wall_work_ = 0.0;
 };
 
 // Runs `steps` steps, checking every `check_every`; stops at the first failure and returns its report.

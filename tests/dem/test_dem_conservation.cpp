@@ -215,10 +215,13 @@ TEST(Threads, OneAndThreeThreadsAgreeWithAMovingPlate) {
   for (std::size_t i = 0; i < one.particles().size(); ++i) {
     for (std::size_t w = 0; w < 2; ++w) {
       ASSERT_EQ(one.wall_contacts()[w].force[i], three.wall_contacts()[w].force[i]) << "grain " << i;
+      ASSERT_EQ(one.wall_contacts()[w].work[i], three.wall_contacts()[w].work[i]) << "grain " << i;
       wall_contacts += one.wall_contacts()[w].touching[i];
     }
   }
   EXPECT_GT(wall_contacts, 10u) << "the grains should press on the walls";
+  EXPECT_GT(wall_work(one), 0.0) << "the plate pushes the grains";
+  EXPECT_EQ(wall_work(one), wall_work(three));
   EXPECT_EQ(one.walls()[1].point, three.walls()[1].point);
   EXPECT_NEAR(one.walls()[1].point.z(), one.box().hi.z() - 800 * 5e-9 * 0.05, 1e-15);
 }

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "sim/dem/measurements.hpp"
 #include "sim/dem/stability.hpp"
 #include "sim/dem/time_scales.hpp"
 #include "tests/dem/dem_test_scenes.hpp"
@@ -80,6 +81,37 @@ TEST(Stability, DetectsEnergyGrowth) {
   const StabilityReport r = monitor.check(system);
   EXPECT_EQ(r.status, StabilityStatus::energy_growth) << r.message;
   EXPECT_NE(r.message.find("energy grew"), std::string::npos);
+}
+
+// A floor moving up strikes a grain and throws it back within about 50 steps, all between two checks 100
+// steps apart: the probe's wallv_5_100 and wallv_20_100 scenes. The walls' power sampled at the checks alone
+// booked almost none of that work, and the exact elastic rebound was called an energy blow-up.
+TEST(Stability, AWallsWorkBetweenTwoChecksIsBooked) {
+  const Material glass;
+  const double radius = 1e-3, approach = 0.5;
+  for (const double wall_speed : {5.0, 20.0}) {
+    ParticleSystem grain;
+    grain.add(Vec3(0.0, 0.0, 1.2e-3), radius, glass.density, Vec3(0.0, 0.0, -approach));
+    FlatWall floor;
+    floor.name = "floor";
+    floor.velocity = Vec3(0.0, 0.0, wall_speed);
+    const ContactLaw law = law_for(glass, glass, ContactParameters{});  // undamped; a normal impact: no slip
+    DemSettings s;
+    s.time_step = 0.1 * rayleigh_time(glass, radius);
+    s.skin = 0.2 * radius;
+    DemSystem system(std::move(grain), open_box(0.1), {floor}, law, law, GlobalDrag{}, s);
+    const double before = kinetic_energy(system.particles()).total();
+    StabilityMonitor monitor({}, glass, radius);
+    const StabilityReport r = run_checked(system, 3000, 100, monitor);
+    ASSERT_TRUE(r.ok()) << "floor at " << wall_speed << " m/s: " << r.message;
+    ASSERT_FALSE(system.wall_contacts()[0].touching[0]) << "the grain should have left the floor";
+    const double gain = kinetic_energy(system.particles()).total() - before;
+    // the approach speed reversed in the floor's frame: the grain leaves at 2 v_floor + v_approach
+    const double rebound = 2.0 * wall_speed + approach;
+    const double elastic_gain = 0.5 * system.particles().mass[0] * (rebound * rebound - approach * approach);
+    EXPECT_NEAR(gain / elastic_gain, 1.0, 1e-3) << "floor at " << wall_speed << " m/s";
+    EXPECT_NEAR(wall_work(system) / gain, 1.0, 1e-4) << "floor at " << wall_speed << " m/s";
+  }
 }
 
 TEST(Stability, TimeStepSweepFindsTheIntegratorLimit) {
