@@ -22,8 +22,12 @@ bool BoxControl::active() const {
                      [](const AxisControl& a) { return a.mode != AxisMode::fixed; });
 }
 
-void BoxControl::apply(DemSystem& system, double dt) const {
-  if (!active()) return;
+BoxChange BoxControl::apply(DemSystem& system, double dt) const {
+  if (!active()) return {};
+  // the rule the system was built with (DemSystem's constructor checks it only when there are grains)
+  const auto& radii = system.particles().radius;
+  const double r_max = radii.empty() ? 0.0 : *std::max_element(radii.begin(), radii.end());
+  const double minimum = radii.empty() ? 0.0 : Box::min_periodic_length(r_max, system.settings().skin);
   const Stress s = stress(system);
   const Mat3 sigma = s.total();
   const double pressure = sigma.trace() / 3.0;
@@ -39,11 +43,14 @@ void BoxControl::apply(DemSystem& system, double dt) const {
                         max_strain_rate);
     }
     const double grown = length[k] * std::exp(rate * dt);
+    // a non-finite length is set_box's to refuse
+    if (box.periodic[k] && std::isfinite(grown) && !(minimum < grown)) return {k, grown, minimum};
     const double centre = 0.5 * (box.lo[k] + box.hi[k]);
     box.lo[k] = centre - 0.5 * grown;
     box.hi[k] = centre + 0.5 * grown;
   }
   system.set_box(box, true);
+  return {};
 }
 
 }  // namespace pressrig::dem

@@ -20,6 +20,16 @@ struct AxisControl {
   double target_stress = 0.0;  // [Pa], compression positive, for stress
 };
 
+// What BoxControl::apply did. It does not set a periodic length that is not longer than the neighbour list
+// needs (Box::min_periodic_length, the rule the system was built with): the grains would meet two images of
+// one partner. The box then stays as it was, and the first such axis is named.
+struct BoxChange {
+  int short_axis = -1;   // -1: the box was changed
+  double length = 0.0;   // what that axis would have been [m]
+  double minimum = 0.0;  // what it must be longer than [m]
+  bool ok() const { return short_axis < 0; }
+};
+
 struct BoxControl {
   std::array<AxisControl, 3> axes{};
   bool isotropic = false;         // stress axes follow the pressure instead of their own sigma_kk
@@ -29,8 +39,9 @@ struct BoxControl {
 
   void validate() const;  // throws std::invalid_argument("BoxControl: ...")
   bool active() const;
-  // Deforms the box for the elapsed `dt` since the last call, from the current stress.
-  void apply(DemSystem& system, double dt) const;
+  // Deforms the box for the elapsed `dt` since the last call, from the current stress. Lengths that are not
+  // finite are left to DemSystem::set_box, which throws std::invalid_argument.
+  BoxChange apply(DemSystem& system, double dt) const;
 };
 
 }  // namespace pressrig::dem

@@ -15,7 +15,7 @@ void Box::validate() const {
 void Box::check_periodic_room(double max_radius, double skin) const {
   const Vec3 l = length();
   for (int k = 0; k < 3; ++k)
-    if (periodic[k] && !(2.0 * (2.0 * max_radius + skin) < l[k])) {
+    if (periodic[k] && !(min_periodic_length(max_radius, skin) < l[k])) {
       char text[200];
       std::snprintf(
           text, sizeof text,

@@ -23,8 +23,12 @@ struct Box {
     return l.x() * l.y() * l.z();
   }
   void validate() const;  // throws std::invalid_argument("Box: ...")
-  // Throws std::invalid_argument("Box: ...") when a periodic axis is too short for a grain of `max_radius`
-  // with this skin: a grain must not meet two images of one partner, so L > 2 (2 r + skin).
+  // What a periodic axis must be longer than for a grain of `max_radius` with this skin: a grain must not
+  // meet two images of one partner, so L > 2 (2 r + skin).
+  static double min_periodic_length(double max_radius, double skin) {
+    return 2.0 * (2.0 * max_radius + skin);
+  }
+  // Throws std::invalid_argument("Box: ...") when a periodic axis is not longer than that.
   void check_periodic_room(double max_radius, double skin) const;
 };
 

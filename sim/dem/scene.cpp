@@ -263,6 +263,7 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   validate_tracked_ids(s, packing);
   const auto& radii = packing.particles.radius;
   const double r_min = *std::min_element(radii.begin(), radii.end());
+  const double r_max = *std::max_element(radii.begin(), radii.end());
   const DemSettings settings = scene_settings(s, packing);
   SceneResult result;
   result.time_step = settings.time_step;
@@ -327,8 +328,22 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
     step = target;
     if (s.box_control.active() && step % s.box_control_every == 0) {
       try {
-        s.box_control.apply(sys, static_cast<double>(s.box_control_every) * settings.time_step);
-      } catch (const std::invalid_argument& impossible) {  // set_box: lengths overflowed or collapsed
+        const BoxChange change =
+            s.box_control.apply(sys, static_cast<double>(s.box_control_every) * settings.time_step);
+        if (!change.ok()) {  // the box is as it was: this step's rows are of a box the grains fit in
+          std::ostringstream what;
+          what << "DEM blow-up at step " << step << " (t = " << sys.time()
+               << " s): the box control would shrink periodic axis " << change.short_axis << " to "
+               << metres(change.length) << ", and its neighbour list needs more than "
+               << metres(change.minimum) << " (2 (2 r + skin), with its largest grain's r = " << metres(r_max)
+               << " and the skin, " << metres(settings.skin) << "); the box is kept at "
+               << metres(sys.box().length()[change.short_axis])
+               << ". Its strain rate or stress target compresses it more than its grains allow";
+          result.stability = {StabilityStatus::runaway_box, step, what.str()};
+          report(step);
+          break;
+        }
+      } catch (const std::invalid_argument& impossible) {  // set_box: lengths overflowed, or are not numbers
         std::ostringstream what;
         what << "DEM blow-up at step " << step << " (t = " << sys.time() << " s): the box servo asked for an "
              << "impossible box (" << impossible.what()

@@ -19,7 +19,8 @@ struct StabilityLimits {
   bool check_energy = true;
 };
 
-// runaway_box: a scene's box servo drove the box to lengths no box can have (run_scene reports it).
+// runaway_box: a scene's box control drove the box to lengths no box can have, or to a periodic length its
+// neighbour list cannot work with (run_scene reports it).
 enum class StabilityStatus : std::uint8_t {
   stable,
   non_finite,

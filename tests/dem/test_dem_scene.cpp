@@ -252,6 +252,39 @@ TEST(Scene, ARunawayBoxServoEndsTheRunAtItsStep) {
       << r.stability.message;
 }
 
+// A strain rate that shrinks the box below what its neighbour list needs (2 (2 r + skin), checked when the
+// system is built) ends the run at the box-control step that would cross it, with the rows up to it, of a box
+// still long enough. The probe's self_image scene: one grain of 0.1 mm in a 1 mm box "completed" with the box
+// 3.8e-14 m long and a pressure of 0.
+TEST(Scene, ABoxShrunkBelowWhatItsGrainsNeedEndsTheRunAtItsStep) {
+  Scene s;
+  s.particles.kind = ParticleSource::Kind::listed;
+  s.particles.box.hi = Vec3::Constant(1e-3);
+  s.particles.grains = {{Vec3::Constant(5e-4), 1e-4, Vec3::Zero(), Vec3::Zero(), -1}};
+  s.time_step = 1e-8;
+  s.steps = 120000;
+  s.thermo_every = 10;
+  s.box_control.axes[0] = {AxisMode::strain_rate, -20000.0, 0.0};
+  s.box_control.max_strain_rate = 1e5;
+  s.box_control_every = 10;
+  std::vector<ThermoRow> rows;
+  SceneCallbacks cb;
+  cb.thermo = [&](const ThermoRow& row) { rows.push_back(row); };
+  const SceneResult r = run_scene(s, cb);
+  ASSERT_EQ(r.stability.status, StabilityStatus::runaway_box) << r.stability.message;
+  const double minimum = 2.0 * (2.0 * 1e-4 + s.skin_radii * 1e-4);  // 0.44 mm
+  // L = 1 mm exp(-20000 t) reaches it after 4105 steps; the box control acts every 10
+  EXPECT_EQ(r.steps_done, 4110u);
+  EXPECT_EQ(r.stability.step, r.steps_done);
+  ASSERT_EQ(rows.size(), 412u);  // steps 0 to 4110: the failing step's row too
+  EXPECT_EQ(rows.back().step, r.steps_done);
+  EXPECT_GT(rows.back().box_length.x(), minimum);  // the box the grains were run in, not the one refused
+  EXPECT_LT(rows.back().box_length.x(), 1.001 * minimum);
+  for (const char* part : {"step 4110", "shrink periodic axis 0 to 0.0004396 m", "needs more than 0.00044 m",
+                           "r = 0.0001 m", "skin, 2e-05 m", "kept at 0.0004404 m"})
+    EXPECT_NE(r.stability.message.find(part), std::string::npos) << part << " in: " << r.stability.message;
+}
+
 // `pressrig dem` reads a particle file once: the packing it built and checked is the one run_scene runs.
 TEST(Scene, RunsFromThePackingItIsGiven) {
   Scene s;
