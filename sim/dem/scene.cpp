@@ -213,12 +213,12 @@ Packing build_packing(const Scene& s) {
 
 DemSettings scene_settings(const Scene& s, const Packing& packing) {
   const auto& radii = packing.particles.radius;
-  const double r_min = *std::min_element(radii.begin(), radii.end());
   double r_mean = 0.0;
   for (double r : radii) r_mean += r / static_cast<double>(radii.size());
   DemSettings settings;
   settings.time_step =
-      s.time_step > 0.0 ? s.time_step : s.time_step_rayleigh * rayleigh_time(s.material, r_min);
+      s.time_step > 0.0 ? s.time_step
+                        : s.time_step_rayleigh * shortest_rayleigh_time(s.material, packing.particles).time;
   settings.skin = s.skin_radii * r_mean;
   settings.threads = s.threads;
   settings.sort_grains = s.sort_grains;
@@ -262,12 +262,12 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   validate_packing(s, packing);
   validate_tracked_ids(s, packing);
   const auto& radii = packing.particles.radius;
-  const double r_min = *std::min_element(radii.begin(), radii.end());
   const double r_max = *std::max_element(radii.begin(), radii.end());
   const DemSettings settings = scene_settings(s, packing);
+  const double rayleigh = shortest_rayleigh_time(s.material, packing.particles).time;
   SceneResult result;
   result.time_step = settings.time_step;
-  result.grains = radii.size();
+  result.grains = packing.particles.size();
   DemSystem sys = [&] {
     try {
       return DemSystem(
@@ -281,7 +281,7 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   }();
   StabilityLimits limits = s.stability;
   if (s.box_control.active()) limits.check_energy = false;  // the box does work the monitor cannot book
-  StabilityMonitor monitor(limits, s.material, r_min);
+  StabilityMonitor monitor(limits, rayleigh);
   std::vector<std::int64_t> tracked = s.tracked_ids;  // sorted: a million grains each look their id up
   std::sort(tracked.begin(), tracked.end());
   auto report = [&](std::uint64_t step) {

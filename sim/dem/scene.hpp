@@ -58,7 +58,7 @@ struct Scene {
   Material wall_material;
   ContactParameters wall_contact;
   std::array<bool, 3> periodic{true, true, true};  // applied to the box of files and generators
-  double time_step = 0.0;                          // [s]; if 0, time_step_rayleigh * t_R(min radius)
+  double time_step = 0.0;                          // [s]; if 0, time_step_rayleigh * the shortest t_R
   double time_step_rayleigh = 0.1;
   double skin_radii = 0.2;  // Verlet skin in mean radii
   std::uint64_t steps = 1000;
@@ -140,7 +140,8 @@ SceneResult run_scene(const Scene& scene, Packing packing, const SceneCallbacks&
 // The grains and box a scene starts from (files read, generators run); exposed for tests and tools.
 Packing build_packing(const Scene& scene);
 // What the scene's integrator runs with on this packing: dt from time_step or time_step_rayleigh and the
-// smallest grain, the skin from skin_radii and the mean radius. The packing must have grains.
+// grains' shortest Rayleigh time (shortest_rayleigh_time: each grain's own density, as a LAMMPS file gives
+// it), the skin from skin_radii and the mean radius. The packing must have grains.
 DemSettings scene_settings(const Scene& scene, const Packing& packing);
 // Throw std::invalid_argument("Scene <name>: ...") when the packing cannot be run as the scene says: no
 // grains, a box that is empty or too short on a periodic axis for its largest grain and the skin, or a grain

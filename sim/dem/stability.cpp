@@ -5,12 +5,11 @@
 #include <sstream>
 
 #include "sim/dem/measurements.hpp"
-#include "sim/dem/time_scales.hpp"
 
 namespace pressrig::dem {
 
-StabilityMonitor::StabilityMonitor(StabilityLimits limits, const Material& material, double min_radius)
-    : limits_(limits), rayleigh_time_(rayleigh_time(material, min_radius)) {}
+StabilityMonitor::StabilityMonitor(StabilityLimits limits, double rayleigh_time)
+    : limits_(limits), rayleigh_time_(rayleigh_time) {}
 
 StabilityReport StabilityMonitor::check(const DemSystem& system) {
   StabilityReport report;

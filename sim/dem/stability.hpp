@@ -7,7 +7,6 @@
 #include <string>
 
 #include "sim/dem/dem_system.hpp"
-#include "sim/dem/material.hpp"
 
 namespace pressrig::dem {
 
@@ -38,8 +37,8 @@ struct StabilityReport {
 
 class StabilityMonitor {
  public:
-  // `material` and `min_radius` give the Rayleigh time quoted in messages.
-  StabilityMonitor(StabilityLimits limits, const Material& material, double min_radius);
+  // `rayleigh_time`: the grains' shortest (shortest_rayleigh_time), in which messages quote dt.
+  StabilityMonitor(StabilityLimits limits, double rayleigh_time);
   StabilityReport check(const DemSystem& system);
 
  private:

@@ -157,7 +157,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
 
   if (prepared.time_step > dem_scene::accurate_time_step_rayleigh * prepared.rayleigh_time)
     err << "pressrig dem: warning: dt " << std::setprecision(4) << prepared.time_step << " s is "
-        << prepared.time_step / prepared.rayleigh_time << " Rayleigh times of the smallest grain: above "
+        << prepared.time_step / prepared.rayleigh_time << " Rayleigh times (the grains' shortest t_R): above "
         << dem_scene::accurate_time_step_rayleigh
         << " t_R the stresses of a dense packing drift from their converged values (the LAMMPS packing's "
            "pressure by 7.7 % at 0.83 t_R; docs/dem.md, \"Stability and the time step\")\n";

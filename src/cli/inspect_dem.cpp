@@ -52,7 +52,7 @@ void print_text(const DemRunSummary& run, std::ostream& out) {
   out << "software        " << attribute("software_version") << "\n"
       << "grains          " << attribute("grains") << " on " << attribute("threads") << " thread(s)\n"
       << "time step       " << number(dt, "s") << " = " << plain_number(dt / rayleigh)
-      << " Rayleigh times (t_R " << number(rayleigh, "s") << " of the smallest grain)\n"
+      << " Rayleigh times (t_R " << number(rayleigh, "s") << ", the grains' shortest)\n"
       << "steps           "
       << (run.interrupted() ? std::string("unknown (the run did not finish)") : attribute("steps_done"))
       << " of " << attribute("steps_requested") << "\n"

@@ -40,7 +40,7 @@ struct DemRunInfo {
   std::string start_time;  // ISO 8601 UTC
   std::uint64_t grains = 0;
   double time_step = 0.0;      // [s]
-  double rayleigh_time = 0.0;  // [s], smallest grain
+  double rayleigh_time = 0.0;  // [s], the grains' shortest (each grain's own density)
   std::uint64_t steps_requested = 0;
   int threads = 1;
 };

@@ -171,14 +171,17 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
   const auto& radii = prepared.packing.particles.radius;
   prepared.grains = radii.size();
   prepared.min_radius = *std::min_element(radii.begin(), radii.end());
-  prepared.rayleigh_time = dem::rayleigh_time(s.material, prepared.min_radius);
+  const dem::GrainTime shortest = dem::shortest_rayleigh_time(s.material, prepared.packing.particles);
+  prepared.rayleigh_time = shortest.time;
   prepared.time_step = dem::scene_settings(s, prepared.packing).time_step;
   if (!(prepared.time_step <= max_time_step_rayleigh * prepared.rayleigh_time)) {
+    const dem::ParticleSystem& g = prepared.packing.particles;
     std::ostringstream message;
     message << "time step " << prepared.time_step << " s is " << prepared.time_step / prepared.rayleigh_time
-            << " Rayleigh times of the smallest grain (t_R = " << prepared.rayleigh_time
-            << " s, r = " << prepared.min_radius << " m); above the stability limit of "
-            << max_time_step_rayleigh << " t_R (dense packings need 0.1-0.2 t_R)";
+            << " Rayleigh times (the grains' shortest t_R, " << prepared.rayleigh_time << " s, grain "
+            << g.id[shortest.grain] << "'s: r = " << g.radius[shortest.grain] << " m, density "
+            << shortest.density << " kg/m^3); above the stability limit of " << max_time_step_rayleigh
+            << " t_R (dense packings need 0.1-0.2 t_R)";
     throw at("/time_step", message.str());
   }
   return prepared;

@@ -2,8 +2,9 @@
 // reported as "FILE:LINE:COL: /pointer: message" (sim/dem has no JSON dependency, so the mapping lives here).
 //
 // Lifecycle: load_scene_file (or parse_scene) once on the loading thread, then prepare_scene, which reads the
-// particle file or runs the generator once to learn the grains' smallest radius and checks the time step
-// against their Rayleigh time, before anything is run or written. Configuration time: errors are exceptions.
+// particle file or runs the generator once to learn the grains' shortest Rayleigh time (each grain's radius
+// and density) and checks the time step against it, before anything is run or written. Configuration time:
+// errors are exceptions.
 #pragma once
 
 #include <cstddef>
@@ -42,7 +43,7 @@ struct LoadedScene {
   std::string sha256;  // of `text`
 };
 
-// The largest time step accepted, in Rayleigh times of the smallest grain: the dt sweep of docs/dem.md shows
+// The largest time step accepted, in the grains' shortest Rayleigh time: the dt sweep of docs/dem.md shows
 // binary collisions failing above about 1.3 t_R; dense packings need 0.1-0.2 t_R.
 inline constexpr double max_time_step_rayleigh = 1.0;
 // Above this (in the same units) a scene runs but a dense packing's stresses drift from the converged values:
@@ -60,7 +61,7 @@ struct PreparedScene {
   std::size_t grains = 0;
   double min_radius = 0.0;     // [m]
   double time_step = 0.0;      // [s], as run_scene will choose it
-  double rayleigh_time = 0.0;  // [s], of the smallest grain
+  double rayleigh_time = 0.0;  // [s], the grains' shortest (each grain's own density)
 };
 
 // Builds the packing (reading the particle file or running the generator), checks it and the time step;

@@ -395,7 +395,7 @@ void read_scene(const DiagnosticContext& context, const json& document, const st
   f.require("time_step", s.time_step > 0.0 && std::isfinite(s.time_step), "must be > 0 and finite");
   f.require("time_step_rayleigh",
             s.time_step_rayleigh > 0.0 && s.time_step_rayleigh <= max_time_step_rayleigh,
-            "must lie in (0, 1] (stability limit: dt <= t_R of the smallest grain)");
+            "must lie in (0, 1] (stability limit: dt <= the grains' shortest t_R)");
   f.read("skin_radii", s.skin_radii, dims::dimensionless);
   f.require("skin_radii", s.skin_radii > 0.0 && std::isfinite(s.skin_radii), "must be > 0 and finite");
   f.read("steps", s.steps);

@@ -133,11 +133,10 @@ void packing_chart(const std::string& data) {
   const std::vector<double> dt_in_1e8_s = {0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0};
   DemSystem probe = bench::make_lammps_case(data, 1);
   const auto& radii = probe.particles().radius;
-  const double r_min = *std::min_element(radii.begin(), radii.end());
-  const double t_r = rayleigh_time(Material{}, r_min);
+  const double t_r = shortest_rayleigh_time(Material{}, probe.particles()).time;
   std::printf(
       "\nDense packing (%s): %zu grains, 1 thread on core 0, the contact pressure after %.0f us against\n"
-      "the finest dt's; t_R = %.4g s (smallest grain). The LAMMPS comparison runs at dt = 1e-8 s.\n",
+      "the finest dt's; t_R = %.4g s (the grains' shortest). The LAMMPS comparison runs at dt = 1e-8 s.\n",
       data.c_str(), radii.size(), simulated * 1e6, t_r);
   std::printf("%10s %8s %14s %16s %14s %11s  %s\n", "dt [s]", "dt/t_R", "steps", "wall s / sim us",
               "pressure [Pa]", "error", "log10 of the error, 1e-7 to 1");
@@ -147,7 +146,7 @@ void packing_chart(const std::string& data) {
     const double dt = unit * 1e-8;
     system.set_time_step(dt);
     const auto steps = static_cast<std::uint64_t>(std::llround(simulated / dt));
-    StabilityMonitor monitor(StabilityLimits{}, Material{}, r_min);
+    StabilityMonitor monitor(StabilityLimits{}, t_r);
     const double start = seconds_now();
     const StabilityReport report = run_checked(system, steps, 100, monitor);
     const double wall = seconds_now() - start;

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "sim/dem/scene.hpp"
+#include "sim/dem/time_scales.hpp"
 
 namespace pressrig::dem {
 namespace {
@@ -153,6 +154,35 @@ TEST(Scene, PackingsThatCannotRunAreRefusedBeforeTheSystemIsBuilt) {
   }
   s.tracked_ids = {1, 32};
   EXPECT_NO_THROW(validate_tracked_ids(s, two_cells));
+}
+
+// Grains of their own density (as a LAMMPS data file gives them), 25 kg/m^3 against the material's 2500: the
+// time step in Rayleigh times, and dt / t_R in a blow-up's message, are those of the grains as simulated.
+TEST(Scene, RayleighTimesAreThoseOfTheGrainsAsSimulated) {
+  Scene s;
+  s.name = "light grains";
+  s.periodic = {false, false, false};
+  s.time_step_rayleigh = 0.5;
+  s.steps = 10;
+  s.check_every = 1;
+  auto light_pair = [] {  // closing at 2 km/s: 10 % of the radius overlapped after one step of 0.5 t_R
+    Packing p;
+    p.box.lo = Vec3::Constant(-0.01);
+    p.box.hi = Vec3::Constant(0.01);
+    p.box.periodic = {false, false, false};
+    p.particles.add(Vec3(-1.0001e-3, 0, 0), 1e-3, 25.0, Vec3(1000, 0, 0));
+    p.particles.add(Vec3(1.0001e-3, 0, 0), 1e-3, 25.0, Vec3(-1000, 0, 0));
+    return p;
+  };
+  Material light = s.material;
+  light.density = 25.0;
+  const double t_r = rayleigh_time(light, 1e-3);
+  EXPECT_NEAR(scene_settings(s, light_pair()).time_step / t_r, 0.5, 1e-12);
+  s.time_step = 0.5 * t_r;
+  const SceneResult r = run_scene(s, light_pair());
+  ASSERT_EQ(r.stability.status, StabilityStatus::excessive_overlap) << r.stability.message;
+  EXPECT_NE(r.stability.message.find(" = 0.5 Rayleigh times"), std::string::npos) << r.stability.message;
+  EXPECT_NE(r.stability.message.find("time step too large"), std::string::npos) << r.stability.message;
 }
 
 Scene servo_scene(double target, bool isotropic) {

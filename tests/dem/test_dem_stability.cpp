@@ -34,7 +34,7 @@ DemSystem gas(double dt, double speed, unsigned seed = 7) {
 TEST(Stability, DetectsNonFiniteState) {
   DemSystem system = gas(5e-9, 5.0);
   system.mutable_particles().velocity[3].x() = std::numeric_limits<double>::quiet_NaN();
-  StabilityMonitor monitor({}, Material{}, 0.95e-4);
+  StabilityMonitor monitor({}, rayleigh_time(Material{}, 0.95e-4));
   const StabilityReport r = run_checked(system, 10, 5, monitor);
   ASSERT_EQ(r.status, StabilityStatus::non_finite);
   EXPECT_NE(r.message.find("step 0"), std::string::npos) << r.message;
@@ -45,7 +45,7 @@ TEST(Stability, AGrainWhoseEnergyOverflowsIsABlowUp) {
   // 1e300 m/s is a finite number, but m v^2 is not: the run "completed" with an infinite pressure
   DemSystem system = gas(5e-9, 5.0);
   system.mutable_particles().velocity[3] = Vec3(1e300, 0.0, 0.0);
-  StabilityMonitor monitor({}, Material{}, 0.95e-4);
+  StabilityMonitor monitor({}, rayleigh_time(Material{}, 0.95e-4));
   const StabilityReport r = monitor.check(system);
   ASSERT_EQ(r.status, StabilityStatus::non_finite);
   EXPECT_NE(r.message.find("grain 4 has velocity components up to 1e+300 m/s"), std::string::npos)
@@ -64,7 +64,7 @@ TEST(Stability, DetectsExcessiveOverlapAndNamesThePair) {
   s.time_step = 1e-7;  // one Rayleigh time: far too coarse at 100 m/s
   s.skin = 2e-5;
   DemSystem system(std::move(g), box, {}, law, law, GlobalDrag{}, s);
-  StabilityMonitor monitor({}, glass, 1e-4);
+  StabilityMonitor monitor({}, rayleigh_time(glass, 1e-4));
   const StabilityReport r = run_checked(system, 100, 1, monitor);
   ASSERT_EQ(r.status, StabilityStatus::excessive_overlap) << r.message;
   EXPECT_NE(r.message.find("grain 1 and grain 2"), std::string::npos) << r.message;
@@ -75,7 +75,7 @@ TEST(Stability, DetectsExcessiveOverlapAndNamesThePair) {
 TEST(Stability, DetectsEnergyGrowth) {
   // A moving wall doing work is not a blow-up; pumping energy in by hand between checks is.
   DemSystem system = gas(5e-9, 5.0);
-  StabilityMonitor monitor({}, Material{}, 0.95e-4);
+  StabilityMonitor monitor({}, rayleigh_time(Material{}, 0.95e-4));
   ASSERT_TRUE(run_checked(system, 200, 50, monitor).ok());
   for (auto& v : system.mutable_particles().velocity) v *= 2.0;
   const StabilityReport r = monitor.check(system);
@@ -101,7 +101,7 @@ TEST(Stability, AWallsWorkBetweenTwoChecksIsBooked) {
     s.skin = 0.2 * radius;
     DemSystem system(std::move(grain), open_box(0.1), {floor}, law, law, GlobalDrag{}, s);
     const double before = kinetic_energy(system.particles()).total();
-    StabilityMonitor monitor({}, glass, radius);
+    StabilityMonitor monitor({}, rayleigh_time(glass, radius));
     const StabilityReport r = run_checked(system, 3000, 100, monitor);
     ASSERT_TRUE(r.ok()) << "floor at " << wall_speed << " m/s: " << r.message;
     ASSERT_FALSE(system.wall_contacts()[0].touching[0]) << "the grain should have left the floor";
@@ -130,7 +130,7 @@ TEST(Stability, TimeStepSweepFindsTheIntegratorLimit) {
     // strict energy bookkeeping: 1 % growth between checks, checked every step
     StabilityLimits strict;
     strict.max_energy_growth = 0.01;
-    StabilityMonitor monitor(strict, glass, 0.95e-4);
+    StabilityMonitor monitor(strict, t_r);
     const auto steps = static_cast<std::uint64_t>(4e-6 / dt) + 1;
     const StabilityReport r = run_checked(system, steps, 1, monitor);
     const int bar = static_cast<int>(40.0 * std::log(ratio / 0.05) / std::log(400.0));

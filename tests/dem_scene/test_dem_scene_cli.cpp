@@ -22,6 +22,7 @@
 #include "dem_scene/load_scene.hpp"
 #include "dem_scene_test_support.hpp"
 #include "protocol/sha256.hpp"
+#include "sim/dem/time_scales.hpp"
 
 namespace pressrig::dem_scene {
 namespace {
@@ -141,11 +142,36 @@ TEST(DemCli, TimeStepAboveTheAccurateRangeRunsWithAWarning) {
   const auto coarse = run_dem({dir.write("coarse.json", text), "--out", dir.file("coarse.h5")});
   EXPECT_EQ(coarse.code, cli::exit_ok) << coarse.err;
   EXPECT_NE(coarse.err.find("warning: dt"), std::string::npos) << coarse.err;
-  EXPECT_NE(coarse.err.find(" is 0.5 Rayleigh times of the smallest grain: above 0.4 t_R"), std::string::npos)
+  EXPECT_NE(coarse.err.find(" is 0.5 Rayleigh times (the grains' shortest t_R): above 0.4 t_R"),
+            std::string::npos)
       << coarse.err;
   const auto usual = run_dem({dir.write("usual.json", small_gas), "--out", dir.file("usual.h5")});
   EXPECT_EQ(usual.code, cli::exit_ok) << usual.err;
   EXPECT_EQ(usual.err.find("warning"), std::string::npos) << usual.err;
+}
+
+// Grains whose particle file gives them a hundredth of the material's density (25 kg/m^3), so a tenth of its
+// Rayleigh time: the warning and the file's rayleigh_time are these grains' (dt had been 5 of their t_R).
+TEST(DemCli, RayleighTimeIsThatOfTheGrainsInTheParticleFile) {
+  ScratchDir dir;
+  dir.write(
+      "light.data",
+      "two light grains\n\n2 atoms\n1 atom types\n-0.01 0.01 xlo xhi\n-0.01 0.01 ylo yhi\n"
+      "-0.01 0.01 zlo zhi\n\nAtoms # sphere\n\n1 1 0.002 25 -0.0010001 0 0\n2 1 0.002 25 0.0010001 0 0\n");
+  const std::string scene = dir.write("light.json", R"({
+  "particles": { "source": "lammps_data", "path": "light.data" },
+  "periodic": [false, false, false], "time_step_rayleigh": 0.5, "steps": 4
+})");
+  const auto result = run_dem({scene, "--out", dir.file("light.h5")});
+  ASSERT_EQ(result.code, cli::exit_ok) << result.err;
+  EXPECT_NE(result.err.find(" is 0.5 Rayleigh times (the grains' shortest t_R)"), std::string::npos)
+      << result.err;
+  dem::Material light;
+  light.density = 25.0;
+  RunFileReader file(dir.file("light.h5"));
+  ASSERT_TRUE(file.valid());
+  EXPECT_NEAR(std::stod(file.root_attributes().at("rayleigh_time")) / dem::rayleigh_time(light, 1e-3), 1.0,
+              1e-9);
 }
 
 TEST(DemCli, ShortRunFileHasTheTablesWithUnitsInStepOrder) {

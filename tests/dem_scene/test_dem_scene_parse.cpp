@@ -14,6 +14,7 @@
 #include "dem_scene/load_scene.hpp"
 #include "dem_scene_test_support.hpp"
 #include "protocol/json_locator.hpp"
+#include "sim/dem/time_scales.hpp"
 
 namespace pressrig::dem_scene {
 namespace {
@@ -302,6 +303,44 @@ TEST(DemSceneParse, PreparedSceneReportsTheGrainsAndTheChosenTimeStep) {
   EXPECT_GE(prepared.min_radius, 0.95e-4);
   EXPECT_LT(prepared.min_radius, 1.0e-4);
   EXPECT_NEAR(prepared.time_step / prepared.rayleigh_time, 0.1, 1e-12);
+}
+
+// Two grains of a LAMMPS data file with their own density, 25 kg/m^3 (the scene's material says 2500).
+const std::string light_pair_data =
+    "two light grains\n\n2 atoms\n1 atom types\n-0.01 0.01 xlo xhi\n-0.01 0.01 ylo yhi\n-0.01 0.01 zlo "
+    "zhi\n\n"
+    "Atoms # sphere\n\n1 1 0.002 25 -0.0010001 0 0\n2 1 0.002 25 0.0010001 0 0\n";
+
+// The grains' Rayleigh time is a tenth of what the material's density gives: "0.5 t_R" had run at 5 t_R.
+TEST(DemSceneParse, TheTimeStepIsJudgedAgainstTheGrainsOwnDensity) {
+  ScratchDir dir;
+  dir.write("light.data", light_pair_data);
+  LoadedScene loaded;
+  loaded.path = "scene.json";
+  loaded.text = R"({ "particles": { "source": "lammps_data", "path": "light.data" },
+  "periodic": [false, false, false], "time_step_rayleigh": 0.5 })";
+  loaded.scene = parse_scene(loaded.text, loaded.path, dir.file(""));
+  dem::Material light;
+  light.density = 25.0;
+  const double t_r = dem::rayleigh_time(light, 1e-3);
+  const PreparedScene prepared = prepare_scene(loaded);
+  EXPECT_NEAR(prepared.rayleigh_time / t_r, 1.0, 1e-12);
+  EXPECT_NEAR(prepared.time_step / t_r, 0.5, 1e-12);
+  // 2 t_R of these grains, 0.2 t_R at the material's density
+  loaded.text = replaced(loaded.text, R"("time_step_rayleigh": 0.5)", R"("time_step": 2.0e-7)");
+  loaded.scene = parse_scene(loaded.text, loaded.path, dir.file(""));
+  try {
+    prepare_scene(loaded);
+    FAIL() << "accepted dt = 2 t_R of the grains";
+  } catch (const SceneError& error) {
+    ASSERT_EQ(error.diagnostics().size(), 1u);
+    const protocol::Diagnostic& d = error.diagnostics()[0];
+    EXPECT_EQ(d.pointer, "/time_step");
+    EXPECT_NE(d.message.find("1.97142 Rayleigh times (the grains' shortest t_R, 1.0145e-07 s"),
+              std::string::npos)
+        << d.message;
+    EXPECT_NE(d.message.find("grain 1's: r = 0.001 m, density 25 kg/m^3"), std::string::npos) << d.message;
+  }
 }
 
 TEST(DemSceneParse, MalformedParticleFileNamesItsLine) {
