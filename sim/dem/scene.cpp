@@ -137,6 +137,36 @@ Packing listed(const Scene& scene) {
   return p;
 }
 
+// The periodic axes of the box the scene's grains will have: a plain table's box is never periodic.
+std::array<bool, 3> effective_periodic(const Scene& s) {
+  return s.particles.kind == ParticleSource::Kind::xyzr ? std::array<bool, 3>{false, false, false}
+                                                        : s.periodic;
+}
+
+// A plane on a periodic axis has grains wrap from its side to behind it; a cylinder's axis may lie along one.
+void validate_wall_axes(const Scene& s) {
+  static const char* const axis_names[3] = {"x", "y", "z"};
+  const std::array<bool, 3> periodic = effective_periodic(s);
+  for (const Wall& w : s.walls)
+    for (int k = 0; k < 3; ++k)
+      if (w.shape == WallShape::plane && periodic[static_cast<std::size_t>(k)] && w.normal[k] != 0.0)
+        fail(s, "wall " + w.name + ": its normal has a component along periodic axis " + axis_names[k] +
+                    " (a grain crossing that axis would land behind the wall); make the axis bounded");
+}
+
+// Why grain i's centre is on the wrong side of `w`, or "" when it is on the grains' side.
+std::string wrong_side(const Wall& w, const ParticleSystem& g, std::size_t i) {
+  Vec3 towards_grain;
+  const double distance = w.surface_distance(g.position[i], towards_grain);
+  if (!(distance < 0.0)) return "";
+  const std::string grain = "grain " + std::to_string(g.id[i]) + " (r = " + metres(g.radius[i]) + ")";
+  if (w.shape == WallShape::plane)
+    return grain + " lies behind wall " + w.name + ": its centre is " + metres(-distance) +
+           " on the side the wall's normal points away from (grains start on the side it points to)";
+  return grain + " lies outside wall " + w.name + ": its centre is " + metres(w.radius - distance) +
+         " from the cylinder's axis, whose radius is " + metres(w.radius) + " (grains start inside it)";
+}
+
 ThermoRow thermo_row(const DemSystem& sys, int rattler_contacts) {
   const Stress st = stress(sys);
   const ContactStatistics cs = contact_statistics(sys, rattler_contacts);
@@ -192,6 +222,7 @@ void validate_scene(const Scene& s) {
   } catch (const std::invalid_argument& e) {
     fail(s, e.what());
   }
+  validate_wall_axes(s);
   for (int k = 0; k < 3; ++k)
     if (s.box_control.axes[static_cast<std::size_t>(k)].mode != AxisMode::fixed &&
         !s.periodic[static_cast<std::size_t>(k)])
@@ -251,6 +282,13 @@ void validate_tracked_ids(const Scene& s, const Packing& packing) {
       fail(s, "record.tracked_ids: no grain has id " + std::to_string(id));
 }
 
+void validate_walls(const Scene& s, const Packing& packing) {
+  const ParticleSystem& g = packing.particles;
+  for (const Wall& w : s.walls)
+    for (std::size_t i = 0; i < g.size(); ++i)
+      if (const std::string problem = wrong_side(w, g, i); !problem.empty()) fail(s, problem);
+}
+
 SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   validate_scene(s);
   return run_scene(s, build_packing(s), cb);
@@ -261,6 +299,7 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   validate_scene(s);
   validate_packing(s, packing);
   validate_tracked_ids(s, packing);
+  validate_walls(s, packing);
   const auto& radii = packing.particles.radius;
   const double r_max = *std::max_element(radii.begin(), radii.end());
   const DemSettings settings = scene_settings(s, packing);

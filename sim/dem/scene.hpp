@@ -149,5 +149,8 @@ DemSettings scene_settings(const Scene& scene, const Packing& packing);
 // run_scene checks both; a caller checks them first to report a bad packing before it creates any output.
 void validate_packing(const Scene& scene, const Packing& packing);
 void validate_tracked_ids(const Scene& scene, const Packing& packing);
+// Throws std::invalid_argument("Scene <name>: ...") naming the grain and the wall when a grain's centre lies
+// behind a plane (on the side its normal points away from) or outside a cylinder. run_scene checks it too.
+void validate_walls(const Scene& scene, const Packing& packing);
 
 }  // namespace pressrig::dem

@@ -1,6 +1,7 @@
 #include "dem_scene/scene_sections.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -211,7 +212,21 @@ void read_particles(const DiagnosticContext& context, SceneFields f, dem::Partic
   f.require("speed", p.speed >= 0.0 && std::isfinite(p.speed), "must be >= 0 and finite");
 }
 
-void read_walls(const DiagnosticContext& context, const json& walls, std::vector<dem::Wall>& out) {
+// A plane's normal must lie across the periodic axes: a grain that crosses one wraps to the other end of the
+// box, which for a plane with a component along that axis is behind it.
+void check_plane_across_periodic_axes(SceneFields& f, const std::string& direction, const dem::Wall& w,
+                                      const std::array<bool, 3>& periodic) {
+  static const char* const axis_names[3] = {"x", "y", "z"};
+  for (std::size_t k = 0; k < 3; ++k)
+    if (periodic[k] && w.normal[static_cast<Eigen::Index>(k)] != 0.0)
+      f.error(direction, "wall \"" + w.name + "\": its normal has a component along periodic axis " +
+                             axis_names[k] +
+                             ", so a grain crossing that axis would land behind the wall; make the axis "
+                             "bounded (/periodic)");
+}
+
+void read_walls(const DiagnosticContext& context, const json& walls, const std::array<bool, 3>& periodic,
+                std::vector<dem::Wall>& out) {
   if (!walls.is_array()) {
     context.error("/walls", "expected an array of walls, got " + quoted(walls));
     return;
@@ -239,10 +254,12 @@ void read_walls(const DiagnosticContext& context, const json& walls, std::vector
                   ? "missing: the cylinder's axis (a direction, e.g. [0, 0, 1]; `normal` is taken too)"
                   : "missing: the plane's normal (a direction into the grains' side, e.g. [0, 0, 1])");
     if (auto v = f.vector(direction, dims::dimensionless)) {
-      if (!(v->norm() > 0.0) || !v->allFinite())
+      if (!(v->norm() > 0.0) || !v->allFinite()) {
         f.error(direction, direction + " must be a non-zero vector");
-      else
+      } else {
         w.normal = v->normalized();  // a direction: its length carries no meaning
+        if (w.shape == dem::WallShape::plane) check_plane_across_periodic_axes(f, direction, w, periodic);
+      }
     }
     f.read("radius", w.radius, dims::length);
     if (auto v = f.vector("velocity", dims::velocity)) w.velocity = *v;
@@ -378,7 +395,6 @@ void read_scene(const DiagnosticContext& context, const json& document, const st
   if (const json* c = f.raw("wall_contact"))
     read_contact(SceneFields(context, "/wall_contact", *c), s.wall_contact);
   if (const json* d = f.raw("drag")) read_drag(SceneFields(context, "/drag", *d), s.drag);
-  if (const json* w = f.raw("walls")) read_walls(context, *w, s.walls);
   if (const json* p = f.raw("periodic")) read_periodic(context, *p, s.periodic);
   if (s.particles.kind == dem::ParticleSource::Kind::xyzr) {
     // the box of a plain table is its grains' bounding box, open on every side
@@ -388,6 +404,7 @@ void read_scene(const DiagnosticContext& context, const json& document, const st
               "give the grains as lammps_data for a periodic one");
     s.periodic = {false, false, false};
   }
+  if (const json* w = f.raw("walls")) read_walls(context, *w, s.periodic, s.walls);
   if (f.has("time_step") && f.has("time_step_rayleigh"))
     f.error("time_step_rayleigh", "give either time_step or time_step_rayleigh, not both");
   f.read("time_step", s.time_step, dims::time);

@@ -40,6 +40,14 @@ TEST(Scene, MalformedScenesGetClearErrors) {
   s.box_control.axes[2].mode = AxisMode::stress;
   EXPECT_NE(error_of(s).find("periodic axis"), std::string::npos);
   s = Scene{};
+  s.walls = {Wall{}};  // a floor, normal +z, in a box periodic in z: grains would wrap behind it
+  s.walls[0].name = "floor";
+  EXPECT_NE(error_of(s).find("wall floor: its normal has a component along periodic axis z"),
+            std::string::npos)
+      << error_of(s);
+  s.periodic = {true, true, false};
+  EXPECT_EQ(error_of(s), "no error");
+  s = Scene{};
   s.particles.volume_fraction = 0.5;
   s.particles.count = 300;
   try {

@@ -113,6 +113,23 @@ TEST(DemCli, MalformedSceneExitsTwoWithLocatedMessages) {
   EXPECT_FALSE(std::filesystem::exists(dir.file("o.h5")));  // nothing written for a scene that never ran
 }
 
+TEST(DemCli, AGrainBehindAWallExitsTwoNamingTheGrainAndTheWall) {
+  ScratchDir dir;
+  const std::string scene = dir.write("behind.json", R"({
+  "particles": { "source": "list", "box": { "lo": [-0.01, -0.01, -0.01], "hi": [0.01, 0.01, 0.01] },
+                 "grains": [ { "position": [0, 0, -0.0005], "radius": 0.001 } ] },
+  "walls": [ { "name": "floor", "point": [0, 0, 0], "normal": [0, 0, 1] } ],
+  "periodic": [false, false, false]
+})");
+  const auto result = run_dem({scene, "--out", dir.file("o.h5")});
+  EXPECT_EQ(result.code, cli::exit_invalid_input) << result.err;
+  EXPECT_NE(result.err.find(scene + ":4:"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("/walls: Scene scene: grain 1 (r = 0.001 m) lies behind wall floor"),
+            std::string::npos)
+      << result.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("o.h5")));
+}
+
 TEST(DemCli, MissingParticleFileExitsTwo) {
   ScratchDir dir;
   const std::string scene = dir.write(

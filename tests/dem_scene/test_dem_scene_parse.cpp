@@ -500,6 +500,23 @@ TEST(DemSceneParse, WallWithoutDirection) {
                  "/walls/0/normal", "missing: the plane's normal", "{ \"shape\"");
 }
 
+// A grain that crosses a periodic axis wraps to the box's other end: behind a plane with a component along
+// it.
+TEST(DemSceneParse, APlaneWhoseNormalHasAComponentAlongAPeriodicAxisIsRefused) {
+  const std::string floor = R"("walls": [ { "name": "floor", "point": [0, 0, 0], "normal": [0, 0, 1] } ])";
+  expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, )" + floor), "/walls/0/normal",
+                 "wall \"floor\": its normal has a component along periodic axis z", "[0, 0, 1]");
+  const std::string tilted = R"("periodic": [false, true, false],
+  "walls": [ { "name": "ramp", "point": [0, 0, 0], "normal": [1, 1, 0] } ])";
+  expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, )" + tilted), "/walls/0/normal",
+                 "wall \"ramp\": its normal has a component along periodic axis y", "[1, 1, 0]");
+  // across the periodic axes, and a cylinder along one (the cup), are what walls in a periodic box are for
+  const std::string across = R"("periodic": [true, true, false], )" + floor.substr(0, floor.size() - 2) +
+                             R"(, { "name": "cup", "shape": "cylinder", "axis": [0, 0, 1], "radius": 1 } ])";
+  EXPECT_TRUE(problems_of(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, )" + across)).empty())
+      << protocol::format(problems_of(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, )" + across)));
+}
+
 TEST(DemSceneParse, RigidGrainsAreRejected) {
   expect_problem(replaced(valid_scene, R"("shear_modulus": "29 GPa")", R"("shear_modulus": "infinity")"),
                  "/material/shear_modulus", "only for friction and a wall material", "\"infinity\"");
@@ -624,6 +641,40 @@ TEST(DemSceneParse, AGeneratorThisMachineCannotHoldIsRefusedBeforeBuilding) {
   EXPECT_EQ(problems[0].pointer, "/particles");
   EXPECT_NE(problems[0].message.find("9.96e+07 grains need about 102 GB"), std::string::npos)
       << protocol::format(problems[0]);
+}
+
+// The listed grains (centres at x = -0.2 mm and 0.2 mm, r = 0.1 mm) in an open box with `walls`.
+std::string listed_scene_with_walls(const std::string& walls) {
+  return replaced(listed_scene(), R"("steps": 20)",
+                  R"("steps": 20, "periodic": [false, false, false], "walls": )" + walls);
+}
+
+// Pushed through the wall at once, such a grain had been reported as a blow-up at step 0 ("loading too
+// fast").
+TEST(DemSceneParse, AGrainBehindAWallIsReportedWhenPrepared) {
+  const auto behind = preparation_problems_of(
+      listed_scene_with_walls(R"([ { "name": "side", "point": [0, 0, 0], "normal": [1, 0, 0] } ])"));
+  ASSERT_EQ(behind.size(), 1u) << protocol::format(behind);
+  EXPECT_EQ(behind[0].pointer, "/walls");
+  EXPECT_NE(
+      behind[0].message.find("grain 1 (r = 0.0001 m) lies behind wall side: its centre is 0.0002 m on the "
+                             "side the wall's normal points away from"),
+      std::string::npos)
+      << protocol::format(behind[0]);
+  const auto outside = preparation_problems_of(listed_scene_with_walls(
+      R"([ { "name": "cup", "shape": "cylinder", "axis": [0, 0, 1], "radius": "0.15 mm" } ])"));
+  ASSERT_EQ(outside.size(), 1u) << protocol::format(outside);
+  EXPECT_EQ(outside[0].pointer, "/walls");
+  EXPECT_NE(
+      outside[0].message.find("grain 1 (r = 0.0001 m) lies outside wall cup: its centre is 0.0002 m from "
+                              "the cylinder's axis, whose radius is 0.00015 m"),
+      std::string::npos)
+      << protocol::format(outside[0]);
+  EXPECT_TRUE(
+      preparation_problems_of(listed_scene_with_walls(
+                                  R"([ { "name": "side", "point": ["-0.5 mm", 0, 0], "normal": [1, 0, 0] },
+             { "name": "cup", "shape": "cylinder", "axis": [0, 0, 1], "radius": "0.5 mm" } ])"))
+          .empty());
 }
 
 TEST(DemSceneParse, GrainTooSmallForItsInertiaIsReportedWhenPrepared) {
