@@ -12,6 +12,7 @@ add_library(pressrig_dem STATIC
   text_lines.cpp
   packing_reader.cpp
   measurements.cpp
+  overlaps.cpp
   time_scales.cpp
   stability.cpp
   box_control.cpp

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sim/dem/overlaps.hpp"
 #include "sim/dem/time_scales.hpp"
 
 namespace pressrig::dem {
@@ -154,12 +155,29 @@ void validate_wall_axes(const Scene& s) {
                     " (a grain crossing that axis would land behind the wall); make the axis bounded");
 }
 
-// Why grain i's centre is on the wrong side of `w`, or "" when it is on the grains' side.
-std::string wrong_side(const Wall& w, const ParticleSystem& g, std::size_t i) {
+std::string percent(double fraction) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g %%", 100.0 * fraction);
+  return text;
+}
+
+// The monitor would take a start beyond its overlap limit for a blow-up at step 0 and blame the loading.
+std::string beyond_the_limit(const Scene& s) {
+  return ", beyond the stability limit of " + percent(s.stability.max_overlap_fraction) +
+         " (stability.max_overlap_fraction)";
+}
+
+// Why grain i cannot start where it is against `w` (its centre on the wrong side, or an overlap beyond the
+// limit), or "" when it can.
+std::string wall_problem(const Scene& s, const Wall& w, const ParticleSystem& g, std::size_t i) {
   Vec3 towards_grain;
   const double distance = w.surface_distance(g.position[i], towards_grain);
-  if (!(distance < 0.0)) return "";
+  const double overlap = (g.radius[i] - distance) / g.radius[i];
+  if (distance >= 0.0 && !(overlap > s.stability.max_overlap_fraction)) return "";
   const std::string grain = "grain " + std::to_string(g.id[i]) + " (r = " + metres(g.radius[i]) + ")";
+  if (distance >= 0.0)
+    return grain + " overlaps wall " + w.name + " by " + percent(overlap) + " of its radius at the start" +
+           beyond_the_limit(s);
   if (w.shape == WallShape::plane)
     return grain + " lies behind wall " + w.name + ": its centre is " + metres(-distance) +
            " on the side the wall's normal points away from (grains start on the side it points to)";
@@ -286,7 +304,22 @@ void validate_walls(const Scene& s, const Packing& packing) {
   const ParticleSystem& g = packing.particles;
   for (const Wall& w : s.walls)
     for (std::size_t i = 0; i < g.size(); ++i)
-      if (const std::string problem = wrong_side(w, g, i); !problem.empty()) fail(s, problem);
+      if (const std::string problem = wall_problem(s, w, g, i); !problem.empty()) fail(s, problem);
+}
+
+void validate_overlaps(const Scene& s, const Packing& packing) {
+  const ParticleSystem& g = packing.particles;
+  const PairOverlap deepest = deepest_overlap(g, packing.box);
+  if (!deepest.same_centre && !(deepest.fraction > s.stability.max_overlap_fraction)) return;
+  const std::string pair =
+      "grains " + std::to_string(g.id[deepest.i]) + " and " + std::to_string(g.id[deepest.j]);
+  if (deepest.same_centre) {
+    const Vec3& x = g.position[deepest.i];
+    fail(s, pair + " have the same centre (" + metres(x.x()) + ", " + metres(x.y()) + ", " + metres(x.z()) +
+                "): no contact between them has a direction");
+  }
+  fail(s, pair + " overlap by " + percent(deepest.fraction) + " of the smaller radius at the start" +
+              beyond_the_limit(s));
 }
 
 SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
@@ -300,6 +333,7 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   validate_packing(s, packing);
   validate_tracked_ids(s, packing);
   validate_walls(s, packing);
+  validate_overlaps(s, packing);
   const auto& radii = packing.particles.radius;
   const double r_max = *std::max_element(radii.begin(), radii.end());
   const DemSettings settings = scene_settings(s, packing);

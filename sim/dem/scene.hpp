@@ -150,7 +150,13 @@ DemSettings scene_settings(const Scene& scene, const Packing& packing);
 void validate_packing(const Scene& scene, const Packing& packing);
 void validate_tracked_ids(const Scene& scene, const Packing& packing);
 // Throws std::invalid_argument("Scene <name>: ...") naming the grain and the wall when a grain's centre lies
-// behind a plane (on the side its normal points away from) or outside a cylinder. run_scene checks it too.
+// behind a plane (on the side its normal points away from) or outside a cylinder, or when it overlaps a wall
+// by more than stability.max_overlap_fraction of its radius. run_scene checks it too.
 void validate_walls(const Scene& scene, const Packing& packing);
+// Throws std::invalid_argument("Scene <name>: ...") naming the two grains when two grains have the same
+// centre or overlap by more than stability.max_overlap_fraction of the smaller radius: the deepest such pair,
+// found on a cell grid (overlaps.hpp). Smaller overlaps, as packings from files have, are fine. Call it after
+// validate_packing (it needs the periodic box's room); run_scene checks it too.
+void validate_overlaps(const Scene& scene, const Packing& packing);
 
 }  // namespace pressrig::dem

@@ -171,6 +171,11 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
   } catch (const std::invalid_argument& problem) {
     throw at("/walls", problem.what());
   }
+  try {
+    dem::validate_overlaps(s, packing);
+  } catch (const std::invalid_argument& problem) {
+    throw at("/particles", problem.what());
+  }
   PreparedScene prepared;
   prepared.packing = std::move(packing);
   const auto& radii = prepared.packing.particles.radius;

@@ -4,7 +4,10 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
+#include <tuple>
 
+#include "sim/dem/overlaps.hpp"
 #include "sim/dem/scene.hpp"
 #include "sim/dem/time_scales.hpp"
 
@@ -191,6 +194,43 @@ TEST(Scene, RayleighTimesAreThoseOfTheGrainsAsSimulated) {
   ASSERT_EQ(r.stability.status, StabilityStatus::excessive_overlap) << r.stability.message;
   EXPECT_NE(r.stability.message.find(" = 0.5 Rayleigh times"), std::string::npos) << r.stability.message;
   EXPECT_NE(r.stability.message.find("time step too large"), std::string::npos) << r.stability.message;
+}
+
+// The deepest overlap of grains placed at random, on the cell grid and among every pair: in periodic boxes of
+// many cells and of two per axis (where the cells on either side of one are one cell), with grains up to a
+// box length outside (as a LAMMPS file may have them), and in an open box.
+TEST(Scene, TheDeepestOverlapOnTheCellGridIsTheDeepestOfAllPairs) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (const auto& [length, count, periodic] :
+       {std::tuple{2e-3, 400, true}, std::tuple{5e-4, 12, true}, std::tuple{2e-3, 400, false}}) {
+    SCOPED_TRACE(std::to_string(count) + " grains, periodic " + std::to_string(periodic));
+    Box box;
+    box.hi = Vec3::Constant(length);
+    box.periodic = {periodic, periodic, periodic};
+    ParticleSystem g;
+    for (int n = 0; n < count; ++n) {
+      Vec3 x = length * Vec3(u(rng), u(rng), u(rng));
+      if (periodic && n % 7 == 0) x.x() += length;
+      if (periodic && n % 11 == 0) x.z() -= length;
+      g.add(x, 1e-4 * (0.5 + 0.5 * u(rng)), 2500.0);
+    }
+    PairOverlap expected;
+    for (std::size_t i = 0; i < g.size(); ++i)
+      for (std::size_t j = i + 1; j < g.size(); ++j) {
+        Vec3 d = g.position[i] - g.position[j];
+        for (int k = 0; k < 3; ++k)
+          if (periodic) d[k] -= length * std::round(d[k] / length);
+        const double fraction = (g.radius[i] + g.radius[j] - d.norm()) / std::min(g.radius[i], g.radius[j]);
+        if (fraction > expected.fraction) expected = {i, j, fraction, false};
+      }
+    ASSERT_GT(expected.fraction, 0.0);
+    const PairOverlap found = deepest_overlap(g, box);
+    EXPECT_EQ(found.i, expected.i);
+    EXPECT_EQ(found.j, expected.j);
+    EXPECT_EQ(found.fraction, expected.fraction);
+    EXPECT_FALSE(found.same_centre);
+  }
 }
 
 Scene servo_scene(double target, bool isotropic) {

@@ -498,13 +498,17 @@ TEST(DemCli, InspectSummarisesADemRunFile) {
 
 TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {
   ScratchDir dir;
-  // two grains overlapping by 20 % of their radius: beyond the 5 % limit from the first check
-  dir.write("pair.xyzr", "0 0 0 1e-4\n1.8e-4 0 0 1e-4\n");
+  // closing at 100 m/s with dt = 1 t_R: 10 % of the radius overlapped after one step, beyond the 5 % limit
   const std::string scene = dir.write("pair.json", R"({
-  "name": "overlapping_pair",
-  "particles": { "source": "xyzr", "path": "pair.xyzr" },
+  "name": "colliding_pair",
+  "particles": { "source": "list", "box": { "lo": ["-1 mm", "-1 mm", "-1 mm"], "hi": ["1 mm", "1 mm", "1 mm"] },
+                 "grains": [ { "position": ["-0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["50 m/s", 0, 0] },
+                             { "position": ["0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["-50 m/s", 0, 0] } ] },
+  "periodic": [false, false, false],
+  "time_step_rayleigh": 1.0,
   "steps": 10,
-  "record": { "thermo_every": 1 }
+  "record": { "thermo_every": 1 },
+  "stability": { "check_every": 1 }
 })");
   const std::string out = dir.file("pair.h5");
   const auto result = run_dem({scene, "--out", out});
@@ -518,6 +522,26 @@ TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {
   EXPECT_NE(result.err.find(root.at("blowup_message")), std::string::npos);
   EXPECT_LT(std::stoull(root.at("steps_done")), 10u);
   EXPECT_TRUE(file.exists("/thermo/step"));
+}
+
+// Grains that start beyond the overlap limit are a scene error, not a blow-up at step 0 "loading too fast".
+TEST(DemCli, GrainsOverlappingAtTheStartExitTwo) {
+  ScratchDir dir;
+  dir.write("pair.xyzr", "0 0 0 1e-4\n1.8e-4 0 0 1e-4\n");  // 20 % of the radius
+  const std::string scene = dir.write("pair.json", R"({
+  "name": "overlapping_pair",
+  "particles": { "source": "xyzr", "path": "pair.xyzr" },
+  "steps": 10
+})");
+  const auto result = run_dem({scene, "--out", dir.file("pair.h5")});
+  EXPECT_EQ(result.code, cli::exit_invalid_input) << result.err;
+  EXPECT_NE(result.err.find(scene + ":3:"), std::string::npos) << result.err;
+  EXPECT_NE(
+      result.err.find("/particles: Scene overlapping_pair: grains 1 and 2 overlap by 20 % of the smaller "
+                      "radius at the start, beyond the stability limit of 5 %"),
+      std::string::npos)
+      << result.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("pair.h5")));
 }
 
 // The LAMMPS comparison through the scene file and the CLI: the thermo row at step 1000 must equal the

@@ -677,6 +677,49 @@ TEST(DemSceneParse, AGrainBehindAWallIsReportedWhenPrepared) {
           .empty());
 }
 
+// Grains that start overlapping beyond the monitor's limit (of the smaller radius) had run into a blow-up at
+// step 0 blamed on the loading; two sharing a centre into a -nan pressure. Smaller overlaps, as packings from
+// files have, are fine.
+TEST(DemSceneParse, GrainsOverlappingBeyondTheStabilityLimitAreReportedWhenPrepared) {
+  const auto grain_7_at = [](const std::string& x) {  // grain 1 is at x = -0.2 mm, both of r = 0.1 mm
+    return replaced(listed_scene(), R"("position": [2.0e-4, 0, 0])", R"("position": [)" + x + ", 0, 0]");
+  };
+  const auto deep = preparation_problems_of(grain_7_at("-0.5e-4"));
+  ASSERT_EQ(deep.size(), 1u) << protocol::format(deep);
+  EXPECT_EQ(deep[0].pointer, "/particles");
+  EXPECT_NE(
+      deep[0].message.find("grains 1 and 7 overlap by 50 % of the smaller radius at the start, beyond the "
+                           "stability limit of 5 % (stability.max_overlap_fraction)"),
+      std::string::npos)
+      << protocol::format(deep[0]);
+  const auto shared = preparation_problems_of(grain_7_at("-2.0e-4"));
+  ASSERT_EQ(shared.size(), 1u) << protocol::format(shared);
+  EXPECT_NE(shared[0].message.find("grains 1 and 7 have the same centre (-0.0002 m, 0 m, 0 m)"),
+            std::string::npos)
+      << protocol::format(shared[0]);
+  // across the periodic box's boundary: 0.1 mm apart through it
+  std::string across = replaced(grain_7_at("0.95e-3"), R"("position": ["-0.2 mm", 0, 0])",
+                                R"("position": ["-0.95 mm", 0, 0])");
+  const auto wrapped = preparation_problems_of(across);
+  ASSERT_EQ(wrapped.size(), 1u) << protocol::format(wrapped);
+  EXPECT_NE(wrapped[0].message.find("grains 1 and 7 overlap by 100 %"), std::string::npos)
+      << protocol::format(wrapped[0]);
+  EXPECT_TRUE(preparation_problems_of(grain_7_at("-2.0e-6")).empty());  // 2 %
+  EXPECT_TRUE(preparation_problems_of(replaced(grain_7_at("-0.5e-4"), R"("record")",
+                                               R"("stability": { "max_overlap_fraction": 0.6 }, "record")"))
+                  .empty());
+  // a wall: the cylinder's surface 0.05 mm from both centres
+  const auto wall = preparation_problems_of(listed_scene_with_walls(
+      R"([ { "name": "cup", "shape": "cylinder", "axis": [0, 0, 1], "radius": "0.25 mm" } ])"));
+  ASSERT_EQ(wall.size(), 1u) << protocol::format(wall);
+  EXPECT_EQ(wall[0].pointer, "/walls");
+  EXPECT_NE(
+      wall[0].message.find("grain 1 (r = 0.0001 m) overlaps wall cup by 50 % of its radius at the start, "
+                           "beyond the stability limit of 5 %"),
+      std::string::npos)
+      << protocol::format(wall[0]);
+}
+
 TEST(DemSceneParse, GrainTooSmallForItsInertiaIsReportedWhenPrepared) {
   // m r^2 underflows: the inverse inertia is infinite and the first step would be NaN
   std::string text = replaced(listed_scene(), R"("radius": 1.0e-4, "angular_velocity")",
