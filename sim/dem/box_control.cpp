@@ -15,6 +15,16 @@ void BoxControl::validate() const {
   for (const auto& a : axes)
     if (!std::isfinite(a.strain_rate) || !std::isfinite(a.target_stress))
       throw std::invalid_argument("BoxControl: strain rates and target stresses must be finite");
+  // every stress axis follows the one pressure: different targets could never all be met
+  const AxisControl* first = nullptr;
+  for (const auto& a : axes) {
+    if (!isotropic || a.mode != AxisMode::stress) continue;
+    if (first && a.target_stress != first->target_stress)
+      throw std::invalid_argument(
+          "BoxControl: an isotropic servo needs the same target stress on every stress axis (the box would "
+          "never settle)");
+    if (!first) first = &a;
+  }
 }
 
 bool BoxControl::active() const {

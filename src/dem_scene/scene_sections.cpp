@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 
 #include "dem_scene/load_scene.hpp"
 #include "dem_scene/scene_fields.hpp"
@@ -331,6 +332,28 @@ void read_axis(SceneFields f, dem::AxisControl& axis) {
   f.require("target_stress", std::isfinite(axis.target_stress), "must be finite");
 }
 
+// An isotropic servo drives every stress axis by the one pressure: different targets could not all be met,
+// and the box would never settle. Axes whose target is missing are reported as such already.
+void check_isotropic_targets(const DiagnosticContext& context, const std::string& axes_pointer,
+                             const json& axes, const dem::BoxControl& b) {
+  static const char* const axis_names[3] = {"x", "y", "z"};
+  std::optional<std::size_t> first;
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (b.axes[k].mode != dem::AxisMode::stress || !axes[k].contains("target_stress")) continue;
+    if (!first) {
+      first = k;
+    } else if (b.axes[k].target_stress != b.axes[*first].target_stress) {
+      context.error(
+          axes_pointer + "/" + std::to_string(k) + "/target_stress",
+          "isotropic box control (/box_control/isotropic) servoes every stress axis on the pressure, "
+          "so their target_stress must be equal: axis " +
+              std::string(axis_names[*first]) + " has " + quoted(axes[*first].at("target_stress")) +
+              ", axis " + axis_names[k] + " " + quoted(axes[k].at("target_stress")));
+      return;
+    }
+  }
+}
+
 void read_box_control(const DiagnosticContext& context, SceneFields f, dem::Scene& s) {
   if (!f.check_object({"isotropic", "modulus", "time_constant", "max_strain_rate", "every", "axes"})) return;
   dem::BoxControl& b = s.box_control;
@@ -352,6 +375,7 @@ void read_box_control(const DiagnosticContext& context, SceneFields f, dem::Scen
       for (std::size_t k = 0; k < 3; ++k)
         read_axis(SceneFields(context, f.pointer_of("axes") + "/" + std::to_string(k), (*axes)[k]),
                   b.axes[k]);
+      if (b.isotropic) check_isotropic_targets(context, f.pointer_of("axes"), *axes, b);
     }
   }
 }

@@ -51,6 +51,15 @@ TEST(Scene, MalformedScenesGetClearErrors) {
   s.periodic = {true, true, false};
   EXPECT_EQ(error_of(s), "no error");
   s = Scene{};
+  s.box_control.isotropic = true;
+  s.box_control.axes[0] = {AxisMode::stress, 0.0, 1e5};
+  s.box_control.axes[2] = {AxisMode::stress, 0.0, 2e5};
+  EXPECT_NE(error_of(s).find("an isotropic servo needs the same target stress on every stress axis"),
+            std::string::npos)
+      << error_of(s);
+  s.box_control.axes[2].target_stress = 1e5;
+  EXPECT_EQ(error_of(s), "no error");
+  s = Scene{};
   s.particles.volume_fraction = 0.5;
   s.particles.count = 300;
   try {

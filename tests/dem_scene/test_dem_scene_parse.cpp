@@ -517,6 +517,23 @@ TEST(DemSceneParse, APlaneWhoseNormalHasAComponentAlongAPeriodicAxisIsRefused) {
       << protocol::format(problems_of(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, )" + across)));
 }
 
+// An isotropic servo drives every stress axis by the pressure: with different targets it never settled.
+TEST(DemSceneParse, IsotropicBoxControlNeedsOneTargetStress) {
+  const std::string control = R"("steps": 20, "box_control": { "isotropic": true, "axes": [
+    { "mode": "stress", "target_stress": "0.1 MPa" }, { "mode": "stress", "target_stress": "0.2 MPa" },
+    { "mode": "stress", "target_stress": "0.3 MPa" } ] })";
+  const std::string text = replaced(valid_scene, R"("steps": 20)", control);
+  expect_problem(
+      text, "/box_control/axes/1/target_stress",
+      "isotropic box control (/box_control/isotropic) servoes every stress axis on the pressure, so "
+      "their target_stress must be equal: axis x has \"0.1 MPa\", axis y \"0.2 MPa\"",
+      "\"0.2 MPa\"");
+  EXPECT_EQ(problems_of(text).size(), 1u) << protocol::format(problems_of(text));
+  EXPECT_TRUE(problems_of(replaced(replaced(text, "0.2 MPa", "100 kPa"), R"("0.3 MPa")", "1e5")).empty());
+  // each axis on its own stress: different targets are what it is for
+  EXPECT_TRUE(problems_of(replaced(text, R"("isotropic": true)", R"("isotropic": false)")).empty());
+}
+
 TEST(DemSceneParse, RigidGrainsAreRejected) {
   expect_problem(replaced(valid_scene, R"("shear_modulus": "29 GPa")", R"("shear_modulus": "infinity")"),
                  "/material/shear_modulus", "only for friction and a wall material", "\"infinity\"");
