@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <string_view>
 #include <vector>
@@ -36,6 +37,63 @@ bool parse_images(LineFields& fields, std::array<std::int32_t, 3>& image) {
   return true;
 }
 
+std::vector<std::string_view> words_of(std::string_view body) {
+  std::vector<std::string_view> words;
+  LineFields fields(body);
+  for (std::string_view word; fields.next(word);) words.push_back(word);
+  return words;
+}
+
+// Where the words of a header keyword ("xlo", "xhi") start among a line's words, one after the other, or
+// npos: LAMMPS reads them with any whitespace between, as it reads the numbers.
+std::size_t keyword_at(const std::vector<std::string_view>& words,
+                       std::span<const std::string_view> keyword) {
+  for (std::size_t at = 0; at + keyword.size() <= words.size(); ++at)
+    if (std::equal(keyword.begin(), keyword.end(), words.begin() + static_cast<std::ptrdiff_t>(at)))
+      return at;
+  return std::string_view::npos;
+}
+
+// The numbers of a header line "v1 ... vN KEYWORD": exactly N before the keyword at `at`, nothing after it.
+bool header_numbers(const std::vector<std::string_view>& words, std::size_t at, std::size_t keyword_size,
+                    std::initializer_list<double*> values) {
+  if (at != values.size() || at + keyword_size != words.size()) return false;
+  std::size_t k = 0;
+  for (double* value : values) {
+    LineFields field(words[k++]);
+    if (!field.next(*value)) return false;
+  }
+  return true;
+}
+
+// "N atoms": N a non-negative integer.
+std::int64_t read_atom_count(const LineReader& lines, const std::vector<std::string_view>& words,
+                             std::size_t at) {
+  std::int64_t count = -1;
+  LineFields fields(words.front());
+  if (at != 1 || words.size() != 2 || !fields.next(count) || count < 0)
+    lines.fail("bad atom count: expected `N atoms`");
+  return count;
+}
+
+// "lo hi xlo xhi" (and y, z): finite bounds, the upper above the lower.
+void read_bounds(const LineReader& lines, const std::vector<std::string_view>& words, std::size_t at,
+                 const std::string& name, double& lo, double& hi) {
+  if (!header_numbers(words, at, 2, {&lo, &hi}))
+    lines.fail("bad " + name + " line: expected `lo hi " + name + "`");
+  if (!std::isfinite(lo) || !std::isfinite(hi)) lines.fail(name + ": the bounds must be finite numbers");
+  if (!(hi > lo)) lines.fail(name + ": the upper bound must exceed the lower");
+}
+
+// "xy xz yz" tilts: an orthogonal box may state them as zeros (write_data does for a box once triclinic).
+void check_orthogonal(const LineReader& lines, const std::vector<std::string_view>& words, std::size_t at) {
+  double xy = 0.0, xz = 0.0, yz = 0.0;
+  if (!header_numbers(words, at, 3, {&xy, &xz, &yz}))
+    lines.fail("bad xy xz yz line: expected `xy xz yz xy xz yz`");
+  if (xy != 0.0 || xz != 0.0 || yz != 0.0)
+    lines.fail("triclinic boxes are not supported (the tilts xy xz yz must be 0)");
+}
+
 std::ifstream open(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("packing reader: cannot open " + path);
@@ -52,43 +110,45 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
   std::size_t bound_lines[3] = {0, 0, 0};
   const char* bound_names[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
 
-  // Header: counts and box, up to the first section keyword.
+  // Header: counts and box, up to the first section keyword. Its lines are told apart by their keyword's
+  // words, whatever the whitespace between them (LAMMPS's own reading).
+  constexpr std::size_t npos = std::string_view::npos;
+  constexpr std::string_view bound_words[3][2] = {{"xlo", "xhi"}, {"ylo", "yhi"}, {"zlo", "zhi"}};
+  constexpr std::string_view tilt_words[3] = {"xy", "xz", "yz"};
+  constexpr std::string_view atoms_word[1] = {"atoms"};
   std::string_view body;
   lines.next_line(body);  // first line is a title
   std::string section;
   while (lines.next_body(body)) {
+    const std::vector<std::string_view> words = words_of(body);
+    int axis = -1;
+    std::size_t at = npos;
+    for (int k = 0; k < 3 && axis < 0; ++k)
+      if ((at = keyword_at(words, bound_words[k])) != npos) axis = k;
+    const std::size_t tilts_at = keyword_at(words, tilt_words);
+    const std::size_t atoms_at = keyword_at(words, atoms_word);
     // a bounds line whose first number is damaged ("nan 0.001 xlo xhi") starts with a letter, like a
     // section keyword: it is still a bounds line
-    const bool bounds_line =
-        std::any_of(std::begin(bound_names), std::end(bound_names),
-                    [&](const char* name) { return body.find(name) != std::string_view::npos; });
-    section = bounds_line ? std::string() : section_keyword(body);
+    if (axis < 0 && tilts_at == npos && atoms_at == npos) section = section_keyword(body);
     if (!section.empty()) break;
-    LineFields fields(body);
-    if (body.find("atoms") != std::string_view::npos && body.find("atom types") == std::string_view::npos) {
-      std::int64_t count = -1;
-      if (!fields.next(count) || count < 0) lines.fail("bad atom count");
-      declared_atoms = count;
-      continue;
+    if (atoms_at != npos) {
+      declared_atoms = read_atom_count(lines, words, atoms_at);
+    } else if (axis >= 0) {
+      read_bounds(lines, words, at, bound_names[axis], packing.box.lo[axis], packing.box.hi[axis]);
+      have_bounds[axis] = true;
+      bound_lines[axis] = lines.line_number();
+    } else if (tilts_at != npos) {
+      check_orthogonal(lines, words, tilts_at);
     }
-    for (int k = 0; k < 3; ++k) {
-      if (body.find(bound_names[k]) != std::string_view::npos) {
-        if (!fields.next(packing.box.lo[k]) || !fields.next(packing.box.hi[k]))
-          lines.fail(std::string("bad ") + bound_names[k] + " line");
-        if (!std::isfinite(packing.box.lo[k]) || !std::isfinite(packing.box.hi[k]))
-          lines.fail(std::string(bound_names[k]) + ": the bounds must be finite numbers");
-        if (!(packing.box.hi[k] > packing.box.lo[k]))
-          lines.fail(std::string(bound_names[k]) + ": the upper bound must exceed the lower");
-        have_bounds[k] = true;
-        bound_lines[k] = lines.line_number();
-      }
-    }
-    if (body.find("xy xz yz") != std::string_view::npos) lines.fail("triclinic boxes are not supported");
     // other count lines (atom types, bonds, ...) are irrelevant to spheres
   }
+  // where the header ends: before the first section, or at the end of a file without one
+  const std::size_t header_end = section.empty() ? lines.line_number() : lines.line_number() - 1;
+  const std::string header = " in the header (lines 1-" + std::to_string(header_end) + ")";
   for (int k = 0; k < 3; ++k)
-    if (!have_bounds[k]) lines.fail(std::string("missing ") + bound_names[k] + " line");
-  if (declared_atoms < 0) lines.fail("missing atom count");
+    if (!have_bounds[k])
+      lines.fail_at(header_end, std::string("missing ") + bound_names[k] + " line" + header);
+  if (declared_atoms < 0) lines.fail_at(header_end, "missing atom count (`N atoms`)" + header);
   packing.box.periodic = {true, true, true};
 
   // Sections: read Atoms (must be `# sphere`), optionally Velocities; skip the others.

@@ -99,6 +99,32 @@ TEST(PackingReader, LammpsFilesThatCannotRunAreRefusedAtTheirLine) {
   EXPECT_EQ(message(head2 + first + "2 1 0.1 2 -0.3 1.4 0.2 0 0 0\n"), "no error");
 }
 
+// LAMMPS reads a header keyword's words with any whitespace between them, and a box written with zero tilts
+// is orthogonal: "0 1 xlo   xhi" had been refused as "missing xlo xhi line", named at the Atoms line.
+TEST(PackingReader, HeaderKeywordsAreReadWordByWord) {
+  const std::string atoms = "\nAtoms # sphere\n\n1 1 0.2 1000 0.5 0.5 0.5\n";
+  std::istringstream spaced(
+      "t\n\n1\tatoms\n0 1 xlo   xhi\n0 2 ylo\tyhi\n  0 3   zlo zhi  \n0.0 0.0 0.0 xy\txz  yz\n" + atoms);
+  const Packing p = read_lammps_data(spaced, "spaced.data");
+  ASSERT_EQ(p.particles.size(), 1u);
+  EXPECT_EQ(p.box.lo, Vec3::Zero());
+  EXPECT_EQ(p.box.hi, Vec3(1, 2, 3));
+  auto says = [&](const std::string& text, const std::string& what) {
+    const std::string m = message(text);
+    EXPECT_NE(m.find(what), std::string::npos) << m;
+  };
+  const std::string head = "t\n\n1 atoms\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n";
+  says(head + "0.0 0.5 0 xy xz yz\n" + atoms,
+       "bad.data:7: triclinic boxes are not supported (the tilts xy xz yz must be 0)");
+  says(head + "0 0 xy xz yz\n" + atoms, "bad.data:7: bad xy xz yz line: expected `xy xz yz xy xz yz`");
+  says("t\n\n1 atoms\n0 1 xlo xhi\n0 1 ylo yhi 2\n0 1 zlo zhi\n" + atoms,
+       "bad.data:5: bad ylo yhi line: expected `lo hi ylo yhi`");
+  says("t\n\n1 atoms\n0 1 xlo xhi\n0 1 zlo zhi\n" + atoms,
+       "bad.data:6: missing ylo yhi line in the header (lines 1-6)");
+  says("t\n\natoms 1\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n" + atoms,
+       "bad.data:3: bad atom count: expected `N atoms`");
+}
+
 // The numbers are the doubles strtod gives for the file's text, to the bit: the LAMMPS comparison and any run
 // from a file depend on it.
 TEST(PackingReader, NumbersAreReadToTheBit) {
