@@ -70,6 +70,12 @@ void read_drag(SceneFields f, dem::GlobalDrag& d) {
   if (f.has("viscosity") && f.has("fixed_coefficient"))
     f.error("fixed_coefficient",
             "give either viscosity (Stokes drag 6 pi eta r) or fixed_coefficient, not both");
+  // the torque is the viscosity's, 8 pi eta r^3 omega; a fixed coefficient has none to give
+  if (f.has("fixed_coefficient") && f.has("rotational") && d.rotational)
+    f.error(
+        "rotational",
+        "the rotational drag (8 pi eta r^3 omega) comes with viscosity only: fixed_coefficient, as LAMMPS's "
+        "fix viscous, applies no torque (leave rotational out, or false)");
 }
 
 // Returns whether the grain's centre was read (a missing or malformed one is reported here, once).

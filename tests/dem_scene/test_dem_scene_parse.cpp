@@ -534,6 +534,19 @@ TEST(DemSceneParse, IsotropicBoxControlNeedsOneTargetStress) {
   EXPECT_TRUE(problems_of(replaced(text, R"("isotropic": true)", R"("isotropic": false)")).empty());
 }
 
+// A fixed drag coefficient has no torque to go with it: "rotational": true had been accepted and ignored.
+TEST(DemSceneParse, RotationalDragDoesNotApplyToAFixedCoefficient) {
+  const std::string text =
+      replaced(valid_scene, R"("steps": 20)",
+               R"("steps": 20, "drag": { "fixed_coefficient": "1e-4 kg/s", "rotational": true })");
+  expect_problem(text, "/drag/rotational",
+                 "comes with viscosity only: fixed_coefficient, as LAMMPS's fix viscous, applies no torque",
+                 "true }");
+  EXPECT_TRUE(problems_of(replaced(text, "true }", "false }")).empty());
+  EXPECT_TRUE(problems_of(replaced(text, R"("fixed_coefficient": "1e-4 kg/s")", R"("viscosity": "0.1 Pa*s")"))
+                  .empty());
+}
+
 TEST(DemSceneParse, RigidGrainsAreRejected) {
   expect_problem(replaced(valid_scene, R"("shear_modulus": "29 GPa")", R"("shear_modulus": "infinity")"),
                  "/material/shear_modulus", "only for friction and a wall material", "\"infinity\"");
