@@ -114,6 +114,7 @@ void validate_listed(const Scene& s) {
   for (std::size_t n = 0; n < src.grains.size(); ++n) {
     const ListedGrain& g = src.grains[n];
     const std::string where = "particles.grains[" + std::to_string(n) + "]: ";
+    if (g.id == 0) fail(s, where + "id must be >= 1 (negative: its place in the list, from 1)");
     if (!(g.radius > 0.0) || !std::isfinite(g.radius)) fail(s, where + "radius must be > 0 and finite");
     if (!g.position.allFinite() || !g.velocity.allFinite() || !g.angular_velocity.allFinite())
       fail(s, where + "position, velocity and angular_velocity must be finite");
@@ -142,6 +143,15 @@ Packing listed(const Scene& scene) {
 std::array<bool, 3> effective_periodic(const Scene& s) {
   return s.particles.kind == ParticleSource::Kind::xyzr ? std::array<bool, 3>{false, false, false}
                                                         : s.periodic;
+}
+
+// Messages name walls, so a name must say which.
+void validate_wall_names(const Scene& s) {
+  std::vector<std::string> names;
+  for (const Wall& w : s.walls) names.push_back(w.name);
+  std::sort(names.begin(), names.end());
+  if (const auto twice = std::adjacent_find(names.begin(), names.end()); twice != names.end())
+    fail(s, "walls: the name " + *twice + " is used twice");
 }
 
 // A plane on a periodic axis has grains wrap from its side to behind it; a cylinder's axis may lie along one.
@@ -240,6 +250,7 @@ void validate_scene(const Scene& s) {
   } catch (const std::invalid_argument& e) {
     fail(s, e.what());
   }
+  validate_wall_names(s);
   validate_wall_axes(s);
   for (int k = 0; k < 3; ++k)
     if (s.box_control.axes[static_cast<std::size_t>(k)].mode != AxisMode::fixed &&
@@ -293,6 +304,8 @@ void validate_packing(const Scene& s, const Packing& packing) {
 
 void validate_tracked_ids(const Scene& s, const Packing& packing) {
   if (s.tracked_ids.empty()) return;
+  for (std::int64_t id : s.tracked_ids)
+    if (id < 1) fail(s, "record.tracked_ids: grain ids start at 1, got " + std::to_string(id));
   std::vector<std::int64_t> ids(packing.particles.id.begin(), packing.particles.id.end());
   std::sort(ids.begin(), ids.end());
   for (std::int64_t id : s.tracked_ids)

@@ -83,7 +83,7 @@ bool read_listed_grain(SceneFields f, dem::ListedGrain& g) {
   if (!f.check_object({"id", "position", "radius", "velocity", "angular_velocity"})) return false;
   if (auto id = f.integer("id")) {
     g.id = *id;
-    f.require("id", *id >= 0, "must be >= 0");
+    f.require("id", *id >= 1, "must be >= 1 (grain ids start at 1, as the list's places and LAMMPS's do)");
   }
   const auto x = f.vector("position", dims::length);
   if (x)
@@ -238,11 +238,16 @@ void read_walls(const DiagnosticContext& context, const json& walls, const std::
     context.error("/walls", "expected an array of walls, got " + quoted(walls));
     return;
   }
+  std::map<std::string, std::size_t> first_named;  // messages name walls, so a name must say which
   for (std::size_t k = 0; k < walls.size(); ++k) {
     SceneFields f(context, "/walls/" + std::to_string(k), walls[k]);
     if (!f.check_object({"name", "shape", "point", "normal", "axis", "radius", "velocity"})) continue;
     dem::Wall w;
     w.name = f.text("name").value_or("wall " + std::to_string(k));
+    if (const auto [at, fresh] = first_named.emplace(w.name, k); !fresh)
+      context.error(f.has("name") ? f.pointer_of("name") : "/walls/" + std::to_string(k),
+                    "wall name \"" + w.name + "\" is already wall " + std::to_string(at->second) +
+                        "'s (messages name walls, so each needs its own; unnamed walls are \"wall K\")");
     const std::string shape = f.text("shape").value_or("plane");
     if (shape == "cylinder")
       w.shape = dem::WallShape::cylinder;
@@ -303,6 +308,11 @@ void read_record(SceneFields f, dem::Scene& s) {
       f.error("tracked_ids", "expected an array of grain ids (integers below 2^63), got " + quoted(*ids));
     else
       for (const json& id : *ids) s.tracked_ids.push_back(id.get<std::int64_t>());
+    if (const auto low =
+            std::find_if(s.tracked_ids.begin(), s.tracked_ids.end(), [](auto id) { return id < 1; });
+        low != s.tracked_ids.end())
+      f.error("tracked_ids",
+              "grain ids start at 1 (as the list's places and LAMMPS's do), got " + std::to_string(*low));
     // a grain listed twice would be recorded once (rows are found by grain), not twice as the list reads
     std::vector<std::int64_t> sorted = s.tracked_ids;
     std::sort(sorted.begin(), sorted.end());

@@ -50,6 +50,9 @@ TEST(Scene, MalformedScenesGetClearErrors) {
       << error_of(s);
   s.periodic = {true, true, false};
   EXPECT_EQ(error_of(s), "no error");
+  s.walls.push_back(s.walls[0]);  // messages name walls
+  s.walls[1].normal = -Vec3::UnitZ();
+  EXPECT_NE(error_of(s).find("walls: the name floor is used twice"), std::string::npos) << error_of(s);
   s = Scene{};
   s.box_control.isotropic = true;
   s.box_control.axes[0] = {AxisMode::stress, 0.0, 1e5};
@@ -82,6 +85,8 @@ TEST(Scene, ListedGrainsAreCheckedAndBuilt) {
   s.particles.grains = {{Vec3(-2e-4, 0, 0), 1e-4, Vec3(1, 0, 0), Vec3::Zero(), -1},
                         {Vec3(2e-4, 0, 0), 1e-4, Vec3::Zero(), Vec3(0, 0, 5), 1}};
   EXPECT_NE(error_of(s).find("grain id 1 is used twice"), std::string::npos) << error_of(s);
+  s.particles.grains[1].id = 0;  // ids start at 1
+  EXPECT_NE(error_of(s).find("particles.grains[1]: id must be >= 1"), std::string::npos) << error_of(s);
   s.particles.grains[1].id = 2;
   EXPECT_EQ(error_of(s), "no error");
   s.particles.grains[1].position.x() = 1e-3;  // the box is [lo, hi)
@@ -171,6 +176,15 @@ TEST(Scene, PackingsThatCannotRunAreRefusedBeforeTheSystemIsBuilt) {
     FAIL() << "accepted a tracked id that no grain has";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("no grain has id 33"), std::string::npos) << e.what();
+  }
+  s.tracked_ids = {0, 32};
+  try {
+    validate_tracked_ids(s, two_cells);
+    FAIL() << "accepted a tracked id of 0";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("record.tracked_ids: grain ids start at 1, got 0"),
+              std::string::npos)
+        << e.what();
   }
   s.tracked_ids = {1, 32};
   EXPECT_NO_THROW(validate_tracked_ids(s, two_cells));

@@ -429,6 +429,16 @@ TEST(DemSceneParse, ListedGrainsWithTheSameId) {
                  "grain id 1 is already grain 0's", "{ \"id\": 1");
 }
 
+// Ids start at 1, as the list's places and LAMMPS's do: a grain or a tracked id of 0 had been taken.
+TEST(DemSceneParse, GrainIdsStartAtOne) {
+  expect_problem(replaced(listed_scene(), R"("id": 7)", R"("id": 0)"), "/particles/grains/1/id",
+                 "must be >= 1", "0, \"position\": [2.0e-4");
+  expect_problem(replaced(valid_scene, R"("thermo_every": 5)",
+                          R"("thermo_every": 5, "trajectory_every": 5, "tracked_ids": [3, 0])"),
+                 "/record/tracked_ids", "grain ids start at 1 (as the list's places and LAMMPS's do), got 0",
+                 "[3, 0]");
+}
+
 TEST(DemSceneParse, ListedSourceNeedsItsBox) {
   const std::string text = listed_scene();
   const auto from = text.find("\"box\"");
@@ -483,6 +493,20 @@ TEST(DemSceneParse, WallsMapWithUnitsAndNormalisedDirections) {
   EXPECT_DOUBLE_EQ(s.wall_contact.friction, 0.1);
   EXPECT_DOUBLE_EQ(s.contact.friction, 0.3);
   EXPECT_FALSE(s.periodic[2]);
+}
+
+// Messages name walls ("grain 3 and wall floor"), so two walls of one name would leave them ambiguous.
+TEST(DemSceneParse, WallNamesAreUnique) {
+  const std::string walls = R"("steps": 20, "periodic": [false, false, false], "walls": [
+    { "name": "floor", "normal": [0, 0, 1] }, { "name": "lid", "normal": [0, 0, -1] },
+    { "name": "floor", "point": [0, 0, 1], "normal": [0, 0, -1] } ])";
+  expect_problem(replaced(valid_scene, R"("steps": 20)", walls), "/walls/2/name",
+                 "wall name \"floor\" is already wall 0's", "\"floor\", \"point\"");
+  // an unnamed wall is "wall K"
+  expect_problem(replaced(valid_scene, R"("steps": 20)",
+                          R"("steps": 20, "periodic": [false, false, false], "walls": [
+    { "normal": [0, 0, 1] }, { "name": "wall 0", "normal": [0, 0, -1] } ])"),
+                 "/walls/1/name", "wall name \"wall 0\" is already wall 0's", "\"wall 0\"");
 }
 
 TEST(DemSceneParse, CylinderWithoutRadius) {
