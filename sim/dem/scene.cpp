@@ -444,7 +444,15 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
     report(step);
   }
   result.steps_done = step;
-  if (step % s.thermo_every != 0) result.last = thermo_row(sys, rattler_min_contacts(s.contact.friction));
+  if (step % s.thermo_every != 0) {
+    result.last = thermo_row(sys, rattler_min_contacts(s.contact.friction));
+    // The state a run ends on belongs in the file even when thermo_every does not divide the steps (or an
+    // interrupt came between two rows); not a blown-up one, whose last good row is already there.
+    if (result.stability.ok() && cb.thermo) {
+      cb.thermo(result.last);
+      if (cb.records_done) cb.records_done(step);
+    }
+  }
   return result;
 }
 

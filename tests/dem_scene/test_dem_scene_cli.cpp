@@ -282,8 +282,8 @@ TEST(DemCli, FlagsOverrideStepsAndThreads) {
   EXPECT_EQ(root.at("steps_requested"), "25");
   EXPECT_EQ(root.at("steps_done"), "25");
   EXPECT_EQ(root.at("threads"), "2");
-  // thermo rows on multiples of thermo_every only
-  EXPECT_EQ(file.uint64s("/thermo/step"), (std::vector<std::uint64_t>{0, 10, 20}));
+  // thermo rows on multiples of thermo_every, and the state the run ended on
+  EXPECT_EQ(file.uint64s("/thermo/step"), (std::vector<std::uint64_t>{0, 10, 20, 25}));
 
   // --steps 0, as "steps": 0 in a scene: the grains as built, recorded at step 0
   const std::string as_built = dir.file("built.h5");
