@@ -237,14 +237,20 @@ class RunEngine::Session {
         begin_safe_ending(EndStatus::failed, EventKind::press_event,
                           "specimen break" + (event.message.empty() ? "" : ": " + event.message), event.time);
         break;
-      case FrameEventKind::watchdog:
+      case FrameEventKind::watchdog: {
         // The frame held because it heard nothing from this host for a while (a stalled host, a paused
         // process). The event itself shows the link carries again, so the specimen is unloaded, not left
-        // loaded where the frame held it; if the frame refuses, the safe ending says so and fails.
-        begin_safe_ending(EndStatus::failed, EventKind::press_event,
-                          "the frame reported watchdog" + (event.message.empty() ? "" : ": " + event.message),
-                          event.time);
+        // loaded where the frame held it; if the frame refuses, the safe ending says so and fails. Held
+        // during the safe ending, the unload would wait for ever: that ends the run at once.
+        const std::string what = "the frame reported watchdog" + (event.message.empty() ? "" : ": " + event.message);
+        if (phase_ == Phase::running) {
+          begin_safe_ending(EndStatus::failed, EventKind::press_event, what, event.time);
+        } else {
+          emit(EventKind::press_event, event.time, static_cast<std::int32_t>(event.tag), what);
+          fail(what + ", during the safe ending: the unload was held");
+        }
         break;
+      }
       case FrameEventKind::estop:
       case FrameEventKind::fault:
         emit(EventKind::press_event, event.time, static_cast<std::int32_t>(event.tag),

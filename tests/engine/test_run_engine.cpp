@@ -162,6 +162,19 @@ TEST_F(EngineFixture, AWatchdogHoldFailsTheRunAndUnloads) {
   EXPECT_TRUE(queued_unload());
 }
 
+// Held during the safe ending, a frame would hold the unload for ever (a held segment does not end): the run
+// fails at once instead, saying so, rather than waiting on an unload that cannot finish.
+TEST_F(EngineFixture, AWatchdogHoldDuringTheSafeEndingFailsTheRunAtOnce) {
+  press.frame_limit_trip_at = 0.7;
+  press.watchdog_at = 0.9;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("frame limit detector"), std::string::npos) << outcome.message;  // first
+  EXPECT_NE(outcome.message.find("the frame reported watchdog"), std::string::npos) << outcome.message;
+  EXPECT_NE(outcome.message.find("during the safe ending"), std::string::npos) << outcome.message;
+  EXPECT_LT(outcome.frame_time, 1.5);
+}
+
 TEST_F(EngineFixture, OperatorAbortTakesTheSameSafeEnding) {
   observer.on_each_sample = [&](const record::RecordedSample& s) {
     if (s.time > 0.8) abort_flag = true;
