@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "protocol/display.hpp"
+
 namespace pressrig::engine {
 
 namespace {
@@ -27,7 +29,7 @@ std::optional<LimitTrip> LimitSupervisor::check(const frame::Sample& sample) {
 }
 
 std::optional<LimitTrip> LimitSupervisor::check_speed(const frame::Sample& sample) {
-  if (!is_set(limits_.max_rate) || !std::isfinite(sample.time) || !std::isfinite(sample.position))
+  if (!is_set(limits_.max_speed) || !std::isfinite(sample.time) || !std::isfinite(sample.position))
     return std::nullopt;
   if (!span_started_) {
     span_started_ = true;
@@ -36,16 +38,15 @@ std::optional<LimitTrip> LimitSupervisor::check_speed(const frame::Sample& sampl
     return std::nullopt;
   }
   const double span = sample.time - span_time_;
-  if (span < speed_span) return std::nullopt;
+  if (span < speed_span * (1.0 - 1e-9)) return std::nullopt;  // 0.05 + 0.05 may sum to 0.0999...
   const double travel = std::abs(sample.position - span_position_);
   span_time_ = sample.time;
   span_position_ = sample.position;
-  const double limit = runaway_factor * limits_.max_rate;
-  if (travel <= limit * span + position_allowance) return std::nullopt;
+  if (travel <= (1.0 + speed_margin) * limits_.max_speed * span + position_allowance) return std::nullopt;
   std::ostringstream text;
-  text.precision(4);
-  text << "crosshead speed " << travel / span * 60e3 << " mm/min over " << span << " s exceeds "
-       << runaway_factor << " x the limit max rate " << limits_.max_rate * 60e3 << " mm/min";
+  text.precision(3);
+  text << "crosshead speed " << protocol::show_speed(travel / span) << " over " << span
+       << " s exceeds the limit max speed " << protocol::show_speed(limits_.max_speed);
   return LimitTrip{text.str()};
 }
 

@@ -5,13 +5,12 @@
 // Owned and called by the engine's thread; check() is on the sample path, so it only compares numbers. It is
 // given every streamed sample in order and keeps where the current crosshead-speed span began.
 //
-// Crosshead speed is measured over spans of at least speed_span of frame time: a difference of two samples 1
-// ms apart is the position sensor's noise (1 um of it reads as 60 mm/min). It trips above
-// runaway_factor times max_rate, plus position_allowance over the span. max_rate bounds what a stage commands
-// (checked at load time); in load, stress and strain control the crosshead also takes up the frame's
-// deflection and runs faster than the commanded rate (the paper's 0.18 s step, 44.8 mm/min of strain rate
-// times height, moves it at 64.5 mm/min), so only a runaway trips this: a specimen giving way in load
-// control, a servo gone wrong.
+// The measured crosshead speed is supervised when the protocol gives max_speed. max_rate bounds only what a
+// stage commands, at load time: in load and stress control the speed is the specimen's (a soft packing's 1
+// Hz cycles run the crosshead at 80-140 mm/min), and in strain control the crosshead also takes up the
+// frame's deflection. The speed is measured over spans of at least speed_span of frame time, since two
+// samples 1 ms apart differ by the position sensor's noise (1 um of it reads as 60 mm/min), and trips above
+// max_speed widened by speed_margin (as the frame detectors are) plus position_allowance over the span.
 #pragma once
 
 #include <optional>
@@ -30,7 +29,7 @@ struct LimitTrip {
 class LimitSupervisor {
  public:
   static constexpr double speed_span = 0.1;           // s of frame time
-  static constexpr double runaway_factor = 2.0;       // times max_rate
+  static constexpr double speed_margin = 0.05;        // fraction of max_speed
   static constexpr double position_allowance = 5e-6;  // m over a span: a few um of sensor noise
 
   explicit LimitSupervisor(const protocol::Limits& limits) : limits_(limits) {}

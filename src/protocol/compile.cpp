@@ -210,7 +210,8 @@ class Compiler {
       return;
     }
     FieldReader reader(*limits->file, "/limits", *limits->value, scope_, sink_);
-    if (!reader.check_object({"max_load", "max_stress", "max_stroke", "max_rate", "comment"})) return;
+    if (!reader.check_object({"max_load", "max_stress", "max_stroke", "max_rate", "max_speed", "comment"}))
+      return;
     const auto max_load = positive(reader, "max_load", {dims::force, "the maximum load"}, false);
     const auto max_stress = positive(reader, "max_stress", {dims::stress, "the maximum stress"}, false);
     if (!reader.has("max_load") && !reader.has("max_stress")) {
@@ -223,6 +224,12 @@ class Compiler {
     plan_.limits.max_stroke = positive(reader, "max_stroke", {dims::length, "the maximum stroke"}, true).value_or(0.0);
     plan_.limits.max_rate = positive(reader, "max_rate", {dims::velocity, "the maximum crosshead speed"}, true)
                                 .value_or(0.0);
+    plan_.limits.max_speed =
+        positive(reader, "max_speed", {dims::velocity, "the crosshead speed the run trips above"}, false)
+            .value_or(0.0);
+    if (plan_.limits.max_speed > 0.0 && plan_.limits.max_speed < plan_.limits.max_rate)
+      reader.error("max_speed", "below max_rate (" + show_speed(plan_.limits.max_rate) +
+                                    "): a stage at its largest allowed rate would trip it");
   }
 
   void read_default_acquisition() {

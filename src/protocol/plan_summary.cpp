@@ -100,7 +100,10 @@ void print_plan_summary(const StagePlan& plan, std::ostream& out) {
       << ") of limit " << show_load(plan.limits.max_load) << " (" << show_stress(plan.limits.max_load / area)
       << ")\n";
   out << "limits    stroke " << show_position(plan.limits.max_stroke) << ", speed "
-      << show_speed(plan.limits.max_rate) << "\n";
+      << show_speed(plan.limits.max_rate);
+  if (plan.limits.max_speed > 0.0)
+    out << ", trips above " << show_speed(plan.limits.max_speed) << " measured";
+  out << "\n";
   for (const auto& stage : plan.stages)
     if (const std::string why = open_ended(stage); !why.empty()) out << "warning   " << why << "\n";
 }

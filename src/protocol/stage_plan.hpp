@@ -72,6 +72,7 @@ struct Limits {
   double max_load = 0.0;    // N (the tighter of max load and max stress * area)
   double max_stroke = 0.0;  // m
   double max_rate = 0.0;    // m/s crosshead speed the plan may ask for
+  double max_speed = 0.0;   // m/s measured crosshead speed the run trips above; 0: not supervised
 };
 
 struct StagePlan {

@@ -330,6 +330,20 @@ TEST(Compile, ACupWhoseAreaOverflowsIsRefusedAtItsDiameter) {
       << all_messages(found);
 }
 
+// max_speed supervises the measured crosshead speed; below max_rate a stage at its largest allowed rate would
+// trip it, so such limits are refused where they are written.
+TEST(Compile, MaxSpeedIsReadAndMayNotBeBelowMaxRate) {
+  std::string text = protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])");
+  text.replace(text.find(R"("max_rate": "60 mm/min")"), 23,
+               R"("max_rate": "60 mm/min", "max_speed": "90 mm/min")");
+  EXPECT_NEAR(compile(text).limits.max_speed, 1.5e-3, 1e-15);
+  text.replace(text.find("90 mm/min"), 9, "30 mm/min");
+  const auto found = problems(text);
+  EXPECT_TRUE(has_problem(found, "/limits/max_speed",
+                          "below max_rate (60 mm/min): a stage at its largest allowed rate would trip it"))
+      << all_messages(found);
+}
+
 TEST(Compile, NamesWithControlCharactersAreRefused) {
   // an escape sequence in a name acts on the operator's terminal; a NUL cuts it short in the HDF5 attribute
   std::string text = protocol_with(R"([{"name": "con\u0000tact", "kind": "hold", "control": "load",
