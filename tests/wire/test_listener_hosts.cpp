@@ -173,10 +173,11 @@ TEST(ListenerHosts, ASecondHostOnTheSerialLineIsRefusedBeforeItSendsAndTheFirstR
     const std::string by_name = refusal_of_second_opener(tty);
     EXPECT_NE(by_name.find("serial:" + tty + " "), std::string::npos) << by_name;
     EXPECT_NE(by_name.find("another process holds this device"), std::string::npos) << by_name;
-    // Nothing reached the frame: the first host's session and stream go on (a HELLO would have reset it).
-    const PressStatus status = first.poll(3);
-    EXPECT_TRUE(status.ok()) << status.message;
-    EXPECT_EQ(first.next_sequence, 60u);
+    // Nothing reached the frame: the first host's session and stream go on, without a gap (poll() checks
+    // each sample's sequence), where a HELLO would have reset it.
+    const std::uint64_t before = first.next_sequence;
+    for (int i = 0; i < 50 && first.next_sequence == before; ++i) ASSERT_TRUE(first.poll(1).ok());
+    EXPECT_GT(first.next_sequence, before) << "the stream stopped";
   }
   EXPECT_EQ(refusal_of_second_opener(link), "") << "the lock outlived the press that held it";
 }

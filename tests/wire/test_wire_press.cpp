@@ -225,12 +225,15 @@ TEST(WirePress, ResumeTheFrameRefusesFailsAtOnceSayingWhatItAnswered) {
   options.faults.drop_at = 0.3;
   WireOptions wire;
   wire.resume_within = std::chrono::milliseconds(20000);
-  wire.reconnect = restarted_frame;
+  int reconnects = 0;  // a refusal ends the tries: one call, not a retry every 50 ms for 20 s
+  wire.reconnect = [&reconnects] {
+    ++reconnects;
+    return restarted_frame();
+  };
   Bench bench(options, wire);
   PressStatus status;
-  const auto started = std::chrono::steady_clock::now();
   bench.poll(20, status);
-  EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(2));
+  EXPECT_EQ(reconnects, 1);
   EXPECT_EQ(status.code, PressStatusCode::link_lost);
   EXPECT_NE(status.message.find("link lost at frame time"), std::string::npos) << status.message;
   EXPECT_NE(status.message.find(
