@@ -16,6 +16,8 @@ namespace pressrig::dem {
 
 namespace {
 
+const char* const axis_names[3] = {"x", "y", "z"};
+
 [[noreturn]] void fail(const Scene& s, const std::string& what) {
   throw std::invalid_argument("Scene " + s.name + ": " + what);
 }
@@ -156,7 +158,6 @@ void validate_wall_names(const Scene& s) {
 
 // A plane on a periodic axis has grains wrap from its side to behind it; a cylinder's axis may lie along one.
 void validate_wall_axes(const Scene& s) {
-  static const char* const axis_names[3] = {"x", "y", "z"};
   const std::array<bool, 3> periodic = effective_periodic(s);
   for (const Wall& w : s.walls)
     for (int k = 0; k < 3; ++k)
@@ -419,8 +420,8 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
         if (!change.ok()) {  // the box is as it was: this step's rows are of a box the grains fit in
           std::ostringstream what;
           what << "DEM blow-up at step " << step << " (t = " << sys.time()
-               << " s): the box control would shrink periodic axis " << change.short_axis << " to "
-               << metres(change.length) << ", and its neighbour list needs more than "
+               << " s): the box control would shrink periodic axis " << axis_names[change.short_axis]
+               << " to " << metres(change.length) << ", and its neighbour list needs more than "
                << metres(change.minimum) << " (2 (2 r + skin), with its largest grain's r = " << metres(r_max)
                << " and the skin, " << metres(settings.skin) << "); the box is kept at "
                << metres(sys.box().length()[change.short_axis])

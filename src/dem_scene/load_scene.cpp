@@ -180,7 +180,6 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
   prepared.packing = std::move(packing);
   const auto& radii = prepared.packing.particles.radius;
   prepared.grains = radii.size();
-  prepared.min_radius = *std::min_element(radii.begin(), radii.end());
   const dem::GrainTime shortest = dem::shortest_rayleigh_time(s.material, prepared.packing.particles);
   prepared.rayleigh_time = shortest.time;
   prepared.time_step = dem::scene_settings(s, prepared.packing).time_step;

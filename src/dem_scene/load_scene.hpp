@@ -59,7 +59,6 @@ dem::Scene parse_scene(std::string_view text, const std::string& file, const std
 struct PreparedScene {
   dem::Packing packing;  // built and checked; run_scene(scene, std::move(packing)) starts from it
   std::size_t grains = 0;
-  double min_radius = 0.0;     // [m]
   double time_step = 0.0;      // [s], as run_scene will choose it
   double rayleigh_time = 0.0;  // [s], the grains' shortest (each grain's own density)
 };

@@ -381,7 +381,7 @@ TEST(Scene, ABoxShrunkBelowWhatItsGrainsNeedEndsTheRunAtItsStep) {
   EXPECT_EQ(rows.back().step, r.steps_done);
   EXPECT_GT(rows.back().box_length.x(), minimum);  // the box the grains were run in, not the one refused
   EXPECT_LT(rows.back().box_length.x(), 1.001 * minimum);
-  for (const char* part : {"step 4110", "shrink periodic axis 0 to 0.0004396 m", "needs more than 0.00044 m",
+  for (const char* part : {"step 4110", "shrink periodic axis x to 0.0004396 m", "needs more than 0.00044 m",
                            "r = 0.0001 m", "skin, 2e-05 m", "kept at 0.0004404 m"})
     EXPECT_NE(r.stability.message.find(part), std::string::npos) << part << " in: " << r.stability.message;
 }

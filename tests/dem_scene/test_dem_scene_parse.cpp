@@ -300,8 +300,6 @@ TEST(DemSceneParse, PreparedSceneReportsTheGrainsAndTheChosenTimeStep) {
   loaded.scene = parse_scene(loaded.text, loaded.path, ".");
   const PreparedScene prepared = prepare_scene(loaded);
   EXPECT_EQ(prepared.grains, 50u);
-  EXPECT_GE(prepared.min_radius, 0.95e-4);
-  EXPECT_LT(prepared.min_radius, 1.0e-4);
   EXPECT_NEAR(prepared.time_step / prepared.rayleigh_time, 0.1, 1e-12);
 }
 
