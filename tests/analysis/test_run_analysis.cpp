@@ -184,6 +184,36 @@ TEST(RunAnalysis, DsZeroIsTakenWhereTheStepReachedItsTarget) {
   EXPECT_NEAR(relax.fit.t_first, 0.18, 0.02);  // the fit starts after the step's duration
 }
 
+// The fallbacks: a hold with no sample at its start (a thinned stream) takes Ds(0) from the step's last
+// sample, t = 0 still at the hold's start; a file without stage_start events (NaN start times) measures from
+// the samples alone, as before those times were read.
+TEST(RunAnalysis, DsZeroFallsBackToTheStepsLastSample) {
+  SyntheticRun run;
+  run.stages = {
+      {0, "settle", "hold", "stress"}, {1, "step", "step", "strain"}, {2, "relax", "hold", "strain"}};
+  for (int i = 0; i < 20; ++i) run.add(0, 0.1, confinement, released_strain);
+  for (int i = 1; i <= 18; ++i)
+    run.add(1, 0.01, confinement + step_stress * i / 18.0, released_strain + 1.76e-3 * i / 18.0);
+  const double step_end = run.clock;
+  for (int k = 1; k <= 100; ++k)
+    run.add(2, step_end + 0.05 * std::pow(10.0, k / 20.0) - run.clock, confinement + step_stress,
+            released_strain + 1.76e-3);
+
+  SyntheticRun thinned = run;
+  thinned.stages[1].start_time = 2.0;
+  thinned.stages[2].start_time = step_end;  // no hold sample there: its first is 56 ms later
+  const RelaxationResult a = analyze_run(thinned.input()).relaxations.at(0);
+  EXPECT_NEAR(a.step_stress, step_stress, 1e-6);
+  EXPECT_DOUBLE_EQ(a.step_end_time, step_end);
+  EXPECT_NEAR(a.step_duration, step_end - 2.0, 1e-12);
+
+  const RelaxationResult b = analyze_run(run.input()).relaxations.at(0);  // start times NaN
+  EXPECT_NEAR(b.step_stress, step_stress, 1e-6);
+  EXPECT_DOUBLE_EQ(b.step_end_time, step_end);
+  EXPECT_NEAR(b.step_duration, step_end - 2.0, 1e-12);  // from the baseline sample, the settle's last
+  EXPECT_NEAR(b.fit.A.value, 1.0, 1e-9);
+}
+
 TEST(RunAnalysis, CyclesThatDoNotUnloadHaveNoRelease) {
   SyntheticRun run = ladder_and_relaxation();
   for (std::size_t i = 0; i < run.stage.size(); ++i) {
