@@ -242,7 +242,8 @@ class RunEngine::Session {
         // process). The event itself shows the link carries again, so the specimen is unloaded, not left
         // loaded where the frame held it; if the frame refuses, the safe ending says so and fails. Held
         // during the safe ending, the unload would wait for ever: that ends the run at once.
-        const std::string what = "the frame reported watchdog" + (event.message.empty() ? "" : ": " + event.message);
+        const std::string what =
+            "the frame reported watchdog" + (event.message.empty() ? "" : ": " + event.message);
         if (phase_ == Phase::running) {
           begin_safe_ending(EndStatus::failed, EventKind::press_event, what, event.time);
         } else {
