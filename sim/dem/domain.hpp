@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -11,6 +12,12 @@
 #include "sim/dem/vec3.hpp"
 
 namespace pressrig::dem {
+
+// How messages name axis k (0, 1, 2) of the box.
+inline const char* axis_name(std::size_t k) {
+  static const char* const names[3] = {"x", "y", "z"};
+  return k < 3 ? names[k] : "?";
+}
 
 struct Box {
   Vec3 lo = Vec3::Zero();

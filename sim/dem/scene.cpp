@@ -16,8 +16,6 @@ namespace pressrig::dem {
 
 namespace {
 
-const char* const axis_names[3] = {"x", "y", "z"};
-
 [[noreturn]] void fail(const Scene& s, const std::string& what) {
   throw std::invalid_argument("Scene " + s.name + ": " + what);
 }
@@ -162,7 +160,8 @@ void validate_wall_axes(const Scene& s) {
   for (const Wall& w : s.walls)
     for (int k = 0; k < 3; ++k)
       if (w.shape == WallShape::plane && periodic[static_cast<std::size_t>(k)] && w.normal[k] != 0.0)
-        fail(s, "wall " + w.name + ": its normal has a component along periodic axis " + axis_names[k] +
+        fail(s, "wall " + w.name + ": its normal has a component along periodic axis " +
+                    axis_name(static_cast<std::size_t>(k)) +
                     " (a grain crossing that axis would land behind the wall); make the axis bounded");
 }
 
@@ -420,10 +419,11 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
         if (!change.ok()) {  // the box is as it was: this step's rows are of a box the grains fit in
           std::ostringstream what;
           what << "DEM blow-up at step " << step << " (t = " << sys.time()
-               << " s): the box control would shrink periodic axis " << axis_names[change.short_axis]
-               << " to " << metres(change.length) << ", and its neighbour list needs more than "
-               << metres(change.minimum) << " (2 (2 r + skin), with its largest grain's r = " << metres(r_max)
-               << " and the skin, " << metres(settings.skin) << "); the box is kept at "
+               << " s): the box control would shrink periodic axis "
+               << axis_name(static_cast<std::size_t>(change.short_axis)) << " to " << metres(change.length)
+               << ", and its neighbour list needs more than " << metres(change.minimum)
+               << " (2 (2 r + skin), with its largest grain's r = " << metres(r_max) << " and the skin, "
+               << metres(settings.skin) << "); the box is kept at "
                << metres(sys.box().length()[change.short_axis])
                << ". Its strain rate or stress target compresses it more than its grains allow";
           result.stability = {StabilityStatus::runaway_box, step, what.str()};

@@ -8,6 +8,7 @@
 #include <new>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
 
 #include "dem_scene/scene_fields.hpp"
 #include "dem_scene/scene_sections.hpp"
@@ -155,31 +156,22 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
     // particle file contents ("packing reader: FILE:LINE: ...") or a generator that could not place grains
     throw at("/particles", problem.what());
   }
-  // before the output file exists
-  try {
-    dem::validate_packing(s, packing);
-  } catch (const std::invalid_argument& problem) {
-    throw at("/particles", problem.what());
-  }
-  try {
-    dem::validate_tracked_ids(s, packing);
-  } catch (const std::invalid_argument& problem) {
-    throw at("/record/tracked_ids", problem.what());
-  }
-  try {
-    dem::validate_walls(s, packing);
-  } catch (const std::invalid_argument& problem) {
-    throw at("/walls", problem.what());
-  }
-  try {
-    dem::validate_overlaps(s, packing);
-  } catch (const std::invalid_argument& problem) {
-    throw at("/particles", problem.what());
+  // before the output file exists, each check's problem located where the scene gives what it checks
+  using PackingCheck = void (*)(const dem::Scene&, const dem::Packing&);
+  const std::pair<PackingCheck, const char*> checks[] = {{dem::validate_packing, "/particles"},
+                                                         {dem::validate_tracked_ids, "/record/tracked_ids"},
+                                                         {dem::validate_walls, "/walls"},
+                                                         {dem::validate_overlaps, "/particles"}};
+  for (const auto& [check, where] : checks) {
+    try {
+      check(s, packing);
+    } catch (const std::invalid_argument& problem) {
+      throw at(where, problem.what());
+    }
   }
   PreparedScene prepared;
   prepared.packing = std::move(packing);
-  const auto& radii = prepared.packing.particles.radius;
-  prepared.grains = radii.size();
+  prepared.grains = prepared.packing.particles.size();
   const dem::GrainTime shortest = dem::shortest_rayleigh_time(s.material, prepared.packing.particles);
   prepared.rayleigh_time = shortest.time;
   prepared.time_step = dem::scene_settings(s, prepared.packing).time_step;

@@ -223,11 +223,10 @@ void read_particles(const DiagnosticContext& context, SceneFields f, dem::Partic
 // box, which for a plane with a component along that axis is behind it.
 void check_plane_across_periodic_axes(SceneFields& f, const std::string& direction, const dem::Wall& w,
                                       const std::array<bool, 3>& periodic) {
-  static const char* const axis_names[3] = {"x", "y", "z"};
   for (std::size_t k = 0; k < 3; ++k)
     if (periodic[k] && w.normal[static_cast<Eigen::Index>(k)] != 0.0)
       f.error(direction, "wall \"" + w.name + "\": its normal has a component along periodic axis " +
-                             axis_names[k] +
+                             dem::axis_name(k) +
                              ", so a grain crossing that axis would land behind the wall; make the axis "
                              "bounded (/periodic)");
 }
@@ -352,7 +351,6 @@ void read_axis(SceneFields f, dem::AxisControl& axis) {
 // and the box would never settle. Axes whose target is missing are reported as such already.
 void check_isotropic_targets(const DiagnosticContext& context, const std::string& axes_pointer,
                              const json& axes, const dem::BoxControl& b) {
-  static const char* const axis_names[3] = {"x", "y", "z"};
   std::optional<std::size_t> first;
   for (std::size_t k = 0; k < 3; ++k) {
     if (b.axes[k].mode != dem::AxisMode::stress || !axes[k].contains("target_stress")) continue;
@@ -363,8 +361,8 @@ void check_isotropic_targets(const DiagnosticContext& context, const std::string
           axes_pointer + "/" + std::to_string(k) + "/target_stress",
           "isotropic box control (/box_control/isotropic) servoes every stress axis on the pressure, "
           "so their target_stress must be equal: axis " +
-              std::string(axis_names[*first]) + " has " + quoted(axes[*first].at("target_stress")) +
-              ", axis " + axis_names[k] + " " + quoted(axes[k].at("target_stress")));
+              std::string(dem::axis_name(*first)) + " has " + quoted(axes[*first].at("target_stress")) +
+              ", axis " + dem::axis_name(k) + " " + quoted(axes[k].at("target_stress")));
       return;
     }
   }
