@@ -76,48 +76,12 @@ class HalfOpenLink : public wire::ByteTransport {
   std::shared_ptr<std::atomic<bool>> broken_;
 };
 
-TEST(ListenerHosts, AHostWhoseLinkBrokeHalfOpenResumesOnceTheFrameTakesItForGone) {
-  ListenerThread frame("tcp", elastic_frame());
-  ASSERT_TRUE(frame.failure().empty()) << frame.failure();
-  const std::shared_ptr<wire::ByteTransport> first = frame.connect();
-  auto broken = std::make_shared<std::atomic<bool>>(false);
-  wire::WireOptions options;
-  options.resume_within = std::chrono::milliseconds(6000);
-  options.reconnect = [&] { return frame.connect(); };
-  wire::WirePress press(std::make_unique<HalfOpenLink>(first, broken), options);
-  press.configure({0.0762, 2.027e-3, 0.0});
-  ASSERT_TRUE(press.activate({}).ok());
-  frame::Segment hold;
-  hold.kind = frame::SegmentKind::hold;
-  hold.duration = 100.0;
-  ASSERT_TRUE(press.queue(hold).ok());
-  ASSERT_TRUE(press.start().ok());
-  std::uint64_t next_sequence = 0;
-  std::size_t watchdog_events = 0;
-  auto poll_samples = [&](int polls) {
-    for (int i = 0; i < polls; ++i) {
-      PollResult result;
-      press.poll(result, std::chrono::milliseconds(100));
-      for (const frame::Sample& sample : result.samples) EXPECT_EQ(sample.sequence, next_sequence++);
-      for (const frame::FrameEvent& event : result.events)
-        watchdog_events += event.kind == frame::FrameEventKind::watchdog;
-      if (!result.status.ok()) return result.status;
-    }
-    return PressStatus::success();
-  };
-  ASSERT_TRUE(poll_samples(3).ok());
-  *broken = true;  // the frame still holds the old connection open: the first calls are turned away
-  const PressStatus status = poll_samples(5);
-  EXPECT_TRUE(status.ok()) << status.message;
-  EXPECT_EQ(press.resumes(), 1u);
-  EXPECT_GT(next_sequence, 30u);
-  EXPECT_EQ(watchdog_events, 0u) << "resumed before the frame's watchdog (2 s) held it";
-}
-
-// A press on the line, its stream started; polls until a failure or `polls` polls, checking the sequence.
+// A press on the line, its stream started; polls until a failure or `polls` polls, checking the sequence and
+// counting the frame's watchdog holds.
 struct RunningPress {
   wire::WirePress press;
   std::uint64_t next_sequence = 0;
+  std::size_t watchdog_events = 0;
 
   RunningPress(std::unique_ptr<wire::ByteTransport> link, wire::WireOptions options = {})
       : press(std::move(link), std::move(options)) {
@@ -135,11 +99,31 @@ struct RunningPress {
       PollResult result;
       press.poll(result, std::chrono::milliseconds(100));
       for (const frame::Sample& sample : result.samples) EXPECT_EQ(sample.sequence, next_sequence++);
+      for (const frame::FrameEvent& event : result.events)
+        watchdog_events += event.kind == frame::FrameEventKind::watchdog;
       if (!result.status.ok()) return result.status;
     }
     return PressStatus::success();
   }
 };
+
+TEST(ListenerHosts, AHostWhoseLinkBrokeHalfOpenResumesOnceTheFrameTakesItForGone) {
+  ListenerThread frame("tcp", elastic_frame());
+  ASSERT_TRUE(frame.failure().empty()) << frame.failure();
+  const std::shared_ptr<wire::ByteTransport> first = frame.connect();
+  auto broken = std::make_shared<std::atomic<bool>>(false);
+  wire::WireOptions options;
+  options.resume_within = std::chrono::milliseconds(6000);
+  options.reconnect = [&] { return frame.connect(); };
+  RunningPress press(std::make_unique<HalfOpenLink>(first, broken), options);
+  ASSERT_TRUE(press.poll(3).ok());
+  *broken = true;  // the frame still holds the old connection open: the first calls are turned away
+  const PressStatus status = press.poll(5);
+  EXPECT_TRUE(status.ok()) << status.message;
+  EXPECT_EQ(press.press.resumes(), 1u);
+  EXPECT_GT(press.next_sequence, 30u);
+  EXPECT_EQ(press.watchdog_events, 0u) << "resumed before the frame's watchdog (2 s) held it";
+}
 
 // What a second host opening `device` is told, or empty when it got the line.
 std::string refusal_of_second_opener(const std::string& device) {
