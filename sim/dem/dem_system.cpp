@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "sim/dem/dem_state.hpp"
+
 namespace pressrig::dem {
 
 namespace {
@@ -19,7 +21,79 @@ void validate_settings(const DemSettings& s) {
   if (s.threads < 1) throw std::invalid_argument("DemSystem: threads must be >= 1");
 }
 
+// The parts of a state that the force loop trusts without looking: one value per grain in every array, and
+// contact flags that are 0 or 1.
+void check_state(const DemState& state) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("DemSystem: state " + what); };
+  const ParticleSystem& p = state.particles;
+  const std::size_t n = p.size();
+  if (p.position.size() != n || p.velocity.size() != n || p.angular_velocity.size() != n ||
+      p.force.size() != n || p.torque.size() != n || p.mass.size() != n || p.inv_mass.size() != n ||
+      p.inv_inertia.size() != n || p.image.size() != n || p.id.size() != n)
+    fail("has grain arrays of different lengths (" + std::to_string(n) + " radii)");
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string grain = "grain " + std::to_string(p.id[i]);
+    if (!(p.radius[i] > 0.0 && std::isfinite(p.radius[i])) ||
+        !(p.mass[i] > 0.0 && std::isfinite(p.mass[i])) ||
+        !(p.inv_mass[i] > 0.0 && std::isfinite(p.inv_mass[i])) ||
+        !(p.inv_inertia[i] > 0.0 && std::isfinite(p.inv_inertia[i])))
+      fail(grain + ": its radius, mass or inertia is not a positive finite number");
+    if (!p.position[i].allFinite() || !p.velocity[i].allFinite() || !p.angular_velocity[i].allFinite() ||
+        !p.force[i].allFinite() || !p.torque[i].allFinite())
+      fail(grain + ": its position, velocity, spin, force or torque is not finite");
+  }
+  if (state.wall_contacts.size() != state.walls.size())
+    fail("has contact state for " + std::to_string(state.wall_contacts.size()) + " walls and " +
+         std::to_string(state.walls.size()) + " walls");
+  for (std::size_t w = 0; w < state.walls.size(); ++w) {
+    const WallContacts& wc = state.wall_contacts[w];
+    const std::string wall = "wall " + state.walls[w].name;
+    if (wc.touching.size() != n || wc.sliding.size() != n || wc.history.size() != n || wc.force.size() != n ||
+        wc.work.size() != n)
+      fail(wall + ": its contact state is not one per grain");
+    for (std::size_t i = 0; i < n; ++i)
+      if (wc.touching[i] > 1 || wc.sliding[i] > 1 || (wc.sliding[i] && !wc.touching[i]) ||
+          !wc.history[i].elastic_force.allFinite() || !wc.force[i].allFinite() || !std::isfinite(wc.work[i]))
+        fail(wall + ": grain " + std::to_string(p.id[i]) +
+             "'s contact has flags other than 0 and 1, or a force or work that is not finite");
+  }
+  if (!std::isfinite(state.time) || state.time < 0.0)
+    fail("has a time that is not a finite time since the start");
+}
+
 }  // namespace
+
+DemSystem::DemSystem(DemState state, ContactLaw grain_law, ContactLaw wall_law, GlobalDrag drag,
+                     DemSettings settings)
+    : grain_law_(grain_law), wall_law_(wall_law), drag_(drag), settings_(settings) {
+  check_state(state);
+  state.box.validate();
+  drag_.validate();
+  validate_settings(settings_);
+  for (const auto& w : state.walls) w.validate();
+  const std::size_t n = state.particles.size();
+  if (n > 0)
+    state.box.check_periodic_room(
+        *std::max_element(state.particles.radius.begin(), state.particles.radius.end()), settings_.skin);
+  try {
+    // The list keeps the skin it was built with until its next rebuild, which takes settings.skin: so a new
+    // skin changes no bits before then.
+    neighbours_.restore(std::move(state.neighbours), n, state.box);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("DemSystem: state's ") + e.what());
+  }
+  particles_ = std::move(state.particles);
+  box_ = state.box;
+  walls_ = std::move(state.walls);
+  wall_contacts_ = std::move(state.wall_contacts);
+  time_ = state.time;
+  steps_ = state.steps;
+  compute_borders(settings_.threads);
+}
+
+DemState DemSystem::state() const {
+  return {particles_, box_, walls_, wall_contacts_, neighbours_.state(), time_, steps_};
+}
 
 DemSystem::DemSystem(ParticleSystem particles, Box box, std::vector<Wall> walls, ContactLaw grain_law,
                      ContactLaw wall_law, GlobalDrag drag, DemSettings settings)

@@ -61,10 +61,20 @@ struct ContactView {
   bool sliding;
 };
 
+struct DemState;  // dem_state.hpp
+
 class DemSystem {
  public:
   DemSystem(ParticleSystem particles, Box box, std::vector<Wall> walls, ContactLaw grain_law,
             ContactLaw wall_law, GlobalDrag drag, DemSettings settings);
+  // Continues a system saved by state(), from its bits: no force is evaluated, the forces and torques of its
+  // last evaluation start the next step, and every contact keeps its history and sliding flag. The laws,
+  // drag and settings are the caller's and may differ from the saved system's (a continued scene may change
+  // its damping, friction or time step); with another skin the list is rebuilt, history carried over as at
+  // any rebuild. Throws std::invalid_argument("DemSystem: state ...") naming what is inconsistent.
+  DemSystem(DemState state, ContactLaw grain_law, ContactLaw wall_law, GlobalDrag drag, DemSettings settings);
+  // A copy of everything the system carries between steps (dem_state.hpp). Between steps only.
+  DemState state() const;
 
   // Advances `steps` velocity-Verlet steps (one parallel region for all of them).
   void run(std::uint64_t steps);

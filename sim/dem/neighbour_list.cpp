@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace pressrig::dem {
 
@@ -243,6 +245,50 @@ std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& 
   reference_length_ = length;
   ++rebuilds_;
   return order;
+}
+
+NeighbourList::State NeighbourList::state() const {
+  return {skin_, reference_length_, offsets, entries, contact_force, pair_image_, reference_};
+}
+
+void NeighbourList::restore(State state, std::size_t grains, const Box& box) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("neighbour list: " + what); };
+  if (!(state.skin > 0.0) || !std::isfinite(state.skin)) fail("its skin is not a positive length");
+  if (!state.reference_length.allFinite() || !(state.reference_length.minCoeff() > 0.0))
+    fail("its box lengths at the last rebuild are not positive lengths");
+  if (state.offsets.size() != grains + 1)
+    fail(std::to_string(state.offsets.size()) + " row offsets for " + std::to_string(grains) +
+         " grains (one more than the grains are needed)");
+  const std::size_t m = state.entries.size();
+  if (state.offsets.front() != 0 || state.offsets.back() != m)
+    fail("its rows do not cover its " + std::to_string(m) + " entries");
+  if (state.contact_force.size() != m || state.pair_images.size() != m)
+    fail("its entries' forces or pair images are not one per entry");
+  if (state.reference_positions.size() != grains) fail("its reference positions are not one per grain");
+  for (std::size_t i = 0; i < grains; ++i) {
+    if (state.offsets[i + 1] < state.offsets[i]) fail("row " + std::to_string(i) + " ends before it starts");
+    for (std::size_t k = state.offsets[i]; k < state.offsets[i + 1]; ++k) {
+      const NeighbourEntry& e = state.entries[k];
+      const std::string where = "entry " + std::to_string(k) + " (row " + std::to_string(i) + ")";
+      if (e.j < 0 || static_cast<std::size_t>(e.j) <= i || static_cast<std::size_t>(e.j) >= grains)
+        fail(where + " names grain " + std::to_string(e.j) + ", not one after its row's");
+      if (k > state.offsets[i] && state.entries[k - 1].j > e.j)
+        fail(where + " is not in ascending partner order");
+      if (e.shift_code >= 27) fail(where + " has image code " + std::to_string(e.shift_code) + " (0 to 26)");
+      if (e.touching > 1 || e.sliding > 1 || (e.sliding && !e.touching))
+        fail(where + " has contact flags other than 0 and 1, or slides without touching");
+      if (!e.history.elastic_force.allFinite() || !state.contact_force[k].allFinite())
+        fail(where + " has a force that is not finite");
+    }
+  }
+  skin_ = state.skin;
+  reference_length_ = state.reference_length;
+  offsets = std::move(state.offsets);
+  entries = std::move(state.entries);
+  contact_force = std::move(state.contact_force);
+  pair_image_ = std::move(state.pair_images);
+  reference_ = std::move(state.reference_positions);
+  update_shifts(box);
 }
 
 }  // namespace pressrig::dem

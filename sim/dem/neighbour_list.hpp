@@ -45,6 +45,25 @@ inline void store_contact(NeighbourEntry& e, const Vec3& spring, std::uint8_t sl
 
 class NeighbourList {
  public:
+  using PairImage = std::array<std::int16_t, 3>;  // shift + image_i - image_j of an entry's pair
+
+  // The list as it stands between steps (a state file's copy: dem_state.hpp).
+  struct State {
+    double skin = 0.0;                      // [m]
+    Vec3 reference_length = Vec3::Zero();   // box lengths at the last rebuild [m]
+    std::vector<std::size_t> offsets;       // CSR rows, n + 1 of them
+    std::vector<NeighbourEntry> entries;    // with their contact state
+    std::vector<Vec3> contact_force;        // per entry [N]
+    std::vector<PairImage> pair_images;     // per entry
+    std::vector<Vec3> reference_positions;  // per grain, at the last rebuild [m]
+  };
+  State state() const;
+  // Takes over a list saved by state() for these grains and box, without rebuilding it. Throws
+  // std::invalid_argument("neighbour list: ...") when it cannot be such a list: row offsets that do not
+  // cover the entries, a partner out of range or not above its row, rows not in ascending partner order, an
+  // image code beyond the 27, flags other than 0 and 1, or arrays of the wrong length.
+  void restore(State state, std::size_t grains, const Box& box);
+
   // Wraps grains into the periodic box (updating their image counters), bins them into cells of at least
   // 2 r_max + skin and rebuilds the half list, carrying contact state of surviving pairs over.
   // With `sort`, grains are first reordered by cell (neighbours close in memory, for large N); the returned
@@ -72,7 +91,6 @@ class NeighbourList {
   std::vector<Vec3> contact_force;
 
  private:
-  using PairImage = std::array<std::int16_t, 3>;
   std::vector<PairImage> pair_image_;  // shift + image_i - image_j: invariant under wrapping
   std::vector<Vec3> reference_;
   Vec3 reference_length_ = Vec3::Zero();

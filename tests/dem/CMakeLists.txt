@@ -14,6 +14,7 @@ set(DEM_TESTS
   test_dem_lammps_pressure
   test_dem_stability
   test_dem_scene
+  test_dem_restart
 )
 foreach(name IN LISTS DEM_TESTS)
   add_executable(${name} ${name}.cpp)
