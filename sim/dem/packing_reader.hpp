@@ -4,6 +4,7 @@
 #pragma once
 
 #include <istream>
+#include <memory>
 #include <string>
 
 #include "sim/dem/domain.hpp"
@@ -11,9 +12,14 @@
 
 namespace pressrig::dem {
 
+struct DemState;  // dem_state.hpp
+
 struct Packing {
   ParticleSystem particles;
   Box box;  // from xlo xhi / ylo yhi / zlo zhi (LAMMPS); a bounding box for plain tables
+  // A continued run's (source "state"): the rest of the saved system (walls, contact state, the neighbour
+  // list as it stood), its grains and box being the two above. Null for every other source.
+  std::shared_ptr<DemState> continued;
 };
 
 Packing read_lammps_data(std::istream& in, const std::string& source_name);

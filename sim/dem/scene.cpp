@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sim/dem/dem_state.hpp"
 #include "sim/dem/overlaps.hpp"
 #include "sim/dem/time_scales.hpp"
 
@@ -145,6 +146,11 @@ std::array<bool, 3> effective_periodic(const Scene& s) {
                                                         : s.periodic;
 }
 
+// The walls a packing runs against: a continued run's are its state's.
+const std::vector<Wall>& packing_walls(const Scene& s, const Packing& packing) {
+  return packing.continued ? packing.continued->walls : s.walls;
+}
+
 // Messages name walls, so a name must say which.
 void validate_wall_names(const Scene& s) {
   std::vector<std::string> names;
@@ -230,6 +236,13 @@ void validate_scene(const Scene& s) {
     if (!std::isfinite(src.speed) || src.speed < 0.0) fail(s, "particles.speed must be finite and >= 0");
   }
   if (src.kind == Kind::listed) validate_listed(s);
+  if (src.kind == Kind::state) {
+    if (src.path.empty()) fail(s, "particles.path is required for a state source");
+    if (!s.walls.empty())
+      fail(s,
+           "a continued scene's walls are its state's: give their new velocities by name "
+           "(particles.wall_velocities), not walls");
+  }
   if (s.time_step < 0.0 || !std::isfinite(s.time_step))
     fail(s, "time_step must be >= 0 (0: from time_step_rayleigh)");
   if (s.time_step == 0.0 && !(s.time_step_rayleigh > 0.0 && s.time_step_rayleigh <= 1.0))
@@ -266,6 +279,10 @@ Packing build_packing(const Scene& s) {
     case ParticleSource::Kind::random_gas: p = random_gas(s); break;
     case ParticleSource::Kind::fcc: p = fcc(s); break;
     case ParticleSource::Kind::listed: p = listed(s); break;
+    case ParticleSource::Kind::state:
+      fail(s,
+           "particles from a state file come with the rest of the saved system: the caller loads it into "
+           "Packing::continued (pressrig dem does) and calls run_scene(scene, packing)");
   }
   if (s.particles.kind != ParticleSource::Kind::xyzr) p.box.periodic = s.periodic;
   return p;
@@ -315,7 +332,7 @@ void validate_tracked_ids(const Scene& s, const Packing& packing) {
 
 void validate_walls(const Scene& s, const Packing& packing) {
   const ParticleSystem& g = packing.particles;
-  for (const Wall& w : s.walls)
+  for (const Wall& w : packing_walls(s, packing))
     for (std::size_t i = 0; i < g.size(); ++i)
       if (const std::string problem = wall_problem(s, w, g, i); !problem.empty()) fail(s, problem);
 }
@@ -335,6 +352,26 @@ void validate_overlaps(const Scene& s, const Packing& packing) {
               beyond_the_limit(s));
 }
 
+void validate_wall_velocities(const Scene& s, const Packing& packing) {
+  if (!packing.continued) return;
+  const std::vector<Wall>& walls = packing.continued->walls;
+  for (const WallVelocity& given : s.particles.wall_velocities)
+    if (std::none_of(walls.begin(), walls.end(), [&](const Wall& w) { return w.name == given.wall; })) {
+      std::string names;
+      for (const Wall& w : walls) names += (names.empty() ? "" : ", ") + w.name;
+      fail(s, "the state has no wall " + given.wall +
+                  " to give a new velocity (its walls: " + (names.empty() ? "none" : names) + ")");
+    }
+}
+
+void validate_continued_box(const Scene& s, const Packing& packing) {
+  if (!packing.continued) return;
+  for (std::size_t k = 0; k < 3; ++k)
+    if (s.box_control.axes[k].mode != AxisMode::fixed && !packing.box.periodic[k])
+      fail(s, std::string("box control on axis ") + axis_name(k) +
+                  " needs a periodic axis, and the state's box is bounded there");
+}
+
 SceneResult run_scene(const Scene& s, const SceneCallbacks& cb) {
   validate_scene(s);
   return run_scene(s, build_packing(s), cb);
@@ -347,6 +384,12 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   validate_tracked_ids(s, packing);
   validate_walls(s, packing);
   validate_overlaps(s, packing);
+  validate_wall_velocities(s, packing);
+  validate_continued_box(s, packing);
+  if (packing.continued)
+    for (const WallVelocity& given : s.particles.wall_velocities)
+      for (Wall& w : packing.continued->walls)
+        if (w.name == given.wall) w.velocity = given.velocity;
   const auto& radii = packing.particles.radius;
   const double r_max = *std::max_element(radii.begin(), radii.end());
   const DemSettings settings = scene_settings(s, packing);
@@ -356,11 +399,16 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   result.grains = packing.particles.size();
   DemSystem sys = [&] {
     try {
-      return DemSystem(
-          std::move(packing.particles), packing.box, s.walls,
-          make_contact_law(s.material, s.material, s.contact, "scene " + s.name),
-          make_contact_law(s.material, s.wall_material, s.wall_contact, "scene " + s.name + " walls"), s.drag,
-          settings);
+      ContactLaw grain_law = make_contact_law(s.material, s.material, s.contact, "scene " + s.name);
+      ContactLaw wall_law =
+          make_contact_law(s.material, s.wall_material, s.wall_contact, "scene " + s.name + " walls");
+      if (!packing.continued)
+        return DemSystem(std::move(packing.particles), packing.box, s.walls, grain_law, wall_law, s.drag,
+                         settings);
+      DemState state = std::move(*packing.continued);
+      state.particles = std::move(packing.particles);
+      state.box = packing.box;
+      return DemSystem(std::move(state), grain_law, wall_law, s.drag, settings);
     } catch (const std::invalid_argument& e) {
       fail(s, e.what());
     }
@@ -380,8 +428,8 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
       const auto& g = sys.particles();
       for (std::size_t i = 0; i < g.size(); ++i)
         if (std::binary_search(tracked.begin(), tracked.end(), g.id[i]))
-          rows.push_back({step, sys.time(), g.id[i], g.unwrapped(i, sys.box().length()), g.velocity[i],
-                          g.angular_velocity[i]});
+          rows.push_back({sys.step_count(), sys.time(), g.id[i], g.unwrapped(i, sys.box().length()),
+                          g.velocity[i], g.angular_velocity[i]});
       cb.trajectory(rows);
     }
     if (s.contacts_every && step % s.contacts_every == 0 && cb.contacts) {
@@ -391,9 +439,9 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
         rows.push_back({ids[c.i], c.j >= 0 ? ids[static_cast<std::size_t>(c.j)] : c.j, c.force_on_i, c.normal,
                         c.overlap, c.sliding});
       });
-      cb.contacts(step, sys.time(), rows);
+      cb.contacts(sys.step_count(), sys.time(), rows);
     }
-    if (cb.records_done) cb.records_done(step);
+    if (cb.records_done) cb.records_done(sys.step_count());
   };
   report(0);
   result.stability = monitor.check(sys);
@@ -451,9 +499,10 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
     // interrupt came between two rows); not a blown-up one, whose last good row is already there.
     if (result.stability.ok() && cb.thermo) {
       cb.thermo(result.last);
-      if (cb.records_done) cb.records_done(step);
+      if (cb.records_done) cb.records_done(sys.step_count());
     }
   }
+  if (result.stability.ok() && cb.ended) cb.ended(sys);
   return result;
 }
 

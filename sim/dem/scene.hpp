@@ -32,17 +32,26 @@ struct ListedGrain {
   std::int64_t id_at(std::size_t index) const { return id >= 0 ? id : static_cast<std::int64_t>(index + 1); }
 };
 
+// A wall of a continued run given a new velocity (the state's walls keep theirs otherwise).
+struct WallVelocity {
+  std::string wall;              // its name in the state
+  Vec3 velocity = Vec3::Zero();  // [m/s]
+};
+
 struct ParticleSource {
-  // listed: a few grains given one by one, with their velocities (impacts, the verification cases)
-  enum class Kind : std::uint8_t { lammps_data, xyzr, random_gas, fcc, listed };
+  // listed: a few grains given one by one, with their velocities (impacts, the verification cases);
+  // state: the whole system a run saved (dem_state.hpp), grains, walls and every contact's history, which
+  // the caller loads into Packing::continued
+  enum class Kind : std::uint8_t { lammps_data, xyzr, random_gas, fcc, listed, state };
   Kind kind = Kind::random_gas;
-  std::string path;              // lammps_data, xyzr
-  std::size_t count = 1000;      // random_gas
-  int fcc_cells = 5;             // fcc: N = 4 n^3
-  double volume_fraction = 0.3;  // random_gas, fcc (sets the periodic cube)
-  double radius = 1e-4;          // generators: mean radius [m]
-  double polydispersity = 0.0;   // generators: radii uniform in r (1 +- p)
-  double speed = 0.0;            // generators: velocity components uniform in +- speed/2 [m/s]
+  std::string path;                           // lammps_data, xyzr, state
+  std::vector<WallVelocity> wall_velocities;  // state
+  std::size_t count = 1000;                   // random_gas
+  int fcc_cells = 5;                          // fcc: N = 4 n^3
+  double volume_fraction = 0.3;               // random_gas, fcc (sets the periodic cube)
+  double radius = 1e-4;                       // generators: mean radius [m]
+  double polydispersity = 0.0;                // generators: radii uniform in r (1 +- p)
+  double speed = 0.0;                         // generators: velocity components uniform in +- speed/2 [m/s]
   std::uint64_t seed = 1;
   std::vector<ListedGrain> grains;  // listed
   Box box;                          // listed: the domain (periodic flags come from Scene::periodic)
@@ -116,6 +125,9 @@ struct SceneCallbacks {
   // After the records of a step (thermo, trajectories, contacts: whichever were due, perhaps none), before
   // the next steps run: where a recorder can make them durable together.
   std::function<void(std::uint64_t step)> records_done;
+  // Once, when the run has ended completed or stopped (not blown up), with the system as it ended: where a
+  // caller saves its state (DemSystem::state) for a scene to continue from. What it throws leaves run_scene.
+  std::function<void(const DemSystem&)> ended;
 };
 
 struct SceneResult {
@@ -135,9 +147,14 @@ void validate_scene(const Scene& scene);
 SceneResult run_scene(const Scene& scene, const SceneCallbacks& callbacks = {});
 // The same, from a packing the caller has already built with build_packing(scene) (and perhaps checked),
 // so that a large particle file is read once. It is checked again here: the checks cost little.
+// A continued scene (source "state") runs from the packing's `continued` state, with the bits the saved run
+// would have gone on with: its walls are the state's (scene.walls must be empty), each named in
+// particles.wall_velocities taking its new velocity; the box is the state's; steps and times in the rows go
+// on from the state's. The laws, drag, time step, skin, box control and records are the scene's.
 SceneResult run_scene(const Scene& scene, Packing packing, const SceneCallbacks& callbacks = {});
 
-// The grains and box a scene starts from (files read, generators run); exposed for tests and tools.
+// The grains and box a scene starts from (files read, generators run); exposed for tests and tools. A state
+// source is loaded by the caller (sim/dem reads no HDF5): it throws for one.
 Packing build_packing(const Scene& scene);
 // What the scene's integrator runs with on this packing: dt from time_step or time_step_rayleigh and the
 // grains' shortest Rayleigh time (shortest_rayleigh_time: each grain's own density, as a LAMMPS file gives
@@ -158,5 +175,10 @@ void validate_walls(const Scene& scene, const Packing& packing);
 // found on a cell grid (overlaps.hpp). Smaller overlaps, as packings from files have, are fine. Call it after
 // validate_packing (it needs the periodic box's room); run_scene checks it too.
 void validate_overlaps(const Scene& scene, const Packing& packing);
+// For a continued packing (Packing::continued; nothing to check otherwise), throw
+// std::invalid_argument("Scene <name>: ...") when the scene gives a new velocity to a wall the state does
+// not have (naming the state's walls), or controls an axis on which the state's box is bounded.
+void validate_wall_velocities(const Scene& scene, const Packing& packing);
+void validate_continued_box(const Scene& scene, const Packing& packing);
 
 }  // namespace pressrig::dem

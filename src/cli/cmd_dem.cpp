@@ -18,6 +18,7 @@
 #include "cli/option_parsing.hpp"
 #include "cli/version.hpp"
 #include "dem_scene/dem_run_file.hpp"
+#include "dem_scene/dem_state_file.hpp"
 #include "dem_scene/load_scene.hpp"
 #include "record/run_recorder.hpp"
 
@@ -26,7 +27,7 @@ namespace pressrig::cli {
 namespace {
 
 constexpr const char* dem_usage =
-    "usage: pressrig dem SCENE.json --out FILE.h5 [--threads N] [--steps N]\n"
+    "usage: pressrig dem SCENE.json --out FILE.h5 [--state-out STATE.h5] [--threads N] [--steps N]\n"
     "\n"
     "Runs a DEM scene (format in docs/dem.md, examples in sim/dem/scenes/) and writes its thermo table,\n"
     "trajectories of the tracked grains and contact snapshots to FILE.h5 (layout: docs/dem.md, \"Output "
@@ -34,6 +35,11 @@ constexpr const char* dem_usage =
     "\n"
     "options:\n"
     "  --out FILE.h5   the run file to write (required; replaced if it exists, unless it is an input)\n"
+    "  --state-out STATE.h5\n"
+    "                  also save the system as the run ends (grains, walls, every contact's history), for a\n"
+    "                  scene to continue from: \"particles\": {\"source\": \"state\", \"path\": "
+    "\"STATE.h5\"};\n"
+    "                  written when the run completed or was interrupted, not when it blew up or failed\n"
     "  --threads N     OpenMP threads, overriding the scene's `threads`\n"
     "  --steps N       number of steps, overriding the scene's `steps` (0: the grains as built, recorded)\n"
     "  --help          this text\n"
@@ -41,12 +47,14 @@ constexpr const char* dem_usage =
     "exit codes: 0 the run completed; 2 the scene (or its particle file) is malformed or unphysical, or\n"
     "its grains need more memory than this machine has; 1 out of memory during the run (or a bug);\n"
     "4 the run ended failed: the integration blew up (message and step in the file and on stderr);\n"
-    "5 the scene could not be read or the output could not be written; 64 a bad flag;\n"
+    "5 the scene could not be read or the output (the run file or the state) could not be written;\n"
+    "64 a bad flag;\n"
     "130 interrupted (Ctrl-C, SIGTERM): the file keeps what was recorded, end_status aborted.\n";
 
 struct DemArgs {
   std::string scene;
   std::string out;
+  std::string state_out;
   std::optional<int> threads;
   std::optional<std::uint64_t> steps;
   bool help = false;
@@ -64,6 +72,14 @@ std::uint64_t count_option(const std::string& flag, const std::string& text, std
                    std::to_string(max)};
 }
 
+// Whether two paths name one file, existing or not (neither need exist yet).
+bool names_one_file(const std::string& a, const std::string& b) {
+  std::error_code error;
+  if (std::filesystem::equivalent(a, b, error)) return true;
+  return std::filesystem::absolute(a, error).lexically_normal() ==
+         std::filesystem::absolute(b, error).lexically_normal();
+}
+
 DemArgs parse_dem_args(const Args& args) {
   DemArgs parsed;
   auto value_of = [&](std::size_t& i) -> const std::string& { return option_value(args, i); };
@@ -73,6 +89,8 @@ DemArgs parse_dem_args(const Args& args) {
       parsed.help = true;
     } else if (arg == "--out") {
       parsed.out = value_of(i);
+    } else if (arg == "--state-out") {
+      parsed.state_out = value_of(i);
     } else if (arg == "--threads") {
       parsed.threads = static_cast<int>(count_option(arg, value_of(i), 1, 1024));
     } else if (arg == "--steps") {
@@ -89,16 +107,20 @@ DemArgs parse_dem_args(const Args& args) {
   if (parsed.help) return parsed;
   if (parsed.scene.empty()) throw UsageError{"missing SCENE.json"};
   if (parsed.out.empty()) throw UsageError{"missing --out FILE.h5"};
+  if (!parsed.state_out.empty() && names_one_file(parsed.state_out, parsed.out))
+    throw UsageError{"--state-out " + parsed.state_out + " is the run file (--out); name a file of its own"};
   return parsed;
 }
 
-// The scene and, when it names one, its particle file: a particle file is not kept in the run file.
+// The scene and, when it names one, its particle or state file: neither is kept in the run file.
 std::vector<InputFile> scene_inputs(const dem_scene::LoadedScene& loaded) {
   std::vector<InputFile> inputs = {{loaded.path, "the scene file"}};
   const auto& particles = loaded.scene.particles;
   if (particles.kind == dem::ParticleSource::Kind::lammps_data ||
       particles.kind == dem::ParticleSource::Kind::xyzr)
     inputs.push_back({particles.path, "the scene's particle file"});
+  if (particles.kind == dem::ParticleSource::Kind::state)
+    inputs.push_back({particles.path, "the state the scene continues from"});
   return inputs;
 }
 
@@ -144,6 +166,12 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
       err << "pressrig dem: --out " << parsed.out << " is " << input << "; name a new FILE.h5\n";
       return exit_usage;
     }
+    if (!parsed.state_out.empty())
+      if (const std::string input = input_named_by(parsed.state_out, scene_inputs(loaded)); !input.empty()) {
+        err << "pressrig dem: --state-out " << parsed.state_out << " is " << input
+            << "; name a new STATE.h5\n";
+        return exit_usage;
+      }
     if (parsed.threads) loaded.scene.threads = *parsed.threads;
     if (parsed.steps) loaded.scene.steps = *parsed.steps;
     prepared = dem_scene::prepare_scene(loaded);
@@ -161,17 +189,19 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
         << dem_scene::accurate_time_step_rayleigh
         << " t_R the stresses of a dense packing drift from their converged values (the LAMMPS packing's "
            "pressure by 7.7 % at 0.83 t_R; docs/dem.md, \"Stability and the time step\")\n";
-  const dem_scene::DemRunInfo info{loaded.scene.name,
-                                   loaded.path,
-                                   loaded.text,
-                                   loaded.sha256,
-                                   version,
-                                   dem_scene::utc_now_iso8601(),
-                                   prepared.grains,
-                                   prepared.time_step,
-                                   prepared.rayleigh_time,
-                                   loaded.scene.steps,
-                                   loaded.scene.threads};
+  const dem_scene::DemRunInfo info{
+      loaded.scene.name,
+      loaded.path,
+      loaded.text,
+      loaded.sha256,
+      version,
+      dem_scene::utc_now_iso8601(),
+      prepared.grains,
+      prepared.time_step,
+      prepared.rayleigh_time,
+      loaded.scene.steps,
+      loaded.scene.threads,
+      loaded.scene.particles.kind == dem::ParticleSource::Kind::state ? loaded.scene.particles.path : ""};
   std::optional<dem_scene::DemRunFile> file;
   try {
     file.emplace(parsed.out, info);
@@ -181,6 +211,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   }
 
   dem::SceneResult result;
+  std::string state_failure;  // why --state-out could not be written
   int code = exit_ok;
   std::string status = dem_scene::end_completed;
   const auto start = std::chrono::steady_clock::now();
@@ -198,6 +229,17 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
       result.steps_done = step;
       if (recorded) recorded(step);
     };
+    if (!parsed.state_out.empty())
+      callbacks.ended = [&](const dem::DemSystem& system) {
+        const dem_scene::DemStateInfo saved{
+            loaded.scene.name,  loaded.sha256,    version, dem_scene::utc_now_iso8601(),
+            prepared.time_step, result.steps_done};
+        try {
+          dem_scene::write_dem_state_file(parsed.state_out, system.state(), saved);
+        } catch (const record::RecorderError& unwritable) {
+          state_failure = unwritable.what();
+        }
+      };
     result = dem::run_scene(loaded.scene, std::move(prepared.packing), callbacks);
     if (file->failed()) {
       status = dem_scene::end_failed;  // finish() reports it
@@ -238,6 +280,14 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   }
   if (code == exit_ok || code == exit_press_failure || code == exit_aborted)
     print_summary(out, loaded, prepared, result, seconds, parsed.out);
+  if (!state_failure.empty()) {
+    err << "pressrig dem: cannot save the state: " << state_failure << '\n';
+    return exit_io_error;
+  }
+  if (!parsed.state_out.empty() && (code == exit_ok || code == exit_aborted))
+    out << "saved the state to " << parsed.state_out
+        << " (continue with \"particles\": {\"source\": \"state\", "
+        << "\"path\": ...})\n";
   return code;
 }
 

@@ -7,8 +7,10 @@
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
 #include "cli/inspect_dem.hpp"
+#include "cli/inspect_dem_state.hpp"
 #include "cli/report_text.hpp"
 #include "dem_scene/dem_run_file.hpp"
+#include "dem_scene/dem_state_file.hpp"
 #include "record/h5_read.hpp"
 #include "record/run_file.hpp"
 #include "record/run_summary.hpp"
@@ -21,7 +23,8 @@ constexpr const char* usage_text =
     "usage: pressrig inspect FILE.h5 [--json]\n"
     "Summarizes a pressrig run file: protocol, times, end status (and whether the run was interrupted),\n"
     "press, sample, samples per stage, events, load and stress ranges. For the file of a `pressrig dem`\n"
-    "run: its scene, end status, grains, time step, steps, tables and first and last thermo rows.\n"
+    "run: its scene, end status, grains, time step, steps, tables and first and last thermo rows. For a\n"
+    "DEM state file (--state-out): its scene, time, grains, contacts, box and walls.\n"
     "  --json   print the same as one JSON object\n"
     "  --help   print this help\n"
     "exit codes: 0 summarised (an interrupted run too, said on stderr), 5 not a readable or not a pressrig\n"
@@ -167,8 +170,9 @@ int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
   }
   try {
     record::h5::silence_error_printing();
-    if (record::h5::read_format(options.path, "run file '" + options.path + "'") == dem_scene::dem_run_format)
-      return inspect_dem_run(options.path, options.json, out, err);
+    const std::string format = record::h5::read_format(options.path, "run file '" + options.path + "'");
+    if (format == dem_scene::dem_run_format) return inspect_dem_run(options.path, options.json, out, err);
+    if (format == dem_scene::dem_state_format) return inspect_dem_state(options.path, options.json, out, err);
     const auto run = record::RunFile::open(options.path);
     const auto summary = record::summarize(run);
     if (options.json) {

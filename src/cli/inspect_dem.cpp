@@ -103,15 +103,9 @@ nlohmann::json to_json(const DemRunSummary& run) {
 
 }  // namespace
 
-int inspect_dem_run(const std::string& path, bool json, std::ostream& out, std::ostream& err) {
+int inspect_exit_code(const std::string& path, std::ostream& err, const std::function<void()>& report) {
   try {
-    const DemRunSummary run = dem_scene::read_dem_run(path);
-    if (json) {
-      out << to_json(run).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
-    } else {
-      print_text(run, out);
-    }
-    if (run.interrupted()) err << "pressrig inspect: '" << path << "' is an interrupted run\n";
+    report();
     return exit_ok;
   } catch (const record::RecorderError& error) {
     err << "pressrig inspect: " << error.what() << "\n";
@@ -120,6 +114,18 @@ int inspect_dem_run(const std::string& path, bool json, std::ostream& out, std::
     err << "pressrig inspect: internal error reading '" << path << "': " << error.what() << "\n";
     return exit_internal_error;
   }
+}
+
+int inspect_dem_run(const std::string& path, bool json, std::ostream& out, std::ostream& err) {
+  return inspect_exit_code(path, err, [&] {
+    const DemRunSummary run = dem_scene::read_dem_run(path);
+    if (json) {
+      out << to_json(run).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+    } else {
+      print_text(run, out);
+    }
+    if (run.interrupted()) err << "pressrig inspect: '" << path << "' is an interrupted run\n";
+  });
 }
 
 }  // namespace pressrig::cli

@@ -27,15 +27,6 @@ constexpr hsize_t contact_chunk_rows = 16384;
 constexpr auto flush_interval = std::chrono::seconds(1);
 constexpr std::size_t write_block_bytes = std::size_t{4} << 20;
 
-void write_double_attribute(hid_t object, const std::string& name, double value, const std::string& context) {
-  const std::string where = context + " attribute '" + name + "'";
-  h5::Handle space = h5::checked_dataspace(H5Screate(H5S_SCALAR), where, "H5Screate");
-  h5::Handle attribute = h5::checked_attribute(
-      H5Acreate2(object, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT), where,
-      "H5Acreate2");
-  h5::check_status(H5Awrite(attribute.get(), H5T_NATIVE_DOUBLE, &value), where, "H5Awrite");
-}
-
 struct ColumnSpec {
   const char* name;
   hid_t file_type;
@@ -113,10 +104,11 @@ DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::mo
   h5::write_string_attribute(root, "scene_text", info.scene_text, context);
   h5::write_string_attribute(root, "scene_sha256", info.scene_sha256, context);
   h5::write_string_attribute(root, "software_version", info.software_version, context);
+  h5::write_string_attribute(root, "continued_from", info.continued_from, context);
   h5::write_string_attribute(root, "start_time", info.start_time, context);
   h5::write_uint64_attribute(root, "grains", info.grains, context);
-  write_double_attribute(root, "time_step", info.time_step, context);
-  write_double_attribute(root, "rayleigh_time", info.rayleigh_time, context);
+  h5::write_double_attribute(root, "time_step", info.time_step, context);
+  h5::write_double_attribute(root, "rayleigh_time", info.rayleigh_time, context);
   h5::write_uint64_attribute(root, "steps_requested", info.steps_requested, context);
   h5::write_int64_attribute(root, "threads", info.threads, context);
   // Created now with room for their final values (SWMR write mode forbids creating attributes) and rewritten

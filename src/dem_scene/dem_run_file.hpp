@@ -43,6 +43,7 @@ struct DemRunInfo {
   double rayleigh_time = 0.0;  // [s], the grains' shortest (each grain's own density)
   std::uint64_t steps_requested = 0;
   int threads = 1;
+  std::string continued_from;  // the state file a continued scene starts from; "" for any other source
 };
 
 // How a run ended, as written to the root attribute `end_status`.

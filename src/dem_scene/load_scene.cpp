@@ -5,11 +5,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <new>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <utility>
 
+#include "dem_scene/dem_state_file.hpp"
 #include "dem_scene/scene_fields.hpp"
 #include "dem_scene/scene_sections.hpp"
 #include "protocol/json_locator.hpp"
@@ -128,6 +130,20 @@ std::string memory_problem(std::uint64_t grains, std::uint64_t available_bytes) 
   return text;
 }
 
+namespace {
+
+// A state file's grains and box, with the rest of the saved system in `continued`.
+dem::Packing continued_packing(const std::string& path) {
+  LoadedDemState saved = read_dem_state_file(path);
+  dem::Packing packing;
+  packing.particles = std::move(saved.state.particles);
+  packing.box = saved.state.box;
+  packing.continued = std::make_shared<dem::DemState>(std::move(saved.state));
+  return packing;
+}
+
+}  // namespace
+
 PreparedScene prepare_scene(const LoadedScene& loaded) {
   return prepare_scene(loaded, available_memory_bytes());
 }
@@ -149,19 +165,21 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
   if (const std::string problem = memory_problem(generated, available_bytes); !problem.empty())
     throw at("/particles", problem);
   try {
-    packing = dem::build_packing(s);
+    packing = s.particles.kind == dem::ParticleSource::Kind::state ? continued_packing(s.particles.path)
+                                                                   : dem::build_packing(s);
   } catch (const std::bad_alloc&) {
     throw at("/particles", "out of memory while building the grains");
   } catch (const std::exception& problem) {
-    // particle file contents ("packing reader: FILE:LINE: ...") or a generator that could not place grains
+    // particle file contents ("packing reader: FILE:LINE: ..."), a generator that could not place grains, or
+    // a state file that cannot be read ("DEM state file FILE: ...")
     throw at("/particles", problem.what());
   }
   // before the output file exists, each check's problem located where the scene gives what it checks
   using PackingCheck = void (*)(const dem::Scene&, const dem::Packing&);
-  const std::pair<PackingCheck, const char*> checks[] = {{dem::validate_packing, "/particles"},
-                                                         {dem::validate_tracked_ids, "/record/tracked_ids"},
-                                                         {dem::validate_walls, "/walls"},
-                                                         {dem::validate_overlaps, "/particles"}};
+  const std::pair<PackingCheck, const char*> checks[] = {
+      {dem::validate_packing, "/particles"},     {dem::validate_tracked_ids, "/record/tracked_ids"},
+      {dem::validate_walls, "/walls"},           {dem::validate_overlaps, "/particles"},
+      {dem::validate_wall_velocities, "/walls"}, {dem::validate_continued_box, "/box_control"}};
   for (const auto& [check, where] : checks) {
     try {
       check(s, packing);

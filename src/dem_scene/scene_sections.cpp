@@ -153,7 +153,8 @@ void read_particles(const DiagnosticContext& context, SceneFields f, dem::Partic
   using Kind = dem::ParticleSource::Kind;
   const std::optional<std::string> source = f.text("source");
   if (!source) {
-    if (!f.has("source")) f.error("source", "missing: one of lammps_data, xyzr, random_gas, fcc, list");
+    if (!f.has("source"))
+      f.error("source", "missing: one of lammps_data, xyzr, random_gas, fcc, list, state");
     return;
   }
   if (*source == "lammps_data")
@@ -166,11 +167,14 @@ void read_particles(const DiagnosticContext& context, SceneFields f, dem::Partic
     p.kind = Kind::fcc;
   else if (*source == "list")
     p.kind = Kind::listed;
+  else if (*source == "state")
+    p.kind = Kind::state;
   else {
-    f.error("source", "unknown source \"" + *source + "\" (one of lammps_data, xyzr, random_gas, fcc, list)");
+    f.error("source",
+            "unknown source \"" + *source + "\" (one of lammps_data, xyzr, random_gas, fcc, list, state)");
     return;
   }
-  const bool from_file = p.kind == Kind::lammps_data || p.kind == Kind::xyzr;
+  const bool from_file = p.kind == Kind::lammps_data || p.kind == Kind::xyzr || p.kind == Kind::state;
   const std::vector<std::string> file_keys{"path"};
   const std::vector<std::string> generator_keys{"volume_fraction", "radius", "polydispersity", "speed",
                                                 "seed"};
@@ -194,9 +198,14 @@ void read_particles(const DiagnosticContext& context, SceneFields f, dem::Partic
       p.path = resolved.lexically_normal().string();
       std::error_code ec;
       if (!std::filesystem::is_regular_file(resolved, ec))
-        f.error("path", "particle file \"" + p.path + "\" does not exist or is not a file");
+        f.error("path", std::string(p.kind == Kind::state ? "state" : "particle") + " file \"" + p.path +
+                            "\" does not exist or is not a file");
     } else if (!f.has("path")) {
-      f.error("path", "missing: the particle file (relative to the scene file)");
+      f.error(
+          "path",
+          p.kind == Kind::state
+              ? "missing: the state file a run saved (pressrig dem --state-out), relative to the scene file"
+              : "missing: the particle file (relative to the scene file)");
     }
     return;
   }
@@ -279,6 +288,35 @@ void read_walls(const DiagnosticContext& context, const json& walls, const std::
     f.require("radius", w.radius > 0.0 && std::isfinite(w.radius), "must be > 0 and finite");
     if (w.shape == dem::WallShape::plane) f.require("radius", false, "does not apply to a plane");
     out.push_back(w);
+  }
+}
+
+// A continued scene's walls are its state's, where the saved run left them: the scene may only give some of
+// them, by name, a new velocity (a piston that stops, say).
+void read_wall_velocities(const DiagnosticContext& context, const json& walls,
+                          std::vector<dem::WallVelocity>& out) {
+  if (!walls.is_array()) {
+    context.error("/walls", "expected an array of walls, got " + quoted(walls));
+    return;
+  }
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    SceneFields f(context, "/walls/" + std::to_string(k), walls[k]);
+    if (!f.check_object({"name", "velocity", "shape", "point", "normal", "axis", "radius"})) continue;
+    for (const char* key : {"shape", "point", "normal", "axis", "radius"})
+      if (f.has(key))
+        f.error(key,
+                "a continued scene's walls are its state's, where the saved run left them: give only a "
+                "wall's name and its new velocity");
+    dem::WallVelocity given;
+    if (auto name = f.text("name"))
+      given.wall = *name;
+    else if (!f.has("name"))
+      f.error("name", "missing: the name of the state's wall to give a new velocity");
+    if (auto v = f.vector("velocity", dims::velocity))
+      given.velocity = *v;
+    else if (!f.has("velocity"))
+      f.error("velocity", "missing: the wall's new velocity");
+    out.push_back(given);
   }
 }
 
@@ -442,7 +480,15 @@ void read_scene(const DiagnosticContext& context, const json& document, const st
               "give the grains as lammps_data for a periodic one");
     s.periodic = {false, false, false};
   }
-  if (const json* w = f.raw("walls")) read_walls(context, *w, s.periodic, s.walls);
+  const bool continued = s.particles.kind == dem::ParticleSource::Kind::state;
+  if (continued && f.has("periodic"))
+    f.error("periodic", "a continued scene's box is its state's, periodic axes included");
+  if (const json* w = f.raw("walls")) {
+    if (continued)
+      read_wall_velocities(context, *w, s.particles.wall_velocities);
+    else
+      read_walls(context, *w, s.periodic, s.walls);
+  }
   if (f.has("time_step") && f.has("time_step_rayleigh"))
     f.error("time_step_rayleigh", "give either time_step or time_step_rayleigh, not both");
   f.read("time_step", s.time_step, dims::time);
@@ -463,7 +509,7 @@ void read_scene(const DiagnosticContext& context, const json& document, const st
   if (const json* b = f.raw("box_control"))
     read_box_control(context, SceneFields(context, "/box_control", *b), s);
   if (const json* st = f.raw("stability")) read_stability(SceneFields(context, "/stability", *st), s);
-  for (std::size_t k = 0; k < 3; ++k)
+  for (std::size_t k = 0; k < 3 && !continued; ++k)  // a state's box is checked when the state is read
     if (s.box_control.axes[k].mode != dem::AxisMode::fixed && !s.periodic[k])
       context.error("/box_control/axes/" + std::to_string(k),
                     "box control needs a periodic axis (see /periodic)");

@@ -21,5 +21,6 @@ target_compile_definitions(pressrig_record PUBLIC ${HDF5_C_DEFINITIONS})
 target_link_libraries(pressrig_record PUBLIC ${HDF5_C_LIBRARIES} Threads::Threads pressrig_protocol)
 
 add_library(pressrig_cmd_inspect STATIC ${PROJECT_SOURCE_DIR}/src/cli/cmd_inspect.cpp
-                                        ${PROJECT_SOURCE_DIR}/src/cli/inspect_dem.cpp)
+                                        ${PROJECT_SOURCE_DIR}/src/cli/inspect_dem.cpp
+                                        ${PROJECT_SOURCE_DIR}/src/cli/inspect_dem_state.cpp)
 target_link_libraries(pressrig_cmd_inspect PUBLIC pressrig_record pressrig_dem_scene nlohmann_json::nlohmann_json)

@@ -22,13 +22,22 @@ Handle string_type(std::size_t size, const std::string& context, H5T_cset_t cset
   return type;
 }
 
+// `count` 0: a scalar.
+void write_attribute(hid_t object, const std::string& name, hid_t file_type, hid_t memory_type,
+                     const void* value, hsize_t count, const std::string& context) {
+  const std::string where = context + " attribute '" + name + "'";
+  Handle space = count == 0
+                     ? scalar_space(where)
+                     : checked_dataspace(H5Screate_simple(1, &count, nullptr), where, "H5Screate_simple");
+  Handle attribute =
+      checked_attribute(H5Acreate2(object, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+                        where, "H5Acreate2");
+  check_status(H5Awrite(attribute.get(), memory_type, value), where, "H5Awrite");
+}
+
 void write_attribute(hid_t object, const std::string& name, hid_t type, const void* value,
                      const std::string& context) {
-  const std::string where = context + " attribute '" + name + "'";
-  Handle space = scalar_space(where);
-  Handle attribute = checked_attribute(H5Acreate2(object, name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
-                                       where, "H5Acreate2");
-  check_status(H5Awrite(attribute.get(), type, value), where, "H5Awrite");
+  write_attribute(object, name, type, type, value, 0, context);
 }
 
 std::string read_string_value(hid_t attribute, hid_t file_type, const std::string& where) {
@@ -141,6 +150,33 @@ void write_int64_attribute(hid_t object, const std::string& name, std::int64_t v
 void write_uint64_attribute(hid_t object, const std::string& name, std::uint64_t value,
                             const std::string& context) {
   write_attribute(object, name, H5T_NATIVE_UINT64, &value, context);
+}
+
+void write_double_attribute(hid_t object, const std::string& name, double value, const std::string& context) {
+  write_attribute(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value, 0, context);
+}
+
+void write_array_attribute(hid_t object, const std::string& name, hid_t file_type, hid_t memory_type,
+                           const void* values, std::size_t count, const std::string& context) {
+  write_attribute(object, name, file_type, memory_type, values, count, context);
+}
+
+void read_array_attribute(hid_t object, const std::string& name, hid_t memory_type, void* values,
+                          std::size_t count, const std::string& context) {
+  const std::string where = context + " attribute '" + name + "'";
+  const htri_t exists = H5Aexists(object, name.c_str());
+  check_status(exists, where, "H5Aexists");
+  if (exists == 0) throw RecorderError(context + ": no attribute '" + name + "'");
+  Handle attribute = checked_attribute(H5Aopen(object, name.c_str(), H5P_DEFAULT), where, "H5Aopen");
+  Handle space = checked_dataspace(H5Aget_space(attribute.get()), where, "H5Aget_space");
+  const hssize_t stored = H5Sget_simple_extent_npoints(space.get());
+  if (stored != static_cast<hssize_t>(count))
+    throw RecorderError(where + ": holds " + std::to_string(stored) + " values, not " +
+                        std::to_string(count));
+  Handle type = checked_type(H5Aget_type(attribute.get()), where, "H5Aget_type");
+  if (const H5T_class_t kind = H5Tget_class(type.get()); kind != H5T_INTEGER && kind != H5T_FLOAT)
+    throw RecorderError(where + ": not a number");
+  check_status(H5Aread(attribute.get(), memory_type, values), where, "H5Aread");
 }
 
 void rewrite_uint64_attribute(hid_t object, const std::string& name, std::uint64_t value,

@@ -19,51 +19,6 @@ namespace {
 
 using namespace testing;
 
-// A cup-like scene: 300 grains with friction and contact damping, periodic in x and y, a floor and a plate
-// moving down in z, so that grain contacts and wall contacts stick, slide, open and close.
-struct PlateScene {
-  Material glass;
-  ContactLaw law;
-  DemSettings settings;
-
-  PlateScene() {
-    ContactParameters p;
-    p.friction = 0.5;
-    p.gamma_n = 2e-3;
-    p.gamma_t = 2e-4;
-    law = make_contact_law(glass, glass, p, "restart test");
-    settings.time_step = 5e-9;
-    settings.skin = 0.2e-4;
-    settings.sort_grains = true;  // grain indices change at rebuilds: the state must carry them as they are
-  }
-
-  DemSystem build(int threads) const {
-    RandomPackingSpec spec;
-    spec.n = 300;
-    auto [grains, box] = random_packing(spec, glass);
-    box.periodic[2] = false;
-    Wall floor;
-    floor.name = "floor";
-    floor.point = box.lo;
-    floor.normal = Vec3::UnitZ();
-    Wall plate;
-    plate.name = "plate";
-    plate.point = box.hi;
-    plate.normal = -Vec3::UnitZ();
-    plate.velocity = Vec3(0.0, 0.0, -0.05);
-    DemSettings s = settings;
-    s.threads = threads;
-    return DemSystem(std::move(grains), box, {floor, plate}, law, law, GlobalDrag{}, s);
-  }
-
-  DemSystem restore(DemState state, int threads, double skin = 0.0) const {
-    DemSettings s = settings;
-    s.threads = threads;
-    if (skin > 0.0) s.skin = skin;
-    return DemSystem(std::move(state), law, law, GlobalDrag{}, s);
-  }
-};
-
 void expect_identical_systems(const DemSystem& one, const DemSystem& other) {
   expect_identical_grains(one, other);
   if (::testing::Test::HasFatalFailure()) return;

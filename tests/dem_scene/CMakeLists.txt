@@ -4,6 +4,8 @@ set(DEM_SCENE_TESTS
   test_dem_scene_cli
   test_dem_scene_verification
   test_dem_run_file
+  test_dem_state_file
+  test_dem_scene_continue
 )
 foreach(name IN LISTS DEM_SCENE_TESTS)
   add_executable(${name} ${name}.cpp)

@@ -1,0 +1,191 @@
+// Continuing a run: `pressrig dem --state-out` saves the system as the run ends, and a scene whose particles
+// are {"source": "state"} goes on from it with the rows the run would have recorded had it never stopped.
+// A continued scene may give the state's walls new velocities; what it cannot change (the box, the walls'
+// geometry) and a state that is not one are refused before any output.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "cli/exit_codes.hpp"
+#include "dem_scene/dem_state_file.hpp"
+#include "dem_scene_test_support.hpp"
+
+namespace pressrig::dem_scene {
+namespace {
+
+using testing::run_dem;
+using testing::RunFileReader;
+using testing::ScratchDir;
+
+// A gas with friction and contact damping: contacts stick and slide, so their history carries forces.
+const std::string material = R"(
+  "material": { "shear_modulus": "29 GPa", "poisson_ratio": 0.2, "density": "2500 kg/m^3" },
+  "contact": { "friction": 0.3, "gamma_n": 2.0e-3, "gamma_t": 2.0e-4 },
+  "time_step_rayleigh": 0.1,)";
+
+std::string gas_scene(int steps) {
+  return R"({ "name": "gas",
+  "particles": { "source": "random_gas", "count": 120, "volume_fraction": 0.35,
+                 "radius": "0.1 mm", "polydispersity": 0.05, "speed": 5.0, "seed": 3 },)" +
+         material + R"( "steps": )" + std::to_string(steps) + R"(, "record": { "thermo_every": 50 } })";
+}
+
+std::string continued_scene(const std::string& state, int steps, const std::string& more = "") {
+  return R"({ "name": "continued", "particles": { "source": "state", "path": ")" + state + R"(" },)" +
+         material + more + R"( "steps": )" + std::to_string(steps) +
+         R"(, "record": { "thermo_every": 50 } })";
+}
+
+const char* compared_columns[] = {"time",     "kinetic_energy", "elastic_energy",  "pressure",
+                                  "sigma_zz", "coordination",   "sliding_fraction"};
+
+TEST(DemContinue, AContinuedRunRecordsTheRowsOfTheRunThatNeverStopped) {
+  ScratchDir dir;
+  const std::string whole = dir.file("whole.h5"), half = dir.file("half.h5"), state = dir.file("state.h5"),
+                    rest = dir.file("rest.h5");
+  ASSERT_EQ(run_dem({dir.write("whole.json", gas_scene(1000)), "--out", whole}).code, cli::exit_ok);
+  const auto saved = run_dem({dir.write("half.json", gas_scene(500)), "--out", half, "--state-out", state});
+  ASSERT_EQ(saved.code, cli::exit_ok) << saved.err;
+  EXPECT_NE(saved.out.find("saved the state to " + state), std::string::npos) << saved.out;
+  const auto continued = run_dem({dir.write("rest.json", continued_scene(state, 500)), "--out", rest});
+  ASSERT_EQ(continued.code, cli::exit_ok) << continued.err;
+
+  RunFileReader through(whole), second(rest);
+  const auto through_steps = through.uint64s("/thermo/step");
+  const auto second_steps = second.uint64s("/thermo/step");
+  ASSERT_EQ(through_steps.size(), 21u);
+  ASSERT_EQ(second_steps.size(), 11u);  // steps 500 to 1000: the state's steps go on
+  for (std::size_t row = 0; row < second_steps.size(); ++row) {
+    ASSERT_EQ(second_steps[row], through_steps[row + 10]);
+    for (const char* column : compared_columns)
+      EXPECT_EQ(second.doubles(std::string("/thermo/") + column)[row],
+                through.doubles(std::string("/thermo/") + column)[row + 10])
+          << column << " at step " << second_steps[row];
+  }
+  EXPECT_GT(through.doubles("/thermo/sliding_fraction")[20], 0.0) << "contacts should slide";
+  EXPECT_EQ(second.root_attributes().at("continued_from"), state);
+  EXPECT_EQ(through.root_attributes().at("continued_from"), "");
+}
+
+// A scene of a grain on a floor under a plate moving down; the continued scene stops the plate.
+std::string plate_scene() {
+  return R"({ "name": "plate",
+  "particles": { "source": "list", "box": { "lo": ["-1 mm", "-1 mm", "-1 mm"], "hi": ["1 mm", "1 mm", "1 mm"] },
+                 "grains": [ { "position": [0, 0, "-0.9 mm"], "radius": "0.1 mm" } ] },
+  "periodic": [false, false, false],
+  "walls": [ { "name": "floor", "point": [0, 0, "-1 mm"], "normal": [0, 0, 1] },
+             { "name": "plate", "point": [0, 0, "1 mm"], "normal": [0, 0, -1], "velocity": [0, 0, "-1 m/s"] } ],)" +
+         material + R"( "steps": 400 })";
+}
+
+TEST(DemContinue, AContinuedSceneGivesTheStatesWallsNewVelocities) {
+  ScratchDir dir;
+  const std::string first = dir.file("first.h5"), second = dir.file("second.h5");
+  ASSERT_EQ(
+      run_dem({dir.write("plate.json", plate_scene()), "--out", dir.file("a.h5"), "--state-out", first}).code,
+      cli::exit_ok);
+  const auto stopped = run_dem({dir.write("stop.json", continued_scene(first, 400, R"(
+    "walls": [ { "name": "plate", "velocity": [0, 0, 0] } ],)")),
+                                "--out", dir.file("b.h5"), "--state-out", second});
+  ASSERT_EQ(stopped.code, cli::exit_ok) << stopped.err;
+  const auto moved = read_dem_state_walls(first);
+  const auto held = read_dem_state_walls(second);
+  ASSERT_EQ(moved.size(), 2u);
+  ASSERT_EQ(held.size(), 2u);
+  EXPECT_LT(moved[1].point.z(), 1e-3) << "the plate moved down in the first run";
+  EXPECT_EQ(held[1].point, moved[1].point) << "and stopped in the second";
+  EXPECT_EQ(held[1].velocity, dem::Vec3::Zero());
+  EXPECT_EQ(held[0].point, moved[0].point);
+}
+
+struct Refusal {
+  const char* what;
+  std::string more;  // the continued scene's extra keys
+  std::string words;
+};
+
+TEST(DemContinue, WhatAContinuedSceneCannotChangeIsRefusedBeforeAnyOutput) {
+  ScratchDir dir;
+  const std::string state = dir.file("state.h5");
+  ASSERT_EQ(
+      run_dem({dir.write("plate.json", plate_scene()), "--out", dir.file("a.h5"), "--state-out", state}).code,
+      cli::exit_ok);
+  const Refusal refusals[] = {
+      {"a wall the state does not have", R"( "walls": [ { "name": "piston", "velocity": [0, 0, 0] } ],)",
+       "the state has no wall piston to give a new velocity (its walls: floor, plate)"},
+      {"a wall moved", R"( "walls": [ { "name": "plate", "point": [0, 0, 0], "velocity": [0, 0, 0] } ],)",
+       "/walls/0/point: a continued scene's walls are its state's"},
+      {"the box's axes", R"( "periodic": [true, true, true],)",
+       "/periodic: a continued scene's box is its state's"},
+      {"box control on a bounded axis",
+       R"( "box_control": { "axes": [ { "mode": "fixed" }, { "mode": "fixed" },
+                                    { "mode": "strain_rate", "strain_rate": -1.0 } ] },)",
+       "box control on axis z needs a periodic axis, and the state's box is bounded there"},
+  };
+  for (const Refusal& refusal : refusals) {
+    const std::string out = dir.file("refused.h5");
+    const auto result =
+        run_dem({dir.write("bad.json", continued_scene(state, 10, refusal.more)), "--out", out});
+    EXPECT_EQ(result.code, cli::exit_invalid_input) << refusal.what << ": " << result.err;
+    EXPECT_NE(result.err.find(refusal.words), std::string::npos) << refusal.what << ": " << result.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << refusal.what;
+  }
+}
+
+TEST(DemContinue, AStateThatIsNotOneIsRefusedNamingTheFile) {
+  ScratchDir dir;
+  const std::string run = dir.file("run.h5");
+  ASSERT_EQ(run_dem({dir.write("gas.json", gas_scene(10)), "--out", run}).code, cli::exit_ok);
+  const auto missing =
+      run_dem({dir.write("a.json", continued_scene(dir.file("none.h5"), 10)), "--out", dir.file("a.h5")});
+  EXPECT_EQ(missing.code, cli::exit_invalid_input);
+  EXPECT_NE(missing.err.find("/particles/path: state file \"" + dir.file("none.h5") + "\" does not exist"),
+            std::string::npos)
+      << missing.err;
+  const auto a_run_file = run_dem({dir.write("b.json", continued_scene(run, 10)), "--out", dir.file("b.h5")});
+  EXPECT_EQ(a_run_file.code, cli::exit_invalid_input);
+  EXPECT_NE(a_run_file.err.find("pressrig-dem-run"), std::string::npos) << a_run_file.err;
+  EXPECT_NE(a_run_file.err.find("--state-out"), std::string::npos) << a_run_file.err;
+}
+
+TEST(DemContinue, TheStateOutIsNeitherTheRunFileNorAnInput) {
+  ScratchDir dir;
+  const std::string scene = dir.write("gas.json", gas_scene(10));
+  const auto same = run_dem({scene, "--out", dir.file("x.h5"), "--state-out", dir.file("x.h5")});
+  EXPECT_EQ(same.code, cli::exit_usage);
+  EXPECT_NE(same.err.find("is the run file"), std::string::npos) << same.err;
+  const auto over_the_scene = run_dem({scene, "--out", dir.file("y.h5"), "--state-out", scene});
+  EXPECT_EQ(over_the_scene.code, cli::exit_usage);
+  EXPECT_NE(over_the_scene.err.find("is the scene file"), std::string::npos) << over_the_scene.err;
+  const std::string state = dir.file("state.h5");
+  ASSERT_EQ(run_dem({scene, "--out", dir.file("z.h5"), "--state-out", state}).code, cli::exit_ok);
+  const auto over_its_state = run_dem(
+      {dir.write("c.json", continued_scene(state, 10)), "--out", dir.file("w.h5"), "--state-out", state});
+  EXPECT_EQ(over_its_state.code, cli::exit_usage);
+  EXPECT_NE(over_its_state.err.find("is the state the scene continues from"), std::string::npos)
+      << over_its_state.err;
+}
+
+// A blown-up system is not worth continuing: no state is written.
+TEST(DemContinue, ABlownUpRunSavesNoState) {
+  ScratchDir dir;
+  const std::string scene = dir.write("pair.json", R"({
+  "name": "colliding_pair",
+  "particles": { "source": "list", "box": { "lo": ["-1 mm", "-1 mm", "-1 mm"], "hi": ["1 mm", "1 mm", "1 mm"] },
+                 "grains": [ { "position": ["-0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["50 m/s", 0, 0] },
+                             { "position": ["0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["-50 m/s", 0, 0] } ] },
+  "periodic": [false, false, false],
+  "time_step_rayleigh": 1.0,
+  "steps": 10,
+  "stability": { "check_every": 1 }
+})");
+  const std::string state = dir.file("state.h5");
+  const auto result = run_dem({scene, "--out", dir.file("pair.h5"), "--state-out", state});
+  EXPECT_EQ(result.code, cli::exit_press_failure) << result.err;
+  EXPECT_FALSE(std::filesystem::exists(state));
+  EXPECT_EQ(result.out.find("saved the state"), std::string::npos) << result.out;
+}
+
+}  // namespace
+}  // namespace pressrig::dem_scene
