@@ -198,8 +198,12 @@ void read_particles(const DiagnosticContext& context, SceneFields f, dem::Partic
       p.path = resolved.lexically_normal().string();
       std::error_code ec;
       if (!std::filesystem::is_regular_file(resolved, ec))
-        f.error("path", std::string(p.kind == Kind::state ? "state" : "particle") + " file \"" + p.path +
-                            "\" does not exist or is not a file");
+        f.error("path",
+                p.kind == Kind::state
+                    ? "state file \"" + p.path +
+                          "\" does not exist or is not a file (a state is what `pressrig dem SCENE.json "
+                          "--out RUN.h5 --state-out STATE.h5` saves as its run ends)"
+                    : "particle file \"" + p.path + "\" does not exist or is not a file");
     } else if (!f.has("path")) {
       f.error(
           "path",

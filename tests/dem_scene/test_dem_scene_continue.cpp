@@ -4,7 +4,10 @@
 // geometry) and a state that is not one are refused before any output.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "cli/exit_codes.hpp"
@@ -16,6 +19,7 @@ namespace {
 
 using testing::run_dem;
 using testing::RunFileReader;
+using testing::scene_path;
 using testing::ScratchDir;
 
 // A gas with friction and contact damping: contacts stick and slide, so their history carries forces.
@@ -185,6 +189,45 @@ TEST(DemContinue, ABlownUpRunSavesNoState) {
   EXPECT_EQ(result.code, cli::exit_press_failure) << result.err;
   EXPECT_FALSE(std::filesystem::exists(state));
   EXPECT_EQ(result.out.find("saved the state"), std::string::npos) << result.out;
+}
+
+// The shipped chain for the paper's step strain (sim/dem/scenes/step_strain/): the 1 MPa packing, the strain
+// and the hold, each continuing the last, a few steps each, with the state files in the test's directory.
+TEST(DemContinue, TheShippedStepStrainChainContinuesScenesFromEachOthersStates) {
+  ScratchDir dir;
+  auto shipped_with_state = [&](const std::string& name, const std::string& state) {
+    std::ifstream in(scene_path("step_strain/" + name));
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string scene = text.str();
+    const auto at = scene.find("../../../../out/");
+    EXPECT_NE(at, std::string::npos) << name << " should continue from a state in the repository's out/";
+    const auto end = scene.find('"', at);
+    scene.replace(at, end - at, state);
+    return dir.write(name, scene);
+  };
+  const std::string packing = dir.file("packing.h5"), strained = dir.file("strained.h5");
+  const auto compressed = run_dem({scene_path("compress_isotropic_1mpa.json"), "--out", dir.file("a.h5"),
+                                   "--state-out", packing, "--steps", "20", "--threads", "1"});
+  ASSERT_EQ(compressed.code, cli::exit_ok) << compressed.err;
+  const auto strain = run_dem({shipped_with_state("strain.json", packing), "--out", dir.file("b.h5"),
+                               "--state-out", strained, "--steps", "20", "--threads", "1"});
+  ASSERT_EQ(strain.code, cli::exit_ok) << strain.err;
+  const auto hold = run_dem({shipped_with_state("hold.json", strained), "--out", dir.file("c.h5"), "--steps",
+                             "20", "--threads", "1"});
+  ASSERT_EQ(hold.code, cli::exit_ok) << hold.err;
+
+  RunFileReader strain_file(dir.file("b.h5")), hold_file(dir.file("c.h5"));
+  EXPECT_EQ(strain_file.uint64s("/thermo/step").front(), 20u);
+  EXPECT_EQ(hold_file.uint64s("/thermo/step").front(), 40u);
+  const auto z = strain_file.doubles("/thermo/box_length_z");
+  const auto x = strain_file.doubles("/thermo/box_length_x");
+  // -100 1/s for 20 steps of 10 ns: ln(L_z) falls by 2e-5; the lateral lengths stay
+  EXPECT_NEAR(std::log(z.back() / z.front()), -2e-5, 1e-12);
+  EXPECT_EQ(x.back(), x.front());
+  const auto held = hold_file.doubles("/thermo/box_length_z");
+  EXPECT_EQ(held.front(), z.back());
+  EXPECT_EQ(held.back(), z.back());
 }
 
 }  // namespace
