@@ -9,9 +9,12 @@
 
 #include "analysis/analysis_report.hpp"
 #include "analysis/run_analysis.hpp"
+#include "cli/analyze_dem.hpp"
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "dem_scene/dem_run_file.hpp"
 #include "record/file_layout.hpp"
+#include "record/h5_read.hpp"
 #include "record/run_file.hpp"
 
 namespace pressrig::cli {
@@ -27,6 +30,9 @@ constexpr const char* usage =
     "  cycle stages: slope b of the cycle-averaged height h = h1 - b ln t over t >= 10% of the stage;\n"
     "  releases (the first load/stress/position stage after a cycle stage that ends near zero load):\n"
     "    final height and volume fraction, and the volume fraction vs amplitude table of a ladder.\n"
+    "A DEM run file (pressrig dem): the sliding fraction, and the sliding correlation\n"
+    "  C(t, t_w) = <s(t + t_w) . s(t_w)> of its contact snapshots (s = +1 sliding, -1 sticking),\n"
+    "  with exp(-(t / tau_f)^beta) fitted for each waiting time t_w (from the run's start).\n"
     "\n"
     "  --json   print the results as JSON (SI units, named in the keys)\n"
     "  --help   print this help\n"
@@ -104,6 +110,16 @@ int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_ok;
   }
   try {
+    try {
+      if (record::h5::read_format(options.path, "run file '" + options.path + "'") ==
+          dem_scene::dem_run_format) {
+        analyze_dem_run(options.path, options.json, out);
+        return exit_ok;
+      }
+    } catch (const record::RecorderError& e) {
+      err << "pressrig analyze: cannot read '" << options.path << "' as a run file: " << e.what() << "\n";
+      return exit_io_error;
+    }
     std::optional<record::RunFile> file;
     try {
       file.emplace(record::RunFile::open(options.path));

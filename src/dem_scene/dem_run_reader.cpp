@@ -100,4 +100,28 @@ DemRunSummary read_dem_run(const std::string& path) {
   return summary;
 }
 
+DemContactTable read_dem_contacts(const std::string& path) {
+  h5::silence_error_printing();
+  const std::string context = "DEM run file '" + path + "'";
+  const h5::Handle file = h5::open_for_reading(path, context);
+  DemContactTable table;
+  const Dataset steps = open_column(file.get(), "/contacts/step", context);
+  auto read = [&](const char* name, hid_t memory_type, auto& values) {
+    const std::string column = std::string("/contacts/") + name;
+    const Dataset dataset = open_column(file.get(), column, context);
+    const std::string where = context + " dataset '" + column + "'";
+    // a file killed mid-run keeps its columns to its last flush, the same row in every one
+    if (dataset.rows != steps.rows)
+      throw record::RecorderError(where + ": " + std::to_string(dataset.rows) + " rows, /contacts/step has " +
+                                  std::to_string(steps.rows) + " (a damaged file)");
+    h5::read_rows(dataset.handle.get(), memory_type, 0, dataset.rows, values, where);
+  };
+  read("step", H5T_NATIVE_UINT64, table.step);
+  read("time", H5T_NATIVE_DOUBLE, table.time);
+  read("i", H5T_NATIVE_INT64, table.i);
+  read("j", H5T_NATIVE_INT64, table.j);
+  read("sliding", H5T_NATIVE_UINT8, table.sliding);
+  return table;
+}
+
 }  // namespace pressrig::dem_scene

@@ -10,6 +10,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace pressrig::dem_scene {
 
@@ -40,5 +41,15 @@ struct DemRunSummary {
 };
 
 DemRunSummary read_dem_run(const std::string& path);
+
+// The columns of /contacts that the sliding correlation needs, every row (all snapshots): about 33 bytes a
+// contact per snapshot in memory.
+struct DemContactTable {
+  std::vector<std::uint64_t> step;
+  std::vector<double> time;        // s
+  std::vector<std::int64_t> i, j;  // grain ids; j < 0: wall -(index + 1)
+  std::vector<std::uint8_t> sliding;
+};
+DemContactTable read_dem_contacts(const std::string& path);
 
 }  // namespace pressrig::dem_scene

@@ -4,7 +4,8 @@ add_executable(test_analysis_numerics
   test_log_binning.cpp
   test_relaxation_fit.cpp
   test_compaction.cpp
-  test_run_analysis.cpp)
+  test_run_analysis.cpp
+  test_sliding_correlation.cpp)
 target_link_libraries(test_analysis_numerics PRIVATE pressrig_analysis GTest::gtest_main)
 gtest_discover_tests(test_analysis_numerics)
 
@@ -17,3 +18,8 @@ gtest_discover_tests(test_analysis_granular)
 add_executable(test_analyze_command test_analyze_command.cpp)
 target_link_libraries(test_analyze_command PRIVATE pressrig_cmd_analyze GTest::gtest_main)
 gtest_discover_tests(test_analyze_command)
+
+# `pressrig analyze` on DEM run files written by DemRunFile.
+add_executable(test_analyze_dem test_analyze_dem.cpp)
+target_link_libraries(test_analyze_dem PRIVATE pressrig_cmd_analyze GTest::gtest_main)
+gtest_discover_tests(test_analyze_dem)

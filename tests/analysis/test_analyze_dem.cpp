@@ -1,0 +1,120 @@
+// `pressrig analyze` on a DEM run file: a file written by DemRunFile with contact snapshots whose sliding
+// states switch as a telegraph process of known correlation time, analysed to text and JSON; and a file with
+// one snapshot, which has no correlation to give.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "cli/commands.hpp"
+#include "cli/exit_codes.hpp"
+#include "dem_scene/dem_run_file.hpp"
+
+namespace pressrig::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+class AnalyzeDem : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    directory_ =
+        fs::temp_directory_path() / ("pressrig_analyze_dem_" + std::to_string(::getpid()) + "_" +
+                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(directory_);
+  }
+  void TearDown() override { fs::remove_all(directory_); }
+  std::string path(const std::string& name) const { return (directory_ / name).string(); }
+
+  // A run of `snapshots` contact snapshots 1e-4 s apart, starting at t = 2e-3 s (a continued hold), of
+  // 4000 contacts that flip between sliding and sticking with probability `flip` between snapshots.
+  std::string write_run(std::size_t snapshots, double flip) const {
+    const std::string file_path = path("run.h5");
+    dem_scene::DemRunFile file(
+        file_path,
+        dem_scene::DemRunInfo{"telegraph", "telegraph.json", "{}", "", "test", "2026-12-22T00:00:00Z", 100,
+                              1e-8, 1e-7, snapshots * 10000, 1, "strained.state.h5"});
+    const dem::SceneCallbacks record = file.callbacks();
+    std::mt19937_64 rng(5);
+    std::bernoulli_distribution change(flip), half(0.5);
+    std::vector<bool> sliding(4000);
+    for (std::size_t c = 0; c < sliding.size(); ++c) sliding[c] = half(rng);
+    for (std::size_t s = 0; s < snapshots; ++s) {
+      const std::uint64_t step = 200000 + 10000 * s;
+      const double time = 2e-3 + 1e-4 * static_cast<double>(s);
+      dem::ThermoRow row{};
+      row.step = step;
+      row.time = time;
+      row.sliding_fraction = 0.5;
+      record.thermo(row);
+      std::vector<dem::ContactRow> contacts;
+      for (std::size_t c = 0; c < sliding.size(); ++c)
+        contacts.push_back({static_cast<std::int64_t>(c + 1), static_cast<std::int64_t>(c + 5000),
+                            dem::Vec3::UnitX(), dem::Vec3::UnitX(), 1e-7, sliding[c]});
+      record.contacts(step, time, contacts);
+      record.records_done(step);
+      for (std::size_t c = 0; c < sliding.size(); ++c)
+        if (change(rng)) sliding[c] = !sliding[c];
+    }
+    dem::SceneResult result;
+    result.steps_done = 10000 * snapshots;
+    file.finish(result, dem_scene::end_completed, "2026-12-22T00:00:01Z");
+    return file_path;
+  }
+
+  int analyze(const Args& args, std::string& out_text, std::string& err_text) const {
+    std::ostringstream out, err;
+    const int code = analyze_command(args, out, err);
+    out_text = out.str();
+    err_text = err.str();
+    return code;
+  }
+
+ private:
+  fs::path directory_;
+};
+
+TEST_F(AnalyzeDem, TheSlidingCorrelationOfATelegraphProcessHasItsCorrelationTime) {
+  const std::string run = write_run(30, 0.05);
+  std::string out, err;
+  ASSERT_EQ(analyze({run, "--json"}, out, err), exit_ok) << err;
+  const nlohmann::json doc = nlohmann::json::parse(out);
+  EXPECT_EQ(doc["continued_from"], "strained.state.h5");
+  EXPECT_DOUBLE_EQ(doc["waiting_time_origin_s"].get<double>(), 2e-3);
+  const auto& correlations = doc["sliding_correlation"];
+  ASSERT_EQ(correlations.size(), 29u);
+  const auto& first = correlations[0];
+  EXPECT_EQ(first["waiting_time_s"].get<double>(), 0.0);
+  EXPECT_EQ(first["contacts"].get<std::size_t>(), 4000u);
+  EXPECT_EQ(first["points"].size(), 30u);
+  EXPECT_EQ(first["points"][0]["c_normalized"].get<double>(), 1.0);
+  const double tau = -1e-4 / std::log(1.0 - 2.0 * 0.05);  // the telegraph process's correlation time
+  ASSERT_TRUE(first["fit"].contains("tau_f_s")) << first["fit"].dump();
+  EXPECT_NEAR(first["fit"]["tau_f_s"].get<double>() / tau, 1.0, 0.08);
+  EXPECT_NEAR(first["fit"]["beta"].get<double>(), 1.0, 0.08);
+  EXPECT_NEAR(correlations[5]["waiting_time_s"].get<double>(), 5e-4, 1e-12);
+
+  ASSERT_EQ(analyze({run}, out, err), exit_ok) << err;
+  EXPECT_NE(out.find("continued from strained.state.h5"), std::string::npos) << out;
+  EXPECT_NE(out.find("sliding correlation C(t, t_w)"), std::string::npos) << out;
+  EXPECT_NE(out.find("t_w from the run's first row (t = 0.002 s)"), std::string::npos) << out;
+}
+
+TEST_F(AnalyzeDem, ARunWithOneSnapshotHasNoCorrelationToGive) {
+  const std::string run = write_run(1, 0.05);
+  std::string out, err;
+  ASSERT_EQ(analyze({run}, out, err), exit_ok) << err;
+  EXPECT_NE(out.find("needs at least two contact snapshots (record.contacts_every); this run has 1"),
+            std::string::npos)
+      << out;
+  ASSERT_EQ(analyze({run, "--json"}, out, err), exit_ok) << err;
+  EXPECT_TRUE(nlohmann::json::parse(out)["sliding_correlation"].empty());
+}
+
+}  // namespace
+}  // namespace pressrig::cli
