@@ -20,8 +20,10 @@ struct DemState {
   Box box;
   std::vector<Wall> walls;  // where they are now, with their velocities
   std::vector<WallContacts> wall_contacts;
+  std::vector<WallTrack> wall_tracks;  // how each wall's position is reckoned (empty: from where it is)
   NeighbourList::State neighbours;
   double time = 0.0;        // [s] since the system was built
+  TimeTrack clock;          // how `time` is reckoned
   std::uint64_t steps = 0;  // steps since the system was built
 };
 

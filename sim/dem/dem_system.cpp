@@ -57,6 +57,15 @@ void check_state(const DemState& state) {
         fail(wall + ": grain " + std::to_string(p.id[i]) +
              "'s contact has flags other than 0 and 1, or a force or work that is not finite");
   }
+  if (!state.wall_tracks.empty() && state.wall_tracks.size() != state.walls.size())
+    fail("has the reckoning of " + std::to_string(state.wall_tracks.size()) + " walls' positions and " +
+         std::to_string(state.walls.size()) + " walls");
+  for (const WallTrack& t : state.wall_tracks)
+    if (!t.origin.allFinite() || !t.velocity.allFinite() || !t.point.allFinite() ||
+        !std::isfinite(t.time_step))
+      fail("has a wall whose position is reckoned from values that are not finite");
+  if (!std::isfinite(state.clock.origin) || !std::isfinite(state.clock.time_step))
+    fail("has its time reckoned from values that are not finite");
   if (!std::isfinite(state.time) || state.time < 0.0)
     fail("has a time that is not a finite time since the start");
 }
@@ -72,13 +81,15 @@ DemSystem::DemSystem(DemState state, ContactLaw grain_law, ContactLaw wall_law, 
   validate_settings(settings_);
   for (const auto& w : state.walls) w.validate();
   const std::size_t n = state.particles.size();
-  if (n > 0)
-    state.box.check_periodic_room(
-        *std::max_element(state.particles.radius.begin(), state.particles.radius.end()), settings_.skin);
+  if (n > 0) {
+    // the list keeps the skin it was built with until its next rebuild, which takes settings.skin (so a new
+    // skin changes no bits before then): the box must have room for both
+    const double r_max = *std::max_element(state.particles.radius.begin(), state.particles.radius.end());
+    state.box.check_periodic_room(r_max, settings_.skin);
+    if (state.neighbours.skin > 0.0) state.box.check_periodic_room(r_max, state.neighbours.skin);
+  }
   try {
-    // The list keeps the skin it was built with until its next rebuild, which takes settings.skin: so a new
-    // skin changes no bits before then.
-    neighbours_.restore(std::move(state.neighbours), n, state.box);
+    neighbours_.restore(std::move(state.neighbours), state.particles, state.box);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("DemSystem: state's ") + e.what());
   }
@@ -86,13 +97,15 @@ DemSystem::DemSystem(DemState state, ContactLaw grain_law, ContactLaw wall_law, 
   box_ = state.box;
   walls_ = std::move(state.walls);
   wall_contacts_ = std::move(state.wall_contacts);
+  wall_tracks_ = std::move(state.wall_tracks);
   time_ = state.time;
+  clock_ = state.clock;
   steps_ = state.steps;
   compute_borders(settings_.threads);
 }
 
 DemState DemSystem::state() const {
-  return {particles_, box_, walls_, wall_contacts_, neighbours_.state(), time_, steps_};
+  return {particles_, box_, walls_, wall_contacts_, wall_tracks_, neighbours_.state(), time_, clock_, steps_};
 }
 
 DemSystem::DemSystem(ParticleSystem particles, Box box, std::vector<Wall> walls, ContactLaw grain_law,
@@ -179,11 +192,14 @@ void DemSystem::run(std::uint64_t steps) {
   sync_wall_state();
   const double dt = settings_.time_step;
   const std::size_t wall_count = walls_.size();
-  std::vector<Vec3> wall_start(wall_count), wall_velocity(wall_count);
+  wall_tracks_.resize(wall_count);
   for (std::size_t w = 0; w < wall_count; ++w) {
-    wall_start[w] = walls_[w].point;
-    wall_velocity[w] = walls_[w].velocity;
+    WallTrack& track = wall_tracks_[w];
+    const Wall& wall = walls_[w];
+    if (!(wall.point == track.point && wall.velocity == track.velocity && dt == track.time_step))
+      track = {wall.point, wall.velocity, dt, 0, wall.point};  // moved or re-speeded: reckon from here
   }
+  const std::vector<WallTrack> tracks = wall_tracks_;  // read by every thread
   // One parallel region for the whole run and one barrier per step, at the end of the force sweep (which also
   // performs the next step's first kick and drift; see forces.cpp). The rebuild decision is taken by every
   // thread from the same reduced displacement and the same list; only an actual rebuild adds barriers. Three
@@ -192,7 +208,7 @@ void DemSystem::run(std::uint64_t steps) {
   double max_displacement_sq[3] = {0.0, 0.0, 0.0};
 #pragma omp parallel num_threads(settings_.threads)
   {
-    std::vector<Vec3> wall_points(wall_start);  // this thread's copy: walls move without a barrier
+    std::vector<Vec3> wall_points(wall_count);  // this thread's copy: walls move without a barrier
     match_chunks_to_team();
     drift_pass(max_displacement_sq[2]);
 #pragma omp single
@@ -213,18 +229,25 @@ void DemSystem::run(std::uint64_t steps) {
       }
 #pragma omp master
       max_displacement_sq[(s + 1) % 3] = 0.0;
-      // Every thread computes the same wall positions (start + n dt v), so they agree bit for bit.
+      // Every thread computes the same wall positions (origin + n dt v), so they agree bit for bit.
       for (std::size_t w = 0; w < wall_count; ++w)
-        wall_points[w] = wall_start[w] + (static_cast<double>(s + 1) * dt) * wall_velocity[w];
+        wall_points[w] =
+            tracks[w].origin + (static_cast<double>(tracks[w].steps + s + 1) * dt) * tracks[w].velocity;
       force_sweep({dt, true, s + 1 < steps, wall_points.data(), s + 1 == steps, sweeps_ + s + 1},
                   max_displacement_sq[s % 3]);
     }
   }
   copy_mirror_state_to_entries();
   sweeps_ += steps;
-  for (std::size_t w = 0; w < wall_count; ++w)
-    walls_[w].point = wall_start[w] + (static_cast<double>(steps) * dt) * wall_velocity[w];
-  time_ += static_cast<double>(steps) * dt;
+  for (std::size_t w = 0; w < wall_count; ++w) {
+    WallTrack& track = wall_tracks_[w];
+    track.steps += steps;
+    track.point = track.origin + (static_cast<double>(track.steps) * dt) * track.velocity;
+    walls_[w].point = track.point;
+  }
+  if (dt != clock_.time_step) clock_ = {time_, dt, 0};
+  clock_.steps += steps;
+  time_ = clock_.origin + static_cast<double>(clock_.steps) * dt;
   steps_ += steps;
 }
 

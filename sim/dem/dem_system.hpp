@@ -49,6 +49,25 @@ struct WallContacts {
   std::vector<double> work;
 };
 
+// How a moving wall's position is reckoned: after n steps of one velocity and time step it is
+// origin + (n dt) v, however the steps are split into runs (and into a saved state and its continuation),
+// so that splitting a run changes no bits. A caller that moves the wall or changes its velocity, or a new
+// time step, starts a new reckoning from where the wall is.
+struct WallTrack {
+  Vec3 origin = Vec3::Zero();    // [m]
+  Vec3 velocity = Vec3::Zero();  // [m/s]
+  double time_step = 0.0;        // [s]
+  std::uint64_t steps = 0;       // since `origin`
+  Vec3 point = Vec3::Zero();     // where the reckoning has the wall now [m]
+};
+
+// The system's time reckoned the same way: origin + (steps dt) since the time step last changed.
+struct TimeTrack {
+  double origin = 0.0;     // [s]
+  double time_step = 0.0;  // [s]
+  std::uint64_t steps = 0;
+};
+
 // One contact as measurements see it.
 struct ContactView {
   std::size_t i;
@@ -70,8 +89,9 @@ class DemSystem {
   // Continues a system saved by state(), from its bits: no force is evaluated, the forces and torques of its
   // last evaluation start the next step, and every contact keeps its history and sliding flag. The laws,
   // drag and settings are the caller's and may differ from the saved system's (a continued scene may change
-  // its damping, friction or time step); with another skin the list is rebuilt, history carried over as at
-  // any rebuild. Throws std::invalid_argument("DemSystem: state ...") naming what is inconsistent.
+  // its damping, friction or time step); the list keeps the skin it was built with until its next rebuild,
+  // which takes the new one. Throws std::invalid_argument("DemSystem: state ...") naming what is
+  // inconsistent.
   DemSystem(DemState state, ContactLaw grain_law, ContactLaw wall_law, GlobalDrag drag, DemSettings settings);
   // A copy of everything the system carries between steps (dem_state.hpp). Between steps only.
   DemState state() const;
@@ -169,6 +189,7 @@ class DemSystem {
   Box box_;
   std::vector<Wall> walls_;
   std::vector<WallContacts> wall_contacts_;
+  std::vector<WallTrack> wall_tracks_;  // one per wall, brought up to date by run()
   ContactLaw grain_law_;
   ContactLaw wall_law_;
   GlobalDrag drag_;
@@ -239,6 +260,7 @@ class DemSystem {
   void fill_ghosts();
   bool rebuild_every_step_ = false;
   double time_ = 0.0;
+  TimeTrack clock_;
   std::uint64_t steps_ = 0;
 };
 

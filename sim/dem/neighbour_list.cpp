@@ -251,30 +251,52 @@ NeighbourList::State NeighbourList::state() const {
   return {skin_, reference_length_, offsets, entries, contact_force, pair_image_, reference_};
 }
 
-void NeighbourList::restore(State state, std::size_t grains, const Box& box) {
+void NeighbourList::restore(State state, const ParticleSystem& grains, const Box& box) {
   auto fail = [](const std::string& what) { throw std::invalid_argument("neighbour list: " + what); };
+  const std::size_t n = grains.size();
   if (!(state.skin > 0.0) || !std::isfinite(state.skin)) fail("its skin is not a positive length");
   if (!state.reference_length.allFinite() || !(state.reference_length.minCoeff() > 0.0))
     fail("its box lengths at the last rebuild are not positive lengths");
-  if (state.offsets.size() != grains + 1)
-    fail(std::to_string(state.offsets.size()) + " row offsets for " + std::to_string(grains) +
+  if (state.offsets.size() != n + 1)
+    fail(std::to_string(state.offsets.size()) + " row offsets for " + std::to_string(n) +
          " grains (one more than the grains are needed)");
   const std::size_t m = state.entries.size();
   if (state.offsets.front() != 0 || state.offsets.back() != m)
     fail("its rows do not cover its " + std::to_string(m) + " entries");
+  // before any row is read: a row may not end before it starts, nor beyond the entries
+  for (std::size_t i = 0; i < n; ++i)
+    if (state.offsets[i + 1] < state.offsets[i] || state.offsets[i + 1] > m)
+      fail("row " + std::to_string(i) + " runs from entry " + std::to_string(state.offsets[i]) + " to " +
+           std::to_string(state.offsets[i + 1]) + ", not within its " + std::to_string(m) +
+           " entries in order");
   if (state.contact_force.size() != m || state.pair_images.size() != m)
     fail("its entries' forces or pair images are not one per entry");
-  if (state.reference_positions.size() != grains) fail("its reference positions are not one per grain");
-  for (std::size_t i = 0; i < grains; ++i) {
-    if (state.offsets[i + 1] < state.offsets[i]) fail("row " + std::to_string(i) + " ends before it starts");
+  if (state.reference_positions.size() != n) fail("its reference positions are not one per grain");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!state.reference_positions[i].allFinite())
+      fail("grain " + std::to_string(grains.id[i]) + "'s position at the last rebuild is not finite");
+  for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t k = state.offsets[i]; k < state.offsets[i + 1]; ++k) {
       const NeighbourEntry& e = state.entries[k];
       const std::string where = "entry " + std::to_string(k) + " (row " + std::to_string(i) + ")";
-      if (e.j < 0 || static_cast<std::size_t>(e.j) <= i || static_cast<std::size_t>(e.j) >= grains)
+      if (e.j < 0 || static_cast<std::size_t>(e.j) <= i || static_cast<std::size_t>(e.j) >= n)
         fail(where + " names grain " + std::to_string(e.j) + ", not one after its row's");
-      if (k > state.offsets[i] && state.entries[k - 1].j > e.j)
-        fail(where + " is not in ascending partner order");
       if (e.shift_code >= 27) fail(where + " has image code " + std::to_string(e.shift_code) + " (0 to 26)");
+      // rows are in ascending (partner, image) order, each pair and image once: a second copy would count
+      // twice
+      if (k > state.offsets[i]) {
+        const NeighbourEntry& before = state.entries[k - 1];
+        if (before.j > e.j || (before.j == e.j && before.shift_code >= e.shift_code))
+          fail(where + " is not in ascending partner order, or repeats its pair and image");
+      }
+      const int shift[3] = {e.shift_code / 9 - 1, e.shift_code / 3 % 3 - 1, e.shift_code % 3 - 1};
+      const auto j = static_cast<std::size_t>(e.j);
+      for (std::size_t a = 0; a < 3; ++a) {
+        if (shift[a] != 0 && !box.periodic[a])
+          fail(where + " reaches an image across bounded axis " + axis_name(a));
+        if (state.pair_images[k][a] != shift[a] + grains.image[i][a] - grains.image[j][a])
+          fail(where + "'s pair image is not its image shift plus its grains' image counts");
+      }
       if (e.touching > 1 || e.sliding > 1 || (e.sliding && !e.touching))
         fail(where + " has contact flags other than 0 and 1, or slides without touching");
       if (!e.history.elastic_force.allFinite() || !state.contact_force[k].allFinite())

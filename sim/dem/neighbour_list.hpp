@@ -60,9 +60,12 @@ class NeighbourList {
   State state() const;
   // Takes over a list saved by state() for these grains and box, without rebuilding it. Throws
   // std::invalid_argument("neighbour list: ...") when it cannot be such a list: row offsets that do not
-  // cover the entries, a partner out of range or not above its row, rows not in ascending partner order, an
-  // image code beyond the 27, flags other than 0 and 1, or arrays of the wrong length.
-  void restore(State state, std::size_t grains, const Box& box);
+  // cover the entries in order, a partner out of range or not above its row, rows not in ascending
+  // (partner, image) order or with a pair and image twice, an image code beyond the 27 or across a bounded
+  // axis, a pair image that is not the shift plus the grains' image counts (as every rebuild leaves it),
+  // flags other than 0 and 1, forces or reference positions that are not finite, or arrays of the wrong
+  // length.
+  void restore(State state, const ParticleSystem& grains, const Box& box);
 
   // Wraps grains into the periodic box (updating their image counters), bins them into cells of at least
   // 2 r_max + skin and rebuilds the half list, carrying contact state of surviving pairs over.

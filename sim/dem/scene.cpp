@@ -152,18 +152,17 @@ const std::vector<Wall>& packing_walls(const Scene& s, const Packing& packing) {
 }
 
 // Messages name walls, so a name must say which.
-void validate_wall_names(const Scene& s) {
+void validate_wall_names(const Scene& s, const std::vector<Wall>& walls) {
   std::vector<std::string> names;
-  for (const Wall& w : s.walls) names.push_back(w.name);
+  for (const Wall& w : walls) names.push_back(w.name);
   std::sort(names.begin(), names.end());
   if (const auto twice = std::adjacent_find(names.begin(), names.end()); twice != names.end())
     fail(s, "walls: the name " + *twice + " is used twice");
 }
 
 // A plane on a periodic axis has grains wrap from its side to behind it; a cylinder's axis may lie along one.
-void validate_wall_axes(const Scene& s) {
-  const std::array<bool, 3> periodic = effective_periodic(s);
-  for (const Wall& w : s.walls)
+void validate_wall_axes(const Scene& s, const std::vector<Wall>& walls, const std::array<bool, 3>& periodic) {
+  for (const Wall& w : walls)
     for (int k = 0; k < 3; ++k)
       if (w.shape == WallShape::plane && periodic[static_cast<std::size_t>(k)] && w.normal[k] != 0.0)
         fail(s, "wall " + w.name + ": its normal has a component along periodic axis " +
@@ -263,8 +262,8 @@ void validate_scene(const Scene& s) {
   } catch (const std::invalid_argument& e) {
     fail(s, e.what());
   }
-  validate_wall_names(s);
-  validate_wall_axes(s);
+  validate_wall_names(s, s.walls);
+  validate_wall_axes(s, s.walls, effective_periodic(s));
   for (int k = 0; k < 3; ++k)
     if (s.box_control.axes[static_cast<std::size_t>(k)].mode != AxisMode::fixed &&
         !s.periodic[static_cast<std::size_t>(k)])
@@ -352,9 +351,16 @@ void validate_overlaps(const Scene& s, const Packing& packing) {
               beyond_the_limit(s));
 }
 
-void validate_wall_velocities(const Scene& s, const Packing& packing) {
+void validate_continued_walls(const Scene& s, const Packing& packing) {
   if (!packing.continued) return;
   const std::vector<Wall>& walls = packing.continued->walls;
+  try {  // a state file's walls, as a scene's are checked
+    for (const Wall& w : walls) w.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(s, std::string("the state's ") + e.what());
+  }
+  validate_wall_names(s, walls);
+  validate_wall_axes(s, walls, packing.box.periodic);
   for (const WallVelocity& given : s.particles.wall_velocities)
     if (std::none_of(walls.begin(), walls.end(), [&](const Wall& w) { return w.name == given.wall; })) {
       std::string names;
@@ -384,7 +390,7 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   validate_tracked_ids(s, packing);
   validate_walls(s, packing);
   validate_overlaps(s, packing);
-  validate_wall_velocities(s, packing);
+  validate_continued_walls(s, packing);
   validate_continued_box(s, packing);
   if (packing.continued)
     for (const WallVelocity& given : s.particles.wall_velocities)
@@ -418,12 +424,17 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   StabilityMonitor monitor(limits, rayleigh);
   std::vector<std::int64_t> tracked = s.tracked_ids;  // sorted: a million grains each look their id up
   std::sort(tracked.begin(), tracked.end());
-  auto report = [&](std::uint64_t step) {
-    if (step % s.thermo_every == 0) {
+  // Steps are the system's (a continued scene's go on from its state's), and so are the event boundaries: a
+  // scene continued from a state saved at any step records, controls and checks at the steps the run that
+  // never stopped would have. Its first step records every table, whichever are due.
+  const std::uint64_t first = sys.step_count(), last = first + s.steps;
+  auto report = [&](std::uint64_t step, bool every_table = false) {
+    auto due = [&](std::uint64_t every) { return every && (every_table || step % every == 0); };
+    if (due(s.thermo_every)) {
       result.last = thermo_row(sys, rattler_min_contacts(s.contact.friction));
       if (cb.thermo) cb.thermo(result.last);
     }
-    if (s.trajectory_every && step % s.trajectory_every == 0 && cb.trajectory) {
+    if (due(s.trajectory_every) && cb.trajectory) {
       std::vector<TrajectoryRow> rows;
       const auto& g = sys.particles();
       for (std::size_t i = 0; i < g.size(); ++i)
@@ -432,7 +443,7 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
                           g.velocity[i], g.angular_velocity[i]});
       cb.trajectory(rows);
     }
-    if (s.contacts_every && step % s.contacts_every == 0 && cb.contacts) {
+    if (due(s.contacts_every) && cb.contacts) {
       std::vector<ContactRow> rows;
       const auto& ids = sys.particles().id;
       sys.for_each_contact([&](const ContactView& c) {
@@ -443,18 +454,18 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
     }
     if (cb.records_done) cb.records_done(sys.step_count());
   };
-  report(0);
+  report(first, true);
   result.stability = monitor.check(sys);
   result.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // advance in chunks that end on every event boundary
-  std::uint64_t step = 0;
-  auto next_multiple = [&](std::uint64_t every) { return every ? (step / every + 1) * every : s.steps; };
-  while (step < s.steps && result.stability.ok()) {
+  std::uint64_t step = first;
+  auto next_multiple = [&](std::uint64_t every) { return every ? (step / every + 1) * every : last; };
+  while (step < last && result.stability.ok()) {
     if (cb.stop_requested && cb.stop_requested()) {
       result.stopped = true;
       break;
     }
-    std::uint64_t target = s.steps;
+    std::uint64_t target = last;
     for (std::uint64_t every : {s.thermo_every, s.trajectory_every, s.contacts_every, s.check_every,
                                 s.box_control.active() ? s.box_control_every : 0})
       target = std::min(target, next_multiple(every));
@@ -489,10 +500,10 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
         break;
       }
     }
-    if (step % s.check_every == 0 || step == s.steps) result.stability = monitor.check(sys);
+    if (step % s.check_every == 0 || step == last) result.stability = monitor.check(sys);
     report(step);
   }
-  result.steps_done = step;
+  result.steps_done = step - first;
   if (step % s.thermo_every != 0) {
     result.last = thermo_row(sys, rattler_min_contacts(s.contact.friction));
     // The state a run ends on belongs in the file even when thermo_every does not divide the steps (or an

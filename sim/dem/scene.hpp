@@ -176,9 +176,11 @@ void validate_walls(const Scene& scene, const Packing& packing);
 // validate_packing (it needs the periodic box's room); run_scene checks it too.
 void validate_overlaps(const Scene& scene, const Packing& packing);
 // For a continued packing (Packing::continued; nothing to check otherwise), throw
-// std::invalid_argument("Scene <name>: ...") when the scene gives a new velocity to a wall the state does
-// not have (naming the state's walls), or controls an axis on which the state's box is bounded.
-void validate_wall_velocities(const Scene& scene, const Packing& packing);
+// std::invalid_argument("Scene <name>: ...") when the state's walls break a scene's rules for walls (a bad
+// direction or radius, a name used twice, a plane across a periodic axis) or the scene gives a new velocity
+// to a wall the state does not have (naming the state's walls); and when it controls an axis on which the
+// state's box is bounded.
+void validate_continued_walls(const Scene& scene, const Packing& packing);
 void validate_continued_box(const Scene& scene, const Packing& packing);
 
 }  // namespace pressrig::dem

@@ -21,6 +21,7 @@
 #include "dem_scene/dem_state_file.hpp"
 #include "dem_scene/load_scene.hpp"
 #include "record/run_recorder.hpp"
+#include "sim/dem/dem_state.hpp"
 
 namespace pressrig::cli {
 
@@ -202,6 +203,12 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
       loaded.scene.steps,
       loaded.scene.threads,
       loaded.scene.particles.kind == dem::ParticleSource::Kind::state ? loaded.scene.particles.path : ""};
+  // The state is written when the run ends: a place it cannot go is found now, not after the whole run.
+  if (!parsed.state_out.empty())
+    if (const std::string problem = dem_scene::dem_state_file_problem(parsed.state_out); !problem.empty()) {
+      err << "pressrig dem: cannot save the state to " << parsed.state_out << ": " << problem << '\n';
+      return exit_io_error;
+    }
   std::optional<dem_scene::DemRunFile> file;
   try {
     file.emplace(parsed.out, info);
@@ -224,13 +231,17 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     callbacks.stop_requested = [&stop, &file] {
       return stop.load(std::memory_order_relaxed) || file->failed();
     };
-    // the last step recorded, for a run that ends in an exception (no SceneResult comes back)
-    callbacks.records_done = [&result, recorded = callbacks.records_done](std::uint64_t step) {
-      result.steps_done = step;
+    // the last step recorded, for a run that ends in an exception (no SceneResult comes back); the
+    // callback is given the system's step, which a continued scene counts on from its state's
+    const std::uint64_t first_step = prepared.packing.continued ? prepared.packing.continued->steps : 0;
+    callbacks.records_done = [&result, first_step, recorded = callbacks.records_done](std::uint64_t step) {
+      result.steps_done = step - first_step;
       if (recorded) recorded(step);
     };
     if (!parsed.state_out.empty())
       callbacks.ended = [&](const dem::DemSystem& system) {
+        // a run whose file failed ends as if stopped, but is not one to continue: its rows are lost
+        if (file->failed()) return;
         const dem_scene::DemStateInfo saved{
             loaded.scene.name,  loaded.sha256,    version, dem_scene::utc_now_iso8601(),
             prepared.time_step, result.steps_done};
@@ -238,6 +249,8 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
           dem_scene::write_dem_state_file(parsed.state_out, system.state(), saved);
         } catch (const record::RecorderError& unwritable) {
           state_failure = unwritable.what();
+        } catch (const std::bad_alloc&) {  // the copy of a large state: the run itself completed
+          state_failure = "out of memory while copying the state (about 450 bytes a grain)";
         }
       };
     result = dem::run_scene(loaded.scene, std::move(prepared.packing), callbacks);

@@ -132,7 +132,8 @@ nlohmann::json to_json(const std::string& path, const dem_scene::LoadedDemState&
 
 int inspect_dem_state(const std::string& path, bool json, std::ostream& out, std::ostream& err) {
   return inspect_exit_code(path, err, [&] {
-    // All of it, not the attributes alone: a state whose arrays are damaged is refused here as a run would.
+    // All of it, not the attributes alone: arrays of the wrong shape or type are refused here; what the
+    // arrays say (rows, partners, flags) is checked only by a run that continues from them.
     const dem_scene::LoadedDemState loaded = dem_scene::read_dem_state_file(path);
     if (json) {
       out << to_json(path, loaded).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";

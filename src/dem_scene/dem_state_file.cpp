@@ -1,9 +1,9 @@
 // Layout of a state file (format "pressrig-dem-state", format_version 1). Every number is stored in its
 // in-memory width (float64 little-endian, integers as below), so that reading gives back the bits written.
-// Datasets are contiguous and uncompressed (a million-grain state is about 350 MB, written at disk speed);
-// every dataset has a `units` attribute ("1" where dimensionless). n = grains, m = neighbour-list entries.
-// Written whole as PATH.partial (plain HDF5, latest format, not SWMR), synced to the disk and renamed onto
-// PATH; a failed write removes the partial file.
+// Datasets are contiguous and uncompressed (a million-grain state of the LAMMPS packing is about 450 MB,
+// written at disk speed); every dataset has a `units` attribute ("1" where dimensionless). n = grains, m =
+// neighbour-list entries. Written whole as PATH.partial (plain HDF5, latest format, not SWMR), synced to the
+// disk and renamed onto PATH; a failed write removes the partial file.
 //
 // / (root) attributes
 //   format            string   "pressrig-dem-state"
@@ -15,6 +15,8 @@
 //   time_step         float64  [s], the saving run's
 //   steps_done        uint64   the saving run's steps
 //   time              float64  [s], the state's, since its system was first built
+//   time_reckoned_from, time_reckoned_time_step (float64, [s]), time_reckoned_steps (uint64): time is
+//                     reckoned_from + steps dt since the time step last changed (dem::TimeTrack)
 //   steps             uint64   the state's steps since then
 //   grains            uint64   n
 // /grains             datasets, one row per grain, in the system's order
@@ -36,7 +38,10 @@
 //                     else (h5py lists members by name, "10" before "2": take them by index)
 //   /walls/<k>        attributes: name (string), shape (string "plane" or "cylinder"), point (float64 (3),
 //                     [m]), normal (float64 (3), unit), radius (float64, [m], cylinders), velocity (float64
-//                     (3), [m/s]); datasets, the wall's contact with each grain:
+//                     (3), [m/s]); once its system has run, how its position is reckoned (dem::WallTrack:
+//                     reckoned_from float64 (3) [m], reckoned_velocity float64 (3) [m/s], reckoned_time_step
+//                     float64 [s], reckoned_steps uint64: the wall is at reckoned_from + (steps dt) v,
+//                     however a run is split); datasets, the wall's contact with each grain:
 //     touching        uint8    (n)      in contact at the last evaluation  "1"
 //     sliding         uint8    (n)      ... with its Coulomb cap active    "1"
 //     spring_force    float64  (n, 3)   Mindlin spring (tangential history) "N"
@@ -61,6 +66,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 
@@ -227,6 +233,13 @@ void write_walls(hid_t file, const dem::DemState& state, const std::string& cont
     write_vector_attribute(g, "normal", wall.normal, where);
     h5::write_double_attribute(g, "radius", wall.radius, where);
     write_vector_attribute(g, "velocity", wall.velocity, where);
+    if (state.wall_tracks.size() == state.walls.size()) {  // none before the system's first run
+      const dem::WallTrack& track = state.wall_tracks[k];
+      write_vector_attribute(g, "reckoned_from", track.origin, where);
+      write_vector_attribute(g, "reckoned_velocity", track.velocity, where);
+      h5::write_double_attribute(g, "reckoned_time_step", track.time_step, where);
+      h5::write_uint64_attribute(g, "reckoned_steps", track.steps, where);
+    }
     for_each_wall_column(state.wall_contacts[k], [&](const Column& column, const auto& values) {
       write_column(g, column, values, where);
     });
@@ -244,6 +257,9 @@ void write_contents(hid_t file, const dem::DemState& state, const DemStateInfo& 
   h5::write_double_attribute(file, "time_step", info.time_step, context);
   h5::write_uint64_attribute(file, "steps_done", info.steps_done, context);
   h5::write_double_attribute(file, "time", state.time, context);
+  h5::write_double_attribute(file, "time_reckoned_from", state.clock.origin, context);
+  h5::write_double_attribute(file, "time_reckoned_time_step", state.clock.time_step, context);
+  h5::write_uint64_attribute(file, "time_reckoned_steps", state.clock.steps, context);
   h5::write_uint64_attribute(file, "steps", state.steps, context);
   h5::write_uint64_attribute(file, "grains", state.particles.size(), context);
   {
@@ -442,6 +458,32 @@ std::vector<dem::Wall> read_walls(const StateReader& reader) {
   return out;
 }
 
+// How the walls' positions are reckoned: every wall's, or none (a state taken before its system's first run).
+std::vector<dem::WallTrack> read_wall_tracks(const StateReader& reader, const std::vector<dem::Wall>& walls) {
+  std::vector<dem::WallTrack> tracks;
+  bool first_reckoned = false;
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    const std::string path = "/walls/" + wall_name(k);
+    const std::string where = reader.context() + ": " + path;
+    const h5::Handle group = reader.open_group(path);
+    const hid_t g = group.get();
+    const bool reckoned = H5Aexists(g, "reckoned_from") > 0;
+    if (k == 0) first_reckoned = reckoned;
+    if (reckoned != first_reckoned)
+      throw record::RecorderError(where +
+                                  ": damaged file: some walls say how their position is reckoned "
+                                  "(reckoned_from) and some do not");
+    if (!reckoned) continue;
+    dem::WallTrack& track = tracks.emplace_back();
+    track.origin = read_vector(g, "reckoned_from", where);
+    track.velocity = read_vector(g, "reckoned_velocity", where);
+    track.time_step = read_number<double>(g, "reckoned_time_step", H5T_NATIVE_DOUBLE, where);
+    track.steps = read_number<std::uint64_t>(g, "reckoned_steps", H5T_NATIVE_UINT64, where);
+    track.point = walls[k].point;
+  }
+  return tracks;
+}
+
 void read_neighbours(const StateReader& reader, const Rows& grains, dem::NeighbourList::State& list) {
   const h5::Handle group = reader.open_group("/neighbours");
   const std::string where = reader.context() + ": /neighbours";
@@ -487,6 +529,21 @@ void write_dem_state_file(const std::string& path, const dem::DemState& state, c
   }
 }
 
+std::string dem_state_file_problem(const std::string& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) return "it is a directory";
+  const std::string partial = path + ".partial";
+  // O_EXCL: never truncate or remove a file this probe did not create (another writer's partial file)
+  const int fd = ::open(partial.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    if (errno == EEXIST) return "";  // the writer replaces it
+    return std::string("cannot create ") + partial + ": " + std::strerror(errno);
+  }
+  ::close(fd);
+  std::remove(partial.c_str());
+  return "";
+}
+
 LoadedDemState read_dem_state_file(const std::string& path) {
   h5::silence_error_printing();
   const std::string context = state_context(path);
@@ -503,6 +560,9 @@ LoadedDemState read_dem_state_file(const std::string& path) {
   info.steps_done = read_number<std::uint64_t>(root, "steps_done", H5T_NATIVE_UINT64, context);
   dem::DemState& state = loaded.state;
   state.time = read_number<double>(root, "time", H5T_NATIVE_DOUBLE, context);
+  state.clock.origin = read_number<double>(root, "time_reckoned_from", H5T_NATIVE_DOUBLE, context);
+  state.clock.time_step = read_number<double>(root, "time_reckoned_time_step", H5T_NATIVE_DOUBLE, context);
+  state.clock.steps = read_number<std::uint64_t>(root, "time_reckoned_steps", H5T_NATIVE_UINT64, context);
   state.steps = read_number<std::uint64_t>(root, "steps", H5T_NATIVE_UINT64, context);
   const std::uint64_t n = read_number<std::uint64_t>(root, "grains", H5T_NATIVE_UINT64, context);
   const Rows grains{n, "the state has " + std::to_string(n) + " grains"};
@@ -521,6 +581,7 @@ LoadedDemState read_dem_state_file(const std::string& path) {
     for (std::size_t k = 0; k < 3; ++k) state.box.periodic[k] = periodic[k] != 0;
   }
   state.walls = read_walls(reader);
+  state.wall_tracks = read_wall_tracks(reader, state.walls);
   state.wall_contacts.resize(state.walls.size());
   for (std::size_t k = 0; k < state.walls.size(); ++k)
     for_each_wall_column(state.wall_contacts[k], [&](const Column& column, auto& values) {

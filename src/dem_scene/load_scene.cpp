@@ -179,7 +179,7 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
   const std::pair<PackingCheck, const char*> checks[] = {
       {dem::validate_packing, "/particles"},     {dem::validate_tracked_ids, "/record/tracked_ids"},
       {dem::validate_walls, "/walls"},           {dem::validate_overlaps, "/particles"},
-      {dem::validate_wall_velocities, "/walls"}, {dem::validate_continued_box, "/box_control"}};
+      {dem::validate_continued_walls, "/walls"}, {dem::validate_continued_box, "/box_control"}};
   for (const auto& [check, where] : checks) {
     try {
       check(s, packing);

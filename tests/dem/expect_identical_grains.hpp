@@ -21,4 +21,19 @@ inline void expect_identical_grains(const DemSystem& one, const DemSystem& other
   }
 }
 
+// Every pair of the neighbour lists of `one` and `other` with the same partner, contact flags, Mindlin spring
+// and contact force, to the bit: the state the measurements and the next rebuild see.
+inline void expect_identical_contacts(const DemSystem& one, const DemSystem& other) {
+  const auto& ea = one.neighbours().entries;
+  const auto& eb = other.neighbours().entries;
+  ASSERT_EQ(ea.size(), eb.size());
+  for (std::size_t k = 0; k < ea.size(); ++k) {
+    ASSERT_EQ(ea[k].j, eb[k].j) << "entry " << k;
+    ASSERT_EQ(ea[k].touching, eb[k].touching) << "entry " << k;
+    ASSERT_EQ(ea[k].sliding, eb[k].sliding) << "entry " << k;
+    ASSERT_EQ(ea[k].history.elastic_force, eb[k].history.elastic_force) << "entry " << k;
+    ASSERT_EQ(one.neighbours().contact_force[k], other.neighbours().contact_force[k]) << "entry " << k;
+  }
+}
+
 }  // namespace pressrig::dem::testing

@@ -114,16 +114,7 @@ void expect_identical_trajectories(const DemSystem& one, const DemSystem& other)
   EXPECT_EQ(stress(one).contact, stress(other).contact);
   // Every pair's state as the measurements and the next rebuild see it. On several threads a crossing
   // contact's state lives in its mirror during a run and goes back to the entry at the end (forces.cpp).
-  const auto& ea = one.neighbours().entries;
-  const auto& eb = other.neighbours().entries;
-  ASSERT_EQ(ea.size(), eb.size());
-  for (std::size_t k = 0; k < ea.size(); ++k) {
-    ASSERT_EQ(ea[k].j, eb[k].j) << "entry " << k;
-    ASSERT_EQ(ea[k].touching, eb[k].touching) << "entry " << k;
-    ASSERT_EQ(ea[k].sliding, eb[k].sliding) << "entry " << k;
-    ASSERT_EQ(ea[k].history.elastic_force, eb[k].history.elastic_force) << "entry " << k;
-    ASSERT_EQ(one.neighbours().contact_force[k], other.neighbours().contact_force[k]) << "entry " << k;
-  }
+  expect_identical_contacts(one, other);
 }
 
 TEST(Threads, OneAndTwoThreadsGiveIdenticalTrajectories) {

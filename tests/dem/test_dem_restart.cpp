@@ -29,16 +29,8 @@ void expect_identical_systems(const DemSystem& one, const DemSystem& other) {
     ASSERT_EQ(a.force[i], b.force[i]) << "grain " << i;
     ASSERT_EQ(a.image[i], b.image[i]) << "grain " << i;
   }
-  const auto& ea = one.neighbours().entries;
-  const auto& eb = other.neighbours().entries;
-  ASSERT_EQ(ea.size(), eb.size());
-  for (std::size_t k = 0; k < ea.size(); ++k) {
-    ASSERT_EQ(ea[k].j, eb[k].j) << "entry " << k;
-    ASSERT_EQ(ea[k].touching, eb[k].touching) << "entry " << k;
-    ASSERT_EQ(ea[k].sliding, eb[k].sliding) << "entry " << k;
-    ASSERT_EQ(ea[k].history.elastic_force, eb[k].history.elastic_force) << "entry " << k;
-    ASSERT_EQ(one.neighbours().contact_force[k], other.neighbours().contact_force[k]) << "entry " << k;
-  }
+  expect_identical_contacts(one, other);
+  if (::testing::Test::HasFatalFailure()) return;
   ASSERT_EQ(one.walls().size(), other.walls().size());
   for (std::size_t w = 0; w < one.walls().size(); ++w) {
     EXPECT_EQ(one.walls()[w].point, other.walls()[w].point) << "wall " << w;
@@ -75,6 +67,21 @@ TEST(Restart, AContinuedSystemGivesTheBitsOfTheRunThatNeverStopped) {
   continued.run(600);
   EXPECT_GT(continued.neighbours().rebuild_count(), 0u) << "the continuation should cross a rebuild";
   expect_identical_systems(through, continued);
+}
+
+// A moving wall's position is reckoned from where its velocity last changed (WallTrack), not from the start
+// of each run, so a run split at any step, and saved there, moves it as the unsplit run does.
+TEST(Restart, ARunSplitAtAnyStepMovesTheWallsAsTheUnsplitRunDoes) {
+  const PlateScene scene;
+  DemSystem through = scene.build(1);
+  through.run(1000);
+  DemSystem first_part = scene.build(1);
+  first_part.run(337);
+  DemSystem continued = scene.restore(first_part.state(), 1);
+  continued.run(200);
+  continued.run(463);
+  expect_identical_systems(through, continued);
+  EXPECT_NE(through.walls()[1].point, scene.build(1).walls()[1].point) << "the plate should have moved";
 }
 
 // Forces are bitwise the same on any thread count, so a state saved on two threads continues on one.
@@ -171,6 +178,47 @@ TEST(Restart, ADamagedStateIsRefusedWithWhatIsWrong) {
     DemState s = good;
     s.neighbours.entries[0].shift_code = 27;
     expect_refused(std::move(s), "image code 27");
+  }
+  {  // a row that ends beyond the entries, though the last offset is right: checked before any row is read
+    DemState s = good;
+    s.neighbours.offsets[s.particles.size() - 1] = std::size_t{1} << 40;
+    expect_refused(std::move(s), "not within its");
+  }
+  {
+    DemState s = good;
+    std::size_t row = 0;  // the first row with an entry: give it its first entry twice
+    while (s.neighbours.offsets[row + 1] == s.neighbours.offsets[row]) ++row;
+    const std::size_t k = s.neighbours.offsets[row];
+    s.neighbours.entries.insert(s.neighbours.entries.begin() + static_cast<std::ptrdiff_t>(k),
+                                s.neighbours.entries[k]);
+    s.neighbours.contact_force.insert(s.neighbours.contact_force.begin() + static_cast<std::ptrdiff_t>(k),
+                                      s.neighbours.contact_force[k]);
+    s.neighbours.pair_images.insert(s.neighbours.pair_images.begin() + static_cast<std::ptrdiff_t>(k),
+                                    s.neighbours.pair_images[k]);
+    for (std::size_t i = row + 1; i < s.neighbours.offsets.size(); ++i) ++s.neighbours.offsets[i];
+    expect_refused(std::move(s), "repeats its pair and image");
+  }
+  {
+    DemState s = good;
+    s.neighbours.reference_positions[7].y() = std::numeric_limits<double>::quiet_NaN();
+    expect_refused(std::move(s), "position at the last rebuild is not finite");
+  }
+  {  // z is bounded in this scene
+    DemState s = good;
+    ASSERT_EQ(s.neighbours.entries[0].shift_code % 3, 1);
+    ++s.neighbours.entries[0].shift_code;
+    ++s.neighbours.pair_images[0][2];
+    expect_refused(std::move(s), "reaches an image across bounded axis z");
+  }
+  {
+    DemState s = good;
+    ++s.neighbours.pair_images[0][0];
+    expect_refused(std::move(s), "pair image is not its image shift plus its grains' image counts");
+  }
+  {  // a list built with a skin the box has no room for would miss contacts until its next rebuild
+    DemState s = good;
+    s.neighbours.skin = 1.0;
+    expect_refused(std::move(s), "too short for its largest grain");
   }
   {
     DemState s = good;

@@ -58,6 +58,20 @@ inline std::string scene_path(const std::string& name) {
   return std::string(PRESSRIG_DEM_SCENES_DIR) + "/" + name;
 }
 
+// Two grains closing at 100 m/s with dt = 1 t_R: 10 % of the radius overlapped after one step, beyond the
+// 5 % limit, so the run blows up within its 10 steps.
+inline const std::string colliding_pair_scene = R"({
+  "name": "colliding_pair",
+  "particles": { "source": "list", "box": { "lo": ["-1 mm", "-1 mm", "-1 mm"], "hi": ["1 mm", "1 mm", "1 mm"] },
+                 "grains": [ { "position": ["-0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["50 m/s", 0, 0] },
+                             { "position": ["0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["-50 m/s", 0, 0] } ] },
+  "periodic": [false, false, false],
+  "time_step_rayleigh": 1.0,
+  "steps": 10,
+  "record": { "thermo_every": 1 },
+  "stability": { "check_every": 1 }
+})";
+
 class RunFileReader {
  public:
   // `swmr`: as a reader of a file whose writer may still be running or was killed (its superblock still says

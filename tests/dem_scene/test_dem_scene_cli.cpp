@@ -426,6 +426,8 @@ TEST(DemCli, AFileThatCannotBeWrittenEndsTheRunWithExitFive) {
   ScratchDir dir;
   const std::string scene = dir.write("endless.json", long_gas("2000000000", R"({ "thermo_every": 1 })"));
   const std::string out = dir.file("endless.h5");
+  const std::string state =
+      dir.file("state.h5");  // a few kB: it would fit under the cap, but must not be saved
   const std::string err_path = dir.file("err.txt");
   const pid_t child = fork();
   ASSERT_GE(child, 0);
@@ -434,7 +436,7 @@ TEST(DemCli, AFileThatCannotBeWrittenEndsTheRunWithExitFive) {
     const rlimit cap{1 << 20, RLIM_INFINITY};
     setrlimit(RLIMIT_FSIZE, &cap);
     std::ostringstream out_text, err_text;
-    const int code = cli::dem_command({scene, "--out", out}, out_text, err_text);
+    const int code = cli::dem_command({scene, "--out", out, "--state-out", state}, out_text, err_text);
     const rlimit lifted{RLIM_INFINITY, RLIM_INFINITY};
     setrlimit(RLIMIT_FSIZE, &lifted);
     std::ofstream(err_path) << err_text.str();
@@ -453,6 +455,21 @@ TEST(DemCli, AFileThatCannotBeWrittenEndsTheRunWithExitFive) {
   std::ostringstream err;
   err << std::ifstream(err_path).rdbuf();
   EXPECT_NE(err.str().find("pressrig dem: cannot write " + out), std::string::npos) << err.str();
+  // the run stopped because its rows could not be kept: not a state to continue from
+  EXPECT_FALSE(std::filesystem::exists(state));
+  EXPECT_EQ(err.str().find("state"), std::string::npos) << err.str();
+}
+
+TEST(DemCli, AStateThatCouldNotBeSavedIsFoundBeforeTheRun) {
+  ScratchDir dir;
+  const std::string out = dir.file("run.h5");
+  const auto result = run_dem(
+      {dir.write("gas.json", small_gas), "--out", out, "--state-out", dir.file("no/such/dir/state.h5")});
+  EXPECT_EQ(result.code, cli::exit_io_error);
+  EXPECT_NE(result.err.find("cannot save the state to " + dir.file("no/such/dir/state.h5")),
+            std::string::npos)
+      << result.err;
+  EXPECT_FALSE(std::filesystem::exists(out)) << "found before the run file was created";
 }
 
 // `pressrig inspect` on a DEM run file: its scene, end, time step, tables and first and last thermo rows,
@@ -498,18 +515,7 @@ TEST(DemCli, InspectSummarisesADemRunFile) {
 
 TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {
   ScratchDir dir;
-  // closing at 100 m/s with dt = 1 t_R: 10 % of the radius overlapped after one step, beyond the 5 % limit
-  const std::string scene = dir.write("pair.json", R"({
-  "name": "colliding_pair",
-  "particles": { "source": "list", "box": { "lo": ["-1 mm", "-1 mm", "-1 mm"], "hi": ["1 mm", "1 mm", "1 mm"] },
-                 "grains": [ { "position": ["-0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["50 m/s", 0, 0] },
-                             { "position": ["0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["-50 m/s", 0, 0] } ] },
-  "periodic": [false, false, false],
-  "time_step_rayleigh": 1.0,
-  "steps": 10,
-  "record": { "thermo_every": 1 },
-  "stability": { "check_every": 1 }
-})");
+  const std::string scene = dir.write("pair.json", testing::colliding_pair_scene);
   const std::string out = dir.file("pair.h5");
   const auto result = run_dem({scene, "--out", out});
   EXPECT_EQ(result.code, cli::exit_press_failure) << result.err;

@@ -28,11 +28,12 @@ const std::string material = R"(
   "contact": { "friction": 0.3, "gamma_n": 2.0e-3, "gamma_t": 2.0e-4 },
   "time_step_rayleigh": 0.1,)";
 
-std::string gas_scene(int steps) {
+std::string gas_scene(int steps, const std::string& more = "") {
   return R"({ "name": "gas",
   "particles": { "source": "random_gas", "count": 120, "volume_fraction": 0.35,
                  "radius": "0.1 mm", "polydispersity": 0.05, "speed": 5.0, "seed": 3 },)" +
-         material + R"( "steps": )" + std::to_string(steps) + R"(, "record": { "thermo_every": 50 } })";
+         material + more + R"( "steps": )" + std::to_string(steps) +
+         R"(, "record": { "thermo_every": 50 } })";
 }
 
 std::string continued_scene(const std::string& state, int steps, const std::string& more = "") {
@@ -70,6 +71,39 @@ TEST(DemContinue, AContinuedRunRecordsTheRowsOfTheRunThatNeverStopped) {
   EXPECT_GT(through.doubles("/thermo/sliding_fraction")[20], 0.0) << "contacts should slide";
   EXPECT_EQ(second.root_attributes().at("continued_from"), state);
   EXPECT_EQ(through.root_attributes().at("continued_from"), "");
+}
+
+// A run interrupted, or given a length, that is not a multiple of its intervals: the continued scene still
+// records, checks and controls its box at the steps the whole run does (they count in the system's steps),
+// and records its first step besides.
+TEST(DemContinue, AStateSavedBetweenTheRecordsContinuesOnTheWholeRunsSteps) {
+  ScratchDir dir;
+  const std::string squeeze =
+      R"( "box_control": { "every": 10, "axes": [ { "mode": "fixed" }, { "mode": "fixed" },
+                                  { "mode": "strain_rate", "strain_rate": "-20 1/s" } ] },)";
+  const std::string whole = dir.file("whole.h5"), state = dir.file("state.h5"), rest = dir.file("rest.h5");
+  ASSERT_EQ(run_dem({dir.write("whole.json", gas_scene(1000, squeeze)), "--out", whole}).code, cli::exit_ok);
+  ASSERT_EQ(run_dem({dir.write("part.json", gas_scene(537, squeeze)), "--out", dir.file("part.h5"),
+                     "--state-out", state})
+                .code,
+            cli::exit_ok);
+  const auto continued =
+      run_dem({dir.write("rest.json", continued_scene(state, 463, squeeze)), "--out", rest});
+  ASSERT_EQ(continued.code, cli::exit_ok) << continued.err;
+  RunFileReader through(whole), second(rest);
+  const auto second_steps = second.uint64s("/thermo/step");
+  ASSERT_EQ(second_steps.size(), 11u);  // 537, then 550 to 1000
+  EXPECT_EQ(second_steps[0], 537u);
+  EXPECT_EQ(second_steps[1], 550u);
+  EXPECT_EQ(second.root_attributes().at("steps_done"), "463");
+  for (std::size_t row = 1; row < second_steps.size(); ++row) {
+    ASSERT_EQ(second_steps[row], through.uint64s("/thermo/step")[row + 10]);
+    for (const char* column : {"time", "pressure", "sliding_fraction", "box_length_z"})
+      EXPECT_EQ(second.doubles(std::string("/thermo/") + column)[row],
+                through.doubles(std::string("/thermo/") + column)[row + 10])
+          << column << " at step " << second_steps[row];
+  }
+  EXPECT_LT(through.doubles("/thermo/box_length_z").back(), through.doubles("/thermo/box_length_z").front());
 }
 
 // A scene of a grain on a floor under a plate moving down; the continued scene stops the plate.
@@ -174,16 +208,7 @@ TEST(DemContinue, TheStateOutIsNeitherTheRunFileNorAnInput) {
 // A blown-up system is not worth continuing: no state is written.
 TEST(DemContinue, ABlownUpRunSavesNoState) {
   ScratchDir dir;
-  const std::string scene = dir.write("pair.json", R"({
-  "name": "colliding_pair",
-  "particles": { "source": "list", "box": { "lo": ["-1 mm", "-1 mm", "-1 mm"], "hi": ["1 mm", "1 mm", "1 mm"] },
-                 "grains": [ { "position": ["-0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["50 m/s", 0, 0] },
-                             { "position": ["0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["-50 m/s", 0, 0] } ] },
-  "periodic": [false, false, false],
-  "time_step_rayleigh": 1.0,
-  "steps": 10,
-  "stability": { "check_every": 1 }
-})");
+  const std::string scene = dir.write("pair.json", testing::colliding_pair_scene);
   const std::string state = dir.file("state.h5");
   const auto result = run_dem({scene, "--out", dir.file("pair.h5"), "--state-out", state});
   EXPECT_EQ(result.code, cli::exit_press_failure) << result.err;

@@ -116,6 +116,17 @@ void expect_same_states(const DemState& a, const DemState& b) {
     expect_same(a.wall_contacts[w].force, b.wall_contacts[w].force, wall + "force");
     expect_same(a.wall_contacts[w].work, b.wall_contacts[w].work, wall + "work");
   }
+  EXPECT_EQ(bits(a.clock.origin), bits(b.clock.origin));
+  EXPECT_EQ(bits(a.clock.time_step), bits(b.clock.time_step));
+  EXPECT_EQ(a.clock.steps, b.clock.steps);
+  ASSERT_EQ(a.wall_tracks.size(), b.wall_tracks.size());
+  for (std::size_t w = 0; w < a.wall_tracks.size(); ++w) {
+    EXPECT_EQ(bits(a.wall_tracks[w].origin), bits(b.wall_tracks[w].origin)) << "wall " << w;
+    EXPECT_EQ(bits(a.wall_tracks[w].velocity), bits(b.wall_tracks[w].velocity)) << "wall " << w;
+    EXPECT_EQ(bits(a.wall_tracks[w].point), bits(b.wall_tracks[w].point)) << "wall " << w;
+    EXPECT_EQ(bits(a.wall_tracks[w].time_step), bits(b.wall_tracks[w].time_step)) << "wall " << w;
+    EXPECT_EQ(a.wall_tracks[w].steps, b.wall_tracks[w].steps) << "wall " << w;
+  }
   const auto& l = a.neighbours;
   const auto& m = b.neighbours;
   EXPECT_EQ(bits(l.skin), bits(m.skin));
