@@ -104,6 +104,13 @@ TEST(DemContinue, AStateSavedBetweenTheRecordsContinuesOnTheWholeRunsSteps) {
           << column << " at step " << second_steps[row];
   }
   EXPECT_LT(through.doubles("/thermo/box_length_z").back(), through.doubles("/thermo/box_length_z").front());
+
+  // no steps: the state as it was saved, recorded once
+  const std::string still = dir.file("still.h5");
+  ASSERT_EQ(run_dem({dir.file("rest.json"), "--out", still, "--steps", "0"}).code, cli::exit_ok);
+  RunFileReader unmoved(still);
+  EXPECT_EQ(unmoved.uint64s("/thermo/step"), std::vector<std::uint64_t>{537});
+  EXPECT_EQ(unmoved.doubles("/thermo/pressure"), std::vector<double>{second.doubles("/thermo/pressure")[0]});
 }
 
 // A scene of a grain on a floor under a plate moving down; the continued scene stops the plate.
