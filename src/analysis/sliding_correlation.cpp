@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <utility>
@@ -48,9 +49,24 @@ std::vector<Snapshot> split_by_step(const ContactColumns& c) {
   return snapshots;
 }
 
+// Leaves out every contact whose key occurs more than once in its snapshot; returns how many were.
+std::size_t drop_ambiguous(Snapshot& snapshot) {
+  auto& states = snapshot.states;
+  const std::size_t before = states.size();
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < states.size();) {
+    std::size_t end = k + 1;
+    while (end < states.size() && states[end].first == states[k].first) ++end;
+    if (end == k + 1) states[kept++] = states[k];
+    k = end;
+  }
+  states.resize(kept);
+  return before - kept;
+}
+
 CorrelationPoint correlate(const Snapshot& at_wait, const Snapshot& later) {
   double products = 0.0, sum_wait = 0.0, sum_later = 0.0;
-  std::size_t both = 0;
+  std::size_t both = 0, sliding_then = 0, sliding_still = 0, sliding_later = 0;
   auto a = at_wait.states.begin(), b = later.states.begin();
   while (a != at_wait.states.end() && b != later.states.end()) {
     if (a->first < b->first) {
@@ -61,6 +77,9 @@ CorrelationPoint correlate(const Snapshot& at_wait, const Snapshot& later) {
       products += a->second * b->second;
       sum_wait += a->second;
       sum_later += b->second;
+      sliding_then += a->second > 0;
+      sliding_still += a->second > 0 && b->second > 0;
+      sliding_later += b->second > 0;
       ++both;
       ++a;
       ++b;
@@ -70,10 +89,13 @@ CorrelationPoint correlate(const Snapshot& at_wait, const Snapshot& later) {
   point.lag = later.time - at_wait.time;
   point.contacts = both;
   if (both == 0) {
-    point.plain = point.normalized = nan;
+    point.plain = point.normalized = point.persistence = point.sliding_fraction = nan;
     return point;
   }
   const double n = static_cast<double>(both);
+  point.persistence =
+      sliding_then ? static_cast<double>(sliding_still) / static_cast<double>(sliding_then) : nan;
+  point.sliding_fraction = static_cast<double>(sliding_later) / n;
   point.plain = products / n;
   const double mean_wait = sum_wait / n, mean_later = sum_later / n;
   // a +-1 variable's variance is 1 - mean^2: zero when every matched contact slides, or none does
@@ -86,7 +108,9 @@ CorrelationPoint correlate(const Snapshot& at_wait, const Snapshot& later) {
 
 std::vector<SlidingCorrelation> sliding_correlations(const ContactColumns& contacts,
                                                      double perturbation_time) {
-  const std::vector<Snapshot> snapshots = split_by_step(contacts);
+  std::vector<Snapshot> snapshots = split_by_step(contacts);
+  std::vector<std::size_t> ambiguous;
+  for (Snapshot& snapshot : snapshots) ambiguous.push_back(drop_ambiguous(snapshot));
   std::vector<SlidingCorrelation> out;
   for (std::size_t w = 0; w + 1 < snapshots.size(); ++w) {
     const Snapshot& wait = snapshots[w];
@@ -94,6 +118,7 @@ std::vector<SlidingCorrelation> sliding_correlations(const ContactColumns& conta
     c.waiting_time = wait.time - perturbation_time;
     c.step = wait.step;
     c.contacts = wait.states.size();
+    c.ambiguous = ambiguous[w];
     std::size_t sliding = 0;
     for (const auto& state : wait.states) sliding += state.second > 0;
     c.sliding_fraction = c.contacts ? static_cast<double>(sliding) / static_cast<double>(c.contacts) : nan;
@@ -127,8 +152,9 @@ StretchedExponentialFit fit_stretched_exponential(std::span<const double> lag, s
     fit.message = "fewer than 3 later snapshots where the correlation is defined (some contacts must slide)";
     return fit;
   }
-  // Start from beta = 1 and the time at which c first falls below 1/e (log-interpolated), or, when it never
-  // does, from the exponential through the last point.
+  // Start from beta = 1 and the time at which c first falls below 1/e (interpolated linearly, from c = 1 at
+  // t = 0 when the first point is below it already), or, when it never does, from the exponential through the
+  // last point.
   double tau = 0.0;
   for (std::size_t k = 0; k < t.size() && tau == 0.0; ++k)
     if (y[k] < std::exp(-1.0)) {
@@ -163,9 +189,22 @@ StretchedExponentialFit fit_stretched_exponential(std::span<const double> lag, s
     fit.message = "no stretched exponential fits these points (the minimisation did not converge)";
     return fit;
   }
+  const double fitted_tau = std::exp(result.parameters[0]);
+  // Resolved only if the fitted curve is still above 1 % at the first lag, and not so stretched that it is a
+  // plateau (beta below 0.2 spreads its decay over decades of t).
+  if (std::exp(-std::pow(t.front() / fitted_tau, beta)) < 0.01 || beta < 0.2) {
+    char text[200];
+    std::snprintf(
+        text, sizeof text,
+        "not resolved: the best fit (tau_f %.3g s, beta %.3g) has decayed by the first lag (%.3g s), or "
+        "flattens to a plateau; record contacts more often",
+        fitted_tau, beta, t.front());
+    fit.message = text;
+    return fit;
+  }
   const Eigen::VectorXd errors = standard_errors(result.jacobian, result.cost);
   fit.fitted = true;
-  fit.tau = std::exp(result.parameters[0]);
+  fit.tau = fitted_tau;
   fit.tau_error = fit.tau * errors[0];  // from the error of ln tau
   fit.beta = beta;
   fit.beta_error = errors[1];

@@ -3,11 +3,14 @@
 // C(t, t_w) = <s(t + t_w) . s(t_w)> is taken over the contacts present at both times (matched by their pair
 // of grain ids). t_w is the waiting time since the perturbation (the step strain), t the lag.
 //
-// Two forms of it: the plain mean of the products (1 at t = 0; it tends to <s>^2, not 0, when the contacts
-// decorrelate, so a packing where few contacts slide keeps it near 1), and the normalised one, the products'
-// correlation coefficient (C - <s(t + t_w)><s(t_w)>) / (sd(t + t_w) sd(t_w)), which decays from 1 to 0
-// whatever the sliding fraction, and to which the paper's stretched exponential exp(-(t / tau_f)^beta) is
-// fitted.
+// Three forms of it: the plain mean of the products (1 at t = 0; it tends to <s>^2, not 0, when the contacts
+// decorrelate, so a packing where few contacts slide keeps it near 1); the normalised one, the products'
+// correlation coefficient (C - <s(t + t_w)><s(t_w)>) / (sd(t + t_w) sd(t_w)), which is 1 at t = 0 and 0 for
+// independent states, and to which the paper's stretched exponential exp(-(t / tau_f)^beta) is fitted; and
+// the persistence, the share of the contacts sliding at t_w that still slide at t + t_w. When the sliding
+// fraction changes between the two times the coefficient cannot reach 1 (for fractions p at t_w and q < p
+// later, at most sqrt(q (1 - p) / (p (1 - q)))): after a step strain whose sliding dies out it falls with
+// the sliding fraction as much as with lost memory, and the persistence and the fractions tell them apart.
 //
 // Lifecycle: stateless; pure functions on columns the caller read (the DEM run file's /contacts table), safe
 // from any thread; they keep no reference. Never throw on bad data: a correlation that is undefined is NaN,
@@ -32,9 +35,12 @@ struct ContactColumns {
 struct CorrelationPoint {
   double lag = 0.0;    // t [s]
   double plain = 0.0;  // <s(t + t_w) . s(t_w)>
-  double normalized =
-      0.0;  // correlation coefficient; NaN when no contact, or every contact, slides at either time
-  std::size_t contacts = 0;  // present at both times
+  // correlation coefficient; NaN when no contact, or every contact, slides at either time
+  double normalized = 0.0;
+  // of the matched contacts sliding at t_w, the share sliding at t + t_w; NaN when none slides at t_w
+  double persistence = 0.0;
+  double sliding_fraction = 0.0;  // of the matched contacts, at t + t_w
+  std::size_t contacts = 0;       // present at both times
 };
 
 // exp(-(t / tau)^beta) fitted to the normalised correlation at the lags t > 0 where it is defined.
@@ -50,7 +56,10 @@ struct StretchedExponentialFit {
 struct SlidingCorrelation {
   double waiting_time = 0.0;             // t_w [s], since `perturbation_time`
   std::uint64_t step = 0;                // the snapshot's at t_w
-  std::size_t contacts = 0;              // in that snapshot
+  std::size_t contacts = 0;              // in that snapshot, but for the ambiguous ones
+  // Contacts of that snapshot named by the same grain pair more than once (a pair touching through two
+  // periodic images of a small box): the table does not say which is which, so they are left out.
+  std::size_t ambiguous = 0;
   double sliding_fraction = 0.0;         // of them
   std::vector<CorrelationPoint> points;  // one per later snapshot, the first at t = 0
   StretchedExponentialFit fit;
@@ -67,7 +76,10 @@ std::vector<SlidingCorrelation> sliding_correlations(const ContactColumns& conta
                                                      double perturbation_time);
 
 // Fits exp(-(t / tau)^beta) to (lag, c) over the points with lag > 0 and a finite c; needs three of them,
-// and c that falls below 1 somewhere.
+// and c below 1 at the last of them (or below 1/e somewhere). A fit that has decayed below 1 % by the first
+// lag, or whose beta is below 0.2, is not resolved by the points (a plateau fitted as a decay): it is
+// refused, saying so. Its standard errors take the residuals as independent, which the lags of one t_w are
+// not (they share s(t_w)): read them as a lower bound.
 StretchedExponentialFit fit_stretched_exponential(std::span<const double> lag, std::span<const double> c);
 
 }  // namespace pressrig::analysis

@@ -1,5 +1,6 @@
 #include "cli/analyze_dem.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -45,12 +46,15 @@ nlohmann::json to_json(const dem_scene::DemRunSummary& run, double start_time,
     nlohmann::json entry = {{"waiting_time_s", c.waiting_time},
                             {"step", c.step},
                             {"contacts", c.contacts},
+                            {"ambiguous_contacts", c.ambiguous},
                             {"sliding_fraction", json_number(c.sliding_fraction)}};
     nlohmann::json points = nlohmann::json::array();
     for (const analysis::CorrelationPoint& p : c.points)
-      points.push_back({{"lag_s", p.lag},
+      points.push_back({{"lag_s", json_number(p.lag)},
                         {"c", json_number(p.plain)},
                         {"c_normalized", json_number(p.normalized)},
+                        {"persistence", json_number(p.persistence)},
+                        {"sliding_fraction", json_number(p.sliding_fraction)},
                         {"contacts", p.contacts}});
     entry["points"] = points;
     const analysis::StretchedExponentialFit& f = c.fit;
@@ -69,7 +73,7 @@ nlohmann::json to_json(const dem_scene::DemRunSummary& run, double start_time,
 }
 
 void write_text(std::ostream& out, const dem_scene::DemRunSummary& run, double start_time,
-                const std::vector<analysis::SlidingCorrelation>& correlations, std::size_t snapshots) {
+                const std::vector<analysis::SlidingCorrelation>& correlations, const std::string& note) {
   out << "DEM run " << run.path << ": scene " << run.attribute("scene_name") << ", "
       << run.attribute("grains") << " grains, " << run.attribute("end_status");
   if (!run.attribute("continued_from").empty()) out << ", continued from " << run.attribute("continued_from");
@@ -78,24 +82,27 @@ void write_text(std::ostream& out, const dem_scene::DemRunSummary& run, double s
     out << "sliding fraction (thermo): " << number(run.first->sliding_fraction) << " at step "
         << run.first->step << ", " << number(run.last->sliding_fraction) << " at step " << run.last->step
         << '\n';
-  if (correlations.empty()) {
-    out << "sliding correlation: needs at least two contact snapshots (record.contacts_every); this run has "
-        << snapshots << '\n';
-    return;
-  }
+  if (!note.empty()) out << "note: " << note << '\n';
+  if (correlations.empty()) return;
   out << "sliding correlation C(t, t_w) = <s(t + t_w) . s(t_w)> (s = +1 sliding, -1 sticking) over the "
          "contacts\n"
-         "present at both times, normalised (its correlation coefficient), fitted by exp(-(t / "
-         "tau_f)^beta);\n"
+         "present at both times, normalised (its correlation coefficient: it falls as the sliding fraction\n"
+         "does, as well as with lost memory; persistence, the share of t_w's sliding contacts still "
+         "sliding,\n"
+         "tells them apart), fitted by exp(-(t / tau_f)^beta);\n"
          "t_w from the run's first row (t = "
-      << number(start_time, "%.6g") << " s):\n";
-  out << "  t_w [s]      step         contacts  sliding  C(next)  tau_f [s]                beta\n";
+      << number(start_time, "%.6g") << " s); C and persistence at the next snapshot:\n";
+  out << "  t_w [s]      step         contacts  sliding  C(next)  persist  tau_f [s]              beta\n";
+  std::size_t ambiguous = 0;
   for (const analysis::SlidingCorrelation& c : correlations) {
+    ambiguous = std::max(ambiguous, c.ambiguous);
+    const bool next = c.points.size() > 1;
     char line[200];
-    std::snprintf(line, sizeof line, "  %-12s %-12llu %-9zu %-8s %-8s ", number(c.waiting_time).c_str(),
+    std::snprintf(line, sizeof line, "  %-12s %-12llu %-9zu %-8s %-8s %-8s ", number(c.waiting_time).c_str(),
                   static_cast<unsigned long long>(c.step), c.contacts,
                   number(c.sliding_fraction, "%.4f").c_str(),
-                  c.points.size() > 1 ? number(c.points[1].normalized, "%.4f").c_str() : "-");
+                  next ? number(c.points[1].normalized, "%.4f").c_str() : "-",
+                  next ? number(c.points[1].persistence, "%.4f").c_str() : "-");
     out << line;
     if (c.fit.fitted)
       out << number(c.fit.tau) << " +- " << number(c.fit.tau_error, "%.2g") << "  "
@@ -103,23 +110,58 @@ void write_text(std::ostream& out, const dem_scene::DemRunSummary& run, double s
     else
       out << "not fitted: " << c.fit.message << '\n';
   }
+  if (ambiguous > 0)
+    out << "up to " << ambiguous << " contacts a snapshot left out: their grain pair touches more than once "
+        << "(through two periodic images), and the table does not say which is which\n";
+}
+
+// Why the table gives no correlation, or what was left out of it; "" when nothing needs saying.
+std::string table_note(const dem_scene::DemRunSummary& run, std::size_t snapshots, bool dropped_last,
+                       bool correlated) {
+  if (!correlated && snapshots >= 2)
+    return "the contact table's rows are not in step order: a damaged file, no correlation given";
+  if (!correlated)
+    return "the sliding correlation needs at least two contact snapshots (record.contacts_every); this run "
+           "has " +
+           std::to_string(snapshots);
+  if (dropped_last)
+    return "the file was never finished (" + run.attribute("end_status") +
+           "): its last snapshot, which may be incomplete, is left out";
+  return "";
 }
 
 }  // namespace
 
 void analyze_dem_run(const std::string& path, bool json, std::ostream& out) {
   const dem_scene::DemRunSummary run = dem_scene::read_dem_run(path);
-  const dem_scene::DemContactTable table = dem_scene::read_dem_contacts(path);
+  dem_scene::DemContactTable table = dem_scene::read_dem_contacts(path);
+  std::size_t snapshots = 0;
+  for (std::size_t row = 0; row < table.step.size(); ++row)
+    snapshots += row == 0 || table.step[row] != table.step[row - 1];
+  // A file still being written (or killed) may have its last snapshot cut short at its last flush.
+  const bool drop_last = run.interrupted() && snapshots >= 1;
+  if (drop_last) {
+    std::size_t keep = table.step.size();
+    while (keep > 0 && table.step[keep - 1] == table.step.back()) --keep;
+    table.step.resize(keep);
+    table.time.resize(keep);
+    table.i.resize(keep);
+    table.j.resize(keep);
+    table.sliding.resize(keep);
+    --snapshots;
+  }
   // t_w counts from the run's start: for a hold that continues a step strain, the end of the step
   const double start_time = run.first ? run.first->time : (table.time.empty() ? 0.0 : table.time.front());
   const std::vector<analysis::SlidingCorrelation> correlations =
       analysis::sliding_correlations({table.step, table.time, table.i, table.j, table.sliding}, start_time);
-  if (json)
-    out << to_json(run, start_time, correlations)
-               .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
-        << '\n';
-  else
-    write_text(out, run, start_time, correlations, run.contact_steps);
+  const std::string note = table_note(run, snapshots, drop_last, !correlations.empty());
+  if (json) {
+    nlohmann::json doc = to_json(run, start_time, correlations);
+    doc["note"] = note;
+    out << doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
+  } else {
+    write_text(out, run, start_time, correlations, note);
+  }
 }
 
 }  // namespace pressrig::cli

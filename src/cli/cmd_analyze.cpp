@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <new>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -13,6 +14,7 @@
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
 #include "dem_scene/dem_run_file.hpp"
+#include "dem_scene/dem_state_file.hpp"
 #include "record/file_layout.hpp"
 #include "record/h5_read.hpp"
 #include "record/run_file.hpp"
@@ -110,15 +112,25 @@ int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_ok;
   }
   try {
+    record::h5::silence_error_printing();  // errors become messages, not HDF5's stacks on stderr
     try {
-      if (record::h5::read_format(options.path, "run file '" + options.path + "'") ==
-          dem_scene::dem_run_format) {
+      const std::string format = record::h5::read_format(options.path, "run file '" + options.path + "'");
+      if (format == dem_scene::dem_run_format) {
         analyze_dem_run(options.path, options.json, out);
         return exit_ok;
+      }
+      if (format == dem_scene::dem_state_format) {
+        err << "pressrig analyze: '" << options.path << "' is a DEM state file (pressrig dem --state-out), "
+            << "which holds no time series: analyze its run file, or summarise it with pressrig inspect\n";
+        return exit_io_error;
       }
     } catch (const record::RecorderError& e) {
       err << "pressrig analyze: cannot read '" << options.path << "' as a run file: " << e.what() << "\n";
       return exit_io_error;
+    } catch (const std::bad_alloc&) {
+      err << "pressrig analyze: out of memory reading the contact snapshots of '" << options.path
+          << "' (about 60 bytes per contact per snapshot are held)\n";
+      return exit_internal_error;
     }
     std::optional<record::RunFile> file;
     try {

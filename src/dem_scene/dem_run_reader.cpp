@@ -110,17 +110,22 @@ DemContactTable read_dem_contacts(const std::string& path) {
     const std::string column = std::string("/contacts/") + name;
     const Dataset dataset = open_column(file.get(), column, context);
     const std::string where = context + " dataset '" + column + "'";
-    // a file killed mid-run keeps its columns to its last flush, the same row in every one
-    if (dataset.rows != steps.rows)
-      throw record::RecorderError(where + ": " + std::to_string(dataset.rows) + " rows, /contacts/step has " +
-                                  std::to_string(steps.rows) + " (a damaged file)");
-    h5::read_rows(dataset.handle.get(), memory_type, 0, dataset.rows, values, where);
+    h5::read_rows(dataset.handle.get(), memory_type, 0, std::min(dataset.rows, steps.rows), values, where);
   };
   read("step", H5T_NATIVE_UINT64, table.step);
   read("time", H5T_NATIVE_DOUBLE, table.time);
   read("i", H5T_NATIVE_INT64, table.i);
   read("j", H5T_NATIVE_INT64, table.j);
   read("sliding", H5T_NATIVE_UINT8, table.sliding);
+  // A file being written, or whose writer was killed, may have extended some columns of its last block and
+  // not the others: the rows all columns have are the table.
+  const std::size_t rows =
+      std::min({table.step.size(), table.time.size(), table.i.size(), table.j.size(), table.sliding.size()});
+  table.step.resize(rows);
+  table.time.resize(rows);
+  table.i.resize(rows);
+  table.j.resize(rows);
+  table.sliding.resize(rows);
   return table;
 }
 

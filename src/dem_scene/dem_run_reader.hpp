@@ -42,8 +42,9 @@ struct DemRunSummary {
 
 DemRunSummary read_dem_run(const std::string& path);
 
-// The columns of /contacts that the sliding correlation needs, every row (all snapshots): about 33 bytes a
-// contact per snapshot in memory.
+// The columns of /contacts that the sliding correlation needs, every row (all snapshots; 33 bytes a contact
+// per snapshot in memory), cut to the rows every column has (a file still being written, or killed, may have
+// extended some columns of its last block and not the others).
 struct DemContactTable {
   std::vector<std::uint64_t> step;
   std::vector<double> time;        // s

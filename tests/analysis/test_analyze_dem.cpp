@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
@@ -103,6 +104,14 @@ TEST_F(AnalyzeDem, TheSlidingCorrelationOfATelegraphProcessHasItsCorrelationTime
   EXPECT_NE(out.find("continued from strained.state.h5"), std::string::npos) << out;
   EXPECT_NE(out.find("sliding correlation C(t, t_w)"), std::string::npos) << out;
   EXPECT_NE(out.find("t_w from the run's first row (t = 0.002 s)"), std::string::npos) << out;
+}
+
+TEST_F(AnalyzeDem, AFileThatIsNotHdf5IsAnUnreadableRunFile) {
+  const std::string junk = path("junk.h5");
+  std::ofstream(junk) << "not an HDF5 file\n";
+  std::string out, err;
+  EXPECT_EQ(analyze({junk}, out, err), exit_io_error);
+  EXPECT_NE(err.find("cannot read '" + junk + "' as a run file"), std::string::npos) << err;
 }
 
 TEST_F(AnalyzeDem, ARunWithOneSnapshotHasNoCorrelationToGive) {

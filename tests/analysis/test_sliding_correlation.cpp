@@ -91,6 +91,44 @@ TEST(SlidingCorrelation, AStretchedExponentialIsFittedWithItsExponent) {
   EXPECT_LT(fit.rms_residual, 1e-9);
 }
 
+// 1000 contacts, 300 sliding at t_w; later 100 of those still slide and 50 of the 700 others have started:
+// counts from which the plain mean, the correlation coefficient and the persistence follow exactly.
+TEST(SlidingCorrelation, TheNormalisedFormIsTheCorrelationCoefficientOfTheTwoStates) {
+  Table table;
+  for (std::int64_t c = 0; c < 1000; ++c) table.add(0, 0.0, c + 1, c + 2000, c < 300);
+  for (std::int64_t c = 0; c < 1000; ++c)
+    table.add(1, 1.0, c + 1, c + 2000, c < 100 || (c >= 300 && c < 350));
+  const auto correlations = sliding_correlations(table.columns(), 0.0);
+  ASSERT_EQ(correlations.size(), 1u);
+  const CorrelationPoint& later = correlations[0].points[1];
+  // products: +1 for 100 (both sliding) and 650 (both sticking), -1 for 200 + 50
+  const double plain = (750.0 - 250.0) / 1000.0;
+  const double m1 = (300.0 - 700.0) / 1000.0, m2 = (150.0 - 850.0) / 1000.0;
+  EXPECT_NEAR(later.plain, plain, 1e-15);
+  EXPECT_NEAR(later.normalized, (plain - m1 * m2) / std::sqrt((1 - m1 * m1) * (1 - m2 * m2)), 1e-15);
+  EXPECT_NEAR(later.persistence, 100.0 / 300.0, 1e-15);
+  EXPECT_NEAR(later.sliding_fraction, 0.15, 1e-15);
+  EXPECT_NEAR(correlations[0].points[0].persistence, 1.0, 1e-15);
+}
+
+// A pair that touches through two periodic images appears twice in a snapshot, and the table does not say
+// which is which: both are left out, and counted.
+TEST(SlidingCorrelation, APairNamedTwiceInASnapshotIsLeftOut) {
+  Table table;
+  for (std::uint64_t s = 0; s < 2; ++s) {
+    table.add(s, static_cast<double>(s), 1, 2, s == 0);
+    table.add(s, static_cast<double>(s), 2, 1, s != 0);  // the same pair, its other image
+    table.add(s, static_cast<double>(s), 3, 4, true);
+    table.add(s, static_cast<double>(s), 5, 6, false);
+  }
+  const auto correlations = sliding_correlations(table.columns(), 0.0);
+  ASSERT_EQ(correlations.size(), 1u);
+  EXPECT_EQ(correlations[0].ambiguous, 2u);
+  EXPECT_EQ(correlations[0].contacts, 2u);
+  EXPECT_EQ(correlations[0].points[1].contacts, 2u);
+  EXPECT_EQ(correlations[0].points[1].plain, 1.0);  // the two unambiguous contacts kept their states
+}
+
 TEST(SlidingCorrelation, OnlyContactsPresentAtBothTimesCount) {
   Table table;
   table.add(0, 0.0, 1, 2, true);
@@ -127,6 +165,31 @@ TEST(SlidingCorrelation, WithoutSlidingContactsTheNormalisedFormIsUndefinedAndNo
       << fit.message;
 }
 
+// The first lag already below 1/e (snapshots sparse for the decay, as in the shipped hold): the fit starts
+// from the line between c = 1 at t = 0 and that point, and still finds the decay.
+TEST(SlidingCorrelation, AFitWhoseFirstPointIsPastTheDecayTimeStillConverges) {
+  std::vector<double> lag, c;
+  for (int k = 1; k <= 12; ++k) {
+    lag.push_back(4.5e-4 * k);
+    c.push_back(std::exp(-std::pow(lag.back() / 3e-4, 0.8)));
+  }
+  ASSERT_LT(c.front(), std::exp(-1.0));
+  const StretchedExponentialFit fit = fit_stretched_exponential(lag, c);
+  ASSERT_TRUE(fit.fitted) << fit.message;
+  EXPECT_NEAR(fit.tau / 3e-4, 1.0, 1e-6);
+  EXPECT_NEAR(fit.beta, 0.8, 1e-6);
+}
+
+// A plateau is not a decay: the best "fit" to it decays within the first lag, and is refused as unresolved.
+TEST(SlidingCorrelation, APlateauIsNotResolvedAsADecay) {
+  const std::vector<double> lag{1e-4, 2e-4, 3e-4, 4e-4, 5e-4, 6e-4};
+  const std::vector<double> c{0.11, 0.09, 0.10, 0.12, 0.08, 0.10};
+  const StretchedExponentialFit fit = fit_stretched_exponential(lag, c);
+  EXPECT_FALSE(fit.fitted);
+  EXPECT_NE(fit.message.find("not resolved"), std::string::npos) << fit.message;
+  EXPECT_NE(fit.message.find("record contacts more often"), std::string::npos) << fit.message;
+}
+
 TEST(SlidingCorrelation, TooFewSlidingContactsAreNotFitted) {
   Table table;
   for (std::uint64_t s = 0; s < 6; ++s)
@@ -139,6 +202,12 @@ TEST(SlidingCorrelation, TooFewSlidingContactsAreNotFitted) {
   EXPECT_NE(correlations[0].fit.message.find("only 99 contacts slide at t_w, too few to fit (at least 100)"),
             std::string::npos)
       << correlations[0].fit.message;
+  // one more sliding contact at t_w and at every later time, and the rule no longer holds it back
+  for (std::size_t row = 0; row < table.step.size(); ++row)
+    if (table.i[row] == 100) table.sliding[row] = 1;
+  const auto with_one_more = sliding_correlations(table.columns(), 0.0);
+  EXPECT_EQ(with_one_more[0].fit.message.find("too few to fit"), std::string::npos)
+      << with_one_more[0].fit.message;
 }
 
 TEST(SlidingCorrelation, RowsOutOfStepOrderGiveNothing) {
