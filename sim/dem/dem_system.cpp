@@ -61,8 +61,7 @@ void check_state(const DemState& state) {
     fail("has the reckoning of " + std::to_string(state.wall_tracks.size()) + " walls' positions and " +
          std::to_string(state.walls.size()) + " walls");
   for (const WallTrack& t : state.wall_tracks)
-    if (!t.origin.allFinite() || !t.velocity.allFinite() || !t.point.allFinite() ||
-        !std::isfinite(t.time_step))
+    if (!t.origin.allFinite() || !t.velocity.allFinite() || !std::isfinite(t.time_step))
       fail("has a wall whose position is reckoned from values that are not finite");
   if (!std::isfinite(state.clock.origin) || !std::isfinite(state.clock.time_step))
     fail("has its time reckoned from values that are not finite");
@@ -196,8 +195,8 @@ void DemSystem::run(std::uint64_t steps) {
   for (std::size_t w = 0; w < wall_count; ++w) {
     WallTrack& track = wall_tracks_[w];
     const Wall& wall = walls_[w];
-    if (!(wall.point == track.point && wall.velocity == track.velocity && dt == track.time_step))
-      track = {wall.point, wall.velocity, dt, 0, wall.point};  // moved or re-speeded: reckon from here
+    if (!(wall.point == track.position() && wall.velocity == track.velocity && dt == track.time_step))
+      track = {wall.point, wall.velocity, dt, 0};  // moved or re-speeded: reckon from here
   }
   const std::vector<WallTrack> tracks = wall_tracks_;  // read by every thread
   // One parallel region for the whole run and one barrier per step, at the end of the force sweep (which also
@@ -242,8 +241,7 @@ void DemSystem::run(std::uint64_t steps) {
   for (std::size_t w = 0; w < wall_count; ++w) {
     WallTrack& track = wall_tracks_[w];
     track.steps += steps;
-    track.point = track.origin + (static_cast<double>(track.steps) * dt) * track.velocity;
-    walls_[w].point = track.point;
+    walls_[w].point = track.position();
   }
   if (dt != clock_.time_step) clock_ = {time_, dt, 0};
   clock_.steps += steps;

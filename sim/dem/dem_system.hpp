@@ -58,7 +58,9 @@ struct WallTrack {
   Vec3 velocity = Vec3::Zero();  // [m/s]
   double time_step = 0.0;        // [s]
   std::uint64_t steps = 0;       // since `origin`
-  Vec3 point = Vec3::Zero();     // where the reckoning has the wall now [m]
+
+  // Where the reckoning has the wall now [m]: a wall elsewhere was moved by the caller.
+  Vec3 position() const { return origin + (static_cast<double>(steps) * time_step) * velocity; }
 };
 
 // The system's time reckoned the same way: origin + (steps dt) since the time step last changed.

@@ -14,7 +14,7 @@ namespace pressrig::cli {
 
 namespace {
 
-std::string number(double value, const char* format = "%.4g") {
+std::string formatted(double value, const char* format = "%.4g") {
   if (!std::isfinite(value)) return "-";
   char text[40];
   std::snprintf(text, sizeof text, format, value);
@@ -79,8 +79,8 @@ void write_text(std::ostream& out, const dem_scene::DemRunSummary& run, double s
   if (!run.attribute("continued_from").empty()) out << ", continued from " << run.attribute("continued_from");
   out << '\n';
   if (run.first && run.last)
-    out << "sliding fraction (thermo): " << number(run.first->sliding_fraction) << " at step "
-        << run.first->step << ", " << number(run.last->sliding_fraction) << " at step " << run.last->step
+    out << "sliding fraction (thermo): " << formatted(run.first->sliding_fraction) << " at step "
+        << run.first->step << ", " << formatted(run.last->sliding_fraction) << " at step " << run.last->step
         << '\n';
   if (!note.empty()) out << "note: " << note << '\n';
   if (correlations.empty()) return;
@@ -91,22 +91,22 @@ void write_text(std::ostream& out, const dem_scene::DemRunSummary& run, double s
          "sliding,\n"
          "tells them apart), fitted by exp(-(t / tau_f)^beta);\n"
          "t_w from the run's first row (t = "
-      << number(start_time, "%.6g") << " s); C and persistence at the next snapshot:\n";
+      << formatted(start_time, "%.6g") << " s); C and persistence at the next snapshot:\n";
   out << "  t_w [s]      step         contacts  sliding  C(next)  persist  tau_f [s]              beta\n";
   std::size_t ambiguous = 0;
   for (const analysis::SlidingCorrelation& c : correlations) {
     ambiguous = std::max(ambiguous, c.ambiguous);
     const bool next = c.points.size() > 1;
     char line[200];
-    std::snprintf(line, sizeof line, "  %-12s %-12llu %-9zu %-8s %-8s %-8s ", number(c.waiting_time).c_str(),
-                  static_cast<unsigned long long>(c.step), c.contacts,
-                  number(c.sliding_fraction, "%.4f").c_str(),
-                  next ? number(c.points[1].normalized, "%.4f").c_str() : "-",
-                  next ? number(c.points[1].persistence, "%.4f").c_str() : "-");
+    std::snprintf(line, sizeof line, "  %-12s %-12llu %-9zu %-8s %-8s %-8s ",
+                  formatted(c.waiting_time).c_str(), static_cast<unsigned long long>(c.step), c.contacts,
+                  formatted(c.sliding_fraction, "%.4f").c_str(),
+                  next ? formatted(c.points[1].normalized, "%.4f").c_str() : "-",
+                  next ? formatted(c.points[1].persistence, "%.4f").c_str() : "-");
     out << line;
     if (c.fit.fitted)
-      out << number(c.fit.tau) << " +- " << number(c.fit.tau_error, "%.2g") << "  "
-          << number(c.fit.beta, "%.3f") << " +- " << number(c.fit.beta_error, "%.2g") << '\n';
+      out << formatted(c.fit.tau) << " +- " << formatted(c.fit.tau_error, "%.2g") << "  "
+          << formatted(c.fit.beta, "%.3f") << " +- " << formatted(c.fit.beta_error, "%.2g") << '\n';
     else
       out << "not fitted: " << c.fit.message << '\n';
   }
@@ -143,11 +143,7 @@ void analyze_dem_run(const std::string& path, bool json, std::ostream& out) {
   if (drop_last) {
     std::size_t keep = table.step.size();
     while (keep > 0 && table.step[keep - 1] == table.step.back()) --keep;
-    table.step.resize(keep);
-    table.time.resize(keep);
-    table.i.resize(keep);
-    table.j.resize(keep);
-    table.sliding.resize(keep);
+    table.truncate(keep);
     --snapshots;
   }
   // t_w counts from the run's start: for a hold that continues a step strain, the end of the step

@@ -119,14 +119,17 @@ DemContactTable read_dem_contacts(const std::string& path) {
   read("sliding", H5T_NATIVE_UINT8, table.sliding);
   // A file being written, or whose writer was killed, may have extended some columns of its last block and
   // not the others: the rows all columns have are the table.
-  const std::size_t rows =
-      std::min({table.step.size(), table.time.size(), table.i.size(), table.j.size(), table.sliding.size()});
-  table.step.resize(rows);
-  table.time.resize(rows);
-  table.i.resize(rows);
-  table.j.resize(rows);
-  table.sliding.resize(rows);
+  table.truncate(
+      std::min({table.step.size(), table.time.size(), table.i.size(), table.j.size(), table.sliding.size()}));
   return table;
+}
+
+void DemContactTable::truncate(std::size_t rows) {
+  step.resize(std::min(rows, step.size()));
+  time.resize(std::min(rows, time.size()));
+  i.resize(std::min(rows, i.size()));
+  j.resize(std::min(rows, j.size()));
+  sliding.resize(std::min(rows, sliding.size()));
 }
 
 }  // namespace pressrig::dem_scene

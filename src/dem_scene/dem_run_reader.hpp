@@ -50,6 +50,8 @@ struct DemContactTable {
   std::vector<double> time;        // s
   std::vector<std::int64_t> i, j;  // grain ids; j < 0: wall -(index + 1)
   std::vector<std::uint8_t> sliding;
+
+  void truncate(std::size_t rows);  // keeps the first `rows` rows of every column
 };
 DemContactTable read_dem_contacts(const std::string& path);
 

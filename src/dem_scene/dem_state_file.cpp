@@ -479,7 +479,6 @@ std::vector<dem::WallTrack> read_wall_tracks(const StateReader& reader, const st
     track.velocity = read_vector(g, "reckoned_velocity", where);
     track.time_step = read_number<double>(g, "reckoned_time_step", H5T_NATIVE_DOUBLE, where);
     track.steps = read_number<std::uint64_t>(g, "reckoned_steps", H5T_NATIVE_UINT64, where);
-    track.point = walls[k].point;
   }
   return tracks;
 }

@@ -123,7 +123,7 @@ void expect_same_states(const DemState& a, const DemState& b) {
   for (std::size_t w = 0; w < a.wall_tracks.size(); ++w) {
     EXPECT_EQ(bits(a.wall_tracks[w].origin), bits(b.wall_tracks[w].origin)) << "wall " << w;
     EXPECT_EQ(bits(a.wall_tracks[w].velocity), bits(b.wall_tracks[w].velocity)) << "wall " << w;
-    EXPECT_EQ(bits(a.wall_tracks[w].point), bits(b.wall_tracks[w].point)) << "wall " << w;
+    EXPECT_EQ(bits(a.wall_tracks[w].position()), bits(b.wall_tracks[w].position())) << "wall " << w;
     EXPECT_EQ(bits(a.wall_tracks[w].time_step), bits(b.wall_tracks[w].time_step)) << "wall " << w;
     EXPECT_EQ(a.wall_tracks[w].steps, b.wall_tracks[w].steps) << "wall " << w;
   }
