@@ -14,6 +14,7 @@ add_library(pressrig_dem STATIC
   measurements.cpp
   overlaps.cpp
   time_scales.cpp
+  damping_rate.cpp
   stability.cpp
   box_control.cpp
   scene.cpp

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
+#include "sim/dem/damping_rate.hpp"
 #include "sim/dem/measurements.hpp"
 
 namespace pressrig::dem {
@@ -46,7 +48,9 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
   }
   double worst = 0.0;
   std::string worst_pair;
+  DampingScreen screen(system);
   system.for_each_contact([&](const ContactView& c) {
+    if (limits_.check_damping) screen.add(c);
     const double r =
         c.j >= 0 ? std::min(p.radius[c.i], p.radius[static_cast<std::size_t>(c.j)]) : p.radius[c.i];
     if (c.overlap / r > worst) {
@@ -64,6 +68,37 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
                 dt_ratio > 0.3
                     ? "time step too large: contacts are crossed in too few steps"
                     : "loading too fast or too hard for the material (walls/box driven too fast?)");
+  }
+  if (limits_.check_damping) {
+    const double dt = system.settings().time_step, limit = 2.0 / dt;
+    // The fastest rate is at most a few times the one-grain rate (a grain damped against neighbours that move
+    // the other way: 1.4 times in the 4000-grain hold, 1.8 in an fcc crystal): look closer only within a
+    // factor 8 of the limit, iterate there, and again when the packing has changed.
+    DampingRate rate;
+    if (screen.bound() >= limit / 8.0) rate = damping_rate(system, 0.0, limit, 0);
+    if (rate.one_grain >= limit / 8.0) {
+      const bool known =
+          fastest_per_one_grain_ > 0.0 && std::abs(rate.one_grain / iterated_one_grain_ - 1.0) < 0.05;
+      const double estimate = known ? fastest_per_one_grain_ * rate.one_grain : 0.0;
+      if (!known || estimate >= 0.9 * limit) {
+        rate = damping_rate(system, 0.0, limit);
+        iterated_one_grain_ = rate.one_grain;
+        fastest_per_one_grain_ = rate.fastest / rate.one_grain;
+      }
+    }
+    if (rate.fastest >= limit || rate.one_grain >= limit) {
+      // the iteration stopped at the limit: converge it for the message, the time step it asks for
+      rate = damping_rate(system, 0.0, std::numeric_limits<double>::infinity());
+      const double fastest = rate.fastest;
+      std::ostringstream what, cause;
+      what << "the damping's fastest mode, at a rate of " << fastest << " 1/s, grows by a factor "
+           << fastest * dt - 1.0 << " a step (rate x dt = " << fastest * dt
+           << "; velocity-Verlet needs it below 2); grain " << p.id[rate.grain] << " alone is damped at "
+           << rate.one_grain << " 1/s";
+      cause << "contact damping or drag too strong for this time step: dt below " << 2.0 / fastest << " s ("
+            << 2.0 / fastest / rayleigh_time_ << " Rayleigh times), or less damping";
+      return fail(StabilityStatus::damping_unstable, what.str(), cause.str());
+    }
   }
   if (limits_.check_energy) {
     const double energy = kinetic_energy(p).total() + contact_elastic_energy(system);

@@ -16,15 +16,20 @@ struct StabilityLimits {
   // the work the walls did. Switch off when the box itself is driven (strain/stress control).
   double max_energy_growth = 0.5;
   bool check_energy = true;
+  // Stop when the damping's fastest mode is past velocity-Verlet's limit, lambda dt >= 2 (damping_rate.hpp):
+  // a failure no energy check sees, since the energy it pumps into the grains comes from the contacts.
+  bool check_damping = true;
 };
 
-// runaway_box: a scene's box control drove the box to lengths no box can have, or to a periodic length its
-// neighbour list cannot work with (run_scene reports it).
+// damping_unstable: the damping of the contacts and the drag is too fast for the time step (the run would
+// unjam its packing while its energy falls). runaway_box: a scene's box control drove the box to lengths no
+// box can have, or to a periodic length its neighbour list cannot work with (run_scene reports it).
 enum class StabilityStatus : std::uint8_t {
   stable,
   non_finite,
   excessive_overlap,
   energy_growth,
+  damping_unstable,
   runaway_box
 };
 
@@ -48,6 +53,10 @@ class StabilityMonitor {
   double last_energy_ = 0.0;
   double first_energy_ = 0.0;
   double last_wall_work_ = 0.0;
+  // The last Lanczos iteration's fastest damping rate over its one-grain rate: while the one-grain rate stays
+  // within 5 % of the one it had then, the ratio estimates the fastest rate without iterating again.
+  double iterated_one_grain_ = 0.0;
+  double fastest_per_one_grain_ = 0.0;
 };
 
 // Runs `steps` steps, checking every `check_every`; stops at the first failure and returns its report.

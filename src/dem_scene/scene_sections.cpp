@@ -437,10 +437,13 @@ void read_box_control(const DiagnosticContext& context, SceneFields f, dem::Scen
 }
 
 void read_stability(SceneFields f, dem::Scene& s) {
-  if (!f.check_object({"max_overlap_fraction", "max_energy_growth", "check_energy", "check_every"})) return;
+  if (!f.check_object(
+          {"max_overlap_fraction", "max_energy_growth", "check_energy", "check_damping", "check_every"}))
+    return;
   f.read("max_overlap_fraction", s.stability.max_overlap_fraction, dims::dimensionless);
   f.read("max_energy_growth", s.stability.max_energy_growth, dims::dimensionless);
   f.read("check_energy", s.stability.check_energy);
+  f.read("check_damping", s.stability.check_damping);
   f.read("check_every", s.check_every);
   f.require("max_overlap_fraction",
             s.stability.max_overlap_fraction > 0.0 && s.stability.max_overlap_fraction < 1.0,

@@ -13,6 +13,7 @@ set(DEM_TESTS
   test_dem_packing_reader
   test_dem_lammps_pressure
   test_dem_stability
+  test_dem_damping_rate
   test_dem_scene
   test_dem_restart
 )
