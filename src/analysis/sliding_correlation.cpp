@@ -209,6 +209,7 @@ StretchedExponentialFit fit_stretched_exponential(std::span<const double> lag, s
   fit.beta = beta;
   fit.beta_error = errors[1];
   fit.rms_residual = std::sqrt(result.cost / static_cast<double>(t.size()));
+  fit.beyond_lags = fit.tau > t.back();
   return fit;
 }
 

@@ -51,6 +51,9 @@ struct StretchedExponentialFit {
   double beta = 0.0, beta_error = 0.0;
   std::size_t points = 0;  // lags fitted
   double rms_residual = 0.0;
+  // tau_f lies beyond the last lag fitted: the curve has not fallen to 1/e within the run, so tau_f and beta
+  // extrapolate its start (an overdamped hold's, say) rather than measure its decay
+  bool beyond_lags = false;
 };
 
 struct SlidingCorrelation {

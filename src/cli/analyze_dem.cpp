@@ -64,7 +64,8 @@ nlohmann::json to_json(const dem_scene::DemRunSummary& run, double start_time,
                                              {"beta", f.beta},
                                              {"beta_error", json_number(f.beta_error)},
                                              {"points", f.points},
-                                             {"rms_residual", f.rms_residual}}
+                                             {"rms_residual", f.rms_residual},
+                                             {"tau_f_beyond_lags", f.beyond_lags}}
                             : nlohmann::json{{"message", f.message}};
     list.push_back(entry);
   }
@@ -106,7 +107,8 @@ void write_text(std::ostream& out, const dem_scene::DemRunSummary& run, double s
     out << line;
     if (c.fit.fitted)
       out << formatted(c.fit.tau) << " +- " << formatted(c.fit.tau_error, "%.2g") << "  "
-          << formatted(c.fit.beta, "%.3f") << " +- " << formatted(c.fit.beta_error, "%.2g") << '\n';
+          << formatted(c.fit.beta, "%.3f") << " +- " << formatted(c.fit.beta_error, "%.2g")
+          << (c.fit.beyond_lags ? "  (tau_f beyond the last lag: extrapolated)" : "") << '\n';
     else
       out << "not fitted: " << c.fit.message << '\n';
   }

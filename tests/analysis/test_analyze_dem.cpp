@@ -98,6 +98,7 @@ TEST_F(AnalyzeDem, TheSlidingCorrelationOfATelegraphProcessHasItsCorrelationTime
   ASSERT_TRUE(first["fit"].contains("tau_f_s")) << first["fit"].dump();
   EXPECT_NEAR(first["fit"]["tau_f_s"].get<double>() / tau, 1.0, 0.08);
   EXPECT_NEAR(first["fit"]["beta"].get<double>(), 1.0, 0.08);
+  EXPECT_FALSE(first["fit"]["tau_f_beyond_lags"].get<bool>());  // tau about 1e-3 s, the lags reach 3e-3
   EXPECT_NEAR(correlations[5]["waiting_time_s"].get<double>(), 5e-4, 1e-12);
 
   ASSERT_EQ(analyze({run}, out, err), exit_ok) << err;

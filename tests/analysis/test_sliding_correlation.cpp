@@ -89,6 +89,22 @@ TEST(SlidingCorrelation, AStretchedExponentialIsFittedWithItsExponent) {
   EXPECT_NEAR(fit.tau, 3e-4, 3e-10);
   EXPECT_NEAR(fit.beta, 0.8, 1e-6);
   EXPECT_LT(fit.rms_residual, 1e-9);
+  EXPECT_FALSE(fit.beyond_lags);  // 40 lags reach 8e-4 s
+}
+
+// A slow decay seen only at its start (an overdamped hold, C still 0.9 at the end of the run) fits, but its
+// tau_f lies beyond every lag: it is said to be an extrapolation.
+TEST(SlidingCorrelation, ATauBeyondTheLastLagIsFlaggedAsExtrapolated) {
+  std::vector<double> lag, c;
+  for (int k = 1; k <= 20; ++k) {
+    lag.push_back(1e-4 * k);
+    c.push_back(std::exp(-std::pow(lag.back() / 2e-2, 0.5)));
+  }
+  ASSERT_GT(c.back(), 0.7);
+  const StretchedExponentialFit fit = fit_stretched_exponential(lag, c);
+  ASSERT_TRUE(fit.fitted) << fit.message;
+  EXPECT_NEAR(fit.tau / 2e-2, 1.0, 1e-5);
+  EXPECT_TRUE(fit.beyond_lags);
 }
 
 // 1000 contacts, 300 sliding at t_w; later 100 of those still slide and 50 of the 700 others have started:

@@ -260,6 +260,21 @@ TEST(DemContinue, TheShippedStepStrainChainContinuesScenesFromEachOthersStates) 
   const auto held = hold_file.doubles("/thermo/box_length_z");
   EXPECT_EQ(held.front(), z.back());
   EXPECT_EQ(held.back(), z.back());
+
+  // the other branch: the instantaneous step (one step, however long the packing ran) and the overdamped hold
+  const std::string stepped = dir.file("stepped.h5");
+  const auto step = run_dem({shipped_with_state("instant_step.json", packing), "--out", dir.file("d.h5"),
+                             "--state-out", stepped, "--threads", "1"});
+  ASSERT_EQ(step.code, cli::exit_ok) << step.err;
+  const auto overdamped = run_dem({shipped_with_state("hold_overdamped.json", stepped), "--out",
+                                   dir.file("e.h5"), "--steps", "20", "--threads", "1"});
+  ASSERT_EQ(overdamped.code, cli::exit_ok) << overdamped.err;
+  RunFileReader step_file(dir.file("d.h5")), overdamped_file(dir.file("e.h5"));
+  EXPECT_EQ(step_file.uint64s("/thermo/step"), (std::vector<std::uint64_t>{20u, 21u}));
+  const auto stepped_z = step_file.doubles("/thermo/box_length_z");
+  EXPECT_NEAR(std::log(stepped_z.back() / stepped_z.front()), std::log(1.0 - 1e-4), 1e-9);
+  EXPECT_EQ(overdamped_file.doubles("/thermo/box_length_z").back(), stepped_z.back());
+  EXPECT_EQ(overdamped_file.uint64s("/thermo/step").back(), 41u);
 }
 
 }  // namespace
