@@ -4,6 +4,7 @@
 #pragma once
 
 #include <limits>
+#include <numbers>
 #include <string>
 
 #include "sim/dem/contact_parts.hpp"
@@ -63,6 +64,21 @@ struct GlobalDrag {
   bool rotational = true;           // apply the 8 pi eta r^3 torque (LAMMPS fix viscous does not)
 
   void validate() const;  // throws std::invalid_argument("GlobalDrag: ...")
+
+  // The coefficients' constant parts, formed once per pass (the force loop's finishing and the damping's
+  // rate, damping_rate.hpp, take the same numbers from them).
+  struct Coefficients {
+    bool fixed;
+    double fixed_coefficient;  // [kg/s]
+    double stokes;             // 6 pi eta [Pa s]
+    double rotational;         // 8 pi eta, 0 without the torque [Pa s]
+    double translation(double r) const { return fixed ? fixed_coefficient : stokes * r; }  // [kg/s]
+    double spin(double r) const { return rotational * r * r * r; }                         // [kg m^2/s]
+  };
+  Coefficients coefficients() const {
+    return {fixed_coefficient >= 0.0, fixed_coefficient, 6.0 * std::numbers::pi * viscosity,
+            rotational && viscosity > 0.0 ? 8.0 * std::numbers::pi * viscosity : 0.0};
+  }
 };
 
 }  // namespace pressrig::dem

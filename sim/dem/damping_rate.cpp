@@ -31,6 +31,7 @@ struct Modes {
   }
 };
 
+// A contact the caller's edits have opened since its evaluation has overlap <= 0: no damping, not sqrt(-d).
 DampingCoefficients coefficients_of(const DemSystem& system, const ContactView& c) {
   const auto& p = system.particles();
   const bool wall = c.j < 0;
@@ -38,19 +39,10 @@ DampingCoefficients coefficients_of(const DemSystem& system, const ContactView& 
   const double mj = wall ? 0.0 : p.mass[static_cast<std::size_t>(c.j)];
   ContactGeometry g{};
   g.normal = c.normal;
-  g.overlap = c.overlap;
+  g.overlap = std::max(c.overlap, 0.0);
   g.effective_mass = wall ? mi : mi * mj / (mi + mj);
   g.contact_radius = c.contact_radius;
   return (wall ? system.wall_law() : system.grain_law()).damping(g);
-}
-
-struct DragCoefficients {
-  double translation, spin;  // [kg/s], [kg m^2/s]
-};
-DragCoefficients drag_of(const GlobalDrag& drag, double r) {
-  const double stokes = 6.0 * std::numbers::pi * drag.viscosity;
-  const double spin = drag.rotational && drag.viscosity > 0.0 ? 8.0 * std::numbers::pi * drag.viscosity : 0.0;
-  return {drag.fixed_coefficient >= 0.0 ? drag.fixed_coefficient : stokes * r, spin * r * r * r};
 }
 
 class DampingOperator {
@@ -58,11 +50,17 @@ class DampingOperator {
   explicit DampingOperator(const DemSystem& system) : p_(system.particles()) {
     const std::size_t n = p_.size();
     translational_.resize(n);
-    rotational_.resize(n);
+    move_.resize(n);
+    turn_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      const DragCoefficients d = drag_of(system.drag(), p_.radius[i]);
-      translational_[i] = d.translation;
-      rotational_[i] = d.spin;
+      move_[i] = std::sqrt(p_.inv_mass[i]);
+      turn_[i] = p_.radius[i] * std::sqrt(p_.inv_inertia[i]);
+    }
+    rotational_.resize(n);
+    const GlobalDrag::Coefficients drag = system.drag().coefficients();
+    for (std::size_t i = 0; i < n; ++i) {
+      translational_[i] = drag.translation(p_.radius[i]);
+      rotational_[i] = drag.spin(p_.radius[i]);
     }
     system.for_each_contact([&](const ContactView& c) {
       const DampingCoefficients k = coefficients_of(system, c);
@@ -73,8 +71,9 @@ class DampingOperator {
 
   std::size_t size() const { return p_.size(); }
   bool damped() const {
-    return !dampers_.empty() ||
-           std::any_of(translational_.begin(), translational_.end(), [](double c) { return c > 0.0; });
+    auto positive = [](double c) { return c > 0.0; };
+    return !dampers_.empty() || std::any_of(translational_.begin(), translational_.end(), positive) ||
+           std::any_of(rotational_.begin(), rotational_.end(), positive);
   }
 
   // The one-grain rates: each grain's own blocks of M^-1 C, every other grain at rest.
@@ -114,24 +113,19 @@ class DampingOperator {
     }
     for (const Damper& d : dampers_) {
       const std::size_t i = d.i;
-      const double ri = p_.radius[i];
-      Vec3 u =
-          std::sqrt(p_.inv_mass[i]) * x.v[i] - ri * std::sqrt(p_.inv_inertia[i]) * x.w[i].cross(d.normal);
-      std::size_t j = 0;
-      double rj = 0.0;
-      if (d.j >= 0) {
-        j = static_cast<std::size_t>(d.j);
-        rj = p_.radius[j];
-        u -= std::sqrt(p_.inv_mass[j]) * x.v[j] + rj * std::sqrt(p_.inv_inertia[j]) * x.w[j].cross(d.normal);
-      }
+      Vec3 u = move_[i] * x.v[i] - turn_[i] * x.w[i].cross(d.normal);
+      const bool pair = d.j >= 0;
+      const std::size_t j = pair ? static_cast<std::size_t>(d.j) : 0;
+      if (pair) u -= move_[j] * x.v[j] + turn_[j] * x.w[j].cross(d.normal);
       const double un = d.normal.dot(u);
       const Vec3 f = d.normal_coefficient * un * d.normal + d.tangential_coefficient * (u - un * d.normal);
       // the transpose of the velocity map (u's spin terms are r [n]x w, whose transpose is -r n x)
-      y.v[i] += std::sqrt(p_.inv_mass[i]) * f;
-      y.w[i] -= ri * std::sqrt(p_.inv_inertia[i]) * d.normal.cross(f);
-      if (d.j >= 0) {
-        y.v[j] -= std::sqrt(p_.inv_mass[j]) * f;
-        y.w[j] -= rj * std::sqrt(p_.inv_inertia[j]) * d.normal.cross(f);
+      const Vec3 torque = d.normal.cross(f);
+      y.v[i] += move_[i] * f;
+      y.w[i] -= turn_[i] * torque;
+      if (pair) {
+        y.v[j] -= move_[j] * f;
+        y.w[j] -= turn_[j] * torque;
       }
     }
   }
@@ -150,32 +144,19 @@ class DampingOperator {
 
   const ParticleSystem& p_;
   std::vector<double> translational_, rotational_;  // drag coefficients [kg/s], [kg m^2/s]
+  std::vector<double> move_, turn_;                 // per grain: m^-1/2, and r I^-1/2 (a spin's lever)
   std::vector<Damper> dampers_;
 };
 
 }  // namespace
 
 DampingScreen::DampingScreen(const DemSystem& system)
-    : system_(system), translation_(system.particles().size()), spin_(system.particles().size()) {
-  const auto& p = system.particles();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const DragCoefficients d = drag_of(system.drag(), p.radius[i]);
-    translation_[i] = d.translation;
-    spin_[i] = d.spin;
-    damped_ = damped_ || d.translation > 0.0 || d.spin > 0.0;
-  }
-  const ContactLaw& a = system.grain_law();
-  const ContactLaw& b = system.wall_law();
-  damped_ = damped_ || a.contact_damping.active() || a.mass_scaled_damping.eta_n0 != 0.0 ||
-            b.contact_damping.active() || b.mass_scaled_damping.eta_n0 != 0.0;
-}
+    : system_(system), translation_(system.particles().size()), spin_(system.particles().size()) {}
 
 void DampingScreen::add(const ContactView& c) {
-  if (!damped_) return;
   const DampingCoefficients k = coefficients_of(system_, c);
+  if (!(k.normal > 0.0 || k.tangential > 0.0)) return;
   const auto& r = system_.particles().radius;
-  // a sum of dampers bounds the largest eigenvalue of their sum: each block's is c_n or c_t (r^2 c_t
-  // spinning)
   const double larger = std::max(k.normal, k.tangential);
   translation_[c.i] += larger;
   spin_[c.i] += k.tangential * r[c.i] * r[c.i];
@@ -187,22 +168,28 @@ void DampingScreen::add(const ContactView& c) {
 }
 
 double DampingScreen::bound() const {
-  if (!damped_) return 0.0;
   const auto& p = system_.particles();
+  const GlobalDrag::Coefficients drag = system_.drag().coefficients();
   double worst = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    worst = std::max({worst, translation_[i] * p.inv_mass[i], spin_[i] * p.inv_inertia[i]});
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    // the drag is each grain's own (diagonal), so it is not doubled, and its translation and spin parts
+    // are separate modes
+    const double own_drag =
+        std::max(drag.translation(p.radius[i]) * p.inv_mass[i], drag.spin(p.radius[i]) * p.inv_inertia[i]);
+    worst = std::max(worst, own_drag + 2.0 * (translation_[i] * p.inv_mass[i] + spin_[i] * p.inv_inertia[i]));
+  }
   return worst;
 }
 
-DampingRate damping_rate(const DemSystem& system, double iterate_from, double stop_at, int max_iterations) {
+DampingRate damping_rate(const DemSystem& system, int max_iterations) {
   const DampingOperator op(system);
   if (op.size() == 0 || !op.damped()) return {};
   DampingRate rate = op.one_grain();
-  if (rate.one_grain < iterate_from || max_iterations <= 0) return rate;
+  rate.converged = false;
   // Lanczos on M^-1/2 C M^-1/2: the largest eigenvalue of its tridiagonal matrix after k steps is the largest
   // of k Ritz values, each within the spectrum, so it rises to lambda_max from below, and far faster than a
-  // power iteration (which had crept to 2.59e8 1/s where Lanczos reaches 2.70e8 on the 4000-grain hold).
+  // power iteration (on the 4000-grain hold at 0.1 t_R, which had crept to a rate x dt of 2.59 where Lanczos
+  // reaches 2.70).
   // It starts from every grain moving a little (a fixed pattern, so the estimate is reproducible), the
   // one-grain mode's grain most: the fastest mode is found near it.
   const std::size_t n = op.size();
@@ -222,7 +209,6 @@ DampingRate damping_rate(const DemSystem& system, double iterate_from, double st
   };
   scale(q, 1.0 / std::sqrt(q.dot(q)));
   std::vector<double> alpha, beta;
-  double last = 0.0;
   for (int k = 1; k <= max_iterations; ++k) {
     op.apply(q, w);
     const double a = q.dot(w);
@@ -237,13 +223,19 @@ DampingRate damping_rate(const DemSystem& system, double iterate_from, double st
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ritz;
     ritz.computeFromTridiagonal(
         Eigen::Map<const Eigen::VectorXd>(alpha.data(), static_cast<Eigen::Index>(alpha.size())), sub,
-        Eigen::EigenvaluesOnly);
-    rate.fastest = std::max(rate.fastest, ritz.eigenvalues()[ritz.eigenvalues().size() - 1]);
+        Eigen::ComputeEigenvectors);
+    const Eigen::Index top = ritz.eigenvalues().size() - 1;
+    const double theta = ritz.eigenvalues()[top];
+    rate.fastest = std::max(rate.fastest, theta);
     rate.iterations = k;
     const double next = std::sqrt(w.dot(w));
-    if (rate.fastest >= stop_at || next <= 1e-12 * rate.fastest) break;  // certain, or the space is spanned
-    if (k > 5 && rate.fastest - last <= 1e-7 * rate.fastest) break;
-    last = rate.fastest;
+    // Converged when the top Ritz pair's residual, |A y - theta y| = next |last component of its vector|,
+    // is 1e-6 of theta: the estimate's own increments can stall for a while (at 1e-5 an iteration, 4 % below
+    // the limit it later reached, on the 4000-grain hold) and are no test.
+    if (next * std::abs(ritz.eigenvectors()(top, top)) <= 1e-6 * theta) {
+      rate.converged = true;
+      break;
+    }
     beta.push_back(next);
     std::swap(previous, q);
     std::swap(q, w);

@@ -1,5 +1,5 @@
-// How fast the system's viscous damping acts, against the time step's limit on it. Pure functions of a
-// system between steps; called by the driving thread (the stability monitor), never by the force loop.
+// How fast the system's viscous damping acts, against the time step's limit on it. Functions of a system
+// between steps; called by the driving thread (the stability monitor), never during a run.
 //
 // Why: velocity-Verlet evaluates velocity-dependent forces with the half-step velocity, so over one step a
 // damped mode's velocity is multiplied by (1 - lambda dt), lambda being the mode's damping rate (an
@@ -23,16 +23,26 @@ struct DampingRate {
   // own 3 x 3 translational or rotational block of M^-1 C. A lower bound of the fastest rate [1/s].
   double one_grain = 0.0;
   std::size_t grain = 0;  // the grain that has it (index)
-  // The fastest rate of all, lambda_max(M^-1 C), by Lanczos iteration on M^-1/2 C M^-1/2 (its estimates
-  // rise to it from below, so each is a lower bound too) [1/s]; 0 when not iterated.
+  // The fastest rate of all, lambda_max(M^-1 C), by Lanczos iteration on M^-1/2 C M^-1/2 [1/s]. Its
+  // estimates rise to it from below, so it is a lower bound even when not converged.
   double fastest = 0.0;
   int iterations = 0;
-  bool iterated() const { return iterations > 0; }
+  bool converged = true;  // false: the iteration cap came first
 };
 
-// A cheap upper bound of the one-grain rate, summed while the caller visits the contacts anyway (the
-// stability monitor's overlap pass): each grain's dampers taken at their larger coefficient, with its drag.
-// Built, fed and read by one thread between steps.
+// The rates of `system`'s contacts as they were at its last force evaluation, and of its drag. At most
+// `max_iterations` passes over the contacts; converged when an estimate changes by less than 1e-7 of itself.
+// Single-threaded; it holds the contacts' coefficients and three vectors of the grains' velocities and spins
+// while it runs (about 200 B a grain).
+DampingRate damping_rate(const DemSystem& system, int max_iterations = 1000);
+
+// An upper bound of the fastest rate, summed while the caller visits the contacts anyway (the stability
+// monitor's overlap pass). C is the drag D plus the dampers; a damper between two grains is at most twice the
+// dampers each would have alone ((a - b)^T c (a - b) <= 2 a^T c a + 2 b^T c b), so C <= D + 2 diag(each
+// grain's own damper block), and the largest eigenvalue of a grain's own 6 x 6 block is at most the sum of
+// its translational and spin blocks', each at most the sum of its dampers' larger coefficients (on the spin,
+// r^2 c_t). Below the time step's limit it proves the step stable without iterating. Built, fed and read by
+// one thread between steps.
 class DampingScreen {
  public:
   explicit DampingScreen(const DemSystem& system);
@@ -41,15 +51,7 @@ class DampingScreen {
 
  private:
   const DemSystem& system_;
-  std::vector<double> translation_, spin_;  // summed coefficients [kg/s], [kg m^2/s]
-  bool damped_ = false;
+  std::vector<double> translation_, spin_;  // the dampers' summed coefficients [kg/s], [kg m^2/s]
 };
-
-// The rates of `system`'s contacts as they were at its last force evaluation, and its drag. Iterates only
-// when the one-grain rate reaches `iterate_from` [1/s] (pass 0 to always iterate), and stops early once a
-// estimate reaches `stop_at` [1/s] (the limit: the verdict is then certain) or the estimates settle to
-// 1e-7. At most `max_iterations` passes over the contacts.
-DampingRate damping_rate(const DemSystem& system, double iterate_from, double stop_at,
-                         int max_iterations = 200);
 
 }  // namespace pressrig::dem

@@ -580,11 +580,7 @@ Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i,
   const double* const inv_mass = p.inv_mass.data();
   const double* const inv_inertia = p.inv_inertia.data();
   const std::size_t wall_count = walls_.size();
-  const bool fixed_drag = drag_.fixed_coefficient >= 0.0;
-  const double fixed_coefficient = drag_.fixed_coefficient;
-  const double stokes = 6.0 * std::numbers::pi * drag_.viscosity;
-  const double rotational =
-      drag_.rotational && drag_.viscosity > 0.0 ? 8.0 * std::numbers::pi * drag_.viscosity : 0.0;
+  const GlobalDrag::Coefficients drag = drag_.coefficients();
   const double dt = settings_.time_step;
   const double half = 0.5 * dt;
   double max_sq = max_displacement_sq;
@@ -594,8 +590,8 @@ Vec3 DemSystem::wall_force(std::size_t w, const Vec3& wall_point, std::size_t i,
     for (std::size_t w = 0; w < wall_count; ++w)
       f += wall_force(w, step.wall_points[w], i, step.history_dt, t);
     const double r = radius[i];
-    f -= (fixed_drag ? fixed_coefficient : stokes * r) * velocity[i];
-    if (rotational > 0.0) t -= (rotational * r * r * r) * spin[i];
+    f -= drag.translation(r) * velocity[i];
+    if (drag.rotational > 0.0) t -= drag.spin(r) * spin[i];
     // Within a run the sums restart from zero for the next step; the last step leaves the total force for
     // the measurements and the next run's first kick (drift_pass), which clears it.
     if (step.drift_next) {

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
+#include <optional>
 #include <sstream>
 
 #include "sim/dem/damping_rate.hpp"
@@ -48,9 +48,10 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
   }
   double worst = 0.0;
   std::string worst_pair;
-  DampingScreen screen(system);
+  std::optional<DampingScreen> screen;
+  if (limits_.check_damping) screen.emplace(system);
   system.for_each_contact([&](const ContactView& c) {
-    if (limits_.check_damping) screen.add(c);
+    if (screen) screen->add(c);
     const double r =
         c.j >= 0 ? std::min(p.radius[c.i], p.radius[static_cast<std::size_t>(c.j)]) : p.radius[c.i];
     if (c.overlap / r > worst) {
@@ -69,34 +70,24 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
                     ? "time step too large: contacts are crossed in too few steps"
                     : "loading too fast or too hard for the material (walls/box driven too fast?)");
   }
-  if (limits_.check_damping) {
-    const double dt = system.settings().time_step, limit = 2.0 / dt;
-    // The fastest rate is at most a few times the one-grain rate (a grain damped against neighbours that move
-    // the other way: 1.4 times in the 4000-grain hold, 1.8 in an fcc crystal): look closer only within a
-    // factor 8 of the limit, iterate there, and again when the packing has changed.
-    DampingRate rate;
-    if (screen.bound() >= limit / 8.0) rate = damping_rate(system, 0.0, limit, 0);
-    if (rate.one_grain >= limit / 8.0) {
-      const bool known =
-          fastest_per_one_grain_ > 0.0 && std::abs(rate.one_grain / iterated_one_grain_ - 1.0) < 0.05;
-      const double estimate = known ? fastest_per_one_grain_ * rate.one_grain : 0.0;
-      if (!known || estimate >= 0.9 * limit) {
-        rate = damping_rate(system, 0.0, limit);
-        iterated_one_grain_ = rate.one_grain;
-        fastest_per_one_grain_ = rate.fastest / rate.one_grain;
-      }
-    }
-    if (rate.fastest >= limit || rate.one_grain >= limit) {
-      // the iteration stopped at the limit: converge it for the message, the time step it asks for
-      rate = damping_rate(system, 0.0, std::numeric_limits<double>::infinity());
-      const double fastest = rate.fastest;
+  if (screen && screen->bound() >= 2.0 / system.settings().time_step) {
+    // the bound cannot prove the step stable: find the fastest rate itself
+    const double dt = system.settings().time_step;
+    const DampingRate rate = damping_rate(system);
+    if (rate.fastest * dt >= 2.0 || !rate.converged) {
       std::ostringstream what, cause;
-      what << "the damping's fastest mode, at a rate of " << fastest << " 1/s, grows by a factor "
-           << fastest * dt - 1.0 << " a step (rate x dt = " << fastest * dt
-           << "; velocity-Verlet needs it below 2); grain " << p.id[rate.grain] << " alone is damped at "
-           << rate.one_grain << " 1/s";
-      cause << "contact damping or drag too strong for this time step: dt below " << 2.0 / fastest << " s ("
-            << 2.0 / fastest / rayleigh_time_ << " Rayleigh times), or less damping";
+      if (rate.converged)
+        what << "the damping's fastest mode, at a rate of " << rate.fastest << " 1/s, grows by a factor "
+             << rate.fastest * dt - 1.0 << " a step (rate x dt = " << rate.fastest * dt
+             << "; velocity-Verlet needs it below 2)";
+      else
+        what << "the damping's fastest rate could not be settled below the time step's limit (at least "
+             << rate.fastest << " 1/s after " << rate.iterations
+             << " iterations, rate x dt >= " << rate.fastest * dt << "; velocity-Verlet needs it below 2)";
+      what << "; grain " << p.id[rate.grain] << " alone is damped at " << rate.one_grain << " 1/s";
+      cause << "contact damping or drag too strong for this time step: dt below " << 2.0 / rate.fastest
+            << " s (" << 2.0 / rate.fastest / rayleigh_time_
+            << " Rayleigh times; a little less with the contacts' stiffness), or less damping";
       return fail(StabilityStatus::damping_unstable, what.str(), cause.str());
     }
   }

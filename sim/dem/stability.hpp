@@ -53,10 +53,6 @@ class StabilityMonitor {
   double last_energy_ = 0.0;
   double first_energy_ = 0.0;
   double last_wall_work_ = 0.0;
-  // The last Lanczos iteration's fastest damping rate over its one-grain rate: while the one-grain rate stays
-  // within 5 % of the one it had then, the ratio estimates the fastest rate without iterating again.
-  double iterated_one_grain_ = 0.0;
-  double fastest_per_one_grain_ = 0.0;
 };
 
 // Runs `steps` steps, checking every `check_every`; stops at the first failure and returns its report.

@@ -3,6 +3,7 @@
 // from decaying to growing (and the stability monitor must stop the growing side at its first check).
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -41,6 +42,13 @@ ContactLaw damped(double gamma_n, double gamma_t) {
   return law_for(Material{}, Material{}, p);
 }
 
+// The monitor's screen of `system`, fed as the monitor feeds it.
+double screen_bound(const DemSystem& system) {
+  DampingScreen screen(system);
+  system.for_each_contact([&](const ContactView& c) { screen.add(c); });
+  return screen.bound();
+}
+
 TEST(DampingRate, TwoGrainsDampTheirRelativeMotion) {
   // Normal: the relative velocity over m* = m/2, rate 2 c_n / m. Tangential: the contact point's slip takes
   // both translations and both spins (r^2 / I = 2.5 / m each), rate c_t (2 + 5) / m. One grain alone:
@@ -54,13 +62,14 @@ TEST(DampingRate, TwoGrainsDampTheirRelativeMotion) {
     g.add(Vec3(1e-3 + 2.0 * kRadius - kOverlap, 1e-3, 1e-3), kRadius, glass.density);
     const ContactLaw law = damped(gamma_n, gamma_t);
     const DemSystem system(std::move(g), open_box(1e-2), {}, law, law, GlobalDrag{}, settings(1e-9));
-    const DampingRate rate = damping_rate(system, 0.0, std::numeric_limits<double>::infinity());
+    const DampingRate rate = damping_rate(system);
     const double cn = coefficient(gamma_n), ct = coefficient(gamma_t);
     EXPECT_NEAR(rate.fastest / (std::max(2.0 * cn, 7.0 * ct) / m), 1.0, 1e-9)
         << "gamma_t / gamma_n " << ratio;
     EXPECT_NEAR(rate.one_grain / (std::max({cn, ct, 2.5 * ct}) / m), 1.0, 1e-9)
         << "gamma_t / gamma_n " << ratio;
-    EXPECT_TRUE(rate.iterated());
+    EXPECT_TRUE(rate.converged);
+    EXPECT_GE(screen_bound(system), rate.fastest);
   }
 }
 
@@ -75,7 +84,8 @@ TEST(DampingRate, AWallIsRigidAndDragDampsEveryGrain) {
   const DemSystem on_wall(std::move(g), open_box(1e-2), {floor}, law, law, GlobalDrag{}, settings(1e-9));
   // against a wall that does not move: c_n / m, and c_t (1 + 2.5) / m for the slip of translation and spin
   const double c = coefficient(gamma);
-  EXPECT_NEAR(damping_rate(on_wall, 0.0, 1e300).fastest / (3.5 * c / m), 1.0, 1e-9);
+  EXPECT_NEAR(damping_rate(on_wall).fastest / (3.5 * c / m), 1.0, 1e-9);
+  EXPECT_GE(screen_bound(on_wall), damping_rate(on_wall).fastest);
 
   // Stokes drag alone: 6 pi eta r / m on translation, 8 pi eta r^3 / I = 20 pi eta r / m on spin
   ParticleSystem free;
@@ -84,23 +94,60 @@ TEST(DampingRate, AWallIsRigidAndDragDampsEveryGrain) {
   drag.viscosity = 2.0;
   const ContactLaw undamped = damped(0.0, 0.0);
   const DemSystem dragged(std::move(free), open_box(1e-2), {}, undamped, undamped, drag, settings(1e-9));
-  const DampingRate rate = damping_rate(dragged, 0.0, 1e300);
-  EXPECT_NEAR(rate.one_grain / (20.0 * std::numbers::pi * drag.viscosity * kRadius / m), 1.0, 1e-12);
+  const DampingRate rate = damping_rate(dragged);
+  const double spin_rate = 20.0 * std::numbers::pi * drag.viscosity * kRadius / m;
+  EXPECT_NEAR(rate.one_grain / spin_rate, 1.0, 1e-12);
   EXPECT_NEAR(rate.fastest / rate.one_grain, 1.0, 1e-9);
+  EXPECT_GE(screen_bound(dragged), rate.fastest);
+
+  // LAMMPS's fix viscous with a zero coefficient leaves the Stokes torque alone: it is still damping, and at
+  // a time step past 2 / its rate the monitor stops the run (the spin flips sign and grows every step)
+  ParticleSystem spinning;
+  spinning.add(Vec3::Zero(), kRadius, glass.density, Vec3::Zero(), Vec3(0.0, 0.0, 1.0));
+  GlobalDrag torque_only = drag;
+  torque_only.fixed_coefficient = 0.0;
+  DemSystem spun(std::move(spinning), open_box(1e-2), {}, undamped, undamped, torque_only,
+                 settings(2.2 / spin_rate));
+  EXPECT_NEAR(damping_rate(spun).fastest / spin_rate, 1.0, 1e-12);
+  StabilityMonitor monitor({}, rayleigh_time(glass, kRadius));
+  const StabilityReport verdict = monitor.check(spun);
+  EXPECT_EQ(verdict.status, StabilityStatus::damping_unstable) << verdict.message;
+  spun.run(2);  // (the first step's kick takes the torque of the set-up evaluation)
+  const double early = std::abs(spun.particles().angular_velocity[0].z());
+  spun.run(18);
+  EXPECT_NEAR(std::abs(spun.particles().angular_velocity[0].z()) / early, std::pow(1.2, 18),
+              1e-6 * std::pow(1.2, 18));
 
   // and without any damping there is nothing to bound
   ParticleSystem still;
   still.add(Vec3::Zero(), kRadius, glass.density);
   const DemSystem bare(std::move(still), open_box(1e-2), {}, undamped, undamped, GlobalDrag{},
                        settings(1e-9));
-  EXPECT_EQ(damping_rate(bare, 0.0, 1e300).fastest, 0.0);
+  EXPECT_EQ(damping_rate(bare).fastest, 0.0);
+}
+
+// The monitor keeps nothing of a check's damping for the next: contacts that close elsewhere are judged as
+// they are (a cache of the last verdict, keyed on the largest one-grain rate, had let this pass).
+TEST(DampingRate, AMonitorJudgesEachCheckAfresh) {
+  const Material glass;
+  ParticleSystem g;
+  g.add(Vec3(1e-3, 1e-3, 1e-3), kRadius, glass.density);
+  g.add(Vec3(2e-3, 1e-3, 1e-3), kRadius, glass.density);
+  const ContactLaw law = damped(3000.0, 300.0);
+  DemSystem system(std::move(g), open_box(1e-2), {}, law, law, GlobalDrag{}, settings(1e-9));
+  const double m = sphere_mass(kRadius, glass.density), rate = 2.0 * coefficient(3000.0) / m;
+  system.set_time_step(2.5 / rate);  // past the limit once the two touch
+  StabilityMonitor monitor({}, rayleigh_time(glass, kRadius));
+  ASSERT_TRUE(monitor.check(system).ok());
+  system.mutable_particles().position[1] = Vec3(1e-3 + 2.0 * kRadius - kOverlap, 1e-3, 1e-3);
+  system.refresh();
+  EXPECT_EQ(monitor.check(system).status, StabilityStatus::damping_unstable);
 }
 
 // An fcc crystal squeezed so that each of its 12 contacts per grain overlaps by kOverlap, at rest but for a
 // tiny random jiggle, with contact damping strong enough that its limit comes before the elastic one.
-DemSystem squeezed_fcc(double dt, double gamma_n) {
+DemSystem squeezed_fcc(double dt, double gamma_n, int cells = 3, double tangential_ratio = 0.1) {
   const Material glass;
-  const int cells = 3;
   const double a = std::sqrt(2.0) * (2.0 * kRadius - kOverlap);  // nearest neighbours at a / sqrt(2)
   ParticleSystem g;
   std::mt19937_64 rng(11);
@@ -114,39 +161,90 @@ DemSystem squeezed_fcc(double dt, double gamma_n) {
                 Vec3(jiggle(rng), jiggle(rng), jiggle(rng)));
   Box box;
   box.hi = Vec3::Constant(cells * a);
-  const ContactLaw law = damped(gamma_n, 0.1 * gamma_n);
-  return DemSystem(std::move(g), box, {}, law, law, GlobalDrag{}, settings(dt));
+  const ContactLaw law = damped(gamma_n, tangential_ratio * gamma_n);
+  GlobalDrag drag;
+  drag.viscosity = 1.0;
+  return DemSystem(std::move(g), box, {}, law, law, drag, settings(dt));
+}
+
+// The operator is the integrator's own damping: the forces and torques of `refresh()` with one velocity or
+// spin component set, less those at rest, are a column of -C. Its largest eigenvalue (scaled by the masses
+// and inertias) against damping_rate's, on a crystal whose spins and tangential dampers matter.
+TEST(DampingRate, TheRateIsThatOfTheIntegratorsDampingForces) {
+  DemSystem system = squeezed_fcc(1e-9, 3000.0, 2, 1.0);
+  auto& p = system.mutable_particles();
+  for (auto& v : p.velocity) v.setZero();
+  const std::size_t n = p.size(), dofs = 6 * n;
+  system.refresh();
+  const std::vector<Vec3> rest_force = system.particles().force, rest_torque = system.particles().torque;
+  Eigen::MatrixXd c(dofs, dofs);
+  for (std::size_t k = 0; k < dofs; ++k) {
+    const std::size_t grain = k / 6, axis = k % 3;
+    const bool spin = (k % 6) >= 3;
+    const double step = spin ? 1e-6 / p.radius[grain] : 1e-6;  // the contact points move at 1e-6 m/s
+    (spin ? p.angular_velocity : p.velocity)[grain][static_cast<Eigen::Index>(axis)] = step;
+    system.refresh();
+    for (std::size_t g = 0; g < n; ++g)
+      for (int a = 0; a < 3; ++a) {
+        const auto row = static_cast<Eigen::Index>(6 * g);
+        const auto col = static_cast<Eigen::Index>(k);
+        c(row + a, col) = -(system.particles().force[g][a] - rest_force[g][a]) / step;
+        c(row + 3 + a, col) = -(system.particles().torque[g][a] - rest_torque[g][a]) / step;
+      }
+    (spin ? p.angular_velocity : p.velocity)[grain][static_cast<Eigen::Index>(axis)] = 0.0;
+  }
+  Eigen::VectorXd scale(dofs);
+  for (std::size_t k = 0; k < dofs; ++k)
+    scale[static_cast<Eigen::Index>(k)] = std::sqrt((k % 6) >= 3 ? p.inv_inertia[k / 6] : p.inv_mass[k / 6]);
+  const Eigen::MatrixXd scaled = scale.asDiagonal() * c * scale.asDiagonal();
+  // symmetric but for the lever arms: the slip takes r w, the torque r - d/2 (1e-3 of r here)
+  EXPECT_LT((scaled - scaled.transpose()).norm(), 1e-3 * scaled.norm());
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> exact(0.5 * (scaled + scaled.transpose()),
+                                                       Eigen::EigenvaluesOnly);
+  const double largest = exact.eigenvalues()[exact.eigenvalues().size() - 1];
+  const DampingRate rate = damping_rate(system);
+  // the operator takes the lever arms as r, the force loop as r - d/2: 1e-3 of r here
+  EXPECT_NEAR(rate.fastest / largest, 1.0, 3e-3);
+  EXPECT_GE(rate.fastest, rate.one_grain);
+  EXPECT_GE(screen_bound(system), largest);
 }
 
 TEST(DampingRate, VelocityVerletFailsWhereThePredictedLimitIs) {
   const double gamma_n = 3000.0, t_r = rayleigh_time(Material{}, kRadius);
-  const DampingRate rate = damping_rate(squeezed_fcc(1e-9, gamma_n), 0.0, 1e300);
+  const DampingRate rate = damping_rate(squeezed_fcc(1e-9, gamma_n));
   const double limit = 2.0 / rate.fastest;
   std::printf(
       "squeezed fcc, 108 grains, 12 contacts each, gamma_n %.0f: fastest damping rate %.4g 1/s "
       "(one grain %.4g, %d Lanczos steps), dt limit %.4g s = %.3f t_R\n",
       gamma_n, rate.fastest, rate.one_grain, rate.iterations, limit, limit / t_r);
+  ASSERT_TRUE(rate.converged);
   ASSERT_LT(limit, 0.2 * t_r) << "the damping's limit must come before the elastic one here";
-  std::printf("%10s %8s  %-22s %s\n", "dt [s]", "dt/limit", "kinetic energy x", "monitor");
-  for (const double fraction : {0.8, 0.95, 1.05, 1.2}) {
+  std::printf("%10s %8s  %-24s %s\n", "dt [s]", "dt/limit", "peak kinetic energy x", "monitor");
+  for (const double fraction : {0.8, 0.97, 1.03, 1.2}) {
     DemSystem system = squeezed_fcc(fraction * limit, gamma_n);
     const double before = kinetic_energy(system.particles()).total();
-    system.run(400);
-    const double growth = kinetic_energy(system.particles()).total() / before;
+    double peak = before;
+    for (int k = 0; k < 300; ++k) {  // the growth saturates (the contacts' clamp) and decays: take its peak
+      system.run(1);
+      peak = std::max(peak, kinetic_energy(system.particles()).total());
+    }
     StabilityMonitor monitor({}, t_r);
     const StabilityReport verdict = monitor.check(squeezed_fcc(fraction * limit, gamma_n));
-    std::printf("%10.4g %8.2f  %-22.3g %s\n", fraction * limit, fraction, growth,
+    std::printf("%10.4g %8.2f  %-24.3g %s\n", fraction * limit, fraction, peak / before,
                 verdict.ok() ? "stable" : "damping_unstable");
     if (fraction < 1.0) {
-      EXPECT_LT(growth, 0.1) << "dt " << fraction << " of the limit: the jiggle should have died down";
+      EXPECT_LT(peak / before, 1.5) << "dt " << fraction << " of the limit: the jiggle should not grow";
       EXPECT_TRUE(verdict.ok()) << verdict.message;
     } else {
-      EXPECT_GT(growth, 1e3) << "dt " << fraction << " of the limit: the fastest mode should have grown";
+      EXPECT_GT(peak / before, 1e3) << "dt " << fraction << " of the limit: the fastest mode should grow";
       ASSERT_EQ(verdict.status, StabilityStatus::damping_unstable) << verdict.message;
       EXPECT_EQ(verdict.step, 0u);
       EXPECT_NE(verdict.message.find("velocity-Verlet needs it below 2"), std::string::npos)
           << verdict.message;
       EXPECT_NE(verdict.message.find("dt below"), std::string::npos) << verdict.message;
+      StabilityLimits unchecked;
+      unchecked.check_damping = false;
+      EXPECT_TRUE(StabilityMonitor(unchecked, t_r).check(squeezed_fcc(fraction * limit, gamma_n)).ok());
     }
   }
 }

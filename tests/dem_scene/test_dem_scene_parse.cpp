@@ -133,6 +133,15 @@ TEST(DemSceneParse, ShippedScenesCarryTheirStatedValues) {
   EXPECT_TRUE(press.sort_grains);
 }
 
+TEST(DemSceneParse, TheDampingCheckCanBeSwitchedOffAndTakesOnlyABoolean) {
+  EXPECT_TRUE(parse_scene(valid_scene, "scene.json", ".").stability.check_damping);
+  const std::string off =
+      replaced(valid_scene, R"("steps": 20)", R"("steps": 20, "stability": { "check_damping": false })");
+  EXPECT_FALSE(parse_scene(off, "scene.json", ".").stability.check_damping);
+  expect_problem(replaced(off, R"("check_damping": false)", R"("check_damping": "no")"),
+                 "/stability/check_damping", "expected true or false", "\"no\"");
+}
+
 TEST(DemSceneParse, UnknownTopLevelKey) {
   expect_problem(replaced(valid_scene, R"("steps": 20)", R"("stpes": 20)"), "/stpes", "unknown key \"stpes\"",
                  "20");
