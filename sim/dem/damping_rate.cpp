@@ -3,7 +3,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <vector>
 
 namespace pressrig::dem {
@@ -220,21 +219,26 @@ DampingRate damping_rate(const DemSystem& system, int max_iterations) {
     alpha.push_back(a);
     Eigen::VectorXd sub =
         Eigen::Map<const Eigen::VectorXd>(beta.data(), static_cast<Eigen::Index>(beta.size()));
+    const auto diagonal =
+        Eigen::Map<const Eigen::VectorXd>(alpha.data(), static_cast<Eigen::Index>(alpha.size()));
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ritz;
-    ritz.computeFromTridiagonal(
-        Eigen::Map<const Eigen::VectorXd>(alpha.data(), static_cast<Eigen::Index>(alpha.size())), sub,
-        Eigen::ComputeEigenvectors);
-    const Eigen::Index top = ritz.eigenvalues().size() - 1;
-    const double theta = ritz.eigenvalues()[top];
+    ritz.computeFromTridiagonal(diagonal, sub, Eigen::EigenvaluesOnly);
+    const double theta = ritz.eigenvalues()[ritz.eigenvalues().size() - 1];
+    const double rise = theta - rate.fastest;
     rate.fastest = std::max(rate.fastest, theta);
     rate.iterations = k;
     const double next = std::sqrt(w.dot(w));
     // Converged when the top Ritz pair's residual, |A y - theta y| = next |last component of its vector|,
     // is 1e-6 of theta: the estimate's own increments can stall for a while (at 1e-5 an iteration, 4 % below
-    // the limit it later reached, on the 4000-grain hold) and are no test.
-    if (next * std::abs(ritz.eigenvectors()(top, top)) <= 1e-6 * theta) {
-      rate.converged = true;
-      break;
+    // the limit it later reached, on the 4000-grain hold) and are no test. The vectors cost k^3 a solve, so
+    // the residual is looked at every 10th step, or when the estimate hardly rises.
+    if (k % 10 == 0 || rise <= 1e-6 * theta || next <= 1e-12 * theta) {
+      ritz.computeFromTridiagonal(diagonal, sub, Eigen::ComputeEigenvectors);
+      const Eigen::Index top = ritz.eigenvalues().size() - 1;
+      if (next * std::abs(ritz.eigenvectors()(top, top)) <= 1e-6 * theta) {
+        rate.converged = true;
+        break;
+      }
     }
     beta.push_back(next);
     std::swap(previous, q);

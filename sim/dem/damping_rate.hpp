@@ -31,10 +31,11 @@ struct DampingRate {
 };
 
 // The rates of `system`'s contacts as they were at its last force evaluation, and of its drag. At most
-// `max_iterations` passes over the contacts; converged when an estimate changes by less than 1e-7 of itself.
-// Single-threaded; it holds the contacts' coefficients and three vectors of the grains' velocities and spins
-// while it runs (about 200 B a grain).
-DampingRate damping_rate(const DemSystem& system, int max_iterations = 1000);
+// `max_iterations` passes over the contacts; converged when the top Ritz pair's residual is 1e-6 of its
+// value (which shows it near an eigenvalue: the largest, unless the start vector missed that mode, which its
+// every-grain pattern makes unlikely). Single-threaded; it holds about 330 B a grain and 56 B a contact while
+// it runs.
+DampingRate damping_rate(const DemSystem& system, int max_iterations = 300);
 
 // An upper bound of the fastest rate, summed while the caller visits the contacts anyway (the stability
 // monitor's overlap pass). C is the drag D plus the dampers; a damper between two grains is at most twice the

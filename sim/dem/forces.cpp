@@ -58,7 +58,6 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <numbers>
 #include <thread>
 #include <vector>
 

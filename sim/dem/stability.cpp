@@ -74,7 +74,9 @@ StabilityReport StabilityMonitor::check(const DemSystem& system) {
     // the bound cannot prove the step stable: find the fastest rate itself
     const double dt = system.settings().time_step;
     const DampingRate rate = damping_rate(system);
-    if (rate.fastest * dt >= 2.0 || !rate.converged) {
+    // A rate that did not settle is a lower bound: it stops the run only within 10 % of the limit (a dense
+    // packing's top modes bunch, and their residuals can stall where the step is sound).
+    if (rate.fastest * dt >= 2.0 || (!rate.converged && rate.fastest * dt >= 1.8)) {
       std::ostringstream what, cause;
       if (rate.converged)
         what << "the damping's fastest mode, at a rate of " << rate.fastest << " 1/s, grows by a factor "

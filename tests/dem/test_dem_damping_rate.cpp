@@ -126,27 +126,50 @@ TEST(DampingRate, AWallIsRigidAndDragDampsEveryGrain) {
   EXPECT_EQ(damping_rate(bare).fastest, 0.0);
 }
 
+DemSystem squeezed_fcc(double dt, double gamma_n, int cells = 3, double tangential_ratio = 0.1);
+
 // The monitor keeps nothing of a check's damping for the next: contacts that close elsewhere are judged as
-// they are (a cache of the last verdict, keyed on the largest one-grain rate, had let this pass).
+// they are. A first version kept the last iteration's ratio of the fastest rate to the largest one-grain rate
+// while that one-grain rate stayed put: here a grain on a floor (rate c_n / m) sets it, then a pair closes
+// whose grains have that same one-grain rate but whose relative mode is damped twice as fast.
 TEST(DampingRate, AMonitorJudgesEachCheckAfresh) {
   const Material glass;
   ParticleSystem g;
-  g.add(Vec3(1e-3, 1e-3, 1e-3), kRadius, glass.density);
-  g.add(Vec3(2e-3, 1e-3, 1e-3), kRadius, glass.density);
-  const ContactLaw law = damped(3000.0, 300.0);
-  DemSystem system(std::move(g), open_box(1e-2), {}, law, law, GlobalDrag{}, settings(1e-9));
-  const double m = sphere_mass(kRadius, glass.density), rate = 2.0 * coefficient(3000.0) / m;
-  system.set_time_step(2.5 / rate);  // past the limit once the two touch
-  StabilityMonitor monitor({}, rayleigh_time(glass, kRadius));
-  ASSERT_TRUE(monitor.check(system).ok());
-  system.mutable_particles().position[1] = Vec3(1e-3 + 2.0 * kRadius - kOverlap, 1e-3, 1e-3);
+  g.add(Vec3(0.0, 0.0, kRadius - kOverlap), kRadius, glass.density);  // on the floor
+  g.add(Vec3(2e-3, 0.0, 1e-3), kRadius, glass.density);               // a pair, apart
+  g.add(Vec3(3e-3, 0.0, 1e-3), kRadius, glass.density);
+  FlatWall floor;
+  const ContactLaw law = damped(3000.0, 0.0);
+  const double m = sphere_mass(kRadius, glass.density), cn = coefficient(3000.0);
+  DemSystem system(std::move(g), open_box(1e-2), {floor}, law, law, GlobalDrag{},
+                   settings(2.0 / (1.5 * cn / m)));
+  StabilityLimits limits;
+  limits.check_energy = false;  // closing the pair by hand adds its elastic energy
+  StabilityMonitor monitor(limits, rayleigh_time(glass, kRadius));
+  ASSERT_TRUE(monitor.check(system).ok()) << "the floor's grain alone: rate x dt 1.33";
+  ASSERT_NEAR(damping_rate(system).fastest / (cn / m), 1.0, 1e-9);
+  system.mutable_particles().position[2] = Vec3(2e-3 + 2.0 * kRadius - kOverlap, 0.0, 1e-3);
   system.refresh();
+  const DampingRate closed = damping_rate(system);
+  ASSERT_NEAR(closed.one_grain / (cn / m), 1.0, 1e-9) << "the largest one-grain rate did not change";
+  ASSERT_NEAR(closed.fastest / (2.0 * cn / m), 1.0, 1e-9);
   EXPECT_EQ(monitor.check(system).status, StabilityStatus::damping_unstable);
+}
+
+// An iteration cut short is a lower bound, and says it did not converge.
+TEST(DampingRate, AnIterationCutShortIsALowerBound) {
+  const DemSystem crystal = squeezed_fcc(1e-9, 3000.0);
+  const DampingRate full = damping_rate(crystal), cut = damping_rate(crystal, 3);
+  ASSERT_TRUE(full.converged);
+  EXPECT_FALSE(cut.converged);
+  EXPECT_EQ(cut.iterations, 3);
+  EXPECT_LE(cut.fastest, full.fastest);
+  EXPECT_GE(cut.fastest, cut.one_grain);
 }
 
 // An fcc crystal squeezed so that each of its 12 contacts per grain overlaps by kOverlap, at rest but for a
 // tiny random jiggle, with contact damping strong enough that its limit comes before the elastic one.
-DemSystem squeezed_fcc(double dt, double gamma_n, int cells = 3, double tangential_ratio = 0.1) {
+DemSystem squeezed_fcc(double dt, double gamma_n, int cells, double tangential_ratio) {
   const Material glass;
   const double a = std::sqrt(2.0) * (2.0 * kRadius - kOverlap);  // nearest neighbours at a / sqrt(2)
   ParticleSystem g;
@@ -203,8 +226,9 @@ TEST(DampingRate, TheRateIsThatOfTheIntegratorsDampingForces) {
                                                        Eigen::EigenvaluesOnly);
   const double largest = exact.eigenvalues()[exact.eigenvalues().size() - 1];
   const DampingRate rate = damping_rate(system);
-  // the operator takes the lever arms as r, the force loop as r - d/2: 1e-3 of r here
-  EXPECT_NEAR(rate.fastest / largest, 1.0, 3e-3);
+  // the operator takes the lever arms as r, the force loop as r - d/2 (1e-3 of r here): never below it
+  EXPECT_GE(rate.fastest / largest, 1.0 - 1e-9);
+  EXPECT_LE(rate.fastest / largest, 1.0 + 2e-3);
   EXPECT_GE(rate.fastest, rate.one_grain);
   EXPECT_GE(screen_bound(system), largest);
 }
