@@ -48,18 +48,16 @@ class DampingOperator {
  public:
   explicit DampingOperator(const DemSystem& system) : p_(system.particles()) {
     const std::size_t n = p_.size();
+    const GlobalDrag::Coefficients drag = system.drag().coefficients();
     translational_.resize(n);
+    rotational_.resize(n);
     move_.resize(n);
     turn_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      move_[i] = std::sqrt(p_.inv_mass[i]);
-      turn_[i] = p_.radius[i] * std::sqrt(p_.inv_inertia[i]);
-    }
-    rotational_.resize(n);
-    const GlobalDrag::Coefficients drag = system.drag().coefficients();
-    for (std::size_t i = 0; i < n; ++i) {
       translational_[i] = drag.translation(p_.radius[i]);
       rotational_[i] = drag.spin(p_.radius[i]);
+      move_[i] = std::sqrt(p_.inv_mass[i]);
+      turn_[i] = p_.radius[i] * std::sqrt(p_.inv_inertia[i]);
     }
     system.for_each_contact([&](const ContactView& c) {
       const DampingCoefficients k = coefficients_of(system, c);
