@@ -8,6 +8,7 @@
 // All three are positive in compression.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -37,6 +38,10 @@ enum class SegmentKind : std::uint8_t {
 };
 
 inline constexpr double no_value = std::numeric_limits<double>::quiet_NaN();
+
+// The most `until` conditions one segment may hold. The wire format's QUEUE carries no more, and every press
+// and the protocol compiler keep to it, so that a file that validates runs on every press.
+inline constexpr std::size_t max_until_conditions = 16;
 
 // One entry of the frame's segment queue. The frame runs segments back to back; each ends on the first of:
 // target reached (ramp/step with a finite target), `duration` elapsed, `cycles` completed (sine), or any of the

@@ -56,8 +56,8 @@ bool parse_conditions(std::string_view text, std::vector<frame::ChannelCondition
       why = "until: \"" + FieldMap::clip(item) + "\" is not CHANNEL>=VALUE or CHANNEL<=VALUE";
       return false;
     }
-    if (until.size() >= 16) {
-      why = "until: more than 16 conditions";
+    if (until.size() >= frame::max_until_conditions) {
+      why = "until: more than " + std::to_string(frame::max_until_conditions) + " conditions";
       return false;
     }
     until.push_back(condition);

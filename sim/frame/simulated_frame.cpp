@@ -113,6 +113,9 @@ FrameStatus SimulatedFrame::validate(const frame::Segment& s) const {
     return reject(stream_rate_refusal(s.stream_rate));
   if (!std::isnan(s.duration) && !(s.duration >= 0.0)) return reject("duration must be >= 0 s or unset");
   if (std::isinf(s.target)) return reject("target must be finite or unset");
+  if (s.until.size() > frame::max_until_conditions)
+    return reject(std::to_string(s.until.size()) + " end conditions, more than the " +
+                  std::to_string(frame::max_until_conditions) + " a segment holds");
   for (const auto& condition : s.until)
     if (!finite(condition.threshold)) return reject("an end condition's threshold is not finite");
   switch (s.kind) {
@@ -128,8 +131,13 @@ FrameStatus SimulatedFrame::validate(const frame::Segment& s) const {
       break;
     case frame::SegmentKind::sine:
       if (!(finite(s.amplitude) && s.amplitude >= 0.0)) return reject("amplitude must be finite and >= 0");
-      if (!(s.frequency > 0.0 && s.frequency * 10.0 <= parameters_.servo_rate))
-        return reject("frequency must be > 0 and <= servo_rate / 10");
+      if (!(s.frequency > 0.0 && s.frequency * 10.0 <= parameters_.servo_rate)) {
+        std::ostringstream why;
+        why.precision(6);
+        why << "frequency " << s.frequency << " Hz: this frame's servo loop (" << parameters_.servo_rate
+            << " Hz) runs sines of more than 0 and at most " << parameters_.servo_rate / 10.0 << " Hz";
+        return reject(why.str());
+      }
       if (std::isinf(s.mean)) return reject("mean must be finite or unset");
       break;
   }

@@ -41,7 +41,9 @@ class RunEngine::Session {
 
     for (const protocol::PlannedStage& stage : plan_.stages) {
       const PressStatus queued = press_.queue(stage.segment);
-      if (!queued.ok()) return fail_before_start("stage " + stage.name + " was refused: " + queued.message);
+      if (!queued.ok())
+        return fail_before_start("stage " + stage.name + " (" + stage.source_place + ": " +
+                                 stage.source_pointer + ") was refused by the press: " + queued.message);
     }
     if (const PressStatus started = press_.start(); !started.ok())
       return fail_before_start("the press did not start: " + started.message);

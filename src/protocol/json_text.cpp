@@ -78,7 +78,7 @@ std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::
   } catch (const nlohmann::json::parse_error& problem) {
     const std::size_t last_read = problem.byte > 0 ? problem.byte - 1 : 0;
     return JsonTextProblem{Kind::syntax, std::min(last_read, text.size()),
-                           "JSON syntax error: " + without_prefix(problem.what(), true)};
+                           "JSON syntax error: " + displayable(without_prefix(problem.what(), true))};
   } catch (const nlohmann::json::exception& problem) {  // a number beyond a double's range
     return JsonTextProblem{
         Kind::out_of_range, offset_of_quoted_literal(text, problem.what()),
@@ -96,6 +96,62 @@ std::string control_character_problem(std::string_view text, bool allow_line_bre
 
 std::string quoted(const nlohmann::json& value) {
   return shortened(value.dump(), 60);
+}
+
+namespace {
+
+// The length of the valid UTF-8 character that starts `text` (RFC 3629: no overlong forms, no surrogates,
+// nothing above U+10FFFF), or 0.
+std::size_t utf8_character_length(std::string_view text) {
+  const auto at = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+  const unsigned char lead = at(0);
+  if (lead < 0x80) return 1;
+  std::size_t length = 0;
+  unsigned char low = 0x80, high = 0xBF;  // the range of the second byte
+  if (lead >= 0xC2 && lead <= 0xDF) {
+    length = 2;
+  } else if (lead >= 0xE0 && lead <= 0xEF) {
+    length = 3;
+    if (lead == 0xE0) low = 0xA0;
+    if (lead == 0xED) high = 0x9F;
+  } else if (lead >= 0xF0 && lead <= 0xF4) {
+    length = 4;
+    if (lead == 0xF0) low = 0x90;
+    if (lead == 0xF4) high = 0x8F;
+  } else {
+    return 0;
+  }
+  if (text.size() < length || at(1) < low || at(1) > high) return 0;
+  for (std::size_t i = 2; i < length; ++i)
+    if ((at(i) & 0xC0) != 0x80) return 0;
+  return length;
+}
+
+}  // namespace
+
+std::string displayable(std::string_view text) {
+  std::string shown;
+  shown.reserve(text.size());
+  for (std::size_t i = 0; i < text.size();) {
+    const std::size_t length = utf8_character_length(text.substr(i));
+    const auto byte = static_cast<unsigned char>(text[i]);
+    const bool control = byte < 0x20 || byte == 0x7F ||
+                         (byte == 0xC2 && length == 2 && static_cast<unsigned char>(text[i + 1]) <= 0x9F);
+    if (length == 0 || control) {
+      // a C1 control is two bytes, both written out; an invalid byte alone, and the scan goes on after it
+      const std::size_t escaped = control && length == 2 ? 2 : 1;
+      for (std::size_t k = 0; k < escaped; ++k) {
+        char hex[5];
+        std::snprintf(hex, sizeof hex, "\\x%02X", static_cast<unsigned char>(text[i + k]));
+        shown += hex;
+      }
+      i += escaped;
+    } else {
+      shown.append(text.substr(i, length));
+      i += length;
+    }
+  }
+  return shown;
 }
 
 std::string shortened(std::string_view text, std::size_t max_bytes) {

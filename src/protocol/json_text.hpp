@@ -37,6 +37,11 @@ std::string quoted(const nlohmann::json& value);
 // attributes, where a NUL would cut them.
 std::string control_character_problem(std::string_view text, bool allow_line_breaks = false);
 
+// `text` as it may be shown on a terminal and kept in a JSON report: valid UTF-8 characters kept, every other
+// byte (an invalid sequence, a C0 or C1 control, DEL) written as "\xNN". A parser's message quotes the bytes
+// it last read, which in a damaged file may be anything.
+std::string displayable(std::string_view text);
+
 // `text` cut to at most `max_bytes` (with "..."), at a character boundary so that it stays valid UTF-8: for
 // values quoted in messages, which may be 20 kB long.
 std::string shortened(std::string_view text, std::size_t max_bytes);

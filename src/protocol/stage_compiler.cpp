@@ -108,6 +108,9 @@ class StageBuilder {
     stage_.index = index;
     stage_.kind = *kind;
     stage_.source_pointer = reader_.pointer();
+    const TextLocation where = reader_.file().locator.find(reader_.pointer());
+    stage_.source_place =
+        reader_.file().path + ":" + std::to_string(where.line) + ":" + std::to_string(where.column);
     const auto own_name = reader_.text("name");
     if (own_name && (own_name->empty() || own_name->find('/') != std::string::npos)) {
       reader_.error("name", "a stage name must be non-empty and without '/' (sweeps use it to build names)");
@@ -192,6 +195,10 @@ class StageBuilder {
     if (!until) return;
     if (until->is_array()) {
       if (until->empty()) reader_.error("until", "expected at least one condition");
+      if (until->size() > frame::max_until_conditions)
+        reader_.error("until", std::to_string(until->size()) + " conditions, more than the " +
+                                   std::to_string(frame::max_until_conditions) +
+                                   " a press's segment holds (the wire format's limit)");
       for (std::size_t i = 0; i < until->size(); ++i) {
         read_condition((*until)[i], reader_.pointer_of("until") + "/" + std::to_string(i));
       }

@@ -51,6 +51,9 @@ struct PlannedStage {
   Acquisition acquisition;
   double estimated_duration = 0.0;  // s, from the protocol alone (NaN when it depends on the specimen)
   std::string source_pointer;  // JSON pointer of the stage in the protocol file, e.g. "/stages/3"
+  // "FILE:LINE:COL" of the stage in the file that holds it (a base file for a stage reached through
+  // `extends`), for messages about the stage that only the press can raise, at run time.
+  std::string source_place;
 };
 
 // The sample block: the specimen as the operator describes it.

@@ -121,7 +121,7 @@ class UnitExpressionParser {
     if (pos_ < units_.size()) {
       if (units_[pos_] == '/') fail(whole_, "more than one '/' in the unit");
       fail(whole_,
-           "unexpected '" + std::string(1, units_[pos_]) + "' in the unit \"" + std::string(units_) + "\"");
+           "unexpected '" + std::string(1, units_[pos_]) + "' in the unit \"" + clipped(units_) + "\"");
     }
     return result;
   }

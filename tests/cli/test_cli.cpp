@@ -153,6 +153,22 @@ TEST_F(CliTest, InvalidProtocolGivesItsPlaceAndExitTwo) {
   EXPECT_FALSE(fs::exists(out("x.h5")));  // nothing ran, no file
 }
 
+// What only the press can refuse (a sine faster than its servo loop runs) is refused before any motion, and
+// the message names the stage's place in the file as validate's diagnostics do.
+TEST_F(CliTest, AStageThePressRefusesIsNamedWithItsPlace) {
+  const std::string file = out("refused.h5");
+  const auto run = run_process(exe, {"run", test_protocols + "too-fast-cycle.json", "--out", file});
+  EXPECT_EQ(run.exit_code, 4) << run.out << run.out;
+  EXPECT_NE(run.out.find("stage buzz (" + test_protocols +
+                         "too-fast-cycle.json:9:5: /stages/1) was refused by the press"),
+            std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("frequency 200 Hz"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("at most 100 Hz"), std::string::npos) << run.out;
+  const auto runfile = record::RunFile::open(file);
+  EXPECT_EQ(runfile.attribute("end_status"), "failed");
+}
+
 TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
   EXPECT_EQ(run_process(exe, {"run", out("nope.json")}).exit_code, 5);
   const auto unwritable =

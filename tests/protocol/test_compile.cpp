@@ -395,6 +395,33 @@ TEST(Compile, ACountWrittenAsTextIsRefused) {
       << all_messages(found);
 }
 
+// A press's segment holds at most 16 end conditions (the wire format's QUEUE): validate refuses more, with
+// the place, where before only the run did, at the press, with no place.
+TEST(Compile, AStageWithMoreEndConditionsThanAPressHoldsIsRefused) {
+  const auto stage_with = [](int conditions) {
+    std::string list;
+    for (int i = 0; i < conditions; ++i)
+      list += (i ? ", " : "") + ("\"load >= " + std::to_string(100 + i) + " N\"");
+    return protocol_with(R"([{"kind": "ramp", "control": "position", "rate": "1 mm/min", "until": [)" + list +
+                         "]}]");
+  };
+  EXPECT_EQ(compile(stage_with(16)).stages[0].segment.until.size(), 16u);
+  const auto found = problems(stage_with(17));
+  EXPECT_TRUE(has_problem(found, "/stages/0/until", "17 conditions, more than the 16"))
+      << all_messages(found);
+}
+
+// A stage remembers where it is written, for the refusals only a press can make at run time (a sine faster
+// than its servo loop runs): the file that holds it, a base file for a stage reached through `extends`.
+TEST(Compile, EachStageKnowsItsPlaceInItsFile) {
+  const auto plan = compile(protocol_with(
+      "[\n    {\"kind\": \"hold\", \"control\": \"load\", \"duration\": \"1 s\"},"
+      "\n  {\"name\": \"again\", \"kind\": \"hold\", \"control\": \"load\", \"duration\": \"2 s\"}]"));
+  ASSERT_EQ(plan.stages.size(), 2u);
+  EXPECT_EQ(plan.stages[0].source_place, "test.json:9:5");
+  EXPECT_EQ(plan.stages[1].source_place, "test.json:10:3");
+}
+
 TEST(Compile, DiagnosticsCarryLineAndColumn) {
   const std::string text = protocol_with("[\n    {\"kind\": \"hold\", \"control\": \"load\", \"duration\": \"1 m\"}]");
   const auto found = problems(text);
@@ -451,6 +478,16 @@ TEST(Extends, ProblemsInTheBaseNameTheBaseFile) {
     EXPECT_NE(error.diagnostics()[0].message.find("parameter of " + child), std::string::npos)
         << format(error.diagnostics());
   }
+}
+
+TEST(Extends, AStageOfTheBaseIsPlacedInTheBaseFile) {
+  TempDir dir("extends-place");
+  const auto base = dir.write(
+      "base.json", protocol_with(parametrised_stages, R"("parameters": {"p": "4 MPa", "n": 3600},)"));
+  const auto child = dir.write("child.json", R"({"format": "pressrig-protocol/1", "extends": "base.json"})");
+  const auto plan = load_protocol(child);
+  ASSERT_FALSE(plan.stages.empty());
+  EXPECT_TRUE(plan.stages[0].source_place.starts_with(base + ":")) << plan.stages[0].source_place;
 }
 
 TEST(Extends, DetectsCycles) {

@@ -10,6 +10,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "protocol/json_text.hpp"
 
 namespace {
 
@@ -192,6 +193,45 @@ TEST(ValidateCommand, JsonOutputForValidAndInvalidFiles) {
   EXPECT_FALSE(problems.at("valid").get<bool>());
   ASSERT_EQ(problems.at("diagnostics").size(), 1u);
   EXPECT_EQ(problems.at("diagnostics")[0].at("pointer"), "/stages/3/rate");
+}
+
+// A damaged file's bytes reached the syntax error's message raw: `--json` then failed in nlohmann's dump()
+// ("invalid UTF-8 byte", an internal error), and an escape sequence reached the terminal.
+TEST(ValidateCommand, ADamagedByteIsShownEscapedInTheSyntaxError) {
+  std::string text =
+      approach_then(R"({"name": "settle", "kind": "hold", "control": "stress", "duration": "1 s"})");
+  text.replace(text.find("\"scratch\""), 9, "\"scr\xFF\x1B[31mtch\"");
+  const std::string path = scratch_protocol("damaged_byte", text);
+  const auto as_json = run({path, "--json"});
+  const auto as_text = run({path});
+  std::filesystem::remove(path);
+  EXPECT_EQ(as_json.code, cli::exit_invalid_input) << as_json.err;
+  const auto report = nlohmann::json::parse(as_json.out);
+  ASSERT_EQ(report.at("diagnostics").size(), 1u);
+  const auto message = report.at("diagnostics")[0].at("message").get<std::string>();
+  EXPECT_NE(message.find("JSON syntax error"), std::string::npos) << message;
+  EXPECT_NE(message.find("\\xFF"), std::string::npos) << message;
+  EXPECT_EQ(as_text.code, cli::exit_invalid_input);
+  EXPECT_EQ(as_text.err.find('\xFF'), std::string::npos) << as_text.err;
+  EXPECT_EQ(as_text.err.find('\x1B'), std::string::npos) << as_text.err;
+}
+
+TEST(Displayable, KeepsValidCharactersAndEscapesEveryOtherByte) {
+  using pressrig::protocol::displayable;
+  EXPECT_EQ(displayable("355 \xC2\xB5m, 20 \xE2\x84\x83, \xF0\x9F\x94\xA9"),
+            "355 \xC2\xB5m, 20 \xE2\x84\x83, \xF0\x9F\x94\xA9");  // µ, a 3-byte and a 4-byte character
+  EXPECT_EQ(displayable("a\xFF"
+                        "b"),
+            "a\\xFFb");                                                // never in UTF-8
+  EXPECT_EQ(displayable("\xC0\xAF"), "\\xC0\\xAF");                    // an overlong '/'
+  EXPECT_EQ(displayable("\xED\xA0\x80"), "\\xED\\xA0\\x80");           // a surrogate
+  EXPECT_EQ(displayable("\xF4\x90\x80\x80"), "\\xF4\\x90\\x80\\x80");  // above U+10FFFF
+  EXPECT_EQ(displayable("end \xE2\x82"), "end \\xE2\\x82");            // cut short
+  EXPECT_EQ(displayable("\x1B[31m\x7F"), "\\x1B[31m\\x7F");            // C0 and DEL
+  EXPECT_EQ(displayable("\xC2\x9B"
+                        "1m"),
+            "\\xC2\\x9B1m");  // C1 CSI, both bytes
+  EXPECT_EQ(displayable(std::string("a\0b", 3)), "a\\x00b");
 }
 
 }  // namespace

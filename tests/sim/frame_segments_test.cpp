@@ -232,6 +232,22 @@ TEST(FrameSegments, CommandsAreRejectedWithReasons) {
   EXPECT_FALSE(frame->queue(testing::ramp(ControlMode::load, 100.0, 0.0)).accepted) << "zero rate";
   EXPECT_FALSE(frame->queue(testing::sine(ControlMode::load, 100.0, 10.0, 0.0, 1)).accepted)
       << "no frequency";
+  const auto too_fast = frame->queue(testing::sine(ControlMode::load, 100.0, 10.0, 101.0, 1));
+  EXPECT_FALSE(too_fast.accepted);
+  EXPECT_NE(
+      too_fast.reason.find("frequency 101 Hz: this frame's servo loop (1000 Hz) runs sines of more than 0 "
+                           "and at most 100 Hz"),
+      std::string::npos)
+      << too_fast.reason;
+  EXPECT_TRUE(frame->queue(testing::sine(ControlMode::load, 100.0, 10.0, 100.0, 1)).accepted);
+  auto many_ends = testing::hold(ControlMode::position, 1.0);
+  many_ends.until.assign(frame::max_until_conditions + 1,
+                         {frame::Channel::load, frame::Comparison::greater_equal, 1000.0});
+  const auto refused = frame->queue(many_ends);
+  EXPECT_FALSE(refused.accepted);
+  EXPECT_NE(refused.reason.find("17 end conditions, more than the 16"), std::string::npos) << refused.reason;
+  many_ends.until.pop_back();
+  EXPECT_TRUE(frame->queue(many_ends).accepted);
   EXPECT_FALSE(frame->resume().accepted);
   EXPECT_TRUE(frame->deactivate().accepted);
   EXPECT_FALSE(frame->start().accepted);
