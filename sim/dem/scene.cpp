@@ -352,6 +352,33 @@ void validate_overlaps(const Scene& s, const Packing& packing) {
               beyond_the_limit(s));
 }
 
+// A wall that closes on the grains by more than the overlap limit in one step drives a grain past the limit
+// before any force can answer, and between two checks it can carry a grain through itself. (A plane that
+// recedes, or slides in its own plane, and a cylinder that slides along its axis, cannot.)
+void validate_wall_speeds(const Scene& s, const Packing& packing) {
+  const double time_step = scene_settings(s, packing).time_step;
+  const auto& radii = packing.particles.radius;
+  const double r_min = *std::min_element(radii.begin(), radii.end());
+  const double most = s.stability.max_overlap_fraction * r_min;
+  for (const Wall& w : packing_walls(s, packing)) {
+    Vec3 velocity = w.velocity;
+    if (packing.continued)
+      for (const WallVelocity& given : s.particles.wall_velocities)
+        if (given.wall == w.name) velocity = given.velocity;
+    const double along = velocity.dot(w.normal);
+    const double closing = w.shape == WallShape::plane ? along : (velocity - along * w.normal).norm();
+    if (!(closing * time_step > most)) continue;
+    char speed[96];
+    std::snprintf(speed, sizeof speed, "%.4g m/s x %.4g s", closing, time_step);
+    fail(s,
+         "wall " + w.name + " closes on the grains by " + metres(closing * time_step) + " per time step (" +
+             speed + "), more than the " + percent(s.stability.max_overlap_fraction) +
+             " of the smallest grain radius (" + metres(r_min) +
+             ") that a contact's overlap may reach (stability.max_overlap_fraction): it would drive grains "
+             "into it, or through it between checks. Slow the wall, or shorten the time step");
+  }
+}
+
 void validate_continued_walls(const Scene& s, const Packing& packing) {
   if (!packing.continued) return;
   const std::vector<Wall>& walls = packing.continued->walls;
@@ -406,6 +433,7 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
   validate_continued_walls(s, packing);
   validate_continued_box(s, packing);
   validate_step_count(s, packing);
+  validate_wall_speeds(s, packing);
   if (packing.continued)
     for (const WallVelocity& given : s.particles.wall_velocities)
       for (Wall& w : packing.continued->walls)

@@ -186,5 +186,9 @@ void validate_continued_box(const Scene& scene, const Packing& packing);
 // A scene's steps, counted on from a continued state's, stay within a signed 64-bit step count (the rows'
 // step column): throws std::invalid_argument naming both.
 void validate_step_count(const Scene& scene, const Packing& packing);
+// Throws std::invalid_argument("Scene <name>: ...") naming the wall when a wall closes on the grains by more
+// than stability.max_overlap_fraction of the smallest radius in one time step (scene_settings' dt), with the
+// new velocities a continued scene gives its state's walls. Call it after validate_continued_walls.
+void validate_wall_speeds(const Scene& scene, const Packing& packing);
 
 }  // namespace pressrig::dem

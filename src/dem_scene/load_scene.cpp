@@ -185,7 +185,7 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
       {dem::validate_packing, "/particles"},     {dem::validate_tracked_ids, "/record/tracked_ids"},
       {dem::validate_walls, "/walls"},           {dem::validate_overlaps, "/particles"},
       {dem::validate_continued_walls, "/walls"}, {dem::validate_continued_box, "/box_control"},
-      {dem::validate_step_count, "/steps"}};
+      {dem::validate_step_count, "/steps"},      {dem::validate_wall_speeds, "/walls"}};
   for (const auto& [check, where] : checks) {
     try {
       check(s, packing);

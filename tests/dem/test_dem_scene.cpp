@@ -109,6 +109,60 @@ TEST(Scene, ListedGrainsAreCheckedAndBuilt) {
   EXPECT_TRUE(p.box.periodic[1]);
 }
 
+// A probe's plate at 1e6 m/s carried a grain through itself between two checks. A wall that closes on the
+// grains by more than the overlap limit in one step is refused, with the numbers; one that recedes or slides
+// in its own surface at any speed is not.
+TEST(Scene, AWallThatClosesByMoreThanTheOverlapLimitInAStepIsRefused) {
+  Scene s;
+  s.name = "plate";
+  s.particles.kind = ParticleSource::Kind::listed;
+  s.particles.box.lo = Vec3::Constant(-1e-3);
+  s.particles.box.hi = Vec3::Constant(1e-3);
+  s.particles.grains = {{Vec3(0, 0, 0), 1e-4, Vec3::Zero(), Vec3::Zero(), 1},
+                        {Vec3(4e-4, 0, 0), 2e-4, Vec3::Zero(), Vec3::Zero(), 2}};
+  s.periodic = {false, false, false};
+  s.time_step = 1e-8;
+  s.steps = 1;
+  Wall top;
+  top.name = "top";
+  top.point = Vec3(0, 0, 5e-4);
+  top.normal = -Vec3::UnitZ();
+  Wall cup;
+  cup.name = "cup";
+  cup.shape = WallShape::cylinder;
+  cup.point = Vec3::Zero();
+  cup.normal = Vec3::UnitZ();
+  cup.radius = 9e-4;
+  s.walls = {top, cup};
+  ASSERT_EQ(error_of(s), "no error");
+  const Packing p = build_packing(s);
+  const auto refusal = [&] {
+    try {
+      validate_wall_speeds(s, p);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // the limit: 5 % of the smallest radius, 5e-6 m per 1e-8 s step, 500 m/s
+  s.walls[0].velocity = Vec3(0, 0, -499.0);
+  EXPECT_EQ(refusal(), "no error");
+  s.walls[0].velocity = Vec3(0, 0, -501.0);
+  EXPECT_NE(refusal().find("wall top closes on the grains by 5.01e-06 m per time step (501 m/s x 1e-08 s), "
+                           "more than the 5 % of the smallest grain radius (0.0001 m)"),
+            std::string::npos)
+      << refusal();
+  EXPECT_THROW(run_scene(s, p), std::invalid_argument);
+  s.walls[0].velocity = Vec3(1e6, 0, 1e6);  // sliding in its plane, and receding
+  EXPECT_EQ(refusal(), "no error");
+  s.walls[1].velocity = Vec3(0, 0, 1e6);  // the cylinder along its axis
+  EXPECT_EQ(refusal(), "no error");
+  s.walls[1].velocity = Vec3(300, 399, 0);  // across it, 499 m/s
+  EXPECT_EQ(refusal(), "no error");
+  s.walls[1].velocity = Vec3(300, 401, 0);
+  EXPECT_NE(refusal().find("wall cup closes on the grains"), std::string::npos) << refusal();
+}
+
 TEST(Scene, GeneratorsGiveTheRequestedPackings) {
   Scene s;
   s.particles.kind = ParticleSource::Kind::fcc;
