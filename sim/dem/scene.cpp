@@ -356,8 +356,9 @@ void validate_overlaps(const Scene& s, const Packing& packing) {
 // before any force can answer, and between two checks it can carry a grain through itself. (A plane that
 // recedes, or slides in its own plane, and a cylinder that slides along its axis, cannot.)
 void validate_wall_speeds(const Scene& s, const Packing& packing) {
-  const double time_step = scene_settings(s, packing).time_step;
   const auto& radii = packing.particles.radius;
+  if (radii.empty()) return;  // validate_packing's to refuse
+  const double time_step = scene_settings(s, packing).time_step;
   const double r_min = *std::min_element(radii.begin(), radii.end());
   const double most = s.stability.max_overlap_fraction * r_min;
   for (const Wall& w : packing_walls(s, packing)) {
