@@ -54,10 +54,10 @@ PressStatus WirePress::fail(PressStatusCode code, std::string what) {
 }
 
 void WirePress::configure(const frame::SpecimenGeometry& specimen) {
-  if (active_) throw PressError("WirePress " + transport_->endpoint() + ": configure() while active");
+  if (active_) throw PressError("press " + transport_->endpoint() + ": configure() while active");
   auto require = [&](PressStatus status, const char* step) {
     if (!status.ok())
-      throw PressError("WirePress " + transport_->endpoint() + ": " + step + ": " + status.message);
+      throw PressError("press " + transport_->endpoint() + ": " + step + ": " + status.message);
   };
   Command hello;
   hello.verb = Verb::hello;
@@ -66,7 +66,7 @@ void WirePress::configure(const frame::SpecimenGeometry& specimen) {
   // the clock decides how the host paces the frame (credit or heartbeats): one it does not know is refused
   const std::string clock = reply.fields["clock"];
   if (clock != "virtual" && clock != "real")
-    throw PressError("WirePress " + transport_->endpoint() + ": HELLO reply gives clock=" +
+    throw PressError("press " + transport_->endpoint() + ": HELLO reply gives clock=" +
                      (clock.empty() ? std::string("(none)") : clock) + ", neither virtual nor real");
   virtual_clock_ = clock == "virtual";
   Command ident;
@@ -74,7 +74,7 @@ void WirePress::configure(const frame::SpecimenGeometry& specimen) {
   require(transact(ident, &reply), "IDENT");
   std::string detail;
   if (!identity_from_fields(reply.fields, identity_, detail))
-    throw PressError("WirePress " + transport_->endpoint() + ": " + detail);
+    throw PressError("press " + transport_->endpoint() + ": " + detail);
   Command geometry;
   geometry.verb = Verb::specimen;
   geometry.specimen = specimen;

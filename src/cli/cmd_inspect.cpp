@@ -1,8 +1,11 @@
 // `pressrig inspect FILE.h5 [--json]`: summary of a run file, as text or JSON.
+#include <algorithm>
 #include <cstdint>
 #include <exception>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <string>
+#include <vector>
 
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
@@ -60,12 +63,57 @@ std::string interruption_note() {
          "crashed or was killed, or it is still recording); the samples below are what reached the disk";
 }
 
+// The --set overrides of the run (one per line in the attribute), and the files the protocol extends: two
+// runs of one protocol file with different overrides or bases are different runs.
+std::vector<std::string> overrides_of(const record::RunFile& run) {
+  std::vector<std::string> lines;
+  const std::string all = run.attribute("protocol_overrides");
+  for (std::size_t start = 0; start < all.size();) {
+    const std::size_t end = std::min(all.find('\n', start), all.size());
+    if (end > start) lines.push_back(all.substr(start, end - start));
+    start = end + 1;
+  }
+  return lines;
+}
+
+struct BaseFile {
+  std::string path, sha256;
+};
+std::vector<BaseFile> bases_of(const record::RunFile& run) {
+  std::vector<BaseFile> bases;
+  for (int n = 1;; ++n) {
+    const std::string prefix = "protocol_base" + std::to_string(n) + "_";
+    if (run.attribute(prefix + "path").empty()) break;
+    bases.push_back({run.attribute(prefix + "path"), run.attribute(prefix + "sha256")});
+  }
+  return bases;
+}
+
+// Rows or events past the valid table in a file whose run finished: the file was damaged, or cut and extended
+// again (`truncate -s`), and what the summary below counts is what was before it.
+std::string damage_note(const record::RunFile& run, const record::RunSummary& summary) {
+  if (summary.interrupted || (run.unwritten_rows() == 0 && run.unwritten_events() == 0)) return "";
+  const std::string events =
+      run.unwritten_events() ? ", and /events " + std::to_string(run.unwritten_events()) + " events," : "";
+  return "DAMAGED: the sample datasets hold " + std::to_string(run.unwritten_rows()) + " rows" + events +
+         " after the last valid one that read as never written (zeros or fill values, as a file cut and "
+         "extended by `truncate -s` reads): the samples and events below are those before them";
+}
+
 void print_text(const record::RunFile& run, const record::RunSummary& summary, std::ostream& out) {
   const auto attribute = [&run](const char* name) { return run.attribute(name); };
   out << "run file        " << run.path() << "\n"
       << "protocol        " << attribute("protocol_name") << " (" << attribute("protocol_path") << ")\n"
-      << "protocol sha256 " << attribute("protocol_sha256") << "\n"
-      << "started         " << attribute("start_time_utc") << "\n";
+      << "protocol sha256 " << attribute("protocol_sha256") << "\n";
+  for (const auto& base : bases_of(run))
+    out << "  extends       " << base.path << " (sha256 " << base.sha256 << ")\n";
+  const auto overrides = overrides_of(run);
+  if (!overrides.empty()) {
+    out << "overrides      ";
+    for (const auto& line : overrides) out << " --set " << line;
+    out << "\n";
+  }
+  out << "started         " << attribute("start_time_utc") << "\n";
   if (summary.interrupted) {
     out << "end status      " << interruption_note() << "\n";
   } else {
@@ -74,6 +122,8 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, s
     if (!attribute("end_message").empty()) out << ": " << attribute("end_message");
     out << "\n";
   }
+  if (const std::string note = damage_note(run, summary); !note.empty())
+    out << "file            " << note << "\n";
   out << "press           " << attribute("press") << " (" << attribute("press_uri") << ")\n";
   if (attribute("seed").empty()) {
     out << "specimen model  not recorded: the frame was on the wire (its own is in press)\n";
@@ -128,6 +178,13 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
   } else {
     report["seed"] = integer_from_text<std::uint64_t>(run.attribute("seed"));
   }
+  json bases = json::array();
+  for (const auto& base : bases_of(run)) bases.push_back({{"path", base.path}, {"sha256", base.sha256}});
+  report["protocol_bases"] = bases;
+  report["protocol_overrides"] = overrides_of(run);
+  report["unwritten_rows"] = run.unwritten_rows();
+  report["unwritten_events"] = run.unwritten_events();
+  report["damaged"] = !damage_note(run, summary).empty();
   report["end_status"] = summary.end_status;
   report["interrupted"] = summary.interrupted;
   const auto& sample = run.sample();
@@ -143,11 +200,13 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
   report["planned_stages"] = run.plan().size();
   json stages = json::array();
   for (const auto& stage : summary.stages)
-    stages.push_back({{"stage", stage.stage},
-                      {"name", stage.name},
-                      {"samples", stage.samples},
-                      {"first_time", stage.first_time},
-                      {"last_time", stage.last_time}});
+    stages.push_back(
+        {{"stage", stage.stage},
+         {"name", stage.name},
+         {"safe_ending", stage.stage == run.plan().size()},  // the engine's unload, no stage of the plan
+         {"samples", stage.samples},
+         {"first_time", stage.first_time},
+         {"last_time", stage.last_time}});
   report["stages"] = stages;
   json events = json::array();
   for (const auto& event : run.events())

@@ -81,6 +81,12 @@ std::string take_error_stack() {
   H5Eclear2(H5E_DEFAULT);
   if (text.empty()) return "no HDF5 error detail";
   if (std::string reason = system_reason(text); !reason.empty()) return reason;
+  // A block that fails its checksum is the file's damage, and the kB of stack below it say only where HDF5
+  // was when it found it.
+  if (text.find("incorrect metadata checksum") != std::string::npos ||
+      text.find("checksum verification failed") != std::string::npos)
+    return "damaged file: a metadata block fails its checksum (the file was cut short, or overwritten in "
+           "part)";
   std::replace(text.begin(), text.end(), '\n', ' ');  // one message, one line
   // A write that fails on a full disk leaves one such chain per chunk it could not flush, several kB of the
   // same reason: the first entries say it.

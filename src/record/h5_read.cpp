@@ -40,10 +40,13 @@ Handle open_for_reading(const std::string& path, const std::string& context, boo
       const auto size = std::filesystem::file_size(path, ignored);
       const std::uint64_t allocated = superblock_end_of_file(path);
       if (!ignored && size < allocated)
-        throw RecorderError(context + ": truncated: the file is " + std::to_string(size) +
-                            " bytes but HDF5 allocated " + std::to_string(allocated) +
-                            " (a write failed, e.g. on a full disk); `truncate -s " +
-                            std::to_string(allocated) + "` on it makes it readable");
+        throw RecorderError(
+            context + ": truncated: the file is " + std::to_string(size) + " bytes but HDF5 allocated " +
+            std::to_string(allocated) +
+            " (a write failed, e.g. on a full disk, or the file was cut); `truncate -s " +
+            std::to_string(allocated) +
+            "` on it makes it readable when it lost only its last writes (a full disk, a file "
+            "size limit); a file cut short elsewhere has lost part of what HDF5 needs");
       throw RecorderError(context + ": not a readable HDF5 file (H5Fopen failed: " + swmr_error + ")");
     }
   }

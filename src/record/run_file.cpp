@@ -26,7 +26,7 @@ std::string six_digits(double value) {
 }
 
 std::string context_of(const std::string& path) {
-  return "RunFile: '" + path + "'";
+  return "run file '" + path + "'";
 }
 
 std::map<std::string, std::string> read_run_attributes(hid_t file, const std::string& context) {
@@ -118,20 +118,30 @@ std::vector<PlanRow> read_plan(hid_t file, const std::string& context) {
   return plan;
 }
 
-std::vector<EventRow> read_events(hid_t file, const std::string& context) {
+// The events up to the first that was never written: every event has a kind and a time, and none is earlier
+// than the one before (run_end is stamped no earlier than the events it closes). Rows of zeros, as a file
+// extended past its damage reads, have neither a kind nor a place in time. `unwritten` gets the rest's count.
+std::vector<EventRow> read_events(hid_t file, const std::string& context, std::uint64_t& unwritten) {
   Handle type = layout::event_type();
   std::vector<EventRow> events;
-  for (const auto& record :
-       read_table<layout::EventRecord>(file, layout::events_dataset, type.get(), context))
-    events.push_back(
-        EventRow{record.time, fixed_text(record.kind), record.stage, fixed_text(record.message)});
+  const auto records = read_table<layout::EventRecord>(file, layout::events_dataset, type.get(), context);
+  for (const auto& record : records) {
+    EventRow event{record.time, fixed_text(record.kind), record.stage, fixed_text(record.message)};
+    if (event.kind.empty() || std::isnan(event.time) || (!events.empty() && event.time < events.back().time))
+      break;
+    events.push_back(std::move(event));
+  }
+  unwritten = records.size() - events.size();
   return events;
 }
 
 // Appends to `samples` the rows written since it was last read. The datasets are extended one after the other
 // and a crash or a reader's timing can catch them at different lengths, or extended but not yet filled (the
-// fill values): only the prefix that every column has, up to the first unwritten row, is taken.
-void read_new_samples(hid_t file, const std::string& context, SampleColumns& samples) {
+// fill values): only the prefix that every column has, up to the first unwritten row, is taken. A row is
+// written when it holds no fill value and comes after the row before it: its sequence number greater, its
+// time no earlier (rows of zeros, as a damaged file extended by `truncate -s` reads, do not). Returns the
+// rows the datasets hold.
+std::uint64_t read_new_samples(hid_t file, const std::string& context, SampleColumns& samples) {
   const std::string group_where = context + " group '/data'";
   Handle group = h5::checked_group(H5Gopen2(file, layout::data_group, H5P_DEFAULT), group_where, "H5Gopen2");
   std::array<Handle, layout::column_count> datasets;
@@ -143,7 +153,7 @@ void read_new_samples(hid_t file, const std::string& context, SampleColumns& sam
     rows = std::min(rows, h5::extent_of(datasets[i].get(), where));
   }
   const hsize_t first = samples.size();
-  if (rows <= first) return;
+  if (rows <= first) return rows;
   const hsize_t count = rows - first;
 
   SampleColumns fresh;
@@ -158,9 +168,15 @@ void read_new_samples(hid_t file, const std::string& context, SampleColumns& sam
                 context + " dataset '/data/sequence'");
 
   std::size_t written = 0;
+  const auto follows = [&](std::size_t row) {
+    if (row == 0 && samples.size() == 0) return true;
+    const std::uint64_t sequence = row > 0 ? fresh.sequence[row - 1] : samples.sequence.back();
+    const double time = row > 0 ? fresh.time[row - 1] : samples.time.back();
+    return fresh.sequence[row] > sequence && fresh.time[row] >= time;
+  };
   while (written < count && !std::isnan(fresh.time[written]) &&
          fresh.stage[written] != layout::unwritten_stage &&
-         fresh.sequence[written] != layout::unwritten_sequence)
+         fresh.sequence[written] != layout::unwritten_sequence && follows(written))
     ++written;
   auto append = [written](auto& to, auto& from) {
     from.resize(written);
@@ -178,6 +194,7 @@ void read_new_samples(hid_t file, const std::string& context, SampleColumns& sam
   append(samples.setpoint, fresh.setpoint);
   append(samples.stage, fresh.stage);
   append(samples.sequence, fresh.sequence);
+  return rows;
 }
 
 }  // namespace
@@ -191,8 +208,8 @@ RunFile RunFile::open(const std::string& path) {
   run.attributes_ = read_run_attributes(file.get(), context);
   run.sample_ = read_sample(file.get(), context);
   run.plan_ = read_plan(file.get(), context);
-  run.events_ = read_events(file.get(), context);
-  read_new_samples(file.get(), context, run.samples_);
+  run.events_ = read_events(file.get(), context, run.unwritten_events_);
+  run.dataset_rows_ = read_new_samples(file.get(), context, run.samples_);
   return run;
 }
 
@@ -202,8 +219,8 @@ void RunFile::refresh() {
   // A fresh open sees everything the writer has flushed; the end attributes and events may have changed too.
   Handle file = h5::open_for_reading(path_, context, true);
   attributes_ = read_run_attributes(file.get(), context);
-  events_ = read_events(file.get(), context);
-  read_new_samples(file.get(), context, samples_);
+  events_ = read_events(file.get(), context, unwritten_events_);
+  dataset_rows_ = read_new_samples(file.get(), context, samples_);
 }
 
 std::string RunFile::attribute(const std::string& name) const {

@@ -56,6 +56,11 @@ class RunFile {
   const std::vector<PlanRow>& plan() const { return plan_; }
   const std::vector<EventRow>& events() const { return events_; }
   const SampleColumns& samples() const { return samples_; }
+  // Rows the sample datasets hold beyond samples(), and events beyond events(), that read as unwritten: the
+  // fill values of rows allocated but not yet written (normal while a run writes), or zeros where a damaged
+  // file was extended (`truncate -s`) past what reached the disk. In a finished file, a sign of damage.
+  std::uint64_t unwritten_rows() const { return dataset_rows_ - samples_.size(); }
+  std::uint64_t unwritten_events() const { return unwritten_events_; }
 
  private:
   std::string path_;
@@ -64,6 +69,8 @@ class RunFile {
   std::vector<PlanRow> plan_;
   std::vector<EventRow> events_;
   SampleColumns samples_;
+  std::uint64_t dataset_rows_ = 0;
+  std::uint64_t unwritten_events_ = 0;
 };
 
 }  // namespace pressrig::record

@@ -147,7 +147,7 @@ const void* column_data(const SampleBlock& block, std::size_t column, std::size_
 std::unique_ptr<RunFileWriter> RunFileWriter::create(const std::string& path, const protocol::StagePlan& plan,
                                                      const RunMetadata& meta) {
   h5::silence_error_printing();
-  const std::string context = "RunRecorder: run file '" + path + "'";
+  const std::string context = "run file '" + path + "'";
   std::unique_ptr<RunFileWriter> writer(new RunFileWriter(path));
 
   writer->file_ = h5::create_file(path, context, writer->lock_);

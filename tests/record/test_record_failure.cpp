@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 #include <tuple>
+#include <vector>
 
 #include "record/file_layout.hpp"
 #include "record/run_file.hpp"
@@ -142,6 +143,74 @@ TEST(RunRecorderFailure, AFileRemovedWhileItWasWrittenIsReported) {
             std::string::npos)
       << error;
   EXPECT_EQ(recorder->samples_in_file(), 0u);
+}
+
+// Overwrites rows [from, end) of dataset `name` with zero bytes, as a file cut short and extended again by
+// `truncate -s` reads where its data had been.
+void zero_rows_from(hid_t file, const std::string& name, hsize_t from) {
+  const hid_t dataset = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+  ASSERT_GE(dataset, 0) << name;
+  const hid_t space = H5Dget_space(dataset);
+  hsize_t rows = 0;
+  H5Sget_simple_extent_dims(space, &rows, nullptr);
+  ASSERT_GT(rows, from) << name;
+  const hsize_t count = rows - from;
+  H5Sselect_hyperslab(space, H5S_SELECT_SET, &from, nullptr, &count, nullptr);
+  const hid_t memory = H5Screate_simple(1, &count, nullptr);
+  const hid_t type = H5Dget_type(dataset);
+  const std::vector<unsigned char> zeros(count * H5Tget_size(type), 0);
+  EXPECT_GE(H5Dwrite(dataset, type, memory, space, H5P_DEFAULT, zeros.data()), 0) << name;
+  H5Tclose(type);
+  H5Sclose(memory);
+  H5Sclose(space);
+  H5Dclose(dataset);
+}
+
+// A probe cut a finished run file short and followed the advice to extend it again: the rows past the cut
+// read as zeros, and inspect showed them as samples (time running back to 0 s, every one in stage 0) and the
+// events as empty ones. A row that does not follow the one before (its sequence number not greater, its time
+// earlier) is no sample, nor an event without a kind; the reader counts what it left out.
+TEST(RunFileCorruption, RowsOfZerosAfterTheValidTableAreLeftOutAndCounted) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("zeroed.h5");
+  {
+    auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+    for (std::uint64_t i = 0; i < 100; ++i) {
+      if (i % 25 == 0)
+        recorder->add_event({1e-3 * static_cast<double>(i), EventKind::stage_start, 0, "stage"});
+      recorder->append(synthetic_sample(i));
+    }
+    std::string error;
+    ASSERT_TRUE(recorder->finish(EndStatus::completed, "", error)) << error;
+  }
+  const RunFile whole = RunFile::open(path);
+  ASSERT_EQ(whole.samples().size(), 100u);
+  EXPECT_EQ(whole.unwritten_rows(), 0u);
+  const std::size_t events = whole.events().size();
+  ASSERT_GE(events, 4u);
+  EXPECT_EQ(whole.unwritten_events(), 0u);
+  {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    for (const auto& column : layout::columns) zero_rows_from(file, std::string("/data/") + column.name, 60);
+    zero_rows_from(file, layout::events_dataset, 2);
+    H5Fclose(file);
+  }
+  const RunFile damaged = RunFile::open(path);
+  EXPECT_EQ(damaged.samples().size(), 60u);
+  EXPECT_EQ(damaged.samples().time.back(), whole.samples().time[59]);
+  EXPECT_EQ(damaged.unwritten_rows(), 40u);
+  EXPECT_EQ(damaged.events().size(), 2u);
+  EXPECT_EQ(damaged.unwritten_events(), events - 2);
+
+  // a sequence number that steps back, or a time that does, ends the table there too
+  {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    zero_rows_from(file, "/data/sequence", 30);  // rows 30..59 now have sequence 0, their times still rise
+    H5Fclose(file);
+  }
+  EXPECT_EQ(RunFile::open(path).samples().size(), 30u);
 }
 
 TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
