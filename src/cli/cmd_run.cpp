@@ -48,7 +48,8 @@ constexpr const char* run_usage =
     "                            or F times real time (e.g. 10x; at least 0.5x)\n"
     "  --set NAME=VALUE          set a protocol parameter, e.g. --set confining=\"1 MPa\", repeatable\n"
     "  --out FILE.h5             output file (default: PROTOCOL-STEM-<UTC time>.h5 in the current "
-    "directory)\n"
+    "directory,\n"
+    "                            with -2, -3... added when a run started in the same second has it)\n"
     "  --overwrite               replace FILE.h5 if it exists\n"
     "  --quiet                   no progress display\n"
     "  --verbose                 log the engine's decisions to stderr\n"
@@ -183,7 +184,17 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   }
 
   if (parsed.out.empty()) {
-    parsed.out = std::filesystem::path(parsed.protocol).stem().string() + "-" + utc_now("%Y%m%dT%H%M%SZ") + ".h5";
+    // a name of its own: two runs started within one second must not meet at one file, whose "exists, use
+    // --overwrite" would have the second destroy the first
+    const std::string stem =
+        std::filesystem::path(parsed.protocol).stem().string() + "-" + utc_now("%Y%m%dT%H%M%SZ");
+    parsed.out = stem + ".h5";
+    for (int n = 2; std::filesystem::exists(parsed.out); ++n)
+      parsed.out = stem + "-" + std::to_string(n) + ".h5";
+  }
+  if (std::filesystem::is_directory(parsed.out)) {
+    err << "pressrig run: --out " << parsed.out << " is a directory; name a FILE.h5\n";
+    return exit_usage;
   }
   std::vector<InputFile> inputs = {{parsed.protocol, "the protocol file"}};
   for (const auto& base : plan.base_sources) inputs.push_back({base.path, "a file the protocol extends"});

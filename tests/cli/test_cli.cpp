@@ -3,8 +3,10 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -167,6 +169,32 @@ TEST_F(CliTest, AStageThePressRefusesIsNamedWithItsPlace) {
   EXPECT_NE(run.out.find("at most 100 Hz"), std::string::npos) << run.out;
   const auto runfile = record::RunFile::open(file);
   EXPECT_EQ(runfile.attribute("end_status"), "failed");
+}
+
+// Two runs started within one second had one default name: the second was refused with "exists (use
+// --overwrite to replace it)", advice that would have destroyed the first. A default name is never taken.
+TEST_F(CliTest, TheDefaultOutputNameIsNeverOneThatExists) {
+  std::vector<std::string> taken;
+  const auto now = std::chrono::system_clock::now();
+  for (int s = 0; s <= 10; ++s) {  // this second and the next ten, whichever the run starts in
+    const std::time_t t = std::chrono::system_clock::to_time_t(now + std::chrono::seconds(s));
+    char stamp[32];
+    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", std::gmtime(&t));
+    taken.push_back(out(std::string("smoke-") + stamp + ".h5"));
+    std::ofstream(taken.back()) << "an earlier run";
+  }
+  const auto run =
+      run_process("/bin/sh", {"-c", "cd '" + dir.string() + "' && exec '" + exe + "' run '" + source_dir +
+                                        "/protocols/smoke.json' --speed max --quiet"});
+  EXPECT_EQ(run.exit_code, 0) << run.out << run.err;
+  for (const auto& path : taken) EXPECT_EQ(test::read_text(path), "an earlier run") << path;
+  std::size_t second_names = 0;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().filename().string().ends_with("-2.h5")) {
+      ++second_names;
+      EXPECT_EQ(record::RunFile::open(entry.path().string()).attribute("end_status"), "completed");
+    }
+  EXPECT_EQ(second_names, 1u) << run.out;
 }
 
 TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
