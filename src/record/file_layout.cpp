@@ -55,6 +55,9 @@ h5::Handle plan_type() {
   insert(type.get(), "frequency", offsetof(PlanRecord, frequency), H5T_NATIVE_DOUBLE);
   insert(type.get(), "cycles", offsetof(PlanRecord, cycles), H5T_NATIVE_UINT64);
   insert(type.get(), "duration", offsetof(PlanRecord, duration), H5T_NATIVE_DOUBLE);
+  insert(type.get(), "target_is_relative", offsetof(PlanRecord, target_is_relative), H5T_NATIVE_UINT8);
+  insert(type.get(), "sample_rate", offsetof(PlanRecord, sample_rate), H5T_NATIVE_DOUBLE);
+  insert(type.get(), "stream_rate", offsetof(PlanRecord, stream_rate), H5T_NATIVE_DOUBLE);
   return type;
 }
 

@@ -83,6 +83,10 @@ struct PlanRecord {
   double frequency;
   std::uint64_t cycles;
   double duration;
+  // 1 when `target` is an increment from the setpoint at the stage's start (a `by` step), 0 when absolute
+  std::uint8_t target_is_relative;
+  double sample_rate;  // Hz: the samples the file keeps (NaN: log-spaced in time)
+  double stream_rate;  // Hz: the frame's stream, one `sequence` number per sample
 };
 
 // Compound types matching the records, used both in memory and in the file.

@@ -107,13 +107,26 @@ std::vector<Record> read_table(hid_t file, const char* name, hid_t type, const s
   return rows;
 }
 
+// Whether the file's /plan has `member` (files from before 2026-12-24 have no rates and no relative flag,
+// which the read then leaves as the record's zeros).
+bool plan_has_member(hid_t file, const char* member, const std::string& context) {
+  const std::string where = context + " dataset '" + layout::plan_dataset + "'";
+  Handle dataset = h5::checked_dataset(H5Dopen2(file, layout::plan_dataset, H5P_DEFAULT), where, "H5Dopen2");
+  Handle type = h5::checked_type(H5Dget_type(dataset.get()), where, "H5Dget_type");
+  return H5Tget_member_index(type.get(), member) >= 0;
+}
+
 std::vector<PlanRow> read_plan(hid_t file, const std::string& context) {
   Handle type = layout::plan_type();
+  const bool has_rates = plan_has_member(file, "stream_rate", context);
   std::vector<PlanRow> plan;
   for (const auto& record : read_table<layout::PlanRecord>(file, layout::plan_dataset, type.get(), context)) {
     plan.push_back(PlanRow{record.index, fixed_text(record.name), fixed_text(record.kind),
                            fixed_text(record.control), record.target, record.rate, record.mean,
-                           record.amplitude, record.frequency, record.cycles, record.duration});
+                           record.amplitude, record.frequency, record.cycles, record.duration,
+                           record.target_is_relative != 0, record.sample_rate, record.stream_rate});
+    if (!has_rates)
+      plan.back().sample_rate = plan.back().stream_rate = std::numeric_limits<double>::quiet_NaN();
   }
   return plan;
 }

@@ -26,6 +26,9 @@ struct PlanRow {
   double frequency = 0.0;
   std::uint64_t cycles = 0;
   double duration = 0.0;
+  bool target_is_relative = false;  // target is an increment from the setpoint at the stage's start
+  double sample_rate = 0.0;         // Hz kept (NaN: log-spaced; also NaN in files from before 2026-12-24)
+  double stream_rate = 0.0;         // Hz streamed (NaN in files from before 2026-12-24)
 };
 
 struct EventRow {

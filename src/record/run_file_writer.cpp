@@ -89,6 +89,10 @@ layout::PlanRecord plan_record(const protocol::PlannedStage& stage) {
   row.frequency = stage.segment.frequency;
   row.cycles = stage.segment.cycles;
   row.duration = stage.segment.duration;
+  row.target_is_relative = stage.segment.target_is_relative ? 1 : 0;
+  row.sample_rate =
+      stage.acquisition.log_spaced ? std::numeric_limits<double>::quiet_NaN() : stage.acquisition.rate;
+  row.stream_rate = stage.acquisition.stream_rate();
   return row;
 }
 
@@ -115,6 +119,8 @@ void write_plan(hid_t file, const protocol::StagePlan& plan, const std::string& 
   h5::write_string_attribute(dataset.get(), "frequency_units", "Hz", where);
   h5::write_string_attribute(dataset.get(), "cycles_units", "1 (0 = bounded by duration or conditions only)", where);
   h5::write_string_attribute(dataset.get(), "duration_units", "s (NaN = no time bound)", where);
+  h5::write_string_attribute(dataset.get(), "sample_rate_units", "Hz (NaN = log-spaced in time)", where);
+  h5::write_string_attribute(dataset.get(), "stream_rate_units", "Hz", where);
 }
 
 const void* fill_value(layout::ColumnType type) {

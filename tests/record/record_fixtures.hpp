@@ -48,6 +48,18 @@ inline protocol::StagePlan compaction_plan() {
   cycle.segment.amplitude = 1013.5;
   cycle.segment.frequency = 1.0;
   cycle.segment.cycles = 3600;
+  cycle.acquisition.rate = 0.5;  // kept at 0.5 Hz, streamed at 10
+
+  protocol::PlannedStage step;
+  step.index = 3;
+  step.name = "jump";
+  step.kind = protocol::StageKind::step;
+  step.control = protocol::StageControl::strain;
+  step.segment.kind = frame::SegmentKind::step;
+  step.segment.mode = frame::ControlMode::strain;
+  step.segment.target = 1.76e-3;  // `by`: an increment
+  step.segment.target_is_relative = true;
+  step.segment.rate = 9.8e-3;
 
   protocol::PlannedStage hold;
   hold.index = 2;
@@ -56,8 +68,9 @@ inline protocol::StagePlan compaction_plan() {
   hold.control = protocol::StageControl::strain;
   hold.segment.mode = frame::ControlMode::strain;
   hold.segment.duration = 60.0;
+  hold.acquisition.log_spaced = true;
 
-  plan.stages = {ramp, cycle, hold};
+  plan.stages = {ramp, cycle, hold, step};
   return plan;
 }
 

@@ -63,7 +63,7 @@ TEST(RunRecorderRoundTrip, SamplesEventsPlanAndSampleBlockReadBackExactly) {
   EXPECT_EQ(run.events()[2].kind, "run_end");
 
   const auto plan = compaction_plan();
-  ASSERT_EQ(run.plan().size(), 3u);
+  ASSERT_EQ(run.plan().size(), 4u);
   EXPECT_EQ(run.plan()[0].name, "approach");
   EXPECT_EQ(run.plan()[0].kind, "ramp");
   EXPECT_EQ(run.plan()[0].control, "stress");
@@ -77,6 +77,16 @@ TEST(RunRecorderRoundTrip, SamplesEventsPlanAndSampleBlockReadBackExactly) {
   EXPECT_EQ(run.plan()[2].index, 2u);
   EXPECT_EQ(run.plan()[2].control, "strain");
   EXPECT_EQ(run.plan()[2].duration, 60.0);
+  // which targets are increments, and the rates the stages keep and stream at (a probe found neither)
+  EXPECT_FALSE(run.plan()[0].target_is_relative);
+  EXPECT_TRUE(run.plan()[3].target_is_relative);
+  EXPECT_EQ(run.plan()[3].target, 1.76e-3);
+  EXPECT_EQ(run.plan()[0].sample_rate, 100.0);
+  EXPECT_EQ(run.plan()[0].stream_rate, 100.0);
+  EXPECT_EQ(run.plan()[1].sample_rate, 0.5);
+  EXPECT_EQ(run.plan()[1].stream_rate, 10.0);
+  EXPECT_TRUE(std::isnan(run.plan()[2].sample_rate));
+  EXPECT_EQ(run.plan()[2].stream_rate, 1000.0);
 
   EXPECT_EQ(run.sample().cup_diameter, plan.sample.cup_diameter);
   EXPECT_EQ(run.sample().height, plan.sample.height);

@@ -107,7 +107,7 @@ TEST(RunFileSwmr, AWriterKilledMidRunLeavesAReadableFileWithEverythingFlushedBef
   EXPECT_GE(run.samples().size(), appended_a_second_before);
   EXPECT_LE(run.samples().size(), reports.back().appended);
   expect_consistent_prefix(run.samples());
-  ASSERT_EQ(run.plan().size(), 3u);
+  ASSERT_EQ(run.plan().size(), 4u);
 }
 
 }  // namespace
