@@ -210,19 +210,21 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
         << dem_scene::accurate_time_step_rayleigh
         << " t_R the stresses of a dense packing drift from their converged values (the LAMMPS packing's "
            "pressure by 7.7 % at 0.83 t_R; docs/dem.md, \"Stability and the time step\")\n";
-  const dem_scene::DemRunInfo info{
-      loaded.scene.name,
-      loaded.path,
-      loaded.text,
-      loaded.sha256,
-      version,
-      dem_scene::utc_now_iso8601(),
-      prepared.grains,
-      prepared.time_step,
-      prepared.rayleigh_time,
-      loaded.scene.steps,
-      loaded.scene.threads,
-      loaded.scene.particles.kind == dem::ParticleSource::Kind::state ? loaded.scene.particles.path : ""};
+  const dem_scene::DemRunInfo info{loaded.scene.name,
+                                   loaded.path,
+                                   loaded.text,
+                                   loaded.sha256,
+                                   version,
+                                   dem_scene::utc_now_iso8601(),
+                                   prepared.grains,
+                                   prepared.time_step,
+                                   prepared.rayleigh_time,
+                                   loaded.scene.steps,
+                                   loaded.scene.threads,
+                                   prepared.continued_from,
+                                   prepared.continued_info.scene_sha256,
+                                   prepared.continued_info.written_time,
+                                   prepared.packing.continued ? prepared.packing.continued->steps : 0};
   // The state is written when the run ends: a place it cannot go is found now, not after the whole run.
   if (!parsed.state_out.empty())
     if (const std::string problem = dem_scene::dem_state_file_problem(parsed.state_out); !problem.empty()) {
@@ -279,6 +281,10 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     } else if (result.stopped) {
       status = dem_scene::end_aborted;
       code = exit_aborted;
+      // the file says why it ended, as a blown-up or failed run's does
+      result.stability.message = "interrupted (Ctrl-C or SIGTERM) after step " +
+                                 std::to_string(result.steps_done) + " of " +
+                                 std::to_string(loaded.scene.steps);
       err << "pressrig dem: interrupted after step " << result.steps_done << " of " << loaded.scene.steps
           << "; " << parsed.out << " keeps what was recorded until then\n";
     } else if (!result.stability.ok()) {

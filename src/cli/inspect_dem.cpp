@@ -37,8 +37,16 @@ void print_text(const DemRunSummary& run, std::ostream& out) {
   const auto attribute = [&run](const char* name) { return run.attribute(name); };
   out << "run file        " << run.path << "\n"
       << "DEM scene       " << attribute("scene_name") << " (" << attribute("scene_file") << ")\n"
-      << "scene sha256    " << attribute("scene_sha256") << "\n"
-      << "started         " << attribute("start_time") << "\n";
+      << "scene sha256    " << attribute("scene_sha256") << "\n";
+  if (!attribute("continued_from").empty()) {
+    out << "continued from  " << attribute("continued_from");
+    if (!attribute("continued_from_step").empty())
+      out << " (step " << attribute("continued_from_step") << ", written "
+          << attribute("continued_from_written_time") << " by a scene of sha256 "
+          << attribute("continued_from_scene_sha256") << ")";
+    out << "\n";
+  }
+  out << "started         " << attribute("start_time") << "\n";
   if (run.interrupted()) {
     out << "end status      " << interrupted_text << "\n";
   } else {
@@ -83,8 +91,13 @@ nlohmann::json to_json(const DemRunSummary& run) {
   nlohmann::json report;
   report["file"] = run.path;
   for (const char* name : {"format", "scene_name", "scene_file", "scene_sha256", "software_version",
+                           "continued_from", "continued_from_scene_sha256", "continued_from_written_time",
                            "start_time", "end_time", "end_status", "blowup_message"})
     report[name] = run.attribute(name);
+  report["continued_from_step"] =
+      run.attribute("continued_from_step").empty()
+          ? nlohmann::json()
+          : nlohmann::json(integer_from_text<std::uint64_t>(run.attribute("continued_from_step")));
   for (const char* name :
        {"format_version", "grains", "threads", "steps_requested", "steps_done", "blowup_step"})
     report[name] = integer_from_text<std::uint64_t>(run.attribute(name));

@@ -105,6 +105,13 @@ DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::mo
   h5::write_string_attribute(root, "scene_sha256", info.scene_sha256, context);
   h5::write_string_attribute(root, "software_version", info.software_version, context);
   h5::write_string_attribute(root, "continued_from", info.continued_from, context);
+  if (!info.continued_from.empty()) {
+    h5::write_string_attribute(root, "continued_from_scene_sha256", info.continued_from_scene_sha256,
+                               context);
+    h5::write_string_attribute(root, "continued_from_written_time", info.continued_from_written_time,
+                               context);
+    h5::write_uint64_attribute(root, "continued_from_step", info.continued_from_step, context);
+  }
   h5::write_string_attribute(root, "start_time", info.start_time, context);
   h5::write_uint64_attribute(root, "grains", info.grains, context);
   h5::write_double_attribute(root, "time_step", info.time_step, context);

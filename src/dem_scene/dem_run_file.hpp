@@ -43,7 +43,11 @@ struct DemRunInfo {
   double rayleigh_time = 0.0;  // [s], the grains' shortest (each grain's own density)
   std::uint64_t steps_requested = 0;
   int threads = 1;
-  std::string continued_from;  // the state file a continued scene starts from; "" for any other source
+  std::string continued_from;  // the state file a continued scene starts from (absolute); "" otherwise
+  // of that state, as the run that saved it recorded: its scene's SHA-256, when it was written, its step
+  std::string continued_from_scene_sha256;
+  std::string continued_from_written_time;
+  std::uint64_t continued_from_step = 0;
 };
 
 // How a run ended, as written to the root attribute `end_status`.

@@ -133,8 +133,9 @@ std::string memory_problem(std::uint64_t grains, std::uint64_t available_bytes) 
 namespace {
 
 // A state file's grains and box, with the rest of the saved system in `continued`.
-dem::Packing continued_packing(const std::string& path) {
+dem::Packing continued_packing(const std::string& path, DemStateInfo& info) {
   LoadedDemState saved = read_dem_state_file(path);
+  info = saved.info;
   try {  // here, before any output file exists, not when the run builds its system
     dem::validate_state(saved.state);
   } catch (const std::invalid_argument& bad) {
@@ -156,6 +157,7 @@ PreparedScene prepare_scene(const LoadedScene& loaded) {
 PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_bytes) {
   const dem::Scene& s = loaded.scene;
   dem::Packing packing;
+  DemStateInfo continued_info;
   const auto at = [&](const std::string& pointer, const std::string& message) {
     const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find(pointer);
     return SceneError({{loaded.path, where.line, where.column, pointer, message}});
@@ -170,8 +172,9 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
   if (const std::string problem = memory_problem(generated, available_bytes); !problem.empty())
     throw at("/particles", problem);
   try {
-    packing = s.particles.kind == dem::ParticleSource::Kind::state ? continued_packing(s.particles.path)
-                                                                   : dem::build_packing(s);
+    packing = s.particles.kind == dem::ParticleSource::Kind::state
+                  ? continued_packing(s.particles.path, continued_info)
+                  : dem::build_packing(s);
   } catch (const std::bad_alloc&) {
     throw at("/particles", "out of memory while building the grains");
   } catch (const std::exception& problem) {
@@ -194,6 +197,12 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
     }
   }
   PreparedScene prepared;
+  if (s.particles.kind == dem::ParticleSource::Kind::state) {
+    std::error_code ignored;
+    prepared.continued_from =
+        std::filesystem::absolute(s.particles.path, ignored).lexically_normal().string();
+    prepared.continued_info = continued_info;
+  }
   prepared.packing = std::move(packing);
   prepared.grains = prepared.packing.particles.size();
   const dem::GrainTime shortest = dem::shortest_rayleigh_time(s.material, prepared.packing.particles);

@@ -15,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dem_scene/dem_state_file.hpp"
 #include "protocol/diagnostic.hpp"
 #include "sim/dem/scene.hpp"
 
@@ -61,6 +62,10 @@ struct PreparedScene {
   std::size_t grains = 0;
   double time_step = 0.0;      // [s], as run_scene will choose it
   double rayleigh_time = 0.0;  // [s], the grains' shortest (each grain's own density)
+  // A continued scene's state file: its absolute path and what the run that saved it wrote of itself, for
+  // the run file's provenance (a relative path names nothing once the directory changes). Empty otherwise.
+  std::string continued_from;
+  DemStateInfo continued_info;
 };
 
 // Builds the packing (reading the particle file or running the generator), checks it and the time step;

@@ -376,6 +376,11 @@ TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
   const std::uint64_t steps_done = std::stoull(root.at("steps_done"));
   EXPECT_GT(steps_done, 0u);
   EXPECT_LT(steps_done, 20000000u);
+  // the file says why it ended, as a blown-up run's does (it had been empty)
+  EXPECT_NE(root.at("blowup_message")
+                .find("interrupted (Ctrl-C or SIGTERM) after step " + std::to_string(steps_done)),
+            std::string::npos)
+      << root.at("blowup_message");
   const auto steps = file.uint64s("/thermo/step");
   ASSERT_FALSE(steps.empty());
   EXPECT_EQ(steps.size(), steps_done / 100 + 1);  // every 100 steps from step 0: none lost

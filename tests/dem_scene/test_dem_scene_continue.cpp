@@ -71,6 +71,19 @@ TEST(DemContinue, AContinuedRunRecordsTheRowsOfTheRunThatNeverStopped) {
   EXPECT_GT(through.doubles("/thermo/sliding_fraction")[20], 0.0) << "contacts should slide";
   EXPECT_EQ(second.root_attributes().at("continued_from"), state);
   EXPECT_EQ(through.root_attributes().at("continued_from"), "");
+  // which state it was, once the file at that path is replaced: its step, when and by which scene it was
+  // saved
+  EXPECT_EQ(second.root_attributes().at("continued_from_step"), "500");
+  EXPECT_EQ(second.root_attributes().at("continued_from_scene_sha256"),
+            RunFileReader(half).root_attributes().at("scene_sha256"));
+  EXPECT_FALSE(second.root_attributes().at("continued_from_written_time").empty());
+  EXPECT_EQ(through.root_attributes().count("continued_from_step"), 0u);
+  // a state named relative to its scene is recorded by its absolute path, which names it from anywhere
+  const std::string relative = dir.file("relative.h5");
+  ASSERT_EQ(run_dem({dir.write("relative.json", continued_scene("state.h5", 50)), "--out", relative}).code,
+            cli::exit_ok);
+  EXPECT_EQ(RunFileReader(relative).root_attributes().at("continued_from"),
+            std::filesystem::absolute(state).lexically_normal().string());
 }
 
 // A run interrupted, or given a length, that is not a multiple of its intervals: the continued scene still
