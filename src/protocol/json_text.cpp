@@ -70,6 +70,12 @@ std::string control_character_in(std::string_view text, bool allow_line_breaks) 
 
 std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::json& document) {
   using Kind = JsonTextProblem::Kind;
+  // A run or state file named where a protocol or a scene belongs: its bytes made "JSON nested deeper than 64
+  // levels" or a syntax error of some line, which says nothing of the mistake.
+  if (text.starts_with(std::string_view("\x89HDF\r\n\x1a\n", 8)))
+    return JsonTextProblem{Kind::syntax, 0,
+                           "an HDF5 file, not JSON text (a run file or a state file, where a protocol or a "
+                           "scene belongs?)"};
   if (const auto deep = offset_beyond_nesting(text, max_json_nesting); deep != std::string_view::npos)
     return JsonTextProblem{Kind::too_deep, deep,
                            "JSON nested deeper than " + std::to_string(max_json_nesting) + " levels"};

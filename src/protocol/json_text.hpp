@@ -25,7 +25,7 @@ struct JsonTextProblem {
                         // range: ..."
 };
 
-// Parses `text` into `document`, or says why it cannot.
+// Parses `text` into `document`, or says why it cannot (an HDF5 file, named by mistake, is said to be one).
 std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::json& document);
 
 // The JSON text of a value for a message, cut to 60 bytes.

@@ -69,6 +69,14 @@ bool WriterLock::names_the_file_at(const std::string& path) const {
 
 std::string WriterLock::replaced_file_message(const std::string& path, const std::string& context) const {
   if (names_the_file_at(path)) return {};
+  // Still linked somewhere (renamed, or moved aside for another file at its path): what was recorded is in
+  // it, under whatever name it has now. Unlinked: it went with the file.
+  struct stat opened {};
+  if (fd_ >= 0 && ::fstat(fd_, &opened) == 0 && opened.st_nlink > 0)
+    return context +
+           ": the file was renamed, or another file put at its path, while it was written; what was recorded "
+           "is in the file under its new name (inode " +
+           std::to_string(opened.st_ino) + "), not at " + path;
   return context + ": the file was removed or replaced while it was written; what was recorded is not at " +
          path;
 }

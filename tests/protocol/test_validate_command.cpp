@@ -216,6 +216,15 @@ TEST(ValidateCommand, ADamagedByteIsShownEscapedInTheSyntaxError) {
   EXPECT_EQ(as_text.err.find('\x1B'), std::string::npos) << as_text.err;
 }
 
+// A run file named where the protocol belongs had been "JSON nested deeper than 64 levels" at some line.
+TEST(ValidateCommand, AnHdf5FileIsSaidToBeOne) {
+  const std::string path = scratch_protocol("hdf5", std::string("\x89HDF\r\n\x1a\n\0\0\0\0[[[[[[", 20));
+  const auto r = run({path});
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.code, cli::exit_invalid_input);
+  EXPECT_NE(r.err.find(path + ":1:1: an HDF5 file, not JSON text"), std::string::npos) << r.err;
+}
+
 TEST(Displayable, KeepsValidCharactersAndEscapesEveryOtherByte) {
   using pressrig::protocol::displayable;
   EXPECT_EQ(displayable("355 \xC2\xB5m, 20 \xE2\x84\x83, \xF0\x9F\x94\xA9"),

@@ -213,6 +213,27 @@ TEST(RunFileCorruption, RowsOfZerosAfterTheValidTableAreLeftOutAndCounted) {
   EXPECT_EQ(RunFile::open(path).samples().size(), 30u);
 }
 
+// Renamed while the run wrote it: the samples are in the file under its new name, and the message had said
+// they were lost ("removed or replaced ... not at PATH").
+TEST(RunRecorderFailure, AFileRenamedWhileItWasWrittenIsSaidToHoldTheRecordUnderItsNewName) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("renamed.h5"), moved = scratch.file("moved.h5");
+  auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+  for (std::uint64_t i = 0; i < 1000; ++i) recorder->append(synthetic_sample(i));
+  std::filesystem::rename(path, moved);
+  std::string error;
+  EXPECT_FALSE(recorder->finish(EndStatus::completed, "done", error));
+  EXPECT_NE(
+      error.find("the file was renamed, or another file put at its path, while it was written; what was "
+                 "recorded is in the file under its new name"),
+      std::string::npos)
+      << error;
+  EXPECT_NE(error.find("not at " + path), std::string::npos) << error;
+  const RunFile run = RunFile::open(moved);
+  EXPECT_EQ(run.samples().size(), 1000u);
+  EXPECT_EQ(run.attribute("end_status"), "completed");
+}
+
 TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("flipped.h5");
