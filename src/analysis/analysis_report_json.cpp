@@ -45,6 +45,14 @@ json relaxation(const RelaxationResult& r) {
   };
 }
 
+// The unit of a /plan row's values, those of the frame mode its control runs in (a stress stage runs in load
+// control): the one pair of keys whose unit a key cannot name, `mean_si` and `amplitude_si`, says it beside.
+const char* mode_unit(const std::string& control) {
+  if (control == "position") return "m";
+  if (control == "load" || control == "stress") return "N";
+  return "1";
+}
+
 json compaction(const CompactionResult& c) {
   const LogSlope& s = c.slope;
   return {
@@ -53,6 +61,7 @@ json compaction(const CompactionResult& c) {
       {"control", c.control},
       {"mean_si", number(c.mean)},
       {"amplitude_si", number(c.amplitude)},
+      {"mean_amplitude_units", mode_unit(c.control)},
       {"stress_amplitude_Pa", number(c.stress_amplitude)},
       {"frequency_Hz", number(c.frequency)},
       {"duration_s", number(c.duration)},
@@ -81,6 +90,7 @@ json release(const ReleaseResult& r) {
       {"final_height_m", number(r.final_height)},
       {"volume_fraction", number(r.volume_fraction)},
       {"cycle_amplitude_si", number(r.cycle_amplitude)},
+      {"cycle_amplitude_units", mode_unit(r.cycle_control)},
       {"cycle_stress_amplitude_Pa", number(r.cycle_stress_amplitude)},
   };
 }

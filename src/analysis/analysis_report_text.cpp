@@ -59,10 +59,11 @@ void write_compactions(std::ostream& out, const RunAnalysis& analysis) {
   out << "\nCycle stages: cycle-averaged height h = h1 - b ln t, t in s from the stage start\n";
   for (const CompactionResult& c : analysis.compactions) {
     out << "  stage " << c.stage << quoted(c.name) << ": " << c.control << " amplitude ";
-    if (!std::isnan(c.stress_amplitude)) {
+    if (c.control == "stress" && !std::isnan(c.stress_amplitude)) {
       out << value(c.stress_amplitude * 1e-6) << " MPa";
-    } else {
-      out << value(c.amplitude) << (c.control == "position" ? " m" : "");
+    } else {  // a load cycle's amplitude is a load, with the stress it makes beside it
+      out << value(c.amplitude) << (c.control == "position" ? " m" : c.control == "load" ? " N" : "");
+      if (!std::isnan(c.stress_amplitude)) out << " (stress " << value(c.stress_amplitude * 1e-6) << " MPa)";
     }
     out << ", " << value(c.frequency) << " Hz, " << c.height.t.size() << " cycle averages over "
         << value(c.duration) << " s\n";

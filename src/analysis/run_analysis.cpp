@@ -218,6 +218,7 @@ RunAnalysis analyze_run(const RunInput& in, const AnalysisOptions& options) {
       result.volume_fraction =
           volume_fraction(input.sample.mass, input.sample.density, area, result.final_height);
       result.cycle_amplitude = rows[c].amplitude;
+      result.cycle_control = rows[c].control;
       result.cycle_stress_amplitude = analysis.compactions.back().stress_amplitude;
       analysis.releases.push_back(result);
       break;

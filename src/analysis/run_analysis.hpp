@@ -100,6 +100,7 @@ struct ReleaseResult {
   double final_height = not_available;  // m
   double volume_fraction = not_available;
   double cycle_amplitude = not_available;         // SI of the cycle's control
+  std::string cycle_control;                      // that control ("" when there is no cycle)
   double cycle_stress_amplitude = not_available;  // Pa
 };
 
