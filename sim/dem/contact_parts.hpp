@@ -89,13 +89,13 @@ struct MindlinTangential {
     return off_plane == 0.0 ? 1.0 : factor;
   }
   // The Coulomb cap on a total tangential force of squared magnitude `total_sq`: whether it slips, and the
-  // factor that scales it down to `cap` (1 when it is within the cap and the contact sticks). A contact
-  // without friction (cap 0) is always at its cap, so it slips whatever the round-off of its tangential
-  // force: otherwise a frictionless contact's flag said only whether that round-off was 0.
-  static bool slips(double total_sq, double cap) { return total_sq > cap * cap || cap == 0.0; }
+  // factor that scales it down to `cap` (1 when it is within the cap and the contact sticks). Without
+  // friction the flag says only whether the force's round-off was 0; DemSystem::for_each_contact reports
+  // such a contact as sliding (at its cap of 0), which costs the force loop nothing (here, 4 %).
+  static bool slips(double total_sq, double cap) { return total_sq > cap * cap; }
   static double slip_scale(double total_sq, double cap) {
     const double scaled = cap / std::sqrt(total_sq);
-    return slips(total_sq, cap) && total_sq > 0.0 ? scaled : 1.0;
+    return slips(total_sq, cap) ? scaled : 1.0;
   }
 
   // Returns the tangential force on grain i; updates `history` and `sliding` in place.

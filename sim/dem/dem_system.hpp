@@ -286,7 +286,8 @@ void DemSystem::for_each_contact(Visitor&& visit) const {
       const double overlap = p.radius[i] + p.radius[j] - r;
       const double r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
       visit(ContactView{i, static_cast<std::int64_t>(j), branch, nl.contact_force[k], branch / r, overlap,
-                        std::sqrt(r_eff * std::max(overlap, 0.0)), nl.entries[k].sliding != 0});
+                        std::sqrt(r_eff * std::max(overlap, 0.0)),
+                        nl.entries[k].sliding != 0 || grain_law_.tangential.friction == 0.0});
     }
   }
   for_each_wall_contact(visit);
@@ -303,7 +304,8 @@ void DemSystem::for_each_wall_contact(Visitor&& visit) const {
       const double dist = walls_[w].surface_distance(p.position[i], normal);
       const double overlap = p.radius[i] - dist;
       visit(ContactView{i, -static_cast<std::int64_t>(w) - 1, dist * normal, wc.force[i], normal, overlap,
-                        std::sqrt(p.radius[i] * std::max(overlap, 0.0)), wc.sliding[i] != 0});
+                        std::sqrt(p.radius[i] * std::max(overlap, 0.0)),
+                        wc.sliding[i] != 0 || wall_law_.tangential.friction == 0.0});
     }
   }
 }

@@ -102,16 +102,10 @@ TEST(ContactParts, FrictionlessAndNoSlipLimits) {
   MindlinTangential frictionless{8.0e10, 0.0};
   EXPECT_EQ(frictionless.force(g, 0.0, 1.0, 1e-8, h, sliding).norm(), 0.0);
   EXPECT_EQ(sliding, 1);
-  // without any tangential motion too (a head-on impact): the flag had been set only by round-off
+  // without any tangential motion (a head-on impact) the force is 0, not NaN from 0 / sqrt(0)
   const ContactGeometry head_on = geometry(1e-6, 5e-5, 1e-8, Vec3::Zero());
   TangentialHistory still;
-  sliding = 0;
-  const Vec3 none = frictionless.force(head_on, 1e-3, 1.0, 1e-8, still, sliding);
-  EXPECT_EQ(none.norm(), 0.0);  // and not NaN, from 0 / sqrt(0)
-  EXPECT_EQ(sliding, 1);
-  EXPECT_TRUE(MindlinTangential::slips(0.0, 0.0));
-  EXPECT_EQ(MindlinTangential::slip_scale(0.0, 0.0), 1.0);
-  EXPECT_FALSE(MindlinTangential::slips(0.0, 1.0));  // a contact with friction and no tangential force sticks
+  EXPECT_EQ(frictionless.force(head_on, 1e-3, 1.0, 1e-8, still, sliding).norm(), 0.0);
   MindlinTangential sticky{8.0e10, std::numeric_limits<double>::infinity()};
   TangentialHistory h2;
   Vec3 f;

@@ -152,5 +152,24 @@ TEST(Measurements, SlidingFractionAndStates) {
   EXPECT_EQ(states[0].state, 1);
 }
 
+// Without friction every touching contact is at its Coulomb cap of 0 and counts as sliding (docs/dem.md),
+// also head-on, where its tangential force is exactly 0: the impact scene's sliding fraction had gone 0, 1,
+// 0, 1 with the round-off of that force.
+TEST(Measurements, AFrictionlessContactSlidesEvenHeadOn) {
+  const Material glass;
+  ParticleSystem g;
+  g.add(Vec3(5e-4, 5e-4, 5e-4), kRadius, glass.density, Vec3(0, 0, 1.0));
+  g.add(Vec3(5e-4, 5e-4, 5e-4 + 2 * kRadius - 2e-6), kRadius, glass.density, Vec3(0, 0, -1.0));
+  DemSystem sys = make(std::move(g), cube(1e-3), 0.0);
+  sys.step();
+  const ContactStatistics st = contact_statistics(sys);
+  ASSERT_EQ(st.grain_contacts, 1u);
+  EXPECT_EQ(st.sliding_fraction, 1.0);
+  sys.for_each_contact([](const ContactView& c) {
+    EXPECT_TRUE(c.sliding);
+    EXPECT_EQ(c.force_on_i.cross(c.normal).norm(), 0.0);  // head-on: no tangential force at all
+  });
+}
+
 }  // namespace
 }  // namespace pressrig::dem
