@@ -16,6 +16,8 @@
 #include <cerrno>
 #include <cstring>
 
+#include "drivers/wire/wire_text.hpp"
+
 namespace pressrig::wire {
 
 namespace asio = boost::asio;
@@ -70,7 +72,7 @@ class AsioStreamTransport : public ByteTransport {
                       [&](const error_code& error, std::size_t) { result = error; });
     if (!run_until_done(result, timeout))
       return {TransportStatus::Code::timeout,
-              endpoint_ + ": write timed out after " + std::to_string(timeout.count()) + " ms"};
+              endpoint_ + ": write timed out after " + seconds_text(timeout.count())};
     return from_error(result, endpoint_);
   }
 
@@ -134,8 +136,7 @@ std::unique_ptr<ByteTransport> connect_tcp(const std::string& host, std::uint16_
     socket.close(ignored);
     io->restart();
     io->run();
-    throw TransportError(endpoint + ": no connection within " + std::to_string(connect_timeout.count()) +
-                         " ms");
+    throw TransportError(endpoint + ": no connection within " + seconds_text(connect_timeout.count()));
   }
   if (result) throw TransportError(endpoint + ": cannot connect: " + result.message());
   // Lines are small and latency matters more than packing them.

@@ -189,8 +189,7 @@ PressStatus WirePress::transact(Command command, Reply* reply) {
   if (auto status = pump(deadline, [&] { return reply_.has_value(); }); !status.ok()) return status;
   if (!reply_)
     return fail(PressStatusCode::link_lost, "no reply to " + to_string(command.verb) + " within " +
-                                                std::to_string(options_.io_timeout.count()) + " ms " +
-                                                when());
+                                                seconds_text(options_.io_timeout.count()) + " " + when());
   if (!reply_->ok())
     return {PressStatusCode::rejected, to_string(command.verb) + " refused (code " +
                                            std::to_string(static_cast<unsigned>(reply_->error)) +
@@ -370,8 +369,8 @@ bool WirePress::try_resume() {
     break;
   }
   const std::string why = gave_up_early ? ": " + last_try
-                                        : " within " + std::to_string(options_.resume_within.count()) +
-                                              " ms" + (last_try.empty() ? "" : " (" + last_try + ")");
+                                        : " within " + seconds_text(options_.resume_within.count()) +
+                                              (last_try.empty() ? "" : " (" + last_try + ")");
   failure_ = PressStatus{broken.code, broken.message + "; could not resume" + why};
   return false;
 }

@@ -14,6 +14,10 @@ std::string format_number(double value) {
   return std::string(text, result.ptr);
 }
 
+std::string seconds_text(std::int64_t milliseconds) {
+  return format_number(static_cast<double>(milliseconds) / 1000.0) + " s";
+}
+
 bool parse_number(std::string_view text, double& value) {
   if (text.empty() || text.size() > 64) return false;
   if (text == "nan") {

@@ -14,6 +14,8 @@ namespace pressrig::wire {
 
 // Shortest decimal text that reads back to the same double ("nan", "inf", "-inf" for the specials).
 std::string format_number(double value);
+// A timeout for a message, in the seconds the press URI's options give it in: 2000 ms -> "2 s".
+std::string seconds_text(std::int64_t milliseconds);
 bool parse_number(std::string_view text, double& value);
 bool parse_unsigned(std::string_view text, std::uint64_t& value);
 bool parse_u32(std::string_view text, std::uint32_t& value);

@@ -39,7 +39,8 @@ constexpr const char* usage =
     "  --json   print the results as JSON (SI units, named in the keys)\n"
     "  --help   print this help\n"
     "\n"
-    "Exit codes: 0 done (also when there is nothing to analyse), 5 file unreadable or not a run, 64 usage.\n";
+    "Exit codes: 0 done (also when there is nothing to analyse), 1 internal error, 5 file unreadable or not a\n"
+    "run, 64 usage.\n";
 
 struct Options {
   std::string path;

@@ -249,8 +249,9 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
       err << "pressrig run: warning: " << why << '\n';
   if (!parsed.quiet) {
     out << "pressrig run: " << plan.name << " (" << plan.stages.size() << " stages, "
-        << protocol::show_duration(plan.estimated_duration) << " of protocol time) on " << press->description()
-        << "\nrecording to " << parsed.out << '\n';
+        << protocol::show_duration(plan.estimated_duration) << " of protocol time"
+        << protocol::unknown_length_note(plan) << ") on " << press->description() << "\nrecording to "
+        << parsed.out << '\n';
   }
 
   RecordingObserver recording(*recorder);

@@ -91,14 +91,14 @@ void print_plan_summary(const StagePlan& plan, std::ostream& out) {
     out << "  " << stage.index << "  " << stage.name << "  " << to_string(stage.kind) << " " << to_string(stage.control)
         << "  " << stage_figures(stage, area) << "  [~" << show_duration(stage.estimated_duration) << "]\n";
   }
-  std::size_t unknown = 0;
-  for (const auto& stage : plan.stages) unknown += std::isfinite(stage.estimated_duration) ? 0 : 1;
-  out << "duration  " << show_duration(plan.estimated_duration);
-  if (unknown > 0) out << " plus " << unknown << " stage(s) whose length depends on the specimen";
-  out << "\n";
-  out << "peak      load " << show_load(plan.peak_load) << " (stress " << show_stress(plan.peak_load / area)
-      << ") of limit " << show_load(plan.limits.max_load) << " (" << show_stress(plan.limits.max_load / area)
-      << ")\n";
+  out << "duration  " << show_duration(plan.estimated_duration) << unknown_length_note(plan) << "\n";
+  if (plan.peak_load > 0.0) {
+    out << "peak      load " << show_load(plan.peak_load) << " (stress " << show_stress(plan.peak_load / area)
+        << ") of limit ";
+  } else {  // position and strain stages only: "peak load 0 N" would claim the specimen stays unloaded
+    out << "peak      no load commanded (the specimen decides it) within the limit ";
+  }
+  out << show_load(plan.limits.max_load) << " (" << show_stress(plan.limits.max_load / area) << ")\n";
   out << "limits    stroke " << show_position(plan.limits.max_stroke) << ", speed "
       << show_speed(plan.limits.max_rate);
   if (plan.limits.max_speed > 0.0)
@@ -106,6 +106,13 @@ void print_plan_summary(const StagePlan& plan, std::ostream& out) {
   out << "\n";
   for (const auto& stage : plan.stages)
     if (const std::string why = open_ended(stage); !why.empty()) out << "warning   " << why << "\n";
+}
+
+std::string unknown_length_note(const StagePlan& plan) {
+  std::size_t unknown = 0;
+  for (const auto& stage : plan.stages) unknown += std::isfinite(stage.estimated_duration) ? 0 : 1;
+  return unknown > 0 ? " plus " + std::to_string(unknown) + " stage(s) whose length depends on the specimen"
+                     : "";
 }
 
 nlohmann::json plan_summary_json(const StagePlan& plan) {

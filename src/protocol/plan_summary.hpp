@@ -20,4 +20,8 @@ nlohmann::json plan_summary_json(const StagePlan& plan);
 // ends it, or nothing), or empty. Ramps end at their target or run into a limit.
 std::string open_ended(const PlannedStage& stage);
 
+// "" when every stage's length is known from the protocol, else " plus N stage(s) whose length depends on the
+// specimen": what a plan's estimated duration leaves out.
+std::string unknown_length_note(const StagePlan& plan);
+
 }  // namespace pressrig::protocol

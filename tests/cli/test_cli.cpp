@@ -160,7 +160,9 @@ TEST_F(CliTest, InvalidProtocolGivesItsPlaceAndExitTwo) {
 TEST_F(CliTest, AStageThePressRefusesIsNamedWithItsPlace) {
   const std::string file = out("refused.h5");
   const auto run = run_process(exe, {"run", test_protocols + "too-fast-cycle.json", "--out", file});
-  EXPECT_EQ(run.exit_code, 4) << run.out << run.out;
+  EXPECT_EQ(run.exit_code, 4) << run.out << run.err;
+  EXPECT_NE(run.out.find("(2 stages, 0:00:01.05 of protocol time) on simulated press"), std::string::npos)
+      << run.out;
   EXPECT_NE(run.out.find("stage buzz (" + test_protocols +
                          "too-fast-cycle.json:9:5: /stages/1) was refused by the press"),
             std::string::npos)

@@ -68,6 +68,16 @@ TEST(ValidateCommand, PrintsTheDryRunSummary) {
       << r.out;
 }
 
+// A position ramp's load is the specimen's: the summary had said "peak load 0 N (stress 0 MPa)".
+TEST(ValidateCommand, APlanThatCommandsNoLoadSaysSoRatherThanAPeakOfZero) {
+  const auto r = run({std::string(PRESSRIG_SOURCE_DIR) + "/tests/cli/protocols/limit-trip.json"});
+  EXPECT_EQ(r.code, cli::exit_ok) << r.err;
+  EXPECT_NE(r.out.find("peak      no load commanded (the specimen decides it) within the limit 3 kN"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("peak      load 0 N"), std::string::npos) << r.out;
+}
+
 TEST(ValidateCommand, AHoldOfAstronomicalLengthIsShownInHours) {
   // 1e300 s is beyond llround and the h:mm:ss columns, which printed -2562047788015215:-30:-8
   const std::string path = scratch_protocol(

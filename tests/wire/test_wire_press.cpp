@@ -247,7 +247,7 @@ TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
   PressStatus status;
   bench.poll(20, status);
   EXPECT_EQ(status.code, PressStatusCode::link_lost);
-  EXPECT_NE(status.message.find("could not resume within 200 ms (nobody there)"), std::string::npos)
+  EXPECT_NE(status.message.find("could not resume within 0.2 s (nobody there)"), std::string::npos)
       << status.message;
   EXPECT_GT(attempts, 1);
   EXPECT_EQ(bench.press->resumes(), 0u);
