@@ -87,8 +87,11 @@ void write_releases(std::ostream& out, const RunAnalysis& analysis) {
          "the ~0-load settle after it\n";
   for (const ReleaseResult& r : analysis.releases) {
     out << "  stage " << r.stage << quoted(r.name) << " after cycle stage " << r.cycle_stage << " (amplitude "
-        << (std::isnan(r.cycle_stress_amplitude) ? value(r.cycle_amplitude)
-                                                 : value(r.cycle_stress_amplitude * 1e-6) + " MPa")
+        << (r.cycle_control == "stress" && !std::isnan(r.cycle_stress_amplitude)
+                ? value(r.cycle_stress_amplitude * 1e-6) + " MPa"
+                : value(r.cycle_amplitude) + (r.cycle_control == "position" ? " m"
+                                              : r.cycle_control == "load"   ? " N"
+                                                                            : ""))
         << ")" << (r.height_stage != r.stage ? ", at the end of stage " + std::to_string(r.height_stage) : "")
         << ": final load " << value(r.final_load, "%.3g") << " N, height "
         << value(r.final_height * 1e3, "%.5g") << " mm, volume fraction "

@@ -93,11 +93,20 @@ std::vector<BaseFile> bases_of(const record::RunFile& run) {
 // again (`truncate -s`), and what the summary below counts is what was before it.
 std::string damage_note(const record::RunFile& run, const record::RunSummary& summary) {
   if (summary.interrupted || (run.unwritten_rows() == 0 && run.unwritten_events() == 0)) return "";
-  const std::string events =
-      run.unwritten_events() ? ", and /events " + std::to_string(run.unwritten_events()) + " events," : "";
-  return "DAMAGED: the sample datasets hold " + std::to_string(run.unwritten_rows()) + " rows" + events +
-         " after the last valid one that read as never written (zeros or fill values, as a file cut and "
-         "extended by `truncate -s` reads): the samples and events below are those before them";
+  std::string held;
+  if (run.unwritten_rows())
+    held = "the sample datasets hold " + std::to_string(run.unwritten_rows()) +
+           " rows after the last valid sample that are no samples (fill values, zeros, or rows out of order)";
+  if (run.unwritten_events())
+    held += std::string(held.empty() ? "" : ", and ") + "/events holds " +
+            std::to_string(run.unwritten_events()) + " rows without a kind after its last event";
+  // a failed run may have kept, as the evidence of its failure, a sample the frame sent without a valid time
+  const std::string cause =
+      summary.end_status == "failed"
+          ? "the run failed, and may have kept a bad sample as evidence of it; or the file "
+            "was damaged (cut short and extended by `truncate -s`)"
+          : "the file was damaged: cut short and extended by `truncate -s`, or written over";
+  return "DAMAGED: " + held + ": " + cause + ". What is shown is what comes before them";
 }
 
 void print_text(const record::RunFile& run, const record::RunSummary& summary, std::ostream& out) {
@@ -110,7 +119,11 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, s
   const auto overrides = overrides_of(run);
   if (!overrides.empty()) {
     out << "overrides      ";
-    for (const auto& line : overrides) out << " --set " << line;
+    for (const auto& line : overrides) {  // as an operator would type it: a value with a space quoted
+      const std::size_t equals = line.find('=');
+      const bool quote = line.find(' ') != std::string::npos && equals != std::string::npos;
+      out << " --set " << (quote ? line.substr(0, equals + 1) + "\"" + line.substr(equals + 1) + "\"" : line);
+    }
     out << "\n";
   }
   out << "started         " << attribute("start_time_utc") << "\n";

@@ -281,6 +281,9 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
       << "  protocol time " << protocol::show_duration(outcome.frame_time) << ", ";
   if (finished) {
     out << outcome.samples_kept << " samples recorded to " << parsed.out << '\n';
+  } else if (recorder->file_moved()) {
+    out << recorder->samples_in_file() << " of " << outcome.samples_kept << " samples in the file that was "
+        << parsed.out << " (renamed while it was written; see below)\n";
   } else {  // what reached the file, not what the engine kept
     out << recorder->samples_in_file() << " of " << outcome.samples_kept << " samples in " << parsed.out
         << " (those of its last successful flush)\n";

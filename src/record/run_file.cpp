@@ -131,17 +131,17 @@ std::vector<PlanRow> read_plan(hid_t file, const std::string& context) {
   return plan;
 }
 
-// The events up to the first that was never written: every event has a kind and a time, and none is earlier
-// than the one before (run_end is stamped no earlier than the events it closes). Rows of zeros, as a file
-// extended past its damage reads, have neither a kind nor a place in time. `unwritten` gets the rest's count.
+// The events up to the first that was never written: every event has a kind, and rows of zeros, as a file
+// extended past its damage reads, have none. Nothing else is asked of them: their times need not rise (an
+// abort is stamped with the last sample's time, which can precede a stage_start of the same poll) and a frame
+// may send a time that is not a number. `unwritten` gets the rest's count.
 std::vector<EventRow> read_events(hid_t file, const std::string& context, std::uint64_t& unwritten) {
   Handle type = layout::event_type();
   std::vector<EventRow> events;
   const auto records = read_table<layout::EventRecord>(file, layout::events_dataset, type.get(), context);
   for (const auto& record : records) {
     EventRow event{record.time, fixed_text(record.kind), record.stage, fixed_text(record.message)};
-    if (event.kind.empty() || std::isnan(event.time) || (!events.empty() && event.time < events.back().time))
-      break;
+    if (event.kind.empty()) break;
     events.push_back(std::move(event));
   }
   unwritten = records.size() - events.size();

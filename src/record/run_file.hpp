@@ -62,7 +62,9 @@ class RunFile {
   // Rows the sample datasets hold beyond samples(), and events beyond events(), that read as unwritten: the
   // fill values of rows allocated but not yet written (normal while a run writes), or zeros where a damaged
   // file was extended (`truncate -s`) past what reached the disk. In a finished file, a sign of damage.
-  std::uint64_t unwritten_rows() const { return dataset_rows_ - samples_.size(); }
+  std::uint64_t unwritten_rows() const {
+    return dataset_rows_ > samples_.size() ? dataset_rows_ - samples_.size() : 0;
+  }
   std::uint64_t unwritten_events() const { return unwritten_events_; }
 
  private:

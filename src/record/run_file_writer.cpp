@@ -308,7 +308,8 @@ bool RunFileWriter::finish(const std::string& end_status, const std::string& end
   if (const std::string replaced = lock_.replaced_file_message(path_, "run file '" + path_ + "'");
       !replaced.empty()) {
     error += (error.empty() ? "" : "; ") + replaced;
-    durable_rows_ = 0;  // what the file at the path holds: none of this run's samples
+    moved_ = lock_.file_still_linked();
+    if (!moved_) durable_rows_ = 0;  // removed: no file holds this run's samples any more
     ok = false;
   }
   return ok && !recording_failed;

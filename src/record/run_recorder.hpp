@@ -93,6 +93,9 @@ class RunRecorder {
   virtual std::uint64_t samples_written() const = 0;
   // After finish(): the samples the file holds, which after a write error are those of its last flush.
   virtual std::uint64_t samples_in_file() const = 0;
+  // After finish(): the file was renamed, or moved aside for another at its path, while it was written; it
+  // holds samples_in_file() under whatever name it has now, not at the path it was created at.
+  virtual bool file_moved() const = 0;
 };
 
 }  // namespace pressrig::record

@@ -60,6 +60,12 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   return lock;  // no such locks on this file system: unlocked, as HDF5 itself would be
 }
 
+bool WriterLock::file_still_linked() const {
+  struct stat opened {};
+  if (fd_ < 0 || ::fstat(fd_, &opened) != 0) return true;
+  return opened.st_nlink > 0;
+}
+
 bool WriterLock::names_the_file_at(const std::string& path) const {
   struct stat opened {
   }, named{};
@@ -72,7 +78,7 @@ std::string WriterLock::replaced_file_message(const std::string& path, const std
   // Still linked somewhere (renamed, or moved aside for another file at its path): what was recorded is in
   // it, under whatever name it has now. Unlinked: it went with the file.
   struct stat opened {};
-  if (fd_ >= 0 && ::fstat(fd_, &opened) == 0 && opened.st_nlink > 0)
+  if (file_still_linked() && fd_ >= 0 && ::fstat(fd_, &opened) == 0)
     return context +
            ": the file was renamed, or another file put at its path, while it was written; what was recorded "
            "is in the file under its new name (inode " +

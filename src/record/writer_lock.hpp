@@ -35,6 +35,10 @@ class WriterLock {
   // mv) took the run's samples with it, and the run must not say they were recorded there. True when unknown.
   bool names_the_file_at(const std::string& path) const;
 
+  // Whether the file acquire() opened still has a name somewhere (false once it was removed). True when
+  // unknown.
+  bool file_still_linked() const;
+
   // "<context>: the file was removed or replaced while it was written; ..." when it was, else empty.
   std::string replaced_file_message(const std::string& path, const std::string& context) const;
 

@@ -143,6 +143,7 @@ TEST(RunRecorderFailure, AFileRemovedWhileItWasWrittenIsReported) {
             std::string::npos)
       << error;
   EXPECT_EQ(recorder->samples_in_file(), 0u);
+  EXPECT_FALSE(recorder->file_moved());
 }
 
 // Overwrites rows [from, end) of dataset `name` with zero bytes, as a file cut short and extended again by
@@ -229,9 +230,37 @@ TEST(RunRecorderFailure, AFileRenamedWhileItWasWrittenIsSaidToHoldTheRecordUnder
       std::string::npos)
       << error;
   EXPECT_NE(error.find("not at " + path), std::string::npos) << error;
+  EXPECT_TRUE(recorder->file_moved());
+  EXPECT_EQ(recorder->samples_in_file(), 1000u);  // in it, where it is now (the run had said 0)
   const RunFile run = RunFile::open(moved);
   EXPECT_EQ(run.samples().size(), 1000u);
   EXPECT_EQ(run.attribute("end_status"), "completed");
+}
+
+// An abort is stamped with the last sample's time, which can precede a stage_start recorded before it in the
+// same poll (a review caught the first reader of damaged tables calling such a run DAMAGED and hiding its
+// abort, safe ending and run_end). Events are cut only at a row without a kind.
+TEST(RunFileCorruption, EventsOutOfTimeOrderAreAllRead) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("aborted.h5");
+  {
+    auto recorder = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+    for (std::uint64_t i = 0; i < 400; ++i) recorder->append(synthetic_sample(i));
+    recorder->add_event({0.0, EventKind::run_start, -1, "run started"});
+    recorder->add_event({0.391, EventKind::stage_start, 1, "stage 2/3"});
+    recorder->add_event({0.385, EventKind::abort, -1, "interrupted"});
+    recorder->add_event(
+        {std::numeric_limits<double>::quiet_NaN(), EventKind::error, -1, "a frame's bad time"});
+    recorder->add_event({0.399, EventKind::run_end, -1, "aborted"});
+    std::string error;
+    ASSERT_TRUE(recorder->finish(EndStatus::aborted, "interrupted", error)) << error;
+  }
+  const RunFile run = RunFile::open(path);
+  ASSERT_EQ(run.events().size(), 5u);
+  EXPECT_EQ(run.events()[2].kind, "abort");
+  EXPECT_EQ(run.events()[4].kind, "run_end");
+  EXPECT_EQ(run.unwritten_events(), 0u);
+  EXPECT_EQ(run.unwritten_rows(), 0u);
 }
 
 TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
