@@ -228,7 +228,7 @@ TEST(ValidateCommand, ADamagedByteIsShownEscapedInTheSyntaxError) {
 
 // A run file named where the protocol belongs had been "JSON nested deeper than 64 levels" at some line.
 TEST(ValidateCommand, AnHdf5FileIsSaidToBeOne) {
-  const std::string path = scratch_protocol("hdf5", std::string("\x89HDF\r\n\x1a\n\0\0\0\0[[[[[[", 20));
+  const std::string path = scratch_protocol("hdf5", std::string("\x89HDF\r\n\x1a\n\0\0\0\0[[[[[[", 18));
   const auto r = run({path});
   std::filesystem::remove(path);
   EXPECT_EQ(r.code, cli::exit_invalid_input);
