@@ -39,7 +39,7 @@ class AnalyzeDem : public ::testing::Test {
     dem_scene::DemRunFile file(
         file_path,
         dem_scene::DemRunInfo{"telegraph", "telegraph.json", "{}", "", "test", "2026-12-22T00:00:00Z", 100,
-                              1e-8, 1e-7, snapshots * 10000, 1, "strained.state.h5"});
+                              1e-8, 1e-7, snapshots * 10000, 1, "strained.state.h5", "", "", 0});
     const dem::SceneCallbacks record = file.callbacks();
     std::mt19937_64 rng(5);
     std::bernoulli_distribution change(flip), half(0.5);

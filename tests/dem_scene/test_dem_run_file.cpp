@@ -47,7 +47,7 @@ int record_onto_a_full_disk(const std::string& path, const std::string& message_
     signal(SIGXFSZ, SIG_IGN);
     try {
       DemRunFile file(path, DemRunInfo{"full_disk", "full.json", "{}", "", "test", "2026-12-21T00:00:00Z",
-                                       4000, 1e-8, 1e-7, 1000, 1, ""});
+                                       4000, 1e-8, 1e-7, 1000, 1, "", "", "", 0});
       const dem::SceneCallbacks cb = file.callbacks();
       for (std::uint64_t step = 0; step < flushed_rows; ++step) {
         cb.thermo(thermo_row(step));
@@ -121,7 +121,7 @@ TEST(DemRunFileFlush, SparseRecordsAreFlushedAsTheyCome) {
   if (child == 0) {
     try {
       DemRunFile file(path, DemRunInfo{"sparse", "sparse.json", "{}", "", "test", "2026-12-21T00:00:00Z",
-                                       4000, 1e-8, 1e-7, 1000, 1, ""});
+                                       4000, 1e-8, 1e-7, 1000, 1, "", "", "", 0});
       const dem::SceneCallbacks cb = file.callbacks();
       for (std::uint64_t step = 0; step < 3; ++step) {
         std::this_thread::sleep_for(std::chrono::milliseconds(1050));
@@ -151,8 +151,14 @@ TEST(DemRunFileFlush, SparseRecordsAreFlushedAsTheyCome) {
 TEST(DemRunFileWriters, ASecondWriterOfTheSameFileIsRefusedAndTheFirstFinishesIntact) {
   ScratchDir dir;
   const std::string path = dir.file("shared.h5"), ready = dir.file("ready"), go = dir.file("go");
-  const DemRunInfo info{"shared", "shared.json", "{}", "",   "test", "2026-12-21T00:00:00Z",
-                        4000,     1e-8,          1e-7, 1000, 1,      ""};
+  const DemRunInfo info{"shared", "shared.json",
+                        "{}",     "",
+                        "test",   "2026-12-21T00:00:00Z",
+                        4000,     1e-8,
+                        1e-7,     1000,
+                        1,        "",
+                        "",       "",
+                        0};
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {

@@ -340,7 +340,7 @@ TEST(DemStateFile, FilesThatAreNoStateFilesAreRefusedAsWhatTheyAre) {
   const std::string run = dir.file("run.h5");
   {
     DemRunFile file(run, DemRunInfo{"gas", "gas.json", "{}", "", "test", "2026-12-22T00:00:00Z", 60, 1e-8,
-                                    1e-7, 10, 1, ""});
+                                    1e-7, 10, 1, "", "", "", 0});
     file.finish(dem::SceneResult{}, end_completed, "2026-12-22T00:00:01Z");
   }
   for (const auto& read : std::vector<std::function<void()>>{[&] { read_dem_state_file(run); },
