@@ -33,48 +33,52 @@ struct ColumnSpec {
   hid_t memory_type;
   hsize_t width;  // values per row: 1, or 3 for a vector
   const char* units;
+  const char* long_name;  // for HDFView and NeXus readers, as the press run file's columns have
 };
 
 std::vector<ColumnSpec> thermo_columns() {
-  std::vector<ColumnSpec> columns{{"step", H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, "1"}};
-  for (const auto& [name, units] :
-       std::initializer_list<std::pair<const char*, const char*>>{{"time", "s"},
-                                                                  {"kinetic_energy", "J"},
-                                                                  {"elastic_energy", "J"},
-                                                                  {"pressure", "Pa"},
-                                                                  {"contact_pressure", "Pa"},
-                                                                  {"sigma_xx", "Pa"},
-                                                                  {"sigma_yy", "Pa"},
-                                                                  {"sigma_zz", "Pa"},
-                                                                  {"box_length_x", "m"},
-                                                                  {"box_length_y", "m"},
-                                                                  {"box_length_z", "m"},
-                                                                  {"coordination", "1"},
-                                                                  {"coordination_without_rattlers", "1"},
-                                                                  {"sliding_fraction", "1"}})
-    columns.push_back({name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, units});
+  std::vector<ColumnSpec> columns{{"step", H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, "1", "integration step"}};
+  struct Quantity {
+    const char *name, *units, *long_name;
+  };
+  for (const Quantity& q : std::initializer_list<Quantity>{
+           {"time", "s", "simulated time"},
+           {"kinetic_energy", "J", "kinetic energy, translational plus rotational"},
+           {"elastic_energy", "J", "elastic energy stored in the contacts"},
+           {"pressure", "Pa", "pressure, contact and kinetic, compression positive"},
+           {"contact_pressure", "Pa", "contact part of the pressure"},
+           {"sigma_xx", "Pa", "stress xx, compression positive"},
+           {"sigma_yy", "Pa", "stress yy, compression positive"},
+           {"sigma_zz", "Pa", "stress zz, compression positive"},
+           {"box_length_x", "m", "box length along x"},
+           {"box_length_y", "m", "box length along y"},
+           {"box_length_z", "m", "box length along z"},
+           {"coordination", "1", "mean contacts per grain"},
+           {"coordination_without_rattlers", "1", "mean contacts per grain, rattlers removed"},
+           {"sliding_fraction", "1", "fraction of the contacts at their Coulomb cap"}})
+    columns.push_back({q.name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, q.units, q.long_name});
   return columns;
 }
 
 std::vector<ColumnSpec> trajectory_columns() {
-  return {{"step", H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, "1"},
-          {"time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "s"},
-          {"id", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, "1"},
-          {"position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "m"},
-          {"velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "m/s"},
-          {"angular_velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "rad/s"}};
+  return {{"step", H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, "1", "integration step"},
+          {"time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "s", "simulated time"},
+          {"id", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, "1", "grain id"},
+          {"position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "m", "grain centre, unwrapped"},
+          {"velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "m/s", "grain velocity"},
+          {"angular_velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "rad/s", "grain angular velocity"}};
 }
 
 std::vector<ColumnSpec> contact_columns() {
-  return {{"step", H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, "1"},
-          {"time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "s"},
-          {"i", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, "1"},
-          {"j", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, "1"},
-          {"force_on_i", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "N"},
-          {"normal", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "1"},
-          {"normal_force", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "N"},
-          {"overlap", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "m"},
-          {"sliding", H5T_STD_U8LE, H5T_NATIVE_UINT8, 1, "1"}};
+  return {{"step", H5T_STD_U64LE, H5T_NATIVE_UINT64, 1, "1", "integration step of the snapshot"},
+          {"time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "s", "simulated time of the snapshot"},
+          {"i", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, "1", "grain id"},
+          {"j", H5T_STD_I64LE, H5T_NATIVE_INT64, 1, "1", "partner grain id, or -(wall index + 1)"},
+          {"force_on_i", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "N", "contact force on grain i"},
+          {"normal", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, "1", "unit normal from j to i"},
+          {"normal_force", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "N", "normal force, compression positive"},
+          {"overlap", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, "m", "overlap of the two surfaces"},
+          {"sliding", H5T_STD_U8LE, H5T_NATIVE_UINT8, 1, "1", "1 at the Coulomb cap, 0 sticking"}};
 }
 
 void push_vector(std::vector<double>& out, const dem::Vec3& v) {
@@ -136,6 +140,7 @@ DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::mo
       h5::Handle dataset = h5::create_extendible(group.get(), spec.name, spec.file_type, chunk_rows, nullptr,
                                                  dataset_where, spec.width);
       h5::write_string_attribute(dataset.get(), "units", spec.units, dataset_where);
+      h5::write_string_attribute(dataset.get(), "long_name", spec.long_name, dataset_where);
       table.columns.push_back(
           {std::move(dataset), spec.memory_type, spec.width, H5Tget_size(spec.memory_type), {}});
     }

@@ -224,7 +224,10 @@ TEST(DemCli, ShortRunFileHasTheTablesWithUnitsInStepOrder) {
     ASSERT_TRUE(file.exists(path)) << path;
     EXPECT_EQ(file.shape(path), (std::vector<hsize_t>{7})) << path;  // steps 0, 10, ..., 60
     EXPECT_TRUE(file.attributes(path).count("units")) << path;
+    EXPECT_FALSE(file.attributes(path)["long_name"].empty()) << path;
   }
+  for (const char* path : {"/trajectories/position", "/contacts/force_on_i", "/contacts/sliding"})
+    EXPECT_FALSE(file.attributes(path)["long_name"].empty()) << path;
   EXPECT_EQ(file.attributes("/thermo/pressure").at("units"), "Pa");
   EXPECT_EQ(file.attributes("/thermo/kinetic_energy").at("units"), "J");
   EXPECT_EQ(file.attributes("/thermo/time").at("units"), "s");
