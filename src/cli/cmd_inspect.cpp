@@ -81,9 +81,11 @@ struct BaseFile {
 };
 std::vector<BaseFile> bases_of(const record::RunFile& run) {
   std::vector<BaseFile> bases;
-  for (int n = 1;; ++n) {
+  // 0 when absent; a chain holds at most 8 (docs/protocol-format.md), so a damaged count cannot run on
+  const auto count =
+      std::min<std::int64_t>(integer_from_text<std::int64_t>(run.attribute("protocol_extends")), 8);
+  for (std::int64_t n = 1; n <= count; ++n) {
     const std::string prefix = "protocol_base" + std::to_string(n) + "_";
-    if (run.attribute(prefix + "path").empty()) break;
     bases.push_back({run.attribute(prefix + "path"), run.attribute(prefix + "sha256")});
   }
   return bases;

@@ -2,10 +2,12 @@
 
 namespace pressrig::protocol {
 
+std::string place(const std::string& file, int line, int column) {
+  return line > 0 ? file + ":" + std::to_string(line) + ":" + std::to_string(column) : file;
+}
+
 std::string format(const Diagnostic& d) {
-  std::string out = d.file;
-  if (d.line > 0) out.append(":").append(std::to_string(d.line)).append(":").append(std::to_string(d.column));
-  out += ": ";
+  std::string out = place(d.file, d.line, d.column) + ": ";
   if (!d.pointer.empty()) out += d.pointer + ": ";
   out += d.message;
   return out;

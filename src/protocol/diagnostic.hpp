@@ -18,6 +18,9 @@ struct Diagnostic {
   std::string message;
 };
 
+// "FILE:LINE:COL" ("FILE" when the line is 0: no place in the file)
+std::string place(const std::string& file, int line, int column);
+
 // "FILE:LINE:COL: /json/pointer: message"
 std::string format(const Diagnostic&);
 std::string format(const std::vector<Diagnostic>&);  // one per line

@@ -45,19 +45,26 @@ std::size_t offset_of_quoted_literal(std::string_view text, std::string_view mes
   return at == std::string_view::npos ? 0 : at;
 }
 
+constexpr unsigned no_control = 0x110000;
+
+// The code of the control character that starts at text[i] (C0, DEL, or a C1 control U+0080..U+009F, whose
+// UTF-8 is C2 80..C2 9F: U+009B begins an escape sequence on some terminals), or no_control.
+unsigned control_code_at(std::string_view text, std::size_t i) {
+  const auto byte = static_cast<unsigned char>(text[i]);
+  if (byte < 0x20 || byte == 0x7F) return byte;
+  if (byte == 0xC2 && i + 1 < text.size()) {
+    const auto next = static_cast<unsigned char>(text[i + 1]);
+    if (next >= 0x80 && next <= 0x9F) return next;
+  }
+  return no_control;
+}
+
 // The first control character of `text` as "U+001B", or "".
 std::string control_character_in(std::string_view text, bool allow_line_breaks) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     const auto byte = static_cast<unsigned char>(text[i]);
     if (allow_line_breaks && (byte == '\n' || byte == '\t' || byte == '\r')) continue;
-    unsigned code = 0x110000;  // none
-    if (byte < 0x20 || byte == 0x7F) code = byte;
-    // C1 controls, U+0080..U+009F (UTF-8 C2 80..C2 9F): U+009B begins an escape sequence on some terminals
-    if (byte == 0xC2 && i + 1 < text.size()) {
-      const auto next = static_cast<unsigned char>(text[i + 1]);
-      if (next >= 0x80 && next <= 0x9F) code = next;
-    }
-    if (code != 0x110000) {
+    if (const unsigned code = control_code_at(text, i); code != no_control) {
       char name[8];
       std::snprintf(name, sizeof name, "U+%04X", code);
       return name;
@@ -140,9 +147,7 @@ std::string displayable(std::string_view text) {
   shown.reserve(text.size());
   for (std::size_t i = 0; i < text.size();) {
     const std::size_t length = utf8_character_length(text.substr(i));
-    const auto byte = static_cast<unsigned char>(text[i]);
-    const bool control = byte < 0x20 || byte == 0x7F ||
-                         (byte == 0xC2 && length == 2 && static_cast<unsigned char>(text[i + 1]) <= 0x9F);
+    const bool control = control_code_at(text, i) != no_control;
     if (length == 0 || control) {
       // a C1 control is two bytes, both written out; an invalid byte alone, and the scan goes on after it
       const std::size_t escaped = control && length == 2 ? 2 : 1;

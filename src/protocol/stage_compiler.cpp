@@ -109,8 +109,7 @@ class StageBuilder {
     stage_.kind = *kind;
     stage_.source_pointer = reader_.pointer();
     const TextLocation where = reader_.file().locator.find(reader_.pointer());
-    stage_.source_place =
-        reader_.file().path + ":" + std::to_string(where.line) + ":" + std::to_string(where.column);
+    stage_.source_place = place(reader_.file().path, where.line, where.column);
     const auto own_name = reader_.text("name");
     if (own_name && (own_name->empty() || own_name->find('/') != std::string::npos)) {
       reader_.error("name", "a stage name must be non-empty and without '/' (sweeps use it to build names)");

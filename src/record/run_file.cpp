@@ -98,29 +98,31 @@ std::string fixed_text(const char (&field)[N]) {
   return std::string(field, strnlen(field, N));
 }
 
+// All rows of the table `dataset` (named `where` in messages).
+template <typename Record>
+std::vector<Record> read_all_rows(hid_t dataset, hid_t type, const std::string& where) {
+  std::vector<Record> rows;
+  h5::read_rows(dataset, type, 0, h5::extent_of(dataset, where), rows, where);
+  return rows;
+}
+
 template <typename Record>
 std::vector<Record> read_table(hid_t file, const char* name, hid_t type, const std::string& context) {
   const std::string where = context + " dataset '" + name + "'";
   Handle dataset = h5::checked_dataset(H5Dopen2(file, name, H5P_DEFAULT), where, "H5Dopen2");
-  std::vector<Record> rows;
-  h5::read_rows(dataset.get(), type, 0, h5::extent_of(dataset.get(), where), rows, where);
-  return rows;
-}
-
-// Whether the file's /plan has `member` (files from before 2026-12-24 have no rates and no relative flag,
-// which the read then leaves as the record's zeros).
-bool plan_has_member(hid_t file, const char* member, const std::string& context) {
-  const std::string where = context + " dataset '" + layout::plan_dataset + "'";
-  Handle dataset = h5::checked_dataset(H5Dopen2(file, layout::plan_dataset, H5P_DEFAULT), where, "H5Dopen2");
-  Handle type = h5::checked_type(H5Dget_type(dataset.get()), where, "H5Dget_type");
-  return H5Tget_member_index(type.get(), member) >= 0;
+  return read_all_rows<Record>(dataset.get(), type, where);
 }
 
 std::vector<PlanRow> read_plan(hid_t file, const std::string& context) {
+  const std::string where = context + " dataset '" + layout::plan_dataset + "'";
+  Handle dataset = h5::checked_dataset(H5Dopen2(file, layout::plan_dataset, H5P_DEFAULT), where, "H5Dopen2");
+  // files from before 2026-12-24 have no rates and no relative flag, which the read leaves as the record's
+  // zeros: their rates are unknown, not 0 Hz
+  Handle file_type = h5::checked_type(H5Dget_type(dataset.get()), where, "H5Dget_type");
+  const bool has_rates = H5Tget_member_index(file_type.get(), "stream_rate") >= 0;
   Handle type = layout::plan_type();
-  const bool has_rates = plan_has_member(file, "stream_rate", context);
   std::vector<PlanRow> plan;
-  for (const auto& record : read_table<layout::PlanRecord>(file, layout::plan_dataset, type.get(), context)) {
+  for (const auto& record : read_all_rows<layout::PlanRecord>(dataset.get(), type.get(), where)) {
     plan.push_back(PlanRow{record.index, fixed_text(record.name), fixed_text(record.kind),
                            fixed_text(record.control), record.target, record.rate, record.mean,
                            record.amplitude, record.frequency, record.cycles, record.duration,

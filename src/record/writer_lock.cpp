@@ -78,7 +78,7 @@ std::string WriterLock::replaced_file_message(const std::string& path, const std
   // Still linked somewhere (renamed, or moved aside for another file at its path): what was recorded is in
   // it, under whatever name it has now. Unlinked: it went with the file.
   struct stat opened {};
-  if (file_still_linked() && fd_ >= 0 && ::fstat(fd_, &opened) == 0)
+  if (fd_ >= 0 && ::fstat(fd_, &opened) == 0 && opened.st_nlink > 0)
     return context +
            ": the file was renamed, or another file put at its path, while it was written; what was recorded "
            "is in the file under its new name (inode " +
