@@ -1,9 +1,12 @@
 #include "sim/dem/dem_system.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "sim/dem/dem_state.hpp"
 
@@ -235,14 +238,24 @@ void DemSystem::run(std::uint64_t steps) {
   // displacement slots rotate: step s reduces into slot s % 3 while every thread reads slot (s - 1) % 3, and
   // the master clears slot (s + 1) % 3, which nobody touches during step s.
   double max_displacement_sq[3] = {0.0, 0.0, 0.0};
+  // Each thread's copy of the wall positions (walls move without a barrier), allocated here: nothing inside
+  // the region allocates but the rebuilds and border changes, whose failures team_failure_ carries out. The
+  // copies are 3 positions (72 bytes) apart, so that no cache line is written by two threads.
+  const std::size_t wall_stride = wall_count + 3;
+  std::vector<Vec3> wall_points_of_threads(wall_stride * static_cast<std::size_t>(settings_.threads));
 #pragma omp parallel num_threads(settings_.threads)
   {
-    std::vector<Vec3> wall_points(wall_count);  // this thread's copy: walls move without a barrier
-    match_chunks_to_team();
-    drift_pass(max_displacement_sq[2]);
+    Vec3* const wall_points = wall_points_of_threads.data() + wall_stride * omp_get_thread_num();
+    bool ready = match_chunks_to_team();
+    if (ready) {
+      drift_pass(max_displacement_sq[2]);
+      // after the drift (and whatever the caller edited since the last run)
 #pragma omp single
-    fill_ghosts();  // after the drift (and whatever the caller edited since the last run)
-    for (std::uint64_t s = 0; s < steps; ++s) {
+      keep_team_failure([this] { fill_ghosts(); });
+      ready = !team_failure_;
+    }
+    // team_failure_ is read only after the barrier of the single that may have set it.
+    for (std::uint64_t s = 0; ready && s < steps; ++s) {
       const double current = max_displacement_sq[(s + 2) % 3];
       if (rebuild_every_step_ || neighbours_.needs_rebuild(current, box_)) {
         // The rebuild replaces the reference positions the decision reads. Until every thread has decided, a
@@ -251,10 +264,12 @@ void DemSystem::run(std::uint64_t steps) {
         // at the single's barrier for it and it waited for that thread's mirrors: the team hung.
 #pragma omp barrier
 #pragma omp single
-        rebuild_neighbours();
+        keep_team_failure([this] { rebuild_neighbours(); });
+        if (team_failure_) break;
       } else if (s % balance_interval == balance_interval - 1) {
 #pragma omp single
-        balance_chunks();
+        keep_team_failure([this] { balance_chunks(); });
+        if (team_failure_) break;
       }
 #pragma omp master
       max_displacement_sq[(s + 1) % 3] = 0.0;
@@ -262,10 +277,11 @@ void DemSystem::run(std::uint64_t steps) {
       for (std::size_t w = 0; w < wall_count; ++w)
         wall_points[w] =
             tracks[w].origin + (static_cast<double>(tracks[w].steps + s + 1) * dt) * tracks[w].velocity;
-      force_sweep({dt, true, s + 1 < steps, wall_points.data(), s + 1 == steps, sweeps_ + s + 1},
+      force_sweep({dt, true, s + 1 < steps, wall_points, s + 1 == steps, sweeps_ + s + 1},
                   max_displacement_sq[s % 3]);
     }
   }
+  rethrow_team_failure();
   copy_mirror_state_to_entries();
   sweeps_ += steps;
   for (std::size_t w = 0; w < wall_count; ++w) {
@@ -305,10 +321,15 @@ void DemSystem::compute_forces(double history_dt, bool final_kick) {
   const std::uint64_t sequence = ++sweeps_;
 #pragma omp parallel num_threads(settings_.threads)
   {
-    match_chunks_to_team();
-    force_sweep({history_dt, final_kick, false, wall_points.data(), true, sequence}, unused);
+    if (match_chunks_to_team())
+      force_sweep({history_dt, final_kick, false, wall_points.data(), true, sequence}, unused);
   }
+  rethrow_team_failure();
   copy_mirror_state_to_entries();
+}
+
+void DemSystem::rethrow_team_failure() {
+  if (team_failure_) std::rethrow_exception(std::exchange(team_failure_, nullptr));
 }
 
 }  // namespace pressrig::dem

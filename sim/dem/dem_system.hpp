@@ -18,6 +18,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <memory>
 #include <vector>
 
@@ -105,7 +106,10 @@ class DemSystem {
   // A copy of everything the system carries between steps (dem_state.hpp). Between steps only.
   DemState state() const;
 
-  // Advances `steps` velocity-Verlet steps (one parallel region for all of them).
+  // Advances `steps` velocity-Verlet steps (one parallel region for all of them). What a neighbour-list
+  // rebuild or a change of the thread borders throws inside the region (std::bad_alloc, for a large system on
+  // a machine short of memory) is rethrown here once every thread has left it; the system is then part-way
+  // through the rebuild and is not to be run or measured again, only destroyed.
   void run(std::uint64_t steps);
   void step() { run(1); }
 
@@ -188,8 +192,9 @@ class DemSystem {
   void compute_borders(int chunks);
   int chunk_count() const { return chunk_bounds_.empty() ? 0 : static_cast<int>(chunk_bounds_.size() - 1); }
   // Inside a parallel region, by every thread: splits the grains into one chunk per thread of the team if
-  // they are split otherwise (one `omp single`).
-  void match_chunks_to_team();
+  // they are split otherwise (one `omp single`). False if that failed (team_failure_): every thread then
+  // leaves the region.
+  bool match_chunks_to_team();
   // Moves the chunk bounds so that every thread's sweep takes about as long (the cores of a shared host are
   // not equally fast, and a chunk's mirrors cost more). Forces do not depend on the bounds.
   void balance_chunks();
@@ -267,6 +272,20 @@ class DemSystem {
   // run's first sweep (the caller may have edited the grains, and the first drift moved them). One thread,
   // between sweeps.
   void fill_ghosts();
+  // An exception cannot leave an OpenMP region (the process would end, its run file left unfinished), so
+  // what the one thread doing a rebuild or a border change throws is kept here; every thread reads it after
+  // that single's barrier and the team leaves the region together, and the region's caller rethrows it.
+  // Written only inside a single, read only after its barrier.
+  std::exception_ptr team_failure_;
+  template <class Work>
+  void keep_team_failure(Work&& work) noexcept {
+    try {
+      work();
+    } catch (...) {
+      team_failure_ = std::current_exception();
+    }
+  }
+  void rethrow_team_failure();
   bool rebuild_every_step_ = false;
   double time_ = 0.0;
   TimeTrack clock_;

@@ -197,12 +197,14 @@ void DemSystem::fill_ghosts() {
   }
 }
 
-void DemSystem::match_chunks_to_team() {
+bool DemSystem::match_chunks_to_team() {
 #pragma omp single
-  if (chunk_count() != omp_get_num_threads()) {
-    copy_mirror_state_to_entries();
-    compute_borders(omp_get_num_threads());
-  }
+  if (chunk_count() != omp_get_num_threads())
+    keep_team_failure([this] {
+      copy_mirror_state_to_entries();
+      compute_borders(omp_get_num_threads());
+    });
+  return !team_failure_;  // after the single's barrier: the same answer on every thread
 }
 
 void DemSystem::balance_chunks() {

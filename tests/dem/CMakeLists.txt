@@ -27,6 +27,11 @@ endforeach()
 # either (the DEM library is built the same way).
 target_compile_options(test_dem_contact_batch PRIVATE -ffp-contract=off)
 
+# Replaces the global operator new for itself, to refuse allocations mid-run (see the test's header).
+add_executable(test_dem_out_of_memory test_dem_out_of_memory.cpp)
+target_link_libraries(test_dem_out_of_memory PRIVATE pressrig_dem GTest::gtest_main)
+gtest_discover_tests(test_dem_out_of_memory DISCOVERY_TIMEOUT 30)
+
 # Rebuild decisions on two threads with a thread that leaves every barrier late (see the test's header):
 # OpenMP reads the wait policy when the program starts, so ctest sets it.
 add_executable(test_dem_rebuild_agreement test_dem_rebuild_agreement.cpp)
