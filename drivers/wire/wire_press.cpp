@@ -328,7 +328,9 @@ bool WirePress::try_resume() {
     std::unique_ptr<ByteTransport> fresh;
     try {
       fresh = options_.reconnect();
-    } catch (const TransportError& error) {
+    } catch (const std::exception& error) {
+      // A TransportError is the usual "not yet"; anything else (the system out of descriptors or memory) is
+      // one more failed try, never an exception out of poll(), which the run engine calls in its loop.
       last_try = unnamed(error.what());
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       continue;

@@ -264,6 +264,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
 
   std::atomic<bool> abort_requested{false};
   engine::RunOutcome outcome;
+  bool internal_error = false;
   {
     AbortSignals signals(abort_requested);
     try {
@@ -271,6 +272,11 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     } catch (const PressError& error) {
       outcome.status = record::EndStatus::failed;
       outcome.message = error.what();
+    } catch (const std::exception& error) {  // a bug: the engine promises no other exception
+      outcome.status = record::EndStatus::failed;
+      outcome.message =
+          std::string("internal error, the run stopped without its safe ending: ") + error.what();
+      internal_error = true;
     }
   }
   if (progress) progress->finish();
@@ -292,7 +298,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     err << "pressrig run: the file could not be completed: " << finish_error << '\n';
     return exit_io_error;
   }
-  return exit_code_for(outcome.status);
+  return internal_error ? exit_internal_error : exit_code_for(outcome.status);
 }
 
 }  // namespace pressrig::cli

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <system_error>
 
 #include "drivers/wire/line_framing.hpp"
 #include "drivers/wire/wire_press.hpp"
@@ -251,6 +252,27 @@ TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
       << status.message;
   EXPECT_GT(attempts, 1);
   EXPECT_EQ(bench.press->resumes(), 0u);
+}
+
+TEST(WirePress, AReconnectThatFailsOtherwiseThanByTheLinkIsOneMoreFailedTry) {
+  // The system out of descriptors, say: the press fails as link lost, and poll() does not throw into the run
+  // engine's loop (whose safe ending would then be skipped).
+  sim::SessionOptions options;
+  options.faults.drop_at = 0.3;
+  WireOptions wire;
+  wire.resume_within = std::chrono::milliseconds(200);
+  int attempts = 0;
+  wire.reconnect = [&]() -> std::unique_ptr<ByteTransport> {
+    ++attempts;
+    throw std::system_error(std::make_error_code(std::errc::too_many_files_open), "io_context");
+  };
+  Bench bench(options, wire);
+  PressStatus status;
+  EXPECT_NO_THROW(bench.poll(20, status));
+  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  EXPECT_NE(status.message.find("could not resume within 0.2 s (io_context: "), std::string::npos)
+      << status.message;
+  EXPECT_GT(attempts, 1);
 }
 
 // The frame restarted while the link was down: the new one is not active, and answers the resume so.
