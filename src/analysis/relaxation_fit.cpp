@@ -180,6 +180,10 @@ RelaxationFit fit_relaxation(std::span<const double> t, std::span<const double> 
   std::string why;
   if (!lm.converged || !std::isfinite(lm.cost)) {
     why = "the four-parameter fit did not converge";
+  } else if (B < -options.min_significance * errors(1)) {  // a rise, not a relaxation: the law does not fit
+    why = "exponential term rejected: B = " + number(B) + " +- " + number(errors(1)) +
+          " is negative, beyond " + number(options.min_significance) +
+          " standard errors (the data rise where the law's exponential decays)";
   } else if (!(B > options.min_significance * errors(1))) {
     why = "exponential term not resolved: B = " + number(B) + " +- " + number(errors(1)) + " is within " +
           number(options.min_significance) + " standard errors of 0";

@@ -97,6 +97,18 @@ TEST(RelaxationFit, SlowStepFallsBackToLogarithmicFit) {
   EXPECT_TRUE(std::isnan(fit.tau1.value));
 }
 
+// A significantly negative B is a rise where the law decays: rejected as such, not called "within its
+// errors of 0" (as it was until 2026-12-24).
+TEST(RelaxationFit, ASignificantlyNegativeExponentialIsRejectedAsOne) {
+  const Data d = synthetic(5, 1e-3, /*B=*/-0.02);
+  const RelaxationFit fit = fit_relaxation(d.t, d.ratio);
+  ASSERT_EQ(fit.status, RelaxationFitStatus::log_only);
+  EXPECT_FALSE(fit.exponential_resolved);
+  EXPECT_NE(fit.message.find("exponential term rejected: B = -0.0"), std::string::npos) << fit.message;
+  EXPECT_NE(fit.message.find("is negative, beyond 3 standard errors"), std::string::npos) << fit.message;
+  EXPECT_EQ(fit.message.find("within"), std::string::npos) << fit.message;
+}
+
 // The exponential is there but decays before the first point (data start at 30 s = 21 tau1).
 TEST(RelaxationFit, ExponentialBeforeTheFirstPointIsNotResolved) {
   const Data d = synthetic(6, 1e-3, true_B, /*t_first=*/30.0);
