@@ -63,11 +63,12 @@ std::string interruption_note() {
          "crashed or was killed, or it is still recording); the samples below are what reached the disk";
 }
 
-// The --set overrides of the run (one per line in the attribute), and the files the protocol extends: two
-// runs of one protocol file with different overrides or bases are different runs.
-std::vector<std::string> overrides_of(const record::RunFile& run) {
+// The lines of a one-per-line attribute: the --set overrides of the run (protocol_overrides), the specimen's
+// parameters and their overrides. Two runs of one protocol file with different overrides or bases (below) are
+// different runs.
+std::vector<std::string> lines_of(const record::RunFile& run, const char* attribute) {
   std::vector<std::string> lines;
-  const std::string all = run.attribute("protocol_overrides");
+  const std::string all = run.attribute(attribute);
   for (std::size_t start = 0; start < all.size();) {
     const std::size_t end = std::min(all.find('\n', start), all.size());
     if (end > start) lines.push_back(all.substr(start, end - start));
@@ -118,7 +119,7 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, s
       << "protocol sha256 " << attribute("protocol_sha256") << "\n";
   for (const auto& base : bases_of(run))
     out << "  extends       " << base.path << " (sha256 " << base.sha256 << ")\n";
-  const auto overrides = overrides_of(run);
+  const auto overrides = lines_of(run, "protocol_overrides");
   if (!overrides.empty()) {
     out << "overrides      ";
     for (const auto& line : overrides) {  // as an operator would type it: a value with a space quoted
@@ -145,6 +146,14 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, s
   } else {
     out << "specimen model  " << attribute("specimen_model") << ", seed " << attribute("seed") << ", speed "
         << attribute("speed") << "\n";
+    // Files written before 2026-12-24 did not record the model's parameters.
+    if (!attribute("specimen_parameters").empty()) {
+      const std::vector<std::string> overrides = lines_of(run, "specimen_overrides");
+      out << "specimen params ";
+      if (overrides.empty()) out << "the model's defaults";
+      for (std::size_t i = 0; i < overrides.size(); ++i) out << (i ? ", " : "") << overrides[i];
+      out << " (all in specimen_parameters)\n";
+    }
   }
   out << "software        " << attribute("software_version") << "\n";
 
@@ -196,7 +205,9 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
   json bases = json::array();
   for (const auto& base : bases_of(run)) bases.push_back({{"path", base.path}, {"sha256", base.sha256}});
   report["protocol_bases"] = bases;
-  report["protocol_overrides"] = overrides_of(run);
+  report["protocol_overrides"] = lines_of(run, "protocol_overrides");
+  report["specimen_parameters"] = lines_of(run, "specimen_parameters");  // empty for a frame on the wire
+  report["specimen_overrides"] = lines_of(run, "specimen_overrides");
   report["unwritten_rows"] = run.unwritten_rows();
   report["unwritten_events"] = run.unwritten_events();
   report["damaged"] = !damage_note(run, summary).empty();

@@ -20,6 +20,7 @@
 #include "cli/recording_observer.hpp"
 #include "cli/version.hpp"
 #include "drivers/press_factory.hpp"
+#include "drivers/wire/wire_text.hpp"
 #include "drivers/wire/wire_uri.hpp"
 #include "engine/run_engine.hpp"
 #include "engine/terminal_progress.hpp"
@@ -27,6 +28,7 @@
 #include "protocol/load_protocol.hpp"
 #include "protocol/plan_summary.hpp"
 #include "record/run_recorder.hpp"
+#include "sim/specimen/specimen_factory.hpp"
 
 namespace pressrig::cli {
 
@@ -234,6 +236,14 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     meta.specimen_model = parsed.sim.specimen_model;
     meta.seed = parsed.sim.seed;
     meta.speed = parsed.speed_text;
+    const auto& overrides = parsed.sim.specimen_parameters;
+    for (const sim::ParameterSpec& spec : sim::specimen_parameters(parsed.sim.specimen_model)) {
+      const auto given = overrides.find(spec.name);
+      const double value = given == overrides.end() ? spec.default_value : given->second;
+      meta.specimen_parameters += spec.name + "=" + wire::format_number(value) + " " + spec.unit + "\n";
+    }
+    for (const auto& [name, value] : overrides)
+      meta.specimen_overrides += name + "=" + wire::format_number(value) + "\n";
   }
 
   std::unique_ptr<record::RunRecorder> recorder;

@@ -42,6 +42,10 @@ void write_root_attributes(hid_t file, const protocol::StagePlan& plan, const Ru
   h5::write_string_attribute(file, "specimen_model", meta.specimen_model, context);
   if (meta.seed) h5::write_uint64_attribute(file, "seed", *meta.seed, context);
   if (!meta.speed.empty()) h5::write_string_attribute(file, "speed", meta.speed, context);
+  if (!meta.specimen_model.empty()) {
+    h5::write_string_attribute(file, "specimen_parameters", meta.specimen_parameters, context);
+    h5::write_string_attribute(file, "specimen_overrides", meta.specimen_overrides, context);
+  }
   h5::write_string_attribute(file, "protocol_name", plan.name, context);
   h5::write_string_attribute(file, "protocol_path", plan.source_path, context);
   h5::write_string_attribute(file, "protocol_text", plan.source_text, context);

@@ -68,6 +68,11 @@ struct RunMetadata {
   // simulated frame names its specimen and seed in `press`). Not written when empty.
   std::optional<std::uint64_t> seed;
   std::string speed;  // "max", "realtime", "10x"
+  // The embedded simulated specimen's parameters: every one in effect, "NAME=VALUE UNIT" per line (SI), and
+  // the --specimen-param overrides among them, "NAME=VALUE" per line. Not written when specimen_model is
+  // empty.
+  std::string specimen_parameters;
+  std::string specimen_overrides;
 };
 
 enum class EndStatus : std::uint8_t { completed, aborted, limit_tripped, failed };

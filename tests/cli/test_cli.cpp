@@ -129,6 +129,34 @@ TEST_F(CliTest, TheFileRecordsEverythingThePlanWasCompiledFrom) {
   EXPECT_EQ(runfile.attribute("protocol_overrides"), "confining=1 MPa\nrelax_time=10 s\nsettle_time=1 s\n");
 }
 
+// Two runs of one protocol on differently parametrised specimens are told apart by their files, not only by
+// their data: every parameter in effect, and the --specimen-param overrides among them.
+TEST_F(CliTest, TheFileRecordsTheSimulatedSpecimensParameters) {
+  const std::string file = out("params.h5");
+  const auto run =
+      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--specimen-param", "compaction_rate=0",
+                        "--specimen-param", "tau1=2.5", "--quiet", "--out", file});
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  const auto runfile = record::RunFile::open(file);
+  EXPECT_EQ(runfile.attribute("specimen_overrides"), "compaction_rate=0\ntau1=2.5\n");
+  const std::string all = runfile.attribute("specimen_parameters");
+  EXPECT_NE(all.find("\ntau1=2.5 s\n"), std::string::npos) << all;
+  EXPECT_NE(all.find("\ncompaction_rate=0 1/Pa\n"), std::string::npos) << all;
+  EXPECT_NE(all.find("\nA=0.9 1\n"), std::string::npos) << "a default, named too: " << all;
+  const auto shown = run_process(exe, {"inspect", file});
+  EXPECT_NE(shown.out.find("specimen params compaction_rate=0, tau1=2.5"), std::string::npos) << shown.out;
+
+  const std::string plain = out("defaults.h5");
+  ASSERT_EQ(
+      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--quiet", "--out", plain}).exit_code,
+      0);
+  const auto defaults = record::RunFile::open(plain);
+  EXPECT_EQ(defaults.attribute("specimen_overrides"), "");
+  EXPECT_NE(defaults.attribute("specimen_parameters").find("\ntau1=1.4 s\n"), std::string::npos);
+  EXPECT_NE(run_process(exe, {"inspect", plain}).out.find("specimen params the model's defaults"),
+            std::string::npos);
+}
+
 // The whole pipeline on a specimen that cannot relax: the paper's fast step, recorded by the engine and
 // fitted by `analyze`, must come out as the step the protocol asked for and a ratio Ds(t)/Ds(0) of exactly 1.
 TEST_F(CliTest, AnElasticSpecimenRelaxesNotAtAll) {
