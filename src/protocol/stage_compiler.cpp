@@ -404,6 +404,11 @@ class StageBuilder {
       if (!increment) return;
       stage_.segment.target = to_segment(*increment);
       stage_.segment.target_is_relative = true;
+      if (stage_.segment.target == 0.0) {  // the analysis would take the load cell's noise for its response
+        reader_.error("by", stage_label() + ": a step by " + show_setpoint(info_.control, 0.0, area_) +
+                                " does not move; a hold holds where it is");
+        return;
+      }
       if (start) {
         check_setpoint(*start + stage_.segment.target, "by", "target");
       } else {

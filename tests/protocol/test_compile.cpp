@@ -189,6 +189,19 @@ TEST(Compile, AnIncrementWiderThanTheWholeRangeIsRefusedWhereverTheStageStarts) 
     {"name": "jump", "kind": "step", "control": "strain", "by": "0.3", "rate": "1e-3 1/s"}])"));
 }
 
+TEST(Compile, AStepByNothingIsRefused) {
+  // A step strain of 0 ran, and its "relaxation" was fitted to the load cell's noise.
+  const auto found = problems(protocol_with(R"([
+    {"name": "seat", "kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "load >= 1 kN"},
+    {"name": "jump", "kind": "step", "control": "strain", "by": "0", "rate": "1e-3 1/s"},
+    {"name": "push", "kind": "step", "control": "load", "by": "-0 kN", "rate": "1 kN/s"}])"));
+  EXPECT_TRUE(has_problem(found, "/stages/1/by", "stage \"jump\": a step by 0 does not move"))
+      << all_messages(found);
+  EXPECT_TRUE(has_problem(found, "/stages/2/by", "stage \"push\": a step by 0 N does not move"))
+      << all_messages(found);
+  EXPECT_EQ(found.size(), 2u) << all_messages(found);
+}
+
 TEST(Compile, ReportsEveryLimitViolationWithTheStageNamed) {
   const auto found = problems(protocol_with(R"([
     {"name": "fast", "kind": "ramp", "control": "position", "rate": "2 mm/s", "until": "load >= 1 kN"},
