@@ -65,6 +65,9 @@ json compaction(const CompactionResult& c) {
       {"stress_amplitude_Pa", number(c.stress_amplitude)},
       {"frequency_Hz", number(c.frequency)},
       {"duration_s", number(c.duration)},
+      {"measured_mean_si", number(c.measured_mean)},  // N for load/stress control, as mean_si
+      {"measured_amplitude_si", number(c.measured_amplitude)},
+      {"samples_per_cycle", number(c.samples_per_cycle)},
       {"model", "h(t) = h1 - b ln(t/1 s), cycle-averaged height, t from the stage start"},
       {"log_slope",
        {{"status", s.status == LogSlopeStatus::ok ? "ok" : "too_few_points"},

@@ -67,6 +67,12 @@ void write_compactions(std::ostream& out, const RunAnalysis& analysis) {
     }
     out << ", " << value(c.frequency) << " Hz, " << c.height.t.size() << " cycle averages over "
         << value(c.duration) << " s\n";
+    if (!std::isnan(c.measured_amplitude)) {  // what the frame did, in the column's unit
+      const bool force = c.control == "load" || c.control == "stress";
+      out << "    measured: amplitude " << value(c.measured_amplitude) << (force ? " N" : "") << ", mean "
+          << value(c.measured_mean) << (force ? " N" : "") << ", " << value(c.samples_per_cycle, "%.3g")
+          << " samples per cycle\n";
+    }
     const LogSlope& s = c.slope;
     if (s.status == LogSlopeStatus::ok) {
       out << "    b = " << estimate(s.slope, "%.4g") << " m per e-fold of time (strain "

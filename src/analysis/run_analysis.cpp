@@ -83,6 +83,54 @@ RelaxationResult analyze_relaxation(const RunInput& in, const StageRow& step, co
   return result;
 }
 
+// Whether the frame followed the cycle the plan asked for, and whether the samples can average one: a frame
+// asked for more than its servo follows runs a smaller, shifted oscillation, and cycles faster than a quarter
+// of the sampling rate leave too few samples in each window to average (each "cycle average" is then a
+// sample or two at a drifting phase).
+void measure_cycles(const RunInput& in, const StageRow& row, const SampleRange& range,
+                    CompactionResult& result, std::vector<std::string>& notes) {
+  constexpr double min_samples_per_cycle = 4.0;
+  constexpr double amplitude_tolerance = 0.1;  // of the commanded amplitude
+  const std::size_t count = range.last - range.first + 1;
+  if (count >= 2 && result.duration > 0.0 && result.frequency > 0.0 && std::isfinite(result.frequency)) {
+    result.samples_per_cycle = static_cast<double>(count) / (result.duration * result.frequency);
+    if (result.samples_per_cycle < min_samples_per_cycle)
+      notes.push_back(
+          stage_label(row) + ": " + four_digits(result.samples_per_cycle) + " samples per cycle of " +
+          four_digits(result.frequency) +
+          " Hz, too few to average a cycle: its cycle averages alias the oscillation (sample it at " +
+          four_digits(min_samples_per_cycle * result.frequency) + " Hz or more)");
+  }
+  const double* column = is_force_control(row.control) ? in.load.data()
+                         : row.control == "strain"     ? in.strain.data()
+                                                       : nullptr;
+  if (column == nullptr || count < 2) return;
+  double sum = 0.0, squares = 0.0;
+  std::size_t finite = 0;
+  for (std::size_t i = range.first; i <= range.last; ++i) {
+    if (!std::isfinite(column[i])) continue;
+    sum += column[i];
+    ++finite;
+  }
+  if (finite < 2) return;
+  const double mean = sum / static_cast<double>(finite);
+  for (std::size_t i = range.first; i <= range.last; ++i)
+    if (std::isfinite(column[i])) squares += (column[i] - mean) * (column[i] - mean);
+  result.measured_mean = mean;
+  result.measured_amplitude = std::sqrt(2.0 * squares / static_cast<double>(finite));
+  const bool resolved = !(result.samples_per_cycle < min_samples_per_cycle);
+  const double commanded = std::abs(result.amplitude);
+  if (resolved && commanded > 0.0 &&
+      std::abs(result.measured_amplitude - commanded) > amplitude_tolerance * commanded) {
+    const char* unit = is_force_control(row.control) ? " N" : "";
+    notes.push_back(stage_label(row) + ": the frame did not follow the cycle: amplitude " +
+                    four_digits(result.measured_amplitude) + unit + " (" +
+                    four_digits(100.0 * result.measured_amplitude / commanded) + " % of the commanded " +
+                    four_digits(commanded) + unit + "), mean " + four_digits(mean) + unit + " (commanded " +
+                    four_digits(result.mean) + unit + ")");
+  }
+}
+
 CompactionResult analyze_cycles(const RunInput& in, const StageRow& row, const SampleRange& range,
                                 const AnalysisOptions& options, std::vector<std::string>& notes) {
   CompactionResult result;
@@ -109,6 +157,7 @@ CompactionResult analyze_cycles(const RunInput& in, const StageRow& row, const S
     window = result.duration / 100.0;
     notes.push_back(stage_label(row) + ": no cycle frequency in the plan; averaged over 100 equal windows");
   }
+  measure_cycles(in, row, range, result, notes);
   result.height = window_averages(time, height, origin, window);
   result.slope = fit_log_slope(result.height.t, result.height.value,
                                options.compaction_window_fraction * result.duration);

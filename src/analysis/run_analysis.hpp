@@ -86,6 +86,11 @@ struct CompactionResult {
   double stress_amplitude = not_available;  // Pa, for load/stress control
   double frequency = not_available;
   double duration = not_available;  // s, from the samples
+  // What the frame did, from the samples (load for load/stress control, in N; strain for strain control; not
+  // available for position control): the mean, and sqrt(2) x the RMS deviation from it, a sine's amplitude.
+  double measured_mean = not_available;
+  double measured_amplitude = not_available;
+  double samples_per_cycle = not_available;
   WindowAverages height;            // m, per cycle
   LogSlope slope;                   // of height: m per e-fold of time
   Estimate strain_slope;            // slope / sample height: strain per e-fold

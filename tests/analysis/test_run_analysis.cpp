@@ -108,6 +108,11 @@ TEST(RunAnalysis, FindsCyclesReleaseAndRelaxation) {
   // Strain grows as +ln t so the height falls as -ln t: a positive slope, in m and in strain per e-fold.
   EXPECT_NEAR(cycles.slope.slope.value, compaction_b, 0.01 * compaction_b);
   EXPECT_NEAR(cycles.strain_slope.value, compaction_b / fill_height, 0.01 * compaction_b / fill_height);
+  // what the frame did: the commanded load cycle, 50 samples per cycle
+  const double mean_load = 0.5e6 * area();
+  EXPECT_NEAR(cycles.measured_amplitude, mean_load, 1e-3 * mean_load);
+  EXPECT_NEAR(cycles.measured_mean, mean_load, 1e-3 * mean_load);
+  EXPECT_NEAR(cycles.samples_per_cycle, 50.0, 0.01);
 
   ASSERT_EQ(analysis.releases.size(), 1u);
   const ReleaseResult& release = analysis.releases[0];
@@ -131,6 +136,58 @@ TEST(RunAnalysis, FindsCyclesReleaseAndRelaxation) {
   EXPECT_NEAR(relax.fit.C.value, 2e-3, 1e-7);
   EXPECT_NEAR(relax.fit.tau1.value, 1.4, 1e-4);
   EXPECT_TRUE(analysis.notes.empty()) << analysis.notes.front();
+}
+
+// Load cycles of 1 MPa +- 1 MPa commanded at `frequency`; the frame runs `followed` of the amplitude around a
+// mean `mean_shift` times the commanded one, sampled every `dt`.
+SyntheticRun cycles_only(double frequency, double dt, double followed, double mean_shift) {
+  SyntheticRun run;
+  const double load = 1e6 * area();
+  run.stages = {{0, "oscillate", "cycle", "stress", load, load, frequency}, {1, "release", "ramp", "load"}};
+  run.stages[0].start_time = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    const double t = run.clock + dt;
+    const double phase = std::sin(2 * std::numbers::pi * frequency * t + 0.3);
+    run.add(0, dt, 1e6 * (mean_shift + followed * phase), 0.008 + 1e-4 * std::log(t));
+  }
+  for (int i = 0; i < 20; ++i) run.add(1, 0.1, 1e6 * (1.0 - (i + 1) / 20.0), 0.008);
+  return run;
+}
+
+bool has_note(const RunAnalysis& analysis, const std::string& text) {
+  for (const std::string& note : analysis.notes)
+    if (note.find(text) != std::string::npos) return true;
+  return false;
+}
+
+TEST(RunAnalysis, ACycleTheFrameDidNotFollowIsNotedWithWhatItDid) {
+  // A frame asked for more than its servo follows: half the amplitude, about a mean 60 % high.
+  const RunAnalysis analysis = analyze_run(cycles_only(10.0, 1e-3, 0.5, 1.6).input());
+  ASSERT_EQ(analysis.compactions.size(), 1u);
+  const double load = 1e6 * area();
+  EXPECT_NEAR(analysis.compactions[0].measured_amplitude, 0.5 * load, 0.01 * load);
+  EXPECT_NEAR(analysis.compactions[0].measured_mean, 1.6 * load, 0.01 * load);
+  EXPECT_TRUE(has_note(analysis,
+                       "stage 0 (oscillate): the frame did not follow the cycle: amplitude 1013 N (50 % "
+                       "of the commanded 2027 N), mean 3243 N (commanded 2027 N)"))
+      << (analysis.notes.empty() ? "no note" : analysis.notes.front());
+  // followed within 10 %: no note
+  EXPECT_TRUE(analyze_run(cycles_only(10.0, 1e-3, 0.95, 1.0).input()).notes.empty());
+}
+
+TEST(RunAnalysis, CyclesSampledTooSparselyToAverageAreNoted) {
+  // 100 Hz cycles sampled at 20 Hz: 0.2 samples per cycle, each "cycle average" one sample at a drifting
+  // phase
+  const RunAnalysis sparse = analyze_run(cycles_only(100.0, 0.05, 1.0, 1.0).input());
+  ASSERT_EQ(sparse.compactions.size(), 1u);
+  EXPECT_NEAR(sparse.compactions[0].samples_per_cycle, 0.2, 1e-3);
+  EXPECT_TRUE(
+      has_note(sparse, "stage 0 (oscillate): 0.2 samples per cycle of 100 Hz, too few to average a cycle"))
+      << (sparse.notes.empty() ? "no note" : sparse.notes.front());
+  EXPECT_FALSE(has_note(sparse, "did not follow")) << "an amplitude from aliased samples is not judged";
+  // 5 samples per cycle are enough
+  const RunAnalysis enough = analyze_run(cycles_only(4.0, 0.05, 1.0, 1.0).input());
+  EXPECT_TRUE(enough.notes.empty()) << enough.notes.front();
 }
 
 // A compressive strain step after which the stress is lower (the specimen gave way): the fit still runs, and
