@@ -129,6 +129,23 @@ TEST_F(CliTest, TheFileRecordsEverythingThePlanWasCompiledFrom) {
   EXPECT_EQ(runfile.attribute("protocol_overrides"), "confining=1 MPa\nrelax_time=10 s\nsettle_time=1 s\n");
 }
 
+// The paper's stress relaxations span confining pressures of 0.1 to 5 MPa and step strains of 1e-3 to 3e-3:
+// its corner (5 MPa, 3e-3) peaks at about 10.2 MPa on the simulated specimen, and must run within the shipped
+// limits (it tripped the 10 MPa limit until 2026-12-24), which a run may still tighten or widen.
+TEST_F(CliTest, ThePapersHardestRelaxationRunsWithinTheShippedLimits) {
+  const std::string file = out("corner.h5");
+  const auto run =
+      run_process(exe, {"run", source_dir + "/protocols/relaxation-fast.json", "--set", "confining=5 MPa",
+                        "--set", "step_strain=3e-3", "--set", "settle_time=10 s", "--set", "relax_time=10 s",
+                        "--quiet", "--out", file});
+  EXPECT_EQ(run.exit_code, 0) << run.out << run.err;
+  const auto tighter =
+      run_process(exe, {"run", source_dir + "/protocols/relaxation-fast.json", "--set", "confining=5 MPa",
+                        "--set", "step_strain=3e-3", "--set", "settle_time=10 s", "--set", "relax_time=10 s",
+                        "--set", "max_stress=10 MPa", "--quiet", "--out", out("corner-tight.h5")});
+  EXPECT_EQ(tighter.exit_code, 3) << "the stress limit trips in the step: " << tighter.out << tighter.err;
+}
+
 // Two runs of one protocol on differently parametrised specimens are told apart by their files, not only by
 // their data: every parameter in effect, and the --specimen-param overrides among them.
 TEST_F(CliTest, TheFileRecordsTheSimulatedSpecimensParameters) {
