@@ -11,6 +11,9 @@ namespace pressrig::wire {
 
 namespace {
 
+// How long a poll that finds the stream silent past its timeout still reads for what is already in the link.
+constexpr auto stall_drain_wait = std::chrono::milliseconds(50);
+
 std::string seconds(double value) {
   std::ostringstream text;
   text.precision(6);
@@ -415,6 +418,14 @@ void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
     const auto slice_ready = [&] { return !ready_samples_.empty() || !ready_events_.empty(); };
     pump(deadline, slice_ready);
     if (failure_ && failure_->code == PressStatusCode::link_lost && try_resume()) pump(deadline, slice_ready);
+  }
+  if (!failure_ && Clock::now() - last_stream_line_ > options_.stream_timeout) {
+    // This host may itself have been paused (a laptop suspended, the process stopped, a VM descheduled) while
+    // it waited: the read timed out on waking, and what the frame sent meanwhile (its watchdog event among
+    // it) lies unread in the link. Read that before calling the stream stalled, so that the run ends through
+    // what the frame said, and its safe ending, rather than as a lost link.
+    const auto heard_before = last_stream_line_;
+    pump(Clock::now() + stall_drain_wait, [&] { return last_stream_line_ != heard_before; });
   }
   if (!failure_ && Clock::now() - last_stream_line_ > options_.stream_timeout) {
     fail(PressStatusCode::link_lost,

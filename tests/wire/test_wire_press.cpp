@@ -6,6 +6,8 @@
 #include <functional>
 #include <memory>
 #include <system_error>
+#include <thread>
+#include <utility>
 
 #include "drivers/wire/line_framing.hpp"
 #include "drivers/wire/wire_press.hpp"
@@ -26,6 +28,10 @@ class LoopbackTransport : public ByteTransport {
   }
   TransportStatus read_some(std::string& received, std::chrono::milliseconds timeout) override {
     if (closed_) return {TransportStatus::Code::closed, "loopback: closed"};
+    if (pause_next_read.count() > 0) {  // the host stopped while it waited, and its read timed out on waking
+      std::this_thread::sleep_for(std::exchange(pause_next_read, std::chrono::milliseconds(0)));
+      return {TransportStatus::Code::timeout, ""};
+    }
     session_.step(now());
     std::string bytes = session_.take_output(now());
     if (damage) damage(bytes);
@@ -42,6 +48,7 @@ class LoopbackTransport : public ByteTransport {
   std::string endpoint() const override { return "loopback"; }
 
   std::function<void(std::string&)> damage;
+  std::chrono::milliseconds pause_next_read{0};
 
  private:
   static double now() {
@@ -232,6 +239,21 @@ TEST(WirePress, SilentStreamIsLinkLostAfterTheStallTimeout) {
   EXPECT_EQ(status.code, PressStatusCode::link_lost);
   EXPECT_NE(status.message.find("stream stalled"), std::string::npos) << status.message;
   EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::milliseconds(300));
+}
+
+TEST(WirePress, AHostPausedPastTheStallTimeoutReadsWhatTheFrameSentBeforeCallingItAStall) {
+  // A suspended laptop or a stopped process: the frame's answer lies in the link, unread, when the host
+  // wakes.
+  WireOptions wire;
+  wire.stream_timeout = std::chrono::milliseconds(300);
+  Bench bench({}, wire);
+  PressStatus status;
+  ASSERT_EQ(bench.poll(3, status).size(), 30u);
+  bench.link->pause_next_read = std::chrono::milliseconds(450);
+  const auto after = bench.poll(3, status);
+  EXPECT_TRUE(status.ok()) << status.message;
+  ASSERT_EQ(after.size(), 30u);
+  EXPECT_EQ(after.front().sequence, 30u);
 }
 
 TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
