@@ -77,6 +77,11 @@ class Press {
 
   // Appends to `out` what arrived; returns with out.status not ok if the link or frame failed.
   virtual void poll(PollResult& out, std::chrono::milliseconds max_wait) = 0;
+
+  // Host seconds this press may go without handing over a sample while it still judges its link itself (a
+  // stall timeout, a reconnection window), which the run engine's own silence check adds to its allowance:
+  // the press's failure, with the samples it holds and the cause, comes first. 0 for a press with no link.
+  virtual double self_supervised_silence() const { return 0.0; }
 };
 
 }  // namespace pressrig

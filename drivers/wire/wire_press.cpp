@@ -109,7 +109,7 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
   last_frame_time_ = 0.0;
   if (auto status = simple(Verb::activate); !status.ok()) return status;
   active_ = true;
-  last_stream_line_ = Clock::now();
+  last_stream_line_ = last_mark_heard_ = Clock::now();
   return PressStatus::success();
 }
 
@@ -303,6 +303,7 @@ void WirePress::on_frame_line(const FrameLine& line) {
         return;
       }
       last_frame_time_ = std::max(last_frame_time_, line.clock);
+      last_mark_heard_ = Clock::now();
       if (outstanding_credit_ > 0) --outstanding_credit_;
       last_clock_mark_ = line.clock;
       sequence_after_last_mark_ = next_sequence_;
@@ -312,6 +313,14 @@ void WirePress::on_frame_line(const FrameLine& line) {
       pending_events_.clear();
       return;
   }
+}
+
+double WirePress::self_supervised_silence() const {
+  using Seconds = std::chrono::duration<double>;
+  double silence = Seconds(options_.stream_timeout).count();
+  if (options_.resume_within.count() > 0 && options_.reconnect)
+    silence += Seconds(options_.resume_within).count() + Seconds(options_.io_timeout).count();
+  return silence;
 }
 
 bool WirePress::try_resume() {
@@ -355,7 +364,7 @@ bool WirePress::try_resume() {
     const PressStatus status = transact(hello, &reply);
     if (status.ok() && reply.fields["resumed"] == "1") {
       ++resumes_;
-      last_stream_line_ = Clock::now();
+      last_stream_line_ = last_mark_heard_ = Clock::now();
       return true;
     }
     last_try = unnamed(status.message);
@@ -419,19 +428,29 @@ void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
     pump(deadline, slice_ready);
     if (failure_ && failure_->code == PressStatusCode::link_lost && try_resume()) pump(deadline, slice_ready);
   }
-  if (!failure_ && Clock::now() - last_stream_line_ > options_.stream_timeout) {
+  // The stream is judged by its clock marks: samples whose slice no mark closes never reach the engine.
+  if (!failure_ && Clock::now() - last_mark_heard_ > options_.stream_timeout) {
     // This host may itself have been paused (a laptop suspended, the process stopped, a VM descheduled) while
     // it waited: the read timed out on waking, and what the frame sent meanwhile (its watchdog event among
     // it) lies unread in the link. Read that before calling the stream stalled, so that the run ends through
     // what the frame said, and its safe ending, rather than as a lost link.
-    const auto heard_before = last_stream_line_;
-    pump(Clock::now() + stall_drain_wait, [&] { return last_stream_line_ != heard_before; });
+    const auto heard_before = last_mark_heard_;
+    pump(Clock::now() + stall_drain_wait, [&] { return last_mark_heard_ != heard_before; });
   }
-  if (!failure_ && Clock::now() - last_stream_line_ > options_.stream_timeout) {
+  if (!failure_ && Clock::now() - last_mark_heard_ > options_.stream_timeout) {
+    const auto now = Clock::now();
+    const auto since = [&](Clock::time_point then) {
+      return seconds(std::chrono::duration<double>(now - then).count());
+    };
+    // A frame still streaming samples but closing no slice: the samples are handed over with the failure.
     fail(PressStatusCode::link_lost,
-         "stream stalled: nothing from the frame for " +
-             seconds(std::chrono::duration<double>(Clock::now() - last_stream_line_).count()) +
-             " after frame time " + seconds(last_frame_time_));
+         now - last_stream_line_ > options_.stream_timeout
+             ? "stream stalled: nothing from the frame for " + since(last_stream_line_) +
+                   " after frame time " + seconds(last_frame_time_)
+             : "stream stalled: no clock mark for " + since(last_mark_heard_) +
+                   " after the mark at frame time " + seconds(last_clock_mark_) +
+                   ", though samples still arrive (up to frame time " + seconds(last_frame_time_) +
+                   "): the frame must close each slice with a mark");
   }
   hand_over(failure_.has_value());
   if (failure_) out.status = *failure_;

@@ -6,11 +6,11 @@
 // sees whole frame-time slices whatever the link's timing; on a virtual-clock frame it first grants credit
 // for the next slice, which keeps host and frame in lock-step (same samples as the in-process SimPress).
 //
-// Faults: a closed link, a stream silent for stream_timeout, a sequence gap or an unparsable line put the
-// press in the failed state for good (a link that breaks during poll() is first reconnected and the stream
-// resumed, when WireOptions::resume_within allows); the samples that arrived before it are still handed over,
-// then every call returns the failure (message says what and at which frame time). deactivate() still tries
-// to say so.
+// Faults: a closed link, a stream with no clock mark for stream_timeout (silent, or samples whose slice is
+// never closed), a sequence gap or an unparsable line put the press in the failed state for good (a link that
+// breaks during poll() is first reconnected and the stream resumed, when WireOptions::resume_within allows);
+// the samples that arrived before it are still handed over, then every call returns the failure (message says
+// what and at which frame time). deactivate() still tries to say so.
 //
 // Threading: as Press: one thread calls everything. configure() throws PressError naming the endpoint.
 #pragma once
@@ -63,6 +63,8 @@ class WirePress : public Press {
   PressStatus stop() override;
   PressStatus estop() override;
   void poll(PollResult& out, std::chrono::milliseconds max_wait) override;
+  // stream_timeout, and a resumption's window and handshake when resume_within allows one.
+  double self_supervised_silence() const override;
 
   // PING round trip (for benches and health checks); returns the frame's clock in `frame_time`.
   PressStatus ping(double& frame_time);
@@ -109,6 +111,7 @@ class WirePress : public Press {
   std::uint64_t sequence_after_last_mark_ = 0;  // the sample sequence expected after it
   std::uint32_t resumes_ = 0;
   Clock::time_point last_stream_line_{};
+  Clock::time_point last_mark_heard_{};  // host time of the last clock mark (or of activation, or a resume)
   Clock::time_point last_sent_{};
 };
 

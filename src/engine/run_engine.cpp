@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <optional>
 #include <sstream>
@@ -364,8 +365,13 @@ class RunEngine::Session {
       return;
     }
     const double silent = std::chrono::duration<double>(now - last_sample_host_time_).count();
-    if (silent > engine_.options_.link_silence_timeout)
-      fail("no sample from the press for " + std::to_string(silent) + " s");
+    // A press that judges its own link (a stall timeout, a reconnection window) is given that long first: its
+    // failure names the cause and hands over the samples it holds.
+    if (silent > engine_.options_.link_silence_timeout + press_.self_supervised_silence()) {
+      char shown[32];
+      std::snprintf(shown, sizeof shown, "%.3g", silent);
+      fail(std::string("no sample from the press for ") + shown + " s");
+    }
   }
 
   // The unload segment carries its own time limit, but the frame enforces it: one that neither ends the

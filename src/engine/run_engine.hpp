@@ -43,7 +43,9 @@ struct EngineOptions {
   double unload_rate = 0.5e-3;       // m/s crosshead retraction during a safe ending
   double unload_load = 0.0;          // N; 0 = max(5 N, 0.01 % of the load limit)
   double unload_timeout = 600.0;     // s of frame time allowed for the safe ending
-  double link_silence_timeout = 10.0;  // s of host time without a sample before the run fails
+  // s of host time without a sample before the run fails, beyond what the press supervises itself
+  // (Press::self_supervised_silence)
+  double link_silence_timeout = 10.0;
 };
 
 class RunEngine {

@@ -6,10 +6,12 @@
 // engine's safe ending. Single-threaded, as the Press contract says.
 #pragma once
 
+#include <chrono>
 #include <cmath>
 #include <deque>
 #include <functional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "drivers/press.hpp"
@@ -32,6 +34,10 @@ class ScriptedPress : public Press {
   std::uint32_t stray_done_tag = 0;
   std::uint32_t endless_tag = 4294967295u;    // a segment with this tag never ends (a frame deaf to it)
   bool late_stop = false;  // the frame ends its segment and starts the next queued one before it reads a stop
+  double silent_at = INFINITY;  // from then on nothing is handed over, as a stalled link's
+  // Host seconds of that silence after which the press fails the run itself ("stream stalled"), which it
+  // also reports as self_supervised_silence().
+  double stall_after = 0.0;
   std::vector<std::string> commands;          // "activate", "queue ramp 3", "start", "stop", ...
   std::vector<frame::Segment> queued;
   std::vector<frame::LimitDetector> detectors;
@@ -82,7 +88,20 @@ class ScriptedPress : public Press {
     return {};
   }
 
-  void poll(PollResult& out, std::chrono::milliseconds) override {
+  double self_supervised_silence() const override { return stall_after; }
+
+  void poll(PollResult& out, std::chrono::milliseconds wait) override {
+    if (time_ >= silent_at) {
+      if (silence_began_ == std::chrono::steady_clock::time_point{})
+        silence_began_ = std::chrono::steady_clock::now();
+      if (stall_after > 0.0 &&
+          std::chrono::steady_clock::now() - silence_began_ > std::chrono::duration<double>(stall_after)) {
+        out.status = {PressStatusCode::link_lost, "stream stalled (scripted)"};
+        return;
+      }
+      std::this_thread::sleep_for(std::min(wait, std::chrono::milliseconds(20)));
+      return;
+    }
     if (link_lost_) {
       out.status = {PressStatusCode::link_lost, "link lost at frame time (scripted)"};
       return;
@@ -203,6 +222,7 @@ class ScriptedPress : public Press {
   bool running_ = false;
   bool active_ = false;
   bool link_lost_ = false;
+  std::chrono::steady_clock::time_point silence_began_{};
   double time_ = 0.0;
   double segment_end_ = 0.0;
   std::uint64_t sequence_ = 0;

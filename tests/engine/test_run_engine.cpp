@@ -72,8 +72,10 @@ struct EngineFixture : ::testing::Test {
   std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink;
   std::atomic<bool> abort_flag{false};
 
+  engine::EngineOptions options;
+
   engine::RunOutcome run(const protocol::StagePlan& plan) {
-    engine::RunEngine engine(plan, press, test_logger(sink));
+    engine::RunEngine engine(plan, press, test_logger(sink), options);
     engine.add_observer(observer);
     return engine.run(abort_flag);
   }
@@ -196,6 +198,26 @@ TEST_F(EngineFixture, LostLinkFailsTheRunAndKeepsTheSamplesBeforeIt) {
   EXPECT_EQ(observer.count(EventKind::error), 1u);
   EXPECT_NEAR(observer.samples.back().time, 1.29, 0.02);
   EXPECT_FALSE(queued_unload());  // nothing can be commanded over a dead link
+}
+
+// A press that judges its own link (the wire press's ?stall= and ?resume=) is given that long before the
+// engine's own silence check: the press's failure names the cause (until 2026-12-24 a fixed 10 s check cut
+// a longer stall timeout short with "no sample from the press", and lost the samples the press held).
+TEST_F(EngineFixture, APressThatSupervisesItsLinkFailsTheRunItselfBeforeTheEnginesSilenceCheck) {
+  press.silent_at = 1.0;
+  press.stall_after = 0.3;
+  options.link_silence_timeout = 0.1;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("stream stalled (scripted)"), std::string::npos) << outcome.message;
+}
+
+TEST_F(EngineFixture, APressSilentPastEverythingItSupervisesIsFailedByTheEngine) {
+  press.silent_at = 1.0;  // silent, and never failing itself
+  options.link_silence_timeout = 0.2;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("no sample from the press for 0."), std::string::npos) << outcome.message;
 }
 
 TEST_F(EngineFixture, ANotANumberLoadFailsTheRunWhereTheFrameStandsAndIsKept) {

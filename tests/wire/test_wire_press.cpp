@@ -256,6 +256,35 @@ TEST(WirePress, AHostPausedPastTheStallTimeoutReadsWhatTheFrameSentBeforeCalling
   EXPECT_EQ(after.front().sequence, 30u);
 }
 
+TEST(WirePress, SamplesThatNoClockMarkClosesAreAStallAndAreHandedOverWithIt) {
+  // A frame on its own clock (10x real time) that goes on streaming samples but stops closing its slices.
+  sim::SessionOptions options;
+  options.speed = 10.0;
+  WireOptions wire;
+  wire.stream_timeout = std::chrono::milliseconds(300);
+  Bench bench(options, wire);
+  PressStatus status;
+  const std::size_t before = bench.poll(3, status).size();
+  ASSERT_TRUE(status.ok()) << status.message;
+  bench.link->damage = [](std::string& bytes) {  // every clock mark ("C t*crc") left out
+    std::string kept;
+    for (std::size_t at = 0; at < bytes.size();) {
+      const std::size_t end = std::min(bytes.find('\n', at), bytes.size() - 1) + 1;
+      if (bytes.compare(at, 2, "C ") != 0) kept.append(bytes, at, end - at);
+      at = end;
+    }
+    bytes = kept;
+  };
+  const auto after = bench.poll(100, status);
+  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  EXPECT_NE(status.message.find("stream stalled: no clock mark for"), std::string::npos) << status.message;
+  EXPECT_NE(status.message.find("though samples still arrive"), std::string::npos) << status.message;
+  // what arrived after the last mark is kept: about 0.3 s of host time at 10x and 100 Hz
+  EXPECT_GT(after.size(), 100u);
+  ASSERT_FALSE(after.empty());
+  EXPECT_EQ(after.front().sequence, before);
+}
+
 TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
   sim::SessionOptions options;
   options.faults.drop_at = 0.3;
