@@ -15,6 +15,7 @@
 // PressError with context (what, which press) for a misconfiguration.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <stdexcept>
 #include <string>
@@ -82,6 +83,11 @@ class Press {
   // stall timeout, a reconnection window), which the run engine's own silence check adds to its allowance:
   // the press's failure, with the samples it holds and the cause, comes first. 0 for a press with no link.
   virtual double self_supervised_silence() const { return 0.0; }
+
+  // The operator's abort flag, which a signal handler may set at any time: a press that can wait long inside
+  // poll() (a lost link's reconnection window) stops waiting when it is set, and fails. The run engine gives
+  // it before its first poll and takes it back (nullptr) when run() ends; the flag outlives that.
+  virtual void watch_abort(const std::atomic<bool>* /*requested*/) {}
 };
 
 }  // namespace pressrig

@@ -336,7 +336,13 @@ bool WirePress::try_resume() {
   std::string last_try;
   bool gave_up_early = false;  // the frame said no, or nothing: calling again would not change that
   transport_->close();
+  const auto interrupted = [this] { return abort_requested_ != nullptr && abort_requested_->load(); };
   while (Clock::now() < give_up) {
+    if (interrupted()) {  // Ctrl-C: the operator will not wait out the window
+      last_try = "interrupted by the operator";
+      gave_up_early = true;
+      break;
+    }
     std::unique_ptr<ByteTransport> fresh;
     try {
       fresh = options_.reconnect();

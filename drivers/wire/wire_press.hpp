@@ -65,6 +65,8 @@ class WirePress : public Press {
   void poll(PollResult& out, std::chrono::milliseconds max_wait) override;
   // stream_timeout, and a resumption's window and handshake when resume_within allows one.
   double self_supervised_silence() const override;
+  // A resumption under way gives up when the flag is set ("interrupted by the operator").
+  void watch_abort(const std::atomic<bool>* requested) override { abort_requested_ = requested; }
 
   // PING round trip (for benches and health checks); returns the frame's clock in `frame_time`.
   PressStatus ping(double& frame_time);
@@ -110,6 +112,7 @@ class WirePress : public Press {
   double last_clock_mark_ = 0.0;                // the last clock mark handed towards the engine
   std::uint64_t sequence_after_last_mark_ = 0;  // the sample sequence expected after it
   std::uint32_t resumes_ = 0;
+  const std::atomic<bool>* abort_requested_ = nullptr;
   Clock::time_point last_stream_line_{};
   Clock::time_point last_mark_heard_{};  // host time of the last clock mark (or of activation, or a resume)
   Clock::time_point last_sent_{};

@@ -494,6 +494,11 @@ void RunEngine::configure_press() {
 RunOutcome RunEngine::run(const std::atomic<bool>& abort_requested) {
   if (!press_configured_) configure_press();
   Session session(*this, abort_requested);
+  press_.watch_abort(&abort_requested);
+  struct Unwatch {
+    Press& press;
+    ~Unwatch() { press.watch_abort(nullptr); }
+  } unwatch{press_};
   return session.run();
 }
 

@@ -6,6 +6,7 @@
 // engine's safe ending. Single-threaded, as the Press contract says.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -89,8 +90,12 @@ class ScriptedPress : public Press {
   }
 
   double self_supervised_silence() const override { return stall_after; }
+  void watch_abort(const std::atomic<bool>* requested) override { watched = requested; }
+  const std::atomic<bool>* watched = nullptr;
+  bool abort_watched_while_polled = false;
 
   void poll(PollResult& out, std::chrono::milliseconds wait) override {
+    if (watched != nullptr) abort_watched_while_polled = true;
     if (time_ >= silent_at) {
       if (silence_began_ == std::chrono::steady_clock::time_point{})
         silence_began_ = std::chrono::steady_clock::now();

@@ -212,6 +212,13 @@ TEST_F(EngineFixture, APressThatSupervisesItsLinkFailsTheRunItselfBeforeTheEngin
   EXPECT_NE(outcome.message.find("stream stalled (scripted)"), std::string::npos) << outcome.message;
 }
 
+TEST_F(EngineFixture, ThePressWatchesTheAbortFlagWhileTheRunPollsAndNotAfter) {
+  // so that a press waiting inside poll() (a lost link's resume window) hears the operator's Ctrl-C
+  run(plan_of({hold_stage(0, 1.0)}));
+  EXPECT_TRUE(press.abort_watched_while_polled);
+  EXPECT_EQ(press.watched, nullptr);
+}
+
 TEST_F(EngineFixture, APressSilentPastEverythingItSupervisesIsFailedByTheEngine) {
   press.silent_at = 1.0;  // silent, and never failing itself
   options.link_silence_timeout = 0.2;

@@ -2,6 +2,7 @@
 // hook to damage what comes back), and the press URI parser.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <functional>
 #include <memory>
@@ -283,6 +284,28 @@ TEST(WirePress, SamplesThatNoClockMarkClosesAreAStallAndAreHandedOverWithIt) {
   EXPECT_GT(after.size(), 100u);
   ASSERT_FALSE(after.empty());
   EXPECT_EQ(after.front().sequence, before);
+}
+
+TEST(WirePress, AResumeGivesUpAtOnceWhenTheOperatorAborts) {
+  // Ctrl-C during a 20 s resume window: the run must not sit out the window deaf to the operator.
+  sim::SessionOptions options;
+  options.faults.drop_at = 0.3;
+  WireOptions wire;
+  wire.resume_within = std::chrono::milliseconds(20000);
+  int attempts = 0;
+  wire.reconnect = [&]() -> std::unique_ptr<ByteTransport> {
+    ++attempts;
+    throw TransportError("loopback: nobody there");
+  };
+  Bench bench(options, wire);
+  std::atomic<bool> abort_requested{true};
+  bench.press->watch_abort(&abort_requested);
+  PressStatus status;
+  bench.poll(20, status);
+  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  EXPECT_NE(status.message.find("; could not resume: interrupted by the operator"), std::string::npos)
+      << status.message;
+  EXPECT_EQ(attempts, 0);
 }
 
 TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
