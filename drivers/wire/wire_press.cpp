@@ -66,6 +66,12 @@ void WirePress::configure(const frame::SpecimenGeometry& specimen) {
   hello.verb = Verb::hello;
   Reply reply;
   require(transact(hello, &reply), "HELLO");
+  // A frame that speaks another version of the protocol (or does not say which) may mean other things by the
+  // same lines: nothing it streams could be trusted.
+  if (const std::string version = reply.fields["version"]; version != "1")
+    throw PressError("press " + transport_->endpoint() + ": HELLO reply gives version=" +
+                     (version.empty() ? std::string("(none)") : printable(version)) +
+                     "; this host speaks version 1 of the wire protocol");
   // the clock decides how the host paces the frame (credit or heartbeats): one it does not know is refused
   const std::string clock = reply.fields["clock"];
   if (clock != "virtual" && clock != "real")

@@ -197,6 +197,30 @@ TEST(WirePress, ASampleSentAgainIsOutOfOrderNotAGap) {
   EXPECT_NE(status.message.find("again or late"), std::string::npos) << status.message;
 }
 
+// A frame of another protocol version, or one that does not say, is refused before anything is sent to it.
+TEST(WirePress, AHelloOfAnotherProtocolVersionIsRefused) {
+  for (const std::string& reply_fields :
+       {std::string("clock=virtual slice=0.1 version=2"), std::string("clock=virtual slice=0.1")}) {
+    sim::SessionOptions options;
+    options.specimen_model = "elastic";
+    auto transport = std::make_unique<LoopbackTransport>(options);
+    transport->damage = [&](std::string& bytes) {
+      if (bytes.starts_with("R ") && bytes.find("clock=virtual") != std::string::npos)
+        bytes = seal("R " + bytes.substr(2, bytes.find(' ', 2) - 2) + " OK " + reply_fields);
+    };
+    WirePress press(std::move(transport), {});
+    try {
+      press.configure({0.0762, 2.027e-3, 0.0});
+      ADD_FAILURE() << "a HELLO answered " << reply_fields << " was taken";
+    } catch (const PressError& e) {
+      const std::string expected = reply_fields.ends_with("version=2") ? "HELLO reply gives version=2;"
+                                                                       : "HELLO reply gives version=(none);";
+      EXPECT_NE(std::string(e.what()).find(expected + " this host speaks version 1"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 // The clock a frame names decides how the host paces it (credit or heartbeats): one it does not know is a
 // configuration error, not a real-time clock by default.
 TEST(WirePress, AHelloWithAClockItDoesNotKnowIsRefused) {
