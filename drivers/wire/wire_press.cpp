@@ -308,6 +308,13 @@ void WirePress::on_frame_line(const FrameLine& line) {
                  ": the frame's clock must be a time that does not run backwards");
         return;
       }
+      // The mark says every line up to it has been sent: a sample or event stamped after it breaks that (a
+      // clock jump forward), and it is named here rather than the good sample that follows it.
+      if (const std::string late = stamped_after(line.clock); !late.empty()) {
+        fail(PressStatusCode::protocol_error,
+             late + " is stamped after the clock mark at " + seconds(line.clock) + " that closes its slice");
+        return;
+      }
       last_frame_time_ = std::max(last_frame_time_, line.clock);
       last_mark_heard_ = Clock::now();
       if (outstanding_credit_ > 0) --outstanding_credit_;
@@ -319,6 +326,18 @@ void WirePress::on_frame_line(const FrameLine& line) {
       pending_events_.clear();
       return;
   }
+}
+
+std::string WirePress::stamped_after(double mark) const {
+  // A frame's own round-off is allowed; a time that is not a number is the engine's to refuse, by name.
+  const double tolerance = 1e-9 * std::max(1.0, std::abs(mark));
+  for (const frame::Sample& sample : pending_samples_)
+    if (std::isfinite(sample.time) && sample.time > mark + tolerance)
+      return "sample " + std::to_string(sample.sequence) + " at frame time " + seconds(sample.time);
+  for (const frame::FrameEvent& event : pending_events_)
+    if (std::isfinite(event.time) && event.time > mark + tolerance)
+      return "event " + frame::to_string(event.kind) + " at frame time " + seconds(event.time);
+  return {};
 }
 
 double WirePress::self_supervised_silence() const {

@@ -112,6 +112,8 @@ class WirePress : public Press {
   double last_clock_mark_ = 0.0;                // the last clock mark handed towards the engine
   std::uint64_t sequence_after_last_mark_ = 0;  // the sample sequence expected after it
   std::uint32_t resumes_ = 0;
+  // The first pending sample or event stamped after `mark` (named, with its time), or "".
+  std::string stamped_after(double mark) const;
   const std::atomic<bool>* abort_requested_ = nullptr;
   Clock::time_point last_stream_line_{};
   Clock::time_point last_mark_heard_{};  // host time of the last clock mark (or of activation, or a resume)

@@ -197,6 +197,40 @@ TEST(WirePress, ASampleSentAgainIsOutOfOrderNotAGap) {
   EXPECT_NE(status.message.find("again or late"), std::string::npos) << status.message;
 }
 
+// Rewrites the time field of sample `sequence` in `bytes` (whole sealed lines) to `time`, sealed again.
+void restamp_sample(std::string& bytes, const std::string& sequence, const std::string& time) {
+  std::string out;
+  for (std::size_t at = 0; at < bytes.size();) {
+    const std::size_t end = std::min(bytes.find('\n', at), bytes.size() - 1) + 1;
+    std::string line = bytes.substr(at, end - at);
+    std::string_view body;
+    if (line.starts_with("S " + sequence + " ") && line.ends_with('\n') &&
+        unseal(std::string_view(line).substr(0, line.size() - 1), body) == LineStatus::ok) {
+      std::string fields(body);
+      const std::size_t t_begin = fields.find(' ', 2) + 1, t_end = fields.find(' ', t_begin);
+      line = seal(fields.substr(0, t_begin) + time + fields.substr(t_end));
+    }
+    out += line;
+    at = end;
+  }
+  bytes = out;
+}
+
+TEST(WirePress, ASampleStampedAfterTheMarkThatClosesItsSliceIsNamed) {
+  // Sample 25 stamped 1e300 s, in a slice the mark closes at 0.3 s: the jump is that sample's, not the
+  // next's.
+  Bench bench;
+  bench.link->damage = [](std::string& bytes) { restamp_sample(bytes, "25", "1e300"); };
+  PressStatus status;
+  const auto samples = bench.poll(10, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error);
+  EXPECT_NE(status.message.find("sample 25 at frame time 1e+300 s is stamped after the clock mark at 0.3 s "
+                                "that closes its slice"),
+            std::string::npos)
+      << status.message;
+  EXPECT_EQ(samples.size(), 30u) << "the slices before it, and its own as evidence";
+}
+
 // A frame of another protocol version, or one that does not say, is refused before anything is sent to it.
 TEST(WirePress, AHelloOfAnotherProtocolVersionIsRefused) {
   for (const std::string& reply_fields :
