@@ -195,7 +195,9 @@ PressStatus WirePress::transact(Command command, Reply* reply) {
   awaited_id_ = command.id;
   reply_.reset();
   const auto deadline = Clock::now() + options_.io_timeout;
-  if (auto status = pump(deadline, [&] { return reply_.has_value(); }); !status.ok()) return status;
+  const PressStatus pumped = pump(deadline, [&] { return reply_.has_value(); });
+  awaited_id_ = 0;  // answered, or the press has failed: a reply with this id from now on is a second one
+  if (!pumped.ok()) return pumped;
   if (!reply_)
     return fail(PressStatusCode::link_lost, "no reply to " + to_string(command.verb) + " within " +
                                                 seconds_text(options_.io_timeout.count()) + " " + when());
@@ -270,8 +272,17 @@ void WirePress::on_frame_line(const FrameLine& line) {
         fail(PressStatusCode::protocol_error, "a reply to command " + std::to_string(line.reply.id) + " " +
                                                   when() + ", which this host never sent (the last was " +
                                                   std::to_string(next_id_ - 1) + ")");
-      } else if (line.reply.id == awaited_id_) {
+      } else if (line.reply.id == awaited_id_ && awaited_id_ != 0 && !reply_) {
         reply_ = line.reply;
+      } else {
+        // Every command gets exactly one reply, and the host waits for it before the next: this is a second
+        // one (a late ERR after an OK, say), which the frame would not send if it meant the first.
+        fail(PressStatusCode::protocol_error,
+             "a second reply to command " + std::to_string(line.reply.id) + " " + when() + " (" +
+                 (line.reply.ok() ? std::string("OK")
+                                  : "ERR " + std::to_string(static_cast<unsigned>(line.reply.error)) + " " +
+                                        printable(line.reply.message)) +
+                 "): every command gets one");
       }
       return;
     case FrameLine::Type::sample:

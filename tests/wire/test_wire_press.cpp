@@ -231,6 +231,24 @@ TEST(WirePress, ASampleStampedAfterTheMarkThatClosesItsSliceIsNamed) {
   EXPECT_EQ(samples.size(), 30u) << "the slices before it, and its own as evidence";
 }
 
+TEST(WirePress, ASecondReplyToACommandFailsThePress) {
+  // A frame that answers START with OK and then with an ERR: the ERR was dropped, and the run went on.
+  Bench bench;
+  bench.link->damage = [](std::string& bytes) {
+    if (bytes.starts_with("R ") && bytes.find(" OK") != std::string::npos) {
+      const std::string id = bytes.substr(2, bytes.find(' ', 2) - 2);
+      bytes += seal("R " + id + " ERR 50 late");
+    }
+  };
+  PressStatus status;
+  bench.press->hold();  // answered OK, then ERR
+  bench.poll(3, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error);
+  EXPECT_NE(status.message.find("a second reply to command "), std::string::npos) << status.message;
+  EXPECT_NE(status.message.find("(ERR 50 late): every command gets one"), std::string::npos)
+      << status.message;
+}
+
 // A frame of another protocol version, or one that does not say, is refused before anything is sent to it.
 TEST(WirePress, AHelloOfAnotherProtocolVersionIsRefused) {
   for (const std::string& reply_fields :
