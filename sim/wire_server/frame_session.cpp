@@ -251,7 +251,7 @@ void FrameSession::step(double host_now) {
     std::snprintf(silent, sizeof silent, "%.3g", host_now - last_heard_);
     event.message = "no line from the host for " + std::string(silent) + " s (timeout " +
                     wire::format_number(watchdog_timeout_) + " s): holding";
-    send_stream(wire::encode(event), false);
+    send_stream(wire::encode(event), false, event.time);
   }
   double until = frame_->time() + options_.slice;
   if (options_.speed == 0.0) {
@@ -276,15 +276,18 @@ void FrameSession::advance_to(double until) {
   std::size_t s = 0, e = 0;
   while (s < samples.size() || e < events.size()) {
     const bool event_next = e < events.size() && (s >= samples.size() || events[e].time <= samples[s].time);
-    if (event_next)
-      send_stream(wire::encode(events[e++]), false);
-    else
-      send_stream(wire::encode(samples[s++]), true);
+    if (event_next) {
+      send_stream(wire::encode(events[e]), false, events[e].time);
+      ++e;
+    } else {
+      send_stream(wire::encode(samples[s]), true, samples[s].time);
+      ++s;
+    }
   }
   const double time = frame_->time();
   if (time >= options_.faults.stall_at) stalled_ = true;
   if (!stalled_) {
-    send_stream(wire::encode_clock(time), false);
+    send_stream(wire::encode_clock(time), false, time);
     sent_slices_.push_back({time, std::move(open_slice_)});
     open_slice_.clear();
     if (sent_slices_.size() > kept_slices) {
@@ -321,10 +324,15 @@ void FrameSession::inject_time_faults(std::vector<frame::FrameEvent>& events) {
   }
 }
 
-void FrameSession::send_stream(std::string body, bool is_sample) {
+// The faults fall on the first line stamped at or after their time (a stall: after), not on the slice that
+// holds it.
+void FrameSession::send_stream(std::string body, bool is_sample, double time) {
   if (stalled_ || close_requested_) return;
   const FaultPlan& faults = options_.faults;
-  const double time = frame_->time();
+  if (time > faults.stall_at) {
+    stalled_ = true;
+    return;
+  }
   std::string line = wire::seal(body);
   open_slice_ += line;
   if (is_sample) {

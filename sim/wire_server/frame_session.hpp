@@ -75,7 +75,7 @@ class FrameSession {
   wire::Reply reset_to_hello(const wire::Command& command);
   void advance_to(double until);
   void inject_time_faults(std::vector<frame::FrameEvent>& events);
-  void send_stream(std::string body, bool is_sample);
+  void send_stream(std::string body, bool is_sample, double time);  // time: the line's frame time
   void send_reply(const wire::Reply& reply, double host_now);
   void build_frame(const frame::SpecimenGeometry& geometry);
   wire::Reply resume_after(const wire::Command& command);

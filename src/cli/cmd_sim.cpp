@@ -41,7 +41,7 @@ constexpr const char* sim_usage =
     "                            pty: the line hung up by --drop-after); otherwise serve until interrupted\n"
     "\n"
     "fault injection (times are frame times in s):\n"
-    "  --drop-after T            close the connection (hang up the pty) at T\n"
+    "  --drop-after T            close the connection (hang up the pty) after the slice that reaches T\n"
     "  --corrupt-at T            corrupt one sample line at T (its checksum fails)\n"
     "  --truncate-at T           cut one sample line in half at T\n"
     "  --gap-at T                leave out one sample at T (a sequence gap)\n"
