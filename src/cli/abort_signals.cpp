@@ -12,6 +12,8 @@ namespace {
 std::atomic<bool>* abort_flag = nullptr;
 const char* abort_notice = "";
 std::size_t abort_notice_length = 0;
+const char* again_notice = "";
+std::size_t again_notice_length = 0;
 struct sigaction previous_int {};
 struct sigaction previous_term {};
 struct sigaction previous_hangup {};
@@ -21,10 +23,13 @@ extern "C" void on_interrupt(int) {
   const bool already = abort_flag->exchange(true);
   // Only async-signal-safe calls here: write(2), not iostreams.
   static const char first[] = "\npressrig: interrupt: ";
+  static const char again[] = "\npressrig: ";
   static const char ellipsis[] = "...\n";
-  static const char again[] = "\npressrig: still ending safely; the file is kept\n";
+  static const char newline[] = "\n";
   if (already) {
     [[maybe_unused]] auto n = ::write(STDERR_FILENO, again, sizeof again - 1);
+    n = ::write(STDERR_FILENO, again_notice, again_notice_length);
+    n = ::write(STDERR_FILENO, newline, sizeof newline - 1);
   } else {
     [[maybe_unused]] auto n = ::write(STDERR_FILENO, first, sizeof first - 1);
     n = ::write(STDERR_FILENO, abort_notice, abort_notice_length);
@@ -34,10 +39,12 @@ extern "C" void on_interrupt(int) {
 
 }  // namespace
 
-AbortSignals::AbortSignals(std::atomic<bool>& flag, const char* notice) {
+AbortSignals::AbortSignals(std::atomic<bool>& flag, const char* notice, const char* again) {
   abort_flag = &flag;
   abort_notice = notice;
   abort_notice_length = std::strlen(notice);
+  again_notice = again;
+  again_notice_length = std::strlen(again);
   struct sigaction action {};
   action.sa_handler = on_interrupt;
   sigemptyset(&action.sa_mask);

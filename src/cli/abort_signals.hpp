@@ -1,7 +1,8 @@
 // Operator interrupts: SIGINT (Ctrl-C), SIGTERM and SIGHUP (the terminal closed) set an abort flag that the
 // run polls (the run engine, the DEM scene loop); the run then ends safely. A second interrupt while that is
 // under way only repeats a notice: the ending finishes. Constructed on the main thread before the run; the
-// handler only stores to the flag and writes the notice, which must outlive the object (a string literal).
+// handler only stores to the flag and writes the notices, which must outlive the object (string literals).
+// The handlers are process-wide: one AbortSignals at a time (a second would take the flag from the first).
 #pragma once
 
 #include <atomic>
@@ -10,7 +11,8 @@ namespace pressrig::cli {
 
 class AbortSignals {
  public:
-  explicit AbortSignals(std::atomic<bool>& flag, const char* notice = "ending the run safely (unloading)");
+  explicit AbortSignals(std::atomic<bool>& flag, const char* notice = "ending the run safely (unloading)",
+                        const char* again_notice = "still ending safely; the file is kept");
   ~AbortSignals();  // restores the previous handlers
   AbortSignals(const AbortSignals&) = delete;
   AbortSignals& operator=(const AbortSignals&) = delete;

@@ -246,7 +246,8 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   const auto start = std::chrono::steady_clock::now();
   std::atomic<bool> stop{false};
   // Ctrl-C ends the run between stretches of steps, keeping its records
-  const AbortSignals signals(stop, "ending the DEM run after the current stretch of steps");
+  const AbortSignals signals(stop, "ending the DEM run after the current stretch of steps",
+                             "still ending the DEM run; the file is kept");
   try {
     dem::SceneCallbacks callbacks = file->callbacks();
     // the run also ends once its file cannot be written: steps whose rows would be lost are not worth running

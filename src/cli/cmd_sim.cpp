@@ -161,7 +161,7 @@ int sim_command(const Args& args, std::ostream& out, std::ostream& err) {
     out << "pressrig sim: " << note << std::endl;
   };
   std::atomic<bool> stop{false};
-  AbortSignals signals(stop, "stopping the simulated frame");
+  AbortSignals signals(stop, "stopping the simulated frame", "still stopping the simulated frame");
   try {
     if (!parsed.listen.empty())
       wire::serve_tcp(host, port, options, stop);
