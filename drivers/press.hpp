@@ -49,9 +49,16 @@ struct PressStatus {
 
 std::string to_string(PressStatusCode);
 
+// What a press says of its own link, for the run's record: a lost connection it resumed, say.
+struct PressNote {
+  double time = 0.0;  // s, frame clock: where in the stream it happened
+  std::string message;
+};
+
 struct PollResult {
   std::vector<frame::Sample> samples;
   std::vector<frame::FrameEvent> events;
+  std::vector<PressNote> notes;
   PressStatus status;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <thread>
 
@@ -362,7 +363,9 @@ double WirePress::self_supervised_silence() const {
 bool WirePress::try_resume() {
   if (options_.resume_within.count() <= 0 || !options_.reconnect) return false;
   const PressStatus broken = *failure_;
-  const auto give_up = Clock::now() + options_.resume_within;
+  const auto broken_at = Clock::now();
+  const double resume_mark = last_clock_mark_;  // the stream goes on from there
+  const auto give_up = broken_at + options_.resume_within;
   const std::string endpoint = transport_->endpoint() + ": ";
   // What the last try met, without the endpoint (the message names it already).
   auto unnamed = [&](std::string what) {
@@ -407,6 +410,12 @@ bool WirePress::try_resume() {
     if (status.ok() && reply.fields["resumed"] == "1") {
       ++resumes_;
       last_stream_line_ = last_mark_heard_ = Clock::now();
+      char took[32];  // for a person: "0.052 s", not "0.0523411 s"
+      std::snprintf(took, sizeof took, "%.2g",
+                    std::chrono::duration<double>(Clock::now() - broken_at).count());
+      notes_.push_back({resume_mark, "link resumed after " + std::string(took) +
+                                         " s from the clock mark at " + seconds(resume_mark) + ": " +
+                                         unnamed(broken.message)});
       return true;
     }
     last_try = unnamed(status.message);
@@ -442,8 +451,10 @@ void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
     }
     out.samples.insert(out.samples.end(), ready_samples_.begin(), ready_samples_.end());
     out.events.insert(out.events.end(), ready_events_.begin(), ready_events_.end());
+    out.notes.insert(out.notes.end(), notes_.begin(), notes_.end());
     ready_samples_.clear();
     ready_events_.clear();
+    notes_.clear();
   };
   if (failure_) {
     hand_over(true);

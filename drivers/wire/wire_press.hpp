@@ -115,6 +115,7 @@ class WirePress : public Press {
   // The first pending sample or event stamped after `mark` (named, with its time), or "".
   std::string stamped_after(double mark) const;
   const std::atomic<bool>* abort_requested_ = nullptr;
+  std::vector<PressNote> notes_;  // for the next poll's result: the resumptions
   Clock::time_point last_stream_line_{};
   Clock::time_point last_mark_heard_{};  // host time of the last clock mark (or of activation, or a resume)
   Clock::time_point last_sent_{};

@@ -54,8 +54,14 @@ class RunEngine::Session {
     while (phase_ != Phase::finished) {
       polled.samples.clear();
       polled.events.clear();
+      polled.notes.clear();
       polled.status = PressStatus::success();
       press_.poll(polled, engine_.options_.poll_wait);
+      for (const PressNote& note : polled.notes) {  // before the samples that follow it
+        log_.warn("{}: {}", press_.description(), note.message);
+        emit(EventKind::press_event, note.time, static_cast<std::int32_t>(current_stage_),
+             "press: " + note.message);
+      }
       dispatch(polled);
       if (phase_ == Phase::finished) break;
       if (!polled.status.ok()) {

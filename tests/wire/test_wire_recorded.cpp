@@ -19,8 +19,10 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
 }
 
 // `press` is "sim", "tcp" or "pty"; `server_flags` go to `pressrig sim`, `uri_options` after its URI.
+// The run's samples; its events' messages in `events` when given.
 record::SampleColumns record_run(const std::string& press, const std::vector<std::string>& server_flags = {},
-                                 const std::string& uri_options = "") {
+                                 const std::string& uri_options = "",
+                                 std::vector<std::string>* events = nullptr) {
   const std::string file = scratch_path(".h5");
   std::vector<std::string> args{"run", smoke, "--out", file, "--quiet"};
   Finished run;
@@ -41,7 +43,11 @@ record::SampleColumns record_run(const std::string& press, const std::vector<std
     run = run_to_end(exe, args);
   }
   EXPECT_EQ(run.exit_code, 0) << press << ": " << run.out << run.err;
-  record::SampleColumns samples = record::RunFile::open(file).samples();
+  const auto run_file = record::RunFile::open(file);
+  record::SampleColumns samples = run_file.samples();
+  if (events != nullptr)
+    for (const record::EventRow& event : run_file.events())
+      events->push_back(event.kind + ": " + event.message);
   std::remove(file.c_str());
   return samples;
 }
@@ -63,11 +69,19 @@ TEST(WireRecorded, SmokeRunFilesHoldIdenticalSamplesInProcessOverTcpAndOverAPty)
 }
 
 // The frame held (its clock runs only on credit) while the link was down; the host reconnected, asked for the
-// stream after its last clock mark, and the run went on as if nothing had happened.
+// stream after its last clock mark, and the run went on as if nothing had happened, but for the event that
+// says so.
 TEST(WireRecorded, DroppedLinkIsResumedAndTheFileIsStillIdentical) {
   const record::SampleColumns in_process = record_run("sim");
   for (const std::string press : {"tcp", "pty"}) {
-    const record::SampleColumns resumed = record_run(press, {"--drop-after", "4"}, "?resume=3");
+    std::vector<std::string> events;
+    const record::SampleColumns resumed = record_run(press, {"--drop-after", "4"}, "?resume=3", &events);
+    std::size_t resumptions = 0;
+    for (const std::string& event : events)
+      if (event.starts_with("press_event: press: link resumed after ") &&
+          event.find(" s from the clock mark at 3.9 s: link lost at frame time 3.9 s") != std::string::npos)
+        ++resumptions;
+    EXPECT_EQ(resumptions, 1u) << press << ": the drop happened, and was resumed, once";
     EXPECT_TRUE(same_bits(resumed.time, in_process.time)) << press;
     EXPECT_TRUE(same_bits(resumed.load, in_process.load)) << press;
     EXPECT_TRUE(same_bits(resumed.strain, in_process.strain)) << press;
