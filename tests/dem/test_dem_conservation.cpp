@@ -86,15 +86,45 @@ TEST(Conservation, FrictionAndDampingDissipateButConserveMomentum) {
   EXPECT_GT(sliding_seen, 0u);
 }
 
-TEST(Conservation, DragTakesMomentumOut) {
+TEST(Conservation, DragTakesMomentumOutAtTheStokesRate) {
+  // The contacts conserve momentum (above), so only the drag changes it. Each grain's momentum decays at
+  // 6 pi eta r / m = 9 eta / (2 rho r^2), 1.8e5 1/s here: the gas given a common drift U keeps
+  // exp(-k t) of it, k averaged over the grains by mass (their radii differ by up to 5 %). Until 2026-12-24
+  // this test asked only that the kinetic energy fall, which friction alone does.
   ContactParameters p;
   RandomPackingSpec spec;
   GlobalDrag drag;
   drag.viscosity = 1.0;
-  DemSystem system = packing_system(spec, p, 5e-9, 1, drag);
-  const double e0 = kinetic_energy(system.particles()).total();
-  system.run(1000);
-  EXPECT_LT(kinetic_energy(system.particles()).total(), e0);
+  const Vec3 drift(3.0, -1.0, 0.5);  // m/s, as large as the gas's own speeds
+  auto drifting = [&](GlobalDrag with) {
+    DemSystem system = packing_system(spec, p, 5e-9, 1, with);
+    for (auto& v : system.mutable_particles().velocity) v += drift;
+    system.refresh();
+    return system;
+  };
+  auto momentum = [](const ParticleSystem& g) {
+    Vec3 total = Vec3::Zero();
+    for (std::size_t i = 0; i < g.size(); ++i) total += g.mass[i] * g.velocity[i];
+    return total;
+  };
+  DemSystem dragged = drifting(drag);
+  DemSystem free = drifting(GlobalDrag{});
+  const ParticleSystem& g = dragged.particles();
+  const Vec3 p0 = momentum(g);
+  double mass = 0.0, rate = 0.0;
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    mass += g.mass[i];
+    rate += g.mass[i] * 9.0 * drag.viscosity / (2.0 * Material{}.density * g.radius[i] * g.radius[i]);
+  }
+  rate /= mass;
+  dragged.run(1000);
+  free.run(1000);
+  const double t = 1000 * 5e-9;
+  ASSERT_GT(rate * t, 0.5) << "the drag must have time to act";
+  const Vec3 expected = std::exp(-rate * t) * p0;
+  EXPECT_LT((momentum(dragged.particles()) - expected).norm(), 0.01 * p0.norm())  // measured 0.2 %
+      << momentum(dragged.particles()).transpose() << " against " << expected.transpose();
+  EXPECT_LT((momentum(free.particles()) - p0).norm(), 1e-12 * p0.norm()) << "without drag it is conserved";
 }
 
 // A 300-grain random packing with friction and contact damping, run on `threads` threads.

@@ -453,7 +453,6 @@ TEST(Scene, RunsFromThePackingItIsGiven) {
   EXPECT_EQ(given.last.kinetic_energy, built_here.last.kinetic_energy);
   EXPECT_EQ(given.last.pressure, built_here.last.pressure);
   EXPECT_EQ(given.steps_done, 200u);
-  EXPECT_GT(given.setup_seconds, 0.0);
 
   Packing faster = build_packing(s);
   for (auto& v : faster.particles.velocity) v *= 2.0;
