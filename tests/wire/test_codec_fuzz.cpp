@@ -12,6 +12,16 @@
 namespace pressrig::wire {
 namespace {
 
+std::string encoded(const FrameLine& line) {
+  switch (line.type) {
+    case FrameLine::Type::reply: return encode(line.reply);
+    case FrameLine::Type::sample: return encode(line.sample);
+    case FrameLine::Type::event: return encode(line.event);
+    case FrameLine::Type::clock: return encode_clock(line.clock);
+  }
+  return {};
+}
+
 // Runs one line through everything a receiver does with it; counts the lines that decoded.
 struct Receiver {
   LineSplitter splitter;
@@ -47,6 +57,22 @@ struct Receiver {
       EXPECT_FALSE(detail.empty());
     }
     const bool as_frame_line = decode_frame_line(body, frame_line, detail) == DecodeStatus::ok;
+    // What decodes is a message the encoder can write again, which reads back as the same message: a
+    // decoder that took a line's junk for values would fail here.
+    if (as_command) {
+      const std::string again = encode(command);
+      Command reread;
+      ASSERT_EQ(decode_command(again, reread, detail), DecodeStatus::ok)
+          << body << " -> " << again << ": " << detail;
+      EXPECT_EQ(encode(reread), again) << body;
+    }
+    if (as_frame_line) {
+      const std::string again = encoded(frame_line);
+      FrameLine reread;
+      ASSERT_EQ(decode_frame_line(again, reread, detail), DecodeStatus::ok)
+          << body << " -> " << again << ": " << detail;
+      EXPECT_EQ(encoded(reread), again) << body;
+    }
     if (as_command || as_frame_line) {
       ++decoded;
     } else {
@@ -112,6 +138,7 @@ TEST(CodecFuzz, MutatedValidLinesAreRefusedOrDecodeCleanly) {
   }
   EXPECT_EQ(receiver.lines, 20000u);
   EXPECT_GT(receiver.refused, 0u);
+  EXPECT_GT(receiver.decoded, 100u) << "enough mutations decode for their round trips to say something";
 }
 
 TEST(CodecFuzz, AdversarialInputsGetACleanError) {
