@@ -38,10 +38,14 @@ TEST(FrameCompaction, CycleAveragedStrainGrowsLogarithmically) {
   const double decade_late = averaged[299] - averaged[29];
   const double decade_mid = averaged[29] - averaged[2];
   EXPECT_GT(decade_late, 0.0);
-  EXPECT_NEAR(decade_late / std::log(10.0), 1e-3, 0.25e-3) << "the law's e_c";
-  EXPECT_NEAR(decade_mid / decade_late, 1.0, 0.5);
+  EXPECT_NEAR(decade_late / std::log(10.0), 1e-3, 0.25e-3) << "the law's e_c (measured 1.18e-3)";
+  // Faster than the logarithm at first (measured 1.22), though not by much: each decade grows by nearly e_c.
+  EXPECT_GT(decade_mid / decade_late, 1.05);
+  EXPECT_LT(decade_mid / decade_late, 1.5);
+  // A pure logarithm makes the first cycle's gain ln(1.5 / 0.5) / ln(299.5 / 298.5) = 330 times the last's
+  // (cycle averages at the cycles' centres); the fast start makes it more (measured 570).
   const double first_cycle_gain = averaged[1] - averaged[0];
-  EXPECT_GT(first_cycle_gain, (averaged[299] - averaged[298]) * 20.0);
+  EXPECT_GT(first_cycle_gain, (averaged[299] - averaged[298]) * 400.0);
   // The specimen is denser now.
   EXPECT_GT(frame->specimen().volume_fraction(), 0.6);
 }
