@@ -1,5 +1,7 @@
 // FieldMap: the key=value tokens of one line, read once each; what is left unread is an error. Internal to
 // the codec (wire_encode.cpp / wire_decode.cpp). Never throws: every take_* returns false and records why.
+// Lifecycle: built from one line's tokens, read, and dropped with the line; a plain value, used by the one
+// thread decoding that line.
 #pragma once
 
 #include <cstdint>

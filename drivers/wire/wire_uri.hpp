@@ -4,6 +4,7 @@
 // OPTIONS (either transport): timeout=S (reply timeout), stall=S (stream silence = link lost),
 // watchdog=S (the frame's host watchdog, 0 = off), window=N (virtual-clock credit window), connect=S,
 // resume=S (when the link breaks, reconnect and resume the stream, trying for at most S; default 0 = off).
+// Pure functions, safe from any thread; the transport factory they return is called on the press's thread.
 #pragma once
 
 #include <cstdint>

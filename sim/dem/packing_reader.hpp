@@ -1,6 +1,7 @@
 // Readers for initial packings: LAMMPS data files with `Atoms # sphere` (id type diameter density x y z
 // [ix iy iz], SI units) and plain whitespace tables "x y z r" (one grain a line, '#' comments).
 // Configuration-time helpers: they throw std::runtime_error naming the file and line on malformed input.
+// No state: safe from any thread, each reading its own stream.
 #pragma once
 
 #include <istream>

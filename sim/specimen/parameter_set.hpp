@@ -2,7 +2,8 @@
 //
 // Used by the specimen factory to turn the operator's override map into checked values; the same
 // descriptions are what the CLI prints for `--list` style help. Configuration-time only: everything here may
-// throw std::invalid_argument naming the model and the parameter.
+// throw std::invalid_argument naming the model and the parameter. A built ParameterValues is a plain value,
+// read-only: any thread may read it.
 #pragma once
 
 #include <map>

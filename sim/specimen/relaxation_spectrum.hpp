@@ -9,7 +9,8 @@
 //   R(t) = A + B exp(-t/tau1) - C ln t.
 // The stress is sigma(t) = R_inf s(t) + sum_m c_m h_m(t), h_m the history of skeleton-stress increments
 // filtered by exp(-t/tau_m): h_m <- h_m exp(-dt/tau_m) + ds, with the decay factors precomputed for the
-// fixed dt. Lifecycle: configured once, then update() per tick (no allocation, no exp); single-threaded.
+// tick's dt. Lifecycle: configured once, then update() per tick (no allocation; one exp per mode only when dt
+// changes, which the frame's fixed servo rate makes once); single-threaded.
 #pragma once
 
 #include <cstddef>

@@ -1,5 +1,7 @@
 // Subcommands of the `pressrig` executable. Each takes its arguments (without the program and subcommand
 // names), writes its report to `out` and its diagnostics to `err`, and returns an ExitCode. None throws.
+// Called on the main thread, one at a time: `run`, `dem` and `sim` block until they end and, while they
+// run, hold the process's SIGINT/SIGTERM/SIGHUP handlers (AbortSignals), which they restore on return.
 #pragma once
 
 #include <iosfwd>
