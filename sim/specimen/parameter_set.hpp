@@ -1,9 +1,9 @@
 // Named, documented model parameters with defaults and validation, resolved once at construction.
 //
-// Used by the specimen factory to turn the operator's override map into checked values; the same
-// descriptions are what the CLI prints for `--list` style help. Configuration-time only: everything here may
-// throw std::invalid_argument naming the model and the parameter. A built ParameterValues is a plain value,
-// read-only: any thread may read it.
+// Used by the specimen factory to turn the operator's override map into checked values, and by the run
+// recorder's caller to write every value in effect into the run file. Configuration-time only: everything
+// here may throw std::invalid_argument naming the model and the parameter. A built ParameterValues is a plain
+// value, read-only: any thread may read it.
 #pragma once
 
 #include <map>
