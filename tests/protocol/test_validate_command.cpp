@@ -63,7 +63,7 @@ TEST(ValidateCommand, PrintsTheDryRunSummary) {
   EXPECT_NE(r.out.find("  3  step  step strain  by 0.00176, at 0.0098 1/s"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("log-spaced sampling"), std::string::npos);
   EXPECT_NE(r.out.find("duration  0:53:20"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("peak      load 16.21 kN (stress 8 MPa) of limit 20.27 kN (10 MPa)"),
+  EXPECT_NE(r.out.find("peak      load 16.21 kN (stress 8 MPa) of limit 24.32 kN (12 MPa)"),
             std::string::npos)
       << r.out;
 }
