@@ -118,7 +118,10 @@ void SimulatedFrame::measure() {
       quantise(load_ + parameters_.load_noise * noise_.next_gaussian(), parameters_.load_resolution);
   measured_position_ =
       quantise(position_ + parameters_.position_noise * noise_.next_gaussian(), parameters_.position_resolution);
-  measured_strain_ = quantise(compression_ / gauge_length_ + parameters_.strain_noise * noise_.next_gaussian(),
+  // The extensometer is on the specimen: a platen that has lifted off it leaves it at its rest height, and the
+  // gap above it is no strain of the specimen's (it read as a 26 % extension until 2026-12-24).
+  const double specimen_strain = 1.0 - specimen_->height() / gauge_length_;
+  measured_strain_ = quantise(specimen_strain + parameters_.strain_noise * noise_.next_gaussian(),
                               parameters_.strain_resolution);
 }
 

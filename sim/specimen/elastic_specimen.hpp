@@ -5,6 +5,8 @@
 // the frame's break detection can be exercised.
 #pragma once
 
+#include <algorithm>
+
 #include <vector>
 
 #include "sim/specimen/hertz_skeleton.hpp"
@@ -22,7 +24,7 @@ class ElasticSpecimen final : public SpecimenModel {
   double step(double compression, double dt) override;
   double tangent_stiffness() const override { return stiffness_; }
   const frame::SpecimenGeometry& geometry() const override { return geometry_; }
-  double height() const override { return geometry_.height - compression_; }
+  double height() const override { return std::min(geometry_.height - compression_, rest_height()); }
   double rest_height() const override { return geometry_.height; }
   double volume_fraction() const override;
   std::string name() const override { return "elastic"; }

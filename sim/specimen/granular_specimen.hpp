@@ -8,6 +8,8 @@
 // Equations and parameter choices: docs/specimen-models.md. Lifecycle and threading as SpecimenModel.
 #pragma once
 
+#include <algorithm>
+
 #include <vector>
 
 #include "sim/specimen/compaction_law.hpp"
@@ -27,7 +29,7 @@ class GranularSpecimen final : public SpecimenModel {
   double step(double compression, double dt) override;
   double tangent_stiffness() const override { return stiffness_; }
   const frame::SpecimenGeometry& geometry() const override { return geometry_; }
-  double height() const override { return geometry_.height - compression_; }
+  double height() const override { return std::min(geometry_.height - compression_, rest_height()); }
   double rest_height() const override { return geometry_.height * (1.0 - compaction_.plastic_strain()); }
   double volume_fraction() const override;
   std::string name() const override { return "granular"; }

@@ -26,7 +26,8 @@ class SpecimenModel {
   virtual double tangent_stiffness() const = 0;
 
   virtual const frame::SpecimenGeometry& geometry() const = 0;
-  // Current height under load (fill height minus the last compression), m.
+  // Current height (fill height minus the last compression while the platen presses on it; its rest height
+  // when the platen has left it, which cannot stretch it), m.
   virtual double height() const = 0;
   // Height the specimen would have if unloaded now (fill height minus its permanent compaction), m.
   virtual double rest_height() const = 0;

@@ -50,6 +50,29 @@ TEST(FrameCompaction, CycleAveragedStrainGrowsLogarithmically) {
   EXPECT_GT(frame->specimen().volume_fraction(), 0.6);
 }
 
+// The extensometer is on the specimen: when the crosshead lifts the platen off a compacted packing, the strain
+// reads the packing's permanent set, not the gap above it (a 2 mm lift read as -2.6 % until 2026-12-24), and
+// the volume fraction is that of its rest height.
+TEST(FrameCompaction, APlatenLiftedOffThePackingLeavesItsStrainAtItsPermanentSet) {
+  auto frame = testing::make_frame("granular");
+  ASSERT_TRUE(frame->activate({}).accepted);
+  testing::run_segments(*frame, {testing::ramp(ControlMode::position, 1e-3, 1e-3, 100.0, 1),
+                                 testing::ramp(ControlMode::position, -2e-3, 1e-3, 100.0, 2)});
+  Recording recording;
+  testing::run_for(*frame, 5.0, recording);
+  ASSERT_EQ(recording.of_kind(frame::FrameEventKind::segment_done).size(), 2u);
+  const double fill = testing::paper_cup().height;
+  const double permanent = 1.0 - frame->specimen().rest_height() / fill;
+  ASSERT_GT(permanent, 1e-6) << "the 1 mm compression compacted it";
+  const frame::Sample& last = recording.samples.back();
+  EXPECT_NEAR(last.position, -2e-3, 1e-6);
+  EXPECT_NEAR(last.load, 0.0, 5.0);
+  EXPECT_NEAR(last.strain, permanent, 1e-6) << "the platen is 2 mm above the fill height";
+  for (const frame::Sample& s : recording.samples) EXPECT_GT(s.strain, -1e-6) << "at " << s.time << " s";
+  EXPECT_DOUBLE_EQ(frame->specimen().height(), frame->specimen().rest_height());
+  EXPECT_NEAR(frame->specimen().volume_fraction(), 0.6 / (1.0 - permanent), 1e-9);
+}
+
 // Regression: a fresh packing brought into contact quickly (0.2 mm/s to 1 MPa) and then stepped in strain
 // (1e-3 at the press's fastest 9.8e-3 1/s) is loaded past its stress history, where the compaction feedback
 // Y' de_p/dxi is ~5. With the compaction fed the previous tick's stress the load oscillated, outgrew the play
