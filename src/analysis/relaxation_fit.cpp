@@ -126,8 +126,10 @@ double relaxation_model(double t, double A, double B, double C, double tau1) {
   return A + B * std::exp(-t / tau1) - C * std::log(t);
 }
 
-RelaxationFit fit_relaxation(std::span<const double> t, std::span<const double> ratio,
-                             const RelaxationFitOptions& options) {
+namespace {
+
+RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
+                      const RelaxationFitOptions& options) {
   RelaxationFit fit;
   const std::size_t n_input = std::min(t.size(), ratio.size());
   std::size_t first_kept = 0;  // t is ascending: the early points are a prefix
@@ -208,6 +210,27 @@ RelaxationFit fit_relaxation(std::span<const double> t, std::span<const double> 
   fit.C = {lm.parameters(2), errors(2)};
   fit.tau1 = {tau, tau_error};
   fit.residual_rms = rms(lm.cost, s.t.size());
+  return fit;
+}
+
+}  // namespace
+
+RelaxationFit fit_relaxation(std::span<const double> t, std::span<const double> ratio,
+                             const RelaxationFitOptions& options) {
+  RelaxationFit fit = fit_law(t, ratio, options);
+  const bool fitted = fit.status == RelaxationFitStatus::ok || fit.status == RelaxationFitStatus::log_only;
+  if (fitted && fit.residual_rms > options.max_residual_rms) {
+    // A step at the load cell's noise floor, or a hold the law does not describe: A, B and C would say
+    // nothing.
+    fit.status = RelaxationFitStatus::degenerate;
+    fit.exponential_resolved = false;
+    fit.A = fit.B = fit.C = fit.tau1 = Estimate{};
+    fit.message =
+        "no relaxation resolved: the ratio scatters about the law by rms " + number(fit.residual_rms) +
+        " of Ds(0), more than " + number(options.max_residual_rms) +
+        ": the law does not describe these data (a step at the noise floor of the stress, or a hold "
+        "that is not a relaxation)";
+  }
   return fit;
 }
 

@@ -50,6 +50,9 @@ struct RelaxationFitOptions {
   double max_first_time_over_tau = 3.0;
   double min_last_time_over_tau = 5.0;
   int tau_grid_points = 60;
+  // A fit whose ratio scatters about the law by more than this rms (of Ds(0)) resolves nothing: a step at
+  // the noise floor of the stress. Status degenerate (the paper's fits scatter by 1e-4).
+  double max_residual_rms = 0.1;
 };
 
 struct RelaxationFit {

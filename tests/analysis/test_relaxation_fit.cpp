@@ -109,6 +109,21 @@ TEST(RelaxationFit, ASignificantlyNegativeExponentialIsRejectedAsOne) {
   EXPECT_EQ(fit.message.find("within"), std::string::npos) << fit.message;
 }
 
+// A step at the noise floor: the ratio scatters by about its own size (a step strain of 1e-7 at a load cell
+// of 0.5 N): nothing is fitted, as it was until 2026-12-24 ("ok", rms 1.3).
+TEST(RelaxationFit, AStepAtTheNoiseFloorResolvesNothing) {
+  const Data d = synthetic(5, 1.0);
+  const RelaxationFit fit = fit_relaxation(d.t, d.ratio);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::degenerate) << fit.message;
+  EXPECT_NE(fit.message.find("no relaxation resolved: the ratio scatters about the law by rms "),
+            std::string::npos)
+      << fit.message;
+  EXPECT_TRUE(std::isnan(fit.A.value));
+  EXPECT_GT(fit.residual_rms, 0.5);
+  // the paper's own noise, and ten times it, are far from that
+  EXPECT_EQ(fit_relaxation(synthetic(5, 1e-2).t, synthetic(5, 1e-2).ratio).status, RelaxationFitStatus::ok);
+}
+
 // The exponential is there but decays before the first point (data start at 30 s = 21 tau1).
 TEST(RelaxationFit, ExponentialBeforeTheFirstPointIsNotResolved) {
   const Data d = synthetic(6, 1e-3, true_B, /*t_first=*/30.0);
@@ -135,10 +150,14 @@ TEST(RelaxationFit, MinTimeLeavesOutTheStepsOwnDuration) {
   EXPECT_GE(fit.t_first, 0.18);
   EXPECT_NEAR(fit.tau1.value, true_tau1, 0.1);
   EXPECT_NEAR(fit.C.value, true_C, 4e-4);
-  // Without min_time the ramp points bias the fit well beyond its errors.
+  // Without min_time the ramp points leave the law far from the data: refused, not fitted.
   const RelaxationFit biased = fit_relaxation(d.t, d.ratio);
-  EXPECT_GT(std::abs(biased.A.value - true_A), 5 * fit.A.standard_error);
-  EXPECT_GT(biased.residual_rms, 5 * fit.residual_rms);
+  EXPECT_EQ(biased.status, RelaxationFitStatus::degenerate) << biased.message;
+  EXPECT_GT(biased.residual_rms, 0.1);
+  options.max_residual_rms = 1.0;  // and fitted anyway, they bias it well beyond its errors
+  options.min_time = 0.0;
+  const RelaxationFit forced = fit_relaxation(d.t, d.ratio, options);
+  EXPECT_GT(std::abs(forced.A.value - true_A), 5 * fit.A.standard_error);
 }
 
 // After a slow (21.6 s) step the hold may still show a slow drift (e.g. the confinement's own relaxation);
