@@ -53,8 +53,8 @@ BoxChange BoxControl::apply(DemSystem& system, double dt) const {
                         max_strain_rate);
     }
     const double grown = length[k] * std::exp(rate * dt);
-    // a non-finite length is set_box's to refuse
-    if (box.periodic[k] && std::isfinite(grown) && !(minimum < grown)) return {k, grown, minimum};
+    if (!(std::isfinite(grown) && grown > 0.0)) return {k, grown, minimum, true};
+    if (box.periodic[k] && !(minimum < grown)) return {k, grown, minimum, false};
     const double centre = 0.5 * (box.lo[k] + box.hi[k]);
     box.lo[k] = centre - 0.5 * grown;
     box.hi[k] = centre + 0.5 * grown;

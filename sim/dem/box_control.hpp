@@ -22,11 +22,14 @@ struct AxisControl {
 
 // What BoxControl::apply did. It does not set a periodic length that is not longer than the neighbour list
 // needs (Box::min_periodic_length, the rule the system was built with): the grains would meet two images of
-// one partner. The box then stays as it was, and the first such axis is named.
+// one partner. Nor a length that is not a positive finite number (a servo whose gain or strain rate is far
+// too large for the time step). The box then stays as it was, and the first such axis is named. A status,
+// not an exception: apply() runs inside the scene's step loop.
 struct BoxChange {
-  int short_axis = -1;   // -1: the box was changed
-  double length = 0.0;   // what that axis would have been [m]
-  double minimum = 0.0;  // what it must be longer than [m]
+  int short_axis = -1;      // -1: the box was changed
+  double length = 0.0;      // what that axis would have been [m]
+  double minimum = 0.0;     // what it must be longer than [m]
+  bool impossible = false;  // the length was not a positive finite number (overflow, NaN), not merely short
   bool ok() const { return short_axis < 0; }
 };
 

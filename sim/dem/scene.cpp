@@ -520,29 +520,23 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
     sys.run(target - step);
     step = target;
     if (s.box_control.active() && step % s.box_control_every == 0) {
-      try {
-        const BoxChange change =
-            s.box_control.apply(sys, static_cast<double>(s.box_control_every) * settings.time_step);
-        if (!change.ok()) {  // the box is as it was: this step's rows are of a box the grains fit in
-          std::ostringstream what;
-          what << "DEM blow-up at step " << step << " (t = " << sys.time()
-               << " s): the box control would shrink periodic axis "
-               << axis_name(static_cast<std::size_t>(change.short_axis)) << " to " << metres(change.length)
+      const BoxChange change =
+          s.box_control.apply(sys, static_cast<double>(s.box_control_every) * settings.time_step);
+      if (!change.ok()) {  // the box is as it was: this step's rows are of a box the grains fit in
+        const std::string axis = axis_name(static_cast<std::size_t>(change.short_axis));
+        std::ostringstream what;
+        what << "DEM blow-up at step " << step << " (t = " << sys.time() << " s): ";
+        if (change.impossible) {
+          what << "the box servo asked for an impossible box (axis " << axis << " " << change.length
+               << " m long); its strain rate, or its stress gain, is far too large for this time step";
+        } else {
+          what << "the box control would shrink periodic axis " << axis << " to " << metres(change.length)
                << ", and its neighbour list needs more than " << metres(change.minimum)
                << " (2 (2 r + skin), with its largest grain's r = " << metres(r_max) << " and the skin, "
                << metres(settings.skin) << "); the box is kept at "
                << metres(sys.box().length()[change.short_axis])
                << ". Its strain rate or stress target compresses it more than its grains allow";
-          result.stability = {StabilityStatus::runaway_box, step, what.str()};
-          report(step);
-          break;
         }
-      } catch (const std::invalid_argument& impossible) {  // set_box: lengths overflowed, or are not numbers
-        std::ostringstream what;
-        what << "DEM blow-up at step " << step << " (t = " << sys.time() << " s): the box servo asked for an "
-             << "impossible box (" << impossible.what()
-             << "); its strain rate, or its stress gain, is far too "
-             << "large for this time step";
         result.stability = {StabilityStatus::runaway_box, step, what.str()};
         report(step);
         break;

@@ -403,8 +403,10 @@ TEST(Scene, ARunawayBoxServoEndsTheRunAtItsStep) {
   EXPECT_LT(r.steps_done, s.steps);
   EXPECT_EQ(r.stability.step, r.steps_done);
   EXPECT_EQ(last_thermo_step, r.steps_done);  // the row of the failing step is reported too
-  EXPECT_NE(r.stability.message.find("the box servo asked for an impossible box"), std::string::npos)
+  EXPECT_NE(r.stability.message.find("the box servo asked for an impossible box (axis x inf m long)"),
+            std::string::npos)
       << r.stability.message;
+  EXPECT_TRUE(std::isfinite(r.last.box_length.x())) << "the box is kept as it was";
 }
 
 // A strain rate that shrinks the box below what its neighbour list needs (2 (2 r + skin), checked when the
