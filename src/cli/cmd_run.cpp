@@ -254,9 +254,12 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_io_error;
   }
 
-  for (const auto& stage : plan.stages)  // even with --quiet: a run that may not end by itself
+  for (const auto& stage : plan.stages) {  // even with --quiet: a run that may not end, or not be analysed
     if (const std::string why = protocol::open_ended(stage); !why.empty())
       err << "pressrig run: warning: " << why << '\n';
+    if (const std::string why = protocol::sparsely_sampled(stage); !why.empty())
+      err << "pressrig run: warning: " << why << '\n';
+  }
   if (!parsed.quiet) {
     out << "pressrig run: " << plan.name << " (" << plan.stages.size() << " stages, "
         << protocol::show_duration(plan.estimated_duration) << " of protocol time"

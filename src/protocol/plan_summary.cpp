@@ -76,6 +76,20 @@ std::string open_ended(const PlannedStage& stage) {
          ": if the specimen never gets there it " + what + " until stopped (give it a duration as a bound)";
 }
 
+std::string sparsely_sampled(const PlannedStage& stage) {
+  constexpr double min_samples_per_cycle = 4.0;  // as analyze's check
+  const frame::Segment& segment = stage.segment;
+  if (segment.kind != frame::SegmentKind::sine || stage.acquisition.log_spaced) return "";
+  const double frequency = segment.frequency, rate = stage.acquisition.rate;
+  if (!(frequency > 0.0) || !std::isfinite(frequency) || !(rate < min_samples_per_cycle * frequency))
+    return "";
+  return "stage " + std::to_string(stage.index) + " (" + stage.name + ") cycles at " +
+         show_number(frequency) + " Hz but is sampled at " + show_number(rate) + " Hz, " +
+         show_number(rate / frequency) +
+         " samples per cycle: its cycle averages would alias the oscillation (sample it at " +
+         show_number(min_samples_per_cycle * frequency) + " Hz or more)";
+}
+
 void print_plan_summary(const StagePlan& plan, std::ostream& out) {
   const double area = plan.sample.area();
   out << "protocol  " << plan.name << "\n";
@@ -104,8 +118,10 @@ void print_plan_summary(const StagePlan& plan, std::ostream& out) {
   if (plan.limits.max_speed > 0.0)
     out << ", trips above " << show_speed(plan.limits.max_speed) << " measured";
   out << "\n";
-  for (const auto& stage : plan.stages)
+  for (const auto& stage : plan.stages) {
     if (const std::string why = open_ended(stage); !why.empty()) out << "warning   " << why << "\n";
+    if (const std::string why = sparsely_sampled(stage); !why.empty()) out << "warning   " << why << "\n";
+  }
 }
 
 std::string unknown_length_note(const StagePlan& plan) {
@@ -127,12 +143,16 @@ nlohmann::json plan_summary_json(const StagePlan& plan) {
                       {"pointer", stage.source_pointer},
                       {"estimated_duration_s", std::isfinite(duration) ? nlohmann::json(duration) : nlohmann::json()}});
   }
-  nlohmann::json open = nlohmann::json::array();
-  for (const auto& stage : plan.stages)
+  nlohmann::json open = nlohmann::json::array(), sparse = nlohmann::json::array();
+  for (const auto& stage : plan.stages) {
     if (const std::string why = open_ended(stage); !why.empty())
       open.push_back({{"index", stage.index}, {"why", why}});
+    if (const std::string why = sparsely_sampled(stage); !why.empty())
+      sparse.push_back({{"index", stage.index}, {"why", why}});
+  }
   return {{"name", plan.name},
           {"open_ended_stages", open},
+          {"sparsely_sampled_stages", sparse},
           {"source", plan.source_path},
           {"sha256", plan.source_sha256},
           {"stages", stages},

@@ -20,6 +20,10 @@ nlohmann::json plan_summary_json(const StagePlan& plan);
 // ends it, or nothing), or empty. Ramps end at their target or run into a limit.
 std::string open_ended(const PlannedStage& stage);
 
+// Why `stage`'s cycles cannot be averaged from its samples (uniform sampling at fewer than 4 samples per
+// cycle: the cycle averages `analyze` forms would alias the oscillation), or empty.
+std::string sparsely_sampled(const PlannedStage& stage);
+
 // "" when every stage's length is known from the protocol, else " plus N stage(s) whose length depends on the
 // specimen": what a plan's estimated duration leaves out.
 std::string unknown_length_note(const StagePlan& plan);

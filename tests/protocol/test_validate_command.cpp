@@ -125,6 +125,24 @@ TEST(ValidateCommand, AHoldThatOnlyItsUntilEndsIsWarnedOf) {
   EXPECT_EQ(b.out.find("warning"), std::string::npos) << b.out;
 }
 
+// The ladder's cycles at 100 Hz, sampled at its 20 Hz: each "cycle average" would be a fifth of a sample.
+TEST(ValidateCommand, CyclesSampledTooSparselyToAverageAreWarnedOf) {
+  const auto r = run({shipped("compaction-ladder.json"), "--set", "frequency=100 Hz"});
+  EXPECT_EQ(r.code, cli::exit_ok) << r.err;
+  EXPECT_NE(
+      r.out.find("warning   stage 1 (ladder[0]/oscillate) cycles at 100 Hz but is sampled at 20 Hz, 0.2 "
+                 "samples per cycle: its cycle averages would alias the oscillation (sample it at 400 Hz "
+                 "or more)"),
+      std::string::npos)
+      << r.out;
+  const auto json = run({shipped("compaction-ladder.json"), "--set", "frequency=100 Hz", "--json"});
+  EXPECT_NE(json.out.find("\"sparsely_sampled_stages\": [\n    {\n      \"index\": 1"), std::string::npos)
+      << json.out;
+  EXPECT_EQ(run({shipped("compaction-ladder.json"), "--set", "frequency=5 Hz"}).out.find("warning"),
+            std::string::npos)
+      << "4 samples per cycle are enough";
+}
+
 TEST(ValidateCommand, SetOverridesAParameter) {
   const auto r = run({shipped("relaxation-fast.json"), "--set", "confining=1 MPa"});
   EXPECT_EQ(r.code, cli::exit_ok) << r.err;
