@@ -257,7 +257,7 @@ double SimulatedFrame::measured(frame::ControlMode mode) const {
   switch (mode) {
     case frame::ControlMode::position: return measured_position_;
     case frame::ControlMode::load: return measured_load_;
-    case frame::ControlMode::strain: return measured_strain_;
+    case frame::ControlMode::strain: return servo_strain_;
   }
   return 0.0;
 }

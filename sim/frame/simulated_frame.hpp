@@ -79,8 +79,8 @@ class SimulatedFrame {
   void hold_position();
   void switch_mode(frame::ControlMode mode, double setpoint);
   void apply_limit_action(frame::LimitAction action, std::vector<frame::FrameEvent>& events);
-  double measured(frame::ControlMode mode) const;
-  double measured(frame::Channel channel) const;
+  double measured(frame::ControlMode mode) const;  // what the servo of that mode closes its loop on
+  double measured(frame::Channel channel) const;   // what the stream, the end conditions and limits read
   frame::FrameEvent event(frame::FrameEventKind kind) const;
   FrameStatus check_commandable() const;
   FrameStatus validate(const frame::Segment& segment) const;
@@ -125,7 +125,8 @@ class SimulatedFrame {
   // Measurements.
   double measured_position_ = 0.0;
   double measured_load_ = 0.0;
-  double measured_strain_ = 0.0;
+  double measured_strain_ = 0.0;  // the specimen's, as recorded and supervised
+  double servo_strain_ = 0.0;     // the load train's compression over the gauge length: the strain servo's
 
   std::vector<ArmedLimit> limits_;
   bool break_reported_ = false;

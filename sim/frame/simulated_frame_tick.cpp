@@ -118,11 +118,17 @@ void SimulatedFrame::measure() {
       quantise(load_ + parameters_.load_noise * noise_.next_gaussian(), parameters_.load_resolution);
   measured_position_ =
       quantise(position_ + parameters_.position_noise * noise_.next_gaussian(), parameters_.position_resolution);
-  // The extensometer is on the specimen: a platen that has lifted off it leaves it at its rest height, and the
-  // gap above it is no strain of the specimen's (it read as a 26 % extension until 2026-12-24).
-  const double specimen_strain = 1.0 - specimen_->height() / gauge_length_;
-  measured_strain_ = quantise(specimen_strain + parameters_.strain_noise * noise_.next_gaussian(),
-                              parameters_.strain_resolution);
+  // The strain channel reads the specimen: a platen that has lifted off it leaves it at its permanent set,
+  // and the gap above it is no strain of the specimen's (it read as a 26 % extension until 2026-12-24). The
+  // strain servo closes its loop on the load train's compression instead, which follows the crosshead there
+  // too: on the specimen's reading it would drive the crosshead to the stroke limit for any strain below the
+  // set.
+  const double compression_strain = compression_ / gauge_length_;
+  const double permanent_set = 1.0 - specimen_->rest_height() / gauge_length_;
+  const double noise = parameters_.strain_noise * noise_.next_gaussian();
+  servo_strain_ = quantise(compression_strain + noise, parameters_.strain_resolution);
+  measured_strain_ =
+      quantise(std::max(compression_strain, permanent_set) + noise, parameters_.strain_resolution);
 }
 
 void SimulatedFrame::check_segment_end(std::vector<frame::FrameEvent>& events) {

@@ -73,6 +73,28 @@ TEST(FrameCompaction, APlatenLiftedOffThePackingLeavesItsStrainAtItsPermanentSet
   EXPECT_NEAR(frame->specimen().volume_fraction(), 0.6 / (1.0 - permanent), 1e-9);
 }
 
+// Strain control below the permanent set lifts the platen off and holds it where the load train's compression
+// is that strain, as it did before the strain channel read the specimen: on the specimen's reading, which
+// stays at the set, the servo ran the crosshead to the stroke limit (review, 2026-12-24).
+TEST(FrameCompaction, StrainControlBelowThePermanentSetHoldsThePlatenAboveThePacking) {
+  auto frame = testing::make_frame("granular");
+  ASSERT_TRUE(frame->activate({}).accepted);
+  testing::run_segments(*frame, {testing::ramp(ControlMode::position, 1e-3, 1e-3, 100.0, 1),
+                                 testing::ramp(ControlMode::strain, -1e-3, 2e-2, 100.0, 2),
+                                 testing::hold(ControlMode::strain, 1.0, 100.0, 3)});
+  Recording recording;
+  testing::run_for(*frame, 6.0, recording);
+  const auto done = recording.of_kind(frame::FrameEventKind::segment_done);
+  ASSERT_EQ(done.size(), 3u);
+  EXPECT_EQ(done[1].segment_end, frame::SegmentEnd::target_reached);
+  const double fill = testing::paper_cup().height;
+  const double permanent = 1.0 - frame->specimen().rest_height() / fill;
+  const frame::Sample& last = recording.samples.back();
+  EXPECT_NEAR(last.position, -1e-3 * fill, 2e-6) << "the crosshead stands 76 um above the fill height";
+  EXPECT_NEAR(last.strain, permanent, 1e-6) << "the packing keeps its set";
+  EXPECT_NEAR(last.load, 0.0, 5.0);
+}
+
 // Regression: a fresh packing brought into contact quickly (0.2 mm/s to 1 MPa) and then stepped in strain
 // (1e-3 at the press's fastest 9.8e-3 1/s) is loaded past its stress history, where the compaction feedback
 // Y' de_p/dxi is ~5. With the compaction fed the previous tick's stress the load oscillated, outgrew the play
