@@ -375,7 +375,11 @@ bool WirePress::try_resume() {
   std::string last_try;
   bool gave_up_early = false;  // the frame said no, or nothing: calling again would not change that
   transport_->close();
-  const auto interrupted = [this] { return abort_requested_ != nullptr && abort_requested_->load(); };
+  // Only an interrupt during the window ends it: one that came before the link broke began the safe ending,
+  // whose unload needs the link back.
+  const auto requested = [this] { return abort_requested_ != nullptr && abort_requested_->load(); };
+  const bool requested_before = requested();
+  const auto interrupted = [&] { return !requested_before && requested(); };
   while (Clock::now() < give_up) {
     if (interrupted()) {  // Ctrl-C: the operator will not wait out the window
       last_try = "interrupted by the operator";

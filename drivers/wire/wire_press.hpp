@@ -65,7 +65,8 @@ class WirePress : public Press {
   void poll(PollResult& out, std::chrono::milliseconds max_wait) override;
   // stream_timeout, and a resumption's window and handshake when resume_within allows one.
   double self_supervised_silence() const override;
-  // A resumption under way gives up when the flag is set ("interrupted by the operator").
+  // A resumption under way gives up when the flag is set during it ("interrupted by the operator"); one set
+  // before the link broke (the safe ending under way) does not stop it.
   void watch_abort(const std::atomic<bool>* requested) override { abort_requested_ = requested; }
 
   // PING round trip (for benches and health checks); returns the frame's clock in `frame_time`.

@@ -125,6 +125,27 @@ TEST(ListenerHosts, AHostWhoseLinkBrokeHalfOpenResumesOnceTheFrameTakesItForGone
   EXPECT_EQ(press.watchdog_events, 0u) << "resumed before the frame's watchdog (2 s) held it";
 }
 
+// An operator's Ctrl-C began the safe ending, and then the link broke: the unload needs the link, so the
+// press still resumes it (the interrupt ends only a window it comes during).
+TEST(ListenerHosts, ALinkThatBreaksDuringTheSafeEndingIsStillResumed) {
+  ListenerThread frame("tcp", elastic_frame());
+  ASSERT_TRUE(frame.failure().empty()) << frame.failure();
+  const std::shared_ptr<wire::ByteTransport> first = frame.connect();
+  auto broken = std::make_shared<std::atomic<bool>>(false);
+  wire::WireOptions options;
+  options.resume_within = std::chrono::milliseconds(6000);
+  options.reconnect = [&] { return frame.connect(); };
+  RunningPress press(std::make_unique<HalfOpenLink>(first, broken), options);
+  std::atomic<bool> abort_requested{false};
+  press.press.watch_abort(&abort_requested);
+  ASSERT_TRUE(press.poll(3).ok());
+  abort_requested = true;
+  *broken = true;
+  const PressStatus status = press.poll(5);
+  EXPECT_TRUE(status.ok()) << status.message;
+  EXPECT_EQ(press.press.resumes(), 1u);
+}
+
 // What a second host opening `device` is told, or empty when it got the line.
 std::string refusal_of_second_opener(const std::string& device) {
   try {

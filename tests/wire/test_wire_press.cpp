@@ -369,19 +369,19 @@ TEST(WirePress, AResumeGivesUpAtOnceWhenTheOperatorAborts) {
   WireOptions wire;
   wire.resume_within = std::chrono::milliseconds(20000);
   int attempts = 0;
+  std::atomic<bool> abort_requested{false};
   wire.reconnect = [&]() -> std::unique_ptr<ByteTransport> {
-    ++attempts;
+    if (++attempts == 3) abort_requested = true;  // Ctrl-C while the press waits for its frame
     throw TransportError("loopback: nobody there");
   };
   Bench bench(options, wire);
-  std::atomic<bool> abort_requested{true};
   bench.press->watch_abort(&abort_requested);
   PressStatus status;
   bench.poll(20, status);
   EXPECT_EQ(status.code, PressStatusCode::link_lost);
   EXPECT_NE(status.message.find("; could not resume: interrupted by the operator"), std::string::npos)
       << status.message;
-  EXPECT_EQ(attempts, 0);
+  EXPECT_EQ(attempts, 3);
 }
 
 TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
