@@ -197,7 +197,10 @@ PressStatus WirePress::transact(Command command, Reply* reply) {
   reply_.reset();
   const auto deadline = Clock::now() + options_.io_timeout;
   const PressStatus pumped = pump(deadline, [&] { return reply_.has_value(); });
-  awaited_id_ = 0;  // answered, or the press has failed: a reply with this id from now on is a second one
+  // Answered: a reply with this id from now on is a second one. Or cut short (a timeout, a fault in the
+  // stream): its reply may still come, late, and is dropped.
+  if (!reply_) abandoned_id_ = command.id;
+  awaited_id_ = 0;
   if (!pumped.ok()) return pumped;
   if (!reply_)
     return fail(PressStatusCode::link_lost, "no reply to " + to_string(command.verb) + " within " +
@@ -275,6 +278,14 @@ void WirePress::on_frame_line(const FrameLine& line) {
                                                   std::to_string(next_id_ - 1) + ")");
       } else if (line.reply.id == awaited_id_ && awaited_id_ != 0 && !reply_) {
         reply_ = line.reply;
+      } else if (line.reply.id == abandoned_id_ && abandoned_id_ != 0) {
+        abandoned_id_ = 0;  // the late reply to a command this host stopped waiting for
+      } else if (line.reply.id == 0) {
+        // CREDIT and HB carry no id and are answered only when refused: the frame will not run on, or no
+        // longer hears this host's heartbeat.
+        fail(PressStatusCode::protocol_error, "the frame refused a CREDIT or HB " + when() + " (ERR " +
+                                                  std::to_string(static_cast<unsigned>(line.reply.error)) +
+                                                  " " + printable(line.reply.message) + ")");
       } else {
         // Every command gets exactly one reply, and the host waits for it before the next: this is a second
         // one (a late ERR after an OK, say), which the frame would not send if it meant the first.
@@ -499,15 +510,17 @@ void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
     const auto since = [&](Clock::time_point then) {
       return seconds(std::chrono::duration<double>(now - then).count());
     };
-    // A frame still streaming samples but closing no slice: the samples are handed over with the failure.
-    fail(PressStatusCode::link_lost,
-         now - last_stream_line_ > options_.stream_timeout
-             ? "stream stalled: nothing from the frame for " + since(last_stream_line_) +
-                   " after frame time " + seconds(last_frame_time_)
-             : "stream stalled: no clock mark for " + since(last_mark_heard_) +
-                   " after the mark at frame time " + seconds(last_clock_mark_) +
-                   ", though samples still arrive (up to frame time " + seconds(last_frame_time_) +
-                   "): the frame must close each slice with a mark");
+    // A frame still streaming samples but closing no slice breaks the protocol on a working link, which then
+    // still carries the DEACTIVATE (a lost link carries nothing); the samples are handed over with the
+    // failure.
+    const bool silent = now - last_stream_line_ > options_.stream_timeout;
+    fail(silent ? PressStatusCode::link_lost : PressStatusCode::protocol_error,
+         silent ? "stream stalled: nothing from the frame for " + since(last_stream_line_) +
+                      " after frame time " + seconds(last_frame_time_)
+                : "stream stalled: no clock mark for " + since(last_mark_heard_) +
+                      " after the mark at frame time " + seconds(last_clock_mark_) +
+                      ", though samples still arrive (up to frame time " + seconds(last_frame_time_) +
+                      "): the frame must close each slice with a mark");
   }
   hand_over(failure_.has_value());
   if (failure_) out.status = *failure_;

@@ -100,6 +100,7 @@ class WirePress : public Press {
 
   std::uint32_t next_id_ = 1;
   std::uint32_t awaited_id_ = 0;
+  std::uint32_t abandoned_id_ = 0;  // the last command whose reply this host stopped waiting for
   bool turned_away_ = false;  // the frame answered `R ? ERR 32`: it serves another host
   std::optional<Reply> reply_;
 

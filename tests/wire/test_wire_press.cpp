@@ -249,6 +249,19 @@ TEST(WirePress, ASecondReplyToACommandFailsThePress) {
       << status.message;
 }
 
+TEST(WirePress, ARefusedCreditIsNamedAsSuch) {
+  // CREDIT and HB go out with id 0 and are answered only when refused: such an answer is no second reply.
+  Bench bench;
+  PressStatus status;
+  ASSERT_EQ(bench.poll(3, status).size(), 30u);
+  bench.link->damage = [](std::string& bytes) { bytes += seal("R 0 ERR 20 no%20credit%20while%20holding"); };
+  bench.poll(3, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error);
+  EXPECT_NE(status.message.find("the frame refused a CREDIT or HB at frame time"), std::string::npos)
+      << status.message;
+  EXPECT_NE(status.message.find("(ERR 20 no credit while holding)"), std::string::npos) << status.message;
+}
+
 // A frame of another protocol version, or one that does not say, is refused before anything is sent to it.
 TEST(WirePress, AHelloOfAnotherProtocolVersionIsRefused) {
   for (const std::string& reply_fields :
@@ -353,7 +366,8 @@ TEST(WirePress, SamplesThatNoClockMarkClosesAreAStallAndAreHandedOverWithIt) {
     bytes = kept;
   };
   const auto after = bench.poll(100, status);
-  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error)
+      << "the link works: it still carries the DEACTIVATE";
   EXPECT_NE(status.message.find("stream stalled: no clock mark for"), std::string::npos) << status.message;
   EXPECT_NE(status.message.find("though samples still arrive"), std::string::npos) << status.message;
   // what arrived after the last mark is kept: about 0.3 s of host time at 10x and 100 Hz
