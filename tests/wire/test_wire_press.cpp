@@ -376,19 +376,26 @@ TEST(WirePress, SamplesThatNoClockMarkClosesAreAStallAndAreHandedOverWithIt) {
   EXPECT_EQ(after.front().sequence, before);
 }
 
-TEST(WirePress, AResumeGivesUpAtOnceWhenTheOperatorAborts) {
-  // Ctrl-C during a 20 s resume window: the run must not sit out the window deaf to the operator.
+// The frame drops the link at 0.3 s of frame time, and the press tries `reconnect` for `within` to resume.
+Bench dropped_and_resuming(std::chrono::milliseconds within,
+                           std::function<std::unique_ptr<ByteTransport>()> reconnect) {
   sim::SessionOptions options;
   options.faults.drop_at = 0.3;
   WireOptions wire;
-  wire.resume_within = std::chrono::milliseconds(20000);
+  wire.resume_within = within;
+  wire.reconnect = std::move(reconnect);
+  return Bench(options, wire);
+}
+
+TEST(WirePress, AResumeGivesUpAtOnceWhenTheOperatorAborts) {
+  // Ctrl-C during a 20 s resume window: the run must not sit out the window deaf to the operator.
   int attempts = 0;
   std::atomic<bool> abort_requested{false};
-  wire.reconnect = [&]() -> std::unique_ptr<ByteTransport> {
-    if (++attempts == 3) abort_requested = true;  // Ctrl-C while the press waits for its frame
-    throw TransportError("loopback: nobody there");
-  };
-  Bench bench(options, wire);
+  Bench bench =
+      dropped_and_resuming(std::chrono::milliseconds(20000), [&]() -> std::unique_ptr<ByteTransport> {
+        if (++attempts == 3) abort_requested = true;  // Ctrl-C while the press waits for its frame
+        throw TransportError("loopback: nobody there");
+      });
   bench.press->watch_abort(&abort_requested);
   PressStatus status;
   bench.poll(20, status);
@@ -399,16 +406,11 @@ TEST(WirePress, AResumeGivesUpAtOnceWhenTheOperatorAborts) {
 }
 
 TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
-  sim::SessionOptions options;
-  options.faults.drop_at = 0.3;
-  WireOptions wire;
-  wire.resume_within = std::chrono::milliseconds(200);
   int attempts = 0;
-  wire.reconnect = [&]() -> std::unique_ptr<ByteTransport> {
+  Bench bench = dropped_and_resuming(std::chrono::milliseconds(200), [&]() -> std::unique_ptr<ByteTransport> {
     ++attempts;
     throw TransportError("loopback: nobody there");
-  };
-  Bench bench(options, wire);
+  });
   PressStatus status;
   bench.poll(20, status);
   EXPECT_EQ(status.code, PressStatusCode::link_lost);
@@ -421,16 +423,11 @@ TEST(WirePress, ResumeThatCannotReconnectSaysSoAndFails) {
 TEST(WirePress, AReconnectThatFailsOtherwiseThanByTheLinkIsOneMoreFailedTry) {
   // The system out of descriptors, say: the press fails as link lost, and poll() does not throw into the run
   // engine's loop (whose safe ending would then be skipped).
-  sim::SessionOptions options;
-  options.faults.drop_at = 0.3;
-  WireOptions wire;
-  wire.resume_within = std::chrono::milliseconds(200);
   int attempts = 0;
-  wire.reconnect = [&]() -> std::unique_ptr<ByteTransport> {
+  Bench bench = dropped_and_resuming(std::chrono::milliseconds(200), [&]() -> std::unique_ptr<ByteTransport> {
     ++attempts;
     throw std::system_error(std::make_error_code(std::errc::too_many_files_open), "io_context");
-  };
-  Bench bench(options, wire);
+  });
   PressStatus status;
   EXPECT_NO_THROW(bench.poll(20, status));
   EXPECT_EQ(status.code, PressStatusCode::link_lost);
@@ -447,16 +444,11 @@ std::unique_ptr<ByteTransport> restarted_frame() {
 }
 
 TEST(WirePress, ResumeTheFrameRefusesFailsAtOnceSayingWhatItAnswered) {
-  sim::SessionOptions options;
-  options.faults.drop_at = 0.3;
-  WireOptions wire;
-  wire.resume_within = std::chrono::milliseconds(20000);
   int reconnects = 0;  // a refusal ends the tries: one call, not a retry every 50 ms for 20 s
-  wire.reconnect = [&reconnects] {
+  Bench bench = dropped_and_resuming(std::chrono::milliseconds(20000), [&reconnects] {
     ++reconnects;
     return restarted_frame();
-  };
-  Bench bench(options, wire);
+  });
   PressStatus status;
   bench.poll(20, status);
   EXPECT_EQ(reconnects, 1);
@@ -471,11 +463,7 @@ TEST(WirePress, ResumeTheFrameRefusesFailsAtOnceSayingWhatItAnswered) {
 }
 
 TEST(WirePress, ResumeTheFrameTakesForAFreshStartSaysSo) {
-  sim::SessionOptions options;
-  options.faults.drop_at = 0.3;
-  WireOptions wire;
-  wire.resume_within = std::chrono::milliseconds(20000);
-  wire.reconnect = [] {
+  Bench bench = dropped_and_resuming(std::chrono::milliseconds(20000), [] {
     auto link = restarted_frame();
     // A frame that ignores `resume`: an OK, without resumed=1, in place of its reply.
     static_cast<LoopbackTransport&>(*link).damage = [](std::string& bytes) {
@@ -483,9 +471,8 @@ TEST(WirePress, ResumeTheFrameTakesForAFreshStartSaysSo) {
         bytes =
             seal("R " + bytes.substr(2, bytes.find(' ', 2) - 2) + " OK clock=virtual slice=0.1 version=1");
     };
-    return link;
-  };
-  Bench bench(options, wire);
+    return std::unique_ptr<ByteTransport>(std::move(link));
+  });
   PressStatus status;
   bench.poll(20, status);
   EXPECT_EQ(status.code, PressStatusCode::link_lost);
