@@ -228,10 +228,15 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
       lines.fail_at(atom_lines[by_id[n].second], "atom id " + std::to_string(by_id[n].first) +
                                                      " is used twice (also on line " +
                                                      std::to_string(atom_lines[by_id[n - 1].second]) + ")");
+  std::vector<std::size_t> velocity_line(ids.size(), 0);  // 0: none given yet
   for (const VelocityRow& r : velocities) {
     auto it = std::lower_bound(by_id.begin(), by_id.end(), std::make_pair(r.id, std::size_t{0}));
     if (it == by_id.end() || it->first != r.id)
       lines.fail_at(r.line, "velocity for unknown atom " + std::to_string(r.id));
+    if (const std::size_t earlier = velocity_line[it->second]; earlier != 0)
+      lines.fail_at(r.line, "velocity for atom " + std::to_string(r.id) + " given twice (also on line " +
+                                std::to_string(earlier) + ")");
+    velocity_line[it->second] = r.line;
     packing.particles.velocity[it->second] = r.v;
     packing.particles.angular_velocity[it->second] = r.w;
   }
@@ -263,7 +268,8 @@ Packing read_xyzr(std::istream& in, const std::string& source, double density) {
     lo = lo.cwiseMin(x - Vec3::Constant(r));
     hi = hi.cwiseMax(x + Vec3::Constant(r));
   }
-  if (packing.particles.size() == 0) lines.fail("no grains");
+  if (packing.particles.size() == 0)
+    lines.fail_at(0, "no grains (" + std::to_string(lines.line_number()) + " line(s) of comments or blanks)");
   packing.box.lo = lo;
   packing.box.hi = hi;
   packing.box.periodic = {false, false, false};

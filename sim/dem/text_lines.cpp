@@ -33,7 +33,9 @@ LineReader::LineReader(std::istream& in, std::string source)
     : in_(in), source_(std::move(source)), buffer_(max_line_length + 1) {}
 
 void LineReader::fail_at(std::size_t line_number, const std::string& what) const {
-  throw std::runtime_error("packing reader: " + source_ + ":" + std::to_string(line_number) + ": " + what);
+  // Line 0 is the file as a whole (nothing read yet, or it is empty): no line to name.
+  const std::string place = line_number == 0 ? source_ : source_ + ":" + std::to_string(line_number);
+  throw std::runtime_error("packing reader: " + place + ": " + what);
 }
 
 bool LineReader::next_line(std::string_view& line) {

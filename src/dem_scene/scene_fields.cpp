@@ -111,7 +111,7 @@ std::optional<std::uint64_t> SceneFields::count(const std::string& key) {
   const std::optional<std::int64_t> n = integer(key);
   if (!n) return std::nullopt;
   if (*n < 0) {
-    error(key, "expected an integer >= 0, got " + quoted(*value));
+    error(key, "cannot be negative, got " + quoted(*value));
     return std::nullopt;
   }
   return static_cast<std::uint64_t>(*n);

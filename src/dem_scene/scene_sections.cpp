@@ -226,7 +226,11 @@ void read_particles(const DiagnosticContext& context, SceneFields f, dem::Partic
   f.require("fcc_cells", p.fcc_cells >= 1 && p.fcc_cells <= 292,
             "must lie in [1, 292] (4 n^3 grains, at most 1e8)");
   f.require("volume_fraction", p.volume_fraction > 0.0 && p.volume_fraction < 0.74,
-            "must lie in (0, 0.74) (random_gas jams near 0.38)");
+            p.kind == Kind::fcc
+                ? "must lie in (0, 0.74): the generated crystal's grains do not touch (they would "
+                  "at pi / (3 sqrt 2) = 0.7405); a touching or compressed crystal comes from a "
+                  "`list` source, or from box control"
+                : "must lie in (0, 0.74) (random_gas jams near 0.38)");
   f.require("radius", p.radius > 0.0 && std::isfinite(p.radius), "must be > 0 and finite");
   f.require("polydispersity", p.polydispersity >= 0.0 && p.polydispersity < 1.0, "must lie in [0, 1)");
   f.require("speed", p.speed >= 0.0 && std::isfinite(p.speed), "must be >= 0 and finite");

@@ -95,6 +95,9 @@ TEST(PackingReader, LammpsFilesThatCannotRunAreRefusedAtTheirLine) {
        "bad.data:16", "velocity for unknown atom 3");
   says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2\n\nVelocities\n\n1 0 0 0 0 0 0 5\n", "bad.data:15",
        "expected: id vx vy vz wx wy wz");
+  // one atom's velocity twice: the last had won in silence
+  says(head2 + first + "2 1 0.1 2 0.2 0.2 0.2\n\nVelocities\n\n1 0 0 0 0 0 0\n1 1 0 0 0 0 0\n", "bad.data:16",
+       "velocity for atom 1 given twice (also on line 15)");
   // atoms a little outside the box, as LAMMPS may leave them, are still read
   EXPECT_EQ(message(head2 + first + "2 1 0.1 2 -0.3 1.4 0.2 0 0 0\n"), "no error");
 }
@@ -203,6 +206,15 @@ TEST(PackingReader, PlainXyzrTable) {
   EXPECT_THROW(read_xyzr(extra, "t.xyzr", 2500.0), std::runtime_error);
   std::istringstream infinite("0 0 0 1e-4\n1e400 0 0 1e-4\n");
   EXPECT_THROW(read_xyzr(infinite, "t.xyzr", 2500.0), std::runtime_error);
+  std::istringstream comments_only("# x y z r\n\n");
+  try {
+    read_xyzr(comments_only, "t.xyzr", 2500.0);
+    ADD_FAILURE() << "a file of comments was read";
+  } catch (const std::runtime_error& e) {  // the file, not a "line 0"
+    EXPECT_NE(std::string(e.what()).find("t.xyzr: no grains (2 line(s) of comments or blanks)"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

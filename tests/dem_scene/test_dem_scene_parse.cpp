@@ -211,7 +211,20 @@ TEST(DemSceneParse, GeneratorKeyWithFileSource) {
 }
 
 TEST(DemSceneParse, NegativeStepCount) {
-  expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": -5)"), "/steps", "integer >= 0", "-5");
+  expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": -5)"), "/steps", "cannot be negative",
+                 "-5");
+}
+
+TEST(DemSceneParse, ANegativeThreadCountIsNotSaidToBeAllowedFromZero) {
+  // "expected an integer >= 0" for a key whose range is [1, 1024]
+  expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, "threads": -1)"), "/threads",
+                 "cannot be negative", "-1");
+}
+
+TEST(DemSceneParse, AnFccFractionSaysWhyItsCrystalCannotTouch) {
+  expect_problem(replaced(valid_scene, R"("source": "random_gas", "count": 50, "volume_fraction": 0.2)",
+                          R"("source": "fcc", "fcc_cells": 2, "volume_fraction": 0.74)"),
+                 "/particles/volume_fraction", "the generated crystal's grains do not touch", "0.74");
 }
 
 TEST(DemSceneParse, DampingCoefficientMustBeANumber) {
