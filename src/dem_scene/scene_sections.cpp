@@ -372,6 +372,7 @@ void read_record(SceneFields f, dem::Scene& s) {
 
 void read_axis(SceneFields f, dem::AxisControl& axis) {
   if (!f.check_object({"mode", "strain_rate", "target_stress"})) return;
+  if (!f.has("mode")) f.error("mode", "missing: fixed, strain_rate or stress");
   const std::string mode = f.text("mode").value_or("fixed");
   if (mode == "strain_rate")
     axis.mode = dem::AxisMode::strain_rate;
@@ -438,6 +439,14 @@ void read_box_control(const DiagnosticContext& context, SceneFields f, dem::Scen
       if (b.isotropic) check_isotropic_targets(context, f.pointer_of("axes"), *axes, b);
     }
   }
+  // The servo's keys act on stress axes only: given without one, they were taken in silence.
+  const bool any_stress = std::any_of(b.axes.begin(), b.axes.end(), [](const dem::AxisControl& a) {
+    return a.mode == dem::AxisMode::stress;
+  });
+  if (!any_stress)
+    for (const char* key : {"modulus", "time_constant", "max_strain_rate"})
+      if (f.has(key)) f.error(key, "applies to the stress servo only, and no axis has mode stress");
+  if (!any_stress && b.isotropic) f.error("isotropic", "true, but no axis has mode stress");
 }
 
 void read_stability(SceneFields f, dem::Scene& s) {
@@ -468,6 +477,7 @@ void read_scene(const DiagnosticContext& context, const json& document, const st
                        "threads", "sort_grains", "record", "box_control", "stability"}))
     return;
   if (auto name = f.text("name")) s.name = *name;
+  if (f.has("comment")) f.text("comment");  // free text, but text
   if (const json* p = f.raw("particles"))
     read_particles(context, SceneFields(context, "/particles", *p), s.particles, base_dir);
   else

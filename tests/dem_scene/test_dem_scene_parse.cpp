@@ -254,6 +254,30 @@ TEST(DemSceneParse, StressModeNeedsItsTarget) {
       "/box_control/axes/2/target_stress", "needs target_stress", "{ \"mode\": \"stress\" }");
 }
 
+// Keys that do not apply are errors (dem.md): the stress servo's, without a stress axis, had been taken in
+// silence, as had an axis without a mode and a comment that is not text.
+TEST(DemSceneParse, TheStressServosKeysWithoutAStressAxisAreRefused) {
+  const std::string strain_only =
+      R"("steps": 20, "box_control": { "modulus": "1 GPa", "isotropic": true, "axes": [
+    { "mode": "fixed" }, { "mode": "fixed" }, { "mode": "strain_rate", "strain_rate": "-10 1/s" } ] })";
+  expect_problem(replaced(valid_scene, R"("steps": 20)", strain_only), "/box_control/modulus",
+                 "applies to the stress servo only, and no axis has mode stress", "\"1 GPa\"");
+  expect_problem(replaced(valid_scene, R"("steps": 20)", strain_only), "/box_control/isotropic",
+                 "true, but no axis has mode stress", "true");
+}
+
+TEST(DemSceneParse, AnAxisWithoutAModeIsRefused) {
+  expect_problem(
+      replaced(valid_scene, R"("steps": 20)",
+               R"("steps": 20, "box_control": { "axes": [ {}, { "mode": "fixed" }, { "mode": "fixed" } ] })"),
+      "/box_control/axes/0/mode", "missing: fixed, strain_rate or stress", "{}");
+}
+
+TEST(DemSceneParse, ACommentIsText) {
+  expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, "comment": 512)"), "/comment",
+                 "string", "512");
+}
+
 TEST(DemSceneParse, DuplicateKey) {
   expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, "steps": 30)"), "/steps",
                  "duplicate key", "30");
