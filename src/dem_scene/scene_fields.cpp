@@ -1,5 +1,7 @@
 #include "dem_scene/scene_fields.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 
@@ -64,7 +66,13 @@ std::optional<double> SceneFields::quantity_value(const json& value, const std::
     try {
       return units::parse_as(text, dimension);
     } catch (const units::UnitError& problem) {
-      context_.error(pointer, problem.what());
+      // "Infinity", "INF": the spelling, not the idea, is what is wrong
+      std::string lower = text;
+      std::transform(lower.begin(), lower.end(), lower.begin(),
+                     [](unsigned char c) { return std::tolower(c); });
+      const bool misspelt_infinity = allow_infinity && (lower == "infinity" || lower == "inf");
+      context_.error(pointer,
+                     std::string(problem.what()) + (misspelt_infinity ? " (write \"infinity\")" : ""));
       return std::nullopt;
     }
   }

@@ -273,6 +273,11 @@ TEST(DemSceneParse, AnAxisWithoutAModeIsRefused) {
       "/box_control/axes/0/mode", "missing: fixed, strain_rate or stress", "{}");
 }
 
+TEST(DemSceneParse, AnInfinityWrittenOtherwiseSaysHowToWriteIt) {
+  expect_problem(replaced(valid_scene, R"("friction": 0.3)", R"("friction": "Infinity")"),
+                 "/contact/friction", "(write \"infinity\")", "\"Infinity\"");
+}
+
 TEST(DemSceneParse, ACommentIsText) {
   expect_problem(replaced(valid_scene, R"("steps": 20)", R"("steps": 20, "comment": 512)"), "/comment",
                  "string", "512");
