@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <sstream>
 #include <thread>
 
@@ -425,11 +424,9 @@ bool WirePress::try_resume() {
     if (status.ok() && reply.fields["resumed"] == "1") {
       ++resumes_;
       last_stream_line_ = last_mark_heard_ = Clock::now();
-      char took[32];  // for a person: "0.052 s", not "0.0523411 s"
-      std::snprintf(took, sizeof took, "%.2g",
-                    std::chrono::duration<double>(Clock::now() - broken_at).count());
-      notes_.push_back({resume_mark, "link resumed after " + std::string(took) +
-                                         " s from the clock mark at " + seconds(resume_mark) + ": " +
+      const double took = std::chrono::duration<double>(Clock::now() - broken_at).count();
+      notes_.push_back({resume_mark, "link resumed after " + measured_seconds_text(took) +
+                                         " from the clock mark at " + seconds(resume_mark) + ": " +
                                          unnamed(broken.message)});
       return true;
     }

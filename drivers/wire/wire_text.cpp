@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace pressrig::wire {
@@ -16,6 +17,12 @@ std::string format_number(double value) {
 
 std::string seconds_text(std::int64_t milliseconds) {
   return format_number(static_cast<double>(milliseconds) / 1000.0) + " s";
+}
+
+std::string measured_seconds_text(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g s", seconds);
+  return text;
 }
 
 bool parse_number(std::string_view text, double& value) {

@@ -16,6 +16,8 @@ namespace pressrig::wire {
 std::string format_number(double value);
 // A timeout for a message, in the seconds the press URI's options give it in: 2000 ms -> "2 s".
 std::string seconds_text(std::int64_t milliseconds);
+// A measured host time for a person, three digits: "2 s", not the round-trip "2.000239804998273 s".
+std::string measured_seconds_text(double seconds);
 bool parse_number(std::string_view text, double& value);
 bool parse_unsigned(std::string_view text, std::uint64_t& value);
 bool parse_u32(std::string_view text, std::uint32_t& value);

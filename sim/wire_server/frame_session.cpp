@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 
 #include "drivers/wire/wire_text.hpp"
@@ -247,10 +246,8 @@ void FrameSession::step(double host_now) {
     event.kind = frame::FrameEventKind::watchdog;
     event.time = frame_->time();
     event.tag = frame_->current().tag;
-    char silent[32];  // for a person: "2 s", not the wire's round-trip digits "2.000239804998273 s"
-    std::snprintf(silent, sizeof silent, "%.3g", host_now - last_heard_);
-    event.message = "no line from the host for " + std::string(silent) + " s (timeout " +
-                    wire::format_number(watchdog_timeout_) + " s): holding";
+    event.message = "no line from the host for " + wire::measured_seconds_text(host_now - last_heard_) +
+                    " (timeout " + wire::format_number(watchdog_timeout_) + " s): holding";
     send_stream(wire::encode(event), false, event.time);
   }
   double until = frame_->time() + options_.slice;

@@ -89,6 +89,8 @@ RelaxationResult analyze_relaxation(const RunInput& in, const StageRow& step, co
 // sample or two at a drifting phase).
 void measure_cycles(const RunInput& in, const StageRow& row, const SampleRange& range,
                     CompactionResult& result, std::vector<std::string>& notes) {
+  // validate's warning (protocol::sparsely_sampled) uses the same 4: the layers share no header (this library
+  // knows no protocol), so the number is written on both sides.
   constexpr double min_samples_per_cycle = 4.0;
   constexpr double amplitude_tolerance = 0.1;  // of the commanded amplitude
   const std::size_t count = range.last - range.first + 1;
