@@ -1,10 +1,10 @@
 // AcquisitionFilter: decides which streamed samples of a stage are kept, per the stage's acquisition
 // settings.
 //
-// Every stage keeps its first sample. Uniform acquisition at protocol::thin_below_rate or above keeps every
-// sample (the frame streams at the stage's rate); slower, the frame streams at protocol::slow_stream_rate and
-// the filter keeps, for each instant k / rate after the stage start, the first sample within half a stream
-// period before it or after it (one sample per instant; exact when the stream rate is a multiple of the rate).
+// Every stage keeps its first sample. Uniform acquisition that streams at its own rate keeps every sample;
+// one the frame streams faster (Acquisition::stream_rate(): below protocol::slow_stream_rate) keeps, for each
+// instant k / rate after the stage start, the first sample within half a stream period before it or after it
+// (one sample per instant; exact when the stream rate is a multiple of the rate).
 // Log-spaced acquisition keeps one sample per log-spaced instant after the stage start, so a relaxation hold
 // is dense after the step and sparse later. Owned and called by the engine's thread only.
 #pragma once

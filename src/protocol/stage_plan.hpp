@@ -22,10 +22,14 @@ enum class StageControl : std::uint8_t { position, load, stress, strain };
 
 // Log-spaced stages stream this fast and the engine keeps the samples nearest the log-spaced times.
 inline constexpr double log_stream_rate = 1000.0;  // Hz
-// Uniform sampling slower than thin_below_rate streams at slow_stream_rate and is thinned by the engine, so that
-// the link watchdog (a run fails after 10 s without a sample) and the software limits hear from the press ten
-// times a second however rarely the file takes a sample. At thin_below_rate and above the frame streams at
-// the sampling rate itself, every sample kept: a 4 Hz stage is 4 Hz exactly, as a frame can give it.
+// Uniform sampling slower than slow_stream_rate streams faster and is thinned by the engine, so that the link
+// watchdog (a run fails after 10 s without a sample) and the software limits hear from the press ten times a
+// second at least, however rarely the file takes a sample. The stream is the smallest multiple of the rate
+// that reaches slow_stream_rate and whose period is a whole number of milliseconds: any frame whose servo
+// runs at a multiple of 1 kHz gives it, and its ticks fall on the instants the engine keeps, so a 4 Hz stage
+// (streamed at 20 Hz) is 4 Hz exactly. A rate with no such multiple (0.3 Hz, 3 Hz) streams at
+// slow_stream_rate below thin_below_rate, its instants then within half a stream period, and at its own rate
+// from there up.
 inline constexpr double thin_below_rate = 1.0;    // Hz
 inline constexpr double slow_stream_rate = 10.0;  // Hz
 
@@ -36,10 +40,7 @@ struct Acquisition {
   int log_per_decade = 20;      // log-spaced samples per decade of time
 
   // The rate the frame streams at during the stage; the engine keeps the samples the settings ask for.
-  double stream_rate() const {
-    if (log_spaced) return log_stream_rate;
-    return rate < thin_below_rate ? slow_stream_rate : rate;
-  }
+  double stream_rate() const;
 };
 
 struct PlannedStage {

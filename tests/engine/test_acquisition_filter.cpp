@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "engine/acquisition_filter.hpp"
 
@@ -45,13 +47,41 @@ TEST(AcquisitionFilter, ThinningKeepsOneSamplePerInstantWhenInstantsFallBetweenT
   }
 }
 
-TEST(AcquisitionFilter, FromOneHertzUpEverySampleIsKept) {
-  protocol::Acquisition exact;
-  exact.rate = protocol::thin_below_rate;
-  EXPECT_EQ(exact.stream_rate(), exact.rate);
+TEST(AcquisitionFilter, AStageStreamedAtItsOwnRateKeepsEverySample) {
+  for (const double rate : {protocol::slow_stream_rate, 3.0}) {  // 3 Hz: no whole-millisecond multiple
+    protocol::Acquisition exact;
+    exact.rate = rate;
+    EXPECT_EQ(exact.stream_rate(), exact.rate);
+    AcquisitionFilter filter;
+    filter.begin_stage(exact, 0.0);
+    for (int i = 0; i < 100; ++i)
+      EXPECT_TRUE(filter.keep((i + 0.3 * std::sin(2.3 * i)) / rate)) << rate << " Hz, at " << i;
+  }
+}
+
+// Below 10 Hz the software limits and the link watchdog hear from the press ten times a second at least: the
+// frame streams at the smallest multiple of the rate with a whole-millisecond period, so the kept instants
+// are stream ticks (until 2026-12-25 a 1 Hz stage streamed at 1 Hz, and its limits were checked once a
+// second).
+TEST(AcquisitionFilter, BelowTenHertzTheStreamIsAWholeMillisecondMultipleOfTheRate) {
+  const std::vector<std::pair<double, double>> streams = {
+      {1.0, 10.0},  {2.0, 10.0},        {4.0, 20.0}, {5.0, 10.0}, {8.0, 40.0},  {6.25, 12.5},
+      {0.05, 10.0}, {1.0 / 60.0, 10.0}, {0.3, 10.0}, {3.0, 3.0},  {10.0, 10.0}, {250.0, 250.0}};
+  for (const auto& [rate, expected] : streams) {
+    protocol::Acquisition acquisition;
+    acquisition.rate = rate;
+    EXPECT_DOUBLE_EQ(acquisition.stream_rate(), expected) << rate << " Hz";
+  }
+
+  protocol::Acquisition four_hertz;
+  four_hertz.rate = 4.0;
   AcquisitionFilter filter;
-  filter.begin_stage(exact, 0.0);
-  for (int i = 0; i < 100; ++i) EXPECT_TRUE(filter.keep(1.0 * i + 0.3 * std::sin(2.3 * i))) << "at " << i;
+  filter.begin_stage(four_hertz, 2.0);
+  std::vector<double> kept;
+  for (int tick = 0; tick <= 200; ++tick)  // 10 s of a 20 Hz stream
+    if (filter.keep(2.0 + tick / 20.0)) kept.push_back(tick / 20.0);
+  ASSERT_EQ(kept.size(), 41u);
+  for (std::size_t k = 0; k < kept.size(); ++k) EXPECT_DOUBLE_EQ(kept[k], k / 4.0) << "instant " << k;
 }
 
 TEST(AcquisitionFilter, LogSpacedKeepsOnePerInstantOnADenseStream) {

@@ -222,5 +222,21 @@ TEST(EngineOnSim, LoadLimitTripUnloadsTheSpecimen) {
   EXPECT_EQ(run.recorded.samples.back().stage, 1u);   // the safe ending's tag: one past the plan
 }
 
+// A stage logged at 1 Hz is still supervised ten times a second: until 2026-12-25 its stream was 1 Hz, the
+// software limit saw the load once a second, and a fast ramp ran past it into the frame's own detector (5 %
+// wider) before the software line noticed.
+TEST(EngineOnSim, AStageLoggedAtOneHertzIsSupervisedTenTimesASecond) {
+  SimRun run;
+  run_on_sim(run, R"({"kind": "ramp", "control": "position", "to": "5 mm", "rate": "0.05 mm/s",
+                      "acquisition": {"rate": "1 Hz"}})",
+             1, R"({"max_load": "3 kN", "max_stroke": "10 mm", "max_rate": "120 mm/min"})");
+  EXPECT_EQ(run.outcome.status, record::EndStatus::limit_tripped) << run.outcome.message;
+  EXPECT_EQ(run.outcome.message.rfind("software limit: load", 0), 0u) << run.outcome.message;
+  const auto ramp = run.recorded.stage(0);
+  ASSERT_GE(ramp.size(), 2u);
+  for (std::size_t i = 1; i < ramp.size() - 1; ++i)  // the file keeps 1 Hz; the last sample is the trip's
+    EXPECT_NEAR(ramp[i].time - ramp[i - 1].time, 1.0, 1e-9) << "sample " << i;
+}
+
 }  // namespace
 }  // namespace pressrig

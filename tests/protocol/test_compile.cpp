@@ -326,11 +326,14 @@ TEST(Compile, SlowUniformSamplingStreamsFasterAndKeepsItsRate) {
     {"name": "edge", "kind": "hold", "control": "load", "duration": "1 s", "acquisition": {"rate": "1 Hz"}},
     {"name": "four", "kind": "hold", "control": "load", "duration": "1 s", "acquisition": {"rate": "4 Hz"}}])"));
   // A stage sampled once a minute still streams 10 times a second, so the link watchdog and the software
-  // limits hear from the press; the engine keeps one sample a minute. From 1 Hz up the stream is the rate.
+  // limits hear from the press; the engine keeps one sample a minute. So do 1 Hz and 4 Hz, on a stream whose
+  // ticks fall on their instants: 10 and 20 Hz.
   EXPECT_DOUBLE_EQ(plan.stages[0].segment.stream_rate, slow_stream_rate);
   EXPECT_DOUBLE_EQ(plan.stages[0].acquisition.rate, 1.0 / 60.0);
-  EXPECT_DOUBLE_EQ(plan.stages[1].segment.stream_rate, 1.0);
-  EXPECT_DOUBLE_EQ(plan.stages[2].segment.stream_rate, 4.0);
+  EXPECT_DOUBLE_EQ(plan.stages[1].segment.stream_rate, 10.0);
+  EXPECT_DOUBLE_EQ(plan.stages[1].acquisition.rate, 1.0);
+  EXPECT_DOUBLE_EQ(plan.stages[2].segment.stream_rate, 20.0);
+  EXPECT_DOUBLE_EQ(plan.stages[2].acquisition.rate, 4.0);
 }
 
 TEST(Compile, ACupWhoseAreaOverflowsIsRefusedAtItsDiameter) {
