@@ -79,6 +79,9 @@ class RunEngine::Session {
           begin_safe_ending(EndStatus::failed, EventKind::error, failed + "; ending safely");
       publish_progress();
     }
+    // A thinned or log-spaced last stage ends on the sample of its end's own instant, which came after the
+    // stage's end event and so was not yet kept.
+    flush_unkept_tail();
 
     if (const PressStatus deactivated = press_.deactivate(); !deactivated.ok())
       log_.warn("RunEngine: deactivate failed: {}", deactivated.message);
@@ -352,6 +355,8 @@ class RunEngine::Session {
 
   void fail(std::string reason) {
     if (phase_ == Phase::finished) return;
+    // The last sample of a thinned stage goes to the file before the error that ends it, as at a stage's end.
+    flush_unkept_tail();
     // Keep the first reason: a limit trip that then loses the link is still, first, a limit trip.
     if (phase_ == Phase::running || outcome_.message.empty()) outcome_.message = std::move(reason);
     else outcome_.message += "; then " + reason;

@@ -3,15 +3,18 @@
 // Lifecycle: construct with the plan, a press (unconfigured) and a logger; attach observers; call run() once.
 // run() configures and activates the press, queues every stage's segment (so the frame runs them back to back
 // on its own clock, whatever the host's timing), starts, then polls until the last stage ends, a limit trips,
-// the operator aborts or the press fails. Every ending but success and press failure goes through the same safe
-// ending: stop the queue, unload by retracting until the load is near zero, deactivate.
+// the operator aborts or the press fails. A limit trip, an abort, a specimen break, a frame's watchdog hold
+// and an observer's failure go through the same safe ending: stop the queue, unload by retracting until the
+// load is near zero, deactivate. A run the engine cannot follow any further (a lost link, a frame fault or
+// e-stop, a sample it cannot trust) stops the frame where it stands instead.
 //
-// Threading: run() blocks the calling thread and makes every Press and observer call from it. The abort flag may
-// be set from any thread or a signal handler; the engine checks it after every poll. Only sample timestamps
-// (the frame's clock) define run time; the host clock is used for nothing but the poll timeout.
+// Threading: run() blocks the calling thread and makes every Press and observer call from it. The abort flag
+// may be set from any thread or a signal handler; the engine checks it after every poll. Only sample
+// timestamps (the frame's clock) define run time; the host clock only bounds waits: the poll timeout and how
+// long the press may stay silent.
 //
-// Errors: configure-time problems (press misconfiguration) throw PressError out of run() before anything moved;
-// once the frame is active nothing throws: the outcome says how the run ended.
+// Errors: configure-time problems (press misconfiguration) throw PressError out of run() before anything
+// moved; once the frame is active nothing throws: the outcome says how the run ended.
 #pragma once
 
 #include <atomic>

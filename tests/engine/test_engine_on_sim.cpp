@@ -238,5 +238,26 @@ TEST(EngineOnSim, AStageLoggedAtOneHertzIsSupervisedTenTimesASecond) {
     EXPECT_NEAR(ramp[i].time - ramp[i - 1].time, 1.0, 1e-9) << "sample " << i;
 }
 
+// A thinned or log-spaced last stage ends in the file on the sample of its end's own instant: it comes after
+// the stage's end event, and until 2026-12-25 it was never kept.
+TEST(EngineOnSim, AThinnedOrLogSpacedLastStageEndsOnItsEndInstant) {
+  for (const std::string acquisition :
+       {R"({"rate": "0.5 Hz"})", R"({"log": {"first": "1 ms", "per_decade": 10}})"}) {
+    SimRun run;
+    // The first stage ends at 1 s, so the hold's 3.3 s end falls on a tick of its 10 Hz or 1 kHz stream.
+    run_on_sim(run, R"({"name": "rest", "kind": "hold", "control": "position", "duration": "1 s"},
+                       {"name": "hold", "kind": "hold", "control": "position", "duration": "3.3 s",
+                        "acquisition": )" + acquisition + "}");
+    ASSERT_EQ(run.outcome.status, record::EndStatus::completed) << run.outcome.message;
+    double stage_end = -1.0;
+    for (const auto& e : run.recorded.events)
+      if (e.kind == record::EventKind::stage_end && e.stage == 1) stage_end = e.time;
+    const auto hold = run.recorded.stage(1);
+    ASSERT_GE(hold.size(), 2u) << acquisition;
+    EXPECT_DOUBLE_EQ(hold.back().time, stage_end) << acquisition;
+    EXPECT_NEAR(hold.back().time - hold.front().time, 3.3, 1e-9) << acquisition;
+  }
+}
+
 }  // namespace
 }  // namespace pressrig

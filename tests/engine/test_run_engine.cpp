@@ -200,6 +200,23 @@ TEST_F(EngineFixture, LostLinkFailsTheRunAndKeepsTheSamplesBeforeIt) {
   EXPECT_FALSE(queued_unload());  // nothing can be commanded over a dead link
 }
 
+// A thinned stage's last streamed sample is kept when the run fails, as at the stage's end: until 2026-12-25
+// a link lost at 13.37 s left the file's stage at its last kept instant, 10 s.
+TEST_F(EngineFixture, ALostLinkKeepsTheLastStreamedSampleOfAThinnedStage) {
+  auto stage = hold_stage(0, 100.0, protocol::slow_stream_rate);
+  stage.acquisition.rate = 0.1;
+  press.link_lost_at = 13.37;
+  const auto outcome = run(plan_of({stage}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  ASSERT_EQ(observer.samples.size(), 3u);  // 0 s, 10 s and the last one streamed
+  EXPECT_NEAR(observer.samples.back().time, 13.3, 1e-9);
+  ASSERT_GE(observer.events.size(), 2u);
+  const auto error = std::find_if(observer.events.begin(), observer.events.end(),
+                                  [](const auto& e) { return e.kind == EventKind::error; });
+  ASSERT_NE(error, observer.events.end());
+  EXPECT_GE(error->time, observer.samples.back().time);
+}
+
 // A press that judges its own link (the wire press's ?stall= and ?resume=) is given that long before the
 // engine's own silence check: the press's failure names the cause (until 2026-12-24 a fixed 10 s check cut
 // a longer stall timeout short with "no sample from the press", and lost the samples the press held).
