@@ -246,6 +246,11 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
       meta.specimen_overrides += name + "=" + wire::format_number(value) + "\n";
   }
 
+  // From before the file exists to after it is closed: a Ctrl-C or SIGTERM that came while the file was being
+  // created killed the process and left a file no reader could open (and, with --overwrite, the old one
+  // gone).
+  std::atomic<bool> abort_requested{false};
+  AbortSignals signals(abort_requested);
   std::unique_ptr<record::RunRecorder> recorder;
   try {
     recorder = record::RunRecorder::create(parsed.out, plan, meta);
@@ -275,22 +280,17 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     engine->add_observer(*progress);
   }
 
-  std::atomic<bool> abort_requested{false};
   engine::RunOutcome outcome;
   bool internal_error = false;
-  {
-    AbortSignals signals(abort_requested);
-    try {
-      outcome = engine->run(abort_requested);
-    } catch (const PressError& error) {
-      outcome.status = record::EndStatus::failed;
-      outcome.message = error.what();
-    } catch (const std::exception& error) {  // a bug: the engine promises no other exception
-      outcome.status = record::EndStatus::failed;
-      outcome.message =
-          std::string("internal error, the run stopped without its safe ending: ") + error.what();
-      internal_error = true;
-    }
+  try {
+    outcome = engine->run(abort_requested);
+  } catch (const PressError& error) {
+    outcome.status = record::EndStatus::failed;
+    outcome.message = error.what();
+  } catch (const std::exception& error) {  // a bug: the engine promises no other exception
+    outcome.status = record::EndStatus::failed;
+    outcome.message = std::string("internal error, the run stopped without its safe ending: ") + error.what();
+    internal_error = true;
   }
   if (progress) progress->finish();
 

@@ -36,6 +36,13 @@ class RunEngine::Session {
         supervisor_(plan_.limits) {}
 
   RunOutcome run() {
+    // An operator who interrupted before anything moved (while the file was created) gets nothing moved.
+    if (abort_requested_.load()) {
+      outcome_.status = EndStatus::aborted;
+      outcome_.message = "operator abort before the run started: the press was not activated";
+      emit(EventKind::abort, 0.0, -1, outcome_.message);
+      return outcome_;
+    }
     const PressStatus activated = press_.activate(supervisor_.frame_detectors());
     if (!activated.ok()) return fail_before_start("the press did not activate: " + activated.message);
     emit(EventKind::run_start, 0.0, -1, "run started: " + plan_.name + " on " + press_.description());
@@ -316,7 +323,13 @@ class RunEngine::Session {
   // Stop what runs, then retract until the load is near zero; the same path for a limit trip and an abort.
   // `when`: the frame time of the cause (a frame's event carries its own); NaN: the last sample's.
   void begin_safe_ending(EndStatus status, EventKind kind, std::string reason, double when = std::nan("")) {
-    if (phase_ != Phase::running) return;
+    if (phase_ != Phase::running) {
+      // A second cause (the frame's own detector tripping while the stop was on its way) changes nothing,
+      // but the file says it happened: the frame then unloads on its own, in load control.
+      emit(kind, std::isfinite(when) ? when : outcome_.frame_time, static_cast<std::int32_t>(current_stage_),
+           reason + " (after the run had begun to end: " + outcome_.message + ")");
+      return;
+    }
     outcome_.status = status;
     outcome_.message = std::move(reason);
     log_.warn("RunEngine: {}", outcome_.message);

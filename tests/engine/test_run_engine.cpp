@@ -185,9 +185,29 @@ TEST_F(EngineFixture, OperatorAbortTakesTheSameSafeEnding) {
   EXPECT_EQ(outcome.status, EndStatus::aborted);
   EXPECT_EQ(observer.count(EventKind::abort), 1u);
   EXPECT_TRUE(queued_unload());
-  EXPECT_LT(outcome.frame_time, 5.0 + 600.0 + 1.0);
+  // Acted on at the first poll after the flag (a poll hands over 0.5 s), not at the stage's end at 5 s; the
+  // second stage never began.
+  const auto abort = std::find_if(observer.events.begin(), observer.events.end(),
+                                  [](const auto& e) { return e.kind == EventKind::abort; });
+  ASSERT_NE(abort, observer.events.end());
+  EXPECT_GT(abort->time, 0.8);
+  EXPECT_LT(abort->time, 1.5);
+  EXPECT_EQ(observer.count(EventKind::stage_start), 2u);  // stage 0 and the safe ending
+  for (const auto& sample : observer.samples) EXPECT_NE(sample.stage, 1u);
   EXPECT_EQ(observer.events.back().kind, EventKind::run_end);
   EXPECT_EQ(press.commands.back(), "deactivate");
+}
+
+// An interrupt that came before the run started (while `pressrig run` created its file) moves nothing.
+TEST_F(EngineFixture, AnAbortBeforeTheRunStartsLeavesThePressUntouched) {
+  abort_flag = true;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::aborted);
+  EXPECT_NE(outcome.message.find("before the run started"), std::string::npos) << outcome.message;
+  EXPECT_EQ(std::count(press.commands.begin(), press.commands.end(), "activate"), 0);
+  EXPECT_TRUE(press.queued.empty());
+  EXPECT_TRUE(observer.samples.empty());
+  EXPECT_EQ(observer.count(EventKind::abort), 1u);
 }
 
 TEST_F(EngineFixture, LostLinkFailsTheRunAndKeepsTheSamplesBeforeIt) {
