@@ -238,6 +238,27 @@ TEST(EngineOnSim, AStageLoggedAtOneHertzIsSupervisedTenTimesASecond) {
     EXPECT_NEAR(ramp[i].time - ramp[i - 1].time, 1.0, 1e-9) << "sample " << i;
 }
 
+// The frame's own detector tripping while the software trip's stop is on its way is in the file: from there
+// the frame unloads in load control, and until 2026-12-25 nothing in /events said why the setpoint changed.
+TEST(EngineOnSim, AFrameTripDuringTheSafeEndingIsRecorded) {
+  SimRun run;
+  run_on_sim(run, R"({"name": "contact", "kind": "ramp", "control": "position", "rate": "0.5 mm/s",
+                      "until": "load >= 200 N", "duration": "5 s"},
+                     {"name": "settle", "kind": "hold", "control": "load", "duration": "2 s"},
+                     {"name": "crush", "kind": "step", "control": "position", "by": "0.5 mm", "rate": "0.5 mm/s"})",
+             1, R"({"max_load": "2 kN", "max_stroke": "10 mm", "max_rate": "60 mm/min"})");
+  ASSERT_EQ(run.outcome.status, record::EndStatus::limit_tripped) << run.outcome.message;
+  ASSERT_EQ(run.outcome.message.rfind("software limit", 0), 0u) << run.outcome.message;
+  std::vector<record::RunEvent> trips;
+  for (const auto& e : run.recorded.events)
+    if (e.kind == record::EventKind::limit_trip) trips.push_back(e);
+  ASSERT_EQ(trips.size(), 2u);
+  EXPECT_NE(trips[1].message.find("frame limit detector"), std::string::npos) << trips[1].message;
+  EXPECT_NE(trips[1].message.find("after the run had begun to end: software limit"), std::string::npos)
+      << trips[1].message;
+  EXPECT_GE(trips[1].time, trips[0].time);
+}
+
 // A thinned or log-spaced last stage ends in the file on the sample of its end's own instant: it comes after
 // the stage's end event, and until 2026-12-25 it was never kept.
 TEST(EngineOnSim, AThinnedOrLogSpacedLastStageEndsOnItsEndInstant) {
