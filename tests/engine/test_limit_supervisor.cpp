@@ -82,5 +82,21 @@ TEST(LimitSupervisorSpeed, WithoutMaxSpeedTheSpeedIsNotSupervised) {
   EXPECT_FALSE(trip) << trip->second.what;
 }
 
+// The stroke is bounded both ways (a retraction past the start as much as a compression) and the trip says
+// where the crosshead was, in mm; until 2026-12-25 no test tripped it.
+TEST(LimitSupervisorStroke, APositionPastTheStrokeEitherWayTripsAndSaysWhere) {
+  for (const double direction : {1.0, -1.0}) {
+    LimitSupervisor supervisor(speed_limit(0.0));  // max_stroke 0.1 m, no speed supervision
+    const auto trip = stream(
+        supervisor, [&](double t) { return direction * 0.02 * t; }, 10.0, 100.0);
+    ASSERT_TRUE(trip) << direction;
+    EXPECT_NEAR(trip->first - 1000.0, 5.0, 0.011) << direction;
+    EXPECT_NE(trip->second.what.find("position " + std::string(direction < 0 ? "-" : "") + "100"),
+              std::string::npos)
+        << trip->second.what;
+    EXPECT_NE(trip->second.what.find("exceeds the limit 100 mm"), std::string::npos) << trip->second.what;
+  }
+}
+
 }  // namespace
 }  // namespace pressrig::engine

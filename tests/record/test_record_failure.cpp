@@ -126,8 +126,6 @@ void write_completed_run_of_100_samples(const std::string& path) {
   ASSERT_TRUE(recorder->finish(EndStatus::completed, "", error)) << error;
 }
 
-// One flipped bit in the superblock's checksum (bytes 44-47 of a version 2 or 3 superblock with 8-byte
-// addresses, as SWMR files have): HDF5's SWMR reader retried it with doubling sleeps and never returned.
 // The file is removed while the run writes it (an operator cleaning a directory): finish() must not report a
 // recording the path no longer holds.
 TEST(RunRecorderFailure, AFileRemovedWhileItWasWrittenIsReported) {
@@ -263,6 +261,8 @@ TEST(RunFileCorruption, EventsOutOfTimeOrderAreAllRead) {
   EXPECT_EQ(run.unwritten_rows(), 0u);
 }
 
+// One flipped bit in the superblock's checksum (bytes 44-47 of a version 2 or 3 superblock with 8-byte
+// addresses, as SWMR files have): HDF5's SWMR reader retried it with doubling sleeps and never returned.
 TEST(RunFileCorruption, AFailedMetadataChecksumIsAnErrorNotAnEndlessRetry) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("flipped.h5");
