@@ -36,6 +36,7 @@ class Compiler {
     for (const SourceFile& file : chain_) check_file_header(file);
     merge_members();
     bind_parameters();
+    check_parameters_are_used();
     read_name();
     read_sample();
     read_limits();
@@ -121,6 +122,30 @@ class Compiler {
         continue;
       }
       scope_[name] = {json(text), "set on the command line"};
+    }
+  }
+
+  // A parameter nothing refers to is most likely misspelt, and in a file that extends another it leaves the
+  // base's value in force without a word. One its base declares too is left alone: the extending file may have
+  // replaced the members that used it.
+  void check_parameters_are_used() {
+    std::set<std::string> referenced;
+    for (const auto& [key, member] : members_) collect_references(*member.value, referenced);
+    std::set<std::string> declared_below;  // by the file's bases
+    for (auto file = chain_.rbegin(); file != chain_.rend(); ++file) {
+      if (!file->document.is_object() || !file->document.contains("parameters")) continue;
+      const json& parameters = file->document.at("parameters");
+      if (!parameters.is_object()) continue;
+      for (const auto& [name, value] : parameters.items()) {
+        if (referenced.contains(name) || declared_below.contains(name) || !scope_.contains(name)) continue;
+        std::string in_use;
+        for (const auto& [declared, binding] : scope_)
+          if (referenced.contains(declared)) in_use += (in_use.empty() ? "$" : ", $") + declared;
+        sink_.error(*file, "/parameters/" + pointer_token(name),
+                    "parameter \"" + name + "\" is not used: nothing in the protocol refers to $" + name +
+                        " (the parameters in use: " + (in_use.empty() ? "none" : in_use) + ")");
+      }
+      for (const auto& [name, value] : parameters.items()) declared_below.insert(name);
     }
   }
 

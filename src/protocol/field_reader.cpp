@@ -86,6 +86,25 @@ namespace {
 bool starts_identifier(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
 bool continues_identifier(char c) { return starts_identifier(c) || (c >= '0' && c <= '9'); }
 
+}  // namespace
+
+void collect_references(const json& value, std::set<std::string>& names) {
+  if (value.is_structured()) {
+    for (const auto& item : value) collect_references(item, names);
+    return;
+  }
+  if (!value.is_string()) return;
+  const auto& text = value.get_ref<const std::string&>();
+  for (std::size_t i = text.find('$'); i != std::string::npos; i = text.find('$', i + 1)) {
+    std::size_t end = i + 1;
+    if (end < text.size() && starts_identifier(text[end]))
+      while (end < text.size() && continues_identifier(text[end])) ++end;
+    if (end > i + 1) names.insert(text.substr(i + 1, end - i - 1));
+  }
+}
+
+namespace {
+
 std::string known_names(const Scope& scope) {
   if (scope.empty()) return "none declared";
   std::string names;

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <initializer_list>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -39,6 +40,9 @@ struct Binding {
   std::string origin;    // for messages: "parameter confining", "--set confining", "sweep ladder"
 };
 using Scope = std::map<std::string, Binding>;
+
+// Adds to `names` every name a "$name" in `value`'s strings refers to, at any depth.
+void collect_references(const nlohmann::json& value, std::set<std::string>& names);
 
 // What a quantity field means to the operator: "a stress", shown with its SI unit in messages.
 struct Expectation {

@@ -77,6 +77,9 @@ const MalformedCase malformed_cases[] = {
     {"missing-kind", 11, 5, "/stages/1", "missing required key \"kind\""},
     {"cycle-missing-frequency", 12, 5, "/stages/2", "missing required key \"frequency\""},
     {"extends-cycle", 3, 29, "/extends", "already in the extends chain"},
+    // a misspelt override left the base's step strain in force without a word until 2026-12-25
+    {"extends-misspelt-parameter", 4, 59, "/parameters/step_strian",
+     "parameter \"step_strian\" is not used: nothing in the protocol refers to $step_strian"},
     {"override-bad-type", 13, 36, "/stages/2/count", "expected a positive whole number, got \"1 MPa\""},
     {"log-sampling-bad-first", 13, 73, "/stages/2/acquisition/log/first",
      "expected the first sample time (s)"},
