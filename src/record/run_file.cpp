@@ -155,20 +155,27 @@ std::vector<EventRow> read_events(hid_t file, const std::string& context, std::u
 // fill values): only the prefix that every column has, up to the first unwritten row, is taken. A row is
 // written when it holds no fill value and comes after the row before it: its sequence number greater, its
 // time no earlier (rows of zeros, as a damaged file extended by `truncate -s` reads, do not). Returns the
-// rows the datasets hold.
+// rows the longest dataset holds, so that a finished file whose columns differ in length counts as damaged.
 std::uint64_t read_new_samples(hid_t file, const std::string& context, SampleColumns& samples) {
   const std::string group_where = context + " group '/data'";
   Handle group = h5::checked_group(H5Gopen2(file, layout::data_group, H5P_DEFAULT), group_where, "H5Gopen2");
   std::array<Handle, layout::column_count> datasets;
   hsize_t rows = std::numeric_limits<hsize_t>::max();
+  hsize_t longest = 0;
   for (std::size_t i = 0; i < layout::column_count; ++i) {
     const std::string where = context + " dataset '/data/" + layout::columns[i].name + "'";
     datasets[i] =
         h5::checked_dataset(H5Dopen2(group.get(), layout::columns[i].name, H5P_DEFAULT), where, "H5Dopen2");
-    rows = std::min(rows, h5::extent_of(datasets[i].get(), where));
+    const hsize_t extent = h5::extent_of(datasets[i].get(), where);
+    // Also a column the read below leaves alone, being longer than the others, is checked against the file.
+    const bool narrow = layout::columns[i].type == layout::ColumnType::uint32;
+    h5::check_rows_fit_the_file(datasets[i].get(), 0, extent, narrow ? sizeof(std::uint32_t) : sizeof(double),
+                                where);
+    rows = std::min(rows, extent);
+    longest = std::max(longest, extent);
   }
   const hsize_t first = samples.size();
-  if (rows <= first) return rows;
+  if (rows <= first) return longest;
   const hsize_t count = rows - first;
 
   SampleColumns fresh;
@@ -209,7 +216,7 @@ std::uint64_t read_new_samples(hid_t file, const std::string& context, SampleCol
   append(samples.setpoint, fresh.setpoint);
   append(samples.stage, fresh.stage);
   append(samples.sequence, fresh.sequence);
-  return rows;
+  return longest;
 }
 
 }  // namespace

@@ -432,5 +432,40 @@ TEST(RunFileCorruption, AnExtentLargerThanTheFileIsAnErrorNotAnAllocation) {
         << failure.what();
   }
 }
+
+// One column damaged, the others whole: until 2026-12-25 the reader took the shortest column as the file's
+// length and said nothing of a longer one, so one column raised to 10^12 rows, or one cut to 60 of 100, left
+// a finished file that read as whole.
+TEST(RunFileCorruption, OneColumnLongerOrShorterThanTheOthersIsNoticed) {
+  ScratchDirectory scratch;
+  const auto set_extent = [](const std::string& path, const char* column, hsize_t rows) {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    const hid_t dataset =
+        H5Dopen2(file, (std::string(layout::data_group) + "/" + column).c_str(), H5P_DEFAULT);
+    ASSERT_GE(dataset, 0) << column;
+    EXPECT_GE(H5Dset_extent(dataset, &rows), 0) << column;
+    H5Dclose(dataset);
+    H5Fclose(file);
+  };
+  const std::string longer = scratch.file("longer.h5");
+  write_completed_run_of_100_samples(longer);
+  set_extent(longer, "time", 1'000'000'000'000ull);
+  try {
+    RunFile::open(longer);
+    FAIL() << "read a file whose time column declares 10^12 rows";
+  } catch (const RecorderError& failure) {
+    EXPECT_NE(std::string(failure.what()).find("'/data/time': declares 1000000000000 rows"),
+              std::string::npos)
+        << failure.what();
+  }
+
+  const std::string shorter = scratch.file("shorter.h5");
+  write_completed_run_of_100_samples(shorter);
+  set_extent(shorter, "load", 60);
+  const RunFile cut = RunFile::open(shorter);
+  EXPECT_EQ(cut.samples().size(), 60u);
+  EXPECT_EQ(cut.unwritten_rows(), 40u);  // what inspect reports as DAMAGED in a finished file
+}
 }  // namespace
 }  // namespace pressrig::record
