@@ -225,6 +225,13 @@ class StageBuilder {
   }
 
   void check_condition_limit(const frame::ChannelCondition& condition, const std::string& pointer) {
+    if (condition.channel == frame::Channel::load && condition.threshold < 0.0) {
+      const bool never = condition.comparison == frame::Comparison::less_equal;
+      report(pointer, stage_label() + (never ? " waits for " : " ends at once on ") +
+                          show_load(condition.threshold) + ", a tensile load: the press only compresses, so " +
+                          (never ? "it is never reached" : "every load it measures is above it"));
+      return;
+    }
     if (condition.comparison != frame::Comparison::greater_equal) return;
     const Limits& limits = context_.limits;
     const double height = context_.sample.height;
@@ -341,6 +348,11 @@ class StageBuilder {
     }
     if (rate) stage_.segment.rate = *rate;
     const auto start = state_of(state_, info_.mode);
+    // A ramp that only its duration ends runs to a setpoint the plan knows from a known start: a load ramp
+    // at -10 N/s from the unloaded sample asked the frame for tension, and ran the crosshead back at its
+    // fastest until the stroke limit tripped.
+    if (!target && rate && start && stage_.segment.until.empty() && std::isfinite(stage_.segment.duration))
+      check_setpoint(*start + *rate * stage_.segment.duration, "duration", "the setpoint at the end of the ramp");
     if (target && rate && start) {
       estimate(std::abs(stage_.segment.target - *start) / std::abs(*rate));
     } else {

@@ -77,6 +77,10 @@ const MalformedCase malformed_cases[] = {
     {"missing-kind", 11, 5, "/stages/1", "missing required key \"kind\""},
     {"cycle-missing-frequency", 12, 5, "/stages/2", "missing required key \"frequency\""},
     {"extends-cycle", 3, 29, "/extends", "already in the extends chain"},
+    // a load ramp that only its duration ends, from a load the plan knows, ran into tension until 2026-12-25
+    {"ramp-duration-into-tension", 12, 91, "/stages/2/duration",
+     "the setpoint at the end of the ramp -973.2 N is a tensile load"},
+    {"condition-tensile-load", 15, 91, "/stages/4/until", "waits for -1 kN, a tensile load"},
     // a misspelt override left the base's step strain in force without a word until 2026-12-25
     {"extends-misspelt-parameter", 4, 59, "/parameters/step_strian",
      "parameter \"step_strian\" is not used: nothing in the protocol refers to $step_strian"},

@@ -28,7 +28,7 @@ struct RecordedRun {
   Recorded recorded;
 };
 
-// A stress ramp that a 300 N load limit stops: the engine's safe ending (stop, queue an unload, start) runs
+// A load ramp that a 300 N load limit stops (its end on the position lets the plan run it towards 2.1 kN): the engine's safe ending (stop, queue an unload, start) runs
 // while the frame is mid-protocol, so its commands must land at the same frame time over the wire too.
 const std::string tripping_protocol = R"({"format": "pressrig-protocol/1", "name": "trip",
   "sample": {"cup_diameter": "5.08 cm", "height": "7.62 cm", "grain_diameter": "355 um",
@@ -36,7 +36,8 @@ const std::string tripping_protocol = R"({"format": "pressrig-protocol/1", "name
   "limits": {"max_load": "300 N", "max_stroke": "10 mm", "max_rate": "60 mm/min"},
   "acquisition": {"rate": "100 Hz"},
   "stages": [{"name": "contact", "kind": "ramp", "control": "position", "rate": "0.5 mm/s", "until": "load >= 100 N"},
-             {"name": "squeeze", "kind": "ramp", "control": "load", "rate": "100 N/s", "duration": "20 s"}]})";
+             {"name": "squeeze", "kind": "ramp", "control": "load", "rate": "100 N/s", "until": "position >= 9 mm",
+              "duration": "20 s"}]})";
 
 protocol::StagePlan load_plan(const std::string& protocol) {
   if (protocol == "trip") return protocol::load_protocol_text(tripping_protocol, "trip.json");
