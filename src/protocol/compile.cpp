@@ -187,7 +187,8 @@ class Compiler {
     if (required) reader.require(key);
     const auto value = reader.quantity(key, expected);
     if (value && *value <= 0.0) {
-      reader.error(key, expected.noun + " must be positive, got " + quoted(*reader.raw(key)));
+      reader.error(key,
+                   expected.noun + " must be positive, got " + quoted(*reader.raw(key)) + reader.origin(key));
       return std::nullopt;
     }
     return value;

@@ -154,6 +154,15 @@ std::optional<json> FieldReader::substitute(const json& value, const std::string
   return json(result);
 }
 
+std::string FieldReader::origin(const std::string& key) {
+  const json* value = raw(key);
+  if (!value || !value->is_string() || value->get_ref<const std::string&>().find('$') == std::string::npos)
+    return "";
+  std::string note;
+  substitute(*value, pointer_of(key), note);
+  return note;
+}
+
 std::optional<std::string> FieldReader::text(const std::string& key) {
   const json* value = raw(key);
   if (!value) return std::nullopt;

@@ -75,6 +75,10 @@ class FieldReader {
   std::optional<std::uint64_t> count(const std::string& key);  // a positive integer
   std::optional<bool> flag(const std::string& key);
 
+  // For a message about `key`'s value once it has been read without error: " (from $name = ..., origin)" when
+  // the value came through a parameter or a sweep variable, else "".
+  std::string origin(const std::string& key);
+
   // Substitutes "$name" references in a string value (whole-string references keep the bound value's type).
   // Reports unknown names at `pointer` and returns nullopt. `note` gets " (from $name = ...)" for messages.
   std::optional<nlohmann::json> substitute(const nlohmann::json& value, const std::string& pointer,

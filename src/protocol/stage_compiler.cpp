@@ -183,7 +183,8 @@ class StageBuilder {
     const auto duration = reader_.quantity("duration", {dims::time, "a duration"});
     if (!duration) return;
     if (*duration <= 0.0) {
-      reader_.error("duration", "the duration must be positive, got " + show_number(*duration) + " s");
+      reader_.error("duration", "the duration must be positive, got " + show_number(*duration) + " s" +
+                                    reader_.origin("duration"));
       return;
     }
     stage_.segment.duration = *duration;
@@ -322,8 +323,10 @@ class StageBuilder {
     const auto rate = reader_.quantity("rate", info_.rate);
     if (!rate) return std::nullopt;
     if (*rate == 0.0 || (must_be_positive && *rate < 0.0)) {
-      reader_.error("rate", must_be_positive ? "the rate must be positive; the direction comes from the target"
-                                             : "the rate must not be zero");
+      reader_.error("rate",
+                    (must_be_positive ? "the rate must be positive; the direction comes from the target"
+                                      : "the rate must not be zero") +
+                        reader_.origin("rate"));
       return std::nullopt;
     }
     const double segment_rate = to_segment(*rate);
@@ -374,8 +377,10 @@ class StageBuilder {
     const auto frequency = reader_.quantity("frequency", {dims::frequency, "a frequency"});
     const auto count = reader_.count("count");
     if (!reader_.has("count")) require_an_end("a cycle without \"count\"");
-    if (amplitude && *amplitude < 0.0) reader_.error("amplitude", "the amplitude must not be negative");
-    if (frequency && *frequency <= 0.0) reader_.error("frequency", "the frequency must be positive");
+    if (amplitude && *amplitude < 0.0)
+      reader_.error("amplitude", "the amplitude must not be negative" + reader_.origin("amplitude"));
+    if (frequency && *frequency <= 0.0)
+      reader_.error("frequency", "the frequency must be positive" + reader_.origin("frequency"));
     if (mean) stage_.segment.mean = to_segment(*mean);
     if (amplitude) stage_.segment.amplitude = to_segment(*amplitude);
     if (frequency) stage_.segment.frequency = *frequency;
@@ -493,7 +498,7 @@ std::optional<Acquisition> read_acquisition(FieldReader& reader, const Acquisiti
     reader.error("", "give either \"rate\" (uniform sampling) or \"log\" (log-spaced), not both");
   }
   if (const auto rate = reader.quantity("rate", {dims::frequency, "a sampling rate"})) {
-    if (*rate <= 0.0) reader.error("rate", "the sampling rate must be positive");
+    if (*rate <= 0.0) reader.error("rate", "the sampling rate must be positive" + reader.origin("rate"));
     acquisition.rate = *rate;
     acquisition.log_spaced = false;
   }
@@ -503,7 +508,8 @@ std::optional<Acquisition> read_acquisition(FieldReader& reader, const Acquisiti
       acquisition.log_spaced = true;
       acquisition.rate = log_stream_rate;
       if (const auto first = nested.quantity("first", {dims::time, "the first sample time"})) {
-        if (*first <= 0.0) nested.error("first", "the first sample time must be positive");
+        if (*first <= 0.0)
+          nested.error("first", "the first sample time must be positive" + nested.origin("first"));
         acquisition.log_first = *first;
       }
       if (const auto per_decade = nested.count("per_decade")) {

@@ -295,6 +295,28 @@ TEST(Compile, BadOverrideIsReportedWhereItIsUsed) {
       << all_messages(found);
 }
 
+// A value that passes its unit check but not its range says where it came from too (until 2026-12-25 only the
+// unit errors did: "the rate must not be zero" named no parameter).
+TEST(Compile, AnOutOfRangeOverrideSaysWhereItCameFrom) {
+  const std::string text = protocol_with(R"([
+    {"name": "confine", "kind": "ramp", "control": "position", "rate": "$r", "until": "stress >= 1 MPa"},
+    {"name": "wait", "kind": "hold", "control": "stress", "duration": "$d"},
+    {"name": "cycle", "kind": "cycle", "control": "stress", "mean": "2 MPa", "amplitude": "$a", "frequency": "$f",
+     "count": 3, "acquisition": {"rate": "$s"}}])",
+                                         R"("parameters": {"r": "1 mm/min", "d": "1 s", "a": "1 MPa", "f": "1 Hz",
+                                            "s": "20 Hz"},)");
+  LoadOptions options;
+  options.parameters = {{"r", "0 mm/min"}, {"d", "0 s"}, {"a", "-1 MPa"}, {"f", "0 Hz"}, {"s", "0 Hz"}};
+  const auto found = problems(text, options);
+  for (const auto& [pointer, from] :
+       std::vector<std::pair<std::string, std::string>>{{"/stages/0/rate", "from $r = \"0 mm/min\""},
+                                                        {"/stages/1/duration", "from $d = \"0 s\""},
+                                                        {"/stages/2/amplitude", "from $a = \"-1 MPa\""},
+                                                        {"/stages/2/frequency", "from $f = \"0 Hz\""},
+                                                        {"/stages/2/acquisition/rate", "from $s = \"0 Hz\""}})
+    EXPECT_TRUE(has_problem(found, pointer, from + ", set on the command line")) << pointer << all_messages(found);
+}
+
 TEST(Compile, UnsignedRateOnlyWithATarget) {
   const auto plan = compile(protocol_with(R"([
     {"name": "back", "kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "load <= 5 N"}])"));
