@@ -21,6 +21,7 @@ namespace {
 
 constexpr const char* format_version = "pressrig-protocol/1";
 constexpr std::size_t max_stages = 100000;  // guards against a sweep typo expanding without bound
+constexpr std::size_t max_stage_name_bytes = 128;
 
 // A top-level member after the extends chain is merged, with the file it came from.
 struct Member {
@@ -303,8 +304,19 @@ class Compiler {
       StageContext context{plan_.sample, plan_.limits, default_acquisition_};
       const auto index = static_cast<std::uint32_t>(plan_.stages.size());
       if (auto stage = compile_stage(reader, prefix, index, context, state_, peak_load_)) {
-        if (!stage_names_.insert(stage->name).second) {
-          sink_.error(file, item_pointer + (item.contains("name") ? "/name" : ""),
+        const std::string name_pointer = item_pointer + (item.contains("name") ? "/name" : "");
+        if (stage->name.size() > max_stage_name_bytes) {
+          // The run file keeps a name in 255 bytes and an event ("NAME ended: why") in 255: two long names
+          // that differ only at their ends were one name in /plan, and the events lost their reasons.
+          std::size_t shown = 40;  // at a character's start
+          while (shown > 0 && (static_cast<unsigned char>(stage->name[shown]) & 0xC0) == 0x80) --shown;
+          sink_.error(file, name_pointer,
+                      "the stage name \"" + stage->name.substr(0, shown) + "...\" is " +
+                          std::to_string(stage->name.size()) +
+                          " bytes long, sweep prefixes included; at most " +
+                          std::to_string(max_stage_name_bytes) + " are kept whole in the run file");
+        } else if (!stage_names_.insert(stage->name).second) {
+          sink_.error(file, name_pointer,
                       "duplicate stage name \"" + stage->name + "\"; give each stage its own \"name\"");
         }
         plan_.stages.push_back(std::move(*stage));

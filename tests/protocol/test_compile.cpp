@@ -317,6 +317,19 @@ TEST(Compile, AnOutOfRangeOverrideSaysWhereItCameFrom) {
     EXPECT_TRUE(has_problem(found, pointer, from + ", set on the command line")) << pointer << all_messages(found);
 }
 
+// The run file keeps a stage name in 255 bytes: two names of 301 bytes that differ in their last were one
+// name in /plan until 2026-12-25. A sweep's prefixes count.
+TEST(Compile, AStageNameLongerThanTheRunFileKeepsWholeIsRefused) {
+  const std::string long_name(120, 'x');
+  const auto found = problems(protocol_with(R"([
+    {"sweep": "outer", "for": "v", "values": ["1 s"], "stages": [
+      {"name": ")" + long_name + R"(", "kind": "hold", "control": "position", "duration": "$v"}]},
+    {"name": ")" + long_name + R"(", "kind": "hold", "control": "position", "duration": "1 s"}])"));
+  ASSERT_EQ(found.size(), 1u) << all_messages(found);
+  EXPECT_TRUE(has_problem(found, "/stages/0/stages/0/name", "is 129 bytes long, sweep prefixes included"))
+      << all_messages(found);
+}
+
 TEST(Compile, UnsignedRateOnlyWithATarget) {
   const auto plan = compile(protocol_with(R"([
     {"name": "back", "kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "load <= 5 N"}])"));
