@@ -439,8 +439,10 @@ class StageBuilder {
     double estimate = from_setpoint_motion;
     const double duration = stage_.segment.duration;
     if (!std::isnan(duration)) {
-      estimate = std::isnan(estimate) ? (stage_.segment.until.empty() ? duration : nan)
-                                      : std::min(estimate, duration);
+      // Only a stage nothing but its duration ends lasts its duration: one with a target from an unknown
+      // start ends on it as often (smoke.json's 3 s stress step took 1.1 s).
+      const bool ends_on_duration_alone = stage_.segment.until.empty() && std::isnan(stage_.segment.target);
+      estimate = std::isnan(estimate) ? (ends_on_duration_alone ? duration : nan) : std::min(estimate, duration);
     }
     if (stage_.kind == StageKind::hold && stage_.segment.until.empty()) estimate = duration;
     stage_.estimated_duration = estimate;

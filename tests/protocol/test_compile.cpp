@@ -143,6 +143,19 @@ TEST(Compile, DurationCapsTheEstimate) {
   EXPECT_DOUBLE_EQ(plan.stages[0].estimated_duration, 10.0);
 }
 
+// From a start the protocol cannot know, a stage with a target ends on it or on its duration, whichever comes
+// first: unknown, not its duration (smoke.json's 3 s stress step took 1.1 s, and validate's total counted 3 s
+// until 2026-12-25). A ramp that only its duration ends lasts its duration from any start.
+TEST(Compile, ATargetFromAnUnknownStartLeavesTheEstimateUnknownUnderItsDuration) {
+  const auto plan = compile(protocol_with(R"([
+    {"name": "contact", "kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "load >= 10 N"},
+    {"name": "press", "kind": "step", "control": "position", "to": "1 mm", "rate": "1 mm/min", "duration": "3 s"},
+    {"name": "creep", "kind": "ramp", "control": "position", "rate": "1 mm/min", "duration": "4 s"}])"));
+  EXPECT_TRUE(std::isnan(plan.stages[1].estimated_duration)) << plan.stages[1].estimated_duration;
+  EXPECT_DOUBLE_EQ(plan.stages[2].estimated_duration, 4.0);
+  EXPECT_DOUBLE_EQ(plan.estimated_duration, 4.0);
+}
+
 TEST(Compile, PeakLoadCoversTargetsCyclesAndConditions) {
   const auto plan = compile(protocol_with(R"([
     {"name": "a", "kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "stress >= 1 MPa"},
