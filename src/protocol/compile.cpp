@@ -339,8 +339,11 @@ class Compiler {
     if (variable && (!variable->is_string() || !valid_identifier(variable->get<std::string>()))) {
       reader.error("for", "expected the name the values are bound to (letters, digits, _), got " + quoted(*variable));
     } else if (variable && scope.contains(variable->get<std::string>())) {
-      reader.error("for", "sweep variable \"" + variable->get<std::string>() +
-                              "\" would hide the parameter of the same name; choose another name");
+      reader.error("for", "sweep variable \"" + variable->get<std::string>() + "\" would hide the " +
+                              (scope.at(variable->get<std::string>()).of_a_sweep
+                                   ? "variable of the same name of an enclosing sweep"
+                                   : "parameter of the same name") +
+                              "; choose another name");
     }
     const json* values = reader.raw("values");
     if (values && (!values->is_array() || values->empty())) {
@@ -359,7 +362,8 @@ class Compiler {
         continue;
       }
       Scope inner = scope;
-      inner[variable->get<std::string>()] = {*value, "value " + std::to_string(i) + " of sweep " + *name};
+      inner[variable->get<std::string>()] = {*value, "value " + std::to_string(i) + " of sweep " + *name,
+                                             true};
       const std::size_t before = sink_.count();
       read_stage_list(file, reader.pointer_of("stages"), *reader.raw("stages"), inner,
                       prefix + *name + "[" + std::to_string(i) + "]/");

@@ -38,6 +38,7 @@ class DiagnosticSink {
 struct Binding {
   nlohmann::json value;  // a string (usually a quantity) or a number
   std::string origin;    // for messages: "parameter confining", "--set confining", "sweep ladder"
+  bool of_a_sweep = false;  // a sweep's variable, not a parameter
 };
 using Scope = std::map<std::string, Binding>;
 

@@ -313,8 +313,11 @@ class StageBuilder {
     if (info_.mode == frame::ControlMode::position) speed = std::abs(rate);
     if (info_.mode == frame::ControlMode::strain) speed = std::abs(rate) * height;
     if (std::isfinite(speed) && speed > context_.limits.max_rate * (1 + 1e-12)) {
-      reader_.error(key, stage_label() + ": rate " + show_rate(info_.control, rate, area_) + " needs " +
-                             show_speed(speed) + ", above the limit max rate " + show_speed(context_.limits.max_rate));
+      // (a position rate is a crosshead speed already: "needs" it would say it twice)
+      const std::string needs =
+          info_.mode == frame::ControlMode::position ? " is" : " needs " + show_speed(speed) + ",";
+      reader_.error(key, stage_label() + ": rate " + show_rate(info_.control, rate, area_) + needs +
+                             " above the limit max rate " + show_speed(context_.limits.max_rate));
     }
   }
 

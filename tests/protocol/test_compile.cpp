@@ -223,7 +223,7 @@ TEST(Compile, ReportsEveryLimitViolationWithTheStageNamed) {
      "frequency": "1 Hz", "count": 1},
     {"name": "deep", "kind": "step", "control": "strain", "to": "0.5", "rate": "1e-4 1/s"}])"));
   EXPECT_EQ(found.size(), 4u) << all_messages(found);
-  EXPECT_TRUE(has_problem(found, "/stages/0/rate", "stage \"fast\": rate 120 mm/min needs 120 mm/min, above"));
+  EXPECT_TRUE(has_problem(found, "/stages/0/rate", "stage \"fast\": rate 120 mm/min is above the limit max rate 60 mm/min"));
   EXPECT_TRUE(has_problem(found, "/stages/1/to", "stage \"far\": target 30 mm is beyond the limit max stroke"));
   EXPECT_TRUE(has_problem(found, "/stages/2/amplitude", "stage \"heavy\": the cycle's peak 12 MPa"));
   EXPECT_TRUE(has_problem(found, "/stages/3/to", "stage \"deep\": target 0.5 needs 38.1 mm of travel"));
@@ -341,6 +341,18 @@ TEST(Compile, AStageNameLongerThanTheRunFileKeepsWholeIsRefused) {
   ASSERT_EQ(found.size(), 1u) << all_messages(found);
   EXPECT_TRUE(has_problem(found, "/stages/0/stages/0/name", "is 129 bytes long, sweep prefixes included"))
       << all_messages(found);
+}
+
+// An inner sweep reusing an outer sweep's variable was told, until 2026-12-25, that it would hide "the
+// parameter of the same name".
+TEST(Compile, AnInnerSweepReusingAnOuterOnesVariableIsToldSo) {
+  const auto nested = problems(protocol_with(R"([
+    {"sweep": "outer", "for": "v", "values": ["1 s"], "stages": [
+      {"sweep": "inner", "for": "v", "values": ["2 s"], "stages": [
+        {"kind": "hold", "control": "position", "duration": "$v"}]}]}])"));
+  EXPECT_TRUE(has_problem(nested, "/stages/0/stages/0/for",
+                          "would hide the variable of the same name of an enclosing sweep"))
+      << all_messages(nested);
 }
 
 TEST(Compile, UnsignedRateOnlyWithATarget) {
