@@ -226,11 +226,15 @@ class StageBuilder {
   }
 
   void check_condition_limit(const frame::ChannelCondition& condition, const std::string& pointer) {
-    if (condition.channel == frame::Channel::load && condition.threshold < 0.0) {
-      const bool never = condition.comparison == frame::Comparison::less_equal;
+    const bool never = condition.comparison == frame::Comparison::less_equal;
+    // (a load of at least 0 N too: the unloaded sample reads it, and a cycle "until load >= 0 N" ran no
+    // cycle)
+    if (condition.channel == frame::Channel::load &&
+        (never ? condition.threshold < 0.0 : condition.threshold <= 0.0)) {
       report(pointer, stage_label() + (never ? " waits for " : " ends at once on ") +
-                          show_load(condition.threshold) + ", a tensile load: the press only compresses, so " +
-                          (never ? "it is never reached" : "every load it measures is above it"));
+                          show_load(condition.threshold) + (never ? ", a tensile load" : "") +
+                          ": the press only compresses, so " +
+                          (never ? "it is never reached" : "it holds from the start"));
       return;
     }
     if (condition.comparison != frame::Comparison::greater_equal) return;

@@ -343,6 +343,19 @@ TEST(Compile, AStageNameLongerThanTheRunFileKeepsWholeIsRefused) {
       << all_messages(found);
 }
 
+// A load condition a compression press meets at once ends its stage before it began: a cycle "until load >=
+// 0 N" completed with no cycle and no sample until 2026-12-25.
+TEST(Compile, ALoadConditionMetAtOnceIsRefused) {
+  const auto found = problems(protocol_with(R"([
+    {"kind": "cycle", "control": "load", "mean": "1 kN", "amplitude": "0.5 kN", "frequency": "1 Hz",
+     "until": "load >= 0 N"}])"));
+  EXPECT_TRUE(has_problem(found, "/stages/0/until", "ends at once on 0 N: the press only compresses"))
+      << all_messages(found);
+  const auto unloading = compile(protocol_with(R"([
+    {"kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "load <= 0 N"}])"));
+  EXPECT_EQ(unloading.stages.size(), 1u);  // unloading to zero is reached
+}
+
 // An inner sweep reusing an outer sweep's variable was told, until 2026-12-25, that it would hide "the
 // parameter of the same name".
 TEST(Compile, AnInnerSweepReusingAnOuterOnesVariableIsToldSo) {
