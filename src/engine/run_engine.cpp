@@ -12,6 +12,7 @@
 
 #include "engine/acquisition_filter.hpp"
 #include "engine/limit_supervisor.hpp"
+#include "engine/progress_estimate.hpp"
 
 namespace pressrig::engine {
 
@@ -414,36 +415,9 @@ class RunEngine::Session {
   }
 
   void publish_progress() {
-    RunProgress progress;
-    progress.stage = current_stage_;
-    progress.stage_count = static_cast<std::uint32_t>(plan_.stages.size());
-    progress.elapsed = outcome_.frame_time;
-    progress.load = last_sample_.load;
-    progress.stress = area_ > 0.0 ? last_sample_.load / area_ : 0.0;
-    progress.strain = last_sample_.strain;
-    progress.position = last_sample_.position;
+    RunProgress progress =
+        progress_at(plan_, current_stage_, stage_start_time_, outcome_.frame_time, last_sample_);
     progress.stage_name = stage_label(current_stage_);
-    if (current_stage_ < plan_.stages.size()) {
-      const protocol::PlannedStage& stage = plan_.stages[current_stage_];
-      const double in_stage = outcome_.frame_time - stage_start_time_;
-      if (stage.segment.kind == frame::SegmentKind::sine && stage.segment.frequency > 0.0) {
-        progress.cycle_count = stage.segment.cycles;
-        progress.cycle = static_cast<std::uint64_t>(std::max(0.0, in_stage * stage.segment.frequency));
-        if (progress.cycle_count > 0 && progress.cycle > progress.cycle_count) progress.cycle = progress.cycle_count;
-      }
-      double remaining = 0.0;
-      bool lower_bound = false;
-      for (std::size_t i = current_stage_; i < plan_.stages.size(); ++i) {
-        const double estimate = plan_.stages[i].estimated_duration;
-        if (!std::isfinite(estimate)) {
-          lower_bound = true;
-          continue;
-        }
-        remaining += i == current_stage_ ? std::max(0.0, estimate - in_stage) : estimate;
-      }
-      progress.remaining = remaining;
-      progress.remaining_is_lower_bound = lower_bound;
-    }
     notify([&](RunObserver& o) { o.on_progress(progress); });
   }
 

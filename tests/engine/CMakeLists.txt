@@ -1,5 +1,5 @@
 add_executable(test_engine test_run_engine.cpp test_acquisition_filter.cpp test_terminal_progress.cpp
-                           test_limit_supervisor.cpp)
+                           test_limit_supervisor.cpp test_progress_estimate.cpp)
 target_link_libraries(test_engine PRIVATE pressrig_engine GTest::gtest_main)
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 30)
 
