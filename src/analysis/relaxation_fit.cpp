@@ -189,6 +189,10 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
   } else if (!(B > options.min_significance * errors(1))) {
     why = "exponential term not resolved: B = " + number(B) + " +- " + number(errors(1)) + " is within " +
           number(options.min_significance) + " standard errors of 0";
+  } else if (!(B > options.min_exponential_amplitude)) {
+    // a flat hold read without noise (a coarse load cell) fits exactly, every standard error 0
+    why = "exponential term not resolved: B = " + number(B) + " is below " +
+          number(options.min_exponential_amplitude) + " of Ds(0)";
   } else if (!(fit.t_first <= options.max_first_time_over_tau * tau &&
                fit.t_last >= options.min_last_time_over_tau * tau)) {
     why = "exponential term not resolved: tau1 = " + number(tau) +
@@ -201,6 +205,21 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
   }
   if (!why.empty()) {
     fit_log_only(s, fit, why);
+    // A log law that misses what the exponential catches is no description of a hold either: a hold cut
+    // before its fast mode died out (3 s against tau1 = 1.4 s) fitted it as C = 0.027 +- 0.0007, twelve
+    // times the whole hold's. Where the ramp took the fast mode (relaxation-slow), the two scatter alike.
+    const double exponential_rms = rms(lm.cost, s.t.size());
+    // (Below the smallest exponential amplitude that counts, both describe the data: a flat hold.)
+    if (fit.status == RelaxationFitStatus::log_only && lm.converged && std::isfinite(lm.cost) &&
+        fit.residual_rms > options.min_exponential_amplitude &&
+        fit.residual_rms > options.max_log_rms_over_exponential_rms * exponential_rms) {
+      fit.status = RelaxationFitStatus::degenerate;
+      fit.A = fit.C = Estimate{};
+      fit.message = "no relaxation law resolved: " + why + ", and the log law alone misses the fast mode (rms " +
+                    number(fit.residual_rms) + " against " + number(exponential_rms) +
+                    " with the exponential); a hold of 5 tau1 or more (tau1 about " + number(tau) +
+                    " s) resolves it";
+    }
     return fit;
   }
   fit.status = RelaxationFitStatus::ok;

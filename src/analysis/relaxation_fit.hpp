@@ -46,6 +46,11 @@ struct RelaxationFitOptions {
   // max_first_time_over_tau tau1 (the term is still visible there) and the last at least
   // min_last_time_over_tau tau1 (it has died out, so it is not confused with a slow drift of the baseline).
   double min_significance = 3.0;
+  double min_exponential_amplitude = 1e-6;  // of Ds(0): below it B is round-off, whatever its standard error
+  // A log-only fit whose rms is more than this many times the four-parameter fit's misses a fast mode the
+  // hold holds but does not resolve: degenerate, not log_only (a hold cut short; the shipped slow relaxation,
+  // whose ramp took the fast mode, gives 1.75, holds of 1-3 s at tau1 = 1.4 s 14-24).
+  double max_log_rms_over_exponential_rms = 4.0;
   double max_tau_relative_error = 0.5;
   double max_first_time_over_tau = 3.0;
   double min_last_time_over_tau = 5.0;

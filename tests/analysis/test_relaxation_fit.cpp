@@ -155,6 +155,7 @@ TEST(RelaxationFit, MinTimeLeavesOutTheStepsOwnDuration) {
   EXPECT_EQ(biased.status, RelaxationFitStatus::degenerate) << biased.message;
   EXPECT_GT(biased.residual_rms, 0.1);
   options.max_residual_rms = 1.0;  // and fitted anyway, they bias it well beyond its errors
+  options.max_log_rms_over_exponential_rms = INFINITY;
   options.min_time = 0.0;
   const RelaxationFit forced = fit_relaxation(d.t, d.ratio, options);
   EXPECT_GT(std::abs(forced.A.value - true_A), 5 * fit.A.standard_error);
@@ -219,13 +220,41 @@ TEST(RelaxationFit, SomeNaNAndNonPositiveTimesAreSkipped) {
   EXPECT_NEAR(fit.tau1.value, true_tau1, 0.3);
 }
 
+// A flat hold read without noise fits any B exactly, every standard error 0: over the times `analyze` fits
+// (from the step's 0.2 s on) it came out "ok" with B = 8e-17 +- 0 until 2026-12-25.
 TEST(RelaxationFit, FlatDataHasNoRelaxation) {
-  const Data shape = synthetic(9, 0.0);
-  const std::vector<double> flat(shape.t.size(), 1.0);
-  const RelaxationFit fit = fit_relaxation(shape.t, flat);
-  EXPECT_EQ(fit.status, RelaxationFitStatus::log_only) << fit.message;
-  EXPECT_NEAR(fit.A.value, 1.0, 1e-12);
-  EXPECT_NEAR(fit.C.value, 0.0, 1e-12);
+  for (const double t_first : {1e-2, 0.2}) {
+    const Data shape = synthetic(9, 0.0, true_B, t_first);
+    const std::vector<double> flat(shape.t.size(), 1.0);
+    const RelaxationFit fit = fit_relaxation(shape.t, flat);
+    EXPECT_EQ(fit.status, RelaxationFitStatus::log_only) << t_first << ": " << fit.message;
+    EXPECT_FALSE(fit.exponential_resolved) << t_first;
+    EXPECT_NEAR(fit.A.value, 1.0, 1e-12) << t_first;
+    EXPECT_NEAR(fit.C.value, 0.0, 1e-12) << t_first;
+  }
+}
+
+// A hold cut before its fast mode died out (3 s at tau1 = 1.4 s) does not resolve the exponential, and the
+// log law alone takes the fast mode for C: until 2026-12-25 it was "log_only" with C ten times the truth and
+// a standard error that excluded it.
+TEST(RelaxationFit, AHoldCutBeforeItsFastModeDiedOutIsNotALogLaw) {
+  Data whole = synthetic(4, 1e-4, true_B, 0.2);
+  Data cut;
+  for (std::size_t i = 0; i < whole.t.size() && whole.t[i] <= 3.0; ++i) {
+    cut.t.push_back(whole.t[i]);
+    cut.ratio.push_back(whole.ratio[i]);
+  }
+  const RelaxationFit fit = fit_relaxation(cut.t, cut.ratio);
+  EXPECT_EQ(fit.status, RelaxationFitStatus::degenerate) << fit.message;
+  EXPECT_NE(fit.message.find("the log law alone misses the fast mode"), std::string::npos) << fit.message;
+  EXPECT_TRUE(std::isnan(fit.C.value));
+  // Where a slow step's ramp took the fast mode (B = 0), the same cut hold is a log law.
+  Data slow = synthetic(4, 1e-4, 0.0, 0.2);
+  slow.t.resize(cut.t.size());
+  slow.ratio.resize(cut.t.size());
+  const RelaxationFit log_law = fit_relaxation(slow.t, slow.ratio);
+  EXPECT_EQ(log_law.status, RelaxationFitStatus::log_only) << log_law.message;
+  EXPECT_NEAR(log_law.C.value, true_C, 5 * log_law.C.standard_error + 1e-12);
 }
 
 TEST(RelaxationFit, SingleDistinctTimeIsNotAFit) {

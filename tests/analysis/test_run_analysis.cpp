@@ -236,7 +236,7 @@ TEST(RunAnalysis, DsZeroIsTakenWhereTheStepReachedItsTarget) {
   EXPECT_NEAR(relax.step_stress, step_stress, 1e-6);
   EXPECT_DOUBLE_EQ(relax.step_end_time, run.stages[2].start_time);
   EXPECT_NEAR(relax.step_duration, 0.18, 1e-9);  // from the step's start, not from the settle's last sample
-  ASSERT_NE(relax.fit.status, RelaxationFitStatus::degenerate) << relax.fit.message;
+  ASSERT_EQ(relax.fit.status, RelaxationFitStatus::log_only) << relax.fit.message;  // a flat hold
   EXPECT_NEAR(relax.fit.A.value, 1.0, 1e-9);
   EXPECT_NEAR(relax.fit.t_first, 0.18, 0.02);  // the fit starts after the step's duration
 }
