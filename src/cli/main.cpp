@@ -1,4 +1,8 @@
 // pressrig: experiment control and acquisition for servo presses. Dispatches to the subcommands.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <csignal>
 #include <exception>
 #include <iostream>
@@ -25,6 +29,19 @@ void print_usage(std::ostream& out) {
          "Each command takes --help. pressrig --version prints the version.\n";
 }
 
+// A launcher that closed stdin, stdout or stderr leaves the descriptor free: the run file would be opened
+// on it and the progress text written into the HDF5 file. /dev/null takes it first.
+void occupy_closed_standard_descriptors() {
+  for (int fd = 0; fd <= 2; ++fd) {
+    if (fcntl(fd, F_GETFD) != -1 || errno != EBADF) continue;
+    const int opened = open("/dev/null", fd == 0 ? O_RDONLY : O_WRONLY);
+    if (opened >= 0 && opened != fd) {  // lower descriptors were closed too: move it into place
+      dup2(opened, fd);
+      close(opened);
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -34,6 +51,11 @@ int main(int argc, char** argv) {
   // file unfinished and no word said; ignored, it fails with EFBIG like a full disk, which every recorder
   // reports (exit 5, the file keeping its last flush).
   std::signal(SIGXFSZ, SIG_IGN);
+  // A reader of stdout that went away (`| head`, a closed terminal under `| tee`) would kill the run mid-way
+  // with the specimen loaded and the file unfinished; ignored, a write to it fails and the run goes on to its
+  // end or its safe ending.
+  std::signal(SIGPIPE, SIG_IGN);
+  occupy_closed_standard_descriptors();
   if (argc < 2) {
     print_usage(std::cerr);
     return exit_usage;
