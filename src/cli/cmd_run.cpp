@@ -57,7 +57,7 @@ constexpr const char* run_usage =
     "  --verbose                 log the engine's decisions to stderr\n"
     "\n"
     "exit codes: 0 completed, 2 invalid protocol, 3 limit tripped, 4 press failure, 5 file error,\n"
-    "            64 bad option, 130 aborted by the operator\n";
+    "            64 bad option, 130 aborted by the operator; 1 is an internal error (a bug: please report it)\n";
 
 struct RunArgs {
   std::string protocol;
@@ -185,27 +185,36 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_invalid_input;
   }
 
-  if (parsed.out.empty()) {
-    // a name of its own: two runs started within one second must not meet at one file, whose "exists, use
-    // --overwrite" would have the second destroy the first
-    const std::string stem =
-        std::filesystem::path(parsed.protocol).stem().string() + "-" + utc_now("%Y%m%dT%H%M%SZ");
-    parsed.out = stem + ".h5";
-    for (int n = 2; std::filesystem::exists(parsed.out); ++n)
-      parsed.out = stem + "-" + std::to_string(n) + ".h5";
-  }
-  if (std::filesystem::is_directory(parsed.out)) {
-    err << "pressrig run: --out " << parsed.out << " is a directory; name a FILE.h5\n";
-    return exit_usage;
-  }
-  std::vector<InputFile> inputs = {{parsed.protocol, "the protocol file"}};
-  for (const auto& base : plan.base_sources) inputs.push_back({base.path, "a file the protocol extends"});
-  if (const std::string input = input_named_by(parsed.out, inputs); !input.empty()) {
-    err << "pressrig run: --out " << parsed.out << " is " << input << "; name a new FILE.h5\n";
-    return exit_usage;
-  }
-  if (!parsed.overwrite && std::filesystem::exists(parsed.out)) {
-    err << "pressrig run: " << parsed.out << " exists (use --overwrite to replace it)\n";
+  const bool named_by_default = parsed.out.empty();
+  std::string default_stem;
+  int default_suffix = 1;
+  // A path the system cannot even look at (a name too long, a directory without search permission) is a file
+  // error, not a bug.
+  try {
+    if (named_by_default) {
+      // a name of its own: two runs started within one second must not meet at one file, whose "exists, use
+      // --overwrite" would have the second destroy the first
+      default_stem = std::filesystem::path(parsed.protocol).stem().string() + "-" + utc_now("%Y%m%dT%H%M%SZ");
+      parsed.out = default_stem + ".h5";
+      while (std::filesystem::exists(parsed.out))
+        parsed.out = default_stem + "-" + std::to_string(++default_suffix) + ".h5";
+    }
+    if (std::filesystem::is_directory(parsed.out)) {
+      err << "pressrig run: --out " << parsed.out << " is a directory; name a FILE.h5\n";
+      return exit_io_error;
+    }
+    std::vector<InputFile> inputs = {{parsed.protocol, "the protocol file"}};
+    for (const auto& base : plan.base_sources) inputs.push_back({base.path, "a file the protocol extends"});
+    if (const std::string input = input_named_by(parsed.out, inputs); !input.empty()) {
+      err << "pressrig run: --out " << parsed.out << " is " << input << "; name a new FILE.h5\n";
+      return exit_usage;
+    }
+    if (!parsed.overwrite && std::filesystem::exists(parsed.out)) {
+      err << "pressrig run: " << parsed.out << " exists (use --overwrite to replace it)\n";
+      return exit_io_error;
+    }
+  } catch (const std::filesystem::filesystem_error& error) {
+    err << "pressrig run: --out " << parsed.out << ": " << error.code().message() << '\n';
     return exit_io_error;
   }
 
@@ -252,11 +261,23 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   std::atomic<bool> abort_requested{false};
   AbortSignals signals(abort_requested);
   std::unique_ptr<record::RunRecorder> recorder;
-  try {
-    recorder = record::RunRecorder::create(parsed.out, plan, meta);
-  } catch (const record::RecorderError& error) {
-    err << "pressrig run: " << error.what() << '\n';
-    return exit_io_error;
+  // The file is created only if none is there: another run may have made one since the check above (while
+  // this one opened its press), and without --overwrite it is kept. A default name moves on to the next.
+  const auto existing = parsed.overwrite ? record::ExistingFile::replace : record::ExistingFile::refuse;
+  for (;;) {
+    try {
+      recorder = record::RunRecorder::create(parsed.out, plan, meta, existing);
+      break;
+    } catch (const record::FileExistsError& error) {
+      if (!named_by_default || default_suffix > 1000) {
+        err << "pressrig run: " << error.what() << '\n';
+        return exit_io_error;
+      }
+      parsed.out = default_stem + "-" + std::to_string(++default_suffix) + ".h5";
+    } catch (const record::RecorderError& error) {
+      err << "pressrig run: " << error.what() << '\n';
+      return exit_io_error;
+    }
   }
 
   for (const auto& stage : plan.stages) {  // even with --quiet: a run that may not end, or not be analysed

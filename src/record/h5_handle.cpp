@@ -103,11 +103,12 @@ void check_status(herr_t status, const std::string& context, const char* call) {
   if (status < 0) fail(context, call);
 }
 
-Handle create_file(const std::string& path, const std::string& context, WriterLock& lock) {
+Handle create_file(const std::string& path, const std::string& context, WriterLock& lock,
+                   ExistingFile existing) {
   const Handle access = checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
   check_status(H5Pset_libver_bounds(access.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), context,
                "H5Pset_libver_bounds");
-  lock = WriterLock::acquire(path, context);  // before H5F_ACC_TRUNC can empty another run's file
+  lock = WriterLock::acquire(path, context, existing);  // before H5F_ACC_TRUNC can empty another run's file
   struct RemoveIfNotCreated {
     const std::string& path;
     const WriterLock& lock;

@@ -56,7 +56,8 @@ void check_status(herr_t status, const std::string& context, const char* call);
 // directory in the way), throws RecorderError "<context>: cannot create the file: <the system's reason>"
 // instead of HDF5's stack of the same. `lock` is taken on the path first (see writer_lock.hpp): the caller
 // keeps it for as long as it writes the file.
-Handle create_file(const std::string& path, const std::string& context, WriterLock& lock);
+Handle create_file(const std::string& path, const std::string& context, WriterLock& lock,
+                   ExistingFile existing = ExistingFile::replace);
 
 // Owning wrappers that throw RecorderError with `context` when the call failed.
 Handle checked_file(hid_t id, const std::string& context, const char* call);

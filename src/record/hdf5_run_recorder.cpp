@@ -161,8 +161,8 @@ class Hdf5RunRecorder final : public RunRecorder {
 }  // namespace
 
 std::unique_ptr<RunRecorder> RunRecorder::create(const std::string& path, const protocol::StagePlan& plan,
-                                                 const RunMetadata& meta) {
-  return std::make_unique<Hdf5RunRecorder>(RunFileWriter::create(path, plan, meta));
+                                                 const RunMetadata& meta, ExistingFile existing) {
+  return std::make_unique<Hdf5RunRecorder>(RunFileWriter::create(path, plan, meta, existing));
 }
 
 }  // namespace pressrig::record

@@ -155,12 +155,12 @@ const void* column_data(const SampleBlock& block, std::size_t column, std::size_
 }  // namespace
 
 std::unique_ptr<RunFileWriter> RunFileWriter::create(const std::string& path, const protocol::StagePlan& plan,
-                                                     const RunMetadata& meta) {
+                                                     const RunMetadata& meta, ExistingFile existing) {
   h5::silence_error_printing();
   const std::string context = "run file '" + path + "'";
   std::unique_ptr<RunFileWriter> writer(new RunFileWriter(path));
 
-  writer->file_ = h5::create_file(path, context, writer->lock_);
+  writer->file_ = h5::create_file(path, context, writer->lock_, existing);
   const hid_t file = writer->file_.get();
   write_root_attributes(file, plan, meta, context);
   write_sample_group(file, plan.sample, context);

@@ -25,7 +25,7 @@ namespace pressrig::record {
 class RunFileWriter {
  public:
   static std::unique_ptr<RunFileWriter> create(const std::string& path, const protocol::StagePlan& plan,
-                                               const RunMetadata& meta);
+                                               const RunMetadata& meta, ExistingFile existing);
 
   // Appends rows [first, first + count) of `block`.
   bool append(const SampleBlock& block, std::size_t first, std::size_t count, std::string& error);

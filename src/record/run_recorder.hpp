@@ -26,6 +26,16 @@ class RecorderError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// What create() does with a file already at its path: replace it (`--overwrite`), or refuse it. A caller that
+// checked the path first must still refuse, since another run may have created the file meanwhile.
+enum class ExistingFile { replace, refuse };
+
+// create() found a file at the path and was told to refuse it.
+class FileExistsError : public RecorderError {
+ public:
+  using RecorderError::RecorderError;
+};
+
 // One recorded sample, SI. `stress` is load / sample area, computed by the engine.
 struct RecordedSample {
   double time = 0.0;      // s, frame clock
@@ -83,7 +93,8 @@ std::string to_string(EndStatus);
 class RunRecorder {
  public:
   static std::unique_ptr<RunRecorder> create(const std::string& path, const protocol::StagePlan& plan,
-                                             const RunMetadata& meta);
+                                             const RunMetadata& meta,
+                                             ExistingFile existing = ExistingFile::replace);
   virtual ~RunRecorder() = default;
 
   virtual void append(const RecordedSample& sample) = 0;

@@ -39,10 +39,12 @@ WriterLock::~WriterLock() {
   if (fd_ >= 0) ::close(fd_);  // releases the lock
 }
 
-WriterLock WriterLock::acquire(const std::string& path, const std::string& context) {
+WriterLock WriterLock::acquire(const std::string& path, const std::string& context, ExistingFile existing) {
   WriterLock lock;
   lock.fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
   lock.created_ = lock.fd_ >= 0;
+  if (lock.fd_ < 0 && errno == EEXIST && existing == ExistingFile::refuse)
+    throw FileExistsError(context + ": exists (use --overwrite to replace it)");
   if (lock.fd_ < 0 && errno == EEXIST) lock.fd_ = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
   if (lock.fd_ < 0) throw RecorderError(context + ": cannot create the file: " + std::strerror(errno));
   // On NFS and SMB the kernel emulates flock() with byte-range locks, so this lock would refuse HDF5's own

@@ -11,6 +11,8 @@
 
 #include <string>
 
+#include "record/run_recorder.hpp"
+
 namespace pressrig::record {
 
 class WriterLock {
@@ -25,7 +27,9 @@ class WriterLock {
   // Throws RecorderError "<context>: cannot create the file: <reason>" when the path cannot be opened for
   // writing (the system's reason) or another writer holds it. File systems without such locks (ENOLCK,
   // EINVAL) are written unlocked, as before.
-  static WriterLock acquire(const std::string& path, const std::string& context);
+  // With ExistingFile::refuse, a file already at `path` throws FileExistsError instead.
+  static WriterLock acquire(const std::string& path, const std::string& context,
+                            ExistingFile existing = ExistingFile::replace);
 
   // Whether acquire() created the file (an empty one): a writer whose creation then fails removes it, so that
   // a failed attempt does not leave a file a later run would refuse to overwrite.

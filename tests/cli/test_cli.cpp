@@ -244,6 +244,38 @@ TEST_F(CliTest, TheDefaultOutputNameIsNeverOneThatExists) {
   EXPECT_EQ(second_names, 1u) << run.out;
 }
 
+// A reader of stdout that goes away (`| head`) and a launcher that closed stdout: until 2026-12-25 the first
+// killed the run with SIGPIPE (exit 141, the file unfinished, the specimen loaded over a wire), and the
+// second opened the run file on descriptor 1 and wrote the progress text into it.
+TEST_F(CliTest, ARunOutlivesAClosedOrBrokenStdout) {
+  const std::string smoke = source_dir + "/protocols/smoke.json";
+  const auto piped =
+      run_process("/bin/bash", {"-c", "set -o pipefail; '" + exe + "' run '" + smoke +
+                                          "' --speed 10x --out '" + out("piped.h5") +
+                                          "' | head -c 1 >/dev/null; echo \"run exit ${PIPESTATUS[0]}\""});
+  EXPECT_NE(piped.out.find("run exit 0"), std::string::npos) << piped.out << piped.err;
+  EXPECT_EQ(record::RunFile::open(out("piped.h5")).attribute("end_status"), "completed");
+
+  const auto closed = run_process(
+      "/bin/bash",
+      {"-c", "exec '" + exe + "' run '" + smoke + "' --speed max --out '" + out("closed.h5") + "' >&-"});
+  EXPECT_EQ(closed.exit_code, 0) << closed.err;
+  EXPECT_EQ(record::RunFile::open(out("closed.h5")).attribute("end_status"), "completed");
+}
+
+// A path the system cannot look at is a file error (5), not an internal one (1, "filesystem error" until
+// 2026-12-25), and a directory as --out is a file that cannot be written, as for `dem`.
+TEST_F(CliTest, AnOutputPathTheSystemRefusesIsAFileError) {
+  const std::string smoke = source_dir + "/protocols/smoke.json";
+  const auto too_long =
+      run_process(exe, {"run", smoke, "--speed", "max", "--out", out(std::string(300, 'a') + ".h5")});
+  EXPECT_EQ(too_long.exit_code, 5) << too_long.err;
+  EXPECT_NE(too_long.err.find("File name too long"), std::string::npos) << too_long.err;
+  const auto directory = run_process(exe, {"run", smoke, "--speed", "max", "--out", dir.string()});
+  EXPECT_EQ(directory.exit_code, 5) << directory.err;
+  EXPECT_NE(directory.err.find("is a directory"), std::string::npos) << directory.err;
+}
+
 TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
   EXPECT_EQ(run_process(exe, {"run", out("nope.json")}).exit_code, 5);
   const auto unwritable =

@@ -126,6 +126,25 @@ void write_completed_run_of_100_samples(const std::string& path) {
   ASSERT_TRUE(recorder->finish(EndStatus::completed, "", error)) << error;
 }
 
+// Told to refuse an existing file, create() leaves it as it was: a run that checked the path, then spent
+// seconds opening its press while another run wrote a file there, replaced that run's file until 2026-12-25.
+TEST(RunRecorderFailure, CreateToldToRefuseAnExistingFileLeavesIt) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("taken.h5");
+  write_completed_run_of_100_samples(path);
+  try {
+    RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata(), ExistingFile::refuse);
+    FAIL() << "created over an existing file";
+  } catch (const FileExistsError& failure) {
+    EXPECT_NE(std::string(failure.what()).find("exists"), std::string::npos) << failure.what();
+  }
+  EXPECT_EQ(RunFile::open(path).samples().size(), 100u);
+  auto replaced = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+  std::string error;
+  ASSERT_TRUE(replaced->finish(EndStatus::completed, "", error)) << error;
+  EXPECT_EQ(RunFile::open(path).samples().size(), 0u);  // ExistingFile::replace, the default: --overwrite
+}
+
 // The file is removed while the run writes it (an operator cleaning a directory): finish() must not report a
 // recording the path no longer holds.
 TEST(RunRecorderFailure, AFileRemovedWhileItWasWrittenIsReported) {
