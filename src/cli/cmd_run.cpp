@@ -219,10 +219,9 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   }
 
   auto logger = std::make_shared<spdlog::logger>("engine", std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
-  // --quiet: the summary alone says how the run ended (the engine's error line only repeated it)
-  logger->set_level(parsed.verbose ? spdlog::level::debug
-                    : parsed.quiet ? spdlog::level::off
-                                   : spdlog::level::err);
+  // The engine's log says only what its events say, which the terminal shows (and --quiet's summary): without
+  // --verbose its error line only repeated them, glued to the progress line on a terminal.
+  logger->set_level(parsed.verbose ? spdlog::level::debug : spdlog::level::off);
 
   std::unique_ptr<Press> press;
   std::optional<engine::RunEngine> engine;

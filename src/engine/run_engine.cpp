@@ -91,8 +91,11 @@ class RunEngine::Session {
     // stage's end event and so was not yet kept.
     flush_unkept_tail();
 
-    if (const PressStatus deactivated = press_.deactivate(); !deactivated.ok())
+    if (const PressStatus deactivated = press_.deactivate(); !deactivated.ok()) {
       log_.warn("RunEngine: deactivate failed: {}", deactivated.message);
+      emit(EventKind::press_event, std::max(outcome_.frame_time, last_event_time_), -1,
+           "press: deactivate failed: " + deactivated.message);
+    }
     // Not before the events it closes: a stage's end can come after the last sample handed over.
     emit(EventKind::run_end, std::max(outcome_.frame_time, last_event_time_), -1,
          record::to_string(outcome_.status) + ": " + outcome_.message);

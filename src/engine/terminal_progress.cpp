@@ -1,5 +1,6 @@
 #include "engine/terminal_progress.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ostream>
@@ -33,8 +34,9 @@ void TerminalProgress::on_event(const record::RunEvent& event) {
 std::string TerminalProgress::status_line(const RunProgress& progress) const {
   char text[256];
   std::string cycles;
-  if (progress.cycle_count > 0)
-    cycles = "  cycle " + std::to_string(progress.cycle) + "/" + std::to_string(progress.cycle_count);
+  if (progress.cycle_count > 0)  // the cycle running, as an operator counts: "cycle 1/10" during the first
+    cycles = "  cycle " + std::to_string(std::min(progress.cycle + 1, progress.cycle_count)) + "/" +
+             std::to_string(progress.cycle_count);
   // What is left of stages whose length depends on the specimen is unknown: "> 0:00:00.00" said nothing.
   const std::string left = progress.remaining_is_lower_bound && !(progress.remaining > 0.0)
                                ? "unknown"

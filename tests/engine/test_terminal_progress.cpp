@@ -29,6 +29,22 @@ TEST(TerminalProgress, WhatIsLeftIsATimeALowerBoundOrUnknown) {
       << first_status_line(progress);
 }
 
+// The cycle running, as an operator counts it: until 2026-12-25 the line showed the cycles completed, "cycle
+// 0/10" during the first and "cycle 9/10" during the last, never 10/10.
+TEST(TerminalProgress, TheCycleShownIsTheOneRunning) {
+  RunProgress progress;
+  progress.stage_name = "stage 1/1 oscillate";
+  progress.cycle_count = 10;
+  progress.cycle = 0;
+  EXPECT_NE(first_status_line(progress).find("cycle 1/10"), std::string::npos) << first_status_line(progress);
+  progress.cycle = 9;
+  EXPECT_NE(first_status_line(progress).find("cycle 10/10"), std::string::npos)
+      << first_status_line(progress);
+  progress.cycle = 10;  // the stage's last report, all done
+  EXPECT_NE(first_status_line(progress).find("cycle 10/10"), std::string::npos)
+      << first_status_line(progress);
+}
+
 // A stream buffer that counts how often it is flushed, as a pipe or a log file is.
 class CountingFlushes : public std::stringbuf {
  public:
