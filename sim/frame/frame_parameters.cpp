@@ -41,6 +41,8 @@ void FrameParameters::validate() const {
           integral_bandwidth, ">= 0 and <= control_bandwidth / 4 (Hz)");
   require(positive(min_stiffness), "min_stiffness", min_stiffness, "finite and > 0 (N/m)");
   require(positive(unload_rate), "unload_rate", unload_rate, "finite and > 0 (N/s)");
+  require(positive(contact_approach_speed), "contact_approach_speed", contact_approach_speed,
+          "finite and > 0 (m/s)");
 }
 
 }  // namespace pressrig::sim

@@ -90,14 +90,16 @@ void SimulatedFrame::drive_crosshead() {
   previous_setpoint_ = setpoint_;
   const double proportional = 2.0 * std::numbers::pi * parameters_.control_bandwidth * std::abs(travel_error);
   const double stoppable = std::sqrt(2.0 * parameters_.max_acceleration * std::abs(travel_error));
-  const double command =
+  double command =
       feed_forward + std::copysign(std::min(proportional, stoppable), travel_error) + integral_velocity_;
+  const bool seeking_contact = mode_ == frame::ControlMode::load && stiffness_ < parameters_.min_stiffness;
+  if (seeking_contact) command = clamp_magnitude(command, parameters_.contact_approach_speed);
 
   const double max_change = parameters_.max_acceleration * tick_;
   const double wanted = velocity_ + clamp_magnitude(command - velocity_, max_change);
   const bool saturated = wanted != command || std::abs(wanted) > parameters_.max_speed;
   velocity_ = clamp_magnitude(wanted, parameters_.max_speed);
-  if (!saturated) integral_velocity_ += integral_gain_ * tick_ * travel_error;
+  if (!saturated && !seeking_contact) integral_velocity_ += integral_gain_ * tick_ * travel_error;
   position_ += velocity_ * tick_;
 }
 

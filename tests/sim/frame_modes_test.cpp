@@ -2,7 +2,9 @@
 // 2 kN. Tolerances per mode: position 0.5 um, load 5 N (noise 0.5 N rms), strain 2e-6 (noise 1e-7 rms).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <tuple>
 
 #include "frame_test_support.hpp"
@@ -98,6 +100,37 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) {
       return frame::to_string(std::get<0>(info.param)) + "_" + frame::to_string(std::get<1>(info.param));
     });
+
+// Load control from a gap: the platen seeks the specimen at the contact approach speed with the integral
+// held, and meets it gently. Until 2026-12-25 the integral wound up on the load error the gap left, the
+// crosshead came on at its full 10 mm/s, and a 200 N setpoint met the specimen with 557 N.
+TEST(FrameLoadControl, ApproachingFromAGapMeetsTheSpecimenGently) {
+  for (const std::string model : {"elastic", "granular"}) {
+    FrameParameters parameters;
+    parameters.initial_gap = 0.5e-3;
+    auto frame = testing::make_frame(model, 1, parameters);
+    ASSERT_TRUE(frame->activate({}).accepted);
+    testing::run_segments(*frame, {testing::ramp(ControlMode::load, 200.0, 100.0, 1000.0),
+                                   testing::hold(ControlMode::load, 10.0, 1000.0)});
+    Recording recording;
+    testing::run_for(*frame, 12.0, recording);
+    double peak = 0.0, contact = NAN;
+    for (std::size_t i = 100; i < recording.samples.size(); ++i) {
+      const auto& s = recording.samples[i];
+      peak = std::max(peak, s.load);
+      if (std::isnan(contact) && s.load > 5.0) contact = s.time;
+      if (std::isnan(contact) &&
+          s.time > 0.5) {  // still seeking: no faster than the approach speed, over 0.1 s
+        const auto& before = recording.samples[i - 100];
+        const double speed = (s.position - before.position) / (s.time - before.time);
+        ASSERT_LT(speed, 1.05 * parameters.contact_approach_speed) << model << " at " << s.time;
+      }
+    }
+    EXPECT_NEAR(contact, 0.5e-3 / parameters.contact_approach_speed, 0.5) << model;
+    EXPECT_LT(peak, 1.2 * 200.0) << model;
+    EXPECT_NEAR(recording.samples.back().load, 200.0, 5.0) << model;
+  }
+}
 
 }  // namespace
 }  // namespace pressrig::sim
