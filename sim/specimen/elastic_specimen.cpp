@@ -7,8 +7,9 @@ namespace pressrig::sim {
 const std::vector<ParameterSpec>& elastic_specimen_parameters() {
   static const std::vector<ParameterSpec> specs = {
       {"shear_modulus", 29e9, "Pa", "grain shear modulus G (glass)", ParameterConstraint::positive},
-      {"poisson_ratio", 0.2, "1", "grain Poisson ratio nu", ParameterConstraint::unit_interval},
-      {"volume_fraction", 0.6, "1", "solid volume fraction phi at the fill height", ParameterConstraint::unit_interval},
+      {"poisson_ratio", 0.2, "1", "grain Poisson ratio nu", ParameterConstraint::poisson},
+      {"volume_fraction", 0.6, "1", "solid volume fraction phi at the fill height",
+       ParameterConstraint::packing},
       {"coordination_number", 6.0, "1", "mean contacts per grain Z", ParameterConstraint::positive},
       {"break_stress", std::numeric_limits<double>::infinity(), "Pa",
        "stress above which the specimen is reported broken (inf: never)", ParameterConstraint::positive},

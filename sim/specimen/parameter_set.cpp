@@ -14,6 +14,8 @@ bool satisfies(double value, ParameterConstraint constraint) {
     case ParameterConstraint::non_negative: return value >= 0.0;
     case ParameterConstraint::unit_interval: return value > 0.0 && value < 1.0;
     case ParameterConstraint::at_least_one: return value >= 1.0 && std::isfinite(value);
+    case ParameterConstraint::poisson: return value > 0.0 && value < 0.5;
+    case ParameterConstraint::packing: return value > 0.0 && value <= densest_packing;
   }
   return false;
 }
@@ -24,6 +26,8 @@ const char* describe(ParameterConstraint constraint) {
     case ParameterConstraint::non_negative: return ">= 0";
     case ParameterConstraint::unit_interval: return "in (0, 1)";
     case ParameterConstraint::at_least_one: return "finite and >= 1";
+    case ParameterConstraint::poisson: return "in (0, 0.5)";
+    case ParameterConstraint::packing: return "in (0, 0.7405], the densest packing of spheres (fcc)";
   }
   return "valid";
 }
@@ -48,6 +52,7 @@ ParameterValues::ParameterValues(const std::string& model, const std::vector<Par
     const double value = values_[spec.name];
     if (!satisfies(value, spec.constraint)) {
       std::ostringstream message;
+      message.precision(10);  // 0.9999999 must not read as 1
       message << model << ": parameter '" << spec.name << "' = " << value << " must be "
               << describe(spec.constraint) << " (" << spec.unit << ')';
       throw std::invalid_argument(message.str());

@@ -12,7 +12,11 @@
 
 namespace pressrig::sim {
 
-enum class ParameterConstraint { positive, non_negative, unit_interval, at_least_one };
+// `poisson` is a grain's Poisson ratio, (0, 0.5): k_n = 4 G / (1 - nu) has no meaning towards 1. `packing` is
+// a solid volume fraction of spheres, (0, 0.7405]: none packs denser than fcc.
+enum class ParameterConstraint { positive, non_negative, unit_interval, at_least_one, poisson, packing };
+
+inline constexpr double densest_packing = 0.74048;  // pi / sqrt(18), fcc
 
 struct ParameterSpec {
   std::string name;

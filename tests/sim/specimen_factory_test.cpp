@@ -1,10 +1,13 @@
+#include "sim/specimen/specimen_factory.hpp"
+
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <map>
 #include <stdexcept>
 #include <string>
-
-#include "sim/specimen/specimen_factory.hpp"
+#include <tuple>
+#include <vector>
 
 namespace pressrig::sim {
 namespace {
@@ -47,6 +50,27 @@ TEST(SpecimenFactory, BadValueNamesTheKey) {
   EXPECT_NE(message.find("poisson_ratio"), std::string::npos) << message;
   EXPECT_NE(message_of([] { make_specimen("granular", cup, {{"A", 0.95}, {"B", 0.09}}); }), "")
       << "A + B >= 1 leaves no logarithmic part and must be refused";
+}
+
+// Values each in its old range that made no specimen (until 2026-12-25): a Poisson ratio towards 1 (a 7.5 MN
+// load at the first tick), a volume fraction past the densest packing, more compaction than any packing
+// allows, a shear modulus whose skeleton modulus overflows (a load of inf N).
+TEST(SpecimenFactory, ValuesThatMakeNoPackingAreRefused) {
+  const std::vector<std::tuple<std::string, std::map<std::string, double>, std::string>> cases = {
+      {"elastic", {{"poisson_ratio", 0.9999999}}, "'poisson_ratio' = 0.9999999 must be in (0, 0.5)"},
+      {"granular", {{"poisson_ratio", 0.5}}, "must be in (0, 0.5)"},
+      {"granular", {{"volume_fraction", 0.99}}, "the densest packing of spheres"},
+      {"elastic", {{"volume_fraction", 0.75}}, "the densest packing of spheres"},
+      {"granular", {{"irreversible_strain", 1.5}}, "would compact the packing past the densest one"},
+      {"granular", {{"shear_modulus", 1e308}}, "not a finite number"},
+      {"elastic", {{"shear_modulus", 1e308}}, "not a finite number"},
+  };
+  for (const auto& [model, overrides, fragment] : cases) {
+    const auto message = message_of([&] { make_specimen(model, cup, overrides); });
+    EXPECT_NE(message.find(fragment), std::string::npos) << model << ": " << message;
+  }
+  // the defaults, and the shipped ladder's, are well inside
+  EXPECT_EQ(message_of([] { make_specimen("granular", cup, {{"volume_fraction", 0.64}}); }), "");
 }
 
 TEST(SpecimenFactory, BadGeometryIsRefused) {
