@@ -101,8 +101,9 @@ void write_releases(std::ostream& out, const RunAnalysis& analysis) {
         << ")" << (r.height_stage != r.stage ? ", at the end of stage " + std::to_string(r.height_stage) : "")
         << ": final load " << value(r.final_load, "%.3g") << " N, height "
         << value(r.final_height * 1e3, "%.5g") << " mm, volume fraction "
-        << (std::isnan(r.volume_fraction) ? std::string("n/a (sample mass or density unknown)")
-                                          : value(r.volume_fraction, "%.4f"))
+        << (!std::isnan(r.volume_fraction) ? value(r.volume_fraction, "%.4f")
+            : std::isnan(r.final_height)   ? std::string("n/a (no finite strain reading at the end)")
+                                           : std::string("n/a (sample mass or density unknown)"))
         << "\n";
   }
   if (analysis.releases.size() < 2) return;

@@ -170,11 +170,19 @@ CompactionResult analyze_cycles(const RunInput& in, const StageRow& row, const S
   return result;
 }
 
+// Over the finite readings among the last `samples`: one NaN had made the height, and the volume fraction,
+// n/a.
 double mean_height_of_last(const RunInput& in, const SampleRange& range, std::size_t samples) {
   const std::size_t count = std::min(std::max<std::size_t>(samples, 1), range.last - range.first + 1);
   double sum = 0.0;
-  for (std::size_t i = range.last + 1 - count; i <= range.last; ++i) sum += in.strain[i];
-  return height_from_strain(sum / static_cast<double>(count), in.sample.height);
+  std::size_t finite = 0;
+  for (std::size_t i = range.last + 1 - count; i <= range.last; ++i) {
+    if (!std::isfinite(in.strain[i])) continue;
+    sum += in.strain[i];
+    ++finite;
+  }
+  if (finite == 0) return std::nan("");
+  return height_from_strain(sum / static_cast<double>(finite), in.sample.height);
 }
 
 }  // namespace

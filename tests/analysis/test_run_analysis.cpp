@@ -160,6 +160,20 @@ bool has_note(const RunAnalysis& analysis, const std::string& text) {
   return false;
 }
 
+// A strain reading that is no number among a release's last samples is left out of its height: until
+// 2026-12-25 one made the height and the volume fraction n/a, "sample mass or density unknown".
+TEST(RunAnalysis, ANonFiniteStrainAtAReleasesEndIsLeftOutOfItsHeight) {
+  SyntheticRun run = ladder_and_relaxation();
+  std::size_t last_of_release = 0;
+  for (std::size_t i = 0; i < run.stage.size(); ++i)
+    if (run.stage[i] == 2) last_of_release = i;
+  for (std::size_t i = last_of_release - 2; i <= last_of_release; ++i) run.strain[i] = std::nan("");
+  const RunAnalysis analysis = analyze_run(run.input());
+  ASSERT_EQ(analysis.releases.size(), 1u);
+  EXPECT_NEAR(analysis.releases[0].final_height, fill_height * (1 - released_strain), 1e-12);
+  EXPECT_NEAR(analysis.releases[0].volume_fraction, 0.60 / (1 - released_strain), 1e-9);
+}
+
 TEST(RunAnalysis, ACycleTheFrameDidNotFollowIsNotedWithWhatItDid) {
   // A frame asked for more than its servo follows: half the amplitude, about a mean 60 % high.
   const RunAnalysis analysis = analyze_run(cycles_only(10.0, 1e-3, 0.5, 1.6).input());
