@@ -121,8 +121,10 @@ void measure_cycles(const RunInput& in, const StageRow& row, const SampleRange& 
   result.measured_mean = mean;
   result.measured_amplitude = std::sqrt(2.0 * squares / static_cast<double>(finite));
   const bool resolved = !(result.samples_per_cycle < min_samples_per_cycle);
+  // The rms of less than one whole cycle is no amplitude (an aborted run's 0.1 s of a 1 Hz stage read 19 %).
+  const bool whole_cycle = result.duration * result.frequency >= 1.0;
   const double commanded = std::abs(result.amplitude);
-  if (resolved && commanded > 0.0 &&
+  if (resolved && whole_cycle && commanded > 0.0 &&
       std::abs(result.measured_amplitude - commanded) > amplitude_tolerance * commanded) {
     const char* unit = is_force_control(row.control) ? " N" : "";
     notes.push_back(stage_label(row) + ": the frame did not follow the cycle: amplitude " +

@@ -187,6 +187,10 @@ TEST(RunAnalysis, ACycleTheFrameDidNotFollowIsNotedWithWhatItDid) {
       << (analysis.notes.empty() ? "no note" : analysis.notes.front());
   // followed within 10 %: no note
   EXPECT_TRUE(analyze_run(cycles_only(10.0, 1e-3, 0.95, 1.0).input()).notes.empty());
+  // nor on less than one whole cycle (2 s of a 0.1 Hz cycle, as a run aborted early leaves), whose rms is no
+  // amplitude: until 2026-12-25 a followed one was said not to have been
+  const RunAnalysis part = analyze_run(cycles_only(0.1, 1e-3, 1.0, 1.0).input());
+  EXPECT_FALSE(has_note(part, "did not follow")) << part.notes.front();
 }
 
 TEST(RunAnalysis, CyclesSampledTooSparselyToAverageAreNoted) {
