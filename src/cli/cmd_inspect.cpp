@@ -17,6 +17,7 @@
 #include "record/h5_read.hpp"
 #include "record/run_file.hpp"
 #include "record/run_summary.hpp"
+#include "record/writer_lock.hpp"
 
 namespace pressrig::cli {
 
@@ -58,9 +59,12 @@ std::string parse(const Args& args, InspectOptions& options) {
   return "";
 }
 
-std::string interruption_note() {
+std::string interruption_note(bool being_recorded) {
+  if (being_recorded)
+    return "RECORDING: end_status is 'running' and a process holds the file's writer lock - the run is still "
+           "being recorded; the samples below are what it has flushed so far";
   return "INTERRUPTED: end_status is still 'running' - the recorder never finished this file (the process "
-         "crashed or was killed, or it is still recording); the samples below are what reached the disk";
+         "crashed or was killed); the samples below are what reached the disk";
 }
 
 // The lines of a one-per-line attribute: the --set overrides of the run (protocol_overrides), the specimen's
@@ -112,7 +116,8 @@ std::string damage_note(const record::RunFile& run, const record::RunSummary& su
   return "DAMAGED: " + held + ": " + cause + ". What is shown is what comes before them";
 }
 
-void print_text(const record::RunFile& run, const record::RunSummary& summary, std::ostream& out) {
+void print_text(const record::RunFile& run, const record::RunSummary& summary, bool being_recorded,
+                std::ostream& out) {
   const auto attribute = [&run](const char* name) { return run.attribute(name); };
   out << "run file        " << run.path() << "\n"
       << "protocol        " << attribute("protocol_name") << " (" << attribute("protocol_path") << ")\n"
@@ -131,7 +136,7 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, s
   }
   out << "started         " << attribute("start_time_utc") << "\n";
   if (summary.interrupted) {
-    out << "end status      " << interruption_note() << "\n";
+    out << "end status      " << interruption_note(being_recorded) << "\n";
   } else {
     out << "ended           " << attribute("end_time_utc") << "\n"
         << "end status      " << summary.end_status;
@@ -188,7 +193,7 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, s
   }
 }
 
-nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& summary) {
+nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& summary, bool being_recorded) {
   using nlohmann::json;
   json report;
   report["file"] = run.path();
@@ -212,7 +217,8 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
   report["unwritten_events"] = run.unwritten_events();
   report["damaged"] = !damage_note(run, summary).empty();
   report["end_status"] = summary.end_status;
-  report["interrupted"] = summary.interrupted;
+  report["interrupted"] = summary.interrupted && !being_recorded;
+  report["being_recorded"] = summary.interrupted && being_recorded;
   const auto& sample = run.sample();
   report["sample"] = {{"material", sample.material},       {"cup_diameter", sample.cup_diameter},
                       {"height", sample.height},           {"grain_diameter", sample.grain_diameter},
@@ -260,12 +266,19 @@ int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
     if (format == dem_scene::dem_state_format) return inspect_dem_state(options.path, options.json, out, err);
     const auto run = record::RunFile::open(options.path);
     const auto summary = record::summarize(run);
+    // a file that says `running` may be one a live run writes: its writer lock says which
+    const bool being_recorded = summary.interrupted && record::WriterLock::held_on(options.path);
     if (options.json) {
-      out << to_json(run, summary).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+      out << to_json(run, summary, being_recorded)
+                 .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
+          << "\n";
     } else {
-      print_text(run, summary, out);
+      print_text(run, summary, being_recorded, out);
     }
-    if (summary.interrupted) err << "pressrig inspect: '" << options.path << "' is an interrupted run\n";
+    if (being_recorded)
+      err << "pressrig inspect: '" << options.path << "' is still being recorded\n";
+    else if (summary.interrupted)
+      err << "pressrig inspect: '" << options.path << "' is an interrupted run\n";
     return exit_ok;
   } catch (const record::RecorderError& error) {
     err << "pressrig inspect: " << error.what() << "\n";

@@ -9,6 +9,7 @@
 #include "cli/report_text.hpp"
 #include "dem_scene/dem_run_reader.hpp"
 #include "record/run_recorder.hpp"
+#include "record/writer_lock.hpp"
 
 namespace pressrig::cli {
 
@@ -23,7 +24,10 @@ double double_attribute(const DemRunSummary& run, const char* name) {
 
 constexpr const char* interrupted_text =
     "INTERRUPTED: end_status is still 'running' - the run never finished this file (the process crashed or "
-    "was killed, or it is still running); the rows below are what reached the disk";
+    "was killed); the rows below are what reached the disk";
+constexpr const char* being_recorded_text =
+    "RECORDING: end_status is 'running' and a process holds the file's writer lock - the run is still going; "
+    "the rows below are what it has flushed so far";
 
 std::string thermo_text(const DemThermoPoint& row) {
   return "step " + std::to_string(row.step) + ", " + number(row.time, "s") + ": pressure " +
@@ -48,7 +52,8 @@ void print_text(const DemRunSummary& run, std::ostream& out) {
   }
   out << "started         " << attribute("start_time") << "\n";
   if (run.interrupted()) {
-    out << "end status      " << interrupted_text << "\n";
+    out << "end status      "
+        << (record::WriterLock::held_on(run.path) ? being_recorded_text : interrupted_text) << "\n";
   } else {
     out << "ended           " << attribute("end_time") << "\n"
         << "end status      " << attribute("end_status");
@@ -103,7 +108,9 @@ nlohmann::json to_json(const DemRunSummary& run) {
     report[name] = integer_from_text<std::uint64_t>(run.attribute(name));
   report["time_step"] = double_attribute(run, "time_step");
   report["rayleigh_time"] = double_attribute(run, "rayleigh_time");
-  report["interrupted"] = run.interrupted();
+  const bool being_recorded = run.interrupted() && record::WriterLock::held_on(run.path);
+  report["interrupted"] = run.interrupted() && !being_recorded;
+  report["being_recorded"] = being_recorded;
   report["units"] = {{"time_step", "s"}, {"rayleigh_time", "s"},  {"time", "s"},
                      {"pressure", "Pa"}, {"kinetic_energy", "J"}, {"box_length", "m"}};
   report["thermo"] = {{"rows", run.thermo_rows}};
@@ -137,7 +144,9 @@ int inspect_dem_run(const std::string& path, bool json, std::ostream& out, std::
     } else {
       print_text(run, out);
     }
-    if (run.interrupted()) err << "pressrig inspect: '" << path << "' is an interrupted run\n";
+    if (run.interrupted())
+      err << "pressrig inspect: '" << path << "' is "
+          << (record::WriterLock::held_on(path) ? "still being recorded" : "an interrupted run") << "\n";
   });
 }
 

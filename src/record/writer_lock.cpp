@@ -62,6 +62,17 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   return lock;  // no such locks on this file system: unlocked, as HDF5 itself would be
 }
 
+bool WriterLock::held_on(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct flock probe {};
+  probe.l_type = F_RDLCK;  // would a reader's lock conflict with a writer's?
+  probe.l_whence = SEEK_SET;
+  const bool held = ::fcntl(fd, F_OFD_GETLK, &probe) == 0 && probe.l_type != F_UNLCK;
+  ::close(fd);
+  return held;
+}
+
 bool WriterLock::file_still_linked() const {
   struct stat opened {};
   if (fd_ < 0 || ::fstat(fd_, &opened) != 0) return true;

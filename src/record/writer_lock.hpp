@@ -43,6 +43,10 @@ class WriterLock {
   // unknown.
   bool file_still_linked() const;
 
+  // Whether a writer (this lock, in another process or open) holds `path` now: a file that says `running`
+  // is then still being recorded, not interrupted. False when unknown (no such locks, unreadable).
+  static bool held_on(const std::string& path);
+
   // "<context>: the file was removed or replaced while it was written; ..." when it was, else empty.
   std::string replaced_file_message(const std::string& path, const std::string& context) const;
 

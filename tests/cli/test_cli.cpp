@@ -276,6 +276,21 @@ TEST_F(CliTest, AnOutputPathTheSystemRefusesIsAFileError) {
   EXPECT_NE(directory.err.find("is a directory"), std::string::npos) << directory.err;
 }
 
+// A file a live run writes says `running` as an interrupted one does; its writer lock tells them apart (until
+// 2026-12-25 inspect called a run still recording "an interrupted run").
+TEST_F(CliTest, InspectTellsARunStillRecordingFromAnInterruptedOne) {
+  const std::string file = out("live.h5");
+  const auto live = run_process(
+      "/bin/bash",
+      {"-c", "'" + exe + "' run '" + source_dir + "/protocols/smoke.json' --speed realtime --quiet --out '" +
+                 file + "' & sleep 1.5; '" + exe + "' inspect '" + file + "'; kill -INT $!; wait $!"});
+  EXPECT_NE(live.out.find("RECORDING: end_status is 'running' and a process holds the file's writer lock"),
+            std::string::npos)
+      << live.out << live.err;
+  EXPECT_NE(live.err.find("is still being recorded"), std::string::npos) << live.err;
+  EXPECT_EQ(record::RunFile::open(file).attribute("end_status"), "aborted");
+}
+
 TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
   EXPECT_EQ(run_process(exe, {"run", out("nope.json")}).exit_code, 5);
   const auto unwritable =
