@@ -6,7 +6,7 @@ namespace pressrig::sim {
 
 const std::vector<ParameterSpec>& elastic_specimen_parameters() {
   static const std::vector<ParameterSpec> specs = {
-      {"shear_modulus", 29e9, "Pa", "grain shear modulus G (glass)", ParameterConstraint::positive},
+      {"shear_modulus", 29e9, "Pa", "grain shear modulus G (glass)", ParameterConstraint::grain_modulus},
       {"poisson_ratio", 0.2, "1", "grain Poisson ratio nu", ParameterConstraint::poisson},
       {"volume_fraction", 0.6, "1", "solid volume fraction phi at the fill height",
        ParameterConstraint::packing},

@@ -20,7 +20,7 @@ CompactionParameters compaction_parameters(const ParameterValues& p) {
 const std::vector<ParameterSpec>& granular_specimen_parameters() {
   using C = ParameterConstraint;
   static const std::vector<ParameterSpec> specs = {
-      {"shear_modulus", 29e9, "Pa", "grain shear modulus G (glass)", C::positive},
+      {"shear_modulus", 29e9, "Pa", "grain shear modulus G (glass)", C::grain_modulus},
       {"poisson_ratio", 0.2, "1", "grain Poisson ratio nu", C::poisson},
       {"volume_fraction", 0.6, "1", "solid volume fraction at the fill height", C::packing},
       {"coordination_number", 6.0, "1", "mean contacts per grain Z", C::positive},

@@ -16,6 +16,7 @@ bool satisfies(double value, ParameterConstraint constraint) {
     case ParameterConstraint::at_least_one: return value >= 1.0 && std::isfinite(value);
     case ParameterConstraint::poisson: return value > 0.0 && value < 0.5;
     case ParameterConstraint::packing: return value > 0.0 && value <= densest_packing;
+    case ParameterConstraint::grain_modulus: return value > 0.0 && value <= 1e12;
   }
   return false;
 }
@@ -28,6 +29,8 @@ const char* describe(ParameterConstraint constraint) {
     case ParameterConstraint::at_least_one: return "finite and >= 1";
     case ParameterConstraint::poisson: return "in (0, 0.5)";
     case ParameterConstraint::packing: return "in (0, 0.7405], the densest packing of spheres (fcc)";
+    case ParameterConstraint::grain_modulus:
+      return "in (0, 1e12], above any grain material's (diamond: 4.8e11)";
   }
   return "valid";
 }

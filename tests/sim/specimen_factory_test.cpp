@@ -62,8 +62,11 @@ TEST(SpecimenFactory, ValuesThatMakeNoPackingAreRefused) {
       {"granular", {{"volume_fraction", 0.99}}, "the densest packing of spheres"},
       {"elastic", {{"volume_fraction", 0.75}}, "the densest packing of spheres"},
       {"granular", {{"irreversible_strain", 1.5}}, "would compact the packing past the densest one"},
-      {"granular", {{"shear_modulus", 1e308}}, "not a finite number"},
-      {"elastic", {{"shear_modulus", 1e308}}, "not a finite number"},
+      {"granular", {{"shear_modulus", 1e13}}, "above any grain material's"},
+      {"elastic", {{"shear_modulus", 1e308}}, "above any grain material's"},
+      {"elastic",
+       {{"coordination_number", 1e300}, {"volume_fraction", 0.7}, {"shear_modulus", 1e12}},
+       "not a finite number"},
   };
   for (const auto& [model, overrides, fragment] : cases) {
     const auto message = message_of([&] { make_specimen(model, cup, overrides); });
