@@ -161,6 +161,17 @@ int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
     analysis::RunAnalysis result = analysis::analyze_run(input);
     if (const std::string note = early_end_note(*file); !note.empty())
       result.notes.insert(result.notes.begin(), note);
+    // A finished file whose datasets hold rows past the valid table (one NaN time, a column cut short) was
+    // damaged: the figures cover only the rows before them, and until 2026-12-25 nothing here said so.
+    if (file->attribute("end_status") != record::layout::running_status && file->unwritten_rows() > 0) {
+      char time[32];
+      std::snprintf(time, sizeof time, "%.6g", columns.time.empty() ? 0.0 : columns.time.back());
+      result.notes.insert(
+          result.notes.begin(),
+          "the file is DAMAGED: its sample datasets hold " + std::to_string(file->unwritten_rows()) +
+              " rows after the last valid sample (frame time " + time +
+              " s); the figures below cover only the samples before them (`pressrig inspect`)");
+    }
     if (options.json) {
       out << analysis::to_json(result, input.sample, options.path)
                  .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)

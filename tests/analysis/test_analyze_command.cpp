@@ -187,6 +187,38 @@ TEST_F(AnalyzeCommand, ARunThatEndedEarlySaysSoFirst) {
   EXPECT_EQ(json["relaxations"].size(), 1u);  // what was recorded is still analysed
 }
 
+// A finished file with rows past its valid table (here one time of the hold made NaN, as a damaged block
+// reads) is analysed up to them and says so first: until 2026-12-25 the hold's fit covered a cut hold with
+// no word of it.
+TEST_F(AnalyzeCommand, ADamagedFileSaysItsFiguresCoverOnlyTheRowsBeforeTheDamage) {
+  write_run(path("damaged.h5"), true);
+  {
+    const hid_t file = H5Fopen(path("damaged.h5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    const hid_t time = H5Dopen2(file, "/data/time", H5P_DEFAULT);
+    ASSERT_GE(time, 0);
+    const hid_t space = H5Dget_space(time);
+    hsize_t rows = 0;
+    H5Sget_simple_extent_dims(space, &rows, nullptr);
+    const hsize_t at = rows - 10, one = 1;
+    H5Sselect_hyperslab(space, H5S_SELECT_SET, &at, nullptr, &one, nullptr);
+    const hid_t memory = H5Screate_simple(1, &one, nullptr);
+    const double not_a_number = std::nan("");
+    EXPECT_GE(H5Dwrite(time, H5T_NATIVE_DOUBLE, memory, space, H5P_DEFAULT, &not_a_number), 0);
+    H5Sclose(memory);
+    H5Sclose(space);
+    H5Dclose(time);
+    H5Fclose(file);
+  }
+  ASSERT_EQ(run({path("damaged.h5"), "--json"}), exit_ok) << err_.str();
+  const nlohmann::json json = nlohmann::json::parse(out_.str());
+  ASSERT_FALSE(json["notes"].empty());
+  const std::string note = json["notes"][0];
+  EXPECT_NE(note.find("the file is DAMAGED: its sample datasets hold 10 rows after the last valid sample"),
+            std::string::npos)
+      << note;
+}
+
 TEST_F(AnalyzeCommand, NothingToAnalyseIsNotAnError) {
   write_run(path("plain.h5"), false);
   ASSERT_EQ(run({path("plain.h5")}), exit_ok) << err_.str();
