@@ -34,9 +34,9 @@ struct FrameParameters {
   // specimen is softer than its tangent). At most control_bandwidth / 4, which keeps the loop overdamped.
   double integral_bandwidth = 5.0;
   double min_stiffness = 1e6;        // N/m
-  // Load control with the platen off the specimen: the integral holds and the crosshead seeks the specimen
-  // no faster than this, as a controller's contact-seeking approach does. Driven by the error alone it came
-  // on at the full 10 mm/s and hit a 22 N setpoint with 739 N.
+  // Load control with the platen off the specimen (it carries no load): the integral holds and the crosshead
+  // seeks the specimen no faster than this, as a controller's contact-seeking approach does. Driven by the
+  // error alone it came on at the full 10 mm/s and hit a 22 N setpoint with 739 N.
   double contact_approach_speed = 0.1e-3;  // m/s
   double unload_rate = 1000.0;       // N/s: load ramp of the `unload` limit action
 

@@ -92,7 +92,8 @@ void SimulatedFrame::drive_crosshead() {
   const double stoppable = std::sqrt(2.0 * parameters_.max_acceleration * std::abs(travel_error));
   double command =
       feed_forward + std::copysign(std::min(proportional, stoppable), travel_error) + integral_velocity_;
-  const bool seeking_contact = mode_ == frame::ControlMode::load && stiffness_ < parameters_.min_stiffness;
+  // (by the specimen's load, not its stiffness: a soft specimen touched is no gap to seek across)
+  const bool seeking_contact = mode_ == frame::ControlMode::load && !(load_ > 0.0);
   if (seeking_contact) command = clamp_magnitude(command, parameters_.contact_approach_speed);
 
   const double max_change = parameters_.max_acceleration * tick_;

@@ -101,6 +101,21 @@ INSTANTIATE_TEST_SUITE_P(
       return frame::to_string(std::get<0>(info.param)) + "_" + frame::to_string(std::get<1>(info.param));
     });
 
+// A soft specimen the platen touches is tracked as any other: a first version of the contact seeking above
+// took a soft specimen's low stiffness for a gap, and a 200 N ramp on G = 1e8 Pa ended 141 N short.
+TEST(FrameLoadControl, ASoftSpecimenIsTrackedNotSought) {
+  auto frame = testing::make_frame("elastic", 1, {}, {{"shear_modulus", 1e8}});
+  ASSERT_TRUE(frame->activate({}).accepted);
+  testing::run_segments(*frame, {testing::ramp(ControlMode::load, 200.0, 100.0, 1000.0),
+                                 testing::hold(ControlMode::load, 2.0, 1000.0)});
+  Recording recording;
+  testing::run_for(*frame, 4.0, recording);
+  const auto done = recording.of_kind(FrameEventKind::segment_done);
+  ASSERT_EQ(done.size(), 2u);
+  for (const auto& s : recording.between(done[0].time + 0.5, done[1].time))
+    ASSERT_NEAR(s.load, 200.0, 5.0) << s.time;
+}
+
 // Load control from a gap: the platen seeks the specimen at the contact approach speed with the integral
 // held, and meets it gently. Until 2026-12-25 the integral wound up on the load error the gap left, the
 // crosshead came on at its full 10 mm/s, and a 200 N setpoint met the specimen with 557 N.
