@@ -127,26 +127,28 @@ class Compiler {
   }
 
   // A parameter nothing refers to is most likely misspelt, and in a file that extends another it leaves the
-  // base's value in force without a word. One its base declares too is left alone: the extending file may have
-  // replaced the members that used it.
+  // base's value in force without a word. Only the file loaded is judged, and only for the parameters no base
+  // declares: an extending file may replace the members that used a base's, which it cannot edit.
   void check_parameters_are_used() {
-    std::set<std::string> referenced;
+    const SourceFile& loaded = chain_.front();
+    if (!loaded.document.is_object() || !loaded.document.contains("parameters")) return;
+    const json& parameters = loaded.document.at("parameters");
+    if (!parameters.is_object()) return;
+    std::set<std::string> referenced, declared_by_bases;
     for (const auto& [key, member] : members_) collect_references(*member.value, referenced);
-    std::set<std::string> declared_below;  // by the file's bases
-    for (auto file = chain_.rbegin(); file != chain_.rend(); ++file) {
-      if (!file->document.is_object() || !file->document.contains("parameters")) continue;
-      const json& parameters = file->document.at("parameters");
-      if (!parameters.is_object()) continue;
-      for (const auto& [name, value] : parameters.items()) {
-        if (referenced.contains(name) || declared_below.contains(name) || !scope_.contains(name)) continue;
-        std::string in_use;
-        for (const auto& [declared, binding] : scope_)
-          if (referenced.contains(declared)) in_use += (in_use.empty() ? "$" : ", $") + declared;
-        sink_.error(*file, "/parameters/" + pointer_token(name),
-                    "parameter \"" + name + "\" is not used: nothing in the protocol refers to $" + name +
-                        " (the parameters in use: " + (in_use.empty() ? "none" : in_use) + ")");
-      }
-      for (const auto& [name, value] : parameters.items()) declared_below.insert(name);
+    for (std::size_t i = 1; i < chain_.size(); ++i)
+      if (chain_[i].document.is_object() && chain_[i].document.contains("parameters") &&
+          chain_[i].document.at("parameters").is_object())
+        for (const auto& [name, value] : chain_[i].document.at("parameters").items())
+          declared_by_bases.insert(name);
+    for (const auto& [name, value] : parameters.items()) {
+      if (referenced.contains(name) || declared_by_bases.contains(name) || !scope_.contains(name)) continue;
+      std::string in_use;
+      for (const auto& [declared, binding] : scope_)
+        if (referenced.contains(declared)) in_use += (in_use.empty() ? "$" : ", $") + declared;
+      sink_.error(loaded, "/parameters/" + pointer_token(name),
+                  "parameter \"" + name + "\" is not used: nothing in the protocol refers to $" + name +
+                      " (the parameters in use: " + (in_use.empty() ? "none" : in_use) + ")");
     }
   }
 

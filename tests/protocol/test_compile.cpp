@@ -553,6 +553,17 @@ TEST(Extends, ChildOverridesParametersAndNameOfItsBase) {
   EXPECT_NEAR(load_protocol(child, options).stages[1].segment.mean, 0.1e6 * cup_area, 1e-9);
 }
 
+// A child that replaces the stages may leave some of its base's parameters unused: that is no misspelling
+// of the child's, and the base is not the child author's to edit (a first version of the unused-parameter
+// check refused it, at the base's lines).
+TEST(Extends, AChildThatReplacesTheStagesMayLeaveItsBasesParametersUnused) {
+  TempDir dir("extends-own-stages");
+  dir.write("base.json", protocol_with(parametrised_stages, R"("parameters": {"p": "4 MPa", "n": 3600},)"));
+  const auto child = dir.write("child.json", R"({"format": "pressrig-protocol/1", "extends": "base.json",
+    "name": "child", "stages": [{"kind": "hold", "control": "position", "duration": "1 s"}]})");
+  EXPECT_EQ(load_protocol(child).stages.size(), 1u);
+}
+
 TEST(Extends, ProblemsInTheBaseNameTheBaseFile) {
   TempDir dir("extends-bad");
   const auto base = dir.write("base.json", protocol_with(parametrised_stages, R"("parameters": {"p": "4 MPa", "n": 3600},)"));
