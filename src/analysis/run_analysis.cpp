@@ -122,7 +122,9 @@ void measure_cycles(const RunInput& in, const StageRow& row, const SampleRange& 
   result.measured_amplitude = std::sqrt(2.0 * squares / static_cast<double>(finite));
   const bool resolved = !(result.samples_per_cycle < min_samples_per_cycle);
   // The rms of less than one whole cycle is no amplitude (an aborted run's 0.1 s of a 1 Hz stage read 19 %).
-  const bool whole_cycle = result.duration * result.frequency >= 1.0;
+  // The samples span one interval less than the stage: a completed one-cycle stage covers its cycle.
+  const double covered = result.duration * static_cast<double>(count) / static_cast<double>(count - 1);
+  const bool whole_cycle = covered * result.frequency >= 1.0 - 1e-9;
   const double commanded = std::abs(result.amplitude);
   if (resolved && whole_cycle && commanded > 0.0 &&
       std::abs(result.measured_amplitude - commanded) > amplitude_tolerance * commanded) {

@@ -191,6 +191,10 @@ TEST(RunAnalysis, ACycleTheFrameDidNotFollowIsNotedWithWhatItDid) {
   // amplitude: until 2026-12-25 a followed one was said not to have been
   const RunAnalysis part = analyze_run(cycles_only(0.1, 1e-3, 1.0, 1.0).input());
   EXPECT_FALSE(has_note(part, "did not follow")) << part.notes.front();
+  // but a stage of exactly one cycle, whose samples span one interval less than it, is judged
+  SyntheticRun one = cycles_only(0.5, 1e-3, 0.5, 1.0);
+  one.stages[0].start_time = one.time.front();  // 2000 samples, 1.999 s from the first to the last
+  EXPECT_TRUE(has_note(analyze_run(one.input()), "did not follow"));
 }
 
 TEST(RunAnalysis, CyclesSampledTooSparselyToAverageAreNoted) {
