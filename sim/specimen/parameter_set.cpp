@@ -28,7 +28,7 @@ const char* describe(ParameterConstraint constraint) {
     case ParameterConstraint::unit_interval: return "in (0, 1)";
     case ParameterConstraint::at_least_one: return "finite and >= 1";
     case ParameterConstraint::poisson: return "in (0, 0.5)";
-    case ParameterConstraint::packing: return "in (0, 0.7405], the densest packing of spheres (fcc)";
+    case ParameterConstraint::packing: return "in (0, 0.74048], the densest packing of spheres (fcc)";
     case ParameterConstraint::grain_modulus:
       return "in (0, 1e12], above any grain material's (diamond: 4.8e11)";
   }

@@ -13,7 +13,7 @@
 namespace pressrig::sim {
 
 // `poisson` is a grain's Poisson ratio, (0, 0.5): k_n = 4 G / (1 - nu) has no meaning towards 1. `packing` is
-// a solid volume fraction of spheres, (0, 0.7405]: none packs denser than fcc.
+// a solid volume fraction of spheres, (0, 0.74048]: none packs denser than fcc.
 // `grain_modulus` is a grain material's shear modulus, (0, 1e12] Pa: diamond's is 4.8e11, and a skeleton much
 // stiffer than the 1e8 N/m load train takes a whole servo tick's travel at first contact (32.5 kN in one tick
 // at 1e15 Pa).
@@ -28,6 +28,7 @@ enum class ParameterConstraint {
 };
 
 inline constexpr double densest_packing = 0.74048;  // pi / sqrt(18), fcc
+inline constexpr double max_skeleton_modulus = 4e12;  // Pa: Y of diamond grains (1e12 Pa) densest, Z = 12
 
 struct ParameterSpec {
   std::string name;

@@ -34,19 +34,25 @@ std::unique_ptr<SpecimenModel> make_specimen(const std::string& model, const fra
   const auto& specs = specimen_parameters(model);
   check_geometry(model, geometry);
   const ParameterValues values(model, specs, overrides);
-  // Each value in its range can still combine into a skeleton no number describes (shear_modulus 1e308 Pa
-  // gave Y = inf, a load of inf N at the first tick and a press failure), or into more compaction than any
-  // packing allows.
+  // Each value in its range can still combine into a skeleton no frame presses: a coordination number of 1e5
+  // at 1e12 Pa took 7.5 kN in the first tick, and 1e308 Pa made Y = inf. Y is bounded by what diamond grains
+  // at the densest packing with 12 contacts each would give.
   const double modulus = effective_medium_modulus(values["shear_modulus"], values["poisson_ratio"],
                                                   values["volume_fraction"], values["coordination_number"]);
-  if (!std::isfinite(modulus))
-    throw std::invalid_argument(model +
-                                ": shear_modulus, poisson_ratio, volume_fraction and coordination_number "
-                                "give a skeleton modulus that is not a finite number");
+  if (!(modulus <= max_skeleton_modulus)) {
+    std::ostringstream message;
+    message.precision(3);
+    message << model
+            << ": shear_modulus, poisson_ratio, volume_fraction and coordination_number give a skeleton "
+            << "modulus Y = " << modulus << " Pa, above " << max_skeleton_modulus
+            << " Pa (diamond grains at the densest packing, 12 contacts each)";
+    throw std::invalid_argument(message.str());
+  }
   if (model == "elastic") return std::make_unique<ElasticSpecimen>(geometry, values);
   const double densest_strain = 1.0 - values["volume_fraction"] / densest_packing;
   if (values["irreversible_strain"] + values["reversible_strain"] >= densest_strain) {
     std::ostringstream message;
+    message.precision(6);
     message << model << ": irreversible_strain + reversible_strain = "
             << values["irreversible_strain"] + values["reversible_strain"]
             << " would compact the packing past the densest one (from volume_fraction "

@@ -66,7 +66,9 @@ TEST(SpecimenFactory, ValuesThatMakeNoPackingAreRefused) {
       {"elastic", {{"shear_modulus", 1e308}}, "above any grain material's"},
       {"elastic",
        {{"coordination_number", 1e300}, {"volume_fraction", 0.7}, {"shear_modulus", 1e12}},
-       "not a finite number"},
+       "give a skeleton modulus Y = inf Pa, above 4e+12 Pa"},
+      {"granular", {{"coordination_number", 1e5}}, "above 4e+12 Pa"},
+      {"granular", {{"volume_fraction", 0.7405}}, "'volume_fraction' = 0.7405 must be in (0, 0.74048]"},
   };
   for (const auto& [model, overrides, fragment] : cases) {
     const auto message = message_of([&] { make_specimen(model, cup, overrides); });
