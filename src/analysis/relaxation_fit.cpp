@@ -215,10 +215,13 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
         fit.residual_rms > options.max_log_rms_over_exponential_rms * exponential_rms) {
       fit.status = RelaxationFitStatus::degenerate;
       fit.A = fit.C = Estimate{};
-      fit.message = "no relaxation law resolved: " + why + ", and the log law alone misses the fast mode (rms " +
-                    number(fit.residual_rms) + " against " + number(exponential_rms) +
-                    " with the exponential); a hold of 5 tau1 or more (tau1 about " + number(tau) +
-                    " s) resolves it";
+      // (the advice only where the hold ended too soon for a decaying fast mode)
+      const bool cut_short = B > 0.0 && fit.t_last < options.min_last_time_over_tau * tau;
+      fit.message =
+          "no relaxation law resolved: " + why + ", and the log law alone scatters " +
+          number(fit.residual_rms / exponential_rms) + " times more than with the exponential (rms " +
+          number(fit.residual_rms) + " against " + number(exponential_rms) + ")" +
+          (cut_short ? "; a hold of 5 tau1 or more (tau1 about " + number(tau) + " s) resolves it" : "");
     }
     return fit;
   }

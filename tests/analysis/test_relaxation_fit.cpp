@@ -246,7 +246,8 @@ TEST(RelaxationFit, AHoldCutBeforeItsFastModeDiedOutIsNotALogLaw) {
   }
   const RelaxationFit fit = fit_relaxation(cut.t, cut.ratio);
   EXPECT_EQ(fit.status, RelaxationFitStatus::degenerate) << fit.message;
-  EXPECT_NE(fit.message.find("the log law alone misses the fast mode"), std::string::npos) << fit.message;
+  EXPECT_NE(fit.message.find("the log law alone scatters"), std::string::npos) << fit.message;
+  EXPECT_NE(fit.message.find("a hold of 5 tau1 or more (tau1 about 1.4"), std::string::npos) << fit.message;
   EXPECT_TRUE(std::isnan(fit.C.value));
   // Where a slow step's ramp took the fast mode (B = 0), the same cut hold is a log law.
   Data slow = synthetic(4, 1e-4, 0.0, 0.2);
