@@ -460,8 +460,12 @@ class RunEngine::Session {
     log_.error("RunEngine: an observer failed: {}", what);
     if (observer_failed_) return;  // do not recurse through emit()
     observer_failed_ = true;
-    if (phase_ == Phase::running)
+    if (phase_ == Phase::running) {
       begin_safe_ending(EndStatus::failed, EventKind::error, "internal error in an observer: " + what);
+    } else {  // the safe ending goes on; the file (if its observer still writes) and the terminal say why
+      emit(EventKind::error, outcome_.frame_time, static_cast<std::int32_t>(current_stage_),
+           "internal error in an observer during the safe ending: " + what);
+    }
   }
 
   const RunEngine& engine_;
