@@ -110,8 +110,9 @@ double parse_speed(const std::string& text) {
   }
   if (!(factor > 0.0))
     throw UsageError{"--speed \"" + text + "\": expected max, realtime or a factor such as 10x"};
-  // A stage streams at 1 Hz at the least (protocol::thin_below_rate) and the engine fails a run after 10 s
-  // of host time without a sample; at 0.5x a sample still comes every 2 s.
+  // A stage streams at 10 Hz at the least (protocol::slow_stream_rate), log-spaced ones at 1 kHz, and the
+  // engine fails a run after 10 s of host time without a sample; at 0.5x a sample still comes every 0.2 s,
+  // and the slowest pace offered stays where it was when a stage could stream at 1 Hz.
   if (factor < slowest_speed)
     throw UsageError{"--speed \"" + text +
                      "\": the slowest pace offered is 0.5x (slower, the press could go " +

@@ -8,13 +8,14 @@ namespace pressrig::protocol {
 double Acquisition::stream_rate() const {
   if (log_spaced) return log_stream_rate;
   if (!(rate < slow_stream_rate)) return rate;
-  // The whole-millisecond periods from 100 ms down, the slowest stream first.
-  for (int period_ms = static_cast<int>(1000.0 / slow_stream_rate); period_ms >= 1; --period_ms) {
+  // The whole-millisecond periods from 100 ms down to 10 (a stream of 100 Hz at most, which any frame gives),
+  // the slowest stream first.
+  for (int period_ms = static_cast<int>(1000.0 / slow_stream_rate); period_ms >= 10; --period_ms) {
     const double stream = 1000.0 / period_ms;
     const double multiple = stream / rate;
     if (std::abs(multiple - std::round(multiple)) <= 1e-9 * multiple) return stream;
   }
-  return rate < thin_below_rate ? slow_stream_rate : rate;
+  return slow_stream_rate;
 }
 
 double Sample::area() const { return std::numbers::pi * cup_diameter * cup_diameter / 4.0; }

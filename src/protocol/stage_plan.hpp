@@ -25,12 +25,10 @@ inline constexpr double log_stream_rate = 1000.0;  // Hz
 // Uniform sampling slower than slow_stream_rate streams faster and is thinned by the engine, so that the link
 // watchdog (a run fails after 10 s without a sample) and the software limits hear from the press ten times a
 // second at least, however rarely the file takes a sample. The stream is the smallest multiple of the rate
-// that reaches slow_stream_rate and whose period is a whole number of milliseconds: any frame whose servo
-// runs at a multiple of 1 kHz gives it, and its ticks fall on the instants the engine keeps, so a 4 Hz stage
-// (streamed at 20 Hz) is 4 Hz exactly. A rate with no such multiple (0.3 Hz, 3 Hz) streams at
-// slow_stream_rate below thin_below_rate, its instants then within half a stream period, and at its own rate
-// from there up.
-inline constexpr double thin_below_rate = 1.0;    // Hz
+// from 10 to 100 Hz whose period is a whole number of milliseconds: any frame whose servo runs at a multiple
+// of 1 kHz gives it, and its ticks fall on the instants the engine keeps, so a 4 Hz stage (streamed at 20 Hz)
+// is 4 Hz exactly. A rate with no such multiple (0.3 Hz, 3 Hz) streams at slow_stream_rate, its instants then
+// within half a stream period (a 3 Hz stream, as before 2026-12-25, a 1 kHz frame refuses).
 inline constexpr double slow_stream_rate = 10.0;  // Hz
 
 struct Acquisition {

@@ -48,7 +48,7 @@ TEST(AcquisitionFilter, ThinningKeepsOneSamplePerInstantWhenInstantsFallBetweenT
 }
 
 TEST(AcquisitionFilter, AStageStreamedAtItsOwnRateKeepsEverySample) {
-  for (const double rate : {protocol::slow_stream_rate, 3.0}) {  // 3 Hz: no whole-millisecond multiple
+  for (const double rate : {protocol::slow_stream_rate, 250.0}) {
     protocol::Acquisition exact;
     exact.rate = rate;
     EXPECT_EQ(exact.stream_rate(), exact.rate);
@@ -64,9 +64,19 @@ TEST(AcquisitionFilter, AStageStreamedAtItsOwnRateKeepsEverySample) {
 // are stream ticks (until 2026-12-25 a 1 Hz stage streamed at 1 Hz, and its limits were checked once a
 // second).
 TEST(AcquisitionFilter, BelowTenHertzTheStreamIsAWholeMillisecondMultipleOfTheRate) {
-  const std::vector<std::pair<double, double>> streams = {
-      {1.0, 10.0},  {2.0, 10.0},        {4.0, 20.0}, {5.0, 10.0}, {8.0, 40.0},  {6.25, 12.5},
-      {0.05, 10.0}, {1.0 / 60.0, 10.0}, {0.3, 10.0}, {3.0, 3.0},  {10.0, 10.0}, {250.0, 250.0}};
+  const std::vector<std::pair<double, double>> streams = {{1.0, 10.0},
+                                                          {2.0, 10.0},
+                                                          {4.0, 20.0},
+                                                          {5.0, 10.0},
+                                                          {8.0, 40.0},
+                                                          {6.25, 12.5},
+                                                          {0.05, 10.0},
+                                                          {1.0 / 60.0, 10.0},
+                                                          {0.3, 10.0},
+                                                          {3.0, 10.0},
+                                                          {1000.0 / 127.0, 10.0},
+                                                          {10.0, 10.0},
+                                                          {250.0, 250.0}};
   for (const auto& [rate, expected] : streams) {
     protocol::Acquisition acquisition;
     acquisition.rate = rate;
