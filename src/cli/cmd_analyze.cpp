@@ -18,6 +18,7 @@
 #include "record/file_layout.hpp"
 #include "record/h5_read.hpp"
 #include "record/run_file.hpp"
+#include "record/writer_lock.hpp"
 
 namespace pressrig::cli {
 namespace {
@@ -92,8 +93,12 @@ std::string early_end_note(const record::RunFile& file) {
     break;
   }
   if (status == record::layout::running_status)
-    return "the file was never finished (INTERRUPTED: the recorder was killed or is still writing); it "
-           "ends " +
+    return (record::WriterLock::held_on(file.path())
+                ? std::string(
+                      "the run is still being recorded (RECORDING: a process holds the file's writer lock); "
+                      "it ends for now ")
+                : std::string(
+                      "the file was never finished (INTERRUPTED: the recorder was killed); it ends ")) +
            where + ", so that stage's figures cover only what reached the disk";
   const std::string message = file.attribute("end_message");
   return "the run ended " + status + (message.empty() ? "" : " (" + message + ")") + " " + where +

@@ -188,6 +188,9 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   const bool named_by_default = parsed.out.empty();
   std::string default_stem;
   int default_suffix = 1;
+  const auto next_default_name = [&] {
+    return default_stem + "-" + std::to_string(++default_suffix) + ".h5";
+  };
   // A path the system cannot even look at (a name too long, a directory without search permission) is a file
   // error, not a bug.
   try {
@@ -196,8 +199,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
       // --overwrite" would have the second destroy the first
       default_stem = std::filesystem::path(parsed.protocol).stem().string() + "-" + utc_now("%Y%m%dT%H%M%SZ");
       parsed.out = default_stem + ".h5";
-      while (std::filesystem::exists(parsed.out))
-        parsed.out = default_stem + "-" + std::to_string(++default_suffix) + ".h5";
+      while (std::filesystem::exists(parsed.out)) parsed.out = next_default_name();
     }
     if (std::filesystem::is_directory(parsed.out)) {
       err << "pressrig run: --out " << parsed.out << " is a directory; name a FILE.h5\n";
@@ -272,7 +274,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
         err << "pressrig run: " << error.what() << '\n';
         return exit_io_error;
       }
-      parsed.out = default_stem + "-" + std::to_string(++default_suffix) + ".h5";
+      parsed.out = next_default_name();
     } catch (const record::RecorderError& error) {
       err << "pressrig run: " << error.what() << '\n';
       return exit_io_error;

@@ -37,7 +37,7 @@ std::string thermo_text(const DemThermoPoint& row) {
          plain_number(row.sliding_fraction);
 }
 
-void print_text(const DemRunSummary& run, std::ostream& out) {
+void print_text(const DemRunSummary& run, bool being_recorded, std::ostream& out) {
   const auto attribute = [&run](const char* name) { return run.attribute(name); };
   out << "run file        " << run.path << "\n"
       << "DEM scene       " << attribute("scene_name") << " (" << attribute("scene_file") << ")\n"
@@ -52,8 +52,7 @@ void print_text(const DemRunSummary& run, std::ostream& out) {
   }
   out << "started         " << attribute("start_time") << "\n";
   if (run.interrupted()) {
-    out << "end status      "
-        << (record::WriterLock::held_on(run.path) ? being_recorded_text : interrupted_text) << "\n";
+    out << "end status      " << (being_recorded ? being_recorded_text : interrupted_text) << "\n";
   } else {
     out << "ended           " << attribute("end_time") << "\n"
         << "end status      " << attribute("end_status");
@@ -92,7 +91,7 @@ nlohmann::json thermo_json(const DemThermoPoint& row) {
           {"box_length", row.box_length}};
 }
 
-nlohmann::json to_json(const DemRunSummary& run) {
+nlohmann::json to_json(const DemRunSummary& run, bool being_recorded) {
   nlohmann::json report;
   report["file"] = run.path;
   for (const char* name : {"format", "scene_name", "scene_file", "scene_sha256", "software_version",
@@ -108,7 +107,6 @@ nlohmann::json to_json(const DemRunSummary& run) {
     report[name] = integer_from_text<std::uint64_t>(run.attribute(name));
   report["time_step"] = double_attribute(run, "time_step");
   report["rayleigh_time"] = double_attribute(run, "rayleigh_time");
-  const bool being_recorded = run.interrupted() && record::WriterLock::held_on(run.path);
   report["interrupted"] = run.interrupted() && !being_recorded;
   report["being_recorded"] = being_recorded;
   report["units"] = {{"time_step", "s"}, {"rayleigh_time", "s"},  {"time", "s"},
@@ -139,14 +137,17 @@ int inspect_exit_code(const std::string& path, std::ostream& err, const std::fun
 int inspect_dem_run(const std::string& path, bool json, std::ostream& out, std::ostream& err) {
   return inspect_exit_code(path, err, [&] {
     const DemRunSummary run = dem_scene::read_dem_run(path);
+    // once, so that what stdout and stderr say agree even if the run ends meanwhile
+    const bool being_recorded = run.interrupted() && record::WriterLock::held_on(path);
     if (json) {
-      out << to_json(run).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+      out << to_json(run, being_recorded).dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
+          << "\n";
     } else {
-      print_text(run, out);
+      print_text(run, being_recorded, out);
     }
     if (run.interrupted())
       err << "pressrig inspect: '" << path << "' is "
-          << (record::WriterLock::held_on(path) ? "still being recorded" : "an interrupted run") << "\n";
+          << (being_recorded ? "still being recorded" : "an interrupted run") << "\n";
   });
 }
 

@@ -1,6 +1,5 @@
 // pressrig: experiment control and acquisition for servo presses. Dispatches to the subcommands.
 #include <fcntl.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <csignal>
@@ -30,16 +29,11 @@ void print_usage(std::ostream& out) {
 }
 
 // A launcher that closed stdin, stdout or stderr leaves the descriptor free: the run file would be opened
-// on it and the progress text written into the HDF5 file. /dev/null takes it first.
+// on it and the progress text written into the HDF5 file. /dev/null takes it first (open() returns the lowest
+// free descriptor, and the lower ones are open by the time each is reached).
 void occupy_closed_standard_descriptors() {
-  for (int fd = 0; fd <= 2; ++fd) {
-    if (fcntl(fd, F_GETFD) != -1 || errno != EBADF) continue;
-    const int opened = open("/dev/null", fd == 0 ? O_RDONLY : O_WRONLY);
-    if (opened >= 0 && opened != fd) {  // lower descriptors were closed too: move it into place
-      dup2(opened, fd);
-      close(opened);
-    }
-  }
+  for (int fd = 0; fd <= 2; ++fd)
+    if (fcntl(fd, F_GETFD) == -1 && errno == EBADF) open("/dev/null", fd == 0 ? O_RDONLY : O_WRONLY);
 }
 
 }  // namespace
