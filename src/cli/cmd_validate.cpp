@@ -102,6 +102,10 @@ int validate_command(const Args& args, std::ostream& out, std::ostream& err) {
       err << parsed.path << ": " << invalid.diagnostics().size() << " problem(s)\n";
       return exit_invalid_input;
     } catch (const protocol::ProtocolIoError& unreadable) {
+      // --json prints a result for every file, as a script reading stdout expects one
+      if (parsed.json)
+        out << nlohmann::json{{"valid", false}, {"unreadable", true}, {"error", unreadable.what()}}.dump(2)
+            << "\n";
       err << "pressrig validate: " << unreadable.what() << "\n";
       return exit_io_error;
     }

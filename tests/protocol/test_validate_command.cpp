@@ -199,6 +199,18 @@ TEST(ValidateCommand, UnreadableFileIsAnIoError) {
   EXPECT_NE(r.err.find("cannot read protocol file"), std::string::npos);
 }
 
+// With --json a script reads a result on stdout for every file, an unreadable one too (until 2026-12-25 it
+// got none, and its parse failed on the empty text).
+TEST(ValidateCommand, AnUnreadableFileHasAJsonResultToo) {
+  const auto r = run({"/nonexistent/dir/protocol.json", "--json"});
+  EXPECT_EQ(r.code, cli::exit_io_error);
+  const auto report = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(report.at("valid").get<bool>());
+  EXPECT_TRUE(report.at("unreadable").get<bool>());
+  EXPECT_NE(report.at("error").get<std::string>().find("cannot read protocol file"), std::string::npos)
+      << r.out;
+}
+
 TEST(ValidateCommand, ADeviceThatNeverEndsIsRefusedNotReadForever) {
   const auto r = run({"/dev/zero"});
   EXPECT_EQ(r.code, cli::exit_io_error);
