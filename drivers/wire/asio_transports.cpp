@@ -121,7 +121,7 @@ class AsioStreamTransport : public ByteTransport {
 
 std::unique_ptr<ByteTransport> connect_tcp(const std::string& host, std::uint16_t port,
                                            std::chrono::milliseconds connect_timeout) {
-  const std::string endpoint = "tcp://" + host + ":" + std::to_string(port);
+  const std::string endpoint = tcp_uri(host, port);
   auto io = std::make_unique<asio::io_context>();
   asio::ip::tcp::socket socket(*io);
   error_code result = asio::error::would_block;

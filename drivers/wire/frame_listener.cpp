@@ -20,6 +20,7 @@
 
 #include "drivers/wire/line_framing.hpp"
 #include "drivers/wire/wire_messages.hpp"
+#include "drivers/wire/wire_text.hpp"
 
 namespace pressrig::wire {
 
@@ -160,7 +161,7 @@ void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOption
                const std::atomic<bool>& stop) {
   asio::io_context io;
   asio::ip::tcp::acceptor acceptor(io);
-  const std::string where = "tcp://" + host + ":" + std::to_string(port);
+  const std::string where = tcp_uri(host, port);
   if (const std::string problem = listen_host_problem(host); !problem.empty())
     throw ListenerError(where + ": cannot listen: " + problem);
   const asio::ip::address address = asio::ip::make_address(host);
@@ -174,7 +175,7 @@ void serve_tcp(const std::string& host, std::uint16_t port, const ListenerOption
   } catch (const boost::system::system_error& error) {
     throw ListenerError(where + ": cannot listen: " + error.what());
   }
-  const std::string uri = "tcp://" + host + ":" + std::to_string(acceptor.local_endpoint().port());
+  const std::string uri = tcp_uri(host, acceptor.local_endpoint().port());
   std::unique_ptr<sim::FrameSession> session;
   try {
     // One frame for all connections, as a real frame: a host whose link broke can come back and resume.

@@ -149,4 +149,9 @@ bool split_field(std::string_view token, std::string_view& key, std::string_view
   return true;
 }
 
+std::string tcp_uri(const std::string& host, std::uint16_t port) {
+  const bool ipv6 = host.find(':') != std::string::npos;
+  return "tcp://" + (ipv6 ? "[" + host + "]" : host) + ":" + std::to_string(port);
+}
+
 }  // namespace pressrig::wire

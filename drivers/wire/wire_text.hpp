@@ -18,6 +18,10 @@ std::string format_number(double value);
 std::string seconds_text(std::int64_t milliseconds);
 // A measured host time for a person, three digits: "2 s", not the round-trip "2.000239804998273 s".
 std::string measured_seconds_text(double seconds);
+
+// "tcp://HOST:PORT", the host in brackets when it is an IPv6 address (RFC 3986): what parse_wire_uri reads
+// back, so that `pressrig sim` prints a URI `pressrig run --press` takes.
+std::string tcp_uri(const std::string& host, std::uint16_t port);
 bool parse_number(std::string_view text, double& value);
 bool parse_unsigned(std::string_view text, std::uint64_t& value);
 bool parse_u32(std::string_view text, std::uint32_t& value);

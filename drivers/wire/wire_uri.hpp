@@ -29,6 +29,7 @@ struct WireUri {
 };
 
 bool is_wire_uri(const std::string& uri);
+// An IPv6 host is written in brackets, tcp://[::1]:5025 (RFC 3986); `host` then holds it without them.
 WireUri parse_wire_uri(const std::string& uri);
 
 // Connects (throws PressError naming the URI when the link cannot be opened) and returns the driver.

@@ -113,6 +113,8 @@ int sim_command(const Args& args, std::ostream& out, std::ostream& err) {
       if (!uri.starts_with("tcp://") || colon == std::string::npos || colon < 6)
         throw UsageError{"--listen \"" + uri + "\": expected tcp://HOST:PORT"};
       host = uri.substr(6, colon - 6);
+      if (host.size() >= 2 && host.front() == '[' && host.back() == ']')  // an IPv6 address, as sim prints it
+        host = host.substr(1, host.size() - 2);
       if (const std::string problem = wire::listen_host_problem(host); !problem.empty())
         throw UsageError{"--listen \"" + uri + "\": " + problem};
       const std::string port_text = uri.substr(colon + 1);

@@ -12,6 +12,7 @@
 
 #include "drivers/wire/line_framing.hpp"
 #include "drivers/wire/wire_press.hpp"
+#include "drivers/wire/wire_text.hpp"
 #include "drivers/wire/wire_uri.hpp"
 #include "sim/wire_server/frame_session.hpp"
 
@@ -503,6 +504,25 @@ TEST(WireUri, ParsesTcpAndSerialWithOptions) {
   EXPECT_EQ(serial.serial.stop_bits, 2u);
   EXPECT_EQ(serial.serial.data_bits, 7u);
   EXPECT_EQ(parse_wire_uri("serial:/dev/ttyS0").serial.baud, 115200u);
+}
+
+// An IPv6 host in brackets (RFC 3986), as `pressrig sim` now prints it: until 2026-12-25 the brackets were
+// taken as part of the host name ("cannot resolve the host"), and sim printed tcp://::1:PORT.
+TEST(WireUri, AnIpv6HostIsWrittenInBrackets) {
+  const WireUri v6 = parse_wire_uri("tcp://[::1]:5025");
+  EXPECT_EQ(v6.host, "::1");
+  EXPECT_EQ(v6.port, 5025);
+  EXPECT_EQ(tcp_uri("::1", 5025), "tcp://[::1]:5025");
+  EXPECT_EQ(tcp_uri("127.0.0.1", 5025), "tcp://127.0.0.1:5025");
+  EXPECT_EQ(parse_wire_uri(tcp_uri("fe80::1", 7)).host, "fe80::1");
+  for (const char* bad : {"tcp://[::1:5025", "tcp://::1]:5025", "tcp://[]x:1"}) {
+    try {
+      parse_wire_uri(bad);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const PressError& error) {
+      EXPECT_NE(std::string(error.what()).find(bad), std::string::npos) << error.what();
+    }
+  }
 }
 
 TEST(WireUri, MalformedUrisThrowNamingTheUri) {
