@@ -13,6 +13,10 @@ namespace pressrig::cli {
 
 const std::string& option_value(const Args& args, std::size_t& i) {
   if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};
+  // `--out --overwrite` had made a file named --overwrite, and the --overwrite the operator meant was lost
+  if (args[i + 1].starts_with("--"))
+    throw UsageError{args[i] + " needs a value, and \"" + args[i + 1] +
+                     "\" is an option (a file of that name: ./" + args[i + 1] + ")"};
   return args[++i];
 }
 

@@ -17,7 +17,8 @@ struct UsageError {
   std::string message;
 };
 
-// The value after the flag at args[i]; advances i past it.
+// The value after the flag at args[i]; advances i past it. A value that is itself an option ("--...") is a
+// UsageError: the flag's value was forgotten.
 const std::string& option_value(const Args& args, std::size_t& i);
 
 // "NAME=VALUE" split at the first '='; false when there is no '=' or no name.

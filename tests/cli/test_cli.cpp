@@ -75,6 +75,8 @@ TEST_F(CliTest, RunRejectsBadFlagsNamingThem) {
       {{"run", smoke, "--set", "confining"}, "--set \"confining\""},
       {{"run", smoke, "--specimen-param", "tau1=soon"}, "--specimen-param tau1"},
       {{"run", smoke, "--out"}, "--out needs a value"},
+      // the value forgotten: a file named --overwrite was made until 2026-12-25, and the flag lost
+      {{"run", smoke, "--out", "--overwrite"}, "--out needs a value, and \"--overwrite\" is an option"},
       {{"run", smoke, smoke}, "more than one protocol"},
   };
   for (const auto& [args, message] : cases) {
