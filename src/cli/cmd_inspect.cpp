@@ -59,14 +59,6 @@ std::string parse(const Args& args, InspectOptions& options) {
   return "";
 }
 
-std::string interruption_note(bool being_recorded) {
-  if (being_recorded)
-    return "RECORDING: end_status is 'running' and a process holds the file's writer lock - the run is still "
-           "being recorded; the samples below are what it has flushed so far";
-  return "INTERRUPTED: end_status is still 'running' - the recorder never finished this file (the process "
-         "crashed or was killed); the samples below are what reached the disk";
-}
-
 // The lines of a one-per-line attribute: the --set overrides of the run (protocol_overrides), the specimen's
 // parameters and their overrides. Two runs of one protocol file with different overrides or bases (below) are
 // different runs.
@@ -136,7 +128,7 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, b
   }
   out << "started         " << attribute("start_time_utc") << "\n";
   if (summary.interrupted) {
-    out << "end status      " << interruption_note(being_recorded) << "\n";
+    out << "end status      " << running_file_status(being_recorded, "samples") << "\n";
   } else {
     out << "ended           " << attribute("end_time_utc") << "\n"
         << "end status      " << summary.end_status;

@@ -22,13 +22,6 @@ double double_attribute(const DemRunSummary& run, const char* name) {
   return std::strtod(run.attribute(name).c_str(), nullptr);
 }
 
-constexpr const char* interrupted_text =
-    "INTERRUPTED: end_status is still 'running' - the run never finished this file (the process crashed or "
-    "was killed); the rows below are what reached the disk";
-constexpr const char* being_recorded_text =
-    "RECORDING: end_status is 'running' and a process holds the file's writer lock - the run is still going; "
-    "the rows below are what it has flushed so far";
-
 std::string thermo_text(const DemThermoPoint& row) {
   return "step " + std::to_string(row.step) + ", " + number(row.time, "s") + ": pressure " +
          number(row.pressure, "Pa") + ", kinetic energy " + number(row.kinetic_energy, "J") +
@@ -52,7 +45,7 @@ void print_text(const DemRunSummary& run, bool being_recorded, std::ostream& out
   }
   out << "started         " << attribute("start_time") << "\n";
   if (run.interrupted()) {
-    out << "end status      " << (being_recorded ? being_recorded_text : interrupted_text) << "\n";
+    out << "end status      " << running_file_status(being_recorded, "rows") << "\n";
   } else {
     out << "ended           " << attribute("end_time") << "\n"
         << "end status      " << attribute("end_status");

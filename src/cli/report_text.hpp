@@ -17,6 +17,19 @@ inline std::string plain_number(double value) {
 
 inline std::string number(double value, const char* unit) { return plain_number(value) + " " + unit; }
 
+// The end status `inspect` shows for a file that still says `running`: one a live run writes (its writer lock
+// held, record::WriterLock::held_on) or one whose writer died. `held` names what the file holds: "samples",
+// "rows".
+inline std::string running_file_status(bool being_recorded, const std::string& held) {
+  if (being_recorded)
+    return "RECORDING: end_status is 'running' and a process holds the file's writer lock - the run is still "
+           "being recorded; the " +
+           held + " below are what it has flushed so far";
+  return "INTERRUPTED: end_status is still 'running' - the run never finished this file (the process crashed "
+         "or was killed); the " +
+         held + " below are what reached the disk";
+}
+
 // 0 when `text` is empty or not a number.
 template <typename Integer>
 Integer integer_from_text(const std::string& text) {
