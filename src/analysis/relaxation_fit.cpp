@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 #include "analysis/levenberg_marquardt.hpp"
@@ -66,12 +67,19 @@ double rms(double cost, Eigen::Index n) {
   return std::sqrt(cost / static_cast<double>(n));
 }
 
+// A fit that resolves nothing: no estimate stands, and `why` says what failed.
+void mark_degenerate(RelaxationFit& fit, std::string why) {
+  fit.status = RelaxationFitStatus::degenerate;
+  fit.exponential_resolved = false;
+  fit.A = fit.B = fit.C = fit.tau1 = Estimate{};
+  fit.message = std::move(why);
+}
+
 void fit_log_only(const Series& s, RelaxationFit& fit, const std::string& why) {
   const Eigen::MatrixXd design = log_design(s.t);
   const LinearFit linear = linear_least_squares(design, s.y);
   if (!linear.valid) {
-    fit.status = RelaxationFitStatus::degenerate;
-    fit.message = "the points do not constrain A - C ln t (fewer than two distinct times)";
+    mark_degenerate(fit, "the points do not constrain A - C ln t (fewer than two distinct times)");
     return;
   }
   const Eigen::VectorXd errors = standard_errors(design, linear.cost);
@@ -213,15 +221,14 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
     if (fit.status == RelaxationFitStatus::log_only && lm.converged && std::isfinite(lm.cost) &&
         fit.residual_rms > options.min_exponential_amplitude &&
         fit.residual_rms > options.max_log_rms_over_exponential_rms * exponential_rms) {
-      fit.status = RelaxationFitStatus::degenerate;
-      fit.A = fit.C = Estimate{};
       // (the advice only where the hold ended too soon for a decaying fast mode)
       const bool cut_short = B > 0.0 && fit.t_last < options.min_last_time_over_tau * tau;
-      fit.message =
+      mark_degenerate(
+          fit,
           "no relaxation law resolved: " + why + ", and the log law alone scatters " +
-          number(fit.residual_rms / exponential_rms) + " times more than with the exponential (rms " +
-          number(fit.residual_rms) + " against " + number(exponential_rms) + ")" +
-          (cut_short ? "; a hold of 5 tau1 or more (tau1 about " + number(tau) + " s) resolves it" : "");
+              number(fit.residual_rms / exponential_rms) + " times more than with the exponential (rms " +
+              number(fit.residual_rms) + " against " + number(exponential_rms) + ")" +
+              (cut_short ? "; a hold of 5 tau1 or more (tau1 about " + number(tau) + " s) resolves it" : ""));
     }
     return fit;
   }
@@ -244,14 +251,11 @@ RelaxationFit fit_relaxation(std::span<const double> t, std::span<const double> 
   if (fitted && fit.residual_rms > options.max_residual_rms) {
     // A step at the load cell's noise floor, or a hold the law does not describe: A, B and C would say
     // nothing.
-    fit.status = RelaxationFitStatus::degenerate;
-    fit.exponential_resolved = false;
-    fit.A = fit.B = fit.C = fit.tau1 = Estimate{};
-    fit.message =
-        "no relaxation resolved: the ratio scatters about the law by rms " + number(fit.residual_rms) +
-        " of Ds(0), more than " + number(options.max_residual_rms) +
-        ": the law does not describe these data (a step at the noise floor of the stress, or a hold "
-        "that is not a relaxation)";
+    mark_degenerate(
+        fit, "no relaxation resolved: the ratio scatters about the law by rms " + number(fit.residual_rms) +
+                 " of Ds(0), more than " + number(options.max_residual_rms) +
+                 ": the law does not describe these data (a step at the noise floor of the stress, or "
+                 "a hold that is not a relaxation)");
   }
   return fit;
 }
