@@ -154,4 +154,9 @@ std::string tcp_uri(const std::string& host, std::uint16_t port) {
   return "tcp://" + (ipv6 ? "[" + host + "]" : host) + ":" + std::to_string(port);
 }
 
+bool unbracket_host(std::string& host) {
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  return host.find_first_of("[]") == std::string::npos;
+}
+
 }  // namespace pressrig::wire

@@ -22,6 +22,10 @@ std::string measured_seconds_text(double seconds);
 // "tcp://HOST:PORT", the host in brackets when it is an IPv6 address (RFC 3986): what parse_wire_uri reads
 // back, so that `pressrig sim` prints a URI `pressrig run --press` takes.
 std::string tcp_uri(const std::string& host, std::uint16_t port);
+// The HOST of a tcp://HOST:PORT as written, made the address: an IPv6 one loses its brackets. False when a
+// bracket stands anywhere else.
+bool unbracket_host(std::string& host);
+
 bool parse_number(std::string_view text, double& value);
 bool parse_unsigned(std::string_view text, std::uint64_t& value);
 bool parse_u32(std::string_view text, std::uint32_t& value);

@@ -111,9 +111,7 @@ WireUri parse_wire_uri(const std::string& uri) {
         port == 0 || port > 65535)
       bad(uri, "expected tcp://HOST:PORT with a port in 1..65535");
     parsed.host = authority.substr(0, colon);
-    if (parsed.host.size() >= 2 && parsed.host.front() == '[' && parsed.host.back() == ']')
-      parsed.host = parsed.host.substr(1, parsed.host.size() - 2);
-    else if (parsed.host.find_first_of("[]") != std::string::npos)
+    if (!unbracket_host(parsed.host))
       bad(uri, "an IPv6 host goes in brackets before the port, as tcp://[::1]:5025");
     parsed.port = static_cast<std::uint16_t>(port);
   } else if (base.starts_with("serial:")) {

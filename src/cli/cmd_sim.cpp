@@ -12,6 +12,7 @@
 #include "cli/exit_codes.hpp"
 #include "cli/option_parsing.hpp"
 #include "drivers/wire/frame_listener.hpp"
+#include "drivers/wire/wire_text.hpp"
 #include "drivers/wire/wire_uri.hpp"
 #include "sim/wire_server/frame_session.hpp"
 
@@ -113,8 +114,8 @@ int sim_command(const Args& args, std::ostream& out, std::ostream& err) {
       if (!uri.starts_with("tcp://") || colon == std::string::npos || colon < 6)
         throw UsageError{"--listen \"" + uri + "\": expected tcp://HOST:PORT"};
       host = uri.substr(6, colon - 6);
-      if (host.size() >= 2 && host.front() == '[' && host.back() == ']')  // an IPv6 address, as sim prints it
-        host = host.substr(1, host.size() - 2);
+      if (!wire::unbracket_host(host))  // an IPv6 address in brackets, as sim prints it
+        throw UsageError{"--listen \"" + uri + "\": an IPv6 host goes in brackets, as tcp://[::1]:0"};
       if (const std::string problem = wire::listen_host_problem(host); !problem.empty())
         throw UsageError{"--listen \"" + uri + "\": " + problem};
       const std::string port_text = uri.substr(colon + 1);
