@@ -193,7 +193,9 @@ TEST(DemRunFileWriters, ASecondWriterOfTheSameFileIsRefusedAndTheFirstFinishesIn
   EXPECT_NE(refusal.find("another pressrig run is writing it"), std::string::npos) << refusal;
   EXPECT_EQ(RunFileReader(path).uint64s("/thermo/step"),
             (std::vector<std::uint64_t>{0, 1, 2, 3, 4, 5, 6, 7}));
-  EXPECT_NO_THROW(DemRunFile(path, info));  // the first has ended: the file may be replaced
+  // The first has ended: the file may be replaced, and the new one starts empty.
+  EXPECT_NO_THROW(DemRunFile(path, info));
+  EXPECT_TRUE(RunFileReader(path).uint64s("/thermo/step").empty());
 }
 
 }  // namespace

@@ -385,9 +385,9 @@ TEST(DemSceneParse, TheTimeStepIsJudgedAgainstTheGrainsOwnDensity) {
     ASSERT_EQ(error.diagnostics().size(), 1u);
     const protocol::Diagnostic& d = error.diagnostics()[0];
     EXPECT_EQ(d.pointer, "/time_step");
-    EXPECT_NE(d.message.find("1.97142 Rayleigh times (the grains' shortest t_R, 1.0145e-07 s"),
-              std::string::npos)
-        << d.message;
+    std::ostringstream expected;  // printed as the scene's check prints them, 6 significant digits
+    expected << 2.0e-7 / t_r << " Rayleigh times (the grains' shortest t_R, " << t_r << " s";
+    EXPECT_NE(d.message.find(expected.str()), std::string::npos) << expected.str() << "\n" << d.message;
     EXPECT_NE(d.message.find("grain 1's: r = 0.001 m, density 25 kg/m^3"), std::string::npos) << d.message;
   }
 }

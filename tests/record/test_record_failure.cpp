@@ -46,13 +46,18 @@ int record_onto_a_full_disk(const std::string& path, const std::string& error_pa
       setrlimit(RLIMIT_FSIZE, &cap);
       // The first samples fit under the cap and are flushed (the recorder flushes every 0.25 s) before the
       // rest.
+      // Waited for by what the writer reports, not by a fixed sleep that a loaded machine can outrun.
+      const auto until = [](const auto& done) {
+        for (int waited = 0; waited < 3000 && !done(); ++waited)
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      };
       for (std::uint64_t i = 0; i < flushed_before_full; ++i) recorder->append(synthetic_sample(i));
-      std::this_thread::sleep_for(std::chrono::milliseconds(800));
+      until([&] { return recorder->samples_written() >= flushed_before_full; });
+      std::this_thread::sleep_for(std::chrono::milliseconds(600));  // two flush intervals past their write
       for (std::uint64_t i = flushed_before_full; i < samples; ++i) recorder->append(synthetic_sample(i));
       // append() returns once the rest is queued, not written: HDF5's chunk caches alone hold about 8 MB.
-      // Give the writer several flush intervals to drain the queue and flush, so it meets the cap before any
-      // lift.
-      std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+      // The writer must meet the cap before any lift.
+      until([&] { return !recorder->write_failure().empty(); });
       if (room_at_finish) {
         const rlimit lifted{RLIM_INFINITY, RLIM_INFINITY};
         setrlimit(RLIMIT_FSIZE, &lifted);

@@ -186,7 +186,10 @@ TEST(RunRecorderStrings, LongMessagesAreCutAtACharacterBoundary) {
   const std::string& stored = run.events()[0].message;
   EXPECT_EQ(stored.size(), 254u);  // 255 bytes would split the 128th character
   EXPECT_EQ(stored, long_message.substr(0, 254));
-  EXPECT_EQ(run.attribute("end_message").size(), 1022u);
+  // end_message has 1024 bytes with its terminator: 1023 would split the 512th character
+  const std::string end_message = run.attribute("end_message");
+  EXPECT_EQ(end_message.size(), 1022u);
+  EXPECT_EQ(end_message, (long_message + long_message + long_message).substr(0, 1022));
 }
 
 TEST(RunRecorderErrors, CreateInAMissingDirectoryNamesThePathAndTheSystemsReason) {

@@ -70,6 +70,24 @@ TEST(GranularSpecimen, FastStepShowsTwoStepsSlowStepOnlyTheLogarithm) {
   EXPECT_NEAR(fast[1] - fast[2], 2e-3 * std::log(10.0), 1.5e-3);
   EXPECT_GT(slow[1] - slow[2], 0.3 * 2e-3 * std::log(10.0));
   EXPECT_LT(slow[1] - slow[2], 2e-3 * std::log(10.0) * 1.2);
+  // And to the figure: Boltzmann superposition of the paper's law over the ramp's skeleton-stress increments,
+  // summed directly (the specimen updates its modes recursively), normalised by the stress at the ramp's end.
+  const RelaxationLaw law;
+  const RelaxationSpectrum spectrum(law, "test");
+  const auto expected_drop = [&](double step, double ramp_time) {
+    const long ticks = std::lround(ramp_time / dt);
+    double at_end = 0.0, drop = 0.0;
+    for (long k = 1; k <= ticks; ++k) {
+      const double increment = std::pow(step * static_cast<double>(k) / static_cast<double>(ticks), 1.5) -
+                               std::pow(step * static_cast<double>(k - 1) / static_cast<double>(ticks), 1.5);
+      const double age = static_cast<double>(ticks - k) * dt;  // at the ramp's last tick
+      at_end += increment * spectrum.relaxation(age);
+      drop += increment * (law.paper_form(age + 10.0) - law.paper_form(age + 100.0));
+    }
+    return drop / at_end;
+  };
+  EXPECT_NEAR(fast[1] - fast[2], expected_drop(1.76e-3, 0.18), 0.02 * expected_drop(1.76e-3, 0.18));
+  EXPECT_NEAR(slow[1] - slow[2], expected_drop(1.43e-3, 21.6), 0.02 * expected_drop(1.43e-3, 21.6));
 }
 
 TEST(GranularSpecimen, ElasticSkeletonAndNoTension) {
@@ -79,7 +97,19 @@ TEST(GranularSpecimen, ElasticSkeletonAndNoTension) {
   EXPECT_NEAR(force, modulus * std::pow(1e-3, 1.5) * cup.area, 1e-9 * force);
   EXPECT_NEAR(specimen->tangent_stiffness(), 1.5 * modulus * std::sqrt(1e-3) * cup.area / cup.height, 1.0);
   EXPECT_EQ(specimen->step(-1e-5, dt), 0.0);
-  for (int k = 0; k < 1000; ++k) EXPECT_GE(specimen->step(0.2e-3 * cup.height, dt), 0.0);
+}
+
+// After a long hold the loading has relaxed (to about 0.89 of it), while an unloading acts at once: Boltzmann
+// superposition alone would then pull (0.2e-3 below: s2 - 0.11 s1 < 0 for s2 / s1 = 0.2^1.5). A packing
+// cannot; the force is clamped at zero and comes back as the unloading relaxes too.
+TEST(GranularSpecimen, UnloadingAfterALongHoldNeverPulls) {
+  auto specimen = make_specimen("granular", cup, no_compaction);
+  for (int k = 0; k < 100'000; ++k) specimen->step(1e-3 * cup.height, dt);  // 100 s at 1e-3
+  std::vector<double> after_unloading;
+  for (int k = 0; k < 100'000; ++k) after_unloading.push_back(specimen->step(0.2e-3 * cup.height, dt));
+  EXPECT_EQ(after_unloading.front(), 0.0);
+  for (const double force : after_unloading) ASSERT_GE(force, 0.0);
+  EXPECT_GT(after_unloading.back(), 0.0);
 }
 
 }  // namespace

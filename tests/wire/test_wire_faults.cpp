@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <filesystem>
 #include <thread>
 
 #include "record/run_file.hpp"
@@ -95,12 +97,24 @@ INSTANTIATE_TEST_SUITE_P(
                           FaultCase{"break", {"--break-at", at}, "", 4, "specimen break"})),
     [](const auto& info) { return std::get<0>(info.param) + "_" + std::get<1>(info.param).name; });
 
-TEST(WireFaultsTiming, StalledStreamIsDetectedWithinItsTimeout) {
+// The stall is called once the frame has been silent for the timeout, not before, and is placed at the frame
+// time where the stream stopped. (How much later than the timeout it is called depends on the host's load, so
+// that is not asserted.)
+TEST(WireFaultsTiming, StalledStreamIsCalledAfterItsTimeoutAtTheFrameTimeItStopped) {
   FaultRun result;
   run_with_fault("tcp", FaultCase{"stall", {"--stall-at", at}, "?stall=0.5", 4, "stream stalled"}, result);
-  EXPECT_EQ(result.run.exit_code, 4);
-  EXPECT_GT(result.run.seconds, 0.5);
-  EXPECT_LT(result.run.seconds, 10.0);
+  ASSERT_EQ(result.run.exit_code, 4) << result.run.out << result.run.err;
+  const std::string said = "nothing from the frame for ";
+  const std::size_t where = result.run.out.find(said);
+  ASSERT_NE(where, std::string::npos) << result.run.out;
+  double silent = 0.0, frame_time = 0.0;
+  ASSERT_EQ(std::sscanf(result.run.out.c_str() + where + said.size(), "%lf s after frame time %lf s", &silent,
+                        &frame_time),
+            2)
+      << result.run.out;
+  EXPECT_GE(silent, 0.5);
+  EXPECT_GT(frame_time, fault_time - 0.2);
+  EXPECT_LT(frame_time, fault_time + 0.2);
   std::remove(result.file.c_str());
 }
 
@@ -131,6 +145,8 @@ TEST(WireFaultsTiming, RepliesLaterThanTheTimeoutFailTheLinkBeforeAnyFile) {
   run_with_fault("tcp", FaultCase{"delay", {"--delay-replies", "1"}, "?timeout=0.2", 4, ""}, result);
   EXPECT_EQ(result.run.exit_code, 4) << result.run.out << result.run.err;
   EXPECT_NE(result.run.err.find("no reply to HELLO"), std::string::npos) << result.run.err;
+  std::error_code none;
+  EXPECT_FALSE(std::filesystem::exists(result.file, none)) << result.file;
 }
 
 TEST(WireLink, NobodyListeningIsAPressFailure) {

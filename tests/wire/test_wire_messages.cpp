@@ -171,7 +171,10 @@ TEST(WireMessages, SampleEventClockAndRepliesRoundTrip) {
   ASSERT_EQ(line.type, FrameLine::Type::sample);
   EXPECT_EQ(line.sample.sequence, sample.sequence);
   EXPECT_TRUE(same_bits(line.sample.time, sample.time));
+  EXPECT_TRUE(same_bits(line.sample.position, sample.position));
+  EXPECT_TRUE(same_bits(line.sample.load, sample.load));
   EXPECT_TRUE(same_bits(line.sample.strain, sample.strain));
+  EXPECT_TRUE(same_bits(line.sample.setpoint, sample.setpoint));
   EXPECT_EQ(line.sample.mode, frame::ControlMode::strain);
   EXPECT_EQ(line.sample.tag, 4u);
 
@@ -185,8 +188,23 @@ TEST(WireMessages, SampleEventClockAndRepliesRoundTrip) {
   ASSERT_EQ(decode_frame_line(through_the_wire(encode(event)), line, detail), DecodeStatus::ok) << detail;
   ASSERT_EQ(line.type, FrameLine::Type::event);
   EXPECT_EQ(line.event.kind, event.kind);
+  EXPECT_TRUE(same_bits(line.event.time, event.time));
+  EXPECT_EQ(line.event.tag, 2u);
   EXPECT_EQ(line.event.limit_id, 17u);
+  EXPECT_TRUE(same_bits(line.event.value, event.value));
   EXPECT_EQ(line.event.message, event.message);
+
+  frame::FrameEvent done;
+  done.kind = frame::FrameEventKind::segment_done;
+  done.time = 7.125;
+  done.tag = 3;
+  done.segment_end = frame::SegmentEnd::condition;
+  ASSERT_EQ(decode_frame_line(through_the_wire(encode(done)), line, detail), DecodeStatus::ok) << detail;
+  ASSERT_EQ(line.type, FrameLine::Type::event);
+  EXPECT_EQ(line.event.kind, frame::FrameEventKind::segment_done);
+  EXPECT_TRUE(same_bits(line.event.time, done.time));
+  EXPECT_EQ(line.event.tag, 3u);
+  EXPECT_EQ(line.event.segment_end, frame::SegmentEnd::condition);
 
   ASSERT_EQ(decode_frame_line(through_the_wire(encode_clock(0.30000000000000004)), line, detail),
             DecodeStatus::ok);
@@ -203,13 +221,20 @@ TEST(WireMessages, SampleEventClockAndRepliesRoundTrip) {
 
   Reply ident;
   ident.id = 2;
-  frame::FrameIdentity identity{"pressrig", "sim frame", "SIM 0001", "1.0", 3e5, 0.1, 0.01, 1000, 1000};
+  frame::FrameIdentity identity{"pressrig", "sim frame", "SIM 0001", "1.0", 3e5, 0.1, 0.01, 1000, 500};
   ident.fields = identity_fields(identity);
   ASSERT_EQ(decode_frame_line(through_the_wire(encode(ident)), line, detail), DecodeStatus::ok) << detail;
   frame::FrameIdentity back;
   ASSERT_TRUE(identity_from_fields(line.reply.fields, back, detail)) << detail;
+  EXPECT_EQ(back.vendor, "pressrig");
+  EXPECT_EQ(back.model, "sim frame");
   EXPECT_EQ(back.serial, "SIM 0001");
+  EXPECT_EQ(back.firmware, "1.0");
   EXPECT_EQ(back.load_capacity, 3e5);
+  EXPECT_EQ(back.stroke, 0.1);
+  EXPECT_EQ(back.max_speed, 0.01);
+  EXPECT_EQ(back.servo_rate, 1000.0);
+  EXPECT_EQ(back.max_stream_rate, 500.0);
 }
 
 // The frame's free text reaches the terminal and the run file: whatever bytes a press escapes into an event's
