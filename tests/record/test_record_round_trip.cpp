@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <cmath>
 #include <fstream>
+#include <map>
+#include <string>
 
+#include "record/h5_attributes.hpp"
 #include "record/run_file.hpp"
 #include "record_fixtures.hpp"
 
@@ -25,6 +29,53 @@ void expect_sample_row(const SampleColumns& columns, std::size_t row, std::uint6
   EXPECT_EQ(columns.setpoint[row], expected.setpoint);
   EXPECT_EQ(columns.stage[row], expected.stage);
   EXPECT_EQ(columns.sequence[row], expected.sequence);
+}
+
+// docs/file-format.md's tables of /sample and /data: what a reader that knows nothing of pressrig (HDFView,
+// MATLAB, a NeXus tool) takes each number to be.
+TEST(RunRecorderRoundTrip, EveryDatasetCarriesTheUnitsTheFormatDocumentGives) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("units.h5");
+  {
+    auto recorder = RunRecorder::create(path, compaction_plan(), run_metadata());
+    for (std::uint64_t i = 0; i < 10; ++i) recorder->append(synthetic_sample(i));
+    std::string error;
+    ASSERT_TRUE(recorder->finish(EndStatus::completed, "done", error)) << error;
+  }
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const auto attributes_of = [&](const std::string& name) {
+    const hid_t object = H5Oopen(file, name.c_str(), H5P_DEFAULT);
+    EXPECT_GE(object, 0) << name;
+    if (object < 0) return std::map<std::string, std::string>{};
+    auto attributes = h5::read_attributes(object, name);
+    H5Oclose(object);
+    return attributes;
+  };
+  const std::map<std::string, std::string> documented = {
+      {"/sample/cup_diameter", "m"}, {"/sample/height", "m"},       {"/sample/grain_diameter", "m"},
+      {"/sample/mass", "kg"},        {"/sample/density", "kg/m^3"}, {"/sample/area", "m^2"},
+      {"/data/time", "s"},           {"/data/position", "m"},       {"/data/load", "N"},
+      {"/data/stress", "Pa"},        {"/data/strain", "1"},         {"/data/stage", "1"},
+      {"/data/sequence", "1"}};
+  for (const auto& [name, units] : documented) {
+    const auto attributes = attributes_of(name);
+    EXPECT_EQ(attributes.count("units") ? attributes.at("units") : "(none)", units) << name;
+    if (name.rfind("/data/", 0) == 0) EXPECT_FALSE(attributes.count("long_name") == 0) << name;
+  }
+  // The setpoint's unit is the frame mode's, which the rows' stages say: the attribute names each.
+  const auto setpoint = attributes_of("/data/setpoint");
+  ASSERT_TRUE(setpoint.count("units"));
+  for (const char* unit : {"m (position)", "N (load", "1 (strain)"})
+    EXPECT_NE(setpoint.at("units").find(unit), std::string::npos) << setpoint.at("units");
+  EXPECT_EQ(attributes_of("/events").at("time_units"), "s");
+  const auto plan = attributes_of("/plan");
+  for (const char* field : {"target_units", "rate_units", "mean_units", "amplitude_units", "frequency_units",
+                            "cycles_units", "duration_units", "sample_rate_units", "stream_rate_units"})
+    EXPECT_TRUE(plan.count(field)) << field;
+  EXPECT_EQ(plan.at("frequency_units"), "Hz");
+  EXPECT_EQ(plan.at("duration_units").substr(0, 2), "s ") << plan.at("duration_units");  // "s (NaN = ...)"
+  H5Fclose(file);
 }
 
 TEST(RunRecorderRoundTrip, SamplesEventsPlanAndSampleBlockReadBackExactly) {
