@@ -165,6 +165,17 @@ class RunEngine::Session {
                nullptr);
       return;
     }
+    // Nor may a sample move the run on by more than the next stage (current_stage_ + 1 wraps to 0 before the
+    // first): a press that tagged a sample with the last stage's tag mid-run, then said that stage was done,
+    // ended a 7-stage run "completed" after 1.45 s.
+    const bool this_or_next = sample.tag == current_stage_ || sample.tag == current_stage_ + 1;
+    if (!this_or_next && !(sample.tag == safe_ending && phase_ != Phase::running)) {
+      distrust("the press sent sample " + std::to_string(sample.sequence) + " with segment tag " +
+                   std::to_string(sample.tag) + " while segment " + stage_tag_text(current_stage_) +
+                   " ran (stages run in order, one after another)",
+               nullptr);
+      return;
+    }
     ++outcome_.samples_streamed;
     outcome_.frame_time = sample.time;
     last_sample_ = sample;
@@ -225,6 +236,10 @@ class RunEngine::Session {
     keep(tail);
   }
 
+  static std::string stage_tag_text(std::uint32_t tag) {
+    return tag == std::numeric_limits<std::uint32_t>::max() ? "none" : std::to_string(tag);
+  }
+
   // A segment's start or end that is not the next one queued, or not the one running, is a frame that has
   // lost track of its queue (or a press that would end the run by saying its last stage is done).
   std::string out_of_order(const frame::FrameEvent& event) const {
@@ -241,11 +256,9 @@ class RunEngine::Session {
       what = "ended segment " + std::to_string(tag);
     }
     if (what.empty()) return what;
-    const std::string running =
-        current_stage_ == std::numeric_limits<std::uint32_t>::max() ? "none" : std::to_string(current_stage_);
-    return "the press reported it " + what + " while segment " + running + " ran (the stages are tags 0 to " +
-           std::to_string(safe_ending - 1) + ", run in order, a safe ending " + std::to_string(safe_ending) +
-           ")";
+    return "the press reported it " + what + " while segment " + stage_tag_text(current_stage_) +
+           " ran (the stages are tags 0 to " + std::to_string(safe_ending - 1) +
+           ", run in order, a safe ending " + std::to_string(safe_ending) + ")";
   }
 
   void handle_event(const frame::FrameEvent& event) {

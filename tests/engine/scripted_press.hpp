@@ -29,6 +29,7 @@ class ScriptedPress : public Press {
   double frame_limit_trip_at = INFINITY;
   double watchdog_at = INFINITY;              // the frame holds: it heard nothing from the host
   double stray_tag_at = INFINITY;             // from then on, samples carry a tag that was never queued
+  std::uint32_t stray_tag = 4294967295u;      // ... this one (a queued stage's, out of turn, if set so)
   double clock_back_at = INFINITY;            // the sample due then is stamped clock_back_by early
   double clock_back_by = 1.0;
   double stray_done_at = INFINITY;  // then a segment_done for stray_done_tag, out of turn
@@ -214,7 +215,7 @@ class ScriptedPress : public Press {
     sample.load = load_at(time_);
     sample.position = 1e-4 * time_;
     sample.strain = sample.position / (geometry_.height > 0 ? geometry_.height : 1.0);
-    sample.tag = time_ >= stray_tag_at ? 4294967295u : tag;
+    sample.tag = time_ >= stray_tag_at ? stray_tag : tag;
     out.samples.push_back(sample);
   }
 

@@ -293,6 +293,20 @@ TEST_F(EngineFixture, ASampleOfASegmentNeverQueuedFailsTheRun) {
   for (const auto& sample : observer.samples) EXPECT_LE(sample.stage, 2u);
 }
 
+// A queued stage's tag out of turn is no better: a press that tagged samples of the first of three stages
+// with the last one's, then said the last was done, ended the run "completed" at 1.45 s.
+TEST_F(EngineFixture, ASampleOfAStageOutOfTurnFailsTheRun) {
+  press.stray_tag_at = 1.45;
+  press.stray_tag = 2;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0), hold_stage(1, 5.0), hold_stage(2, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("with segment tag 2 while segment 0 ran"), std::string::npos)
+      << outcome.message;
+  ASSERT_FALSE(observer.samples.empty());
+  EXPECT_LT(observer.samples.back().time, 1.45);
+  for (const auto& sample : observer.samples) EXPECT_EQ(sample.stage, 0u);
+}
+
 // A press that says the last stage is done while the first runs does not end the run as completed: a
 // segment's end or start out of turn is a frame that has lost its queue.
 TEST_F(EngineFixture, ASegmentEndedOutOfTurnFailsTheRun) {
