@@ -508,21 +508,14 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
       result.stopped = true;
       break;
     }
-    std::uint64_t target = last;
-    for (std::uint64_t every : {s.thermo_every, s.trajectory_every, s.contacts_every, s.check_every,
-                                s.box_control.active() ? s.box_control_every : 0})
-      target = std::min(target, next_multiple(every));
-    // and often enough for a stop request to be heard, however far apart the scene's events are: at most
-    // 1e7 particle-steps (about half a second on one core), or 10 steps, so that a huge system does not pay
-    // a run's own first and last passes at every step
-    target = std::min(target, step + std::max<std::uint64_t>(
-                                         10, 10'000'000 / std::max<std::size_t>(1, sys.particles().size())));
-    sys.run(target - step);
-    step = target;
+    // The box changes at the start of a step, from the stress of the forces the last step ended with, so that
+    // the forces this step ends with, its rows and a state saved after it, are those of the new box. (Changed
+    // after the step instead, a row's stress was of the box before: a one-step strain's row, and the first
+    // row of a hold continued from its state, showed the unstrained stress to the bit.)
     if (s.box_control.active() && step % s.box_control_every == 0) {
       const BoxChange change =
           s.box_control.apply(sys, static_cast<double>(s.box_control_every) * settings.time_step);
-      if (!change.ok()) {  // the box is as it was: this step's rows are of a box the grains fit in
+      if (!change.ok()) {  // the box is as it was, and so are this step's rows (written at its end)
         const std::string axis = axis_name(static_cast<std::size_t>(change.short_axis));
         std::ostringstream what;
         what << "DEM blow-up at step " << step << " (t = " << sys.time() << " s): ";
@@ -538,10 +531,20 @@ SceneResult run_scene(const Scene& s, Packing packing, const SceneCallbacks& cb)
                << ". Its strain rate or stress target compresses it more than its grains allow";
         }
         result.stability = {StabilityStatus::runaway_box, step, what.str()};
-        report(step);
         break;
       }
     }
+    std::uint64_t target = last;
+    for (std::uint64_t every : {s.thermo_every, s.trajectory_every, s.contacts_every, s.check_every,
+                                s.box_control.active() ? s.box_control_every : 0})
+      target = std::min(target, next_multiple(every));
+    // and often enough for a stop request to be heard, however far apart the scene's events are: at most
+    // 1e7 particle-steps (about half a second on one core), or 10 steps, so that a huge system does not pay
+    // a run's own first and last passes at every step
+    target = std::min(target, step + std::max<std::uint64_t>(
+                                         10, 10'000'000 / std::max<std::size_t>(1, sys.particles().size())));
+    sys.run(target - step);
+    step = target;
     if (step % s.check_every == 0 || step == last) result.stability = monitor.check(sys);
     report(step);
   }

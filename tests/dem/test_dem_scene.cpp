@@ -430,16 +430,60 @@ TEST(Scene, ABoxShrunkBelowWhatItsGrainsNeedEndsTheRunAtItsStep) {
   const SceneResult r = run_scene(s, cb);
   ASSERT_EQ(r.stability.status, StabilityStatus::runaway_box) << r.stability.message;
   const double minimum = 2.0 * (2.0 * 1e-4 + s.skin_radii * 1e-4);  // 0.44 mm
-  // L = 1 mm exp(-20000 t) reaches it after 4105 steps; the box control acts every 10
-  EXPECT_EQ(r.steps_done, 4110u);
+  // L = 1 mm exp(-20000 t) reaches it after 4105 steps; the box control acts every 10, at the start of a
+  // step: at step 4100 it would set the box of step 4110
+  EXPECT_EQ(r.steps_done, 4100u);
   EXPECT_EQ(r.stability.step, r.steps_done);
-  ASSERT_EQ(rows.size(), 412u);  // steps 0 to 4110: the failing step's row too
+  ASSERT_EQ(rows.size(), 411u);  // steps 0 to 4100: the failing step's row too
   EXPECT_EQ(rows.back().step, r.steps_done);
   EXPECT_GT(rows.back().box_length.x(), minimum);  // the box the grains were run in, not the one refused
   EXPECT_LT(rows.back().box_length.x(), 1.001 * minimum);
-  for (const char* part : {"step 4110", "shrink periodic axis x to 0.0004396 m", "needs more than 0.00044 m",
+  for (const char* part : {"step 4100", "shrink periodic axis x to 0.0004396 m", "needs more than 0.00044 m",
                            "r = 0.0001 m", "skin, 2e-05 m", "kept at 0.0004404 m"})
     EXPECT_NE(r.stability.message.find(part), std::string::npos) << part << " in: " << r.stability.message;
+}
+
+// A one-step strain's row shows the strained grains' stress: the box changes at the start of the step, before
+// the step's forces are evaluated. A simple cubic lattice, frictionless and undamped, whose every grain's
+// forces cancel (it does not move), so its stress is Hertz's in closed form: sigma_zz = N F(d_z) a_z / V.
+TEST(Scene, AOneStepStrainsRowHasTheStrainedStress) {
+  constexpr double r = 1e-4, closeness = 1e-3, strain = 1e-3;
+  constexpr int n = 4;
+  const double spacing = 2.0 * r * (1.0 - closeness);
+  Scene s;
+  s.particles.kind = ParticleSource::Kind::listed;
+  s.particles.box.hi = Vec3::Constant(n * spacing);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k)
+        s.particles.grains.push_back(
+            {spacing * Vec3(i + 0.5, j + 0.5, k + 0.5), r, Vec3::Zero(), Vec3::Zero(), -1});
+  s.contact.friction = 0.0;
+  s.time_step = 1e-8;
+  s.steps = 1;
+  s.thermo_every = 1;
+  s.box_control.axes[2] = {AxisMode::strain_rate, std::log(1.0 - strain) / s.time_step, 0.0};
+  s.box_control.max_strain_rate = 1e6;
+  s.box_control_every = 1;
+  std::vector<ThermoRow> rows;
+  SceneCallbacks cb;
+  cb.thermo = [&](const ThermoRow& row) { rows.push_back(row); };
+  const SceneResult result = run_scene(s, cb);
+  ASSERT_TRUE(result.stability.ok()) << result.stability.message;
+  ASSERT_EQ(rows.size(), 2u);
+  const Material& m = s.material;
+  const double e_star = m.youngs_modulus() / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+  const auto hertz = [&](double overlap) {
+    return 4.0 / 3.0 * e_star * std::sqrt(0.5 * r) * std::pow(overlap, 1.5);
+  };
+  const auto sigma_zz = [&](double a_z) {
+    const double volume = std::pow(n * spacing, 2) * n * a_z;
+    return n * n * n * hertz(2.0 * r - a_z) * a_z / volume;
+  };
+  EXPECT_NEAR(rows[0].normal_stress.z(), sigma_zz(spacing), 1e-9 * sigma_zz(spacing));
+  const double strained = sigma_zz(spacing * (1.0 - strain));  // about 2.9 times the first
+  EXPECT_NEAR(rows[1].normal_stress.z(), strained, 1e-6 * strained);
+  EXPECT_NEAR(rows[1].box_length.z(), n * spacing * (1.0 - strain), 1e-12 * n * spacing);
 }
 
 // `pressrig dem` reads a particle file once: the packing it built and checked is the one run_scene runs.
