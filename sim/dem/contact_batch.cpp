@@ -61,7 +61,7 @@ template <bool with_paper_damping>
     sz = sz * restore - increment * tz;
     double fx = sx - damping.tangential * tx, fy = sy - damping.tangential * ty,
            fz = sz - damping.tangential * tz;
-    const double cap = friction * std::abs(fn);
+    const double cap = MindlinTangential::coulomb_cap(friction, fn);
     const double total_sq = fx * fx + fy * fy + fz * fz;
     const bool slipping = MindlinTangential::slips(total_sq, cap);
     const double scale = MindlinTangential::slip_scale(total_sq, cap);

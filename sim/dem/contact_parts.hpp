@@ -93,6 +93,13 @@ struct MindlinTangential {
   // friction the flag says only whether the force's round-off was 0; DemSystem::for_each_contact reports
   // such a contact as sliding (at its cap of 0), which costs the force loop nothing (here, 4 %).
   static bool slips(double total_sq, double cap) { return total_sq > cap * cap; }
+  // mu |F_n|, and 0 where F_n is 0 whatever mu: at the end of a damped collision the damping can cancel the
+  // elastic force (clamped at 0 then), and mu = infinity would give inf * 0 = NaN, a cap no force exceeds:
+  // the contact kept its whole spring with no normal force, where any finite mu, however large, gives none.
+  static double coulomb_cap(double friction, double normal_force) {
+    const double magnitude = std::abs(normal_force);
+    return magnitude > 0.0 ? friction * magnitude : 0.0;
+  }
   static double slip_scale(double total_sq, double cap) {
     const double scaled = cap / std::sqrt(total_sq);
     return slips(total_sq, cap) ? scaled : 1.0;
@@ -108,7 +115,7 @@ struct MindlinTangential {
     spring *= rotation_factor(before, spring.squaredNorm(), off_plane);
     spring -= (stiffness_factor * g.contact_radius * dt) * g.tangential_velocity;
     Vec3 total = spring - damping_coefficient * g.tangential_velocity;
-    const double cap = friction * std::abs(normal_force);
+    const double cap = coulomb_cap(friction, normal_force);
     const double total_sq = total.squaredNorm();
     sliding = slips(total_sq, cap) ? 1 : 0;
     if (sliding) {

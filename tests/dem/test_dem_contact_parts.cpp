@@ -114,6 +114,22 @@ TEST(ContactParts, FrictionlessAndNoSlipLimits) {
   EXPECT_GT(f.norm(), 100.0);  // far beyond mu * F_n = 1 N for any mu of order one
 }
 
+// With no normal force (a damped collision's end, where the damping cancels the elastic force and the law
+// clamps it at 0) there is no friction to hold a spring, whatever mu: mu = infinity is the limit of large mu.
+TEST(ContactParts, NoNormalForceHoldsNoTangentialForceEvenWithoutSlipLimit) {
+  const ContactGeometry g = geometry(1e-6, 5e-5, 1e-8, Vec3(1.0, 0.0, 0.0));
+  for (const double mu : {1e12, std::numeric_limits<double>::infinity()}) {
+    MindlinTangential t{8.0e10, mu};
+    TangentialHistory h;
+    h.elastic_force = Vec3(0.0, 2.0, 0.0);  // a spring loaded while the contact was pressed
+    std::uint8_t sliding = 0;
+    const Vec3 f = t.force(g, 1e-3, 0.0, 1e-8, h, sliding);
+    EXPECT_EQ(f, Vec3::Zero()) << "mu " << mu;
+    EXPECT_EQ(sliding, 1) << "mu " << mu;
+    EXPECT_TRUE(h.elastic_force.allFinite()) << "mu " << mu;
+  }
+}
+
 TEST(ContactParts, DampingConventions) {
   const ContactGeometry g = geometry(4e-6, 5e-5, 2e-8);
   // paper: f = -gamma xi^(1/2) xi_dot with xi = d/2  =>  c = gamma (d/2)^(1/2) / 2
