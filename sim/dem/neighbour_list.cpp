@@ -14,11 +14,16 @@ void wrap_into_box(ParticleSystem& p, const Box& box) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
       if (!box.periodic[k]) continue;
-      const double crossings = std::floor((p.position[i][k] - box.lo[k]) / length[k]);
+      double crossings = std::floor((p.position[i][k] - box.lo[k]) / length[k]);
       if (crossings != 0.0) {
         p.position[i][k] -= crossings * length[k];
-        // floating-point edge: x - lo == L after the shift
-        if (p.position[i][k] >= box.hi[k]) p.position[i][k] = box.lo[k];
+        // Floating-point edge: the shift rounded to hi (a grain within half an ulp below lo, shifted up by
+        // L): the grain is at the next image's lo, one crossing fewer, or its unwrapped position is off by L
+        // and its pairs' images no longer match their history.
+        if (p.position[i][k] >= box.hi[k]) {
+          p.position[i][k] = box.lo[k];
+          crossings += 1.0;
+        }
         p.image[i][k] += static_cast<std::int32_t>(crossings);
       }
     }

@@ -47,6 +47,33 @@ void drive(DemSystem& system, int steps, bool upper_faster = false) {
   }
 }
 
+// A grain within half an ulp below the box's lo is shifted by L onto hi, which is lo's image: it is put at
+// lo, and its image count must say it has not crossed, or its unwrapped position is off by a whole box.
+TEST(History, AGrainJustBelowTheBoxIsWrappedOntoLoWithoutACrossing) {
+  DemSystem system = sheared_pair(Vec3::Constant(5e-4), 1e-3, 2e-5);
+  ParticleSystem& g = system.mutable_particles();
+  g.position[0].x() = std::nextafter(0.0, -1.0);  // lo - 5e-324
+  system.refresh();                               // rebuilds the list, wrapping the grain into the box
+  const Vec3 length = system.box().length();
+  EXPECT_EQ(system.particles().position[0].x(), 0.0);
+  EXPECT_EQ(system.particles().image[0][0], 0);
+  EXPECT_NEAR(system.particles().unwrapped(0, length).x(), 0.0, 1e-15);
+}
+
+// set_box keeps the rule the constructor checks: an axis too short for a grain's two images is refused.
+TEST(History, ABoxTooShortForItsGrainsIsRefusedBySetBox) {
+  DemSystem system = sheared_pair(Vec3::Constant(5e-4), 1e-3, 2e-5);
+  Box shorter = system.box();
+  shorter.hi.x() = 1.5 * (2.0 * kRadius + 2e-5);  // below 2 (2 r + skin)
+  try {
+    system.set_box(shorter, false);
+    FAIL() << "accepted a periodic axis of " << shorter.hi.x() << " m";
+  } catch (const std::invalid_argument& refused) {
+    EXPECT_NE(std::string(refused.what()).find("periodic axis 0"), std::string::npos) << refused.what();
+  }
+  EXPECT_EQ(system.box().hi.x(), 1e-3);  // kept
+}
+
 struct ContactSnapshot {
   Vec3 force = Vec3::Zero();
   Vec3 normal = Vec3::UnitZ();
