@@ -210,6 +210,10 @@ void DemSystem::set_time_step(double dt) {
 
 void DemSystem::set_box(const Box& box, bool remap) {
   box.validate();
+  // As at construction: a periodic axis no longer than 2 (2 r_max + skin) lets the list hold two images of
+  // one partner, and the contact would be counted twice. (BoxControl::apply checks this before it calls.)
+  const auto& radii = particles_.radius;
+  if (!radii.empty()) box.check_periodic_room(*std::max_element(radii.begin(), radii.end()), settings_.skin);
   if (remap) {
     const Vec3 old_lo = box_.lo;
     const Vec3 scale = box.length().cwiseQuotient(box_.length());

@@ -120,6 +120,8 @@ class DemSystem {
 
   const Box& box() const { return box_; }
   // Changes the box; with `remap` grains move affinely with it (strain control, as LAMMPS deform remap x).
+  // Throws std::invalid_argument (and keeps the box) when the box is invalid or a periodic axis is too short
+  // for the largest grain with the skin (Box::check_periodic_room).
   void set_box(const Box& box, bool remap);
   const std::vector<Wall>& walls() const { return walls_; }
   std::vector<Wall>& mutable_walls() { return walls_; }  // move walls or append new ones between steps
