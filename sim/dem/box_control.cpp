@@ -15,6 +15,11 @@ void BoxControl::validate() const {
   for (const auto& a : axes)
     if (!std::isfinite(a.strain_rate) || !std::isfinite(a.target_stress))
       throw std::invalid_argument("BoxControl: strain rates and target stresses must be finite");
+  for (const auto& a : axes)
+    if (a.mode == AxisMode::stress && a.target_stress < 0.0)
+      throw std::invalid_argument(
+          "BoxControl: a target stress must be >= 0 (compression is positive): grains without cohesion "
+          "cannot be held in tension");
   // every stress axis follows the one pressure: different targets could never all be met
   const AxisControl* first = nullptr;
   for (const auto& a : axes) {

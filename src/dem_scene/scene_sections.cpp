@@ -392,6 +392,9 @@ void read_axis(SceneFields f, dem::AxisControl& axis) {
     f.error("strain_rate", "applies to mode strain_rate only");
   f.require("strain_rate", std::isfinite(axis.strain_rate), "must be finite");
   f.require("target_stress", std::isfinite(axis.target_stress), "must be finite");
+  // (a box servoed to tension grows until its grains part, and the run never meets the target)
+  f.require("target_stress", !(axis.target_stress < 0.0),
+            "must be >= 0 (compression is positive): grains without cohesion cannot be held in tension");
 }
 
 // An isotropic servo drives every stress axis by the one pressure: different targets could not all be met,

@@ -254,6 +254,15 @@ TEST(DemSceneParse, StressModeNeedsItsTarget) {
       "/box_control/axes/2/target_stress", "needs target_stress", "{ \"mode\": \"stress\" }");
 }
 
+// A servo to tension was run: the box grew until the grains parted (pressure 0.05 Pa), exit 0.
+TEST(DemSceneParse, ATensileStressTargetIsRefused) {
+  expect_problem(
+      replaced(
+          valid_scene, R"("steps": 20)",
+          R"("steps": 20, "box_control": { "axes": [ { "mode": "fixed" }, { "mode": "fixed" }, { "mode": "stress", "target_stress": "-1 kPa" } ] })"),
+      "/box_control/axes/2/target_stress", "cannot be held in tension", "\"-1 kPa\"");
+}
+
 // Keys that do not apply are errors (dem.md): the stress servo's, without a stress axis, had been taken in
 // silence, as had an axis without a mode and a comment that is not text.
 TEST(DemSceneParse, TheStressServosKeysWithoutAStressAxisAreRefused) {
