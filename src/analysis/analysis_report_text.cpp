@@ -44,9 +44,9 @@ void write_relaxations(std::ostream& out, const RunAnalysis& analysis) {
       if (f.exponential_resolved) out << "  tau1 = " << estimate(f.tau1, "%.3g") << " s";
       out << "\n";
       out << "    rms " << value(f.residual_rms, "%.2g") << ", " << f.points << " log-spaced points from "
-          << f.usable_samples << " samples (" << f.early_samples
-          << " during the step left out), t = " << value(f.t_first, "%.3g") << " .. "
-          << value(f.t_last, "%.4g") << " s\n";
+          << f.usable_samples << " samples (" << f.early_samples << " within the step's duration, "
+          << value(r.step_duration, "%.3g") << " s, after its end left out), t = " << value(f.t_first, "%.3g")
+          << " .. " << value(f.t_last, "%.4g") << " s\n";
     } else {
       out << "no fit\n";
     }
@@ -67,11 +67,19 @@ void write_compactions(std::ostream& out, const RunAnalysis& analysis) {
     }
     out << ", " << value(c.frequency) << " Hz, " << c.height.t.size() << " cycle averages over "
         << value(c.duration) << " s\n";
-    if (!std::isnan(c.measured_amplitude)) {  // what the frame did, in the column's unit
+    if (!std::isnan(c.measured_amplitude)) {  // what the frame did, in the unit the stage was given in
       const bool force = c.control == "load" || c.control == "stress";
-      out << "    measured: amplitude " << value(c.measured_amplitude) << (force ? " N" : "") << ", mean "
-          << value(c.measured_mean) << (force ? " N" : "") << ", " << value(c.samples_per_cycle, "%.3g")
-          << " samples per cycle\n";
+      out << "    measured: ";
+      if (c.control == "stress" && !std::isnan(c.stress_amplitude) && c.amplitude > 0.0) {
+        // the load columns as stress, by the ratio the plan converted the stress with (the sample area)
+        const double per_newton = c.stress_amplitude / c.amplitude * 1e-6;
+        out << "amplitude " << value(c.measured_amplitude * per_newton) << " MPa, mean "
+            << value(c.measured_mean * per_newton) << " MPa";
+      } else {
+        out << "amplitude " << value(c.measured_amplitude) << (force ? " N" : "") << ", mean "
+            << value(c.measured_mean) << (force ? " N" : "");
+      }
+      out << ", " << value(c.samples_per_cycle, "%.3g") << " samples per cycle\n";
     }
     const LogSlope& s = c.slope;
     if (s.status == LogSlopeStatus::ok) {

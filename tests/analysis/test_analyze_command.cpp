@@ -154,6 +154,12 @@ TEST_F(AnalyzeCommand, ReportsFitsSlopesAndVolumeFraction) {
   EXPECT_NE(text.find("fit ok"), std::string::npos) << text;
   EXPECT_NE(text.find("m per e-fold"), std::string::npos) << text;
   EXPECT_NE(text.find("volume fraction 0.60"), std::string::npos) << text;  // 0.6 / (1 - 0.01) = 0.606
+  // A stress cycle's measured amplitude and mean in the unit it was given in, not in newtons beside MPa.
+  EXPECT_NE(text.find("measured: amplitude 0.5 MPa, mean 0.5 MPa"), std::string::npos) << text;
+  // The samples left out are the hold's first 0.18 s (t < T after the step's end), not the step's own:
+  // t = 1e-2 10^(k/20) < 0.18 s for k = 0 .. 25.
+  EXPECT_NE(text.find("(26 within the step's duration, 0.18 s, after its end left out)"), std::string::npos)
+      << text;
 
   ASSERT_EQ(run({path("run.h5"), "--json"}), exit_ok) << err_.str();
   const nlohmann::json json = nlohmann::json::parse(out_.str());
