@@ -106,8 +106,8 @@ CorrelationPoint correlate(const Snapshot& at_wait, const Snapshot& later) {
 
 }  // namespace
 
-std::vector<SlidingCorrelation> sliding_correlations(const ContactColumns& contacts,
-                                                     double perturbation_time) {
+std::vector<SlidingCorrelation> sliding_correlations(const ContactColumns& contacts, double perturbation_time,
+                                                     std::size_t min_sliding) {
   std::vector<Snapshot> snapshots = split_by_step(contacts);
   std::vector<std::size_t> ambiguous;
   for (Snapshot& snapshot : snapshots) ambiguous.push_back(drop_ambiguous(snapshot));
@@ -119,24 +119,32 @@ std::vector<SlidingCorrelation> sliding_correlations(const ContactColumns& conta
     c.step = wait.step;
     c.contacts = wait.states.size();
     c.ambiguous = ambiguous[w];
-    std::size_t sliding = 0;
-    for (const auto& state : wait.states) sliding += state.second > 0;
-    c.sliding_fraction = c.contacts ? static_cast<double>(sliding) / static_cast<double>(c.contacts) : nan;
+    for (const auto& state : wait.states) c.sliding += state.second > 0;
+    c.sliding_fraction = c.contacts ? static_cast<double>(c.sliding) / static_cast<double>(c.contacts) : nan;
+    if (c.sliding < min_sliding) {
+      c.fit.message = too_few_sliding_message(c.sliding);
+      out.push_back(std::move(c));
+      continue;
+    }
     std::vector<double> lags, values;
     for (std::size_t later = w; later < snapshots.size(); ++later) {
       c.points.push_back(correlate(wait, snapshots[later]));
       lags.push_back(c.points.back().lag);
       values.push_back(c.points.back().normalized);
     }
-    if (sliding >= min_sliding_contacts_to_fit) {
-      c.fit = fit_stretched_exponential(lags, values);
-    } else {
-      c.fit.message = "only " + std::to_string(sliding) + " contacts slide at t_w, too few to fit (at least " +
-                      std::to_string(min_sliding_contacts_to_fit) + ")";
-    }
+    c.fit = c.sliding >= min_sliding_contacts_to_fit
+                ? fit_stretched_exponential(lags, values)
+                : StretchedExponentialFit{.message = too_few_sliding_message(c.sliding)};
     out.push_back(std::move(c));
   }
   return out;
+}
+
+std::string too_few_sliding_message(std::size_t sliding) {
+  const std::string count = sliding == 0   ? "no contact slides"
+                            : sliding == 1 ? "only 1 contact slides"
+                                           : "only " + std::to_string(sliding) + " contacts slide";
+  return count + " at t_w, too few to fit (at least " + std::to_string(min_sliding_contacts_to_fit) + ")";
 }
 
 StretchedExponentialFit fit_stretched_exponential(std::span<const double> lag, std::span<const double> c) {

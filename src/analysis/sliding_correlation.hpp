@@ -64,19 +64,25 @@ struct SlidingCorrelation {
   // periodic images of a small box): the table does not say which is which, so they are left out.
   std::size_t ambiguous = 0;
   double sliding_fraction = 0.0;         // of them
-  std::vector<CorrelationPoint> points;  // one per later snapshot, the first at t = 0
+  std::size_t sliding = 0;               // how many of them slide
+  // one per later snapshot, the first at t = 0; empty when fewer than the minimum slide at t_w (see below)
+  std::vector<CorrelationPoint> points;
   StretchedExponentialFit fit;
 };
 
 // A correlation coefficient of rare events is as noisy as their count is small (about 1 / sqrt(count)): below
-// this many contacts sliding at t_w the points are given but no stretched exponential is fitted to them.
+// this many contacts sliding at t_w no stretched exponential is fitted, and no points are computed either.
 inline constexpr std::size_t min_sliding_contacts_to_fit = 100;
 
 // One correlation per snapshot but the last, as its t_w; `perturbation_time` [s] is t_w = 0 (for a hold that
 // continues a step strain, the hold's first row). Rows out of step order, or columns of different lengths,
-// give no correlations (an empty result).
-std::vector<SlidingCorrelation> sliding_correlations(const ContactColumns& contacts,
-                                                     double perturbation_time);
+// give no correlations (an empty result). A t_w at which fewer than `min_sliding` contacts slide gets its
+// count, sliding fraction and the fit's reason, but no points: comparing every snapshot with every later one
+// is quadratic, and a run of thousands of snapshots of a few contacts (an impact's) made hundreds of
+// megabytes of points that nothing could be fitted to. `min_sliding` = 0 computes every point (the tests'
+// small tables).
+std::vector<SlidingCorrelation> sliding_correlations(const ContactColumns& contacts, double perturbation_time,
+                                                     std::size_t min_sliding = min_sliding_contacts_to_fit);
 
 // Fits exp(-(t / tau)^beta) to (lag, c) over the points with lag > 0 and a finite c; needs three of them,
 // and c below 1 at the last of them (or below 1/e somewhere). A fit that has decayed below 1 % by the first
@@ -84,5 +90,8 @@ std::vector<SlidingCorrelation> sliding_correlations(const ContactColumns& conta
 // refused, saying so. Its standard errors take the residuals as independent, which the lags of one t_w are
 // not (they share s(t_w)): read them as a lower bound.
 StretchedExponentialFit fit_stretched_exponential(std::span<const double> lag, std::span<const double> c);
+
+// Why a t_w with `sliding` contacts sliding (fewer than min_sliding_contacts_to_fit) is not fitted.
+std::string too_few_sliding_message(std::size_t sliding);
 
 }  // namespace pressrig::analysis

@@ -26,6 +26,32 @@ nlohmann::json json_number(double value) {
   return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
 }
 
+// The waiting times at which too few contacts slide to correlate (no points, see sliding_correlations),
+// counted once rather than listed: an impact's thousands of snapshots of one contact are all of them.
+struct TooFewSliding {
+  std::size_t waiting_times = 0;
+  double first = 0.0, last = 0.0;  // t_w [s]
+  std::size_t most_sliding = 0;    // contacts sliding at any of them
+
+  explicit TooFewSliding(const std::vector<analysis::SlidingCorrelation>& correlations) {
+    for (const analysis::SlidingCorrelation& c : correlations) {
+      if (!c.points.empty()) continue;
+      if (waiting_times++ == 0) first = c.waiting_time;
+      last = c.waiting_time;
+      most_sliding = std::max(most_sliding, c.sliding);
+    }
+  }
+  std::string text() const {
+    const std::string most =
+        most_sliding == 1 ? "1 contact slides" : std::to_string(most_sliding) + " contacts slide";
+    return (waiting_times == 1 ? "1 t_w (" + formatted(first) + " s)"
+                               : std::to_string(waiting_times) + " t_w (" + formatted(first) + " to " +
+                                     formatted(last) + " s)") +
+           " not correlated: at most " + most + " at any of them, fewer than the " +
+           std::to_string(analysis::min_sliding_contacts_to_fit) + " a fit needs";
+  }
+};
+
 nlohmann::json to_json(const dem_scene::DemRunSummary& run, double start_time,
                        const std::vector<analysis::SlidingCorrelation>& correlations) {
   nlohmann::json doc;
@@ -43,6 +69,7 @@ nlohmann::json to_json(const dem_scene::DemRunSummary& run, double start_time,
   doc["waiting_time_origin_s"] = json_number(start_time);
   nlohmann::json list = nlohmann::json::array();
   for (const analysis::SlidingCorrelation& c : correlations) {
+    if (c.points.empty()) continue;  // in "too_few_sliding"
     nlohmann::json entry = {{"waiting_time_s", c.waiting_time},
                             {"step", c.step},
                             {"contacts", c.contacts},
@@ -70,6 +97,13 @@ nlohmann::json to_json(const dem_scene::DemRunSummary& run, double start_time,
     list.push_back(entry);
   }
   doc["sliding_correlation"] = list;
+  const TooFewSliding few(correlations);
+  doc["too_few_sliding"] = {{"waiting_times", few.waiting_times},
+                            {"first_waiting_time_s", few.waiting_times ? json_number(few.first) : nullptr},
+                            {"last_waiting_time_s", few.waiting_times ? json_number(few.last) : nullptr},
+                            {"most_sliding_contacts", few.most_sliding},
+                            {"min_sliding_contacts", analysis::min_sliding_contacts_to_fit}};
+  if (few.waiting_times) doc["too_few_sliding"]["message"] = few.text();
   return doc;
 }
 
@@ -93,10 +127,13 @@ void write_text(std::ostream& out, const dem_scene::DemRunSummary& run, double s
          "tells them apart), fitted by exp(-(t / tau_f)^beta);\n"
          "t_w from the run's first row (t = "
       << formatted(start_time, "%.6g") << " s); C and persistence at the next snapshot:\n";
-  out << "  t_w [s]      step         contacts  sliding  C(next)  persist  tau_f [s]              beta\n";
+  const TooFewSliding few(correlations);
+  if (few.waiting_times < correlations.size())
+    out << "  t_w [s]      step         contacts  sliding  C(next)  persist  tau_f [s]              beta\n";
   std::size_t ambiguous = 0;
   for (const analysis::SlidingCorrelation& c : correlations) {
     ambiguous = std::max(ambiguous, c.ambiguous);
+    if (c.points.empty()) continue;  // summarised below
     const bool next = c.points.size() > 1;
     char line[200];
     std::snprintf(line, sizeof line, "  %-12s %-12llu %-9zu %-8s %-8s %-8s ",
@@ -112,6 +149,7 @@ void write_text(std::ostream& out, const dem_scene::DemRunSummary& run, double s
     else
       out << "not fitted: " << c.fit.message << '\n';
   }
+  if (few.waiting_times) out << "  " << few.text() << '\n';
   if (ambiguous > 0)
     out << "up to " << ambiguous << " contacts a snapshot left out: their grain pair touches more than once "
         << "(through two periodic images), and the table does not say which is which\n";

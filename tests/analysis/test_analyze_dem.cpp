@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -33,8 +34,9 @@ class AnalyzeDem : public ::testing::Test {
   std::string path(const std::string& name) const { return (directory_ / name).string(); }
 
   // A run of `snapshots` contact snapshots 1e-4 s apart, starting at t = 2e-3 s (a continued hold), of
-  // 4000 contacts that flip between sliding and sticking with probability `flip` between snapshots.
-  std::string write_run(std::size_t snapshots, double flip) const {
+  // `contact_count` contacts (4000 unless given) that flip between sliding and sticking with probability
+  // `flip` between snapshots.
+  std::string write_run(std::size_t snapshots, double flip, std::size_t contact_count = 4000) const {
     const std::string file_path = path("run.h5");
     dem_scene::DemRunFile file(
         file_path,
@@ -43,7 +45,7 @@ class AnalyzeDem : public ::testing::Test {
     const dem::SceneCallbacks record = file.callbacks();
     std::mt19937_64 rng(5);
     std::bernoulli_distribution change(flip), half(0.5);
-    std::vector<bool> sliding(4000);
+    std::vector<bool> sliding(contact_count);
     for (std::size_t c = 0; c < sliding.size(); ++c) sliding[c] = half(rng);
     for (std::size_t s = 0; s < snapshots; ++s) {
       const std::uint64_t step = 200000 + 10000 * s;
@@ -105,6 +107,35 @@ TEST_F(AnalyzeDem, TheSlidingCorrelationOfATelegraphProcessHasItsCorrelationTime
   EXPECT_NE(out.find("continued from strained.state.h5"), std::string::npos) << out;
   EXPECT_NE(out.find("sliding correlation C(t, t_w)"), std::string::npos) << out;
   EXPECT_NE(out.find("t_w from the run's first row (t = 0.002 s)"), std::string::npos) << out;
+}
+
+// An impact's run: thousands of snapshots of one contact. No t_w has enough sliding contacts to fit, so none
+// is correlated with every later snapshot (that gave 406 MB of JSON for the shipped 2017-snapshot impact):
+// they are counted once, in JSON and in text.
+TEST_F(AnalyzeDem, WaitingTimesWithTooFewSlidingContactsAreCountedOnceNotListed) {
+  const std::string run = write_run(2000, 0.5, 1);
+  std::string out, err;
+  ASSERT_EQ(analyze({run, "--json"}, out, err), exit_ok) << err;
+  EXPECT_LT(out.size(), 4000u);
+  const nlohmann::json doc = nlohmann::json::parse(out);
+  EXPECT_TRUE(doc["sliding_correlation"].empty());
+  const auto& few = doc["too_few_sliding"];
+  EXPECT_EQ(few["waiting_times"].get<std::size_t>(), 1999u);
+  EXPECT_EQ(few["first_waiting_time_s"].get<double>(), 0.0);
+  EXPECT_NEAR(few["last_waiting_time_s"].get<double>(), 1998 * 1e-4, 1e-9);
+  EXPECT_EQ(few["most_sliding_contacts"].get<std::size_t>(), 1u);
+  EXPECT_EQ(few["min_sliding_contacts"].get<std::size_t>(), 100u);
+  EXPECT_NE(few["message"].get<std::string>().find("1999 t_w (0 to 0.1998 s) not correlated: at most 1 "
+                                                   "contact slides at any of them, fewer than the 100 a fit "
+                                                   "needs"),
+            std::string::npos)
+      << few.dump();
+
+  ASSERT_EQ(analyze({run}, out, err), exit_ok) << err;
+  EXPECT_EQ(out.find("not fitted"), std::string::npos) << out;
+  EXPECT_EQ(out.find("t_w [s]      step"), std::string::npos) << out;  // no table without rows
+  EXPECT_NE(out.find("  1999 t_w (0 to 0.1998 s) not correlated"), std::string::npos) << out;
+  EXPECT_LT(std::count(out.begin(), out.end(), '\n'), 12);
 }
 
 TEST_F(AnalyzeDem, AFileThatIsNotHdf5IsAnUnreadableRunFile) {

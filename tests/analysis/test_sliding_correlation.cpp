@@ -137,7 +137,7 @@ TEST(SlidingCorrelation, APairNamedTwiceInASnapshotIsLeftOut) {
     table.add(s, static_cast<double>(s), 3, 4, true);
     table.add(s, static_cast<double>(s), 5, 6, false);
   }
-  const auto correlations = sliding_correlations(table.columns(), 0.0);
+  const auto correlations = sliding_correlations(table.columns(), 0.0, 0);  // 0: every point, few as slide
   ASSERT_EQ(correlations.size(), 1u);
   EXPECT_EQ(correlations[0].ambiguous, 2u);
   EXPECT_EQ(correlations[0].contacts, 2u);
@@ -153,7 +153,7 @@ TEST(SlidingCorrelation, OnlyContactsPresentAtBothTimesCount) {
   table.add(10, 1.0, 2, 1, true);  // the same pair, the other way round
   table.add(10, 1.0, 4, -1, false);
   table.add(10, 1.0, 5, 6, true);  // new: not at t_w
-  const auto correlations = sliding_correlations(table.columns(), 0.0);
+  const auto correlations = sliding_correlations(table.columns(), 0.0, 0);
   ASSERT_EQ(correlations.size(), 1u);
   const CorrelationPoint& later = correlations[0].points[1];
   EXPECT_EQ(later.contacts, 2u);
@@ -166,12 +166,12 @@ TEST(SlidingCorrelation, WithoutSlidingContactsTheNormalisedFormIsUndefinedAndNo
   Table table;
   for (std::uint64_t s = 0; s < 6; ++s)
     for (std::int64_t c = 1; c <= 50; ++c) table.add(s, 0.1 * static_cast<double>(s), c, c + 100, false);
-  const auto correlations = sliding_correlations(table.columns(), 0.0);
+  const auto correlations = sliding_correlations(table.columns(), 0.0, 0);
   ASSERT_EQ(correlations.size(), 5u);
   EXPECT_EQ(correlations[0].points[3].plain, 1.0);  // every contact sticks at both times
   EXPECT_TRUE(std::isnan(correlations[0].points[3].normalized));
   EXPECT_FALSE(correlations[0].fit.fitted);
-  EXPECT_NE(correlations[0].fit.message.find("only 0 contacts slide at t_w"), std::string::npos)
+  EXPECT_NE(correlations[0].fit.message.find("no contact slides at t_w"), std::string::npos)
       << correlations[0].fit.message;
   const double undefined = std::nan("");
   const std::vector<double> lags{0.1, 0.2, 0.3}, values{undefined, undefined, undefined};
@@ -211,17 +211,27 @@ TEST(SlidingCorrelation, TooFewSlidingContactsAreNotFitted) {
   for (std::uint64_t s = 0; s < 6; ++s)
     for (std::int64_t c = 1; c <= 2000; ++c)
       table.add(s, 0.1 * static_cast<double>(s), c, c + 5000, c <= 99 && (s == 0 || c % (s + 1) != 0));
+  const auto all_points = sliding_correlations(table.columns(), 0.0, 0);
+  ASSERT_EQ(all_points.size(), 5u);
+  EXPECT_TRUE(std::isfinite(all_points[0].points[2].normalized));  // defined, but from 99 contacts
+  EXPECT_FALSE(all_points[0].fit.fitted);
+  EXPECT_NE(all_points[0].fit.message.find("only 99 contacts slide at t_w, too few to fit (at least 100)"),
+            std::string::npos)
+      << all_points[0].fit.message;
+  // by default such a t_w is not correlated at all (every later snapshot for each t_w is quadratic in them):
+  // it keeps its counts and the reason, not its points
   const auto correlations = sliding_correlations(table.columns(), 0.0);
   ASSERT_EQ(correlations.size(), 5u);
-  EXPECT_TRUE(std::isfinite(correlations[0].points[2].normalized));  // defined, but from 99 contacts
-  EXPECT_FALSE(correlations[0].fit.fitted);
-  EXPECT_NE(correlations[0].fit.message.find("only 99 contacts slide at t_w, too few to fit (at least 100)"),
-            std::string::npos)
-      << correlations[0].fit.message;
+  EXPECT_TRUE(correlations[0].points.empty());
+  EXPECT_EQ(correlations[0].sliding, 99u);
+  EXPECT_EQ(correlations[0].contacts, 2000u);
+  EXPECT_EQ(correlations[0].fit.message, all_points[0].fit.message);
+  EXPECT_EQ(too_few_sliding_message(1), "only 1 contact slides at t_w, too few to fit (at least 100)");
   // one more sliding contact at t_w and at every later time, and the rule no longer holds it back
   for (std::size_t row = 0; row < table.step.size(); ++row)
     if (table.i[row] == 100) table.sliding[row] = 1;
   const auto with_one_more = sliding_correlations(table.columns(), 0.0);
+  EXPECT_EQ(with_one_more[0].points.size(), 6u);
   EXPECT_EQ(with_one_more[0].fit.message.find("too few to fit"), std::string::npos)
       << with_one_more[0].fit.message;
 }
