@@ -19,12 +19,47 @@ namespace {
 
 constexpr long long max_reserved_atoms = 1LL << 21;
 
-// A LAMMPS data file's section keyword ("Atoms", "Velocities", ...) when the line starts one, else "".
-std::string_view section_keyword(std::string_view body) {
-  std::string_view keyword;
+// The section keyword ("Atoms", "Velocities", "Pair Coeffs", ...) a LAMMPS data file's line starts, or ""
+// when its first word does not start with a letter (a number line). Not necessarily a section LAMMPS knows:
+// see known_section.
+std::string section_keyword(std::string_view body) {
+  std::string_view keyword, second;
   LineFields fields(body);
   if (!fields.next(keyword) || !std::isalpha(static_cast<unsigned char>(keyword.front()))) return {};
-  return keyword;
+  if (fields.next(second) && second == "Coeffs") return std::string(keyword) + " Coeffs";
+  return std::string(keyword);
+}
+
+// The sections LAMMPS's read_data knows (but for those a fix defines). Any other word starting a line is
+// a stray line, not a section: inside the Atoms section it had ended the section there, and the file was
+// refused only for its atom count, at its last line.
+bool known_section(const std::string& keyword) {
+  static constexpr std::string_view known[] = {"Atoms",
+                                               "Velocities",
+                                               "Masses",
+                                               "Ellipsoids",
+                                               "Lines",
+                                               "Triangles",
+                                               "Bodies",
+                                               "Bonds",
+                                               "Angles",
+                                               "Dihedrals",
+                                               "Impropers",
+                                               "Pair Coeffs",
+                                               "PairIJ Coeffs",
+                                               "Bond Coeffs",
+                                               "Angle Coeffs",
+                                               "Dihedral Coeffs",
+                                               "Improper Coeffs",
+                                               "BondBond Coeffs",
+                                               "BondAngle Coeffs",
+                                               "MiddleBondTorsion Coeffs",
+                                               "EndBondTorsion Coeffs",
+                                               "AngleTorsion Coeffs",
+                                               "AngleAngleTorsion Coeffs",
+                                               "BondBond13 Coeffs",
+                                               "AngleAngle Coeffs"};
+  return std::find(std::begin(known), std::end(known), keyword) != std::end(known);
 }
 
 // Three image flags ("ix iy iz"), each an integer within +-2^24 (far from overflowing the wrap counters).
@@ -76,6 +111,16 @@ std::int64_t read_atom_count(const LineReader& lines, const std::vector<std::str
   return count;
 }
 
+// "N atom types": N a positive integer.
+std::int64_t read_atom_types(const LineReader& lines, const std::vector<std::string_view>& words,
+                             std::size_t at) {
+  std::int64_t count = 0;
+  LineFields fields(words.front());
+  if (at != 1 || words.size() != 3 || !fields.next(count) || count < 1)
+    lines.fail("bad atom type count: expected `N atom types`, N at least 1");
+  return count;
+}
+
 // "lo hi xlo xhi" (and y, z): finite bounds, the upper above the lower.
 void read_bounds(const LineReader& lines, const std::vector<std::string_view>& words, std::size_t at,
                  const std::string& name, double& lo, double& hi) {
@@ -106,6 +151,8 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
   Packing packing;
   LineReader lines(in, source);
   long long declared_atoms = -1;
+  std::int64_t declared_types = 0;  // 0: no "N atom types" line, and any positive type is read
+  std::size_t atoms_line = 0, types_line = 0;
   bool have_bounds[3] = {false, false, false};
   std::size_t bound_lines[3] = {0, 0, 0};
   const char* bound_names[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
@@ -116,6 +163,7 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
   constexpr std::string_view bound_words[3][2] = {{"xlo", "xhi"}, {"ylo", "yhi"}, {"zlo", "zhi"}};
   constexpr std::string_view tilt_words[3] = {"xy", "xz", "yz"};
   constexpr std::string_view atoms_word[1] = {"atoms"};
+  constexpr std::string_view types_words[2] = {"atom", "types"};
   std::string_view body;
   lines.next_line(body);  // first line is a title
   std::string section;
@@ -127,12 +175,17 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
       if ((at = keyword_at(words, bound_words[k])) != npos) axis = k;
     const std::size_t tilts_at = keyword_at(words, tilt_words);
     const std::size_t atoms_at = keyword_at(words, atoms_word);
+    const std::size_t types_at = keyword_at(words, types_words);
     // a bounds line whose first number is damaged ("nan 0.001 xlo xhi") starts with a letter, like a
     // section keyword: it is still a bounds line
-    if (axis < 0 && tilts_at == npos && atoms_at == npos) section = section_keyword(body);
+    if (axis < 0 && tilts_at == npos && atoms_at == npos && types_at == npos) section = section_keyword(body);
     if (!section.empty()) break;
     if (atoms_at != npos) {
       declared_atoms = read_atom_count(lines, words, atoms_at);
+      atoms_line = lines.line_number();
+    } else if (types_at != npos) {
+      declared_types = read_atom_types(lines, words, types_at);
+      types_line = lines.line_number();
     } else if (axis >= 0) {
       read_bounds(lines, words, at, bound_names[axis], packing.box.lo[axis], packing.box.hi[axis]);
       have_bounds[axis] = true;
@@ -140,7 +193,7 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
     } else if (tilts_at != npos) {
       check_orthogonal(lines, words, tilts_at);
     }
-    // other count lines (atom types, bonds, ...) are irrelevant to spheres
+    // other count lines (bonds, ...) are irrelevant to spheres
   }
   // where the header ends: before the first section, or at the end of a file without one
   const std::size_t header_end = section.empty() ? lines.line_number() : lines.line_number() - 1;
@@ -164,15 +217,35 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
   packing.particles.reserve(expected);
   atom_lines.reserve(expected);
   std::vector<VelocityRow> velocities;
+  std::size_t velocities_line = 0;                                 // its header's; 0: no Velocities section
+  std::vector<std::pair<std::string, std::size_t>> sections_seen;  // (keyword, its line)
+  const std::string declared = "header declares " + std::to_string(declared_atoms) + " atoms (line " +
+                               std::to_string(atoms_line) + ")";
   const Vec3 length = packing.box.length();
   while (!section.empty()) {
+    if (!known_section(section))
+      lines.fail("'" + section.substr(0, 40) + "' is not a LAMMPS data file section (nor a header line)");
+    // LAMMPS refuses a section given twice; read twice, a second Atoms section would add its grains to the
+    // first's and a second Velocities section would be checked against them as one
+    for (const auto& [seen, line] : sections_seen)
+      if (seen == section)
+        lines.fail("the " + section + " section appears twice (also on line " + std::to_string(line) + ")");
+    sections_seen.push_back({section, lines.line_number()});
     const bool is_atoms = section == "Atoms";
     if (is_atoms && lines.line().find("sphere") == std::string_view::npos)
       lines.fail("Atoms section must be `Atoms # sphere`");
     const bool is_velocities = section == "Velocities";
-    std::string_view next_section;
+    if (is_velocities) velocities_line = lines.line_number();
+    std::string next_section;
     while (lines.next_body(body)) {
       next_section = section_keyword(body);
+      // a word no section starts with, inside the Atoms or Velocities section: that line is wrong, not the
+      // section's count at the end of the file
+      if (!next_section.empty() && (is_atoms || is_velocities) && !known_section(next_section))
+        lines.fail(
+            "expected: " +
+            std::string(is_atoms ? "id type diameter density x y z [ix iy iz]" : "id vx vy vz wx wy wz") +
+            " ('" + next_section.substr(0, 40) + "' starts no LAMMPS section)");
       if (!next_section.empty()) break;
       LineFields fields(body);
       if (is_atoms) {
@@ -188,6 +261,11 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
               "expected: id type diameter density x y z [ix iy iz] (7 columns, or 10 with three integer "
               "image flags)");
         if (id < 1) lines.fail("atom ids must be positive integers");
+        if (type < 1) lines.fail("atom " + std::to_string(id) + ": atom types must be positive integers");
+        if (declared_types > 0 && type > declared_types)
+          lines.fail("atom " + std::to_string(id) + " has type " + std::to_string(type) +
+                     ", but the header (line " + std::to_string(types_line) + ") declares " +
+                     std::to_string(declared_types) + (declared_types == 1 ? " atom type" : " atom types"));
         if (!(diameter > 0.0) || !(density > 0.0) || !std::isfinite(diameter) || !std::isfinite(density))
           lines.fail("diameter and density must be > 0 and finite");
         if (!x.allFinite())
@@ -216,9 +294,18 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
     section = next_section;
   }
   const std::vector<std::int64_t>& ids = packing.particles.id;
+  std::size_t atoms_section_line = 0;
+  for (const auto& [seen, line] : sections_seen)
+    if (seen == "Atoms") atoms_section_line = line;
   if (static_cast<long long>(ids.size()) != declared_atoms)
-    lines.fail("header declares " + std::to_string(declared_atoms) + " atoms, Atoms section has " +
-               std::to_string(ids.size()));
+    lines.fail_at(atoms_section_line ? atoms_section_line : lines.line_number(),
+                  declared + (atoms_section_line ? ", Atoms section has " + std::to_string(ids.size())
+                                                 : ", and the file has no Atoms section"));
+  // A Velocities section gives every atom's (write_data writes one line per atom): one cut short, or with
+  // no lines, had been read as given, and the atoms it left out started at rest.
+  if (velocities_line != 0 && static_cast<long long>(velocities.size()) != declared_atoms)
+    lines.fail_at(velocities_line,
+                  declared + ", Velocities section has " + std::to_string(velocities.size()));
   std::vector<std::pair<std::int64_t, std::size_t>> by_id;  // (id, grain), sorted
   by_id.reserve(ids.size());
   for (std::size_t i = 0; i < ids.size(); ++i) by_id.push_back({ids[i], i});

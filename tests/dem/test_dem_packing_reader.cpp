@@ -46,7 +46,8 @@ TEST(PackingReader, ReadsTheLammpsBenchPacking) {
 TEST(PackingReader, ReadsImagesAndVelocities) {
   std::istringstream in(
       "title\n\n2 atoms\n1 atom types\n0 1 xlo xhi\n0 2 ylo yhi\n0 3 zlo zhi\n\nAtoms # sphere\n\n"
-      "7 1 0.2 1000 0.5 0.5 0.5 1 0 -1\n9 1 0.4 2000 0.2 1.5 2.5\n\nVelocities\n\n9 1 2 3 4 5 6\n");
+      "7 1 0.2 1000 0.5 0.5 0.5 1 0 -1\n9 1 0.4 2000 0.2 1.5 2.5\n\nVelocities\n\n9 1 2 3 4 5 6\n7 0 0 0 0 0 "
+      "0\n");
   const Packing p = read_lammps_data(in, "inline");
   ASSERT_EQ(p.particles.size(), 2u);
   EXPECT_EQ(p.particles.image[0][0], 1);
@@ -100,6 +101,57 @@ TEST(PackingReader, LammpsFilesThatCannotRunAreRefusedAtTheirLine) {
        "velocity for atom 1 given twice (also on line 15)");
   // atoms a little outside the box, as LAMMPS may leave them, are still read
   EXPECT_EQ(message(head2 + first + "2 1 0.1 2 -0.3 1.4 0.2 0 0 0\n"), "no error");
+}
+
+// A Velocities section cut short (a truncated copy of packed.data) or with no lines had been read as given,
+// the atoms it left out at rest; an atom type the header does not declare, a section given twice and a
+// stray word inside the Atoms section (which had ended the section there, refused only for its count, at the
+// file's last line) are refused at their lines.
+TEST(PackingReader, SectionsMustMatchTheHeaderAndComeOnce) {
+  auto says = [&](const std::string& text, const std::string& what) {
+    const std::string m = message(text);
+    EXPECT_NE(m.find(what), std::string::npos) << m;
+  };
+  const std::string head =
+      "t\n\n2 atoms\n2 atom types\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\nAtoms # sphere\n\n";
+  const std::string atoms = "1 1 0.1 2 0.5 0.5 0.5\n2 2 0.1 2 0.2 0.2 0.2\n";
+  const std::string velocities = "\nVelocities\n\n";
+  EXPECT_EQ(message(head + atoms + velocities + "1 0 0 0 0 0 0\n2 1 0 0 0 0 0\n"), "no error");
+  says(head + atoms + velocities + "1 0 0 0 0 0 0\n",
+       "bad.data:14: header declares 2 atoms (line 3), Velocities section has 1");
+  says(head + atoms + velocities, "bad.data:14: header declares 2 atoms (line 3), Velocities section has 0");
+  says(head + "1 1 0.1 2 0.5 0.5 0.5\n", "bad.data:9: header declares 2 atoms (line 3), Atoms section has 1");
+  says(head + "1 1 0.1 2 0.5 0.5 0.5\n2 3 0.1 2 0.2 0.2 0.2\n",
+       "bad.data:12: atom 2 has type 3, but the header (line 4) declares 2 atom types");
+  says(head + "1 0 0.1 2 0.5 0.5 0.5\n", "bad.data:11: atom 1: atom types must be positive integers");
+  says("t\n\n1 atoms\n0 atom types\n", "bad.data:4: bad atom type count");
+  says(head + atoms + velocities + "1 0 0 0 0 0 0\n2 1 0 0 0 0 0\n" + velocities + "1 0 0 0 0 0 0\n",
+       "bad.data:19: the Velocities section appears twice (also on line 14)");
+  says(head + atoms + "\nAtoms # sphere\n\n3 1 0.1 2 0.5 0.5 0.5\n",
+       "bad.data:14: the Atoms section appears twice (also on line 9)");
+  says(head + "1 1 0.1 2 0.5 0.5 0.5\noops 2 1 0.1 2 0.2 0.2 0.2\n2 1 0.1 2 0.2 0.2 0.2\n",
+       "bad.data:12: expected: id type diameter density x y z [ix iy iz] ('oops' starts no LAMMPS section)");
+  says(head + atoms + "\nStuff\n\n1 2 3\n",
+       "bad.data:14: expected: id type diameter density x y z [ix iy iz] ('Stuff' starts no LAMMPS section)");
+  says(head + atoms + "\nMasses\n\n1 1\n2 1\n\nStuff\n\n1 2 3\n",
+       "bad.data:19: 'Stuff' is not a LAMMPS data file section (nor a header line)");
+  // other sections LAMMPS knows are still skipped, wherever they come
+  EXPECT_EQ(
+      message("t\n\n2 atoms\n2 atom types\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\nMasses\n\n1 1\n2 1\n"
+              "\nPair Coeffs # granular\n\n1 2\n\nAtoms # sphere\n\n" +
+              atoms),
+      "no error");
+}
+
+// The bench packing cut 100 lines into its Velocities section, as a probe's copy was.
+TEST(PackingReader, ATruncatedVelocitiesSectionOfTheBenchPackingIsRefused) {
+  std::ifstream in(std::string(PRESSRIG_LAMMPS_BENCH_DIR) + "/packed.data");
+  std::string text, line;
+  for (std::size_t n = 1; std::getline(in, line) && n <= 4013 + 1 + 100; ++n) text += line + "\n";
+  const std::string m = message(text);
+  EXPECT_NE(m.find("bad.data:4013: header declares 4000 atoms (line 3), Velocities section has 100"),
+            std::string::npos)
+      << m;
 }
 
 // LAMMPS reads a header keyword's words with any whitespace between them, and a box written with zero tilts
