@@ -148,7 +148,52 @@ dem::Packing continued_packing(const std::string& path, DemStateInfo& info) {
   return packing;
 }
 
+// Where a scene gives grain k's velocity: its own entry for listed grains, the generator's speed, or the
+// particle source (a LAMMPS file's Velocities section, a state file).
+std::string velocity_pointer(const dem::Scene& s, std::size_t k, const char* key) {
+  switch (s.particles.kind) {
+    case dem::ParticleSource::Kind::listed: return "/particles/grains/" + std::to_string(k) + "/" + key;
+    case dem::ParticleSource::Kind::random_gas:
+    case dem::ParticleSource::Kind::fcc: return "/particles/speed";
+    default: return "/particles";
+  }
+}
+
 }  // namespace
+
+std::string initial_velocity_problem(const dem::Scene& s, const dem::Packing& packing, double time_step,
+                                     std::string& pointer) {
+  const dem::ParticleSystem& g = packing.particles;
+  const std::string source =
+      s.particles.kind == dem::ParticleSource::Kind::lammps_data ? " (" + s.particles.path + "'s Velocities)"
+      : s.particles.kind == dem::ParticleSource::Kind::state     ? " (in " + s.particles.path + ")"
+                                                                 : "";
+  const double fraction = initial_step_fraction(s.stability);
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const std::string grain = "grain " + std::to_string(g.id[k]);
+    if (!g.velocity[k].allFinite() || !g.angular_velocity[k].allFinite()) {
+      pointer = velocity_pointer(s, k, g.velocity[k].allFinite() ? "angular_velocity" : "velocity");
+      return grain + source + ": its " + (g.velocity[k].allFinite() ? "angular velocity" : "velocity") +
+             " is not a finite number";
+    }
+    // stableNorm: 1e300 m/s is reported as that, not as the infinity its square overflows to
+    const double speed = g.velocity[k].stableNorm(), step = speed * time_step;
+    if (!(std::isfinite(speed) && step <= fraction * g.radius[k])) {
+      pointer = velocity_pointer(s, k, "velocity");
+      char text[600];
+      std::snprintf(
+          text, sizeof text,
+          "%s%s starts at %.4g m/s: it would move %.4g m in one time step of %.4g s, more than %.4g %% of "
+          "its radius (%.4g m), half the overlap a contact may reach (stability.max_overlap_fraction, "
+          "%.4g %%), since two grains close at their speeds' sum: it would pass into or through "
+          "another grain between checks. Slow it, or shorten the time step",
+          grain.c_str(), source.c_str(), speed, step, time_step, 100.0 * fraction, g.radius[k],
+          100.0 * s.stability.max_overlap_fraction);
+      return text;
+    }
+  }
+  return "";
+}
 
 PreparedScene prepare_scene(const LoadedScene& loaded) {
   return prepare_scene(loaded, available_memory_bytes());
@@ -218,6 +263,10 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
             << " t_R (dense packings need 0.1-0.2 t_R)";
     throw at("/time_step", message.str());
   }
+  std::string pointer;
+  if (const std::string problem = initial_velocity_problem(s, prepared.packing, prepared.time_step, pointer);
+      !problem.empty())
+    throw at(pointer, problem);
   return prepared;
 }
 

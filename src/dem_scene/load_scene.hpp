@@ -84,4 +84,18 @@ std::uint64_t available_memory_bytes();
 // prepare_scene refuses a generator's scene with it at /particles.
 std::string memory_problem(std::uint64_t grains, std::uint64_t available_bytes);
 
+// The share of its radius a grain may move in one time step at its initial speed: half the overlap at which
+// the stability monitor declares a blow-up (StabilityLimits::max_overlap_fraction, 5 % by default), since
+// two grains heading for each other close at the sum of their speeds. Faster, a grain could pass into or
+// through another between two checks: a probe's grain at 1e5 m/s went through its partner and the run said
+// completed, and one at 1e300 m/s was called a blow-up only once the output file was made.
+inline double initial_step_fraction(const dem::StabilityLimits& limits) {
+  return 0.5 * limits.max_overlap_fraction;
+}
+// Why the packing's initial velocities cannot run with `time_step` (the first grain that is too fast, or
+// whose velocity or angular velocity is not finite), naming the grain and setting `pointer` to where the
+// scene gives that velocity; "" when they can. prepare_scene refuses the scene with it.
+std::string initial_velocity_problem(const dem::Scene& s, const dem::Packing& packing, double time_step,
+                                     std::string& pointer);
+
 }  // namespace pressrig::dem_scene

@@ -58,18 +58,20 @@ inline std::string scene_path(const std::string& name) {
   return std::string(PRESSRIG_DEM_SCENES_DIR) + "/" + name;
 }
 
-// Two grains closing at 100 m/s with dt = 1 t_R: 10 % of the radius overlapped after one step, beyond the
-// 5 % limit, so the run blows up within its 10 steps.
+// Two grains closing at 9 m/s with dt = 1 t_R and an overlap limit of 1 %: each moves 0.45 % of its radius a
+// step, within the half of that limit prepare_scene allows (initial_step_fraction), but the Hertz impact's
+// deepest overlap is 1.2 % of the radius, so the run blows up within its 10 steps. (Until 2026-12-25 they
+// closed at 100 m/s, 10 % of the radius in one step, which is now refused before the run.)
 inline const std::string colliding_pair_scene = R"({
   "name": "colliding_pair",
   "particles": { "source": "list", "box": { "lo": ["-1 mm", "-1 mm", "-1 mm"], "hi": ["1 mm", "1 mm", "1 mm"] },
-                 "grains": [ { "position": ["-0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["50 m/s", 0, 0] },
-                             { "position": ["0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["-50 m/s", 0, 0] } ] },
+                 "grains": [ { "position": ["-0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["4.5 m/s", 0, 0] },
+                             { "position": ["0.10001 mm", 0, 0], "radius": "0.1 mm", "velocity": ["-4.5 m/s", 0, 0] } ] },
   "periodic": [false, false, false],
   "time_step_rayleigh": 1.0,
   "steps": 10,
   "record": { "thermo_every": 1 },
-  "stability": { "check_every": 1 }
+  "stability": { "check_every": 1, "max_overlap_fraction": 0.01 }
 })";
 
 class RunFileReader {

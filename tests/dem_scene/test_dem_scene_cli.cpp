@@ -633,6 +633,23 @@ TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {
   EXPECT_TRUE(file.exists("/thermo/step"));
 }
 
+// The probe's impact with one grain at 1e5 m/s: it passed through the other and the run said completed.
+TEST(DemCli, AGrainTooFastForTheTimeStepExitsTwoBeforeAnyOutput) {
+  ScratchDir dir;
+  std::ifstream shipped(scene_path("impact_glass_spheres.json"));
+  std::string text((std::istreambuf_iterator<char>(shipped)), std::istreambuf_iterator<char>());
+  const auto at = text.find(R"("10 m/s")");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 8, R"("1e5 m/s")");
+  const std::string scene = dir.write("fast.json", text);
+  const auto result = run_dem({scene, "--out", dir.file("fast.h5")});
+  EXPECT_EQ(result.code, cli::exit_invalid_input) << result.err;
+  EXPECT_NE(result.err.find("fast.json:8:83: /particles/grains/0/velocity: grain 1 starts at 1e+05 m/s"),
+            std::string::npos)
+      << result.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("fast.h5")));
+}
+
 // Grains that start beyond the overlap limit are a scene error, not a blow-up at step 0 "loading too fast".
 TEST(DemCli, GrainsOverlappingAtTheStartExitTwo) {
   ScratchDir dir;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -753,6 +754,52 @@ TEST(DemSceneParse, AGeneratorThisMachineCannotHoldIsRefusedBeforeBuilding) {
   EXPECT_EQ(problems[0].pointer, "/particles");
   EXPECT_NE(problems[0].message.find("9.96e+07 grains need about 102 GB"), std::string::npos)
       << protocol::format(problems[0]);
+}
+
+// A grain so fast that it moves more than half the overlap limit (2.5 % of its radius) in one time step could
+// pass into or through another between checks: at 1e5 m/s one went through its partner and the run said
+// completed, at 1e300 m/s it was a blow-up once the output file existed. Refused when prepared, naming the
+// grain and where the scene gives its velocity; non-finite velocities (a state file's) too.
+TEST(DemSceneParse, AGrainTooFastForTheTimeStepIsReportedWhenPrepared) {
+  // dt = 0.1 t_R = 1.0145e-8 s, r = 0.1 mm: 2.5e-6 m a step is 246 m/s
+  for (const char* speed : {"1e3 m/s", "1e300 m/s"}) {
+    const auto problems = preparation_problems_of(
+        replaced(listed_scene(), R"(["1 m/s", 0, 0])", std::string("[\"") + speed + "\", 0, 0]"));
+    ASSERT_EQ(problems.size(), 1u) << protocol::format(problems);
+    EXPECT_EQ(problems[0].pointer, "/particles/grains/0/velocity");
+    EXPECT_NE(problems[0].message.find("grain 1 starts at "), std::string::npos)
+        << protocol::format(problems[0]);
+    EXPECT_NE(problems[0].message.find("m/s: it would move "), std::string::npos)
+        << protocol::format(problems[0]);
+    EXPECT_NE(
+        problems[0].message.find("more than 2.5 % of its radius (0.0001 m), half the overlap a contact may "
+                                 "reach (stability.max_overlap_fraction, 5 %)"),
+        std::string::npos)
+        << protocol::format(problems[0]);
+  }
+  EXPECT_TRUE(preparation_problems_of(replaced(listed_scene(), R"(["1 m/s", 0, 0])", R"(["240 m/s", 0, 0])"))
+                  .empty());
+  // the generator's speed is where a gas's velocities come from
+  const auto gas = preparation_problems_of(replaced(valid_scene, R"("speed": 1.0)", R"("speed": "1 km/s")"));
+  ASSERT_EQ(gas.size(), 1u) << protocol::format(gas);
+  EXPECT_EQ(gas[0].pointer, "/particles/speed");
+
+  LoadedScene loaded;
+  loaded.scene = parse_scene(listed_scene(), "scene.json", ".");
+  dem::Packing packing = dem::build_packing(loaded.scene);
+  std::string pointer;
+  EXPECT_EQ(initial_velocity_problem(loaded.scene, packing, 1e-8, pointer), "");
+  packing.particles.angular_velocity[1].z() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(initial_velocity_problem(loaded.scene, packing, 1e-8, pointer),
+            "grain 7: its angular velocity is not a finite number");
+  EXPECT_EQ(pointer, "/particles/grains/1/angular_velocity");
+  loaded.scene.particles.kind = dem::ParticleSource::Kind::state;  // a state file's grains
+  loaded.scene.particles.path = "saved.state.h5";
+  packing.particles.angular_velocity[1].z() = 0.0;
+  packing.particles.velocity[0].x() = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(initial_velocity_problem(loaded.scene, packing, 1e-8, pointer),
+            "grain 1 (in saved.state.h5): its velocity is not a finite number");
+  EXPECT_EQ(pointer, "/particles");
 }
 
 // The listed grains (centres at x = -0.2 mm and 0.2 mm, r = 0.1 mm) in an open box with `walls`.
