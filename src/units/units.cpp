@@ -25,7 +25,9 @@ struct UnitSymbol {
   bool takes_prefix;
 };
 
-constexpr std::array<UnitSymbol, 8> unit_symbols{{
+// rad is dimensionless (SI's radian, m/m): docs/dem.md gives angular velocities in rad/s, which had been
+// refused as "unknown unit". No prefixes, so it cannot shadow a prefixed symbol.
+constexpr std::array<UnitSymbol, 9> unit_symbols{{
     {"m", 1.0, dims::length, true},
     {"g", 1e-3, dims::mass, true},
     {"s", 1.0, dims::time, true},
@@ -34,6 +36,7 @@ constexpr std::array<UnitSymbol, 8> unit_symbols{{
     {"Hz", 1.0, dims::frequency, true},
     {"min", 60.0, dims::time, false},
     {"h", 3600.0, dims::time, false},
+    {"rad", 1.0, dims::dimensionless, false},
 }};
 
 struct Prefix {

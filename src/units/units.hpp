@@ -4,7 +4,8 @@
 // so errors are exceptions: UnitError names the text and what is wrong with it.
 //
 // Grammar: NUMBER [UNITS], UNITS = ("1" | TERM {("*"|".") TERM}) ["/" TERM {("*"|".") TERM}],
-// TERM = [PREFIX] SYMBOL [["^"] ["-"] DIGITS]. Symbols: m g s N Pa Hz (prefixes n u µ m c k M G), min, h.
+// TERM = [PREFIX] SYMBOL [["^"] ["-"] DIGITS]. Symbols: m g s N Pa Hz (prefixes n u µ m c k M G), min, h,
+// rad (dimensionless: "10 rad/s" is a frequency).
 #pragma once
 
 #include <stdexcept>

@@ -50,7 +50,10 @@ INSTANTIATE_TEST_SUITE_P(
         GoodCase{"  4 MPa  ", 4e6, dims::stress}, GoodCase{"5mm", 5e-3, dims::length},
         GoodCase{".5 s", 0.5, dims::time}, GoodCase{"1e3 N", 1e3, dims::force},
         GoodCase{"2 Mg", 2e3, dims::mass}, GoodCase{"6.6e-5 1/s", 6.6e-5, dims::frequency},
-        GoodCase{"1 kN/min", 1e3 / 60, dims::force_rate}));
+        GoodCase{"1 kN/min", 1e3 / 60, dims::force_rate},
+        // the radian is dimensionless: docs/dem.md's angular velocities in rad/s had been "unknown unit rad"
+        GoodCase{"10 rad/s", 10.0, dims::frequency}, GoodCase{"0.5 rad", 0.5, dims::dimensionless},
+        GoodCase{"3 rad*Hz", 3.0, dims::frequency}));
 
 struct BadCase {
   const char* text;
@@ -78,7 +81,8 @@ INSTANTIATE_TEST_SUITE_P(
                     BadCase{"nan", "expected a number"}, BadCase{"inf MPa", "expected a number"},
                     BadCase{"1e999 Pa", "the number is beyond the range of a double"},
                     BadCase{"1e-999 Pa", "the number is too small for a double"},
-                    BadCase{"1e999 e-m", "the number is beyond the range of a double"},  // not the unit's "e-"
+                    BadCase{"1e999 e-m",
+                            "the number is beyond the range of a double"},  // not the unit's "e-"
                     BadCase{"5 furlongs", "unknown unit \"furlongs\""}, BadCase{"5 mm mm", "unexpected ' '"},
                     BadCase{"5 mm)", "unexpected ')'"}, BadCase{"5 m/s/s", "more than one '/'"},
                     BadCase{"5 m^", "missing exponent"}, BadCase{"5 m^0", "exponent must be 1 to 9"},
@@ -86,7 +90,8 @@ INSTANTIATE_TEST_SUITE_P(
                     BadCase{"5 %", "expected a unit symbol"}, BadCase{"5 m*", "expected a unit symbol"},
                     BadCase{"5 /s", "expected a unit symbol"}, BadCase{"5,0 m", "unexpected ','"},
                     BadCase{"1/s", "unexpected '/'"}, BadCase{"0x10 m", "unknown unit \"x\""},
-                    BadCase{"5 Kg", "unknown unit \"Kg\""},
+                    BadCase{"5 Kg", "unknown unit \"Kg\""}, BadCase{"5 mrad", "unknown unit \"mrad\""},
+                    BadCase{"5 krad/s", "unknown unit \"krad\""},
                     // finite as written, infinite in SI: a limit or a duration would read as none
                     BadCase{"1e308 km", "beyond the range of a double"},
                     BadCase{"1e306 h", "beyond the range of a double"}));
