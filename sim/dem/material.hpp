@@ -23,6 +23,8 @@ struct PairModuli {
   double g_star = 0.0;  // [Pa]
 };
 
+// Throws std::invalid_argument when both are rigid (shear modulus +infinity): such a contact has no finite
+// stiffness (1/E* = 0) and gave NaN forces. Only a wall may be rigid, against grains that are not.
 PairModuli pair_moduli(const Material& a, const Material& b);
 
 }  // namespace pressrig::dem

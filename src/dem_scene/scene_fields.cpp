@@ -58,8 +58,8 @@ std::optional<double> SceneFields::quantity_value(const json& value, const std::
     if (text == "infinity" || text == "inf") {
       if (allow_infinity) return std::numeric_limits<double>::infinity();
       context_.error(pointer,
-                     "\"infinity\" is accepted only for friction and a wall material's shear modulus "
-                     "(a rigid wall); expected " +
+                     "\"infinity\" is accepted only for friction and a wall material's shear_modulus or "
+                     "young_modulus (a rigid wall); expected " +
                          units::describe(dimension) + " here");
       return std::nullopt;
     }

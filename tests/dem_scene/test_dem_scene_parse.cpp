@@ -15,6 +15,8 @@
 #include "dem_scene/load_scene.hpp"
 #include "dem_scene_test_support.hpp"
 #include "protocol/json_locator.hpp"
+#include "sim/dem/contact_law.hpp"
+#include "sim/dem/material.hpp"
 #include "sim/dem/time_scales.hpp"
 
 namespace pressrig::dem_scene {
@@ -630,9 +632,30 @@ TEST(DemSceneParse, RotationalDragDoesNotApplyToAFixedCoefficient) {
                   .empty());
 }
 
+// The message names both ways a wall may be made rigid: wall_material.young_modulus "infinity" runs too, and
+// the text had named the shear modulus alone. Through the API, two rigid materials (rigid grains) had given a
+// contact of infinite stiffness and NaN forces: pair_moduli refuses them.
 TEST(DemSceneParse, RigidGrainsAreRejected) {
   expect_problem(replaced(valid_scene, R"("shear_modulus": "29 GPa")", R"("shear_modulus": "infinity")"),
-                 "/material/shear_modulus", "only for friction and a wall material", "\"infinity\"");
+                 "/material/shear_modulus",
+                 "\"infinity\" is accepted only for friction and a wall material's shear_modulus or "
+                 "young_modulus (a rigid wall)",
+                 "\"infinity\"");
+  EXPECT_TRUE(
+      problems_of(replaced(valid_scene, R"("time_step_rayleigh")",
+                           R"("wall_material": { "young_modulus": "infinity" }, "time_step_rayleigh")"))
+          .empty());
+  dem::Material rigid, glass;
+  rigid.shear_modulus = std::numeric_limits<double>::infinity();
+  EXPECT_GT(dem::pair_moduli(glass, rigid).e_star, 0.0);  // a rigid wall against grains
+  try {
+    dem::make_contact_law(rigid, rigid, {}, "rigid grains");
+    ADD_FAILURE() << "two rigid materials made a contact law";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("two rigid materials (shear modulus infinity) cannot touch"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(DemSceneParse, AbsurdGrainCount) {
