@@ -110,7 +110,8 @@ nlohmann::json to_json(const dem_scene::DemRunSummary& run, double start_time,
 void write_text(std::ostream& out, const dem_scene::DemRunSummary& run, double start_time,
                 const std::vector<analysis::SlidingCorrelation>& correlations, const std::string& note) {
   out << "DEM run " << run.path << ": scene " << run.attribute("scene_name") << ", "
-      << run.attribute("grains") << " grains, " << run.attribute("end_status");
+      << run.attribute("grains") << (run.attribute("grains") == "1" ? " grain, " : " grains, ")
+      << run.attribute("end_status");
   if (!run.attribute("continued_from").empty()) out << ", continued from " << run.attribute("continued_from");
   out << '\n';
   if (run.first && run.last)

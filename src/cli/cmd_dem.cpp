@@ -130,10 +130,11 @@ void print_summary(std::ostream& out, const dem_scene::LoadedScene& loaded,
                    const std::string& path) {
   const dem::ThermoRow& last = result.last;
   const double particle_steps = static_cast<double>(result.grains) * static_cast<double>(result.steps_done);
-  out << "scene " << loaded.scene.name << ": " << result.grains << " grains, dt " << std::setprecision(4)
-      << result.time_step << " s = " << result.time_step / prepared.rayleigh_time << " t_R (t_R "
-      << prepared.rayleigh_time << " s), " << result.steps_done << " of " << loaded.scene.steps << " steps, "
-      << loaded.scene.threads << (loaded.scene.threads == 1 ? " thread\n" : " threads\n");
+  out << "scene " << loaded.scene.name << ": " << result.grains << (result.grains == 1 ? " grain" : " grains")
+      << ", dt " << std::setprecision(4) << result.time_step
+      << " s = " << result.time_step / prepared.rayleigh_time << " t_R (t_R " << prepared.rayleigh_time
+      << " s), " << result.steps_done << " of " << loaded.scene.steps << " steps, " << loaded.scene.threads
+      << (loaded.scene.threads == 1 ? " thread\n" : " threads\n");
   out << "final: pressure " << std::setprecision(6) << last.pressure << std::setprecision(4)
       << " Pa, coordination " << last.coordination << " (" << last.coordination_without_rattlers
       << " without rattlers), sliding fraction " << last.sliding_fraction << '\n';
@@ -151,7 +152,13 @@ void print_summary(std::ostream& out, const dem_scene::LoadedScene& loaded,
     if (stepping > 0.0)
       out << " (" << std::setprecision(2) << 100.0 * checks.seconds / stepping << " % of the stepping)"
           << std::setprecision(4);
-    if (checks.damping_iterated > 0)
+    // No pass at all: a grain's own damping rate was past the limit already, which decides without
+    // iterating (the line had said "Lanczos, 0 passes each").
+    if (checks.damping_iterated > 0 && checks.damping_iterations == 0)
+      out << "; at " << checks.damping_iterated << " of them"
+          << " the quick bound could not prove the damping stable, and a grain's own damping rate, past the "
+             "time step's limit, decided it without iterating";
+    else if (checks.damping_iterated > 0)
       out << "; at " << checks.damping_iterated
           << " of them the damping's fastest rate had to be iterated for (Lanczos, "
           << static_cast<double>(checks.damping_iterations) / static_cast<double>(checks.damping_iterated)

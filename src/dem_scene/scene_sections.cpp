@@ -260,6 +260,9 @@ void read_walls(const DiagnosticContext& context, const json& walls, const std::
     if (!f.check_object({"name", "shape", "point", "normal", "axis", "radius", "velocity"})) continue;
     dem::Wall w;
     w.name = f.text("name").value_or("wall " + std::to_string(k));
+    if (w.name.find_first_not_of(" \t") == std::string::npos)  // messages name walls by it
+      f.error("name", "must not be empty: messages name the wall by it (leave the key out for \"wall " +
+                          std::to_string(k) + "\")");
     if (const auto [at, fresh] = first_named.emplace(w.name, k); !fresh)
       context.error(f.has("name") ? f.pointer_of("name") : "/walls/" + std::to_string(k),
                     "wall name \"" + w.name + "\" is already wall " + std::to_string(at->second) +
@@ -479,7 +482,15 @@ void read_scene(const DiagnosticContext& context, const json& document, const st
                        "drag", "walls", "periodic", "time_step", "time_step_rayleigh", "skin_radii", "steps",
                        "threads", "sort_grains", "record", "box_control", "stability"}))
     return;
-  if (auto name = f.text("name")) s.name = *name;
+  if (auto name = f.text("name")) {
+    // messages begin "Scene NAME: ": an empty name made them "Scene : ..."
+    if (name->find_first_not_of(" \t") == std::string::npos)
+      f.error("name",
+              "must not be empty: messages and the run file name the scene by it (leave the key out "
+              "for \"scene\")");
+    else
+      s.name = *name;
+  }
   if (f.has("comment")) f.text("comment");  // free text, but text
   if (const json* p = f.raw("particles"))
     read_particles(context, SceneFields(context, "/particles", *p), s.particles, base_dir);

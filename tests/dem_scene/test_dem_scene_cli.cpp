@@ -730,6 +730,32 @@ TEST(DemCli, ChecksThatIterateAreReportedWithTheirCost) {
       run_dem({dir.write("far.json", damped_packing_scene(2.0e-3, 0.05)), "--out", dir.file("far.h5")});
   ASSERT_EQ(far.code, cli::exit_ok) << far.err;
   EXPECT_EQ(far.out.find("had to be iterated"), std::string::npos) << far.out;
+  // so damped that one grain's own rate is past the limit: that decides without a Lanczos pass, and the line
+  // had said "(Lanczos, 0 passes each)"
+  const auto past =
+      run_dem({dir.write("past.json", damped_packing_scene(2.0e7, 0.05)), "--out", dir.file("past.h5")});
+  ASSERT_EQ(past.code, cli::exit_press_failure) << past.err;
+  EXPECT_NE(
+      past.out.find("at 1 of them the quick bound could not prove the damping stable, and a grain's own "
+                    "damping rate, past the time step's limit, decided it without iterating"),
+      std::string::npos)
+      << past.out;
+  EXPECT_EQ(past.out.find("passes each"), std::string::npos) << past.out;
+}
+
+// "1 grains" in the summary line.
+TEST(DemCli, OneGrainIsOneGrain) {
+  ScratchDir dir;
+  const std::string scene = dir.write("one.json", R"({
+  "name": "one",
+  "particles": { "source": "list", "box": { "lo": [-0.01, -0.01, -0.01], "hi": [0.01, 0.01, 0.01] },
+                 "grains": [ { "position": [0, 0, 0], "radius": 0.001 } ] },
+  "periodic": [false, false, false],
+  "steps": 2
+})");
+  const auto result = run_dem({scene, "--out", dir.file("one.h5")});
+  ASSERT_EQ(result.code, cli::exit_ok) << result.err;
+  EXPECT_NE(result.out.find("scene one: 1 grain, dt "), std::string::npos) << result.out;
 }
 
 }  // namespace

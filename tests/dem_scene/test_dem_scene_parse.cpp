@@ -658,6 +658,20 @@ TEST(DemSceneParse, RigidGrainsAreRejected) {
   }
 }
 
+// Messages begin "Scene NAME: " and name walls by their names: an empty name had made them "Scene : ...".
+TEST(DemSceneParse, AnEmptySceneOrWallNameIsRefused) {
+  expect_problem(replaced(valid_scene, R"("name": "small_gas")", R"("name": "")"), "/name",
+                 "must not be empty: messages and the run file name the scene by it", "\"\"");
+  expect_problem(replaced(valid_scene, R"("name": "small_gas")", R"("name": "  ")"), "/name",
+                 "must not be empty", "\"  \"");
+  const std::string walled = replaced(
+      listed_scene(), R"("steps": 20)",
+      R"("steps": 20, "periodic": [false, false, false], "walls": [ { "name": "", "normal": [1, 0, 0], "point": ["-1 mm", 0, 0] } ])");
+  expect_problem(walled, "/walls/0/name",
+                 "must not be empty: messages name the wall by it (leave the key out for \"wall 0\")",
+                 "\"\"");
+}
+
 TEST(DemSceneParse, AbsurdGrainCount) {
   expect_problem(replaced(valid_scene, R"("count": 50)", R"("count": 1e12)"), "/particles/count", "[1, 1e8]",
                  "1e12");
