@@ -104,8 +104,7 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
     staged.limit = limit;
     if (auto status = transact(staged); !status.ok()) return status;
   }
-  pending_samples_.clear();
-  pending_events_.clear();
+  clear_pending();
   ready_samples_.clear();
   ready_events_.clear();
   next_sequence_ = 0;
@@ -313,10 +312,13 @@ void WirePress::on_frame_line(const FrameLine& line) {
       ++next_sequence_;
       last_frame_time_ = line.sample.time;
       pending_samples_.push_back(line.sample);
+      pending_order_ += 's';
       return;
     case FrameLine::Type::event:
       last_stream_line_ = Clock::now();
-      if (active_) pending_events_.push_back(line.event);
+      if (!active_) return;
+      pending_events_.push_back(line.event);
+      pending_order_ += 'e';
       return;
     case FrameLine::Type::clock:
       last_stream_line_ = Clock::now();
@@ -332,7 +334,8 @@ void WirePress::on_frame_line(const FrameLine& line) {
       }
       // The mark says every line up to it has been sent: a sample or event stamped after it breaks that (a
       // clock jump forward), and it is named here rather than the good sample that follows it.
-      if (const std::string late = stamped_after(line.clock); !late.empty()) {
+      // Neither it nor what followed it is data: only what came before it is handed over with the failure.
+      if (const std::string late = cut_at_stamped_after(line.clock); !late.empty()) {
         fail(PressStatusCode::protocol_error,
              late + " is stamped after the clock mark at " + seconds(line.clock) + " that closes its slice");
         return;
@@ -344,22 +347,39 @@ void WirePress::on_frame_line(const FrameLine& line) {
       sequence_after_last_mark_ = next_sequence_;
       ready_samples_.insert(ready_samples_.end(), pending_samples_.begin(), pending_samples_.end());
       ready_events_.insert(ready_events_.end(), pending_events_.begin(), pending_events_.end());
-      pending_samples_.clear();
-      pending_events_.clear();
+      clear_pending();
       return;
   }
 }
 
-std::string WirePress::stamped_after(double mark) const {
+std::string WirePress::cut_at_stamped_after(double mark) {
   // A frame's own round-off is allowed; a time that is not a number is the engine's to refuse, by name.
   const double tolerance = 1e-9 * std::max(1.0, std::abs(mark));
-  for (const frame::Sample& sample : pending_samples_)
-    if (std::isfinite(sample.time) && sample.time > mark + tolerance)
-      return "sample " + std::to_string(sample.sequence) + " at frame time " + seconds(sample.time);
-  for (const frame::FrameEvent& event : pending_events_)
-    if (std::isfinite(event.time) && event.time > mark + tolerance)
-      return "event " + frame::to_string(event.kind) + " at frame time " + seconds(event.time);
+  const auto late = [&](double time) { return std::isfinite(time) && time > mark + tolerance; };
+  std::size_t samples = 0, events = 0;
+  for (const char kind : pending_order_) {
+    std::string named;
+    if (kind == 's' && late(pending_samples_[samples].time))
+      named = "sample " + std::to_string(pending_samples_[samples].sequence) + " at frame time " +
+              seconds(pending_samples_[samples].time);
+    else if (kind == 'e' && late(pending_events_[events].time))
+      named = "event " + frame::to_string(pending_events_[events].kind) + " at frame time " +
+              seconds(pending_events_[events].time);
+    if (!named.empty()) {
+      pending_samples_.resize(samples);
+      pending_events_.resize(events);
+      pending_order_.resize(samples + events);
+      return named;
+    }
+    ++(kind == 's' ? samples : events);
+  }
   return {};
+}
+
+void WirePress::clear_pending() {
+  pending_samples_.clear();
+  pending_events_.clear();
+  pending_order_.clear();
 }
 
 double WirePress::self_supervised_silence() const {
@@ -410,8 +430,7 @@ bool WirePress::try_resume() {
     failure_.reset();
     splitter_ = LineSplitter{};
     // What came after the last clock mark is dropped here and sent again by the frame.
-    pending_samples_.clear();
-    pending_events_.clear();
+    clear_pending();
     next_sequence_ = sequence_after_last_mark_;
     last_frame_time_ = last_clock_mark_;
     outstanding_credit_ = 0;
@@ -455,11 +474,11 @@ bool WirePress::try_resume() {
 void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
   auto hand_over = [&](bool everything) {
     if (everything) {
-      // On a failure the samples after the last clock mark arrived too: the file keeps them.
+      // On a failure the samples after the last clock mark arrived too: the file keeps them. (Never the line
+      // that caused the failure, nor what came after it: the pending lines stop before it.)
       ready_samples_.insert(ready_samples_.end(), pending_samples_.begin(), pending_samples_.end());
       ready_events_.insert(ready_events_.end(), pending_events_.begin(), pending_events_.end());
-      pending_samples_.clear();
-      pending_events_.clear();
+      clear_pending();
     }
     out.samples.insert(out.samples.end(), ready_samples_.begin(), ready_samples_.end());
     out.events.insert(out.events.end(), ready_events_.begin(), ready_events_.end());

@@ -108,14 +108,19 @@ class WirePress : public Press {
   LineSplitter splitter_;
   std::vector<frame::Sample> pending_samples_, ready_samples_;
   std::vector<frame::FrameEvent> pending_events_, ready_events_;
+  // The order the pending samples and events came in ('s' or 'e' each), so that a failure hands over only
+  // what came before the line that caused it.
+  std::string pending_order_;
   std::uint32_t outstanding_credit_ = 0;
   std::uint64_t next_sequence_ = 0;
   double last_frame_time_ = 0.0;
   double last_clock_mark_ = 0.0;                // the last clock mark handed towards the engine
   std::uint64_t sequence_after_last_mark_ = 0;  // the sample sequence expected after it
   std::uint32_t resumes_ = 0;
-  // The first pending sample or event stamped after `mark` (named, with its time), or "".
-  std::string stamped_after(double mark) const;
+  // The first pending sample or event (in arrival order) stamped after `mark`, named with its time, or "";
+  // it and whatever came after it are dropped from the pending lines.
+  std::string cut_at_stamped_after(double mark);
+  void clear_pending();
   const std::atomic<bool>* abort_requested_ = nullptr;
   std::vector<PressNote> notes_;  // for the next poll's result: the resumptions
   Clock::time_point last_stream_line_{};

@@ -229,7 +229,46 @@ TEST(WirePress, ASampleStampedAfterTheMarkThatClosesItsSliceIsNamed) {
                                 "that closes its slice"),
             std::string::npos)
       << status.message;
-  EXPECT_EQ(samples.size(), 30u) << "the slices before it, and its own as evidence";
+  // The slices before it and what came before it in its own; until 2026-12-26 it and the rest of its slice
+  // were handed over too, and the engine kept it as data.
+  ASSERT_EQ(samples.size(), 25u);
+  EXPECT_EQ(samples.back().sequence, 24u);
+}
+
+// Inserts `body`, sealed, after the line of sample `sequence` (once).
+std::function<void(std::string&)> insert_after_sample(std::string sequence, std::string body) {
+  auto pending = std::make_shared<bool>(true);
+  return [pending, sequence, line = seal(body)](std::string& bytes) {
+    const std::string head = "S " + sequence + " ";
+    const auto at = bytes.starts_with(head) ? 0 : bytes.find("\n" + head);
+    if (!*pending || at == std::string::npos) return;
+    bytes.insert(bytes.find('\n', at + 1) + 1, line);
+    *pending = false;
+  };
+}
+
+TEST(WirePress, AnEventStampedAfterTheMarkThatClosesItsSliceIsNotHandedOver) {
+  // A segment_done at 5 s in the slice the mark closes at 0.3 s: handed over, it ended the run "completed".
+  Bench bench;
+  bench.link->damage = insert_after_sample("25", "E segment_done 5 0 duration 0 nan -");
+  std::vector<frame::Sample> samples;
+  std::vector<frame::FrameEvent> events;
+  PressStatus status;
+  for (int i = 0; i < 10 && status.ok(); ++i) {
+    PollResult result;
+    bench.press->poll(result, std::chrono::milliseconds(100));
+    samples.insert(samples.end(), result.samples.begin(), result.samples.end());
+    events.insert(events.end(), result.events.begin(), result.events.end());
+    status = result.status;
+  }
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error);
+  EXPECT_NE(
+      status.message.find("event segment_done at frame time 5 s is stamped after the clock mark at 0.3 s"),
+      std::string::npos)
+      << status.message;
+  ASSERT_EQ(samples.size(), 26u) << "what came before the event, and nothing after it";
+  EXPECT_EQ(samples.back().sequence, 25u);
+  for (const frame::FrameEvent& event : events) EXPECT_NE(event.kind, frame::FrameEventKind::segment_done);
 }
 
 TEST(WirePress, ASecondReplyToACommandFailsThePress) {
