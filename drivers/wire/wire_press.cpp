@@ -47,12 +47,16 @@ std::string WirePress::when() const {
   return active_ ? "at frame time " + seconds(last_frame_time_) : "before activation";
 }
 
-PressStatus WirePress::fail(PressStatusCode code, std::string what) {
+std::string WirePress::named(std::string what) const {
   // Transport messages name the endpoint too; say it once.
   const std::string endpoint = transport_->endpoint();
   for (std::size_t at = what.find(endpoint + ": "); at != std::string::npos; at = what.find(endpoint + ": "))
     what.erase(at, endpoint.size() + 2);
-  if (!failure_) failure_ = PressStatus{code, endpoint + ": " + what};
+  return endpoint + ": " + what;
+}
+
+PressStatus WirePress::fail(PressStatusCode code, std::string what) {
+  if (!failure_) failure_ = PressStatus{code, named(std::move(what))};
   return *failure_;
 }
 
@@ -121,15 +125,12 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
 PressStatus WirePress::deactivate() {
   if (!active_) return failure_ ? *failure_ : PressStatus::success();
   active_ = false;
-  if (failure_ && failure_->code == PressStatusCode::link_lost) return *failure_;
+  // The frame should know the host is done even after a failure; what is returned is this command's result
+  // (the failure itself was reported by the call it failed).
+  if (failure_) return command_after_failure(Verb::deactivate);
   Command command;
   command.verb = Verb::deactivate;
-  // Best effort even after a protocol error: the frame should know the host is done.
-  const std::optional<PressStatus> earlier = failure_;
-  failure_.reset();
-  const PressStatus status = transact(command);
-  if (earlier) failure_ = earlier;
-  return failure_ ? *failure_ : status;
+  return transact(command);
 }
 
 PressStatus WirePress::queue(const frame::Segment& segment) {
@@ -209,6 +210,54 @@ PressStatus WirePress::transact(Command command, Reply* reply) {
                                            "): " + reply_->message};
   if (reply) *reply = *reply_;
   return PressStatus::success();
+}
+
+// After a protocol error the link still carries bytes, and a frame that is not told to stop (or to
+// deactivate) goes on moving. The stream is no longer taken as data: only the reply to this command is looked
+// for, so that more lines like the ones that failed the press (garbage, a gap) cannot fail this command too.
+// A lost link carries nothing: the command is not sent, and the result says so.
+PressStatus WirePress::command_after_failure(Verb verb) {
+  const std::string name = to_string(verb);
+  if (failure_->code == PressStatusCode::link_lost)
+    return {PressStatusCode::link_lost, named(name + " not sent: the link to the frame is lost")};
+  Command command;
+  command.verb = verb;
+  command.id = next_id_++;
+  const TransportStatus written = transport_->write(seal(encode(command)), options_.io_timeout);
+  if (!written.ok())
+    return {PressStatusCode::link_lost, named(name + " after the failure: link lost: " + written.message)};
+  last_sent_ = Clock::now();
+  const auto deadline = Clock::now() + options_.io_timeout;
+  std::optional<std::string> closed;  // why the link ended, once the lines it brought have been read
+  for (;;) {
+    std::string line;
+    bool overflowed = false;
+    while (splitter_.next(line, overflowed)) {
+      std::string_view body;
+      FrameLine decoded;
+      std::string detail;
+      if (overflowed || unseal(line, body) != LineStatus::ok ||
+          decode_frame_line(body, decoded, detail) != DecodeStatus::ok ||
+          decoded.type != FrameLine::Type::reply || !decoded.reply.id_known || decoded.reply.id != command.id)
+        continue;
+      if (decoded.reply.ok()) return PressStatus::success();
+      return {PressStatusCode::rejected, named(name + " after the failure refused (code " +
+                                               std::to_string(static_cast<unsigned>(decoded.reply.error)) +
+                                               "): " + decoded.reply.message)};
+    }
+    if (closed) return {PressStatusCode::link_lost, named("no reply to " + name + ": link lost: " + *closed)};
+    const auto now = Clock::now();
+    if (now >= deadline)
+      return {PressStatusCode::link_lost, named("no reply to " + name + " after the failure within " +
+                                                seconds_text(options_.io_timeout.count()))};
+    received_.clear();
+    const auto wait =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now) + std::chrono::milliseconds(1);
+    const TransportStatus read = transport_->read_some(received_, wait);
+    if (read.code == TransportStatus::Code::timeout) continue;
+    splitter_.feed(received_);
+    if (!read.ok()) closed = read.message;
+  }
 }
 
 template <typename Done>

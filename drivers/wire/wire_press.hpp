@@ -10,7 +10,8 @@
 // never closed), a sequence gap or an unparsable line put the press in the failed state for good (a link that
 // breaks during poll() is first reconnected and the stream resumed, when WireOptions::resume_within allows);
 // the samples that arrived before it are still handed over, then every call returns the failure (message says
-// what and at which frame time). deactivate() still tries to say so.
+// what and at which frame time). After a protocol error the link still carries bytes: deactivate() still
+// sends DEACTIVATE, and returns its own result.
 //
 // Threading: as Press: one thread calls everything. configure() throws PressError naming the endpoint.
 #pragma once
@@ -87,6 +88,10 @@ class WirePress : public Press {
   void dispatch(const std::string& line);
   void on_frame_line(const FrameLine& line);
   PressStatus fail(PressStatusCode code, std::string what);
+  // `what` prefixed with the endpoint, once (transport messages name it too).
+  std::string named(std::string what) const;
+  // Sends `verb` after the press failed, and waits for its reply only (see the definition).
+  PressStatus command_after_failure(Verb verb);
   bool try_resume();
   std::string when() const;
 

@@ -25,6 +25,7 @@ class LoopbackTransport : public ByteTransport {
 
   TransportStatus write(std::string_view bytes, std::chrono::milliseconds) override {
     if (closed_) return {TransportStatus::Code::closed, "loopback: closed"};
+    written.append(bytes);
     session_.receive(bytes, now());
     return {};
   }
@@ -51,6 +52,7 @@ class LoopbackTransport : public ByteTransport {
 
   std::function<void(std::string&)> damage;
   std::chrono::milliseconds pause_next_read{0};
+  std::string written;  // every byte the host sent
 
  private:
   static double now() {
@@ -130,6 +132,46 @@ TEST(WirePress, DamagedSampleFailsThePressForGoodAfterHandingOverWhatCameBefore)
   EXPECT_NE(status.message.find("frame time"), std::string::npos) << status.message;
   EXPECT_TRUE(after.empty());  // the damaged line was the first of the slice
   EXPECT_EQ(bench.press->start().code, PressStatusCode::protocol_error);  // sticky
+}
+
+// Whether the host sent a command line with `verb` after byte `from` of what it wrote.
+bool sent_after(const LoopbackTransport& link, std::size_t from, const std::string& verb) {
+  for (std::size_t at = link.written.find('\n', from);
+       at != std::string::npos && at + 1 < link.written.size(); at = link.written.find('\n', at + 1)) {
+    const std::size_t space = link.written.find(' ', at + 1);
+    if (link.written.compare(space + 1, verb.size() + 1, verb + "*") == 0) return true;
+  }
+  return false;
+}
+
+TEST(WirePress, DeactivateAfterAProtocolErrorReportsItsOwnResult) {
+  // It returned the stored failure, and the engine filed "press: deactivate failed: <that failure>" for a
+  // DEACTIVATE the frame had answered OK.
+  Bench bench;
+  PressStatus status;
+  ASSERT_EQ(bench.poll(3, status).size(), 30u);
+  bench.link->damage = [](std::string& bytes) {  // every slice's first sample 3x damaged from now on
+    const auto at = bytes.find("S 3");
+    if (at != std::string::npos) bytes[at + 2] = '7';
+  };
+  bench.poll(5, status);
+  ASSERT_EQ(status.code, PressStatusCode::protocol_error);
+  const std::size_t before = bench.link->written.size() - 1;
+  const PressStatus deactivated = bench.press->deactivate();
+  EXPECT_TRUE(deactivated.ok()) << deactivated.message;
+  EXPECT_TRUE(sent_after(*bench.link, before, "DEACTIVATE"));
+}
+
+TEST(WirePress, DeactivateAfterALostLinkSaysItWasNotSent) {
+  sim::SessionOptions options;
+  options.faults.drop_at = 0.3;
+  Bench bench(options);
+  PressStatus status;
+  bench.poll(20, status);
+  ASSERT_EQ(status.code, PressStatusCode::link_lost);
+  const PressStatus deactivated = bench.press->deactivate();
+  EXPECT_EQ(deactivated.code, PressStatusCode::link_lost);
+  EXPECT_EQ(deactivated.message, "loopback: DEACTIVATE not sent: the link to the frame is lost");
 }
 
 // Lines a misbehaving frame adds after what the session sent, each sealed with a good checksum.
