@@ -143,7 +143,12 @@ PressStatus WirePress::queue(const frame::Segment& segment) {
 }
 
 PressStatus WirePress::simple(Verb verb) {
-  if (failure_) return *failure_;
+  if (failure_) {
+    // A protocol error leaves a link that still carries bytes, and a frame that is not told goes on moving.
+    const bool halts = verb == Verb::stop || verb == Verb::estop;
+    if (halts && active_ && failure_->code != PressStatusCode::link_lost) return command_after_failure(verb);
+    return *failure_;
+  }
   if (!active_ && verb != Verb::activate)
     return {PressStatusCode::not_active, to_string(verb) + " while not active"};
   Command command;

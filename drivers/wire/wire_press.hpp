@@ -10,8 +10,8 @@
 // never closed), a sequence gap or an unparsable line put the press in the failed state for good (a link that
 // breaks during poll() is first reconnected and the stream resumed, when WireOptions::resume_within allows);
 // the samples that arrived before it are still handed over, then every call returns the failure (message says
-// what and at which frame time). After a protocol error the link still carries bytes: deactivate() still
-// sends DEACTIVATE, and returns its own result.
+// what and at which frame time). After a protocol error the link still carries bytes: stop(), estop() and
+// deactivate() still send their command, and return its own result.
 //
 // Threading: as Press: one thread calls everything. configure() throws PressError naming the endpoint.
 #pragma once

@@ -162,6 +162,26 @@ TEST(WirePress, DeactivateAfterAProtocolErrorReportsItsOwnResult) {
   EXPECT_TRUE(sent_after(*bench.link, before, "DEACTIVATE"));
 }
 
+TEST(WirePress, StopAndEstopAreStillSentAfterAProtocolError) {
+  // Garbage, a CRC mismatch, a gap: the link still works, and until 2026-12-26 the frame was never told to
+  // stop (the engine's STOP returned the stored failure unsent).
+  Bench bench;
+  PressStatus status;
+  ASSERT_EQ(bench.poll(3, status).size(), 30u);
+  bench.link->damage = [](std::string& bytes) { bytes = "garbage\n" + bytes; };
+  bench.poll(5, status);
+  ASSERT_EQ(status.code, PressStatusCode::protocol_error);
+  using Call = PressStatus (WirePress::*)();
+  for (const auto& [verb, call] :
+       {std::pair<std::string, Call>{"STOP", &WirePress::stop}, {"ESTOP", &WirePress::estop}}) {
+    const std::size_t before = bench.link->written.size() - 1;
+    const PressStatus sent = (bench.press.get()->*call)();
+    EXPECT_TRUE(sent.ok()) << verb << ": " << sent.message;
+    EXPECT_TRUE(sent_after(*bench.link, before, verb)) << verb;
+  }
+  EXPECT_EQ(bench.press->start().code, PressStatusCode::protocol_error) << "the failure is still sticky";
+}
+
 TEST(WirePress, DeactivateAfterALostLinkSaysItWasNotSent) {
   sim::SessionOptions options;
   options.faults.drop_at = 0.3;
