@@ -112,6 +112,10 @@ void FrameSession::detach() {
   splitter_ = wire::LineSplitter{};
   output_.clear();
   close_requested_ = false;
+  // A virtual-clock frame is held by construction only while nobody grants credit: credit banked by a host
+  // that is gone would run it on, unsupervised, for as long as it lasts (10^6 slices: a day of frame time).
+  if (options_.speed == 0.0) credit_ = 0;
+  awaiting_hello_ = true;
 }
 
 Reply FrameSession::resume_after(const Command& command) {
@@ -135,6 +139,7 @@ Reply FrameSession::resume_after(const Command& command) {
                   {"slice", wire::format_number(options_.slice)},
                   {"resumed", "1"}};
   send_reply(reply, now_);
+  awaiting_hello_ = false;
   for (std::size_t i = first; i < sent_slices_.size(); ++i) output_.push_back({now_, sent_slices_[i].lines});
   if (!open_slice_.empty()) output_.push_back({now_, open_slice_});
   reply_already_sent_ = true;  // it had to go ahead of the stream it announces
@@ -148,6 +153,7 @@ Reply FrameSession::reset_to_hello(const Command& command) {
   if (!std::isnan(command.resume_after)) return resume_after(command);
   if (active_) frame_->deactivate();
   active_ = false;
+  awaiting_hello_ = false;
   credit_ = 0;
   watchdog_timeout_ = 0.0;
   staged_limits_.clear();
@@ -345,7 +351,7 @@ void FrameSession::send_stream(std::string body, bool is_sample, double time) {
       line = line.substr(0, line.size() / 2) + "\n";
     }
   }
-  output_.push_back({now_, std::move(line)});
+  if (!awaiting_hello_) output_.push_back({now_, std::move(line)});
 }
 
 void FrameSession::send_reply(const Reply& reply, double host_now) {

@@ -60,7 +60,9 @@ class FrameSession {
   double watchdog_timeout() const { return watchdog_timeout_; }  // host s the host asked for, 0 = off
 
   // The host's link broke: what was on its way is lost, the frame keeps its state so a host can come back
-  // with `HELLO resume=T` and get the stream again from the slice after clock mark T.
+  // with `HELLO resume=T` and get the stream again from the slice after clock mark T. A virtual clock drops
+  // the credit the host had granted (it stands still until a host grants more); nothing of the stream goes
+  // out again before a HELLO.
   void detach();
 
  private:
@@ -104,6 +106,9 @@ class FrameSession {
   std::string open_slice_;
   bool slices_trimmed_ = false;
 
+  // Set when a host's link broke, until the next host's HELLO: the stream goes on into the slices kept for a
+  // resume, but not to whoever calls next before saying who it is.
+  bool awaiting_hello_ = false;
   bool reply_already_sent_ = false;
   bool stalled_ = false;
   bool close_requested_ = false;

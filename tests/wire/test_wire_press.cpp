@@ -584,6 +584,95 @@ TEST(WirePress, ResumeTheFrameTakesForAFreshStartSaysSo) {
       << status.message;
 }
 
+// A session driven by hand: commands in, the lines it has for the host out.
+struct HandDriven {
+  sim::FrameSession session;
+  double now = 0.0;  // host s
+
+  explicit HandDriven(double speed) : session(options(speed)) {}
+  static sim::SessionOptions options(double speed) {
+    sim::SessionOptions options;
+    options.specimen_model = "elastic";
+    options.speed = speed;
+    return options;
+  }
+  void say(const std::string& body) { session.receive(seal(body), now); }
+  // The frame's lines due now, decoded.
+  std::vector<FrameLine> heard() {
+    std::vector<FrameLine> lines;
+    LineSplitter splitter;
+    splitter.feed(session.take_output(now));
+    std::string line;
+    bool overflowed = false;
+    while (splitter.next(line, overflowed)) {
+      std::string_view body;
+      FrameLine decoded;
+      std::string detail;
+      EXPECT_EQ(unseal(line, body), LineStatus::ok) << line;
+      EXPECT_EQ(decode_frame_line(body, decoded, detail), DecodeStatus::ok) << detail;
+      lines.push_back(decoded);
+    }
+    return lines;
+  }
+  void start_ramp() {
+    for (const char* body :
+         {"1 HELLO version=1", "2 WATCHDOG timeout=0", "3 ACTIVATE",
+          "4 QUEUE kind=ramp mode=position target=nan rate=1e-4 dur=nan sr=10 tag=0", "5 START"})
+      say(body);
+  }
+};
+
+TEST(FrameSession, AVirtualClockFrameDoesNotRunOnCreditBankedByAHostThatIsGone) {
+  // A host that granted 10^6 slices and went: until 2026-12-26 the frame ran on for 257 s of frame time in
+  // 3 s, to 299 kN, with nobody there.
+  HandDriven frame(0.0);
+  frame.start_ramp();
+  frame.say("0 CREDIT n=1000000");
+  frame.session.step(frame.now);
+  frame.session.step(frame.now);  // two slices while the host is there
+  frame.heard();
+  frame.session.detach();
+  for (int i = 0; i < 100; ++i) frame.session.step(frame.now += 0.01);
+  frame.say("6 PING");
+  const auto lines = frame.heard();
+  ASSERT_EQ(lines.size(), 1u) << "only the PING's reply";
+  ASSERT_EQ(lines[0].type, FrameLine::Type::reply);
+  EXPECT_EQ(lines[0].reply.fields.at("t"), "0.2");
+}
+
+TEST(FrameSession, ANewCallerGetsNoneOfTheStreamBeforeItsHello) {
+  // A real-clock frame streams on after its host's link broke; the next caller hears replies to its own
+  // commands, and the stream only after its HELLO (here a resume, which sends the stream again from the
+  // mark).
+  HandDriven frame(1.0);
+  frame.start_ramp();
+  double last_mark = -1.0;
+  for (int i = 0; i < 30; ++i) {
+    frame.session.step(frame.now += 0.01);
+    for (const FrameLine& line : frame.heard())
+      if (line.type == FrameLine::Type::clock) last_mark = line.clock;
+  }
+  ASSERT_GT(last_mark, 0.0);
+  frame.session.detach();
+  for (int i = 0; i < 30; ++i) frame.session.step(frame.now += 0.01);
+  frame.say("1 PING");
+  const auto before_hello = frame.heard();
+  ASSERT_EQ(before_hello.size(), 1u) << "only the PING's reply";
+  EXPECT_EQ(before_hello[0].type, FrameLine::Type::reply);
+  frame.say("2 HELLO version=1 resume=" + format_number(last_mark));
+  const auto resumed = frame.heard();
+  ASSERT_FALSE(resumed.empty());
+  EXPECT_EQ(resumed[0].type, FrameLine::Type::reply);
+  EXPECT_EQ(resumed[0].reply.fields.at("resumed"), "1");
+  ASSERT_GT(resumed.size(), 1u) << "the stream after the mark, sent again";
+  for (std::size_t i = 1; i < resumed.size(); ++i) {
+    ASSERT_NE(resumed[i].type, FrameLine::Type::reply);
+    if (resumed[i].type == FrameLine::Type::sample) {
+      EXPECT_GT(resumed[i].sample.time, last_mark);
+    }
+  }
+}
+
 TEST(WireUri, ParsesTcpAndSerialWithOptions) {
   const WireUri tcp = parse_wire_uri("tcp://10.0.0.5:5025?timeout=0.5&stall=3&watchdog=0&window=4");
   EXPECT_EQ(tcp.kind, WireUri::Kind::tcp);
