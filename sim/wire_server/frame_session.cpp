@@ -21,7 +21,11 @@ namespace {
 constexpr frame::SpecimenGeometry default_geometry{0.0762, 2.027e-3, 355e-6};
 constexpr std::size_t max_staged_limits = 64;
 constexpr std::uint64_t max_credit = 1'000'000;
-constexpr std::size_t kept_slices = 64;  // what a resuming host can get back: 6.4 s of frame time at 0.1 s
+// What a resuming host can get back: the stream of the last minute of frame time, whatever the slices' length
+// (0.1 s on a virtual clock, down to 10 ms when paced: a count of slices would keep 0.64 s of those), and at
+// most 16 MiB of lines (a minute at 1 kHz is about 5 MiB), so memory stays bounded.
+constexpr double kept_frame_time = 60.0;  // s
+constexpr std::size_t kept_bytes = 16u << 20;
 
 Reply error(const Command& command, ErrorCode code, std::string message) {
   Reply reply;
@@ -200,6 +204,7 @@ Reply FrameSession::execute(const Command& command, double host_now) {
       activated_at_ = host_now;
       credit_ = 0;
       sent_slices_.clear();
+      sent_bytes_ = 0;
       open_slice_.clear();
       slices_trimmed_ = false;
       return ok(command);
@@ -291,9 +296,13 @@ void FrameSession::advance_to(double until) {
   if (time >= options_.faults.stall_at) stalled_ = true;
   if (!stalled_) {
     send_stream(wire::encode_clock(time), false, time);
+    sent_bytes_ += open_slice_.size();
     sent_slices_.push_back({time, std::move(open_slice_)});
     open_slice_.clear();
-    if (sent_slices_.size() > kept_slices) {
+    // The slice of a mark still in the span is kept: a resume after that mark needs it to be found.
+    while (sent_slices_.size() > 1 &&
+           (sent_slices_.front().clock < time - kept_frame_time || sent_bytes_ > kept_bytes)) {
+      sent_bytes_ -= sent_slices_.front().lines.size();
       sent_slices_.pop_front();
       slices_trimmed_ = true;
     }

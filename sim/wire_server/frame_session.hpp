@@ -102,7 +102,8 @@ class FrameSession {
     double clock;
     std::string lines;
   };
-  std::deque<SentSlice> sent_slices_;
+  std::deque<SentSlice> sent_slices_;  // the last minute of frame time (see kept_frame_time)
+  std::size_t sent_bytes_ = 0;         // of their lines
   std::string open_slice_;
   bool slices_trimmed_ = false;
 

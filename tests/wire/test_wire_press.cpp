@@ -2,6 +2,7 @@
 // hook to damage what comes back), and the press URI parser.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
@@ -671,6 +672,36 @@ TEST(FrameSession, ANewCallerGetsNoneOfTheStreamBeforeItsHello) {
       EXPECT_GT(resumed[i].sample.time, last_mark);
     }
   }
+}
+
+TEST(FrameSession, APacedFrameKeepsTheLastMinuteOfFrameTimeForAResume) {
+  // Paced, the frame closes a slice every 10 ms: until 2026-12-26 it kept 64 slices, 0.64 s, and a host that
+  // came back to resume after a second was refused ("not among the last slices").
+  HandDriven frame(1.0);
+  frame.start_ramp();
+  std::vector<double> marks;
+  for (int i = 0; i < 7000; ++i) {  // 70 s of frame time
+    frame.session.step(frame.now += 0.01);
+    for (const FrameLine& line : frame.heard())
+      if (line.type == FrameLine::Type::clock) marks.push_back(line.clock);
+  }
+  ASSERT_GT(marks.back(), 69.0);
+  const auto first_mark_after = [&](double time) {
+    return *std::lower_bound(marks.begin(), marks.end(), time);
+  };
+  frame.session.detach();
+  frame.say("1 HELLO version=1 resume=" + format_number(first_mark_after(marks.back() - 59.0)));
+  auto lines = frame.heard();
+  ASSERT_FALSE(lines.empty());
+  EXPECT_TRUE(lines[0].type == FrameLine::Type::reply && lines[0].reply.ok()) << lines[0].reply.message;
+  // Beyond the minute it is gone, and the frame says so.
+  frame.session.detach();
+  frame.say("2 HELLO version=1 resume=" + format_number(first_mark_after(marks.back() - 61.0)));
+  lines = frame.heard();
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_EQ(lines[0].reply.error, ErrorCode::wrong_state);
+  EXPECT_NE(lines[0].reply.message.find("not among the last slices"), std::string::npos)
+      << lines[0].reply.message;
 }
 
 TEST(WireUri, ParsesTcpAndSerialWithOptions) {
