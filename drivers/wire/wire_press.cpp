@@ -314,6 +314,7 @@ void WirePress::dispatch(const std::string& line) {
   on_frame_line(decoded);
 }
 
+// The frame's free text in `line` (messages, reply fields) is printable already: decoding made it so.
 void WirePress::on_frame_line(const FrameLine& line) {
   switch (line.type) {
     case FrameLine::Type::reply:
@@ -337,7 +338,7 @@ void WirePress::on_frame_line(const FrameLine& line) {
         // longer hears this host's heartbeat.
         fail(PressStatusCode::protocol_error, "the frame refused a CREDIT or HB " + when() + " (ERR " +
                                                   std::to_string(static_cast<unsigned>(line.reply.error)) +
-                                                  " " + printable(line.reply.message) + ")");
+                                                  " " + line.reply.message + ")");
       } else {
         // Every command gets exactly one reply, and the host waits for it before the next: this is a second
         // one (a late ERR after an OK, say), which the frame would not send if it meant the first.
@@ -345,7 +346,7 @@ void WirePress::on_frame_line(const FrameLine& line) {
              "a second reply to command " + std::to_string(line.reply.id) + " " + when() + " (" +
                  (line.reply.ok() ? std::string("OK")
                                   : "ERR " + std::to_string(static_cast<unsigned>(line.reply.error)) + " " +
-                                        printable(line.reply.message)) +
+                                        line.reply.message) +
                  "): every command gets one");
       }
       return;

@@ -365,6 +365,18 @@ TEST(WirePress, ARefusedCreditIsNamedAsSuch) {
   EXPECT_NE(status.message.find("(ERR 20 no credit while holding)"), std::string::npos) << status.message;
 }
 
+TEST(WirePress, AFramesTextIsEscapedOnceInTheFailure) {
+  // Decoding makes a message printable; the driver did so once more, and "\xFF" was shown "\x5CxFF".
+  Bench bench;
+  PressStatus status;
+  ASSERT_EQ(bench.poll(3, status).size(), 30u);
+  bench.link->damage = append_once("R 0 ERR 30 no%FF%1B");
+  bench.poll(3, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error);
+  EXPECT_NE(status.message.find("(ERR 30 no\\xFF\\x1B)"), std::string::npos) << status.message;
+  EXPECT_EQ(status.message.find("\\x5C"), std::string::npos) << status.message;
+}
+
 // A frame of another protocol version, or one that does not say, is refused before anything is sent to it.
 TEST(WirePress, AHelloOfAnotherProtocolVersionIsRefused) {
   for (const std::string& reply_fields :
