@@ -716,6 +716,24 @@ TEST(FrameSession, APacedFrameKeepsTheLastMinuteOfFrameTimeForAResume) {
       << lines[0].reply.message;
 }
 
+TEST(FrameSession, AStreamRateWhoseDividerDoesNotFitIsRefused) {
+  // sr=1e-300: the servo rate over it, 1e303, passed the whole-number check and then overflowed a uint32.
+  HandDriven frame(0.0);
+  frame.say("1 HELLO version=1");
+  frame.say("2 ACTIVATE");
+  frame.say("3 QUEUE kind=hold mode=position dur=1 sr=1e-300 tag=0");
+  frame.say("4 QUEUE kind=hold mode=position dur=1 sr=1e-6 tag=0");  // a divider of 10^9 fits
+  const auto lines = frame.heard();
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(lines[2].reply.error, ErrorCode::bad_argument);
+  EXPECT_NE(
+      lines[2].reply.message.find("sr=1e-300 Hz: the servo rate of 1000 Hz divided by it, 1e+303, is more "
+                                  "than a stream divider holds (4294967295)"),
+      std::string::npos)
+      << lines[2].reply.message;
+  EXPECT_TRUE(lines[3].reply.ok()) << lines[3].reply.message;
+}
+
 TEST(WireUri, ParsesTcpAndSerialWithOptions) {
   const WireUri tcp = parse_wire_uri("tcp://10.0.0.5:5025?timeout=0.5&stall=3&watchdog=0&window=4");
   EXPECT_EQ(tcp.kind, WireUri::Kind::tcp);
