@@ -333,6 +333,12 @@ void WirePress::on_frame_line(const FrameLine& line) {
         reply_ = line.reply;
       } else if (line.reply.id == abandoned_id_ && abandoned_id_ != 0) {
         abandoned_id_ = 0;  // the late reply to a command this host stopped waiting for
+      } else if (line.reply.id == 0 && line.reply.ok()) {
+        // No command is sent with id 0 but CREDIT and HB, which are never answered OK: a frame that does so
+        // speaks another protocol than this host, and its refusals could not be told from it either.
+        fail(PressStatusCode::protocol_error,
+             "an unexpected reply R 0 OK " + when() +
+                 ": CREDIT and HB (id 0) are answered only when refused, and no other command has id 0");
       } else if (line.reply.id == 0) {
         // CREDIT and HB carry no id and are answered only when refused: the frame will not run on, or no
         // longer hears this host's heartbeat.

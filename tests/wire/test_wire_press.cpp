@@ -365,6 +365,21 @@ TEST(WirePress, ARefusedCreditIsNamedAsSuch) {
   EXPECT_NE(status.message.find("(ERR 20 no credit while holding)"), std::string::npos) << status.message;
 }
 
+TEST(WirePress, AnOkWithIdZeroIsAnUnexpectedReplyNotARefusal) {
+  // It was reported as "the frame refused a CREDIT or HB ... (ERR 0 )".
+  Bench bench;
+  PressStatus status;
+  ASSERT_EQ(bench.poll(3, status).size(), 30u);
+  bench.link->damage = append_once("R 0 OK");
+  bench.poll(3, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error);
+  EXPECT_NE(status.message.find("an unexpected reply R 0 OK at frame time 0.4 s: CREDIT and HB (id 0) are "
+                                "answered only when refused"),
+            std::string::npos)
+      << status.message;
+  EXPECT_EQ(status.message.find("refused a CREDIT"), std::string::npos) << status.message;
+}
+
 TEST(WirePress, AFramesTextIsEscapedOnceInTheFailure) {
   // Decoding makes a message printable; the driver did so once more, and "\xFF" was shown "\x5CxFF".
   Bench bench;
