@@ -193,6 +193,13 @@ Reply FrameSession::execute(const Command& command, double host_now) {
     case Verb::limit:
       if (active_)
         return error(command, ErrorCode::wrong_state, "LIMIT while active: limits are armed by ACTIVATE");
+      // Bounds that are no interval would pass here and fail every ACTIVATE after (ERR 31), far from the
+      // line that was wrong.
+      if (!(command.limit.lower <= command.limit.upper))
+        return error(command, ErrorCode::bad_argument,
+                     "limit " + std::to_string(command.limit.id) +
+                         ": lower=" + wire::format_number(command.limit.lower) + " upper=" +
+                         wire::format_number(command.limit.upper) + " are not an interval (lower <= upper)");
       if (staged_limits_.size() >= max_staged_limits)
         return error(command, ErrorCode::rejected, "at most 64 limit detectors");
       staged_limits_.push_back(command.limit);

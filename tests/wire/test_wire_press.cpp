@@ -749,6 +749,26 @@ TEST(FrameSession, AStreamRateWhoseDividerDoesNotFitIsRefused) {
   EXPECT_TRUE(lines[3].reply.ok()) << lines[3].reply.message;
 }
 
+TEST(FrameSession, LimitBoundsThatAreNoIntervalAreRefusedAtLimit) {
+  // They were staged with OK, and every ACTIVATE after failed with ERR 31.
+  HandDriven frame(0.0);
+  frame.say("1 HELLO version=1");
+  frame.say("2 LIMIT id=1 channel=load lower=10 upper=-10 action=stop");
+  frame.say("3 LIMIT id=2 channel=load lower=nan upper=10 action=stop");
+  frame.say("4 LIMIT id=3 channel=load upper=nan action=stop");
+  frame.say("5 ACTIVATE");
+  const auto lines = frame.heard();
+  ASSERT_EQ(lines.size(), 5u);
+  for (std::size_t i = 1; i <= 3; ++i) {
+    EXPECT_EQ(lines[i].reply.error, ErrorCode::bad_argument) << i;
+    EXPECT_NE(lines[i].reply.message.find("limit " + std::to_string(i) + ": lower="), std::string::npos)
+        << lines[i].reply.message;
+  }
+  EXPECT_NE(lines[1].reply.message.find("lower=10 upper=-10 are not an interval"), std::string::npos)
+      << lines[1].reply.message;
+  EXPECT_TRUE(lines[4].reply.ok()) << "nothing bad was staged: " << lines[4].reply.message;
+}
+
 TEST(WireUri, ParsesTcpAndSerialWithOptions) {
   const WireUri tcp = parse_wire_uri("tcp://10.0.0.5:5025?timeout=0.5&stall=3&watchdog=0&window=4");
   EXPECT_EQ(tcp.kind, WireUri::Kind::tcp);
