@@ -102,7 +102,9 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
   watchdog.verb = Verb::watchdog;
   watchdog.watchdog_timeout = options_.frame_watchdog;
   if (auto status = transact(watchdog); !status.ok()) return status;
+  limit_ids_.clear();
   for (const frame::LimitDetector& limit : limits) {
+    limit_ids_.push_back(limit.id);
     Command staged;
     staged.verb = Verb::limit;
     staged.limit = limit;
@@ -115,7 +117,7 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
   last_clock_mark_ = 0.0;
   sequence_after_last_mark_ = 0;
   outstanding_credit_ = 0;
-  last_frame_time_ = 0.0;
+  last_frame_time_ = latest_stamp_ = 0.0;
   if (auto status = simple(Verb::activate); !status.ok()) return status;
   active_ = true;
   last_stream_line_ = last_mark_heard_ = Clock::now();
@@ -311,11 +313,11 @@ void WirePress::dispatch(const std::string& line) {
          "unparsable line from the frame " + when() + " (" + detail + "): " + quoted_clip(line));
     return;
   }
-  on_frame_line(decoded);
+  on_frame_line(decoded, line);
 }
 
 // The frame's free text in `line` (messages, reply fields) is printable already: decoding made it so.
-void WirePress::on_frame_line(const FrameLine& line) {
+void WirePress::on_frame_line(const FrameLine& line, const std::string& raw) {
   switch (line.type) {
     case FrameLine::Type::reply:
       if (!line.reply.id_known && line.reply.error == ErrorCode::busy) {
@@ -372,12 +374,22 @@ void WirePress::on_frame_line(const FrameLine& line) {
       }
       ++next_sequence_;
       last_frame_time_ = line.sample.time;
+      if (std::isfinite(line.sample.time)) latest_stamp_ = std::max(latest_stamp_, line.sample.time);
       pending_samples_.push_back(line.sample);
       pending_order_ += 's';
       return;
     case FrameLine::Type::event:
       last_stream_line_ = Clock::now();
       if (!active_) return;
+      // The engine acts on an event (a segment_done ends a stage, the last one the run) at its time: one
+      // that is no time, or earlier than what came before it, or a trip of a detector never staged, would
+      // be acted on where it does not belong.
+      if (const std::string problem = event_problem(line.event); !problem.empty()) {
+        fail(PressStatusCode::protocol_error, "event " + frame::to_string(line.event.kind) + " " + when() +
+                                                  " " + problem + ": " + quoted_clip(raw));
+        return;
+      }
+      latest_stamp_ = std::max(latest_stamp_, line.event.time);
       pending_events_.push_back(line.event);
       pending_order_ += 'e';
       return;
@@ -402,6 +414,7 @@ void WirePress::on_frame_line(const FrameLine& line) {
         return;
       }
       last_frame_time_ = std::max(last_frame_time_, line.clock);
+      latest_stamp_ = std::max(latest_stamp_, line.clock);
       last_mark_heard_ = Clock::now();
       if (outstanding_credit_ > 0) --outstanding_credit_;
       last_clock_mark_ = line.clock;
@@ -433,6 +446,22 @@ std::string WirePress::cut_at_stamped_after(double mark) {
       return named;
     }
     ++(kind == 's' ? samples : events);
+  }
+  return {};
+}
+
+std::string WirePress::event_problem(const frame::FrameEvent& event) const {
+  if (!std::isfinite(event.time)) return "is stamped " + seconds(event.time) + ", not a finite frame time";
+  // The same round-off as for a clock mark is allowed.
+  if (event.time < latest_stamp_ - 1e-9 * std::max(1.0, std::abs(latest_stamp_)))
+    return "is stamped " + seconds(event.time) + ", before the sample, event or clock mark at " +
+           seconds(latest_stamp_) + " that came before it";
+  if (event.kind == frame::FrameEventKind::limit_tripped &&
+      std::find(limit_ids_.begin(), limit_ids_.end(), event.limit_id) == limit_ids_.end()) {
+    std::string staged;
+    for (const std::uint32_t id : limit_ids_) staged += (staged.empty() ? "" : ", ") + std::to_string(id);
+    return "names limit detector " + std::to_string(event.limit_id) + ", which this host never staged (" +
+           (staged.empty() ? std::string("it staged none") : "it staged " + staged) + ")";
   }
   return {};
 }
@@ -493,7 +522,7 @@ bool WirePress::try_resume() {
     // What came after the last clock mark is dropped here and sent again by the frame.
     clear_pending();
     next_sequence_ = sequence_after_last_mark_;
-    last_frame_time_ = last_clock_mark_;
+    last_frame_time_ = latest_stamp_ = last_clock_mark_;
     outstanding_credit_ = 0;
     Command hello;
     hello.verb = Verb::hello;

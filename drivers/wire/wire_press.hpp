@@ -86,7 +86,10 @@ class WirePress : public Press {
   template <typename Done>
   PressStatus pump(Clock::time_point deadline, Done done);
   void dispatch(const std::string& line);
-  void on_frame_line(const FrameLine& line);
+  void on_frame_line(const FrameLine& line,
+                     const std::string& raw);  // raw: the line as it came, for messages
+  // Why an event of the active stream cannot be acted on (its time, its detector), or "".
+  std::string event_problem(const frame::FrameEvent& event) const;
   PressStatus fail(PressStatusCode code, std::string what);
   // `what` prefixed with the endpoint, once (transport messages name it too).
   std::string named(std::string what) const;
@@ -119,6 +122,8 @@ class WirePress : public Press {
   std::uint32_t outstanding_credit_ = 0;
   std::uint64_t next_sequence_ = 0;
   double last_frame_time_ = 0.0;
+  double latest_stamp_ = 0.0;  // the latest finite time of a sample, event or clock mark since activation
+  std::vector<std::uint32_t> limit_ids_;        // the detectors staged for this activation
   double last_clock_mark_ = 0.0;                // the last clock mark handed towards the engine
   std::uint64_t sequence_after_last_mark_ = 0;  // the sample sequence expected after it
   std::uint32_t resumes_ = 0;

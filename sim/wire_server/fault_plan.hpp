@@ -15,7 +15,8 @@ struct FaultPlan {
   double truncate_at = never;    // cut the first sample line from then on in half (sent with its LF)
   double gap_at = never;         // leave out one sample line (a sequence gap)
   double stall_at = never;       // stop the stream: no more samples, events or clock marks; replies go on
-  double trip_limit_at = never;  // stop the queue and report limit_tripped (detector id 0)
+  double trip_limit_at =
+      never;  // stop the queue and report limit_tripped (the first staged detector, else 0)
   double break_at = never;       // stop the queue and report specimen_break
   double reply_delay = 0.0;      // s of host time every reply is held back
 

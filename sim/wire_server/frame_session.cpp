@@ -338,10 +338,11 @@ void FrameSession::advance_to(double until) {
 void FrameSession::inject_time_faults(std::vector<frame::FrameEvent>& events) {
   const FaultPlan& faults = options_.faults;
   const double time = frame_->time();
-  auto injected = [&](frame::FrameEventKind kind, std::string message) {
+  auto injected = [&](frame::FrameEventKind kind, std::string message, std::uint32_t limit_id = 0) {
     frame_->stop();
     frame::FrameEvent event;
     event.kind = kind;
+    event.limit_id = limit_id;
     event.time = time;
     event.tag = frame_->current().tag;
     event.value = frame_->current().load;
@@ -350,7 +351,11 @@ void FrameSession::inject_time_faults(std::vector<frame::FrameEvent>& events) {
   };
   if (!tripped_ && time >= faults.trip_limit_at) {
     tripped_ = true;
-    injected(frame::FrameEventKind::limit_tripped, "injected fault: limit 0 tripped");
+    // A frame trips only a detector it was given (a host refuses a trip of one it never staged): the first
+    // staged, or 0 when there is none.
+    const std::uint32_t id = staged_limits_.empty() ? 0 : staged_limits_.front().id;
+    injected(frame::FrameEventKind::limit_tripped, "injected fault: limit " + std::to_string(id) + " tripped",
+             id);
   }
   if (!broken_ && time >= faults.break_at) {
     broken_ = true;

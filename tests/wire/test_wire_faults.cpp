@@ -93,7 +93,7 @@ INSTANTIATE_TEST_SUITE_P(
                           FaultCase{"truncate", {"--truncate-at", at}, "", 4, "unreadable line"},
                           FaultCase{"gap", {"--gap-at", at}, "", 4, "sequence gap"},
                           FaultCase{"stall", {"--stall-at", at}, "?stall=0.5", 4, "stream stalled"},
-                          FaultCase{"trip", {"--trip-limit-at", at}, "", 3, "limit detector 0 tripped"},
+                          FaultCase{"trip", {"--trip-limit-at", at}, "", 3, "limit detector 1 tripped"},
                           FaultCase{"break", {"--break-at", at}, "", 4, "specimen break"})),
     [](const auto& info) { return std::get<0>(info.param) + "_" + std::get<1>(info.param).name; });
 

@@ -67,13 +67,14 @@ struct Bench {
   LoopbackTransport* link = nullptr;
   std::unique_ptr<WirePress> press;
 
-  explicit Bench(sim::SessionOptions options = {}, WireOptions wire = {}) {
+  explicit Bench(sim::SessionOptions options = {}, WireOptions wire = {},
+                 const std::vector<frame::LimitDetector>& limits = {}) {
     options.specimen_model = "elastic";
     auto transport = std::make_unique<LoopbackTransport>(options);
     link = transport.get();
     press = std::make_unique<WirePress>(std::move(transport), wire);
     press->configure({0.0762, 2.027e-3, 0.0});
-    EXPECT_TRUE(press->activate({}).ok());
+    EXPECT_TRUE(press->activate(limits).ok());
     frame::Segment hold;
     hold.kind = frame::SegmentKind::hold;
     hold.duration = 10.0;
@@ -332,6 +333,70 @@ TEST(WirePress, AnEventStampedAfterTheMarkThatClosesItsSliceIsNotHandedOver) {
   ASSERT_EQ(samples.size(), 26u) << "what came before the event, and nothing after it";
   EXPECT_EQ(samples.back().sequence, 25u);
   for (const frame::FrameEvent& event : events) EXPECT_NE(event.kind, frame::FrameEventKind::segment_done);
+}
+
+// Polls until a failure or 10 polls, gathering what is handed over.
+struct Gathered {
+  std::vector<frame::Sample> samples;
+  std::vector<frame::FrameEvent> events;
+  PressStatus status;
+};
+Gathered poll_gathering(Bench& bench) {
+  Gathered gathered;
+  for (int i = 0; i < 10 && gathered.status.ok(); ++i) {
+    PollResult result;
+    bench.press->poll(result, std::chrono::milliseconds(100));
+    gathered.samples.insert(gathered.samples.end(), result.samples.begin(), result.samples.end());
+    gathered.events.insert(gathered.events.end(), result.events.begin(), result.events.end());
+    gathered.status = result.status;
+  }
+  return gathered;
+}
+
+TEST(WirePress, AnEventThatIsNoTimeOrEarlierThanWhatCameBeforeIsRefused) {
+  // Sample 25 is stamped 0.26 s. A segment_done at nan made the run's last stage end nan (and the samples
+  // after the real end were kept); one stamped earlier than what came before it was acted on out of order.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"E segment_done nan 0 duration 0 nan -", "is stamped nan s, not a finite frame time"},
+      {"E segment_done inf 0 duration 0 nan -", "is stamped inf s, not a finite frame time"},
+      {"E queue_empty 0.1 0 stopped 0 nan -",
+       "is stamped 0.1 s, before the sample, event or clock mark at 0.26 s that came before it"}};
+  for (const auto& [event, expected] : cases) {
+    Bench bench;
+    bench.link->damage = insert_after_sample("25", event);
+    const Gathered gathered = poll_gathering(bench);
+    EXPECT_EQ(gathered.status.code, PressStatusCode::protocol_error) << event;
+    EXPECT_NE(gathered.status.message.find(expected + ": \"" + event + "*"), std::string::npos)
+        << gathered.status.message;
+    EXPECT_EQ(gathered.samples.size(), 26u) << event;
+    for (const frame::FrameEvent& handed : gathered.events)
+      EXPECT_EQ(handed.kind, frame::FrameEventKind::segment_started) << event;
+  }
+}
+
+TEST(WirePress, ALimitTripOfADetectorNeverStagedIsRefused) {
+  frame::LimitDetector load;
+  load.id = 3;
+  load.channel = frame::Channel::load;
+  load.upper = 1e6;
+  {
+    Bench bench({}, {}, {load});
+    bench.link->damage = insert_after_sample("25", "E limit_tripped 0.26 0 stopped 7 1 -");
+    const Gathered gathered = poll_gathering(bench);
+    EXPECT_EQ(gathered.status.code, PressStatusCode::protocol_error);
+    EXPECT_NE(gathered.status.message.find(
+                  "event limit_tripped at frame time 0.26 s names limit detector 7, which this host never "
+                  "staged (it staged 3): \"E limit_tripped"),
+              std::string::npos)
+        << gathered.status.message;
+  }
+  Bench bench({}, {}, {load});  // a trip of the detector it staged is the frame's to report
+  bench.link->damage = insert_after_sample("25", "E limit_tripped 0.26 0 stopped 3 1 -");
+  const Gathered gathered = poll_gathering(bench);
+  EXPECT_TRUE(gathered.status.ok()) << gathered.status.message;
+  EXPECT_TRUE(std::any_of(gathered.events.begin(), gathered.events.end(), [](const frame::FrameEvent& event) {
+    return event.kind == frame::FrameEventKind::limit_tripped && event.limit_id == 3;
+  }));
 }
 
 TEST(WirePress, ASecondReplyToACommandFailsThePress) {
