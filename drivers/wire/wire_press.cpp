@@ -22,7 +22,11 @@ std::string seconds(double value) {
 }
 
 std::string quoted_clip(const std::string& line) {
-  return "\"" + printable(line.size() > 60 ? line.substr(0, 60) + "..." : line) + "\"";
+  // Appended, not "\"" + ... + "\"": GCC 12 gives a false -Wrestrict warning on that form at -O2.
+  std::string text = "\"";
+  text += printable(line.size() > 60 ? line.substr(0, 60) + "..." : line);
+  text += '"';
+  return text;
 }
 
 }  // namespace
