@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -111,6 +112,15 @@ FrameStatus SimulatedFrame::validate(const frame::Segment& s) const {
   if (!(s.stream_rate > 0.0) || s.stream_rate > parameters_.servo_rate ||
       std::abs(divider - std::round(divider)) > 1e-6 * divider)
     return reject(stream_rate_refusal(s.stream_rate));
+  // The frame streams every divider-th servo step, counted in 32 bits: a rate so low that the divider does
+  // not fit passes the whole-number check above (1e303 is whole) and would overflow the count's conversion.
+  if (!(divider <= static_cast<double>(std::numeric_limits<std::uint32_t>::max()))) {
+    std::ostringstream text;
+    text << "stream rate " << s.stream_rate << " Hz: the servo rate of " << parameters_.servo_rate
+         << " Hz divided by it, " << divider << ", is more than a stream divider holds ("
+         << std::numeric_limits<std::uint32_t>::max() << ")";
+    return reject(text.str());
+  }
   if (!std::isnan(s.duration) && !(s.duration >= 0.0)) return reject("duration must be >= 0 s or unset");
   if (std::isinf(s.target)) return reject("target must be finite or unset");
   if (s.until.size() > frame::max_until_conditions)

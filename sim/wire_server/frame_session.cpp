@@ -242,21 +242,7 @@ Reply FrameSession::frame_command(Verb verb, const Command& command) {
     return error(command, ErrorCode::estopped, "the frame is e-stopped: RESET first");
   FrameStatus status;
   switch (verb) {
-    case Verb::queue: {
-      // The frame streams every (servo rate / sr)-th servo step, counted in 32 bits: a rate so low that the
-      // divider does not fit passes the frame's whole-number check (1e303 is whole) and would overflow the
-      // conversion (undefined behaviour), so it is refused here as a field the frame cannot read.
-      const double sr = command.segment.stream_rate;
-      const double divider = options_.frame.servo_rate / sr;
-      if (sr > 0.0 && !(divider <= static_cast<double>(std::numeric_limits<std::uint32_t>::max())))
-        return error(command, ErrorCode::bad_argument,
-                     "sr=" + wire::format_number(sr) + " Hz: the servo rate of " +
-                         wire::format_number(options_.frame.servo_rate) + " Hz divided by it, " +
-                         wire::format_number(divider) + ", is more than a stream divider holds (" +
-                         std::to_string(std::numeric_limits<std::uint32_t>::max()) + ")");
-      status = frame_->queue(command.segment);
-      break;
-    }
+    case Verb::queue: status = frame_->queue(command.segment); break;
     case Verb::start: status = frame_->start(); break;
     case Verb::hold: status = frame_->hold(); break;
     case Verb::resume: status = frame_->resume(); break;

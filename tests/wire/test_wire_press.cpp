@@ -165,7 +165,7 @@ TEST(WirePress, DeactivateAfterAProtocolErrorReportsItsOwnResult) {
 }
 
 TEST(WirePress, StopAndEstopAreStillSentAfterAProtocolError) {
-  // Garbage, a CRC mismatch, a gap: the link still works, and until 2026-12-26 the frame was never told to
+  // Garbage, a CRC mismatch, a gap: the link still works, and until 2026-12-25 the frame was never told to
   // stop (the engine's STOP returned the stored failure unsent).
   Bench bench;
   PressStatus status;
@@ -293,7 +293,7 @@ TEST(WirePress, ASampleStampedAfterTheMarkThatClosesItsSliceIsNamed) {
                                 "that closes its slice"),
             std::string::npos)
       << status.message;
-  // The slices before it and what came before it in its own; until 2026-12-26 it and the rest of its slice
+  // The slices before it and what came before it in its own; until 2026-12-25 it and the rest of its slice
   // were handed over too, and the engine kept it as data.
   ASSERT_EQ(samples.size(), 25u);
   EXPECT_EQ(samples.back().sequence, 24u);
@@ -716,7 +716,7 @@ struct HandDriven {
 };
 
 TEST(FrameSession, AVirtualClockFrameDoesNotRunOnCreditBankedByAHostThatIsGone) {
-  // A host that granted 10^6 slices and went: until 2026-12-26 the frame ran on for 257 s of frame time in
+  // A host that granted 10^6 slices and went: until 2026-12-25 the frame ran on for 257 s of frame time in
   // 3 s, to 299 kN, with nobody there.
   HandDriven frame(0.0);
   frame.start_ramp();
@@ -767,7 +767,7 @@ TEST(FrameSession, ANewCallerGetsNoneOfTheStreamBeforeItsHello) {
 }
 
 TEST(FrameSession, APacedFrameKeepsTheLastMinuteOfFrameTimeForAResume) {
-  // Paced, the frame closes a slice every 10 ms: until 2026-12-26 it kept 64 slices, 0.64 s, and a host that
+  // Paced, the frame closes a slice every 10 ms: until 2026-12-25 it kept 64 slices, 0.64 s, and a host that
   // came back to resume after a second was refused ("not among the last slices").
   HandDriven frame(1.0);
   frame.start_ramp();
@@ -805,11 +805,11 @@ TEST(FrameSession, AStreamRateWhoseDividerDoesNotFitIsRefused) {
   frame.say("4 QUEUE kind=hold mode=position dur=1 sr=1e-6 tag=0");  // a divider of 10^9 fits
   const auto lines = frame.heard();
   ASSERT_EQ(lines.size(), 4u);
-  EXPECT_EQ(lines[2].reply.error, ErrorCode::bad_argument);
-  EXPECT_NE(
-      lines[2].reply.message.find("sr=1e-300 Hz: the servo rate of 1000 Hz divided by it, 1e+303, is more "
-                                  "than a stream divider holds (4294967295)"),
-      std::string::npos)
+  EXPECT_EQ(lines[2].reply.error, ErrorCode::rejected);  // the frame's own rule, the in-process press's too
+  EXPECT_NE(lines[2].reply.message.find(
+                "stream rate 1e-300 Hz: the servo rate of 1000 Hz divided by it, 1e+303, is "
+                "more than a stream divider holds (4294967295)"),
+            std::string::npos)
       << lines[2].reply.message;
   EXPECT_TRUE(lines[3].reply.ok()) << lines[3].reply.message;
 }
