@@ -5,11 +5,22 @@
 #include <cmath>
 #include <optional>
 #include <sstream>
+#include <string>
 
 #include "sim/dem/damping_rate.hpp"
 #include "sim/dem/measurements.hpp"
 
 namespace pressrig::dem {
+
+namespace {
+
+// Where the bound came from: the one-grain estimate that starts the iteration, or so many passes of it.
+std::string after_iterations(int iterations) {
+  if (iterations == 0) return "from the grains' own rates, before any iteration";
+  return "after " + std::to_string(iterations) + (iterations == 1 ? " iteration" : " iterations");
+}
+
+}  // namespace
 
 StabilityMonitor::StabilityMonitor(StabilityLimits limits, double rayleigh_time)
     : limits_(limits), rayleigh_time_(rayleigh_time) {}
@@ -96,12 +107,12 @@ StabilityReport StabilityMonitor::judge(const DemSystem& system) {
              << rate.fastest * dt - 1.0 << " a step (rate x dt = " << rate.fastest * dt
              << "; velocity-Verlet needs it below 2)";
       else if (rate.fastest * dt >= 2.0)
-        what << "the damping's fastest mode grows: its rate is at least " << rate.fastest << " 1/s after "
-             << rate.iterations << " iterations (rate x dt >= " << rate.fastest * dt
+        what << "the damping's fastest mode grows: its rate is at least " << rate.fastest << " 1/s "
+             << after_iterations(rate.iterations) << " (rate x dt >= " << rate.fastest * dt
              << "; velocity-Verlet needs it below 2)";
       else
-        what << "the damping's fastest rate could not be shown below the time step's limit: after "
-             << rate.iterations << " iterations it is at least " << rate.fastest
+        what << "the damping's fastest rate could not be shown below the time step's limit: "
+             << after_iterations(rate.iterations) << " it is at least " << rate.fastest
              << " 1/s (rate x dt >= " << rate.fastest * dt << ") and at most " << rate.upper
              << " 1/s (rate x dt <= " << rate.upper * dt << "; velocity-Verlet needs it below 2)";
       what << "; grain " << p.id[rate.grain] << " alone is damped at " << rate.one_grain << " 1/s";
