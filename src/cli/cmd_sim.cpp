@@ -48,7 +48,7 @@ constexpr const char* sim_usage =
     "  --gap-at T                leave out one sample at T (a sequence gap)\n"
     "  --stall-at T              stop the stream at T, keep the connection open\n"
     "  --delay-replies S         hold every reply back S seconds of host time\n"
-    "  --trip-limit-at T         stop and report a limit trip (detector 0) at T\n"
+    "  --trip-limit-at T         stop and report a limit trip (the first detector staged) at T\n"
     "  --break-at T              stop and report a specimen break at T\n"
     "\n"
     "exit codes: 0 stopped, 2 a frame setting refused, 5 cannot listen (port in use...), 64 bad option "
