@@ -631,6 +631,10 @@ void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
                       " after the mark at frame time " + seconds(last_clock_mark_) +
                       ", though samples still arrive (up to frame time " + seconds(last_frame_time_) +
                       "): the frame must close each slice with a mark");
+    // A TCP link whose cable was pulled, or whose peer's host vanished, shows as nothing but this silence: no
+    // EOF ever comes. With ?resume it is a lost link like any other, and the driver calls the frame again.
+    // (Resumed, the stream goes on at the next poll.)
+    if (silent) try_resume();
   }
   hand_over(failure_.has_value());
   if (failure_) out.status = *failure_;

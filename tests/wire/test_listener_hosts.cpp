@@ -76,6 +76,31 @@ class HalfOpenLink : public wire::ByteTransport {
   std::shared_ptr<std::atomic<bool>> broken_;
 };
 
+// A link whose cable was pulled: from `frozen` on, what the host writes goes nowhere and nothing comes back,
+// and nothing says so (no EOF, no error); the frame's end of the connection stays open.
+class FrozenLink : public wire::ByteTransport {
+ public:
+  FrozenLink(std::shared_ptr<wire::ByteTransport> inner, std::shared_ptr<std::atomic<bool>> frozen)
+      : inner_(std::move(inner)), frozen_(std::move(frozen)) {}
+  wire::TransportStatus write(std::string_view bytes, std::chrono::milliseconds timeout) override {
+    if (*frozen_) return {};
+    return inner_->write(bytes, timeout);
+  }
+  wire::TransportStatus read_some(std::string& received, std::chrono::milliseconds timeout) override {
+    if (!*frozen_) return inner_->read_some(received, timeout);
+    std::this_thread::sleep_for(timeout);
+    return {wire::TransportStatus::Code::timeout, "frozen"};
+  }
+  void close() override {
+    if (!*frozen_) inner_->close();
+  }
+  std::string endpoint() const override { return inner_->endpoint(); }
+
+ private:
+  std::shared_ptr<wire::ByteTransport> inner_;
+  std::shared_ptr<std::atomic<bool>> frozen_;
+};
+
 // A press on the line, its stream started; polls until a failure or `polls` polls, checking the sequence and
 // counting the frame's watchdog holds.
 struct RunningPress {
@@ -123,6 +148,25 @@ TEST(ListenerHosts, AHostWhoseLinkBrokeHalfOpenResumesOnceTheFrameTakesItForGone
   EXPECT_EQ(press.press.resumes(), 1u);
   EXPECT_GT(press.next_sequence, 30u);
   EXPECT_EQ(press.watchdog_events, 0u) << "resumed before the frame's watchdog (2 s) held it";
+}
+
+// On TCP a pulled cable shows only as a stalled stream. With ?resume that is a lost link like any other: the
+// host calls again, is served once the frame takes the silent connection for gone, and goes on.
+TEST(ListenerHosts, AStreamStalledOnASilentLinkIsResumed) {
+  ListenerThread frame("tcp", elastic_frame());
+  ASSERT_TRUE(frame.failure().empty()) << frame.failure();
+  auto frozen = std::make_shared<std::atomic<bool>>(false);
+  wire::WireOptions options;
+  options.stream_timeout = std::chrono::milliseconds(500);
+  options.resume_within = std::chrono::milliseconds(8000);
+  options.reconnect = [&] { return frame.connect(); };
+  RunningPress press(std::make_unique<FrozenLink>(frame.connect(), frozen), options);
+  ASSERT_TRUE(press.poll(3).ok());
+  *frozen = true;
+  const PressStatus status = press.poll(40);
+  EXPECT_TRUE(status.ok()) << status.message;
+  EXPECT_EQ(press.press.resumes(), 1u);
+  EXPECT_GT(press.next_sequence, 30u);
 }
 
 // An operator's Ctrl-C began the safe ending, and then the link broke: the unload needs the link, so the
