@@ -70,7 +70,9 @@ json compaction(const CompactionResult& c) {
       {"samples_per_cycle", number(c.samples_per_cycle)},
       {"model", "h(t) = h1 - b ln(t/1 s), cycle-averaged height, t from the stage start"},
       {"log_slope",
-       {{"status", s.status == LogSlopeStatus::ok ? "ok" : "too_few_points"},
+       {{"status", s.status == LogSlopeStatus::ok        ? "ok"
+                   : s.status == LogSlopeStatus::aliased ? "aliased"
+                                                         : "too_few_points"},
         {"b_m_per_efold", estimate(s.slope)},
         {"b_strain_per_efold", estimate(c.strain_slope)},
         {"h1_m", estimate(s.intercept)},
@@ -78,6 +80,8 @@ json compaction(const CompactionResult& c) {
         {"window_end_s", number(s.window_end)},
         {"points", s.points},
         {"residual_rms_m", number(s.residual_rms)},
+        {"b_first_half_m_per_efold", estimate(s.early_slope)},
+        {"b_second_half_m_per_efold", estimate(s.late_slope)},
         {"message", s.message}}},
       {"cycle_averages", {{"t_s", c.height.t}, {"height_m", c.height.value}}},
   };

@@ -88,7 +88,9 @@ void write_compactions(std::ostream& out, const RunAnalysis& analysis) {
           << " per e-fold), h1 = " << value(s.intercept.value * 1e3, "%.6g") << " mm\n";
       out << "    window t = " << value(s.window_start) << " .. " << value(s.window_end)
           << " s (t >= " << value(100.0 * s.window_start / c.duration, "%.3g") << "% of the stage), "
-          << s.points << " points, rms " << value(s.residual_rms, "%.2g") << " m\n";
+          << s.points << " points, rms " << value(s.residual_rms, "%.2g")
+          << " m; +- is the fit's alone, a lower bound (docs/analysis.md)\n";
+      if (!s.message.empty()) out << "    " << s.message << "\n";
     } else {
       out << "    no slope: " << s.message << "\n";
     }

@@ -3,8 +3,10 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 #include "analysis/levenberg_marquardt.hpp"
 
@@ -59,6 +61,55 @@ WindowAverages window_averages(std::span<const double> time, std::span<const dou
   return out;
 }
 
+namespace {
+
+// Least squares of y = c - b x on the points with x in [from, to): b and its standard error, or nothing when
+// fewer than 3 points.
+std::optional<Estimate> slope_between(const std::vector<double>& x, const std::vector<double>& y, double from,
+                                      double to) {
+  std::vector<double> xs, ys;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (x[i] >= from && x[i] < to) {
+      xs.push_back(x[i]);
+      ys.push_back(y[i]);
+    }
+  if (xs.size() < 3) return std::nullopt;
+  const auto m = static_cast<Eigen::Index>(xs.size());
+  Eigen::MatrixXd design(m, 2);
+  design.col(0).setOnes();
+  design.col(1) = -Eigen::Map<const Eigen::VectorXd>(xs.data(), m);
+  const Eigen::Map<const Eigen::VectorXd> rhs(ys.data(), m);
+  const Eigen::Vector2d coefficients = design.colPivHouseholderQr().solve(rhs);
+  const Eigen::VectorXd errors = standard_errors(design, (design * coefficients - rhs).squaredNorm());
+  return Estimate{coefficients(1), errors(1)};
+}
+
+// A window's one slope stands for a -ln t law only if the slope does not change across it: on the simulated
+// ladder's higher rungs it doubles inside the window (still rising at the stage's end), which the fit alone
+// reported as "ok".
+void judge_constancy(const std::vector<double>& log_t, const std::vector<double>& y, LogSlope& fit) {
+  const double lo = *std::min_element(log_t.begin(), log_t.end());
+  const double hi = *std::max_element(log_t.begin(), log_t.end());
+  const double middle = 0.5 * (lo + hi);
+  const auto early = slope_between(log_t, y, lo, middle);
+  const auto late = slope_between(log_t, y, middle, std::nextafter(hi, INFINITY));
+  if (!early || !late) return;
+  fit.early_slope = *early;
+  fit.late_slope = *late;
+  constexpr double max_ratio = 1.25;
+  const double a = early->value, b = late->value;
+  const bool same_sign = (a > 0.0 && b > 0.0) || (a < 0.0 && b < 0.0);
+  if (same_sign && std::max(a / b, b / a) <= max_ratio) return;
+  char text[300];
+  std::snprintf(text, sizeof text,
+                "the slope changes across the window: b = %.3g from t = %.4g to %.4g s, %.3g from there to "
+                "%.4g s; the height does not follow one logarithm there",
+                a, std::exp(lo), std::exp(middle), b, std::exp(hi));
+  fit.message = text;
+}
+
+}  // namespace
+
 LogSlope fit_log_slope(std::span<const double> t, std::span<const double> value, double window_start) {
   LogSlope fit;
   fit.window_start = window_start;
@@ -93,6 +144,7 @@ LogSlope fit_log_slope(std::span<const double> t, std::span<const double> value,
   fit.intercept = {coefficients(0), errors(0)};
   fit.slope = {coefficients(1), errors(1)};
   fit.residual_rms = std::sqrt(cost / static_cast<double>(m));
+  judge_constancy(log_t, y, fit);
   return fit;
 }
 

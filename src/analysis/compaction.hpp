@@ -31,7 +31,11 @@ struct WindowAverages {
 WindowAverages window_averages(std::span<const double> time, std::span<const double> value, double origin,
                                double window);
 
-enum class LogSlopeStatus { ok, too_few_points };
+enum class LogSlopeStatus {
+  ok,
+  too_few_points,
+  aliased,  // a cycle stage sampled too sparsely to average a cycle: not fitted
+};
 
 // value(t) = intercept - slope * ln t over t >= window_start: slope > 0 for a value that decays as -ln t.
 struct LogSlope {
@@ -42,6 +46,9 @@ struct LogSlope {
   double window_end = not_available;    // s
   std::size_t points = 0;
   double residual_rms = not_available;
+  // The slope on each half of the window (split at its middle in ln t), when each has 3 points or more: a
+  // -ln t law has one slope; the message says when they differ by more than a factor of 1.25.
+  Estimate early_slope, late_slope;
   std::string message;
 };
 

@@ -87,11 +87,12 @@ RelaxationResult analyze_relaxation(const RunInput& in, const StageRow& step, co
 // asked for more than its servo follows runs a smaller, shifted oscillation, and cycles faster than a quarter
 // of the sampling rate leave too few samples in each window to average (each "cycle average" is then a
 // sample or two at a drifting phase).
+// validate's warning (protocol::sparsely_sampled) uses the same 4: the layers share no header (this library
+// knows no protocol), so the number is written on both sides.
+constexpr double min_samples_per_cycle = 4.0;
+
 void measure_cycles(const RunInput& in, const StageRow& row, const SampleRange& range,
                     CompactionResult& result, std::vector<std::string>& notes) {
-  // validate's warning (protocol::sparsely_sampled) uses the same 4: the layers share no header (this library
-  // knows no protocol), so the number is written on both sides.
-  constexpr double min_samples_per_cycle = 4.0;
   constexpr double amplitude_tolerance = 0.1;  // of the commanded amplitude
   const std::size_t count = range.last - range.first + 1;
   if (count >= 2 && result.duration > 0.0 && result.frequency > 0.0 && std::isfinite(result.frequency)) {
@@ -114,19 +115,20 @@ void measure_cycles(const RunInput& in, const StageRow& row, const SampleRange& 
     sum += column[i];
     ++finite;
   }
-  if (finite < 2) return;
+  // Samples at a drifting phase (or the same one, 100 Hz sampled at 20 Hz) measure no amplitude: 353 N was
+  // printed beside a commanded 1013 N.
+  if (finite < 2 || result.samples_per_cycle < min_samples_per_cycle) return;
   const double mean = sum / static_cast<double>(finite);
   for (std::size_t i = range.first; i <= range.last; ++i)
     if (std::isfinite(column[i])) squares += (column[i] - mean) * (column[i] - mean);
   result.measured_mean = mean;
   result.measured_amplitude = std::sqrt(2.0 * squares / static_cast<double>(finite));
-  const bool resolved = !(result.samples_per_cycle < min_samples_per_cycle);
   // The rms of less than one whole cycle is no amplitude (an aborted run's 0.1 s of a 1 Hz stage read 19 %).
   // The samples span one interval less than the stage: a completed one-cycle stage covers its cycle.
   const double covered = result.duration * static_cast<double>(count) / static_cast<double>(count - 1);
   const bool whole_cycle = covered * result.frequency >= 1.0 - 1e-9;
   const double commanded = std::abs(result.amplitude);
-  if (resolved && whole_cycle && commanded > 0.0 &&
+  if (whole_cycle && commanded > 0.0 &&
       std::abs(result.measured_amplitude - commanded) > amplitude_tolerance * commanded) {
     const char* unit = is_force_control(row.control) ? " N" : "";
     notes.push_back(stage_label(row) + ": the frame did not follow the cycle: amplitude " +
@@ -167,6 +169,12 @@ CompactionResult analyze_cycles(const RunInput& in, const StageRow& row, const S
   result.height = window_averages(time, height, origin, window);
   result.slope = fit_log_slope(result.height.t, result.height.value,
                                options.compaction_window_fraction * result.duration);
+  if (result.samples_per_cycle < min_samples_per_cycle) {  // its "cycle averages" are samples at some phase
+    result.slope = LogSlope{};
+    result.slope.status = LogSlopeStatus::aliased;
+    result.slope.message = "not fitted: " + four_digits(result.samples_per_cycle) +
+                           " samples per cycle, too few to average a cycle (see the notes)";
+  }
   if (in.sample.height > 0.0) {
     result.strain_slope = {result.slope.slope.value / in.sample.height,
                            result.slope.slope.standard_error / in.sample.height};

@@ -60,6 +60,31 @@ TEST(LogSlope, RecoversSlopeOfCycleAveragedHeight) {
   EXPECT_NEAR(fit.slope.value, b, 0.01 * b);
   EXPECT_LT(fit.slope.standard_error, 0.01 * b);
   EXPECT_NEAR(fit.intercept.value, 0.0762, 1e-7);
+  // One logarithm: both halves of the window have its slope, and nothing is said.
+  EXPECT_NEAR(fit.early_slope.value, b, 0.05 * b);
+  EXPECT_NEAR(fit.late_slope.value, b, 0.05 * b);
+  EXPECT_TRUE(fit.message.empty()) << fit.message;
+}
+
+// A height whose log-slope doubles across the window (the simulated ladder's higher rungs, still speeding up
+// at the stage's end) is one fit, but no -ln t law: the message says so, with the two halves' slopes.
+TEST(LogSlope, ASlopeThatChangesAcrossTheWindowIsSaid) {
+  std::vector<double> t, h;
+  for (double time = 10.0; time <= 1000.0; time *= 1.01) {
+    const double x = std::log(time / 10.0);  // 0 .. ln 100
+    t.push_back(time);
+    h.push_back(0.0762 - 1e-6 * x - 0.5e-6 * x * x / std::log(100.0));  // b from 1e-6 to 2e-6
+  }
+  const LogSlope fit = fit_log_slope(t, h, 10.0);
+  ASSERT_EQ(fit.status, LogSlopeStatus::ok);
+  // the exact slopes of each half: 1e-6 (1 + x/ln 100) at the halves' centres, x = ln 100 / 4 and 3/4
+  EXPECT_NEAR(fit.early_slope.value, 1.25e-6, 0.01e-6);
+  EXPECT_NEAR(fit.late_slope.value, 1.75e-6, 0.01e-6);
+  // (the last point is 10 * 1.01^463 = 991.9 s, the middle in ln t sqrt(10 * 991.9) = 99.59 s)
+  EXPECT_NE(fit.message.find("the slope changes across the window: b = 1.25e-06 from t = 10 to 99.59 s, "
+                             "1.75e-06 from there to 991.9 s"),
+            std::string::npos)
+      << fit.message;
 }
 
 TEST(LogSlope, TooFewPointsInTheWindow) {

@@ -207,6 +207,9 @@ TEST(RunAnalysis, CyclesSampledTooSparselyToAverageAreNoted) {
       has_note(sparse, "stage 0 (oscillate): 0.2 samples per cycle of 100 Hz, too few to average a cycle"))
       << (sparse.notes.empty() ? "no note" : sparse.notes.front());
   EXPECT_FALSE(has_note(sparse, "did not follow")) << "an amplitude from aliased samples is not judged";
+  // nor measured, nor a slope fitted to samples that are no cycle averages
+  EXPECT_TRUE(std::isnan(sparse.compactions[0].measured_amplitude));
+  EXPECT_EQ(sparse.compactions[0].slope.status, LogSlopeStatus::aliased);
   // 5 samples per cycle are enough
   const RunAnalysis enough = analyze_run(cycles_only(4.0, 0.05, 1.0, 1.0).input());
   EXPECT_TRUE(enough.notes.empty()) << enough.notes.front();
