@@ -406,18 +406,20 @@ TEST_F(CliTest, OverwritingAFileAnotherRunIsWritingIsRefusedAndLeavesItsSamples)
             0);
 }
 
-// A closed terminal (SIGHUP) ends the run as Ctrl-C does: unloaded, the file finished. It was the default
-// kill: exit 129, the frame left loaded, the file still "running".
-TEST_F(CliTest, HangupEndsSafelyAsAnInterruptDoes) {
-  const std::string file = out("hangup.h5");
-  const auto run =
-      run_process(exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file}, SIGHUP,
-                  "stage 2/2", std::chrono::milliseconds(300));
-  EXPECT_EQ(run.exit_code, 130) << run.out << run.err;
-  const auto runfile = record::RunFile::open(file);
-  EXPECT_EQ(runfile.attribute("end_status"), "aborted");
-  ASSERT_GT(runfile.samples().size(), 10u);
-  EXPECT_LT(runfile.samples().load.back(), 10.0);  // unloaded
+// A closed terminal (SIGHUP) and a service manager's stop (SIGTERM) end the run as Ctrl-C does: unloaded, the
+// file finished. SIGHUP was the default kill: exit 129, the frame left loaded, the file still "running".
+TEST_F(CliTest, HangupAndTerminateEndSafelyAsAnInterruptDoes) {
+  for (const int signal : {SIGHUP, SIGTERM}) {
+    const std::string file = out("signal-" + std::to_string(signal) + ".h5");
+    const auto run =
+        run_process(exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file}, signal,
+                    "stage 2/2", std::chrono::milliseconds(300));
+    EXPECT_EQ(run.exit_code, 130) << "signal " << signal << ": " << run.out << run.err;
+    const auto runfile = record::RunFile::open(file);
+    EXPECT_EQ(runfile.attribute("end_status"), "aborted") << "signal " << signal;
+    ASSERT_GT(runfile.samples().size(), 10u) << "signal " << signal;
+    EXPECT_LT(runfile.samples().load.back(), 10.0) << "signal " << signal;  // unloaded
+  }
 }
 
 TEST_F(CliTest, KillNineLeavesAReadableFile) {
@@ -429,8 +431,8 @@ TEST_F(CliTest, KillNineLeavesAReadableFile) {
   const auto runfile = record::RunFile::open(file);
   EXPECT_EQ(runfile.attribute("end_status"), "running");  // the writer never finished: an interrupted run
   const auto& samples = runfile.samples();
-  // 2.5 s of host time at 20x is 50 s of protocol time; the recorder flushes every second, so at least the
-  // first ~30 s are in the file.
+  // 2.5 s of host time at 20x is 50 s of protocol time; the recorder flushes every 0.25 s, so all but the
+  // last few seconds of it are in the file.
   ASSERT_GT(samples.size(), 1000u);
   EXPECT_GT(samples.time.back(), 30.0);
   EXPECT_TRUE(std::is_sorted(samples.time.begin(), samples.time.end()));

@@ -2,6 +2,7 @@
 // pty to `pressrig sim` record HDF5 files whose sample columns are identical bit for bit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "record/run_file.hpp"
@@ -66,6 +67,23 @@ TEST(WireRecorded, SmokeRunFilesHoldIdenticalSamplesInProcessOverTcpAndOverAPty)
     EXPECT_TRUE(same_bits(wire.stage, in_process.stage)) << press;
     EXPECT_TRUE(same_bits(wire.sequence, in_process.sequence)) << press;
   }
+}
+
+// A credit window above 1 (?window=4: the frame runs up to four slices ahead of the host) gives up the
+// lock-step's identical bits for throughput, but the run is the same run: every stage, each sample once and
+// in order, the clock going forward.
+TEST(WireRecorded, ACreditWindowAboveOneRunsTheWholeProtocol) {
+  const record::SampleColumns in_process = record_run("sim");
+  const record::SampleColumns ahead = record_run("tcp", {}, "?window=4");
+  ASSERT_GT(ahead.size(), 500u);
+  EXPECT_EQ(*std::max_element(ahead.stage.begin(), ahead.stage.end()),
+            *std::max_element(in_process.stage.begin(), in_process.stage.end()));
+  for (std::size_t i = 1; i < ahead.size(); ++i) {
+    ASSERT_GT(ahead.sequence[i], ahead.sequence[i - 1]) << "row " << i;
+    ASSERT_GE(ahead.time[i], ahead.time[i - 1]) << "row " << i;
+  }
+  EXPECT_NEAR(static_cast<double>(ahead.size()), static_cast<double>(in_process.size()),
+              0.05 * static_cast<double>(in_process.size()));
 }
 
 // The frame held (its clock runs only on credit) while the link was down; the host reconnected, asked for the
