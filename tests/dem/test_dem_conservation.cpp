@@ -46,7 +46,7 @@ TEST(Conservation, EnergyWithoutDampingOrFriction) {
   }
   EXPECT_GT(contacts_seen, 100u) << "the gas must actually collide";
   EXPECT_LT(worst, 2e-4);
-  // the same run with dt doubled drifts more: the error is the integrator's, not a bookkeeping slip
+  // the same gas with dt four times larger drifts more: the error is the integrator's, not a bookkeeping slip
   DemSystem coarse = packing_system(spec, p, 2e-8, 1);
   double worst_coarse = 0.0;
   for (int block = 0; block < 10; ++block) {

@@ -1,6 +1,7 @@
 // Measurements on hand-built configurations whose answers are known in closed form.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 
 #include "sim/dem/measurements.hpp"
@@ -111,8 +112,7 @@ TEST(Measurements, StressIsTheContactVirialBitForBit) {
 }
 
 TEST(Measurements, CoordinationWithAndWithoutRattlers) {
-  // A compressed tetrahedron (every grain has 3 contacts), a compressed 5-grain cluster where the centre
-  // has 4 contacts, plus one free grain.
+  // A compressed tetrahedron (every grain has 3 contacts) plus one free grain.
   const Material glass;
   ParticleSystem g;
   const double s = 2 * kRadius * 0.999;  // centre distance: overlapping
@@ -131,6 +131,54 @@ TEST(Measurements, CoordinationWithAndWithoutRattlers) {
   const ContactStatistics three = contact_statistics(sys, 3);
   EXPECT_EQ(three.rattlers, 1u);  // only the free grain
   EXPECT_NEAR(three.coordination_without_rattlers, 3.0, 1e-12);
+}
+
+// Rattlers are removed until none is left: a pendant chain off a tetrahedron, P2 - P1 - T0, loses P2 (one
+// contact) and then P1, which P2's removal leaves with one. Without the iteration P1 would stay, and Z
+// without rattlers would be (6 + 1) 2 / 5 = 2.8 instead of the tetrahedron's 3.
+TEST(Measurements, RattlersAreRemovedUntilNoneIsLeft) {
+  const Material glass;
+  ParticleSystem g;
+  const double s = 2 * kRadius * 0.999;
+  const Vec3 base(8e-4, 8e-4, 8e-4);
+  g.add(base, kRadius, glass.density);  // T0
+  g.add(base + Vec3(s, 0, 0), kRadius, glass.density);
+  g.add(base + Vec3(s / 2, s * std::sqrt(3.0) / 2, 0), kRadius, glass.density);
+  g.add(base + Vec3(s / 2, s * std::sqrt(3.0) / 6, s * std::sqrt(2.0 / 3.0)), kRadius, glass.density);
+  g.add(base - Vec3(s, 0, 0), kRadius, glass.density);      // P1, on T0 only
+  g.add(base - Vec3(2 * s, 0, 0), kRadius, glass.density);  // P2, on P1 only
+  const DemSystem sys = make(std::move(g), cube(2e-3));
+  const ContactStatistics st = contact_statistics(sys, 2);
+  EXPECT_EQ(st.grain_contacts, 8u);
+  EXPECT_EQ(st.rattlers, 2u);
+  EXPECT_NEAR(st.coordination_without_rattlers, 3.0, 1e-12);
+}
+
+// A wall contact's share of the stress in closed form: one grain at rest on a floor, its centre h = r - d
+// above it, adds h F_n / V to sigma_zz (F_n Hertz's on a flat, R* = r).
+TEST(Measurements, AWallContactsStressIsItsBranchTimesItsForceOverTheVolume) {
+  const Material glass;
+  ParticleSystem g;
+  const double overlap = 1e-6, h = kRadius - overlap;
+  g.add(Vec3(5e-4, 5e-4, h), kRadius, glass.density);
+  Box box = cube(1e-3);
+  box.periodic = {true, true, false};
+  std::vector<Wall> walls(1);
+  walls[0].point = Vec3::Zero();
+  walls[0].normal = Vec3::UnitZ();
+  ContactParameters p;
+  const ContactLaw law = make_contact_law(glass, glass, p, "wall virial test");
+  DemSettings settings;
+  settings.time_step = 1e-9;
+  settings.skin = 0.1 * kRadius;
+  const DemSystem sys(std::move(g), box, walls, law, law, GlobalDrag{}, settings);
+  const double e_star = glass.youngs_modulus() / (2.0 * (1.0 - glass.poisson_ratio * glass.poisson_ratio));
+  const double force = 4.0 / 3.0 * e_star * std::sqrt(kRadius) * std::pow(overlap, 1.5);
+  const double expected = h * force / box.volume();
+  const Stress measured = stress(sys);
+  EXPECT_NEAR(measured.contact(2, 2), expected, 1e-9 * expected);
+  EXPECT_NEAR(measured.contact(0, 0), 0.0, 1e-12 * expected);
+  EXPECT_EQ(measured.kinetic(2, 2), 0.0);  // at rest
 }
 
 TEST(Measurements, SlidingFractionAndStates) {
