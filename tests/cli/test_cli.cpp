@@ -132,8 +132,9 @@ TEST_F(CliTest, TheFileRecordsEverythingThePlanWasCompiledFrom) {
 }
 
 // The paper's stress relaxations span confining pressures of 0.1 to 5 MPa and step strains of 1e-3 to 3e-3:
-// its corner (5 MPa, 3e-3) peaks at about 10.2 MPa on the simulated specimen, and must run within the shipped
-// limits (it tripped the 10 MPa limit until 2026-12-24), which a run may still tighten or widen.
+// its corner (5 MPa, 3e-3) peaks at about 13.1 MPa on the simulated specimen jammed as the protocol jams it,
+// and must run within the shipped limits (it tripped the 10 MPa limit until 2026-12-24, and 12 MPa once the
+// protocol jammed the packing), which a run may still tighten or widen.
 TEST_F(CliTest, ThePapersHardestRelaxationRunsWithinTheShippedLimits) {
   const std::string file = out("corner.h5");
   const auto run =

@@ -64,24 +64,32 @@ TEST(ShippedProtocols, FastAndSlowRelaxationShareTheStepRelaxationStages) {
   const auto slow = load_protocol(shipped("relaxation-slow.json"));
   ASSERT_EQ(fast.stages.size(), slow.stages.size());
   for (std::size_t i = 0; i < fast.stages.size(); ++i) EXPECT_EQ(fast.stages[i].name, slow.stages[i].name);
-  // preload, release, settle, step, relax, unload
-  const auto& fast_step = fast.stages[3].segment;
-  const auto& slow_step = slow.stages[3].segment;
+  // approach, jam, release, settle, step, relax, unload
+  const auto& fast_step = fast.stages[4].segment;
+  const auto& slow_step = slow.stages[4].segment;
   EXPECT_EQ(fast_step.mode, ControlMode::strain);
   EXPECT_TRUE(fast_step.target_is_relative);
   EXPECT_DOUBLE_EQ(fast_step.target, 1.76e-3);
   EXPECT_DOUBLE_EQ(fast_step.rate, 9.8e-3);
   EXPECT_DOUBLE_EQ(slow_step.target, 1.43e-3);
   EXPECT_DOUBLE_EQ(slow_step.rate, 6.6e-5);
-  EXPECT_NEAR(fast.stages[3].estimated_duration, 0.18, 0.01);
-  EXPECT_NEAR(slow.stages[3].estimated_duration, 21.6, 0.2);
-  EXPECT_TRUE(fast.stages[4].acquisition.log_spaced);
-  EXPECT_EQ(fast.stages[4].segment.mode, ControlMode::strain);
-  EXPECT_DOUBLE_EQ(fast.stages[4].segment.duration, 1000.0);
-  EXPECT_EQ(fast.stages[2].segment.mode, ControlMode::load);  // the settling hold
-  // Preloaded to the ladder's peak stress, then released to the confining pressure.
-  EXPECT_NEAR(fast.stages[0].segment.until.at(0).threshold, 8e6 * fast.sample.area(), 1e-6);
-  EXPECT_NEAR(fast.stages[1].segment.target, 4e6 * fast.sample.area(), 1e-6);
+  EXPECT_NEAR(fast.stages[4].estimated_duration, 0.18, 0.01);
+  EXPECT_NEAR(slow.stages[4].estimated_duration, 21.6, 0.2);
+  EXPECT_TRUE(fast.stages[5].acquisition.log_spaced);
+  EXPECT_EQ(fast.stages[5].segment.mode, ControlMode::strain);
+  EXPECT_DOUBLE_EQ(fast.stages[5].segment.duration, 1000.0);
+  EXPECT_EQ(fast.stages[3].segment.mode, ControlMode::load);  // the settling hold
+  // Jammed as the ladder's top rung is (0 to 8 MPa at 1 Hz, 3600 cycles), then released to the confining
+  // pressure.
+  const double area = fast.sample.area();
+  EXPECT_NEAR(fast.stages[0].segment.until.at(0).threshold, 4e6 * area, 1e-6);
+  const auto& jam = fast.stages[1].segment;
+  EXPECT_EQ(jam.kind, pressrig::frame::SegmentKind::sine);
+  EXPECT_NEAR(jam.mean, 4e6 * area, 1e-6);
+  EXPECT_NEAR(jam.amplitude, 4e6 * area, 1e-6);
+  EXPECT_DOUBLE_EQ(jam.frequency, 1.0);
+  EXPECT_EQ(jam.cycles, 3600u);
+  EXPECT_NEAR(fast.stages[2].segment.target, 4e6 * area, 1e-6);
 }
 
 TEST(ShippedProtocols, ConfiningPressureIsAParameter) {
@@ -89,7 +97,7 @@ TEST(ShippedProtocols, ConfiningPressureIsAParameter) {
     LoadOptions options;
     options.parameters["confining"] = std::to_string(megapascals) + " MPa";
     const auto plan = load_protocol(shipped("relaxation-slow.json"), options);
-    EXPECT_NEAR(plan.stages[1].segment.target, megapascals * 1e6 * plan.sample.area(), 1e-6);
+    EXPECT_NEAR(plan.stages[2].segment.target, megapascals * 1e6 * plan.sample.area(), 1e-6);
   }
 }
 

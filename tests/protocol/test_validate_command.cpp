@@ -60,10 +60,10 @@ std::string approach_then(const std::string& stage) {
 TEST(ValidateCommand, PrintsTheDryRunSummary) {
   const auto r = run({shipped("relaxation-fast.json")});
   EXPECT_EQ(r.code, cli::exit_ok) << r.err;
-  EXPECT_NE(r.out.find("  3  step  step strain  by 0.00176, at 0.0098 1/s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  4  step  step strain  by 0.00176, at 0.0098 1/s"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("log-spaced sampling"), std::string::npos);
-  EXPECT_NE(r.out.find("duration  0:53:20"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("peak      load 16.21 kN (stress 8 MPa) of limit 24.32 kN (12 MPa)"),
+  EXPECT_NE(r.out.find("duration  1:46:40"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("peak      load 16.21 kN (stress 8 MPa) of limit 32.43 kN (16 MPa)"),
             std::string::npos)
       << r.out;
 }
