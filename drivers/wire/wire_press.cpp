@@ -257,18 +257,21 @@ PressStatus WirePress::command_after_failure(Verb verb) {
                                                "): " + decoded.reply.message)};
     }
     if (closed) return {PressStatusCode::link_lost, named("no reply to " + name + ": link lost: " + *closed)};
-    const auto now = Clock::now();
-    if (now >= deadline)
+    if (Clock::now() >= deadline)
       return {PressStatusCode::link_lost, named("no reply to " + name + " after the failure within " +
                                                 seconds_text(options_.io_timeout.count()))};
-    received_.clear();
-    const auto wait =
-        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now) + std::chrono::milliseconds(1);
-    const TransportStatus read = transport_->read_some(received_, wait);
-    if (read.code == TransportStatus::Code::timeout) continue;
-    splitter_.feed(received_);
-    if (!read.ok()) closed = read.message;
+    const TransportStatus read = read_until(deadline);
+    if (read.code != TransportStatus::Code::timeout && !read.ok()) closed = read.message;
   }
+}
+
+TransportStatus WirePress::read_until(Clock::time_point deadline) {
+  received_.clear();
+  const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()) +
+                    std::chrono::milliseconds(1);
+  const TransportStatus read = transport_->read_some(received_, wait);
+  if (read.code != TransportStatus::Code::timeout) splitter_.feed(received_);
+  return read;
 }
 
 template <typename Done>
@@ -286,14 +289,9 @@ PressStatus WirePress::pump(Clock::time_point deadline, Done done) {
     }
     if (failure_) return *failure_;
     if (done()) return PressStatus::success();
-    const auto now = Clock::now();
-    if (now >= deadline) return PressStatus::success();
-    received_.clear();
-    const auto wait =
-        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now) + std::chrono::milliseconds(1);
-    const TransportStatus read = transport_->read_some(received_, wait);
+    if (Clock::now() >= deadline) return PressStatus::success();
+    const TransportStatus read = read_until(deadline);
     if (read.code == TransportStatus::Code::timeout) continue;
-    splitter_.feed(received_);
     if (!read.ok()) {
       // Keep whatever complete lines came before the end.
       while (!failure_ && splitter_.next(line, overflowed))

@@ -95,6 +95,9 @@ class WirePress : public Press {
   std::string named(std::string what) const;
   // Sends `verb` after the press failed, and waits for its reply only (see the definition).
   PressStatus command_after_failure(Verb verb);
+  // Reads what the link brings before `deadline` into the line splitter; the transport's status (timeout when
+  // nothing came).
+  TransportStatus read_until(Clock::time_point deadline);
   bool try_resume();
   std::string when() const;
 

@@ -63,8 +63,24 @@ WindowAverages window_averages(std::span<const double> time, std::span<const dou
 
 namespace {
 
-// Least squares of y = c - b x on the points with x in [from, to): b and its standard error, or nothing when
-// fewer than 3 points.
+// Least squares of y = c - b x: c and b with their standard errors, and the squared residual.
+struct FallingLine {
+  Estimate intercept, slope;
+  double cost = 0.0;
+};
+FallingLine fit_falling_line(const std::vector<double>& x, const std::vector<double>& y) {
+  const auto m = static_cast<Eigen::Index>(y.size());
+  Eigen::MatrixXd design(m, 2);
+  design.col(0).setOnes();
+  design.col(1) = -Eigen::Map<const Eigen::VectorXd>(x.data(), m);
+  const Eigen::Map<const Eigen::VectorXd> rhs(y.data(), m);
+  const Eigen::Vector2d coefficients = design.colPivHouseholderQr().solve(rhs);
+  const double cost = (design * coefficients - rhs).squaredNorm();
+  const Eigen::VectorXd errors = standard_errors(design, cost);
+  return {{coefficients(0), errors(0)}, {coefficients(1), errors(1)}, cost};
+}
+
+// The same on the points with x in [from, to): b and its standard error, or nothing when fewer than 3 points.
 std::optional<Estimate> slope_between(const std::vector<double>& x, const std::vector<double>& y, double from,
                                       double to) {
   std::vector<double> xs, ys;
@@ -74,14 +90,7 @@ std::optional<Estimate> slope_between(const std::vector<double>& x, const std::v
       ys.push_back(y[i]);
     }
   if (xs.size() < 3) return std::nullopt;
-  const auto m = static_cast<Eigen::Index>(xs.size());
-  Eigen::MatrixXd design(m, 2);
-  design.col(0).setOnes();
-  design.col(1) = -Eigen::Map<const Eigen::VectorXd>(xs.data(), m);
-  const Eigen::Map<const Eigen::VectorXd> rhs(ys.data(), m);
-  const Eigen::Vector2d coefficients = design.colPivHouseholderQr().solve(rhs);
-  const Eigen::VectorXd errors = standard_errors(design, (design * coefficients - rhs).squaredNorm());
-  return Estimate{coefficients(1), errors(1)};
+  return fit_falling_line(xs, ys).slope;
 }
 
 // A window's one slope stands for a -ln t law only if the slope does not change across it: on the simulated
@@ -132,18 +141,11 @@ LogSlope fit_log_slope(std::span<const double> t, std::span<const double> value,
     return fit;
   }
   fit.window_end = window_end;
-  const auto m = static_cast<Eigen::Index>(y.size());
-  Eigen::MatrixXd design(m, 2);
-  design.col(0).setOnes();
-  design.col(1) = -Eigen::Map<const Eigen::VectorXd>(log_t.data(), m);
-  const Eigen::Map<const Eigen::VectorXd> rhs(y.data(), m);
-  const Eigen::Vector2d coefficients = design.colPivHouseholderQr().solve(rhs);
-  const double cost = (design * coefficients - rhs).squaredNorm();
-  const Eigen::VectorXd errors = standard_errors(design, cost);
+  const FallingLine line = fit_falling_line(log_t, y);
   fit.status = LogSlopeStatus::ok;
-  fit.intercept = {coefficients(0), errors(0)};
-  fit.slope = {coefficients(1), errors(1)};
-  fit.residual_rms = std::sqrt(cost / static_cast<double>(m));
+  fit.intercept = line.intercept;
+  fit.slope = line.slope;
+  fit.residual_rms = std::sqrt(line.cost / static_cast<double>(y.size()));
   judge_constancy(log_t, y, fit);
   return fit;
 }
