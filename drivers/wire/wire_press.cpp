@@ -106,9 +106,7 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
   watchdog.verb = Verb::watchdog;
   watchdog.watchdog_timeout = options_.frame_watchdog;
   if (auto status = transact(watchdog); !status.ok()) return status;
-  limit_ids_.clear();
   for (const frame::LimitDetector& limit : limits) {
-    limit_ids_.push_back(limit.id);
     Command staged;
     staged.verb = Verb::limit;
     staged.limit = limit;
@@ -121,7 +119,7 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
   last_clock_mark_ = 0.0;
   sequence_after_last_mark_ = 0;
   outstanding_credit_ = 0;
-  last_frame_time_ = latest_stamp_ = 0.0;
+  last_frame_time_ = 0.0;
   if (auto status = simple(Verb::activate); !status.ok()) return status;
   active_ = true;
   last_stream_line_ = last_mark_heard_ = Clock::now();
@@ -376,7 +374,6 @@ void WirePress::on_frame_line(const FrameLine& line, const std::string& raw) {
       }
       ++next_sequence_;
       last_frame_time_ = line.sample.time;
-      if (std::isfinite(line.sample.time)) latest_stamp_ = std::max(latest_stamp_, line.sample.time);
       pending_samples_.push_back(line.sample);
       pending_order_ += 's';
       return;
@@ -391,7 +388,6 @@ void WirePress::on_frame_line(const FrameLine& line, const std::string& raw) {
                                                   " " + problem + ": " + quoted_clip(raw));
         return;
       }
-      latest_stamp_ = std::max(latest_stamp_, line.event.time);
       pending_events_.push_back(line.event);
       pending_order_ += 'e';
       return;
@@ -416,10 +412,10 @@ void WirePress::on_frame_line(const FrameLine& line, const std::string& raw) {
         return;
       }
       last_frame_time_ = std::max(last_frame_time_, line.clock);
-      latest_stamp_ = std::max(latest_stamp_, line.clock);
       last_mark_heard_ = Clock::now();
       if (outstanding_credit_ > 0) --outstanding_credit_;
       last_clock_mark_ = line.clock;
+      stall_resumed_without_mark_ = false;
       sequence_after_last_mark_ = next_sequence_;
       ready_samples_.insert(ready_samples_.end(), pending_samples_.begin(), pending_samples_.end());
       ready_events_.insert(ready_events_.end(), pending_events_.begin(), pending_events_.end());
@@ -454,17 +450,14 @@ std::string WirePress::cut_at_stamped_after(double mark) {
 
 std::string WirePress::event_problem(const frame::FrameEvent& event) const {
   if (!std::isfinite(event.time)) return "is stamped " + seconds(event.time) + ", not a finite frame time";
-  // The same round-off as for a clock mark is allowed.
-  if (event.time < latest_stamp_ - 1e-9 * std::max(1.0, std::abs(latest_stamp_)))
-    return "is stamped " + seconds(event.time) + ", before the sample, event or clock mark at " +
-           seconds(latest_stamp_) + " that came before it";
-  if (event.kind == frame::FrameEventKind::limit_tripped &&
-      std::find(limit_ids_.begin(), limit_ids_.end(), event.limit_id) == limit_ids_.end()) {
-    std::string staged;
-    for (const std::uint32_t id : limit_ids_) staged += (staged.empty() ? "" : ", ") + std::to_string(id);
-    return "names limit detector " + std::to_string(event.limit_id) + ", which this host never staged (" +
-           (staged.empty() ? std::string("it staged none") : "it staged " + staged) + ")";
-  }
+  // Within its slice a line may come in any order (a segment's first samples before its segment_started,
+  // stamped at the tick it began; the engine orders each poll by time); before the mark that closed the slice
+  // before it, it cannot. The same round-off as for a clock mark is allowed. (A limit_tripped naming a
+  // detector this host did not stage is the frame's own, an overload or stroke detector: it is handed over,
+  // and the engine unloads as for any trip.)
+  if (event.time < last_clock_mark_ - 1e-9 * std::max(1.0, std::abs(last_clock_mark_)))
+    return "is stamped " + seconds(event.time) + ", before the clock mark at " + seconds(last_clock_mark_) +
+           " that closed the slices before it";
   return {};
 }
 
@@ -524,7 +517,7 @@ bool WirePress::try_resume() {
     // What came after the last clock mark is dropped here and sent again by the frame.
     clear_pending();
     next_sequence_ = sequence_after_last_mark_;
-    last_frame_time_ = latest_stamp_ = last_clock_mark_;
+    last_frame_time_ = last_clock_mark_;
     outstanding_credit_ = 0;
     Command hello;
     hello.verb = Verb::hello;
@@ -631,8 +624,13 @@ void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
                       "): the frame must close each slice with a mark");
     // A TCP link whose cable was pulled, or whose peer's host vanished, shows as nothing but this silence: no
     // EOF ever comes. With ?resume it is a lost link like any other, and the driver calls the frame again.
-    // (Resumed, the stream goes on at the next poll.)
-    if (silent) try_resume();
+    // (Resumed, the stream goes on at the next poll.) Once only until a clock mark comes: a frame that
+    // answers the resume but streams nothing (a hung stream on a working link) was resumed again and again.
+    if (silent && !stall_resumed_without_mark_) {
+      stall_resumed_without_mark_ = try_resume();
+    } else if (silent && failure_) {
+      failure_->message += "; the link was resumed once already for a stall and no clock mark came since";
+    }
   }
   hand_over(failure_.has_value());
   if (failure_) out.status = *failure_;

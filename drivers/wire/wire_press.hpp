@@ -125,9 +125,8 @@ class WirePress : public Press {
   std::uint32_t outstanding_credit_ = 0;
   std::uint64_t next_sequence_ = 0;
   double last_frame_time_ = 0.0;
-  double latest_stamp_ = 0.0;  // the latest finite time of a sample, event or clock mark since activation
-  std::vector<std::uint32_t> limit_ids_;        // the detectors staged for this activation
   double last_clock_mark_ = 0.0;                // the last clock mark handed towards the engine
+  bool stall_resumed_without_mark_ = false;     // a stall was resumed, and no clock mark has come since
   std::uint64_t sequence_after_last_mark_ = 0;  // the sample sequence expected after it
   std::uint32_t resumes_ = 0;
   // The first pending sample or event (in arrival order) stamped after `mark`, named with its time, or "";

@@ -118,6 +118,31 @@ TEST(WireFaultsTiming, StalledStreamIsCalledAfterItsTimeoutAtTheFrameTimeItStopp
   std::remove(result.file.c_str());
 }
 
+// A stream that stalls on a working link (the frame answers, but streams nothing more) is resumed once, as a
+// pulled cable would be, and not again until a clock mark comes: it was resumed 18 times until the engine's
+// own silence check ended the run, the stall missing from its end message.
+TEST(WireFaultsTiming, AStallThatAResumeDoesNotEndIsResumedOnce) {
+  // (no --once: the frame takes the host's second connection)
+  SimServer server(exe, {"sim", "--specimen", "granular", "--seed", "5", "--listen", "tcp://127.0.0.1:0",
+                         "--stall-at", at});
+  ASSERT_FALSE(server.uri().empty()) << server.errors();
+  FaultRun result;
+  result.file = scratch_path(".h5");
+  result.run = run_to_end(
+      exe, {"run", smoke, "--press", server.uri() + "?stall=0.5&resume=2", "--out", result.file, "--quiet"});
+  ASSERT_EQ(result.run.exit_code, 4) << result.run.out << result.run.err;
+  EXPECT_NE(result.run.out.find("stream stalled"), std::string::npos) << result.run.out;
+  EXPECT_NE(result.run.out.find("resumed once already for a stall and no clock mark came since"),
+            std::string::npos)
+      << result.run.out;
+  const record::RunFile file = record::RunFile::open(result.file);
+  const auto resumes = std::count_if(
+      file.events().begin(), file.events().end(),
+      [](const record::EventRow& e) { return e.message.find("link resumed") != std::string::npos; });
+  EXPECT_EQ(resumes, 1);
+  std::remove(result.file.c_str());
+}
+
 TEST(WireFaultsTiming, SlowRepliesWithinTheTimeoutStillComplete) {
   FaultRun result;
   run_with_fault("tcp", FaultCase{"delay", {"--delay-replies", "0.02"}, "", 0, "completed"}, result);

@@ -360,7 +360,7 @@ TEST(WirePress, AnEventThatIsNoTimeOrEarlierThanWhatCameBeforeIsRefused) {
       {"E segment_done nan 0 duration 0 nan -", "is stamped nan s, not a finite frame time"},
       {"E segment_done inf 0 duration 0 nan -", "is stamped inf s, not a finite frame time"},
       {"E queue_empty 0.1 0 stopped 0 nan -",
-       "is stamped 0.1 s, before the sample, event or clock mark at 0.26 s that came before it"}};
+       "is stamped 0.1 s, before the clock mark at 0.2 s that closed the slices before it"}};
   for (const auto& [event, expected] : cases) {
     Bench bench;
     bench.link->damage = insert_after_sample("25", event);
@@ -374,29 +374,38 @@ TEST(WirePress, AnEventThatIsNoTimeOrEarlierThanWhatCameBeforeIsRefused) {
   }
 }
 
-TEST(WirePress, ALimitTripOfADetectorNeverStagedIsRefused) {
+// Within a slice the lines may come in any order: a segment's first samples before its segment_started
+// (stamped at the tick the segment began) are the frame's right, and the engine orders each poll by time.
+TEST(WirePress, AnEventEarlierThanSamplesOfItsOwnSliceIsTaken) {
+  Bench bench;
+  bench.link->damage = insert_after_sample("25", "E queue_empty 0.21 0 stopped 0 nan -");  // slice 0.2 .. 0.3
+  const Gathered gathered = poll_gathering(bench);
+  EXPECT_TRUE(gathered.status.ok()) << gathered.status.message;
+  EXPECT_TRUE(std::any_of(gathered.events.begin(), gathered.events.end(), [](const frame::FrameEvent& event) {
+    return event.kind == frame::FrameEventKind::queue_empty && event.time == 0.21;
+  }));
+}
+
+// A frame's own detectors (its overload and stroke protection) trip under ids the host never staged: the trip
+// is handed over like any other, so that the engine unloads the specimen through its safe ending.
+TEST(WirePress, ALimitTripOfTheFramesOwnDetectorIsHandedOver) {
   frame::LimitDetector load;
   load.id = 3;
   load.channel = frame::Channel::load;
   load.upper = 1e6;
-  {
+  for (const std::uint32_t id : {3u, 7u}) {
     Bench bench({}, {}, {load});
-    bench.link->damage = insert_after_sample("25", "E limit_tripped 0.26 0 stopped 7 1 -");
+    bench.link->damage =
+        insert_after_sample("25", "E limit_tripped 0.26 0 stopped " + std::to_string(id) + " 1 -");
     const Gathered gathered = poll_gathering(bench);
-    EXPECT_EQ(gathered.status.code, PressStatusCode::protocol_error);
-    EXPECT_NE(gathered.status.message.find(
-                  "event limit_tripped at frame time 0.26 s names limit detector 7, which this host never "
-                  "staged (it staged 3): \"E limit_tripped"),
-              std::string::npos)
-        << gathered.status.message;
+    EXPECT_TRUE(gathered.status.ok()) << gathered.status.message;
+    EXPECT_TRUE(std::any_of(gathered.events.begin(), gathered.events.end(),
+                            [&](const frame::FrameEvent& event) {
+                              return event.kind == frame::FrameEventKind::limit_tripped &&
+                                     event.limit_id == id;
+                            }))
+        << id;
   }
-  Bench bench({}, {}, {load});  // a trip of the detector it staged is the frame's to report
-  bench.link->damage = insert_after_sample("25", "E limit_tripped 0.26 0 stopped 3 1 -");
-  const Gathered gathered = poll_gathering(bench);
-  EXPECT_TRUE(gathered.status.ok()) << gathered.status.message;
-  EXPECT_TRUE(std::any_of(gathered.events.begin(), gathered.events.end(), [](const frame::FrameEvent& event) {
-    return event.kind == frame::FrameEventKind::limit_tripped && event.limit_id == 3;
-  }));
 }
 
 TEST(WirePress, ASecondReplyToACommandFailsThePress) {
