@@ -64,6 +64,11 @@ std::optional<double> SceneFields::quantity_value(const json& value, const std::
       return std::nullopt;
     }
     try {
+      // An angular velocity may be written in rad/s or, SI counting the radian as 1, in 1/s.
+      if (dimension == units::dims::angular_velocity) {
+        const units::Quantity parsed = units::parse_quantity(text);
+        if (parsed.dimension == units::dims::frequency) return parsed.value;
+      }
       return units::parse_as(text, dimension);
     } catch (const units::UnitError& problem) {
       // "Infinity", "INF": the spelling, not the idea, is what is wrong

@@ -94,7 +94,7 @@ bool read_listed_grain(SceneFields f, dem::ListedGrain& g) {
   f.read("radius", g.radius, dims::length);
   f.require("radius", g.radius > 0.0 && std::isfinite(g.radius), "must be > 0 and finite");
   if (auto v = f.vector("velocity", dims::velocity)) g.velocity = *v;
-  if (auto w = f.vector("angular_velocity", dims::frequency)) g.angular_velocity = *w;  // rad/s
+  if (auto w = f.vector("angular_velocity", dims::angular_velocity)) g.angular_velocity = *w;
   return x.has_value();
 }
 

@@ -10,10 +10,10 @@
 namespace pressrig::units {
 
 Dimension operator*(Dimension a, Dimension b) {
-  return {a.m + b.m, a.kg + b.kg, a.s + b.s};
+  return {a.m + b.m, a.kg + b.kg, a.s + b.s, a.rad + b.rad};
 }
 Dimension operator/(Dimension a, Dimension b) {
-  return {a.m - b.m, a.kg - b.kg, a.s - b.s};
+  return {a.m - b.m, a.kg - b.kg, a.s - b.s, a.rad - b.rad};
 }
 
 namespace {
@@ -25,7 +25,7 @@ struct UnitSymbol {
   bool takes_prefix;
 };
 
-// rad is dimensionless (SI's radian, m/m): docs/dem.md gives angular velocities in rad/s, which had been
+// rad, an angle of its own (see Dimension): docs/dem.md gives angular velocities in rad/s, which had been
 // refused as "unknown unit". No prefixes, so it cannot shadow a prefixed symbol.
 constexpr std::array<UnitSymbol, 9> unit_symbols{{
     {"m", 1.0, dims::length, true},
@@ -36,7 +36,7 @@ constexpr std::array<UnitSymbol, 9> unit_symbols{{
     {"Hz", 1.0, dims::frequency, true},
     {"min", 60.0, dims::time, false},
     {"h", 3600.0, dims::time, false},
-    {"rad", 1.0, dims::dimensionless, false},
+    {"rad", 1.0, dims::angle, false},
 }};
 
 struct Prefix {
@@ -77,7 +77,7 @@ std::string clipped(std::string_view text) {
 }
 
 Dimension power(Dimension d, int exponent) {
-  return {d.m * exponent, d.kg * exponent, d.s * exponent};
+  return {d.m * exponent, d.kg * exponent, d.s * exponent, d.rad * exponent};
 }
 
 std::optional<Term> lookup_symbol(std::string_view word) {
@@ -246,7 +246,7 @@ std::string si_unit(Dimension d) {
     Dimension dimension;
     const char* unit;
   };
-  static constexpr std::array<Named, 12> named{{
+  static constexpr std::array<Named, 14> named{{
       {dims::dimensionless, "1"},
       {dims::length, "m"},
       {dims::mass, "kg"},
@@ -259,6 +259,8 @@ std::string si_unit(Dimension d) {
       {dims::stress, "Pa"},
       {dims::stress_rate, "Pa/s"},
       {dims::density, "kg/m^3"},
+      {dims::angle, "rad"},
+      {dims::angular_velocity, "rad/s"},
   }};
   for (const auto& entry : named) {
     if (entry.dimension == d) return entry.unit;
@@ -273,6 +275,7 @@ std::string si_unit(Dimension d) {
   append("m", d.m);
   append("kg", d.kg);
   append("s", d.s);
+  append("rad", d.rad);
   return out;
 }
 
@@ -281,7 +284,7 @@ std::string describe(Dimension d) {
     Dimension dimension;
     const char* noun;
   };
-  static constexpr std::array<Noun, 12> nouns{{
+  static constexpr std::array<Noun, 14> nouns{{
       {dims::dimensionless, "a dimensionless number"},
       {dims::length, "a length"},
       {dims::mass, "a mass"},
@@ -294,6 +297,8 @@ std::string describe(Dimension d) {
       {dims::stress, "a stress"},
       {dims::stress_rate, "a stress rate"},
       {dims::density, "a density"},
+      {dims::angle, "an angle"},
+      {dims::angular_velocity, "an angular velocity"},
   }};
   for (const auto& entry : nouns) {
     if (entry.dimension == d) return std::string(entry.noun) + " (" + si_unit(d) + ")";

@@ -5,7 +5,7 @@
 //
 // Grammar: NUMBER [UNITS], UNITS = ("1" | TERM {("*"|".") TERM}) ["/" TERM {("*"|".") TERM}],
 // TERM = [PREFIX] SYMBOL [["^"] ["-"] DIGITS]. Symbols: m g s N Pa Hz (prefixes n u µ m c k M G), min, h,
-// rad (dimensionless: "10 rad/s" is a frequency).
+// rad (an angle: "10 rad/s" is an angular velocity, not a frequency).
 #pragma once
 
 #include <stdexcept>
@@ -14,11 +14,14 @@
 
 namespace pressrig::units {
 
-// Integer exponents of the SI base units the press needs: metre, kilogram, second.
+// Integer exponents of the SI base units the press needs: metre, kilogram, second; and of the radian, kept
+// apart (SI counts it as 1) so that an angular frequency in rad/s is not taken for a cycle frequency in Hz,
+// which is 2 pi times fewer.
 struct Dimension {
   int m = 0;
   int kg = 0;
   int s = 0;
+  int rad = 0;
   friend bool operator==(const Dimension&, const Dimension&) = default;
 };
 
@@ -38,6 +41,8 @@ inline constexpr Dimension force_rate{1, 1, -3};
 inline constexpr Dimension stress{-1, 1, -2};
 inline constexpr Dimension stress_rate{-1, 1, -3};
 inline constexpr Dimension density{-3, 1, 0};
+inline constexpr Dimension angle{0, 0, 0, 1};
+inline constexpr Dimension angular_velocity{0, 0, -1, 1};
 }  // namespace dims
 
 struct Quantity {

@@ -432,6 +432,20 @@ std::string listed_scene() {
   return valid_scene.substr(0, from) + listed_particles + ",\n  " + valid_scene.substr(to);
 }
 
+// An angular velocity in rad/s, as dem.md gives it, or in 1/s; not an angle, nor a stress.
+TEST(DemSceneParse, AnAngularVelocityIsReadInRadiansPerSecond) {
+  for (const char* spin : {R"("30 rad/s")", R"("30 1/s")"}) {
+    const std::string text = replaced(listed_scene(), R"("angular_velocity": [0, 0, 30])",
+                                      std::string(R"("angular_velocity": [0, 0, )") + spin + "]");
+    const dem::Scene s = parse_scene(text, "scene.json", ".");
+    EXPECT_DOUBLE_EQ(s.particles.grains[1].angular_velocity.z(), 30.0) << spin;
+  }
+  expect_problem(replaced(listed_scene(), R"("angular_velocity": [0, 0, 30])",
+                          R"("angular_velocity": [0, 0, "30 rad"])"),
+                 "/particles/grains/1/angular_velocity/2",
+                 "expected an angular velocity (rad/s), got an angle", "\"30 rad\"");
+}
+
 TEST(DemSceneParse, ListedGrainsMapWithUnitsAndIds) {
   const dem::Scene s = parse_scene(listed_scene(), "scene.json", ".");
   EXPECT_EQ(s.particles.kind, dem::ParticleSource::Kind::listed);

@@ -51,9 +51,10 @@ INSTANTIATE_TEST_SUITE_P(
         GoodCase{".5 s", 0.5, dims::time}, GoodCase{"1e3 N", 1e3, dims::force},
         GoodCase{"2 Mg", 2e3, dims::mass}, GoodCase{"6.6e-5 1/s", 6.6e-5, dims::frequency},
         GoodCase{"1 kN/min", 1e3 / 60, dims::force_rate},
-        // the radian is dimensionless: docs/dem.md's angular velocities in rad/s had been "unknown unit rad"
-        GoodCase{"10 rad/s", 10.0, dims::frequency}, GoodCase{"0.5 rad", 0.5, dims::dimensionless},
-        GoodCase{"3 rad*Hz", 3.0, dims::frequency}));
+        // the radian: docs/dem.md's angular velocities in rad/s had been "unknown unit rad"; an angle of its
+        // own, so that rad/s is no frequency (2 pi rad/s is 1 Hz)
+        GoodCase{"10 rad/s", 10.0, dims::angular_velocity}, GoodCase{"0.5 rad", 0.5, dims::angle},
+        GoodCase{"3 rad*Hz", 3.0, dims::angular_velocity}));
 
 struct BadCase {
   const char* text;
@@ -143,6 +144,19 @@ TEST(ParseAs, NamesBothDimensionsWhenTheyDiffer) {
 TEST(ParseAs, DistinguishesDimensionlessFromFrequency) {
   EXPECT_THROW(parse_as("9.8e-3", dims::frequency), UnitError);
   EXPECT_THROW(parse_as("9.8e-3 1/s", dims::dimensionless), UnitError);
+}
+
+// A cycle frequency given as an angular one would run 2 pi times too fast: "12.566 rad/s" (2 Hz) was read
+// as 12.57 Hz once the radian was a unit.
+TEST(ParseAs, AnAngularVelocityIsNoFrequency) {
+  try {
+    parse_as("12.566 rad/s", dims::frequency);
+    FAIL();
+  } catch (const UnitError& error) {
+    EXPECT_STREQ(error.what(),
+                 "expected a frequency or rate (1/s), got an angular velocity (rad/s) in \"12.566 rad/s\"");
+  }
+  EXPECT_DOUBLE_EQ(parse_as("10 rad/s", dims::angular_velocity), 10.0);
 }
 
 TEST(SiUnit, WritesNamedAndComposedUnits) {
