@@ -169,7 +169,11 @@ class RunEngine::Session {
     // first): a press that tagged a sample with the last stage's tag mid-run, then said that stage was done,
     // ended a 7-stage run "completed" after 1.45 s.
     const bool this_or_next = sample.tag == current_stage_ || sample.tag == current_stage_ + 1;
-    if (!this_or_next && !(sample.tag == safe_ending && phase_ != Phase::running)) {
+    // (A frame may tag the sample of a stage's first instant with the stage that ended there: the segment's
+    // start, an event, is handled before the samples of its time.)
+    const bool end_of_last = current_stage_ != std::numeric_limits<std::uint32_t>::max() &&
+                             sample.tag + 1 == current_stage_ && sample.time <= stage_start_time_;
+    if (!this_or_next && !end_of_last && !(sample.tag == safe_ending && phase_ != Phase::running)) {
       distrust("the press sent sample " + std::to_string(sample.sequence) + " with segment tag " +
                    std::to_string(sample.tag) + " while segment " + stage_tag_text(current_stage_) +
                    " ran (stages run in order, one after another)",
@@ -179,7 +183,7 @@ class RunEngine::Session {
     ++outcome_.samples_streamed;
     outcome_.frame_time = sample.time;
     last_sample_ = sample;
-    if (sample.tag != current_stage_) begin_stage(sample.tag, sample.time);
+    if (sample.tag != current_stage_ && !end_of_last) begin_stage(sample.tag, sample.time);
 
     if (phase_ == Phase::running) {
       if (auto trip = supervisor_.check(sample))

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <deque>
 #include <functional>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -30,6 +31,7 @@ class ScriptedPress : public Press {
   double watchdog_at = INFINITY;              // the frame holds: it heard nothing from the host
   double stray_tag_at = INFINITY;             // from then on, samples carry a tag that was never queued
   std::uint32_t stray_tag = 4294967295u;      // ... this one (a queued stage's, out of turn, if set so)
+  bool first_sample_keeps_last_tag = false;   // a segment's first sample tagged with the one before it
   double clock_back_at = INFINITY;            // the sample due then is stamped clock_back_by early
   double clock_back_by = 1.0;
   double stray_done_at = INFINITY;  // then a segment_done for stray_done_tag, out of turn
@@ -134,13 +136,17 @@ class ScriptedPress : public Press {
                            ? INFINITY
                            : time_ + (std::isfinite(current_.duration) ? current_.duration : 1.0);
         out.events.push_back(make_event(frame::FrameEventKind::segment_started));
+        fresh_segment_ = true;
       }
       const double dt = 1.0 / current_.stream_rate;
       while (time_ < until && time_ < segment_end_ - 1e-12) {
         if (inject(out)) return;
-        emit_sample(out, current_.tag);
+        const bool old_tag = first_sample_keeps_last_tag && fresh_segment_ && previous_tag_.has_value();
+        emit_sample(out, old_tag ? *previous_tag_ : current_.tag);
+        fresh_segment_ = false;
         time_ += dt;
       }
+      previous_tag_ = current_.tag;
       if (time_ >= segment_end_ - 1e-12) {
         frame::FrameEvent done = make_event(frame::FrameEventKind::segment_done);
         done.segment_end = frame::SegmentEnd::duration;
@@ -232,6 +238,8 @@ class ScriptedPress : public Press {
   double time_ = 0.0;
   double segment_end_ = 0.0;
   std::uint64_t sequence_ = 0;
+  bool fresh_segment_ = false;                 // the segment's first sample is still to come
+  std::optional<std::uint32_t> previous_tag_;  // the tag of the segment before the one running
 };
 
 }  // namespace pressrig::test

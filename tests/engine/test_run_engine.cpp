@@ -307,6 +307,21 @@ TEST_F(EngineFixture, ASampleOfAStageOutOfTurnFailsTheRun) {
   for (const auto& sample : observer.samples) EXPECT_EQ(sample.stage, 0u);
 }
 
+// But a frame may tag the sample of a stage's first instant with the stage that ended there: that sample is
+// the ended stage's, and the run goes on.
+TEST_F(EngineFixture, AStagesFirstInstantTaggedWithTheStageBeforeIsTaken) {
+  press.first_sample_keeps_last_tag = true;
+  const auto outcome = run(plan_of({hold_stage(0, 1.0), hold_stage(1, 1.0), hold_stage(2, 1.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::completed) << outcome.message;
+  std::size_t boundary_samples = 0;
+  for (std::size_t i = 1; i < observer.samples.size(); ++i) {
+    EXPECT_GE(observer.samples[i].stage + 1, observer.samples[i - 1].stage + 1);  // never back
+    boundary_samples += observer.samples[i].stage == observer.samples[i - 1].stage &&
+                        observer.samples[i].time > 0.99 && observer.samples[i].time < 1.01;
+  }
+  EXPECT_GT(boundary_samples, 0u);
+}
+
 // A press that says the last stage is done while the first runs does not end the run as completed: a
 // segment's end or start out of turn is a frame that has lost its queue.
 TEST_F(EngineFixture, ASegmentEndedOutOfTurnFailsTheRun) {
