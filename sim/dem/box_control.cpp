@@ -59,10 +59,11 @@ BoxChange BoxControl::apply(DemSystem& system, double dt) const {
     }
     const double grown = length[k] * std::exp(rate * dt);
     if (!(std::isfinite(grown) && grown > 0.0)) return {k, grown, minimum, true};
-    if (box.periodic[k] && !(minimum < grown)) return {k, grown, minimum, false};
     const double centre = 0.5 * (box.lo[k] + box.hi[k]);
     box.lo[k] = centre - 0.5 * grown;
     box.hi[k] = centre + 0.5 * grown;
+    // judged on the length the bounds give, which set_box checks again (it can round below `grown`)
+    if (box.periodic[k] && !(minimum < box.hi[k] - box.lo[k])) return {k, grown, minimum, false};
   }
   system.set_box(box, true);
   return {};

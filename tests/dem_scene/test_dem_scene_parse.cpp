@@ -851,6 +851,9 @@ TEST(DemSceneParse, AGrainTooFastForTheTimeStepIsReportedWhenPrepared) {
   EXPECT_EQ(initial_velocity_problem(loaded.scene, packing, 1e-8, pointer),
             "grain 1 (in saved.state.h5): its velocity is not a finite number");
   EXPECT_EQ(pointer, "/particles");
+  // but a state's fast grain goes on, as it would have had its run never stopped (a hot gas)
+  packing.particles.velocity[0].x() = 1e5;
+  EXPECT_EQ(initial_velocity_problem(loaded.scene, packing, 1e-8, pointer), "");
 }
 
 // The listed grains (centres at x = -0.2 mm and 0.2 mm, r = 0.1 mm) in an open box with `walls`.

@@ -160,7 +160,9 @@ TEST(ListenerHosts, AStreamStalledOnASilentLinkIsResumed) {
   options.stream_timeout = std::chrono::milliseconds(500);
   options.resume_within = std::chrono::milliseconds(8000);
   options.reconnect = [&] { return frame.connect(); };
-  RunningPress press(std::make_unique<FrozenLink>(frame.connect(), frozen), options);
+  // held here too, so that the frame's end of the connection stays open, silent, once the press drops it
+  const std::shared_ptr<wire::ByteTransport> first = frame.connect();
+  RunningPress press(std::make_unique<FrozenLink>(first, frozen), options);
   ASSERT_TRUE(press.poll(3).ok());
   *frozen = true;
   const PressStatus status = press.poll(40);
