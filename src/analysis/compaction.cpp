@@ -109,6 +109,8 @@ void judge_constancy(const std::vector<double>& log_t, const std::vector<double>
   const double a = early->value, b = late->value;
   const bool same_sign = (a > 0.0 && b > 0.0) || (a < 0.0 && b < 0.0);
   if (same_sign && std::max(a / b, b / a) <= max_ratio) return;
+  // Nor is a difference within the halves' own errors one (a flat height's slopes are noise of either sign).
+  if (!(std::abs(a - b) > 3.0 * std::hypot(early->standard_error, late->standard_error))) return;
   char text[300];
   std::snprintf(text, sizeof text,
                 "the slope changes across the window: b = %.3g from t = %.4g to %.4g s, %.3g from there to "

@@ -87,6 +87,20 @@ TEST(LogSlope, ASlopeThatChangesAcrossTheWindowIsSaid) {
       << fit.message;
 }
 
+// A flat height read with noise has half-window slopes of noise, of either sign: no change to report.
+TEST(LogSlope, AFlatNoisyHeightHasNoChangingSlope) {
+  std::vector<double> t, h;
+  std::uint64_t state = 12345;
+  for (int k = 1; k <= 400; ++k) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;  // a fixed noise, any generator would do
+    t.push_back(10.0 * k);
+    h.push_back(0.0762 + 1e-7 * (static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5));
+  }
+  const LogSlope fit = fit_log_slope(t, h, 100.0);
+  ASSERT_EQ(fit.status, LogSlopeStatus::ok);
+  EXPECT_TRUE(fit.message.empty()) << fit.message;
+}
+
 TEST(LogSlope, TooFewPointsInTheWindow) {
   const std::vector<double> t{1.0, 2.0, 3.0}, h{1.0, 0.9, 0.8};
   const LogSlope fit = fit_log_slope(t, h, 2.5);
