@@ -24,8 +24,13 @@ void* operator new(std::size_t size) {
   if (void* block = std::malloc(size == 0 ? 1 : size)) return block;
   throw std::bad_alloc();
 }
+// The replacement new above takes its blocks from malloc, so free is the matching release; GCC 12, seeing
+// free in an operator delete, warns of a mismatch (-Wmismatched-new-delete) that is not one.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* block) noexcept { std::free(block); }
 void operator delete(void* block, std::size_t) noexcept { std::free(block); }
+#pragma GCC diagnostic pop
 
 namespace pressrig::dem {
 namespace {

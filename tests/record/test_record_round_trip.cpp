@@ -61,7 +61,9 @@ TEST(RunRecorderRoundTrip, EveryDatasetCarriesTheUnitsTheFormatDocumentGives) {
   for (const auto& [name, units] : documented) {
     const auto attributes = attributes_of(name);
     EXPECT_EQ(attributes.count("units") ? attributes.at("units") : "(none)", units) << name;
-    if (name.rfind("/data/", 0) == 0) EXPECT_FALSE(attributes.count("long_name") == 0) << name;
+    if (name.rfind("/data/", 0) == 0) {
+      EXPECT_TRUE(attributes.count("long_name")) << name;
+    }
   }
   // The setpoint's unit is the frame mode's, which the rows' stages say: the attribute names each.
   const auto setpoint = attributes_of("/data/setpoint");
