@@ -11,6 +11,7 @@
 #include <ostream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "cli/abort_signals.hpp"
 #include "cli/commands.hpp"
@@ -211,6 +212,12 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     return exit_invalid_input;
   }
 
+  // More threads than processors give the same bits, but each step's barrier then waits for a thread the
+  // system has descheduled: 999 threads on 2 cores took 7.2 s for what 1 thread did in milliseconds.
+  if (const unsigned processors = std::thread::hardware_concurrency();
+      processors > 0 && static_cast<unsigned>(loaded.scene.threads) > processors)
+    err << "pressrig dem: warning: " << loaded.scene.threads << " threads on " << processors
+        << " processors: the run gives the same results, much more slowly than on " << processors << "\n";
   if (prepared.time_step > dem_scene::accurate_time_step_rayleigh * prepared.rayleigh_time)
     err << "pressrig dem: warning: dt " << std::setprecision(4) << prepared.time_step << " s is "
         << prepared.time_step / prepared.rayleigh_time << " Rayleigh times (the grains' shortest t_R): above "

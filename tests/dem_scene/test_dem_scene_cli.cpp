@@ -756,6 +756,23 @@ TEST(DemCli, OneGrainIsOneGrain) {
   const auto result = run_dem({scene, "--out", dir.file("one.h5")});
   ASSERT_EQ(result.code, cli::exit_ok) << result.err;
   EXPECT_NE(result.out.find("scene one: 1 grain, dt "), std::string::npos) << result.out;
+  EXPECT_EQ(result.err.find("threads on"), std::string::npos) << result.err;  // 1 thread: no warning
+}
+
+// Far more threads than processors are warned of (999 threads on 2 cores took seconds for what one thread
+// did in milliseconds), and still run.
+TEST(DemCli, MoreThreadsThanProcessorsAreWarnedOf) {
+  ScratchDir dir;
+  const std::string scene = dir.write("one.json", R"({
+  "name": "one",
+  "particles": { "source": "list", "box": { "lo": [-0.01, -0.01, -0.01], "hi": [0.01, 0.01, 0.01] },
+                 "grains": [ { "position": [0, 0, 0], "radius": 0.001 } ] },
+  "periodic": [false, false, false],
+  "steps": 1
+})");
+  const auto result = run_dem({scene, "--out", dir.file("one.h5"), "--threads", "1024"});
+  ASSERT_EQ(result.code, cli::exit_ok) << result.err;
+  EXPECT_NE(result.err.find("warning: 1024 threads on "), std::string::npos) << result.err;
 }
 
 }  // namespace
