@@ -169,10 +169,11 @@ class RunEngine::Session {
     // first): a press that tagged a sample with the last stage's tag mid-run, then said that stage was done,
     // ended a 7-stage run "completed" after 1.45 s.
     const bool this_or_next = sample.tag == current_stage_ || sample.tag == current_stage_ + 1;
-    // (A frame may tag the sample of a stage's first instant with the stage that ended there: the segment's
-    // start, an event, is handled before the samples of its time.)
-    const bool end_of_last = current_stage_ != std::numeric_limits<std::uint32_t>::max() &&
-                             sample.tag + 1 == current_stage_ && sample.time <= stage_start_time_;
+    // (A frame may tag the sample of a stage's first instant with the stage that ended there, the one before
+    // it or, for the safe ending, the one the stop cut short: the segment's start, an event, is handled
+    // before the samples of its time. That sample is the ended stage's.)
+    const bool end_of_last = previous_stage_ != std::numeric_limits<std::uint32_t>::max() &&
+                             sample.tag == previous_stage_ && sample.time <= stage_start_time_;
     if (!this_or_next && !end_of_last && !(sample.tag == safe_ending && phase_ != Phase::running)) {
       distrust("the press sent sample " + std::to_string(sample.sequence) + " with segment tag " +
                    std::to_string(sample.tag) + " while segment " + stage_tag_text(current_stage_) +
@@ -188,6 +189,10 @@ class RunEngine::Session {
     if (phase_ == Phase::running) {
       if (auto trip = supervisor_.check(sample))
         begin_safe_ending(EndStatus::limit_tripped, EventKind::limit_trip, "software limit: " + trip->what);
+    }
+    if (end_of_last) {  // kept as the ended stage's last; the new stage's sampling starts with its own
+      keep(converted);
+      return;
     }
     if (!filter_.keep(sample.time)) {
       // A thinned stage still ends on its last sample, so its span in the file is the stage's span.
@@ -334,6 +339,7 @@ class RunEngine::Session {
   void begin_stage(std::uint32_t tag, double time) {
     if (tag == current_stage_) return;
     flush_unkept_tail();
+    previous_stage_ = current_stage_;
     current_stage_ = tag;
     stage_start_time_ = time;
     protocol::Acquisition acquisition;  // the safe ending keeps every sample
@@ -502,6 +508,7 @@ class RunEngine::Session {
   RunOutcome outcome_;
   frame::Sample last_sample_;
   std::uint32_t current_stage_ = std::numeric_limits<std::uint32_t>::max();
+  std::uint32_t previous_stage_ = std::numeric_limits<std::uint32_t>::max();  // the stage before it
   double stage_start_time_ = 0.0;
   std::chrono::steady_clock::time_point last_sample_host_time_;
   bool observer_failed_ = false;

@@ -322,6 +322,18 @@ TEST_F(EngineFixture, AStagesFirstInstantTaggedWithTheStageBeforeIsTaken) {
   EXPECT_GT(boundary_samples, 0u);
 }
 
+// So may it the safe ending's first sample, with the stage the stop cut short: the run still unloads and
+// ends as the trip says, not failed with the specimen left loaded.
+TEST_F(EngineFixture, TheSafeEndingsFirstInstantTaggedWithTheStageItCutShortIsTaken) {
+  press.first_sample_keeps_last_tag = true;
+  press.load_at = [](double t) { return t < 1.5 ? 100.0 : 200.0; };
+  const auto outcome = run(plan_of({hold_stage(0, 5.0), hold_stage(1, 5.0), hold_stage(2, 5.0)}, 150.0));
+  EXPECT_EQ(outcome.status, EndStatus::limit_tripped) << outcome.message;
+  EXPECT_TRUE(queued_unload());
+  ASSERT_FALSE(observer.samples.empty());
+  EXPECT_EQ(observer.samples.back().stage, 3u);  // the safe ending's own
+}
+
 // A press that says the last stage is done while the first runs does not end the run as completed: a
 // segment's end or start out of turn is a frame that has lost its queue.
 TEST_F(EngineFixture, ASegmentEndedOutOfTurnFailsTheRun) {
