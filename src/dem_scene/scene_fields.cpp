@@ -64,10 +64,17 @@ std::optional<double> SceneFields::quantity_value(const json& value, const std::
       return std::nullopt;
     }
     try {
-      // An angular velocity may be written in rad/s or, SI counting the radian as 1, in 1/s.
+      // An angular velocity may be written in rad/s or, SI counting the radian as 1, in 1/s; not in Hz, a
+      // cycle frequency, 2 pi rad/s each ("1 Hz" had been read as 1 rad/s).
       if (dimension == units::dims::angular_velocity) {
         const units::Quantity parsed = units::parse_quantity(text);
-        if (parsed.dimension == units::dims::frequency) return parsed.value;
+        if (parsed.dimension == units::dims::frequency) {
+          if (text.find("Hz") != std::string::npos)
+            throw units::UnitError(text,
+                                   "Hz is a cycle frequency: give an angular velocity in rad/s "
+                                   "(1 Hz is 2 pi rad/s)");
+          return parsed.value;
+        }
       }
       return units::parse_as(text, dimension);
     } catch (const units::UnitError& problem) {

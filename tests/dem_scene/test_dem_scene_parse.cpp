@@ -444,6 +444,9 @@ TEST(DemSceneParse, AnAngularVelocityIsReadInRadiansPerSecond) {
                           R"("angular_velocity": [0, 0, "30 rad"])"),
                  "/particles/grains/1/angular_velocity/2",
                  "expected an angular velocity (rad/s), got an angle", "\"30 rad\"");
+  expect_problem(
+      replaced(listed_scene(), R"("angular_velocity": [0, 0, 30])", R"("angular_velocity": [0, 0, "1 Hz"])"),
+      "/particles/grains/1/angular_velocity/2", "Hz is a cycle frequency", "\"1 Hz\"");
 }
 
 TEST(DemSceneParse, ListedGrainsMapWithUnitsAndIds) {
