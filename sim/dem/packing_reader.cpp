@@ -231,8 +231,10 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
                                std::to_string(atoms_line) + ")";
   const Vec3 length = packing.box.length();
   while (!section.empty()) {
-    // A section this reader does not know (one a LAMMPS fix defines) is skipped, as LAMMPS's read_data skips
-    // those it is told to; a stray word inside the Atoms or Velocities section is refused below.
+    // As LAMMPS's read_data, which reads a section a fix defines only when its command names that fix: a
+    // misspelt `Velocity` section had been skipped, and every grain started at rest.
+    if (!known_section(section))
+      lines.fail("'" + section.substr(0, 40) + "' is not a LAMMPS data file section (nor a header line)");
     // LAMMPS refuses a section given twice; read twice, a second Atoms section would add its grains to the
     // first's and a second Velocities section would be checked against them as one
     for (const auto& [seen, line] : sections_seen)
@@ -247,12 +249,9 @@ Packing read_lammps_data(std::istream& in, const std::string& source) {
     std::string next_section;
     while (lines.next_body(body)) {
       next_section = section_keyword(body);
-      // a word no section starts with, inside the Atoms or Velocities section before its last atom: that
-      // line is wrong, not the section's count at the end of the file (after the last atom it may start a
-      // section a LAMMPS fix defines, which is skipped)
-      const std::size_t rows = is_atoms ? atom_lines.size() : velocities.size();
-      if (!next_section.empty() && (is_atoms || is_velocities) && !known_section(next_section) &&
-          static_cast<long long>(rows) < declared_atoms)
+      // a word no section starts with, inside the Atoms or Velocities section: that line is wrong, not the
+      // section's count at the end of the file
+      if (!next_section.empty() && (is_atoms || is_velocities) && !known_section(next_section))
         lines.fail(
             "expected: " +
             std::string(is_atoms ? "id type diameter density x y z [ix iy iz]" : "id vx vy vz wx wy wz") +

@@ -131,16 +131,21 @@ TEST(PackingReader, SectionsMustMatchTheHeaderAndComeOnce) {
        "bad.data:14: the Atoms section appears twice (also on line 9)");
   says(head + "1 1 0.1 2 0.5 0.5 0.5\noops 2 1 0.1 2 0.2 0.2 0.2\n2 1 0.1 2 0.2 0.2 0.2\n",
        "bad.data:12: expected: id type diameter density x y z [ix iy iz] ('oops' starts no LAMMPS section)");
-  // other sections are still skipped, wherever they come: those LAMMPS knows (Masses, Coeffs, the type labels
-  // its write_data gives since 2022), and after the atoms those a fix defines
+  // the other sections LAMMPS knows are still skipped, wherever they come: Masses, Coeffs, and the type
+  // labels its write_data gives since 2022
   EXPECT_EQ(
       message(
           "t\n\n2 atoms\n2 atom types\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\nMasses\n\n1 1\n2 1\n"
           "\nAtom Type Labels\n\n1 glass\n2 steel\n\nPair Coeffs # granular\n\n1 2\n\nAtoms # sphere\n\n" +
           atoms),
       "no error");
-  EXPECT_EQ(message(head + atoms + "\nMyFixSection\n\n1 2 3\n"), "no error");
-  EXPECT_EQ(message(head + atoms + "\nMasses\n\n1 1\n2 1\n\nMyFixSection\n\n1 2 3\n"), "no error");
+  // and a section LAMMPS knows not (a misspelt Velocities section had been skipped, the grains at rest), as
+  // LAMMPS's read_data refuses one no fix named in its command defines
+  says(head + atoms + "\nVelocity\n\n1 0.1 0 0 0 0 0\n2 0.1 0 0 0 0 0\n",
+       "bad.data:14: expected: id type diameter density x y z [ix iy iz] ('Velocity' starts no LAMMPS "
+       "section)");
+  says(head + atoms + "\nMasses\n\n1 1\n2 1\n\nVelocity\n\n1 0.1 0 0 0 0 0\n",
+       "bad.data:19: 'Velocity' is not a LAMMPS data file section (nor a header line)");
 }
 
 // The bench packing cut 100 lines into its Velocities section, as a probe's copy was.
