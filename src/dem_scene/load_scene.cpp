@@ -176,9 +176,11 @@ std::string initial_velocity_problem(const dem::Scene& s, const dem::Packing& pa
       return grain + source + ": its " + (g.velocity[k].allFinite() ? "angular velocity" : "velocity") +
              " is not a finite number";
     }
-    // A continued run goes on as the run that never stopped would have, which checked its grains' speeds
-    // only as it started: a state's grains may be fast (a hot gas) where a scene's first grains may not.
-    if (s.particles.kind == dem::ParticleSource::Kind::state) continue;
+    // A continued run at its state's time step goes on as the run that never stopped would have, which
+    // checked its grains' speeds only as it started: a state's grains may be fast (a hot gas) where a scene's
+    // first grains may not. At another time step they are a new start's, and checked.
+    const bool same_step = packing.continued && packing.continued->clock.time_step == time_step;
+    if (s.particles.kind == dem::ParticleSource::Kind::state && same_step) continue;
     // stableNorm: 1e300 m/s is reported as that, not as the infinity its square overflows to
     const double speed = g.velocity[k].stableNorm(), step = speed * time_step;
     if (!(std::isfinite(speed) && step <= fraction * g.radius[k])) {

@@ -854,9 +854,14 @@ TEST(DemSceneParse, AGrainTooFastForTheTimeStepIsReportedWhenPrepared) {
   EXPECT_EQ(initial_velocity_problem(loaded.scene, packing, 1e-8, pointer),
             "grain 1 (in saved.state.h5): its velocity is not a finite number");
   EXPECT_EQ(pointer, "/particles");
-  // but a state's fast grain goes on, as it would have had its run never stopped (a hot gas)
+  // but a state's fast grain goes on at the state's time step, as it would have had its run never stopped
+  // (a hot gas); at another step it is a new start's, and checked
   packing.particles.velocity[0].x() = 1e5;
+  packing.continued = std::make_shared<dem::DemState>();
+  packing.continued->clock.time_step = 1e-8;
   EXPECT_EQ(initial_velocity_problem(loaded.scene, packing, 1e-8, pointer), "");
+  EXPECT_NE(initial_velocity_problem(loaded.scene, packing, 1e-7, pointer).find("starts at 1e+05 m/s"),
+            std::string::npos);
 }
 
 // The listed grains (centres at x = -0.2 mm and 0.2 mm, r = 0.1 mm) in an open box with `walls`.
