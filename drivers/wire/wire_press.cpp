@@ -381,8 +381,8 @@ void WirePress::on_frame_line(const FrameLine& line, const std::string& raw) {
       last_stream_line_ = Clock::now();
       if (!active_) return;
       // The engine acts on an event (a segment_done ends a stage, the last one the run) at its time: one
-      // that is no time, or earlier than what came before it, or a trip of a detector never staged, would
-      // be acted on where it does not belong.
+      // that is no time, or earlier than the slices already closed, would be acted on where it does not
+      // belong.
       if (const std::string problem = event_problem(line.event); !problem.empty()) {
         fail(PressStatusCode::protocol_error, "event " + frame::to_string(line.event.kind) + " " + when() +
                                                   " " + problem + ": " + quoted_clip(raw));
@@ -418,6 +418,11 @@ void WirePress::on_frame_line(const FrameLine& line, const std::string& raw) {
       stall_resumed_without_mark_ = false;
       sequence_after_last_mark_ = next_sequence_;
       ready_samples_.insert(ready_samples_.end(), pending_samples_.begin(), pending_samples_.end());
+      // A slice's events may come in any order; the engine takes them in time order (a limit trip at 0.28 s
+      // sent before the last stage's end at 0.22 s would otherwise come first).
+      std::stable_sort(
+          pending_events_.begin(), pending_events_.end(),
+          [](const frame::FrameEvent& a, const frame::FrameEvent& b) { return a.time < b.time; });
       ready_events_.insert(ready_events_.end(), pending_events_.begin(), pending_events_.end());
       clear_pending();
       return;
@@ -627,7 +632,9 @@ void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
     // (Resumed, the stream goes on at the next poll.) Once only until a clock mark comes: a frame that
     // answers the resume but streams nothing (a hung stream on a working link) was resumed again and again.
     if (silent && !stall_resumed_without_mark_) {
-      stall_resumed_without_mark_ = try_resume();
+      // set first: a mark the resume itself brings (the frame's replay, read with its reply) clears it
+      stall_resumed_without_mark_ = true;
+      if (!try_resume()) stall_resumed_without_mark_ = false;
     } else if (silent && failure_) {
       failure_->message += "; the link was resumed once already for a stall and no clock mark came since";
     }

@@ -337,8 +337,8 @@ void FrameSession::inject_time_faults(std::vector<frame::FrameEvent>& events) {
   };
   if (!tripped_ && time >= faults.trip_limit_at) {
     tripped_ = true;
-    // A frame trips only a detector it was given (a host refuses a trip of one it never staged): the first
-    // staged, or 0 when there is none.
+    // The first detector the host staged, or 0 (as a frame's own overload detector would) when there is
+    // none.
     const std::uint32_t id = staged_limits_.empty() ? 0 : staged_limits_.front().id;
     injected(frame::FrameEventKind::limit_tripped, "injected fault: limit " + std::to_string(id) + " tripped",
              id);

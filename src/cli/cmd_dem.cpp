@@ -1,4 +1,6 @@
 // `pressrig dem SCENE.json --out FILE.h5`: runs a DEM scene (docs/dem.md) and records it in an HDF5 file.
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -27,6 +29,14 @@
 namespace pressrig::cli {
 
 namespace {
+
+// The processors this process may run on (its affinity mask: taskset, a container's cpuset), not the host's.
+unsigned usable_processors() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return static_cast<unsigned>(CPU_COUNT(&set));
+  return std::thread::hardware_concurrency();
+}
 
 constexpr const char* dem_usage =
     "usage: pressrig dem SCENE.json --out FILE.h5 [--state-out STATE.h5] [--threads N] [--steps N]\n"
@@ -214,7 +224,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
 
   // More threads than processors give the same bits, but each step's barrier then waits for a thread the
   // system has descheduled: 999 threads on 2 cores took 7.2 s for what 1 thread did in milliseconds.
-  if (const unsigned processors = std::thread::hardware_concurrency();
+  if (const unsigned processors = usable_processors();
       processors > 0 && static_cast<unsigned>(loaded.scene.threads) > processors)
     err << "pressrig dem: warning: " << loaded.scene.threads << " threads on " << processors
         << " processors: the run gives the same results, much more slowly than on " << processors << "\n";

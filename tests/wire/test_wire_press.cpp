@@ -386,6 +386,27 @@ TEST(WirePress, AnEventEarlierThanSamplesOfItsOwnSliceIsTaken) {
   }));
 }
 
+// ... and they are handed over in time order: the engine merges them with the samples assuming each list is
+// (a trip at 0.28 s sent before a stage's end at 0.22 s would have been acted on first).
+TEST(WirePress, ASlicesEventsAreHandedOverInTimeOrder) {
+  Bench bench;
+  auto later = insert_after_sample("22", "E queue_empty 0.28 0 stopped 0 nan -");
+  auto earlier = insert_after_sample("25", "E queue_empty 0.22 0 stopped 0 nan -");
+  bench.link->damage = [=](std::string& bytes) {
+    later(bytes);
+    earlier(bytes);
+  };
+  const Gathered gathered = poll_gathering(bench);
+  EXPECT_TRUE(gathered.status.ok()) << gathered.status.message;
+  std::vector<double> times;
+  for (const frame::FrameEvent& event : gathered.events)
+    if (event.kind == frame::FrameEventKind::queue_empty) times.push_back(event.time);
+  EXPECT_EQ(times, (std::vector<double>{0.22, 0.28}));
+  EXPECT_TRUE(
+      std::is_sorted(gathered.events.begin(), gathered.events.end(),
+                     [](const frame::FrameEvent& a, const frame::FrameEvent& b) { return a.time < b.time; }));
+}
+
 // A frame's own detectors (its overload and stroke protection) trip under ids the host never staged: the trip
 // is handed over like any other, so that the engine unloads the specimen through its safe ending.
 TEST(WirePress, ALimitTripOfTheFramesOwnDetectorIsHandedOver) {
