@@ -420,9 +420,7 @@ void WirePress::on_frame_line(const FrameLine& line, const std::string& raw) {
       ready_samples_.insert(ready_samples_.end(), pending_samples_.begin(), pending_samples_.end());
       // A slice's events may come in any order; the engine takes them in time order (a limit trip at 0.28 s
       // sent before the last stage's end at 0.22 s would otherwise come first).
-      std::stable_sort(
-          pending_events_.begin(), pending_events_.end(),
-          [](const frame::FrameEvent& a, const frame::FrameEvent& b) { return a.time < b.time; });
+      sort_pending_events();
       ready_events_.insert(ready_events_.end(), pending_events_.begin(), pending_events_.end());
       clear_pending();
       return;
@@ -456,14 +454,19 @@ std::string WirePress::cut_at_stamped_after(double mark) {
 std::string WirePress::event_problem(const frame::FrameEvent& event) const {
   if (!std::isfinite(event.time)) return "is stamped " + seconds(event.time) + ", not a finite frame time";
   // Within its slice a line may come in any order (a segment's first samples before its segment_started,
-  // stamped at the tick it began; the engine orders each poll by time); before the mark that closed the slice
-  // before it, it cannot. The same round-off as for a clock mark is allowed. (A limit_tripped naming a
-  // detector this host did not stage is the frame's own, an overload or stroke detector: it is handed over,
-  // and the engine unloads as for any trip.)
+  // stamped at the tick it began; the slice's events are handed over sorted by time); before the mark that
+  // closed the slice before it, it cannot. The same round-off as for a clock mark is allowed. (A
+  // limit_tripped naming a detector this host did not stage is the frame's own, an overload or stroke
+  // detector: it is handed over, and the engine unloads as for any trip.)
   if (event.time < last_clock_mark_ - 1e-9 * std::max(1.0, std::abs(last_clock_mark_)))
     return "is stamped " + seconds(event.time) + ", before the clock mark at " + seconds(last_clock_mark_) +
            " that closed the slices before it";
   return {};
+}
+
+void WirePress::sort_pending_events() {
+  std::stable_sort(pending_events_.begin(), pending_events_.end(),
+                   [](const frame::FrameEvent& a, const frame::FrameEvent& b) { return a.time < b.time; });
 }
 
 void WirePress::clear_pending() {
@@ -567,6 +570,7 @@ void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
       // On a failure the samples after the last clock mark arrived too: the file keeps them. (Never the line
       // that caused the failure, nor what came after it: the pending lines stop before it.)
       ready_samples_.insert(ready_samples_.end(), pending_samples_.begin(), pending_samples_.end());
+      sort_pending_events();
       ready_events_.insert(ready_events_.end(), pending_events_.begin(), pending_events_.end());
       clear_pending();
     }

@@ -133,6 +133,7 @@ class WirePress : public Press {
   // it and whatever came after it are dropped from the pending lines.
   std::string cut_at_stamped_after(double mark);
   void clear_pending();
+  void sort_pending_events();  // by frame time, stably: a slice's events may come in any order
   const std::atomic<bool>* abort_requested_ = nullptr;
   std::vector<PressNote> notes_;  // for the next poll's result: the resumptions
   Clock::time_point last_stream_line_{};
