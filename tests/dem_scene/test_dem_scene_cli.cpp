@@ -743,17 +743,19 @@ TEST(DemCli, ChecksThatIterateAreReportedWithTheirCost) {
   EXPECT_EQ(past.out.find("passes each"), std::string::npos) << past.out;
 }
 
-// "1 grains" in the summary line.
-TEST(DemCli, OneGrainIsOneGrain) {
-  ScratchDir dir;
-  const std::string scene = dir.write("one.json", R"({
+// One grain at rest in an open box: the smallest scene that runs.
+const char* const one_grain_scene = R"({
   "name": "one",
   "particles": { "source": "list", "box": { "lo": [-0.01, -0.01, -0.01], "hi": [0.01, 0.01, 0.01] },
                  "grains": [ { "position": [0, 0, 0], "radius": 0.001 } ] },
   "periodic": [false, false, false],
   "steps": 2
-})");
-  const auto result = run_dem({scene, "--out", dir.file("one.h5")});
+})";
+
+// "1 grains" in the summary line.
+TEST(DemCli, OneGrainIsOneGrain) {
+  ScratchDir dir;
+  const auto result = run_dem({dir.write("one.json", one_grain_scene), "--out", dir.file("one.h5")});
   ASSERT_EQ(result.code, cli::exit_ok) << result.err;
   EXPECT_NE(result.out.find("scene one: 1 grain, dt "), std::string::npos) << result.out;
   EXPECT_EQ(result.err.find("threads on"), std::string::npos) << result.err;  // 1 thread: no warning
@@ -763,14 +765,8 @@ TEST(DemCli, OneGrainIsOneGrain) {
 // did in milliseconds), and still run.
 TEST(DemCli, MoreThreadsThanProcessorsAreWarnedOf) {
   ScratchDir dir;
-  const std::string scene = dir.write("one.json", R"({
-  "name": "one",
-  "particles": { "source": "list", "box": { "lo": [-0.01, -0.01, -0.01], "hi": [0.01, 0.01, 0.01] },
-                 "grains": [ { "position": [0, 0, 0], "radius": 0.001 } ] },
-  "periodic": [false, false, false],
-  "steps": 1
-})");
-  const auto result = run_dem({scene, "--out", dir.file("one.h5"), "--threads", "1024"});
+  const auto result =
+      run_dem({dir.write("one.json", one_grain_scene), "--out", dir.file("one.h5"), "--threads", "1024"});
   ASSERT_EQ(result.code, cli::exit_ok) << result.err;
   EXPECT_NE(result.err.find("warning: 1024 threads on "), std::string::npos) << result.err;
 }

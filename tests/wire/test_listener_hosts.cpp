@@ -52,19 +52,26 @@ TEST(ListenerHosts, ACallerWhileTheHostTalksIsTurnedAwayAndACallerAfterItFellSil
   EXPECT_TRUE(served.closed_by_frame());
 }
 
-// A link that breaks on the host's side only: reads and writes fail for the host, while the connection
-// stays open at the frame (kept alive by `keep`), silent.
-class HalfOpenLink : public wire::ByteTransport {
+// A link that breaks on the host's side only, from `broken` on, while the connection stays open at the frame
+// (kept alive by the caller's own reference), silent. How the host sees it:
+// - reported: reads and writes fail (a half-open link the host's stack notices);
+// - silent: what the host writes goes nowhere and nothing comes back, and nothing says so (a pulled cable on
+//   TCP: no EOF, no error).
+class BrokenLink : public wire::ByteTransport {
  public:
-  HalfOpenLink(std::shared_ptr<wire::ByteTransport> inner, std::shared_ptr<std::atomic<bool>> broken)
-      : inner_(std::move(inner)), broken_(std::move(broken)) {}
+  enum class Seen { reported, silent };
+  BrokenLink(std::shared_ptr<wire::ByteTransport> inner, std::shared_ptr<std::atomic<bool>> broken, Seen seen)
+      : inner_(std::move(inner)), broken_(std::move(broken)), seen_(seen) {}
   wire::TransportStatus write(std::string_view bytes, std::chrono::milliseconds timeout) override {
-    if (*broken_) return {wire::TransportStatus::Code::closed, "half-open: broken"};
-    return inner_->write(bytes, timeout);
+    if (!*broken_) return inner_->write(bytes, timeout);
+    if (seen_ == Seen::silent) return {};
+    return {wire::TransportStatus::Code::closed, "half-open: broken"};
   }
   wire::TransportStatus read_some(std::string& received, std::chrono::milliseconds timeout) override {
-    if (*broken_) return {wire::TransportStatus::Code::closed, "half-open: broken"};
-    return inner_->read_some(received, timeout);
+    if (!*broken_) return inner_->read_some(received, timeout);
+    if (seen_ == Seen::reported) return {wire::TransportStatus::Code::closed, "half-open: broken"};
+    std::this_thread::sleep_for(timeout);
+    return {wire::TransportStatus::Code::timeout, "frozen"};
   }
   void close() override {
     if (!*broken_) inner_->close();
@@ -74,31 +81,7 @@ class HalfOpenLink : public wire::ByteTransport {
  private:
   std::shared_ptr<wire::ByteTransport> inner_;
   std::shared_ptr<std::atomic<bool>> broken_;
-};
-
-// A link whose cable was pulled: from `frozen` on, what the host writes goes nowhere and nothing comes back,
-// and nothing says so (no EOF, no error); the frame's end of the connection stays open.
-class FrozenLink : public wire::ByteTransport {
- public:
-  FrozenLink(std::shared_ptr<wire::ByteTransport> inner, std::shared_ptr<std::atomic<bool>> frozen)
-      : inner_(std::move(inner)), frozen_(std::move(frozen)) {}
-  wire::TransportStatus write(std::string_view bytes, std::chrono::milliseconds timeout) override {
-    if (*frozen_) return {};
-    return inner_->write(bytes, timeout);
-  }
-  wire::TransportStatus read_some(std::string& received, std::chrono::milliseconds timeout) override {
-    if (!*frozen_) return inner_->read_some(received, timeout);
-    std::this_thread::sleep_for(timeout);
-    return {wire::TransportStatus::Code::timeout, "frozen"};
-  }
-  void close() override {
-    if (!*frozen_) inner_->close();
-  }
-  std::string endpoint() const override { return inner_->endpoint(); }
-
- private:
-  std::shared_ptr<wire::ByteTransport> inner_;
-  std::shared_ptr<std::atomic<bool>> frozen_;
+  Seen seen_;
 };
 
 // A press on the line, its stream started; polls until a failure or `polls` polls, checking the sequence and
@@ -140,7 +123,7 @@ TEST(ListenerHosts, AHostWhoseLinkBrokeHalfOpenResumesOnceTheFrameTakesItForGone
   wire::WireOptions options;
   options.resume_within = std::chrono::milliseconds(6000);
   options.reconnect = [&] { return frame.connect(); };
-  RunningPress press(std::make_unique<HalfOpenLink>(first, broken), options);
+  RunningPress press(std::make_unique<BrokenLink>(first, broken, BrokenLink::Seen::reported), options);
   ASSERT_TRUE(press.poll(3).ok());
   *broken = true;  // the frame still holds the old connection open: the first calls are turned away
   const PressStatus status = press.poll(5);
@@ -162,7 +145,7 @@ TEST(ListenerHosts, AStreamStalledOnASilentLinkIsResumed) {
   options.reconnect = [&] { return frame.connect(); };
   // held here too, so that the frame's end of the connection stays open, silent, once the press drops it
   const std::shared_ptr<wire::ByteTransport> first = frame.connect();
-  RunningPress press(std::make_unique<FrozenLink>(first, frozen), options);
+  RunningPress press(std::make_unique<BrokenLink>(first, frozen, BrokenLink::Seen::silent), options);
   ASSERT_TRUE(press.poll(3).ok());
   *frozen = true;
   const PressStatus status = press.poll(40);
@@ -181,7 +164,7 @@ TEST(ListenerHosts, ALinkThatBreaksDuringTheSafeEndingIsStillResumed) {
   wire::WireOptions options;
   options.resume_within = std::chrono::milliseconds(6000);
   options.reconnect = [&] { return frame.connect(); };
-  RunningPress press(std::make_unique<HalfOpenLink>(first, broken), options);
+  RunningPress press(std::make_unique<BrokenLink>(first, broken, BrokenLink::Seen::reported), options);
   std::atomic<bool> abort_requested{false};
   press.press.watch_abort(&abort_requested);
   ASSERT_TRUE(press.poll(3).ok());

@@ -447,13 +447,21 @@ TEST(WirePress, ASecondReplyToACommandFailsThePress) {
       << status.message;
 }
 
-TEST(WirePress, ARefusedCreditIsNamedAsSuch) {
-  // CREDIT and HB go out with id 0 and are answered only when refused: such an answer is no second reply.
+// The press's status after three polls of a good stream, then three with `damage` done to what the frame
+// sends.
+PressStatus status_once_damaged(std::function<void(std::string&)> damage) {
   Bench bench;
   PressStatus status;
-  ASSERT_EQ(bench.poll(3, status).size(), 30u);
-  bench.link->damage = [](std::string& bytes) { bytes += seal("R 0 ERR 20 no%20credit%20while%20holding"); };
+  EXPECT_EQ(bench.poll(3, status).size(), 30u);
+  bench.link->damage = std::move(damage);
   bench.poll(3, status);
+  return status;
+}
+
+TEST(WirePress, ARefusedCreditIsNamedAsSuch) {
+  // CREDIT and HB go out with id 0 and are answered only when refused: such an answer is no second reply.
+  const PressStatus status = status_once_damaged(
+      [](std::string& bytes) { bytes += seal("R 0 ERR 20 no%20credit%20while%20holding"); });
   EXPECT_EQ(status.code, PressStatusCode::protocol_error);
   EXPECT_NE(status.message.find("the frame refused a CREDIT or HB at frame time"), std::string::npos)
       << status.message;
@@ -462,11 +470,7 @@ TEST(WirePress, ARefusedCreditIsNamedAsSuch) {
 
 TEST(WirePress, AnOkWithIdZeroIsAnUnexpectedReplyNotARefusal) {
   // It was reported as "the frame refused a CREDIT or HB ... (ERR 0 )".
-  Bench bench;
-  PressStatus status;
-  ASSERT_EQ(bench.poll(3, status).size(), 30u);
-  bench.link->damage = append_once("R 0 OK");
-  bench.poll(3, status);
+  const PressStatus status = status_once_damaged(append_once("R 0 OK"));
   EXPECT_EQ(status.code, PressStatusCode::protocol_error);
   EXPECT_NE(status.message.find("an unexpected reply R 0 OK at frame time 0.4 s: CREDIT and HB (id 0) are "
                                 "answered only when refused"),
@@ -477,11 +481,7 @@ TEST(WirePress, AnOkWithIdZeroIsAnUnexpectedReplyNotARefusal) {
 
 TEST(WirePress, AFramesTextIsEscapedOnceInTheFailure) {
   // Decoding makes a message printable; the driver did so once more, and "\xFF" was shown "\x5CxFF".
-  Bench bench;
-  PressStatus status;
-  ASSERT_EQ(bench.poll(3, status).size(), 30u);
-  bench.link->damage = append_once("R 0 ERR 30 no%FF%1B");
-  bench.poll(3, status);
+  const PressStatus status = status_once_damaged(append_once("R 0 ERR 30 no%FF%1B"));
   EXPECT_EQ(status.code, PressStatusCode::protocol_error);
   EXPECT_NE(status.message.find("(ERR 30 no\\xFF\\x1B)"), std::string::npos) << status.message;
   EXPECT_EQ(status.message.find("\\x5C"), std::string::npos) << status.message;
