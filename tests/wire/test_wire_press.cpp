@@ -184,18 +184,6 @@ TEST(WirePress, StopAndEstopAreStillSentAfterAProtocolError) {
   EXPECT_EQ(bench.press->start().code, PressStatusCode::protocol_error) << "the failure is still sticky";
 }
 
-TEST(WirePress, DeactivateAfterALostLinkSaysItWasNotSent) {
-  sim::SessionOptions options;
-  options.faults.drop_at = 0.3;
-  Bench bench(options);
-  PressStatus status;
-  bench.poll(20, status);
-  ASSERT_EQ(status.code, PressStatusCode::link_lost);
-  const PressStatus deactivated = bench.press->deactivate();
-  EXPECT_EQ(deactivated.code, PressStatusCode::link_lost);
-  EXPECT_EQ(deactivated.message, "loopback: DEACTIVATE not sent: the link to the frame is lost");
-}
-
 // Lines a misbehaving frame adds after what the session sent, each sealed with a good checksum.
 std::function<void(std::string&)> append_once(std::string body) {
   auto pending = std::make_shared<bool>(true);
@@ -532,14 +520,19 @@ TEST(WirePress, AHelloWithAClockItDoesNotKnowIsRefused) {
   }
 }
 
+// A closed link is link_lost; a DEACTIVATE after it is not sent, and says so (it returned the earlier
+// failure, which the engine filed as a false "deactivate failed").
 TEST(WirePress, ClosedLinkIsLinkLost) {
   sim::SessionOptions options;
   options.faults.drop_at = 0.3;
   Bench bench(options);
   PressStatus status;
   bench.poll(20, status);
-  EXPECT_EQ(status.code, PressStatusCode::link_lost);
+  ASSERT_EQ(status.code, PressStatusCode::link_lost);
   EXPECT_NE(status.message.find("link lost at frame time"), std::string::npos) << status.message;
+  const PressStatus deactivated = bench.press->deactivate();
+  EXPECT_EQ(deactivated.code, PressStatusCode::link_lost);
+  EXPECT_EQ(deactivated.message, "loopback: DEACTIVATE not sent: the link to the frame is lost");
 }
 
 TEST(WirePress, SilentStreamIsLinkLostAfterTheStallTimeout) {
