@@ -150,7 +150,7 @@ PressStatus WirePress::simple(Verb verb) {
   if (failure_) {
     // A protocol error leaves a link that still carries bytes, and a frame that is not told goes on moving.
     const bool halts = verb == Verb::stop || verb == Verb::estop;
-    if (halts && active_ && failure_->code != PressStatusCode::link_lost) return command_after_failure(verb);
+    if (halts && active_ && link_may_carry_commands()) return command_after_failure(verb);
     return *failure_;
   }
   if (!active_ && verb != Verb::activate)
@@ -210,9 +210,11 @@ PressStatus WirePress::transact(Command command, Reply* reply) {
   if (!reply_) abandoned_id_ = command.id;
   awaited_id_ = 0;
   if (!pumped.ok()) return pumped;
-  if (!reply_)
+  if (!reply_) {
+    lost_to_silence_ = true;
     return fail(PressStatusCode::link_lost, "no reply to " + to_string(command.verb) + " within " +
                                                 seconds_text(options_.io_timeout.count()) + " " + when());
+  }
   if (!reply_->ok())
     return {PressStatusCode::rejected, to_string(command.verb) + " refused (code " +
                                            std::to_string(static_cast<unsigned>(reply_->error)) +
@@ -224,10 +226,16 @@ PressStatus WirePress::transact(Command command, Reply* reply) {
 // After a protocol error the link still carries bytes, and a frame that is not told to stop (or to
 // deactivate) goes on moving. The stream is no longer taken as data: only the reply to this command is looked
 // for, so that more lines like the ones that failed the press (garbage, a gap) cannot fail this command too.
-// A lost link carries nothing: the command is not sent, and the result says so.
+// A closed link carries nothing: the command is not sent, and the result says so. A silent one may still
+// carry it (a frame whose replies or stream stopped coming can still hear this host, and a frame that is not
+// told goes on moving): it is sent, and its reply waited for once.
+bool WirePress::link_may_carry_commands() const {
+  return failure_->code != PressStatusCode::link_lost || lost_to_silence_;
+}
+
 PressStatus WirePress::command_after_failure(Verb verb) {
   const std::string name = to_string(verb);
-  if (failure_->code == PressStatusCode::link_lost)
+  if (!link_may_carry_commands())
     return {PressStatusCode::link_lost, named(name + " not sent: the link to the frame is lost")};
   Command command;
   command.verb = verb;
@@ -498,6 +506,7 @@ bool WirePress::try_resume() {
   std::string last_try;
   bool gave_up_early = false;  // the frame said no, or nothing: calling again would not change that
   transport_->close();
+  lost_to_silence_ = false;  // whatever comes of the tries, the old link is closed
   // Only an interrupt during the window ends it: one that came before the link broke began the safe ending,
   // whose unload needs the link back.
   const auto requested = [this] { return abort_requested_ != nullptr && abort_requested_->load(); };
@@ -624,6 +633,7 @@ void WirePress::poll(PollResult& out, std::chrono::milliseconds max_wait) {
     // still carries the DEACTIVATE (a lost link carries nothing); the samples are handed over with the
     // failure.
     const bool silent = now - last_stream_line_ > options_.stream_timeout;
+    lost_to_silence_ = silent;
     fail(silent ? PressStatusCode::link_lost : PressStatusCode::protocol_error,
          silent ? "stream stalled: nothing from the frame for " + since(last_stream_line_) +
                       " after frame time " + seconds(last_frame_time_)

@@ -95,6 +95,8 @@ class WirePress : public Press {
   std::string named(std::string what) const;
   // Sends `verb` after the press failed, and waits for its reply only (see the definition).
   PressStatus command_after_failure(Verb verb);
+  // After a failure: whether a command could still reach the frame (see lost_to_silence_).
+  bool link_may_carry_commands() const;
   // Reads what the link brings before `deadline` into the line splitter; the transport's status (timeout when
   // nothing came).
   TransportStatus read_until(Clock::time_point deadline);
@@ -108,6 +110,9 @@ class WirePress : public Press {
   bool active_ = false;
   bool virtual_clock_ = false;
   std::optional<PressStatus> failure_;  // sticky
+  // The link_lost failure is silence (no reply, no stream) on a transport that is still open, not an EOF or a
+  // transport error: the frame may still hear this host, so DEACTIVATE, STOP and ESTOP are worth sending.
+  bool lost_to_silence_ = false;
 
   std::uint32_t next_id_ = 1;
   std::uint32_t awaited_id_ = 0;

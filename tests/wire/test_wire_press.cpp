@@ -547,6 +547,43 @@ TEST(WirePress, SilentStreamIsLinkLostAfterTheStallTimeout) {
   EXPECT_EQ(status.code, PressStatusCode::link_lost);
   EXPECT_NE(status.message.find("stream stalled"), std::string::npos) << status.message;
   EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::milliseconds(300));
+  // Silence is not a closed link: a frame whose stream stopped may still hear the host (this one does, and
+  // answers), and one that is not told goes on moving.
+  const std::size_t sent_before = bench.link->written.size();
+  const PressStatus deactivated = bench.press->deactivate();
+  EXPECT_TRUE(deactivated.ok()) << deactivated.message;
+  EXPECT_NE(bench.link->written.find("DEACTIVATE", sent_before), std::string::npos) << bench.link->written;
+}
+
+// A frame that stops answering (its replies lost on the way back) is a lost link, but one that may still
+// carry commands: the STOP that timed out is sent again, and the DEACTIVATE, each waiting once for its reply.
+TEST(WirePress, AFrameThatStopsAnsweringIsStillSentTheHaltsAndTheDeactivate) {
+  WireOptions wire;
+  wire.io_timeout = std::chrono::milliseconds(200);
+  Bench bench({}, wire);
+  PressStatus status;
+  ASSERT_EQ(bench.poll(2, status).size(), 20u);
+  bench.link->damage = [](std::string& bytes) {  // every reply ("R id ...") left out
+    std::string kept;
+    for (std::size_t at = 0; at < bytes.size();) {
+      const std::size_t end = std::min(bytes.find('\n', at), bytes.size() - 1) + 1;
+      if (bytes.compare(at, 2, "R ") != 0) kept.append(bytes, at, end - at);
+      at = end;
+    }
+    bytes = kept;
+  };
+  const PressStatus stopped = bench.press->stop();
+  EXPECT_EQ(stopped.code, PressStatusCode::link_lost);
+  EXPECT_NE(stopped.message.find("no reply to STOP within 0.2 s"), std::string::npos) << stopped.message;
+  const std::size_t sent_before = bench.link->written.size();
+  const PressStatus estopped = bench.press->estop();
+  EXPECT_EQ(estopped.message, "loopback: no reply to ESTOP after the failure within 0.2 s");
+  const PressStatus deactivated = bench.press->deactivate();
+  EXPECT_EQ(deactivated.code, PressStatusCode::link_lost);
+  EXPECT_EQ(deactivated.message, "loopback: no reply to DEACTIVATE after the failure within 0.2 s");
+  const std::string after = bench.link->written.substr(sent_before);
+  EXPECT_NE(after.find("ESTOP"), std::string::npos) << after;
+  EXPECT_NE(after.find("DEACTIVATE"), std::string::npos) << after;
 }
 
 TEST(WirePress, AHostPausedPastTheStallTimeoutReadsWhatTheFrameSentBeforeCallingItAStall) {
