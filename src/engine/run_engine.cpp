@@ -71,6 +71,7 @@ class RunEngine::Session {
              "press: " + note.message);
       }
       dispatch(polled);
+      judge_unasked_stop();
       if (phase_ == Phase::finished) break;
       if (!polled.status.ok()) {
         // The driver's message says what and when ("link lost at frame time 3.9 s"); the code is only a fallback.
@@ -82,6 +83,7 @@ class RunEngine::Session {
       watch_unload();
       if (phase_ == Phase::running && abort_requested_.load())
         begin_safe_ending(EndStatus::aborted, EventKind::abort, "operator abort: ending safely");
+      act_on_observer_exception();
       if (phase_ == Phase::running)
         if (const std::string failed = observer_failure(); !failed.empty())
           begin_safe_ending(EndStatus::failed, EventKind::error, failed + "; ending safely");
@@ -90,6 +92,7 @@ class RunEngine::Session {
     // A thinned or log-spaced last stage ends on the sample of its end's own instant, which came after the
     // stage's end event and so was not yet kept.
     flush_unkept_tail();
+    act_on_observer_exception();
 
     if (const PressStatus deactivated = press_.deactivate(); !deactivated.ok()) {
       log_.warn("RunEngine: deactivate failed: {}", deactivated.message);
@@ -289,6 +292,10 @@ class RunEngine::Session {
              stage_label(event.tag) + " ended: " + to_string(event.segment_end));
         if (event.tag == engine_.safe_ending_tag() && phase_ == Phase::unloading) {
           phase_ = Phase::finished;  // what follows shows the unloaded specimen: kept
+        } else if (phase_ == Phase::running && event.segment_end == frame::SegmentEnd::stopped) {
+          // Stopped by the frame, not by this host (which stops only once the run ends): not a stage done.
+          // Its cause may come with it, in any order (see judge_unasked_stop).
+          if (!unasked_stop_) unasked_stop_ = event;
         } else if (phase_ == Phase::running && event.tag < plan_.stages.size()) {
           outcome_.stages_completed = event.tag + 1;
           if (event.tag + 1 == plan_.stages.size()) {
@@ -334,6 +341,21 @@ class RunEngine::Session {
         fail("the frame reported " + to_string(event.kind) + (event.message.empty() ? "" : ": " + event.message));
         break;
     }
+  }
+
+  // A frame that stops a stage on its own (its queue emptied, the actuator held) with no limit trip, break,
+  // watchdog, e-stop or fault among the events of the same poll, which would have ended the run through
+  // their own path: the run cannot go on (the rest of the queue is gone), and the specimen may be loaded.
+  // Counted as a stage done, it ended a run "completed" with the frame's own trip after it unheeded.
+  void judge_unasked_stop() {
+    if (!unasked_stop_) return;
+    const frame::FrameEvent stopped = *std::exchange(unasked_stop_, std::nullopt);
+    if (phase_ != Phase::running) return;  // its cause came with it
+    std::ostringstream what;
+    what.precision(10);
+    what << "the press stopped " << stage_label(stopped.tag) << " on its own at frame time " << stopped.time
+         << " s, reporting no cause (no limit trip, e-stop or fault)";
+    begin_safe_ending(EndStatus::failed, EventKind::press_event, what.str(), stopped.time);
   }
 
   void begin_stage(std::uint32_t tag, double time) {
@@ -479,14 +501,31 @@ class RunEngine::Session {
     return {};
   }
 
+  // Only noted here: the poll loop begins the safe ending. Begun from inside the emit() that threw (an event
+  // of begin_safe_ending or fail() themselves), it ran the safe ending twice: two stops, two unloads queued,
+  // the second one retracting past the first.
   void observer_failed(const std::string& what) {
     log_.error("RunEngine: an observer failed: {}", what);
     if (observer_failed_) return;  // do not recurse through emit()
     observer_failed_ = true;
+    observer_exception_ = what;
+  }
+
+  // Called by the poll loop, and once after it: while running, the exception begins the safe ending; during
+  // it, the file (if its observer still writes) and the terminal say why; in the poll that ended the run
+  // "completed" (the file may lack what came after), it fails the run.
+  void act_on_observer_exception() {
+    if (observer_exception_.empty()) return;
+    const std::string what = std::exchange(observer_exception_, std::string());
     if (phase_ == Phase::running) {
       begin_safe_ending(EndStatus::failed, EventKind::error, "internal error in an observer: " + what);
-    } else {  // the safe ending goes on; the file (if its observer still writes) and the terminal say why
-      emit(EventKind::error, outcome_.frame_time, static_cast<std::int32_t>(current_stage_),
+    } else if (outcome_.status == EndStatus::completed) {
+      outcome_.status = EndStatus::failed;
+      outcome_.message = "internal error in an observer: " + what;
+      emit(EventKind::error, std::max(outcome_.frame_time, last_event_time_), -1, outcome_.message);
+    } else {
+      emit(EventKind::error, std::max(outcome_.frame_time, last_event_time_),
+           static_cast<std::int32_t>(current_stage_),
            "internal error in an observer during the safe ending: " + what);
     }
   }
@@ -513,6 +552,8 @@ class RunEngine::Session {
   std::chrono::steady_clock::time_point last_sample_host_time_;
   bool observer_failed_ = false;
   std::optional<record::RecordedSample> unkept_tail_;  // last sample the filter dropped in the current stage
+  std::optional<frame::FrameEvent> unasked_stop_;      // a segment_done "stopped" of this poll, while running
+  std::string observer_exception_;  // the first exception an observer threw, not yet acted on
 };
 
 void RunEngine::configure_press() {

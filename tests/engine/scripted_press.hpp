@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "drivers/press.hpp"
@@ -28,6 +29,10 @@ class ScriptedPress : public Press {
   double fault_lead = 0.0;  // s: the fault is stamped this far past the sample due, as a frame whose clock
                             // runs ahead of its stream stamps a watchdog hold
   double frame_limit_trip_at = INFINITY;
+  // The frame stops the running segment on its own then (segment_done "stopped", its queue emptied, holding),
+  // with a limit trip after it at the same instant when frame_stop_cause is set.
+  double frame_stop_at = INFINITY;
+  bool frame_stop_cause = false;
   double watchdog_at = INFINITY;              // the frame holds: it heard nothing from the host
   double stray_tag_at = INFINITY;             // from then on, samples carry a tag that was never queued
   std::uint32_t stray_tag = 4294967295u;      // ... this one (a queued stage's, out of turn, if set so)
@@ -147,7 +152,9 @@ class ScriptedPress : public Press {
         time_ += dt;
       }
       previous_tag_ = current_.tag;
-      if (time_ >= segment_end_ - 1e-12) {
+      if (std::exchange(stopped_by_frame_, false)) {
+        in_segment_ = false;
+      } else if (time_ >= segment_end_ - 1e-12) {
         frame::FrameEvent done = make_event(frame::FrameEventKind::segment_done);
         done.segment_end = frame::SegmentEnd::duration;
         out.events.push_back(done);
@@ -199,6 +206,21 @@ class ScriptedPress : public Press {
       done.segment_end = frame::SegmentEnd::duration;
       out.events.push_back(done);
     }
+    if (time_ >= frame_stop_at && in_segment_) {
+      frame_stop_at = INFINITY;
+      frame::FrameEvent done = make_event(frame::FrameEventKind::segment_done);
+      done.segment_end = frame::SegmentEnd::stopped;
+      out.events.push_back(done);
+      if (frame_stop_cause) {
+        frame::FrameEvent trip = make_event(frame::FrameEventKind::limit_tripped);
+        trip.limit_id = 2;
+        trip.message = "position outside, action stop";
+        out.events.push_back(trip);
+      }
+      pending_.clear();
+      segment_end_ = time_;
+      stopped_by_frame_ = true;
+    }
     if (time_ >= frame_limit_trip_at) {
       frame_limit_trip_at = INFINITY;
       frame::FrameEvent trip = make_event(frame::FrameEventKind::limit_tripped);
@@ -239,6 +261,7 @@ class ScriptedPress : public Press {
   double segment_end_ = 0.0;
   std::uint64_t sequence_ = 0;
   bool fresh_segment_ = false;                 // the segment's first sample is still to come
+  bool stopped_by_frame_ = false;              // frame_stop_at ended the running segment
   std::optional<std::uint32_t> previous_tag_;  // the tag of the segment before the one running
 };
 

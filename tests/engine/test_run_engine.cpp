@@ -21,12 +21,16 @@ struct CollectingObserver : engine::RunObserver {
   std::vector<record::RunEvent> events;
   std::vector<engine::RunProgress> progress;
   std::function<void(const record::RecordedSample&)> on_each_sample;
+  std::function<void(const record::RunEvent&)> on_each_event;
 
   void on_sample(const record::RecordedSample& sample) override {
     samples.push_back(sample);
     if (on_each_sample) on_each_sample(sample);
   }
-  void on_event(const record::RunEvent& event) override { events.push_back(event); }
+  void on_event(const record::RunEvent& event) override {
+    events.push_back(event);
+    if (on_each_event) on_each_event(event);
+  }
   void on_progress(const engine::RunProgress& p) override { progress.push_back(p); }
 
   std::size_t count(EventKind kind) const {
@@ -429,6 +433,50 @@ TEST_F(EngineFixture, ObserverExceptionEndsTheRunSafelyInsteadOfEscaping) {
   const auto outcome = run(plan_of({hold_stage(0, 3.0)}));
   EXPECT_EQ(outcome.status, EndStatus::failed);
   EXPECT_NE(outcome.message.find("disk on fire"), std::string::npos) << outcome.message;
+  EXPECT_TRUE(queued_unload());
+}
+
+// An observer that throws on the safe ending's own event (a display that breaks on the trip's message): the
+// safe ending still runs once, and the run ends for its first cause.
+TEST_F(EngineFixture, AnObserverThatThrowsOnTheSafeEndingsEventDoesNotRunItTwice) {
+  press.frame_limit_trip_at = 0.7;
+  observer.on_each_event = [](const record::RunEvent& e) {
+    if (e.kind == EventKind::limit_trip) throw std::runtime_error("display broke");
+  };
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::limit_tripped) << outcome.message;
+  EXPECT_EQ(std::count(press.commands.begin(), press.commands.end(), "stop"), 1);
+  EXPECT_EQ(std::count(press.commands.begin(), press.commands.end(), "queue ramp 1"), 1);
+  EXPECT_EQ(std::count(press.commands.begin(), press.commands.end(), "start"), 2);  // the run's, the unload's
+  EXPECT_NE(std::find_if(observer.events.begin(), observer.events.end(),
+                         [](const record::RunEvent& e) {
+                           return e.kind == EventKind::error &&
+                                  e.message.find("display broke") != std::string::npos;
+                         }),
+            observer.events.end());
+}
+
+// The frame stops the last stage on its own and says why only after: not a stage done, and the trip is
+// heeded. (Counted done, the run ended "completed", with no stop and no unload.)
+TEST_F(EngineFixture, AStageTheFrameStopsWithItsCauseAfterIsNoStageDone) {
+  press.frame_stop_at = 0.7;
+  press.frame_stop_cause = true;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::limit_tripped) << outcome.message;
+  EXPECT_EQ(outcome.stages_completed, 0u);
+  EXPECT_TRUE(queued_unload());
+}
+
+// Stopped with no cause at all: a middle stage's queue is gone, so the run cannot go on; it fails and unloads
+// (it had waited for a next stage that never came).
+TEST_F(EngineFixture, AStageTheFrameStopsWithNoCauseFailsTheRunAndUnloads) {
+  press.frame_stop_at = 0.7;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0), hold_stage(1, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_EQ(outcome.message,
+            "the press stopped stage 1/2 hold0 on its own at frame time 0.7 s, reporting no cause (no limit "
+            "trip, e-stop or fault)");
+  EXPECT_EQ(outcome.stages_completed, 0u);
   EXPECT_TRUE(queued_unload());
 }
 
