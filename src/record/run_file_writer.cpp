@@ -1,6 +1,7 @@
 #include "record/run_file_writer.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
@@ -161,7 +162,28 @@ std::unique_ptr<RunFileWriter> RunFileWriter::create(const std::string& path, co
   std::unique_ptr<RunFileWriter> writer(new RunFileWriter(path));
 
   writer->file_ = h5::create_file(path, context, writer->lock_, existing);
-  const hid_t file = writer->file_.get();
+  // A file whose layout is half written (a full disk shows first in H5Fstart_swmr_write, which flushes it
+  // all) is no HDF5 file a reader opens, and a second try without --overwrite refused it as existing.
+  try {
+    writer->write_layout(plan, meta, context);
+  } catch (...) {
+    writer->discard_new_file();
+    throw;
+  }
+  return writer;
+}
+
+void RunFileWriter::discard_new_file() {
+  for (auto& column : columns_) column.close();
+  events_.close();
+  file_.close();
+  // Created here, or truncated by --overwrite (its old run is gone either way); not one that replaced it.
+  if (lock_.names_the_file_at(path_)) std::remove(path_.c_str());  // under the lock, which is released after
+}
+
+void RunFileWriter::write_layout(const protocol::StagePlan& plan, const RunMetadata& meta,
+                                 const std::string& context) {
+  const hid_t file = file_.get();
   write_root_attributes(file, plan, meta, context);
   write_sample_group(file, plan.sample, context);
   write_plan(file, plan, context);
@@ -175,24 +197,23 @@ std::unique_ptr<RunFileWriter> RunFileWriter::create(const std::string& path, co
   for (std::size_t i = 0; i < layout::column_count; ++i) {
     const auto& column = layout::columns[i];
     const std::string where = context + " dataset '/data/" + column.name + "'";
-    writer->columns_[i] = h5::create_extendible(data.get(), column.name, layout::native_type(column.type),
-                                                layout::sample_chunk_rows, fill_value(column.type), where);
-    h5::write_string_attribute(writer->columns_[i].get(), "units", column.units, where);
-    h5::write_string_attribute(writer->columns_[i].get(), "long_name", column.long_name, where);
+    columns_[i] = h5::create_extendible(data.get(), column.name, layout::native_type(column.type),
+                                        layout::sample_chunk_rows, fill_value(column.type), where);
+    h5::write_string_attribute(columns_[i].get(), "units", column.units, where);
+    h5::write_string_attribute(columns_[i].get(), "long_name", column.long_name, where);
   }
 
   const std::string events_where = context + " dataset '/events'";
   Handle event_type = layout::event_type();
-  writer->events_ = h5::create_extendible(file, "events", event_type.get(), layout::event_chunk_rows, nullptr,
-                                          events_where);
-  h5::write_string_attribute(writer->events_.get(), "time_units", "s", events_where);
-  h5::write_string_attribute(writer->events_.get(), "description",
+  events_ = h5::create_extendible(file, "events", event_type.get(), layout::event_chunk_rows, nullptr,
+                                  events_where);
+  h5::write_string_attribute(events_.get(), "time_units", "s", events_where);
+  h5::write_string_attribute(events_.get(), "description",
                              "run events: kind is run_start, stage_start, stage_end, limit_trip, abort, "
                              "press_event, error or run_end; stage is -1 when not tied to a stage",
                              events_where);
 
   check_status(H5Fstart_swmr_write(file), context, "H5Fstart_swmr_write");
-  return writer;
 }
 
 void RunFileWriter::append_columns(const SampleBlock& block, std::size_t first, std::size_t count) {
@@ -250,11 +271,13 @@ bool RunFileWriter::flush(std::string& error) {
       return false;
     }
   }
+  // The samples are durable now, whatever becomes of the events' flush (a full disk refusing its chunk cut
+  // every sample of a fast run back to the flush before: 0 of 1046).
+  durable_rows_ = rows_;
   if (H5Dflush(events_.get()) < 0) {
     error = "run file '" + path_ + "': H5Dflush of '/events' failed: " + h5::take_error_stack();
     return false;
   }
-  durable_rows_ = rows_;
   durable_event_rows_ = event_rows_;
   return true;
 }

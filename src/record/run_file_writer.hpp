@@ -44,6 +44,10 @@ class RunFileWriter {
 
  private:
   explicit RunFileWriter(std::string path) : path_(std::move(path)) {}
+  // Everything a new file holds before its first sample, ending in SWMR mode.
+  void write_layout(const protocol::StagePlan& plan, const RunMetadata& meta, const std::string& context);
+  // After write_layout threw: closes the file and removes it, when the path still names it.
+  void discard_new_file();
   void append_columns(const SampleBlock& block, std::size_t first, std::size_t count);
   void append_event_rows(const std::vector<RunEvent>& events);
   void cut_to_durable_rows(std::string& error);

@@ -17,6 +17,8 @@
 
 #include "record/file_layout.hpp"
 #include "record/run_file.hpp"
+#include "record/run_file_writer.hpp"
+#include "record/sample_handoff.hpp"
 #include "record_fixtures.hpp"
 
 namespace pressrig::record {
@@ -121,6 +123,59 @@ TEST(RunRecorderFailure, ADiskStillFullAtFinishIsReportedWithTheRepairThatMakesT
 
   std::filesystem::resize_file(path, std::stoull(repair[1].str()));  // the repair the message asks for
   expect_failed_run_with_consistent_prefix(path);
+}
+
+// A flush whose samples went out but whose events could not (the disk filled on the events' new chunk): the
+// samples it flushed are durable and stay in the file; until 2026-12-25 the run was cut back to the flush
+// before, at full speed every sample of it (0 of 1046). In a child, with the file size capped at what the
+// first flush allocated, so that only a new chunk can fail: the second flush's samples go into the chunks the
+// first one allocated, its events need one more chunk.
+TEST(RunRecorderFailure, AFlushWhoseEventsFailKeepsTheSamplesItFlushed) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("events-full.h5");
+  constexpr std::size_t first_rows = 10, second_rows = 20;
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    signal(SIGXFSZ, SIG_IGN);
+    int code = 20;
+    try {
+      auto writer = RunFileWriter::create(path, testing::compaction_plan(), testing::run_metadata(),
+                                          ExistingFile::replace);
+      SampleBlock block(first_rows + second_rows);
+      for (std::size_t i = 0; i < first_rows + second_rows; ++i) block.push(synthetic_sample(i));
+      std::string error;
+      const std::vector<RunEvent> one{{0.0, EventKind::run_start, -1, "run started"}};
+      const bool first =
+          writer->append(block, 0, first_rows, error) && writer->append(one, error) && writer->flush(error);
+      const rlimit cap{static_cast<rlim_t>(std::filesystem::file_size(path)), RLIM_INFINITY};
+      setrlimit(RLIMIT_FSIZE, &cap);
+      const std::vector<RunEvent> many(2 * layout::event_chunk_rows,
+                                       RunEvent{0.1, EventKind::press_event, 0, "x"});
+      const bool samples_in = writer->append(block, first_rows, second_rows, error);
+      const bool events_in = writer->append(many, error) && writer->flush(error);
+      const rlimit lifted{RLIM_INFINITY, RLIM_INFINITY};
+      setrlimit(RLIMIT_FSIZE, &lifted);
+      std::string finish_error;
+      writer->finish("failed", "recording failed", "now", true, finish_error);
+      // 0: the case asked for (the events' flush failed, the samples' did not)
+      code = !first                                         ? 21
+             : !samples_in                                  ? 22
+             : events_in                                    ? 23
+             : error.find("'/events'") == std::string::npos ? 24
+                                                            : 0;
+    } catch (...) {
+      code = 25;
+    }
+    _exit(code);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << "the child did not meet the case (see its codes)";
+  const RunFile run = RunFile::open(path);
+  EXPECT_EQ(run.samples().size(), first_rows + second_rows);
+  EXPECT_EQ(run.events().size(), 1u);
 }
 
 // A completed run of 100 samples, for the corruption tests to damage.
