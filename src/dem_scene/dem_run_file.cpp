@@ -1,5 +1,6 @@
 #include "dem_scene/dem_run_file.hpp"
 
+#include <cstdio>
 #include <ctime>
 
 #include "record/h5_attributes.hpp"
@@ -100,6 +101,19 @@ DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::mo
   h5::silence_error_printing();
   const std::string context = "DEM run file " + path_;
   file_ = h5::create_file(path_, context, lock_);
+  // A half-written layout (a full disk shows first in H5Fstart_swmr_write) is no file a reader opens.
+  try {
+    write_layout(info, context);
+  } catch (...) {
+    for (Table* table : {&thermo_, &trajectories_, &contacts_}) table->columns.clear();
+    file_.close();
+    if (lock_.names_the_file_at(path_)) std::remove(path_.c_str());  // under the lock, released after
+    throw;
+  }
+  last_flush_ = std::chrono::steady_clock::now();
+}
+
+void DemRunFile::write_layout(const DemRunInfo& info, const std::string& context) {
   const hid_t root = file_.get();
   h5::write_string_attribute(root, "format", dem_run_format, context);
   h5::write_int64_attribute(root, "format_version", dem_run_format_version, context);
@@ -149,7 +163,6 @@ DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::mo
   create(trajectories_, "trajectories", trajectory_columns(), trajectory_chunk_rows);
   create(contacts_, "contacts", contact_columns(), contact_chunk_rows);
   h5::check_status(H5Fstart_swmr_write(root), context, "H5Fstart_swmr_write");
-  last_flush_ = std::chrono::steady_clock::now();
 }
 
 void DemRunFile::append(Table& table, std::size_t rows, const std::vector<const void*>& column_data) {

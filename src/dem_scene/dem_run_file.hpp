@@ -92,6 +92,8 @@ class DemRunFile {
 
   template <class Write>
   void record(Write&& write);  // runs a table append unless recording has failed; keeps its failure
+  // Everything the new file holds before its first row, ending in SWMR mode.
+  void write_layout(const DemRunInfo& info, const std::string& context);
   void append(Table& table, std::size_t rows, const std::vector<const void*>& column_data);
   void write_rows(Table& table, std::size_t rows, const std::vector<const void*>& column_data);
   void write_pending(Table& table);

@@ -549,22 +549,28 @@ TEST_F(CliTest, RunOntoAFullDiskEndsSafelyAndSaysHowManySamplesTheFileHolds) {
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line, not HDF5's error stack: " << err;
 }
 
-// A disk too full for the file's layout (the cap is met by H5Fstart_swmr_write, which flushes it all): exit 5
-// with the reason, and no half-written file left at the path, which no reader could open and which a second
-// try, without --overwrite, refused as existing (until 2026-12-25).
+// A disk too full for a run file's layout, for `run` and `dem` (the cap is met by H5Fstart_swmr_write, which
+// flushes it all): exit 5 with the reason, and no half-written file left at the path, which no reader could
+// open and which a second try, without --overwrite, refused as existing (until 2026-12-25).
 TEST_F(CliTest, ARunFileWhoseLayoutDoesNotFitIsNotLeftBehind) {
   const std::string file = out("no-room.h5");
   const std::string out_path = out("run.out"), err_path = out("run.err");
-  const auto ended = run_onto_a_full_disk<8192>(
-      {"run", source_dir + "/protocols/smoke.json", "--quiet", "--out", file}, out_path, err_path);
-  ASSERT_TRUE(ended);
-  ASSERT_TRUE(WIFEXITED(*ended));
-  const std::string err = test::read_text(err_path);
-  EXPECT_EQ(WEXITSTATUS(*ended), 5) << err;
-  EXPECT_NE(err.find("run file '" + file + "': H5Fstart_swmr_write failed: File too large"),
-            std::string::npos)
-      << err;
-  EXPECT_FALSE(fs::exists(file));
+  for (const std::string command : {"run", "dem"}) {
+    const std::vector<std::string> args =
+        command == "run"
+            ? std::vector<std::string>{"run", source_dir + "/protocols/smoke.json", "--quiet", "--out", file}
+            : std::vector<std::string>{"dem", source_dir + "/sim/dem/scenes/compress_isotropic_1mpa.json",
+                                       "--out", file};
+    const auto ended = run_onto_a_full_disk<8192>(args, out_path, err_path);
+    ASSERT_TRUE(ended) << command;
+    ASSERT_TRUE(WIFEXITED(*ended)) << command;
+    const std::string err = test::read_text(err_path);
+    EXPECT_EQ(WEXITSTATUS(*ended), 5) << err;
+    EXPECT_NE(err.find(file + (command == "run" ? "'" : "") + ": H5Fstart_swmr_write failed: File too large"),
+              std::string::npos)
+        << err;
+    EXPECT_FALSE(fs::exists(file)) << command;
+  }
 }
 
 // `--out` naming one of the run's inputs would replace it with the run file (the particle file is not kept in
