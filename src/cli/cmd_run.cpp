@@ -237,6 +237,20 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     return parsed.press == "sim" ? exit_invalid_input : exit_press_failure;
   }
 
+  // From before the press is armed to after the file is closed: a Ctrl-C or SIGTERM that came while the file
+  // was being created killed the process and left a file no reader could open (and, with --overwrite, the old
+  // one gone); one that comes now ends the run before it starts, the press deactivated.
+  std::atomic<bool> abort_requested{false};
+  AbortSignals signals(abort_requested);
+  try {
+    // Also before the file: a stage the frame refuses (a stream rate it cannot give) recorded a failed run of
+    // no samples at the path, and with --overwrite the run that file had held was gone.
+    engine->arm();
+  } catch (const PressError& error) {
+    err << "pressrig run: " << error.what() << "; nothing moved and no file was written\n";
+    return exit_press_failure;
+  }
+
   record::RunMetadata meta;
   meta.software_version = version;
   meta.start_time_utc = utc_now("%Y-%m-%dT%H:%M:%SZ");
@@ -256,11 +270,6 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
       meta.specimen_overrides += name + "=" + wire::format_number(value) + "\n";
   }
 
-  // From before the file exists to after it is closed: a Ctrl-C or SIGTERM that came while the file was being
-  // created killed the process and left a file no reader could open (and, with --overwrite, the old one
-  // gone).
-  std::atomic<bool> abort_requested{false};
-  AbortSignals signals(abort_requested);
   std::unique_ptr<record::RunRecorder> recorder;
   // The file is created only if none is there: another run may have made one since the check above (while
   // this one opened its press), and without --overwrite it is kept. A default name moves on to the next.

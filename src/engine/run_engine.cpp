@@ -16,6 +16,15 @@
 
 namespace pressrig::engine {
 
+namespace {
+
+std::string refused_stage_text(const protocol::PlannedStage& stage, const PressStatus& refusal) {
+  return "stage " + stage.name + " (" + stage.source_place + ": " + stage.source_pointer +
+         ") was refused by the press: " + refusal.message;
+}
+
+}  // namespace
+
 using record::EndStatus;
 using record::EventKind;
 
@@ -40,20 +49,23 @@ class RunEngine::Session {
     // An operator who interrupted before anything moved (while the file was created) gets nothing moved.
     if (abort_requested_.load()) {
       outcome_.status = EndStatus::aborted;
-      outcome_.message = "operator abort before the run started: the press was not activated";
+      outcome_.message = engine_.armed_
+                             ? "operator abort before the run started: the press was deactivated"
+                             : "operator abort before the run started: the press was not activated";
+      if (engine_.armed_) press_.deactivate();
       emit(EventKind::abort, 0.0, -1, outcome_.message);
       return outcome_;
     }
-    const PressStatus activated = press_.activate(supervisor_.frame_detectors());
-    if (!activated.ok()) return fail_before_start("the press did not activate: " + activated.message);
+    if (!engine_.armed_) {
+      const PressStatus activated = press_.activate(supervisor_.frame_detectors());
+      if (!activated.ok()) return fail_before_start("the press did not activate: " + activated.message);
+    }
     emit(EventKind::run_start, 0.0, -1, "run started: " + plan_.name + " on " + press_.description());
 
-    for (const protocol::PlannedStage& stage : plan_.stages) {
-      const PressStatus queued = press_.queue(stage.segment);
-      if (!queued.ok())
-        return fail_before_start("stage " + stage.name + " (" + stage.source_place + ": " +
-                                 stage.source_pointer + ") was refused by the press: " + queued.message);
-    }
+    if (!engine_.armed_)
+      for (const protocol::PlannedStage& stage : plan_.stages)
+        if (const PressStatus queued = press_.queue(stage.segment); !queued.ok())
+          return fail_before_start(refused_stage_text(stage, queued));
     if (const PressStatus started = press_.start(); !started.ok())
       return fail_before_start("the press did not start: " + started.message);
 
@@ -559,6 +571,22 @@ class RunEngine::Session {
 void RunEngine::configure_press() {
   press_.configure(plan_.sample.geometry());
   press_configured_ = true;
+}
+
+void RunEngine::arm() {
+  if (armed_) return;
+  if (!press_configured_) configure_press();
+  if (const PressStatus activated = press_.activate(LimitSupervisor(plan_.limits).frame_detectors());
+      !activated.ok()) {
+    press_.deactivate();
+    throw PressError("the press did not activate: " + activated.message);
+  }
+  for (const protocol::PlannedStage& stage : plan_.stages)
+    if (const PressStatus queued = press_.queue(stage.segment); !queued.ok()) {
+      press_.deactivate();
+      throw PressError(refused_stage_text(stage, queued));
+    }
+  armed_ = true;
 }
 
 RunOutcome RunEngine::run(const std::atomic<bool>& abort_requested) {

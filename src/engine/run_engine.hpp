@@ -2,19 +2,20 @@
 //
 // Lifecycle: construct with the plan, a press (unconfigured) and a logger; attach observers; call run() once.
 // run() configures and activates the press, queues every stage's segment (so the frame runs them back to back
-// on its own clock, whatever the host's timing), starts, then polls until the last stage ends, a limit trips,
-// the operator aborts or the press fails. A limit trip, an abort, a specimen break, a frame's watchdog hold
-// and an observer's failure go through the same safe ending: stop the queue, unload by retracting until the
-// load is near zero, deactivate. A run the engine cannot follow any further (a lost link, a frame fault or
-// e-stop, a sample it cannot trust) stops the frame where it stands instead.
+// on its own clock, whatever the host's timing), unless arm() did that first, starts, then polls until the
+// last stage ends, a limit trips, the operator aborts or the press fails. A limit trip, an abort, a specimen
+// break, a frame's watchdog hold and an observer's failure go through the same safe ending: stop the queue,
+// unload by retracting until the load is near zero, deactivate. A run the engine cannot follow any further (a
+// lost link, a frame fault or e-stop, a sample it cannot trust) stops the frame where it stands instead.
 //
 // Threading: run() blocks the calling thread and makes every Press and observer call from it. The abort flag
 // may be set from any thread or a signal handler; the engine checks it after every poll. Only sample
 // timestamps (the frame's clock) define run time; the host clock only bounds waits: the poll timeout and how
 // long the press may stay silent.
 //
-// Errors: configure-time problems (press misconfiguration) throw PressError out of run() before anything
-// moved; once the frame is active nothing throws: the outcome says how the run ended.
+// Errors: configure-time problems (press misconfiguration) throw PressError out of configure_press(), arm()
+// or run() before anything moved; once the frame is active nothing throws: the outcome says how the run
+// ended. (A stage refused when run() queues it ends the run failed, in the outcome.)
 #pragma once
 
 #include <atomic>
@@ -62,6 +63,13 @@ class RunEngine {
   // calling it first turns a bad specimen or press into an error before anything else is set up.
   void configure_press();
 
+  // Configures the press if that was not done, activates it with the plan's limit detectors and queues every
+  // stage's segment, without starting: what only the frame can refuse (a stream rate it cannot give, a sine
+  // beyond its servo loop) is refused before the caller has created anything for the run (its file: with
+  // --overwrite, the run it replaces). Throws PressError naming the stage, the press deactivated again.
+  // run() then starts the armed press.
+  void arm();
+
   RunOutcome run(const std::atomic<bool>& abort_requested);
 
   // The stage tag the engine gives its safe-ending unload segment: one past the plan's last stage.
@@ -76,6 +84,7 @@ class RunEngine {
   EngineOptions options_;
   std::vector<RunObserver*> observers_;
   bool press_configured_ = false;
+  bool armed_ = false;  // arm() activated the press and queued the plan
 };
 
 }  // namespace pressrig::engine

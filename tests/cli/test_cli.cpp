@@ -203,22 +203,34 @@ TEST_F(CliTest, InvalidProtocolGivesItsPlaceAndExitTwo) {
   EXPECT_FALSE(fs::exists(out("x.h5")));  // nothing ran, no file
 }
 
-// What only the press can refuse (a sine faster than its servo loop runs) is refused before any motion, and
-// the message names the stage's place in the file as validate's diagnostics do.
-TEST_F(CliTest, AStageThePressRefusesIsNamedWithItsPlace) {
+// What only the press can refuse (a sine faster than its servo loop runs) is refused before any motion and
+// before the run's file exists, and the message names the stage's place in the file as validate's
+// diagnostics do. With --overwrite, the run the file holds is kept: a failed run of no samples replaced it
+// (until 2026-12-25).
+TEST_F(CliTest, AStageThePressRefusesIsNamedWithItsPlaceAndTouchesNoFile) {
   const std::string file = out("refused.h5");
   const auto run = run_process(exe, {"run", test_protocols + "too-fast-cycle.json", "--out", file});
   EXPECT_EQ(run.exit_code, 4) << run.out << run.err;
-  EXPECT_NE(run.out.find("(2 stages, 0:00:01.05 of protocol time) on simulated press"), std::string::npos)
-      << run.out;
-  EXPECT_NE(run.out.find("stage buzz (" + test_protocols +
+  EXPECT_NE(run.err.find("stage buzz (" + test_protocols +
                          "too-fast-cycle.json:9:5: /stages/1) was refused by the press"),
             std::string::npos)
-      << run.out;
-  EXPECT_NE(run.out.find("frequency 200 Hz"), std::string::npos) << run.out;
-  EXPECT_NE(run.out.find("at most 100 Hz"), std::string::npos) << run.out;
-  const auto runfile = record::RunFile::open(file);
-  EXPECT_EQ(runfile.attribute("end_status"), "failed");
+      << run.err;
+  EXPECT_NE(run.err.find("frequency 200 Hz"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("at most 100 Hz"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("nothing moved and no file was written"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(file));
+
+  const std::string earlier = out("earlier.h5");
+  ASSERT_EQ(
+      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--quiet", "--out", earlier}).exit_code,
+      0);
+  const auto samples_before = record::RunFile::open(earlier).samples().size();
+  const auto again =
+      run_process(exe, {"run", test_protocols + "too-fast-cycle.json", "--out", earlier, "--overwrite"});
+  EXPECT_EQ(again.exit_code, 4) << again.out << again.err;
+  const auto kept = record::RunFile::open(earlier);
+  EXPECT_EQ(kept.attribute("end_status"), "completed");
+  EXPECT_EQ(kept.samples().size(), samples_before);
 }
 
 // Two runs started within one second had one default name: the second was refused with "exists (use

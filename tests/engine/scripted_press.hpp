@@ -47,6 +47,7 @@ class ScriptedPress : public Press {
   // Host seconds of that silence after which the press fails the run itself ("stream stalled"), which it
   // also reports as self_supervised_silence().
   double stall_after = 0.0;
+  std::uint32_t refused_tag = 4294967295u;    // QUEUE of a segment with this tag is refused
   std::vector<std::string> commands;          // "activate", "queue ramp 3", "start", "stop", ...
   std::vector<frame::Segment> queued;
   std::vector<frame::LimitDetector> detectors;
@@ -71,6 +72,7 @@ class ScriptedPress : public Press {
   }
   PressStatus queue(const frame::Segment& segment) override {
     commands.push_back("queue " + frame::to_string(segment.kind) + " " + std::to_string(segment.tag));
+    if (segment.tag == refused_tag) return {PressStatusCode::rejected, "scripted refusal"};
     queued.push_back(segment);
     pending_.push_back(segment);
     return {};

@@ -480,6 +480,35 @@ TEST_F(EngineFixture, AStageTheFrameStopsWithNoCauseFailsTheRunAndUnloads) {
   EXPECT_TRUE(queued_unload());
 }
 
+// arm() activates and queues before the caller creates the run's file: a refused stage throws, naming it,
+// with the press deactivated again; an armed run is not queued twice.
+TEST_F(EngineFixture, ArmingRefusesAStageThePressRefusesAndARunAfterItQueuesNothingAgain) {
+  const auto plan = plan_of({hold_stage(0, 0.5), hold_stage(1, 0.5)});
+  {
+    press.refused_tag = 1;
+    engine::RunEngine engine(plan, press, test_logger(sink), options);
+    try {
+      engine.arm();
+      ADD_FAILURE() << "a refused stage armed";
+    } catch (const PressError& e) {
+      EXPECT_NE(std::string(e.what()).find("stage hold1 ("), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("was refused by the press: scripted refusal"), std::string::npos)
+          << e.what();
+    }
+    EXPECT_EQ(press.commands.back(), "deactivate");
+  }
+  press.refused_tag = 4294967295u;
+  press.commands.clear();
+  engine::RunEngine engine(plan, press, test_logger(sink), options);
+  engine.add_observer(observer);
+  engine.arm();
+  const auto outcome = engine.run(abort_flag);
+  EXPECT_EQ(outcome.status, EndStatus::completed) << outcome.message;
+  EXPECT_EQ(std::count(press.commands.begin(), press.commands.end(), "activate"), 1);
+  EXPECT_EQ(std::count(press.commands.begin(), press.commands.end(), "queue hold 0"), 1);
+  EXPECT_EQ(observer.count(EventKind::run_start), 1u);
+}
+
 TEST_F(EngineFixture, LogSpacedStageKeepsDenseEarlyAndSparseLateSamples) {
   auto stage = hold_stage(0, 100.0, 1000.0);
   stage.acquisition.log_spaced = true;
