@@ -170,6 +170,11 @@ Reply FrameSession::reset_to_hello(const Command& command) {
 }
 
 Reply FrameSession::execute(const Command& command, double host_now) {
+  // Until a host has said who it is, nothing moves the frame: a host that skipped the handshake, or a caller
+  // while the served host's link is broken, would otherwise command a frame another host set up.
+  if (awaiting_hello_ && command.verb != Verb::hello)
+    return error(command, ErrorCode::wrong_state,
+                 "HELLO first: " + to_string(command.verb) + " before HELLO");
   switch (command.verb) {
     case Verb::hello: return reset_to_hello(command);
     case Verb::ident: {

@@ -10,7 +10,8 @@
 // whatever the link's latency. With speed > 0 the frame runs paced by the host clock from ACTIVATE on.
 //
 // Lifecycle: one per served frame, for all its connections: HELLO starts afresh, HELLO resume=T picks up the
-// stream after a broken link (detach() tells the session the link broke). Threading: one thread calls
+// stream after a broken link (detach() tells the session the link broke); before a HELLO, and after a
+// detach() until the next one, any other command gets ERR 30 "HELLO first". Threading: one thread calls
 // everything. Nothing throws after construction; the constructor throws std::invalid_argument for an
 // unknown specimen model or bad parameter.
 #pragma once
@@ -62,7 +63,7 @@ class FrameSession {
   // The host's link broke: what was on its way is lost, the frame keeps its state so a host can come back
   // with `HELLO resume=T` and get the stream again from the slice after clock mark T. A virtual clock drops
   // the credit the host had granted (it stands still until a host grants more); nothing of the stream goes
-  // out again before a HELLO.
+  // out again before a HELLO, and every command but HELLO is refused until then (as before the first HELLO).
   void detach();
 
  private:
@@ -107,9 +108,10 @@ class FrameSession {
   std::string open_slice_;
   bool slices_trimmed_ = false;
 
-  // Set when a host's link broke, until the next host's HELLO: the stream goes on into the slices kept for a
-  // resume, but not to whoever calls next before saying who it is.
-  bool awaiting_hello_ = false;
+  // Set from the start and when a host's link broke, until the next host's HELLO: every command but HELLO is
+  // refused (ERR 30, "HELLO first"), and the stream goes on into the slices kept for a resume, but not to
+  // whoever calls next before saying who it is (its replies do reach it).
+  bool awaiting_hello_ = true;
   bool reply_already_sent_ = false;
   bool stalled_ = false;
   bool close_requested_ = false;

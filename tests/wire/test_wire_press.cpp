@@ -786,17 +786,19 @@ TEST(FrameSession, AVirtualClockFrameDoesNotRunOnCreditBankedByAHostThatIsGone) 
   frame.heard();
   frame.session.detach();
   for (int i = 0; i < 100; ++i) frame.session.step(frame.now += 0.01);
-  frame.say("6 PING");
+  frame.say("6 HELLO version=1 resume=0.2");  // the last mark: nothing to send again
+  frame.say("7 PING");
   const auto lines = frame.heard();
-  ASSERT_EQ(lines.size(), 1u) << "only the PING's reply";
-  ASSERT_EQ(lines[0].type, FrameLine::Type::reply);
-  EXPECT_EQ(lines[0].reply.fields.at("t"), "0.2");
+  ASSERT_EQ(lines.size(), 2u) << "only the replies to the HELLO and the PING";
+  ASSERT_TRUE(lines[0].type == FrameLine::Type::reply && lines[0].reply.ok()) << lines[0].reply.message;
+  ASSERT_EQ(lines[1].type, FrameLine::Type::reply);
+  EXPECT_EQ(lines[1].reply.fields.at("t"), "0.2");
 }
 
 TEST(FrameSession, ANewCallerGetsNoneOfTheStreamBeforeItsHello) {
   // A real-clock frame streams on after its host's link broke; the next caller hears replies to its own
-  // commands, and the stream only after its HELLO (here a resume, which sends the stream again from the
-  // mark).
+  // commands (before its HELLO, the refusal), and the stream only after its HELLO (here a resume, which sends
+  // the stream again from the mark).
   HandDriven frame(1.0);
   frame.start_ramp();
   double last_mark = -1.0;
@@ -812,6 +814,7 @@ TEST(FrameSession, ANewCallerGetsNoneOfTheStreamBeforeItsHello) {
   const auto before_hello = frame.heard();
   ASSERT_EQ(before_hello.size(), 1u) << "only the PING's reply";
   EXPECT_EQ(before_hello[0].type, FrameLine::Type::reply);
+  EXPECT_EQ(before_hello[0].reply.error, ErrorCode::wrong_state);
   frame.say("2 HELLO version=1 resume=" + format_number(last_mark));
   const auto resumed = frame.heard();
   ASSERT_FALSE(resumed.empty());
@@ -824,6 +827,124 @@ TEST(FrameSession, ANewCallerGetsNoneOfTheStreamBeforeItsHello) {
       EXPECT_GT(resumed[i].sample.time, last_mark);
     }
   }
+}
+
+// The replies the frame has for the host now (the stream left out), in order.
+std::vector<Reply> replies_heard(HandDriven& frame) {
+  std::vector<Reply> replies;
+  for (const FrameLine& line : frame.heard())
+    if (line.type == FrameLine::Type::reply) replies.push_back(line.reply);
+  return replies;
+}
+
+void expect_hello_first(const Reply& reply, std::uint32_t id, const std::string& verb) {
+  EXPECT_EQ(reply.id, id) << verb;
+  EXPECT_EQ(reply.error, ErrorCode::wrong_state) << verb << ": " << reply.message;
+  EXPECT_NE(reply.message.find("HELLO first: " + verb + " before HELLO"), std::string::npos) << reply.message;
+}
+
+TEST(FrameSession, EveryCommandButHelloIsRefusedBeforeTheHandshakeAndChangesNothing) {
+  // Until 2026-12-25 a frame executed whatever came before a HELLO: a host that skipped the handshake could
+  // activate it and run a segment.
+  HandDriven frame(0.0);
+  const std::vector<std::pair<std::string, std::string>> commands = {
+      {"1 IDENT", "IDENT"},
+      {"2 SPECIMEN height=0.01 area=1e-4", "SPECIMEN"},
+      {"3 WATCHDOG timeout=0.5", "WATCHDOG"},
+      {"4 LIMIT id=1 channel=load upper=10 action=stop", "LIMIT"},
+      {"5 ACTIVATE", "ACTIVATE"},
+      {"6 QUEUE kind=ramp mode=position target=nan rate=1e-4 dur=nan sr=10 tag=0", "QUEUE"},
+      {"7 START", "START"},
+      {"8 ESTOP", "ESTOP"},
+      {"9 PING", "PING"},
+      {"10 DEACTIVATE", "DEACTIVATE"},
+      {"0 CREDIT n=5", "CREDIT"},
+      {"0 HB", "HB"}};
+  for (const auto& [body, verb] : commands) frame.say(body);
+  for (int i = 0; i < 10; ++i) frame.session.step(frame.now += 0.01);
+  EXPECT_FALSE(frame.session.streaming()) << "the ACTIVATE before HELLO activated the frame";
+  EXPECT_EQ(frame.session.watchdog_timeout(), 0.0);
+  const auto refused = frame.heard();
+  ASSERT_EQ(refused.size(), commands.size()) << "one refusal per command, and nothing of a stream";
+  for (std::size_t i = 0; i < commands.size(); ++i) {
+    ASSERT_EQ(refused[i].type, FrameLine::Type::reply) << commands[i].first;
+    expect_hello_first(refused[i].reply, i < 10 ? static_cast<std::uint32_t>(i + 1) : 0u, commands[i].second);
+  }
+  // A refused HELLO leaves the frame waiting for one.
+  frame.say("11 HELLO version=2");
+  frame.say("12 ACTIVATE");
+  auto replies = replies_heard(frame);
+  ASSERT_EQ(replies.size(), 2u);
+  EXPECT_EQ(replies[0].error, ErrorCode::unsupported_version);
+  expect_hello_first(replies[1], 12, "ACTIVATE");
+  // After the handshake the usual sequence works: LIMIT is taken (the frame is not active), ACTIVATE too
+  // (not "already active"), and the frame streams on credit.
+  for (const char* body :
+       {"13 HELLO version=1", "14 LIMIT id=1 channel=load lower=-inf upper=1e5 action=stop", "15 ACTIVATE",
+        "16 QUEUE kind=ramp mode=position target=nan rate=1e-4 dur=nan sr=10 tag=0", "17 START"})
+    frame.say(body);
+  replies = replies_heard(frame);
+  ASSERT_EQ(replies.size(), 5u);
+  for (const Reply& reply : replies) EXPECT_TRUE(reply.ok()) << reply.id << ": " << reply.message;
+  frame.say("0 CREDIT n=1");
+  frame.session.step(frame.now += 0.01);
+  std::size_t samples = 0, marks = 0;
+  for (const FrameLine& line : frame.heard()) {
+    samples += line.type == FrameLine::Type::sample;
+    marks += line.type == FrameLine::Type::clock;
+    EXPECT_NE(line.type, FrameLine::Type::reply) << line.reply.message;
+  }
+  EXPECT_GE(samples, 1u);  // 0.1 s at 10 Hz
+  EXPECT_EQ(marks, 1u);
+}
+
+TEST(FrameSession, AfterAHostLeftTheNextCallerCannotMoveTheFrameBeforeItsHello) {
+  // The served host's link broke mid-ramp; a caller that does not say HELLO is refused everything, and the
+  // host that resumes finds its ramp running as it left it.
+  HandDriven frame(0.0);
+  frame.start_ramp();
+  frame.say("0 CREDIT n=2");
+  double last_setpoint = 0.0;
+  frame.session.step(frame.now);
+  frame.session.step(frame.now);
+  for (const FrameLine& line : frame.heard())
+    if (line.type == FrameLine::Type::sample) last_setpoint = line.sample.setpoint;
+  ASSERT_GT(last_setpoint, 0.0);
+  frame.session.detach();
+  frame.say("6 STOP");
+  frame.say("7 QUEUE kind=hold mode=position dur=nan tag=1");
+  frame.say("8 DEACTIVATE");
+  frame.say("9 SPECIMEN height=0.01 area=1e-4");
+  frame.say("0 CREDIT n=100");
+  for (int i = 0; i < 20; ++i) frame.session.step(frame.now += 0.01);
+  const auto refused = frame.heard();
+  ASSERT_EQ(refused.size(), 5u) << "the refusals, and nothing of a stream";
+  const char* verbs[] = {"STOP", "QUEUE", "DEACTIVATE", "SPECIMEN", "CREDIT"};
+  for (std::size_t i = 0; i < refused.size(); ++i) {
+    ASSERT_EQ(refused[i].type, FrameLine::Type::reply);
+    expect_hello_first(refused[i].reply, i < 4 ? static_cast<std::uint32_t>(6 + i) : 0u, verbs[i]);
+  }
+  frame.say("10 HELLO version=1 resume=0.2");
+  frame.say("11 PING");
+  auto replies = replies_heard(frame);
+  ASSERT_EQ(replies.size(), 2u);
+  EXPECT_EQ(replies[0].fields["resumed"], "1") << replies[0].message;
+  EXPECT_EQ(replies[1].fields["t"], "0.2") << "the refused CREDIT ran the frame";
+  frame.say("0 CREDIT n=1");
+  frame.session.step(frame.now);
+  std::size_t samples = 0;
+  for (const FrameLine& line : frame.heard()) {
+    ASSERT_NE(line.type, FrameLine::Type::reply) << line.reply.message;
+    if (line.type == FrameLine::Type::event) {
+      EXPECT_EQ(line.event.kind, frame::FrameEventKind::segment_started) << line.event.message;  // none ended
+    }
+    if (line.type != FrameLine::Type::sample) continue;
+    ++samples;
+    EXPECT_EQ(line.sample.tag, 0u);
+    EXPECT_GT(line.sample.setpoint, last_setpoint) << "the ramp was stopped";
+    last_setpoint = line.sample.setpoint;
+  }
+  EXPECT_GE(samples, 1u);
 }
 
 TEST(FrameSession, APacedFrameKeepsTheLastMinuteOfFrameTimeForAResume) {
