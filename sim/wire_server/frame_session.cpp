@@ -42,6 +42,39 @@ Reply ok(const Command& command) {
   return reply;
 }
 
+// The sizes a load frame holds, from a micro-pillar under a nanoindenter (1 um) to a structural column in
+// the largest frames (10 m): SPECIMEN values outside them describe no specimen but a line gone wrong (a unit
+// mixed up, a field filled in with junk), and the model would run on them.
+struct SizeRange {
+  const char* field;
+  double low, high;
+  const char* text;   // the range, as the refusal states it
+  bool zero_is_none;  // 0 allowed: the grain of a specimen that is not granular
+};
+constexpr SizeRange height_range{"height", 1e-6, 10.0, "1e-6 to 10 m", false};
+constexpr SizeRange area_range{"area", 1e-12, 100.0, "1e-12 to 100 m^2 (a side of 1e-6 to 10 m)", false};
+constexpr SizeRange grain_range{"grain", 1e-6, 10.0, "0 (not granular) or 1e-6 to 10 m", true};
+
+// Why a SPECIMEN field is no size of a specimen, or "" when it is one.
+std::string size_problem(const SizeRange& range, double value) {
+  const std::string given = "SPECIMEN " + std::string(range.field) + "=" + wire::format_number(value);
+  if (!std::isfinite(value)) return given + " is not a finite number (" + range.text + ")";
+  if (range.zero_is_none && value == 0.0) return {};
+  if (!(value > 0.0))
+    return given + (range.zero_is_none ? " is negative (" : " must be > 0 (") + range.text + ")";
+  if (value < range.low || value > range.high)
+    return given + " is outside " + range.text + ", the sizes a load frame holds";
+  return {};
+}
+
+std::string specimen_problem(const frame::SpecimenGeometry& specimen) {
+  for (const std::string& problem :
+       {size_problem(height_range, specimen.height), size_problem(area_range, specimen.area),
+        size_problem(grain_range, specimen.grain_diameter)})
+    if (!problem.empty()) return problem;
+  return {};
+}
+
 }  // namespace
 
 FrameSession::FrameSession(SessionOptions options) : options_(std::move(options)) {
@@ -184,6 +217,8 @@ Reply FrameSession::execute(const Command& command, double host_now) {
     }
     case Verb::specimen:
       if (active_) return error(command, ErrorCode::wrong_state, "SPECIMEN while active: DEACTIVATE first");
+      if (const std::string problem = specimen_problem(command.specimen); !problem.empty())
+        return error(command, ErrorCode::rejected, problem);
       try {
         build_frame(command.specimen);
       } catch (const std::invalid_argument& why) {

@@ -22,7 +22,8 @@ add_dependencies(test_wire_faults pressrig)
 gtest_discover_tests(test_wire_faults DISCOVERY_TIMEOUT 30)
 
 add_executable(test_wire_press test_wire_press.cpp)
-target_link_libraries(test_wire_press PRIVATE pressrig_wire pressrig_sim_server GTest::gtest_main)
+target_link_libraries(test_wire_press PRIVATE pressrig_wire pressrig_sim_server pressrig_protocol GTest::gtest_main)
+target_compile_definitions(test_wire_press PRIVATE PRESSRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_wire_press DISCOVERY_TIMEOUT 30)
 
 add_executable(test_wire_listener_hosts test_listener_hosts.cpp)

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <system_error>
@@ -15,6 +16,7 @@
 #include "drivers/wire/wire_press.hpp"
 #include "drivers/wire/wire_text.hpp"
 #include "drivers/wire/wire_uri.hpp"
+#include "protocol/load_protocol.hpp"
 #include "sim/wire_server/frame_session.hpp"
 
 namespace pressrig::wire {
@@ -1013,6 +1015,74 @@ TEST(FrameSession, LimitBoundsThatAreNoIntervalAreRefusedAtLimit) {
   EXPECT_NE(lines[1].reply.message.find("lower=10 upper=-10 are not an interval"), std::string::npos)
       << lines[1].reply.message;
   EXPECT_TRUE(lines[4].reply.ok()) << "nothing bad was staged: " << lines[4].reply.message;
+}
+
+TEST(FrameSession, SpecimenSizesNoLoadFrameHoldsAreRefusedNamingTheFieldAndTheBound) {
+  // Until 2026-12-25 a frame took a height or an area of 1e30 or 1e-30, and any grain (nan, inf, -1, 1e30):
+  // only a height or area that was not finite and > 0 was refused.
+  HandDriven frame(0.0);
+  frame.say("1 HELLO version=1");
+  ASSERT_EQ(replies_heard(frame).size(), 1u);
+  const std::vector<std::pair<std::string, std::string>> refused = {
+      {"height=1e30 area=2e-3", "SPECIMEN height=1e+30 is outside 1e-6 to 10 m"},
+      {"height=1e-30 area=2e-3", "SPECIMEN height=1e-30 is outside 1e-6 to 10 m"},
+      {"height=inf area=2e-3", "SPECIMEN height=inf is not a finite number (1e-6 to 10 m)"},
+      {"height=nan area=2e-3", "SPECIMEN height=nan is not a finite number"},
+      {"height=0 area=2e-3", "SPECIMEN height=0 must be > 0 (1e-6 to 10 m)"},
+      {"height=0.0762 area=1e30", "SPECIMEN area=1e+30 is outside 1e-12 to 100 m^2 (a side of 1e-6 to 10 m)"},
+      {"height=0.0762 area=1e-30", "SPECIMEN area=1e-30 is outside 1e-12 to 100 m^2"},
+      {"height=0.0762 area=-2e-3", "SPECIMEN area=-0.002 must be > 0"},
+      {"height=0.0762 area=-inf", "SPECIMEN area=-inf is not a finite number"},
+      {"height=0.0762 area=2e-3 grain=1e30",
+       "SPECIMEN grain=1e+30 is outside 0 (not granular) or 1e-6 to 10 m"},
+      {"height=0.0762 area=2e-3 grain=1e-30",
+       "SPECIMEN grain=1e-30 is outside 0 (not granular) or 1e-6 to 10 m"},
+      {"height=0.0762 area=2e-3 grain=-3.55e-4", "SPECIMEN grain=-0.000355 is negative"},
+      {"height=0.0762 area=2e-3 grain=nan", "SPECIMEN grain=nan is not a finite number"},
+      {"height=0.0762 area=2e-3 grain=inf", "SPECIMEN grain=inf is not a finite number"}};
+  std::uint32_t id = 2;
+  for (const auto& [fields, message] : refused) {
+    frame.say(std::to_string(id++) + " SPECIMEN " + fields);
+    const auto replies = replies_heard(frame);
+    ASSERT_EQ(replies.size(), 1u) << fields;
+    EXPECT_EQ(replies[0].error, ErrorCode::rejected) << fields << ": " << replies[0].message;
+    EXPECT_NE(replies[0].message.find(message), std::string::npos) << fields << ": " << replies[0].message;
+  }
+  // The bounds themselves, and no grain, are specimens.
+  for (const char* fields : {"height=1e-6 area=1e-12 grain=1e-6", "height=10 area=100 grain=10",
+                             "height=0.0762 area=2e-3 grain=0", "height=0.0762 area=2e-3"}) {
+    frame.say(std::to_string(id++) + " SPECIMEN " + fields);
+    const auto replies = replies_heard(frame);
+    ASSERT_EQ(replies.size(), 1u) << fields;
+    EXPECT_TRUE(replies[0].ok()) << fields << ": " << replies[0].message;
+  }
+}
+
+TEST(FrameSession, TheShippedProtocolsSpecimensAreAccepted) {
+  // As the driver sends them: SPECIMEN with the protocol's sample geometry.
+  std::size_t count = 0;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(PRESSRIG_SOURCE_DIR) + "/protocols")) {
+    if (entry.path().extension() != ".json") continue;
+    ++count;
+    const frame::SpecimenGeometry geometry = protocol::load_protocol(entry.path().string()).sample.geometry();
+    for (const char* model : {"elastic", "granular"}) {
+      sim::SessionOptions options = HandDriven::options(0.0);
+      options.specimen_model = model;
+      sim::FrameSession session(options);
+      Command hello;
+      hello.id = 1;
+      hello.verb = Verb::hello;
+      Command specimen;
+      specimen.id = 2;
+      specimen.verb = Verb::specimen;
+      specimen.specimen = geometry;
+      session.receive(seal(encode(hello)) + seal(encode(specimen)), 0.0);
+      const std::string out = session.take_output(0.0);
+      EXPECT_NE(out.find("R 2 OK"), std::string::npos) << entry.path() << " (" << model << "): " << out;
+    }
+  }
+  EXPECT_GE(count, 5u);
 }
 
 TEST(WireUri, ParsesTcpAndSerialWithOptions) {
