@@ -204,8 +204,9 @@ Reply FrameSession::reset_to_hello(const Command& command) {
 
 Reply FrameSession::execute(const Command& command, double host_now) {
   // Until a host has said who it is, nothing moves the frame: a host that skipped the handshake, or a caller
-  // while the served host's link is broken, would otherwise command a frame another host set up.
-  if (awaiting_hello_ && command.verb != Verb::hello)
+  // while the served host's link is broken, would otherwise command a frame another host set up. An e-stop is
+  // obeyed from anyone: it moves nothing, and no protocol rule may stand between it and the drive power.
+  if (awaiting_hello_ && command.verb != Verb::hello && command.verb != Verb::estop)
     return error(command, ErrorCode::wrong_state,
                  "HELLO first: " + to_string(command.verb) + " before HELLO");
   switch (command.verb) {

@@ -857,7 +857,7 @@ TEST(FrameSession, EveryCommandButHelloIsRefusedBeforeTheHandshakeAndChangesNoth
       {"5 ACTIVATE", "ACTIVATE"},
       {"6 QUEUE kind=ramp mode=position target=nan rate=1e-4 dur=nan sr=10 tag=0", "QUEUE"},
       {"7 START", "START"},
-      {"8 ESTOP", "ESTOP"},
+      {"8 STOP", "STOP"},
       {"9 PING", "PING"},
       {"10 DEACTIVATE", "DEACTIVATE"},
       {"0 CREDIT n=5", "CREDIT"},
@@ -947,6 +947,28 @@ TEST(FrameSession, AfterAHostLeftTheNextCallerCannotMoveTheFrameBeforeItsHello) 
     last_setpoint = line.sample.setpoint;
   }
   EXPECT_GE(samples, 1u);
+}
+
+// An e-stop is obeyed before any HELLO: no rule of the protocol stands between it and the drive power.
+TEST(FrameSession, AnEstopBeforeTheHandshakeIsObeyed) {
+  HandDriven frame(0.0);
+  frame.start_ramp();
+  frame.say("0 CREDIT n=1");
+  frame.session.step(frame.now);
+  frame.heard();
+  frame.session.detach();
+  frame.say("6 ESTOP");
+  const auto replies = replies_heard(frame);
+  ASSERT_EQ(replies.size(), 1u);
+  EXPECT_TRUE(replies[0].ok()) << replies[0].message;
+  frame.say("7 HELLO version=1 resume=0.1");
+  frame.say("0 CREDIT n=1");  // events caused by a command go out with the next slice
+  frame.session.step(frame.now += 0.01);
+  bool estopped = false;
+  for (const FrameLine& line : frame.heard())
+    estopped =
+        estopped || (line.type == FrameLine::Type::event && line.event.kind == frame::FrameEventKind::estop);
+  EXPECT_TRUE(estopped) << "the resumed stream shows no e-stop";
 }
 
 TEST(FrameSession, APacedFrameKeepsTheLastMinuteOfFrameTimeForAResume) {
