@@ -197,6 +197,18 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     out << dem_usage;
     return exit_ok;
   }
+  try {
+    for (const auto& [flag, path] :
+         {std::pair{"--out", parsed.out}, std::pair{"--state-out", parsed.state_out}})
+      if (!path.empty())
+        if (const std::string problem = output_path_problem(path); !problem.empty()) {
+          err << "pressrig dem: " << flag << " " << path << " " << problem << "; name a FILE.h5\n";
+          return path == "-" ? exit_usage : exit_io_error;
+        }
+  } catch (const std::filesystem::filesystem_error& error) {
+    err << "pressrig dem: " << error.path1().string() << ": " << error.code().message() << '\n';
+    return exit_io_error;
+  }
   dem_scene::LoadedScene loaded;
   dem_scene::PreparedScene prepared;
   try {

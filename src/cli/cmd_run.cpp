@@ -201,9 +201,9 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
       parsed.out = default_stem + ".h5";
       while (std::filesystem::exists(parsed.out)) parsed.out = next_default_name();
     }
-    if (std::filesystem::is_directory(parsed.out)) {
-      err << "pressrig run: --out " << parsed.out << " is a directory; name a FILE.h5\n";
-      return exit_io_error;
+    if (const std::string problem = output_path_problem(parsed.out); !problem.empty()) {
+      err << "pressrig run: --out " << parsed.out << " " << problem << "; name a FILE.h5\n";
+      return parsed.out == "-" ? exit_usage : exit_io_error;
     }
     std::vector<InputFile> inputs = {{parsed.protocol, "the protocol file"}};
     for (const auto& base : plan.base_sources) inputs.push_back({base.path, "a file the protocol extends"});

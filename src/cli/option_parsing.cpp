@@ -71,6 +71,23 @@ std::string input_named_by(const std::string& out, const std::vector<InputFile>&
   return "";
 }
 
+std::string output_path_problem(const std::string& out) {
+  namespace fs = std::filesystem;
+  // "-" would have made a file named "-", where a user meant standard output, which an HDF5 file cannot be.
+  if (out == "-") return "is not a file name: a run file is HDF5 and cannot go to standard output";
+  const fs::path path(out);
+  if (fs::is_directory(path)) return "is a directory";
+  if (out.ends_with('/')) return "ends in /, which names a directory";
+  // A link to nothing read as existing without --overwrite, and with it as "No such file or directory".
+  if (fs::is_symlink(fs::symlink_status(path)) && !fs::exists(path))
+    return "is a symbolic link to " + fs::read_symlink(path).string() + ", which does not exist";
+  const fs::path directory = path.parent_path();
+  if (!directory.empty() && !fs::is_directory(directory))
+    return "is in " + directory.string() +
+           (fs::exists(directory) ? ", which is not a directory" : ", a directory that does not exist");
+  return "";
+}
+
 bool is_digits(const std::string& text) {
   return !text.empty() && std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
 }

@@ -45,6 +45,12 @@ struct InputFile {
 // file would replace it.
 std::string input_named_by(const std::string& out, const std::vector<InputFile>& inputs);
 
+// Why `out` cannot name a new HDF5 file, in words that end "...; name a FILE.h5" well, or "" when it can be
+// tried: "-" (a run file cannot go to standard output), a directory or a name ending in "/", a symbolic link
+// to nothing, a file in a directory that does not exist. (What only the attempt shows, permissions, a full
+// disk, is left to it.) May throw std::filesystem::filesystem_error for a path the system cannot look at.
+std::string output_path_problem(const std::string& out);
+
 // --speed: "max" -> 0 (as fast as it computes), "realtime" -> 1, "Fx" -> F >= slowest_speed.
 inline constexpr double slowest_speed = 0.5;
 double parse_speed(const std::string& text);

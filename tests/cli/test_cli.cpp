@@ -312,14 +312,13 @@ TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
       run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--out", out("no/such/dir/x.h5")});
   EXPECT_EQ(unwritable.exit_code, 5);
   EXPECT_NE(unwritable.err.find("no/such/dir/x.h5"), std::string::npos) << unwritable.err;
-  // the system's reason, not HDF5's stack of it (flags, o_flags, the functions it passed through)
-  EXPECT_NE(unwritable.err.find("cannot create the file: No such file or directory"), std::string::npos)
+  EXPECT_NE(unwritable.err.find("is in " + out("no/such/dir") + ", a directory that does not exist"),
+            std::string::npos)
       << unwritable.err;
-  EXPECT_EQ(unwritable.err.find("o_flags"), std::string::npos) << unwritable.err;
   const auto onto_a_directory = run_process(
       exe, {"dem", source_dir + "/sim/dem/scenes/impact_glass_spheres.json", "--out", dir.string()});
   EXPECT_EQ(onto_a_directory.exit_code, 5);
-  EXPECT_NE(onto_a_directory.err.find("cannot create the file: Is a directory"), std::string::npos)
+  EXPECT_NE(onto_a_directory.err.find(dir.string() + " is a directory; name a FILE.h5"), std::string::npos)
       << onto_a_directory.err;
 }
 
@@ -581,8 +580,37 @@ TEST_F(CliTest, ARunFileWhoseLayoutDoesNotFitIsNotLeftBehind) {
     EXPECT_NE(err.find(file + (command == "run" ? "'" : "") + ": H5Fstart_swmr_write failed: File too large"),
               std::string::npos)
         << err;
+    EXPECT_EQ(err.find("o_flags"), std::string::npos)
+        << "the system's reason, not HDF5's stack of it: " << err;
     EXPECT_FALSE(fs::exists(file)) << command;
   }
+}
+
+// Output paths that cannot name a new file are refused before anything runs, saying why: until 2026-12-25
+// "-" made a file named "-", a link to nothing read as existing (and with --overwrite as "No such file or
+// directory"), and "newdir/" as "Is a directory".
+TEST_F(CliTest, OutputPathsThatCannotNameANewFileAreRefusedSayingWhy) {
+  fs::create_symlink(dir / "nowhere.h5", dir / "dangling.h5");
+  const bool dash_before = fs::exists("-");  // in the working directory, which the children share
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"-", "- is not a file name: a run file is HDF5 and cannot go to standard output; name a FILE.h5"},
+      {out("newdir/"), out("newdir/") + " ends in /, which names a directory; name a FILE.h5"},
+      {out("nodir/x.h5"), out("nodir/x.h5") + " is in " + out("nodir") + ", a directory that does not exist"},
+      {out("dangling.h5"),
+       out("dangling.h5") + " is a symbolic link to " + out("nowhere.h5") + ", which does not exist"}};
+  const std::string scene = source_dir + "/sim/dem/scenes/compress_isotropic_1mpa.json";
+  for (const auto& [path, said] : cases)
+    for (const auto& args :
+         {std::vector<std::string>{"run", source_dir + "/protocols/smoke.json", "--out", path, "--overwrite"},
+          std::vector<std::string>{"dem", scene, "--out", path},
+          std::vector<std::string>{"dem", scene, "--out", out("ok.h5"), "--state-out", path}}) {
+      const auto result = run_process(exe, args);
+      EXPECT_EQ(result.exit_code, path == "-" ? 64 : 5) << args[0] << " " << path << ": " << result.err;
+      EXPECT_NE(result.err.find(said), std::string::npos) << result.err;
+    }
+  EXPECT_FALSE(!dash_before && fs::exists("-")) << "a file named - was made";
+  EXPECT_FALSE(fs::exists(dir / "nowhere.h5"));
+  EXPECT_FALSE(fs::exists(out("ok.h5")));
 }
 
 // `--out` naming one of the run's inputs would replace it with the run file (the particle file is not kept in

@@ -499,7 +499,8 @@ TEST(DemCli, AStateThatCouldNotBeSavedIsFoundBeforeTheRun) {
   const auto result = run_dem(
       {dir.write("gas.json", small_gas), "--out", out, "--state-out", dir.file("no/such/dir/state.h5")});
   EXPECT_EQ(result.code, cli::exit_io_error);
-  EXPECT_NE(result.err.find("cannot save the state to " + dir.file("no/such/dir/state.h5")),
+  EXPECT_NE(result.err.find("--state-out " + dir.file("no/such/dir/state.h5") + " is in " +
+                            dir.file("no/such/dir") + ", a directory that does not exist"),
             std::string::npos)
       << result.err;
   EXPECT_FALSE(std::filesystem::exists(out)) << "found before the run file was created";
