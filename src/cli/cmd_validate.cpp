@@ -69,6 +69,13 @@ nlohmann::json diagnostics_json(const std::vector<protocol::Diagnostic>& diagnos
   return list;
 }
 
+// The one place a report becomes text. A message or a path that is not valid UTF-8 (a --set value, a file
+// name, a byte a message repeats) is written with U+FFFD: dump() would throw, and an invalid file would be
+// reported as an internal error.
+std::string json_text(const nlohmann::json& report) {
+  return report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 }  // namespace
 
 int validate_command(const Args& args, std::ostream& out, std::ostream& err) {
@@ -87,7 +94,7 @@ int validate_command(const Args& args, std::ostream& out, std::ostream& err) {
       if (parsed.json) {
         auto report = protocol::plan_summary_json(plan);
         report["valid"] = true;
-        out << report.dump(2) << "\n";
+        out << json_text(report) << "\n";
       } else {
         protocol::print_plan_summary(plan, out);
         out << parsed.path << ": valid\n";
@@ -95,7 +102,7 @@ int validate_command(const Args& args, std::ostream& out, std::ostream& err) {
       return exit_ok;
     } catch (const protocol::ProtocolError& invalid) {
       if (parsed.json) {
-        out << nlohmann::json{{"valid", false}, {"diagnostics", diagnostics_json(invalid.diagnostics())}}.dump(2)
+        out << json_text({{"valid", false}, {"diagnostics", diagnostics_json(invalid.diagnostics())}})
             << "\n";
       }
       err << protocol::format(invalid.diagnostics());
@@ -104,8 +111,7 @@ int validate_command(const Args& args, std::ostream& out, std::ostream& err) {
     } catch (const protocol::ProtocolIoError& unreadable) {
       // --json prints a result for every file, as a script reading stdout expects one
       if (parsed.json)
-        out << nlohmann::json{{"valid", false}, {"unreadable", true}, {"error", unreadable.what()}}.dump(2)
-            << "\n";
+        out << json_text({{"valid", false}, {"unreadable", true}, {"error", unreadable.what()}}) << "\n";
       err << "pressrig validate: " << unreadable.what() << "\n";
       return exit_io_error;
     }

@@ -214,7 +214,8 @@ std::optional<double> FieldReader::quantity(const std::string& key, const Expect
     return parsed.value;
   } catch (const units::UnitError& problem) {
     // this message already shows the quoted text: the unit parser's reason alone (when it has one)
-    const std::string reason = problem.reason().empty() ? problem.what() : problem.reason();
+    // (displayable: the reason repeats the unit as written, which may hold an escape sequence)
+    const std::string reason = displayable(problem.reason().empty() ? problem.what() : problem.reason());
     error(key, "expected " + wanted + ", got " + quoted(*resolved) + ": " + reason + note);
     return std::nullopt;
   }

@@ -108,7 +108,8 @@ std::string control_character_problem(std::string_view text, bool allow_line_bre
 }
 
 std::string quoted(const nlohmann::json& value) {
-  return shortened(value.dump(), 60);
+  // a --set value is the operator's bytes, not parsed JSON: invalid UTF-8 in it made dump() throw
+  return shortened(value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), 60);
 }
 
 namespace {

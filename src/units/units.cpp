@@ -3,6 +3,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <string>
@@ -72,6 +73,37 @@ std::string clipped(std::string_view text) {
   return std::string(text.substr(0, cut)) + "...";
 }
 
+// The character that starts `text`, for "unexpected ... in the unit": a byte alone of a UTF-8 sequence made
+// the message invalid UTF-8 (which the JSON report could not hold), and a no-break space or a control shown
+// as itself looks like nothing at all, so anything but printable ASCII is named by its code point too.
+std::string character_at(std::string_view text) {
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+  char name[32];
+  if (byte(0) >= 0x20 && byte(0) < 0x7F) return std::string{'\'', text[0], '\''};
+  if (byte(0) < 0x80) {
+    std::snprintf(name, sizeof name, "U+%04X", byte(0));
+    return name;
+  }
+  const std::size_t length = byte(0) >= 0xF0 ? 4 : byte(0) >= 0xE0 ? 3 : byte(0) >= 0xC0 ? 2 : 0;
+  bool valid = length > 0 && byte(0) <= 0xF4 && text.size() >= length;
+  unsigned code = valid ? byte(0) & (0x7F >> length) : 0;
+  for (std::size_t i = 1; valid && i < length; ++i) {
+    valid = (byte(i) & 0xC0) == 0x80;
+    code = (code << 6) | (byte(i) & 0x3F);
+  }
+  static constexpr unsigned smallest[] = {0, 0, 0x80, 0x800, 0x10000};
+  if (!valid || code < smallest[length] || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) {
+    std::snprintf(name, sizeof name, "byte 0x%02X", byte(0));
+    return name;
+  }
+  if (code < 0xA0) {  // a C1 control
+    std::snprintf(name, sizeof name, "U+%04X", code);
+    return name;
+  }
+  std::snprintf(name, sizeof name, " (U+%04X)", code);
+  return "'" + std::string(text.substr(0, length)) + "'" + name;
+}
+
 [[noreturn]] void fail(std::string_view text, const std::string& what) {
   throw UnitError(text, what);
 }
@@ -124,7 +156,7 @@ class UnitExpressionParser {
     if (pos_ < units_.size()) {
       if (units_[pos_] == '/') fail(whole_, "more than one '/' in the unit");
       fail(whole_,
-           "unexpected '" + std::string(1, units_[pos_]) + "' in the unit \"" + clipped(units_) + "\"");
+           "unexpected " + character_at(units_.substr(pos_)) + " in the unit \"" + clipped(units_) + "\"");
     }
     return result;
   }
@@ -210,7 +242,7 @@ Quantity parse_quantity(std::string_view text) {
   units = trim(units);
   if (units.empty()) return {value, dims::dimensionless};
   if (!separated && !is_letter(units.front())) {
-    fail(text, "unexpected '" + std::string(1, units.front()) + "' after the number");
+    fail(text, "unexpected " + character_at(units) + " after the number");
   }
   const Term term = UnitExpressionParser(units, text).parse();
   // "1e308 km" is finite as written but not in SI; an infinite limit or duration would pass for "none"

@@ -127,6 +127,27 @@ TEST(ParseQuantity, AHugeValueIsQuotedCutShort) {
   }
 }
 
+// The character after an exponent was shown as its first byte alone ("unexpected '\xE2'"), which is no
+// UTF-8: `validate --json` failed on the message. It is shown whole, named by its code point when a reader
+// could not see it (a no-break space) or it is no character at all.
+TEST(ParseQuantity, AnUnexpectedCharacterIsShownWhole) {
+  const auto reason = [](const std::string& text) {
+    try {
+      parse_quantity(text);
+    } catch (const UnitError& error) {
+      return error.reason();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(reason("1 s2\xE2\x82\xAC"), "unexpected '\xE2\x82\xAC' (U+20AC) in the unit \"s2\xE2\x82\xAC\"");
+  EXPECT_NE(reason("2500 kg/m3\xC2\xA0").find("unexpected '\xC2\xA0' (U+00A0)"), std::string::npos);
+  EXPECT_NE(reason("1 s\x1B]0;x").find("unexpected U+001B in"), std::string::npos);
+  EXPECT_NE(reason("1 s2\xC2\x9B").find("unexpected U+009B in"), std::string::npos);
+  EXPECT_NE(reason("1 s2\xFF").find("unexpected byte 0xFF in"), std::string::npos);
+  EXPECT_NE(reason("1 s2\xE2\x82").find("unexpected byte 0xE2 in"), std::string::npos);  // cut short
+  EXPECT_NE(reason("5\x01").find("unexpected U+0001 after the number"), std::string::npos);
+}
+
 TEST(ParseAs, ReturnsSiValueForTheExpectedDimension) {
   EXPECT_DOUBLE_EQ(parse_as("0.5 MPa", dims::stress), 5e5);
   EXPECT_DOUBLE_EQ(parse_as("1.76e-3", dims::dimensionless), 1.76e-3);

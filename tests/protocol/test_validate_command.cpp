@@ -256,6 +256,24 @@ TEST(ValidateCommand, ADamagedByteIsShownEscapedInTheSyntaxError) {
   EXPECT_EQ(as_text.err.find('\x1B'), std::string::npos) << as_text.err;
 }
 
+// A non-ASCII character after a unit's exponent made the message invalid UTF-8, and `--json` an internal
+// error (exit 1); so did a --set value that is not UTF-8, quoted in its message.
+TEST(ValidateCommand, NonAsciiInAValueGivesAJsonReport) {
+  std::string text = approach_then(R"({"name": "settle", "kind": "hold", "control": "stress",
+                                       "duration": "1 s2\u20ac", "until": "load >= $at"})");
+  text.replace(text.find("\"scratch\","), 10, R"("scratch", "parameters": {"at": "1 kN"},)");
+  const std::string path = scratch_protocol("non_ascii_unit", text);
+  const auto r = run({path, "--json", "--set", "at=2 k\xFFN"});
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.code, cli::exit_invalid_input) << r.err;
+  const auto report = nlohmann::json::parse(r.out);
+  ASSERT_EQ(report.at("diagnostics").size(), 2u) << r.out;
+  const std::string messages = report.at("diagnostics")[0].at("message").get<std::string>() + "\n" +
+                               report.at("diagnostics")[1].at("message").get<std::string>();
+  EXPECT_NE(messages.find("unexpected '\xE2\x82\xAC' (U+20AC)"), std::string::npos) << messages;
+  EXPECT_NE(messages.find("\"2 k\xEF\xBF\xBDN\""), std::string::npos) << messages;  // U+FFFD for the byte
+}
+
 // A run file named where the protocol belongs had been "JSON nested deeper than 64 levels" at some line.
 TEST(ValidateCommand, AnHdf5FileIsSaidToBeOne) {
   const std::string path = scratch_protocol("hdf5", std::string("\x89HDF\r\n\x1a\n\0\0\0\0[[[[[[", 18));
