@@ -208,9 +208,15 @@ class Compiler {
     Sample& out = plan_.sample;
     out.cup_diameter = positive(reader, "cup_diameter", {dims::length, "the cup diameter"}, true).value_or(0.0);
     // Every stress becomes a load through the area: a diameter whose area is no finite number (1e200 m) would
-    // turn up later as "target ? MPa (inf kN)" at some stage.
-    if (!std::isfinite(out.area())) {
+    // turn up later as "target ? MPa (inf kN)" at some stage, and one whose area is 0 in a double (1e-170 m)
+    // left every stage unchecked in a "valid" plan.
+    if (out.cup_diameter > 0.0 && !std::isfinite(out.area())) {
       reader.error("cup_diameter", "the cup's area (pi d^2 / 4) is not a finite number");
+      out.cup_diameter = 0.0;
+    } else if (out.cup_diameter > 0.0 && out.area() <= 0.0) {
+      reader.error("cup_diameter", "the cup's area (pi d^2 / 4) of " + quoted(*reader.raw("cup_diameter")) +
+                                       reader.origin("cup_diameter") +
+                                       " is too small for a double (0 m^2); it must be positive");
       out.cup_diameter = 0.0;
     }
     out.height = positive(reader, "height", {dims::length, "the fill height"}, true).value_or(0.0);
@@ -248,7 +254,15 @@ class Compiler {
     }
     double load = std::numeric_limits<double>::infinity();
     if (max_load) load = *max_load;
-    if (max_stress && plan_.sample.area() > 0.0) load = std::min(load, *max_stress * plan_.sample.area());
+    if (max_stress && plan_.sample.area() > 0.0) {
+      const double stress_load = *max_stress * plan_.sample.area();
+      if (stress_load <= 0.0)  // (5e-324 Pa): a limit of 0 N would leave no stage that the limits allow
+        reader.error("max_stress", "the maximum stress " + quoted(*reader.raw("max_stress")) +
+                                       reader.origin("max_stress") +
+                                       " times the sample area is 0 N in a double");
+      else
+        load = std::min(load, stress_load);
+    }
     plan_.limits.max_load = std::isfinite(load) ? load : 0.0;
     plan_.limits.max_stroke = positive(reader, "max_stroke", {dims::length, "the maximum stroke"}, true).value_or(0.0);
     plan_.limits.max_rate = positive(reader, "max_rate", {dims::velocity, "the maximum crosshead speed"}, true)
@@ -274,7 +288,15 @@ class Compiler {
       sink_.error(chain_.front(), "", "missing required key \"stages\"");
       return;
     }
-    if (!limits_usable()) return;  // every stage check needs the sample and the limits
+    if (!limits_usable()) {
+      // Every stage check needs the sample and the limits. A plan whose stages went unchecked must not pass
+      // for valid: had the sample or the limits been refused without a word, this says so.
+      if (sink_.empty())
+        sink_.error(*stages->file, "/stages",
+                    "the stages cannot be checked: the sample's area and height and the limits max_load, "
+                    "max_stroke and max_rate must all be positive");
+      return;
+    }
     read_stage_list(*stages->file, "/stages", *stages->value, scope_, "");
     if (plan_.stages.empty() && sink_.empty()) sink_.error(*stages->file, "/stages", "the protocol has no stages");
   }

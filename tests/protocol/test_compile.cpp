@@ -419,6 +419,24 @@ TEST(Compile, ACupWhoseAreaOverflowsIsRefusedAtItsDiameter) {
       << all_messages(found);
 }
 
+// An area or a load limit that is 0 in a double had left every stage unchecked, and the plan "valid" with
+// no stage at all.
+TEST(Compile, AnAreaOrALoadLimitThatUnderflowsToZeroIsRefusedAtItsField) {
+  const std::string stages = R"([{"kind": "ramp", "control": "load", "to": "-5 kN", "rate": "1 N/s"}])";
+  std::string tiny_cup = protocol_with(stages);
+  tiny_cup.replace(tiny_cup.find("5.08 cm"), 7, "1e-170 m");
+  auto found = problems(tiny_cup);
+  EXPECT_TRUE(has_problem(found, "/sample/cup_diameter", "area (pi d^2 / 4) of \"1e-170 m\" is too small"))
+      << all_messages(found);
+
+  std::string tiny_stress = protocol_with(R"([{"kind": "hold", "control": "load", "duration": "1 s"}])");
+  tiny_stress.replace(tiny_stress.find(R"("max_load": "300 kN", )"), 22, "");
+  tiny_stress.replace(tiny_stress.find("10 MPa"), 6, "5e-324 Pa");
+  found = problems(tiny_stress);
+  EXPECT_TRUE(has_problem(found, "/limits/max_stress", "times the sample area is 0 N"))
+      << all_messages(found);
+}
+
 // max_speed supervises the measured crosshead speed; below max_rate a stage at its largest allowed rate would
 // trip it, so such limits are refused where they are written.
 TEST(Compile, MaxSpeedIsReadAndMayNotBeBelowMaxRate) {
