@@ -104,7 +104,8 @@ class Compiler {
       for (const auto& [name, value] : parameters.items()) {
         const std::string pointer = "/parameters/" + pointer_token(name);
         if (!valid_identifier(name)) {
-          sink_.error(*file, pointer, "parameter name \"" + name + "\" must be letters, digits and _");
+          sink_.error(*file, pointer,
+                      "parameter name " + quoted_text(name) + " must be letters, digits and _");
         } else if (!value.is_string() && !value.is_number()) {
           sink_.error(*file, pointer, "expected a quantity string or a number, got " + quoted(value));
         } else if (value.is_string() && value.get<std::string>().find('$') != std::string::npos) {

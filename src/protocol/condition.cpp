@@ -1,5 +1,6 @@
 #include "protocol/condition.hpp"
 
+#include "protocol/json_text.hpp"
 #include "units/units.hpp"
 
 namespace pressrig::protocol {
@@ -29,7 +30,7 @@ std::string_view trim(std::string_view text) {
 WrittenCondition parse_condition(std::string_view text) {
   const auto operator_at = text.find_first_of("<>=!");
   if (operator_at == std::string_view::npos) {
-    throw ConditionError("expected \"CHANNEL >= VALUE\" or \"CHANNEL <= VALUE\", got \"" + std::string(text) + "\"");
+    throw ConditionError("expected \"CHANNEL >= VALUE\" or \"CHANNEL <= VALUE\", got " + quoted_text(text));
   }
   const auto channel_name = trim(text.substr(0, operator_at));
   const ChannelInfo* channel = nullptr;
@@ -37,8 +38,8 @@ WrittenCondition parse_condition(std::string_view text) {
     if (candidate.name == channel_name) channel = &candidate;
   }
   if (!channel) {
-    throw ConditionError("unknown channel \"" + std::string(channel_name) +
-                         "\" (expected position, load, stress or strain)");
+    throw ConditionError("unknown channel " + quoted_text(channel_name) +
+                         " (expected position, load, stress or strain)");
   }
   const auto operator_text = text.substr(operator_at, 2);
   WrittenCondition condition;
@@ -48,13 +49,14 @@ WrittenCondition parse_condition(std::string_view text) {
   } else if (operator_text == "<=") {
     condition.comparison = frame::Comparison::less_equal;
   } else {
-    throw ConditionError("expected the comparison >= or <= in \"" + std::string(text) + "\"");
+    throw ConditionError("expected the comparison >= or <= in " + quoted_text(text));
   }
   const auto value_text = trim(text.substr(operator_at + 2));
   try {
     condition.threshold = units::parse_as(value_text, channel->dimension);
   } catch (const units::UnitError& problem) {
-    throw ConditionError("threshold for " + std::string(channel->name) + ": " + problem.what());
+    // (the unit parser quotes the value as written, cut but not escaped)
+    throw ConditionError("threshold for " + std::string(channel->name) + ": " + displayable(problem.what()));
   }
   return condition;
 }

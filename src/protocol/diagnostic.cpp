@@ -1,5 +1,7 @@
 #include "protocol/diagnostic.hpp"
 
+#include "protocol/json_text.hpp"
+
 namespace pressrig::protocol {
 
 std::string place(const std::string& file, int line, int column) {
@@ -8,8 +10,10 @@ std::string place(const std::string& file, int line, int column) {
 
 std::string format(const Diagnostic& d) {
   std::string out = place(d.file, d.line, d.column) + ": ";
-  if (!d.pointer.empty()) out += d.pointer + ": ";
-  out += d.message;
+  // A pointer holds the keys as written, and a key may hold an escape sequence: on a terminal it would act.
+  // (The messages quote what they repeat; displayable() here is for any that does not.)
+  if (!d.pointer.empty()) out += displayable(d.pointer) + ": ";
+  out += displayable(d.message);
   return out;
 }
 

@@ -57,7 +57,7 @@ bool FieldReader::check_object(std::initializer_list<std::string_view> allowed) 
         closest_distance = distance;
       }
     }
-    std::string message = "unknown key \"" + key + "\"";
+    std::string message = "unknown key " + quoted_text(key);
     if (!closest.empty()) message += " (did you mean \"" + std::string(closest) + "\"?)";
     sink_.error(file_, pointer_of(key), message + "; expected one of: " + expected);
   }

@@ -109,7 +109,12 @@ std::string control_character_problem(std::string_view text, bool allow_line_bre
 
 std::string quoted(const nlohmann::json& value) {
   // a --set value is the operator's bytes, not parsed JSON: invalid UTF-8 in it made dump() throw
-  return shortened(value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), 60);
+  // (dump() escapes C0 controls; displayable() the C1 ones and DEL, which it leaves)
+  return shortened(displayable(value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)), 60);
+}
+
+std::string quoted_text(std::string_view text) {
+  return quoted(nlohmann::json(std::string(text)));
 }
 
 namespace {

@@ -28,8 +28,11 @@ struct JsonTextProblem {
 // Parses `text` into `document`, or says why it cannot (an HDF5 file, named by mistake, is said to be one).
 std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::json& document);
 
-// The JSON text of a value for a message, cut to 60 bytes.
+// The JSON text of a value for a message, cut to 60 bytes, as displayable() shows it: a terminal shows the
+// message, and a value may hold an escape sequence.
 std::string quoted(const nlohmann::json& value);
+// A text quoted so: "\"pause\"", "\"\\u001b]0;...\"" (a kind, a key, a condition as written).
+std::string quoted_text(std::string_view text);
 
 // For a text field holding a control character ("the text holds a control character (U+001B)"), or "" when
 // it holds none. C0, DEL and C1 (U+0080..U+009F) count; `allow_line_breaks` lets newlines and tabs through (a

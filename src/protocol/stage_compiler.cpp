@@ -100,7 +100,8 @@ class StageBuilder {
     const auto kind_name = kind_value->get<std::string>();
     const auto kind = stage_kind(kind_name);
     if (!kind) {
-      reader_.error("kind", "unknown stage kind \"" + kind_name + "\" (expected ramp, hold, cycle or step)");
+      reader_.error("kind",
+                    "unknown stage kind " + quoted_text(kind_name) + " (expected ramp, hold, cycle or step)");
       return std::nullopt;
     }
     check_keys(*kind);
@@ -122,8 +123,8 @@ class StageBuilder {
     if (control_name) {
       control = control_info(*control_name);
       if (!control) {
-        reader_.error("control", "unknown control \"" + *control_name +
-                                     "\" (expected position, load, stress or strain)");
+        reader_.error("control", "unknown control " + quoted_text(*control_name) +
+                                     " (expected position, load, stress or strain)");
       }
     }
     if (const json* acquisition = reader_.raw("acquisition")) {

@@ -492,6 +492,37 @@ TEST(Compile, CollectsEveryProblemNotJustTheFirst) {
   EXPECT_TRUE(has_problem(found, "/stages/2/count", "expected a positive whole number"));
 }
 
+// A kind, an unknown key, a control and a condition were repeated raw and whole: an OSC sequence in a kind
+// retitled the terminal, and a 3000-character key came back whole. They are quoted, escaped and cut.
+TEST(Compile, WhatAMessageRepeatsIsQuotedEscapedAndCut) {
+  const std::string x3000(3000, 'x');
+  const auto found = problems(protocol_with(R"([
+    {"kind": "\u001b]0;pwned\u0007)" + x3000 +
+                                            R"(", "control": "load", "duration": "1 s"},
+    {"kind": "hold", "control": ")" + x3000 +
+                                            R"(", "duration": "1 s"},
+    {"kind": "hold", "control": "load", "duration": "1 s", "\u001b[31m)" +
+                                            x3000 + R"(": 1},
+    {"kind": "hold", "control": "load", "duration": "1 s",
+     "until": ["\u001b[31mload >= 5 N", ")" +
+                                            x3000 + R"(", "load => 5 N\u009b", "load >= 5 \u001bN"]}])"));
+  ASSERT_EQ(found.size(), 7u) << all_messages(found);
+  EXPECT_TRUE(has_problem(found, "/stages/0/kind", R"(unknown stage kind "\u001b]0;pwned\u0007xxx)"));
+  EXPECT_TRUE(has_problem(found, "/stages/1/control", R"(unknown control "xxxx)"));
+  EXPECT_TRUE(has_problem(found, "/stages/2/\x1b[31m" + x3000, R"(unknown key "\u001b[31mxxx)"));
+  EXPECT_TRUE(has_problem(found, "/stages/3/until/0", R"(unknown channel "\u001b[31mload")"));
+  EXPECT_TRUE(has_problem(found, "/stages/3/until/1", R"(got "xxxx)"));
+  EXPECT_TRUE(has_problem(found, "/stages/3/until/2", R"(comparison >= or <= in "load => 5 N\xC2\x9B")"));
+  EXPECT_TRUE(has_problem(found, "/stages/3/until/3", R"(at "\x1BN")"));
+  for (const auto& d : found) {
+    EXPECT_LT(d.message.size(), 200u) << d.message.substr(0, 300);
+    EXPECT_EQ(d.message.find_first_of("\x1b\x07"), std::string::npos) << d.message.substr(0, 300);
+  }
+  const std::string shown = all_messages(found);
+  EXPECT_EQ(shown.find_first_of("\x1b\x07"), std::string::npos);
+  EXPECT_NE(shown.find("/stages/2/\\x1B[31mxxx"), std::string::npos) << shown.substr(0, 300);
+}
+
 // Counts are JSON integers (docs/protocol-format.md): "10" as text is refused; a parameter's text value (from
 // --set) still counts.
 TEST(Compile, ACountWrittenAsTextIsRefused) {
