@@ -227,29 +227,62 @@ class StageBuilder {
   }
 
   void check_condition_limit(const frame::ChannelCondition& condition, const std::string& pointer) {
-    const bool never = condition.comparison == frame::Comparison::less_equal;
+    const bool at_most = condition.comparison == frame::Comparison::less_equal;
     // (a load of at least 0 N too: the unloaded sample reads it, and a cycle "until load >= 0 N" ran no
     // cycle)
     if (condition.channel == frame::Channel::load &&
-        (never ? condition.threshold < 0.0 : condition.threshold <= 0.0)) {
-      report(pointer, stage_label() + (never ? " waits for " : " ends at once on ") +
-                          show_load(condition.threshold) + (never ? ", a tensile load" : "") +
+        (at_most ? condition.threshold < 0.0 : condition.threshold <= 0.0)) {
+      report(pointer, stage_label() + (at_most ? " waits for " : " ends at once on ") +
+                          show_load(condition.threshold) + (at_most ? ", a tensile load" : "") +
                           ": the press only compresses, so " +
-                          (never ? "it is never reached" : "it holds from the start"));
+                          (at_most ? "it is never reached" : "it holds from the start"));
       return;
     }
-    if (condition.comparison != frame::Comparison::greater_equal) return;
     const Limits& limits = context_.limits;
     const double height = context_.sample.height;
-    if (condition.channel == frame::Channel::load && condition.threshold > limits.max_load) {
+    if (condition.channel == frame::Channel::load && !at_most && condition.threshold > limits.max_load) {
       report(pointer, stage_label() + " waits for " + show_load(condition.threshold) +
                           ", above the limit max load " + show_load(limits.max_load));
-    } else if (condition.channel == frame::Channel::position && condition.threshold > limits.max_stroke) {
-      report(pointer, stage_label() + " waits for " + show_position(condition.threshold) +
-                          ", beyond the limit max stroke " + show_position(limits.max_stroke));
-    } else if (condition.channel == frame::Channel::strain && condition.threshold * height > limits.max_stroke) {
-      report(pointer, stage_label() + " waits for strain " + show_strain(condition.threshold) +
-                          ", beyond the limit max stroke " + show_position(limits.max_stroke));
+      return;
+    }
+    // Position and strain go both ways, and so does the stroke: "position <= -50 mm" under a 10 mm stroke is
+    // as far out of reach as "position >= 50 mm".
+    if (condition.channel == frame::Channel::position || condition.channel == frame::Channel::strain) {
+      const bool strain = condition.channel == frame::Channel::strain;
+      const double travel = strain ? condition.threshold * height : condition.threshold;
+      if (at_most ? travel < -limits.max_stroke : travel > limits.max_stroke) {
+        report(pointer, stage_label() + " waits for " +
+                            (strain ? "strain " + show_strain(condition.threshold) : show_position(travel)) +
+                            ", beyond the limit max stroke " + (at_most ? "-" : "") +
+                            show_position(limits.max_stroke));
+        return;
+      }
+    }
+    // A condition the channel meets at the stage's start, where the plan knows its value (the unloaded sample
+    // of the first stage; a stage that ended on its target), ends the stage at once, like "load >= 0 N":
+    // "load <= 5 N" as the first stage's end backed off no crosshead.
+    if (const auto start = state_of(state_, condition.channel);
+        start && (at_most ? *start <= condition.threshold : *start >= condition.threshold)) {
+      report(pointer, stage_label() + " ends at once on " + channel_noun(condition.channel) +
+                          (at_most ? " <= " : " >= ") + show_channel(condition.channel, condition.threshold) +
+                          ": the " + channel_noun(condition.channel) + " is " +
+                          show_channel(condition.channel, *start) + " at its start, which already meets it");
+    }
+  }
+
+  static std::string show_channel(frame::Channel channel, double value) {
+    switch (channel) {
+      case frame::Channel::position: return show_position(value);
+      case frame::Channel::strain: return show_strain(value);
+      default: return show_load(value);
+    }
+  }
+
+  static const char* channel_noun(frame::Channel channel) {
+    switch (channel) {
+      case frame::Channel::position: return "position";
+      case frame::Channel::strain: return "strain";
+      default: return "load";
     }
   }
 

@@ -352,12 +352,53 @@ TEST(Compile, ALoadConditionMetAtOnceIsRefused) {
   EXPECT_TRUE(has_problem(found, "/stages/0/until", "ends at once on 0 N: the press only compresses"))
       << all_messages(found);
   const auto unloading = compile(protocol_with(R"([
+    {"kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "load >= 1 kN", "name": "load"},
     {"kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "load <= 0 N"}])"));
-  EXPECT_EQ(unloading.stages.size(), 1u);  // unloading to zero is reached
+  EXPECT_EQ(unloading.stages.size(), 2u);  // unloading to zero is reached
 }
 
 // An inner sweep reusing an outer sweep's variable was told, until 2026-12-25, that it would hide "the
 // parameter of the same name".
+// "position <= -50 mm" and "strain <= -0.5" under a 10 mm stroke had passed unchecked: only ">=" thresholds
+// were held against the stroke, though setpoints are checked against -max_stroke..max_stroke.
+TEST(Compile, AThresholdBelowTheStrokeIsRefusedLikeOneAboveIt) {
+  const auto found = problems(protocol_with(R"([
+    {"kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "position <= -50 mm"},
+    {"kind": "ramp", "control": "strain", "rate": "-1e-4 1/s", "until": ["strain <= -0.5", "load >= 1 kN"],
+     "name": "back"},
+    {"kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "position <= -19 mm", "name": "ok"}])"));
+  EXPECT_TRUE(has_problem(found, "/stages/0/until", "waits for -50 mm, beyond the limit max stroke -20 mm"))
+      << all_messages(found);
+  EXPECT_TRUE(
+      has_problem(found, "/stages/1/until/0", "waits for strain -0.5, beyond the limit max stroke -20 mm"))
+      << all_messages(found);
+  EXPECT_EQ(found.size(), 2u) << all_messages(found);
+}
+
+// A condition that the value the plan knows at a stage's start already meets ends the stage at once, as
+// "load >= 0 N" does: "load <= 5 N" on the unloaded sample of the first stage, "load >= 500 N" in a hold
+// after a ramp to 1 kN.
+TEST(Compile, AConditionMetAtTheStagesKnownStartIsRefused) {
+  auto found = problems(protocol_with(R"([
+    {"kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "load <= 5 N"}])"));
+  EXPECT_TRUE(
+      has_problem(found, "/stages/0/until",
+                  "ends at once on load <= 5 N: the load is 0 N at its start, which already meets it"))
+      << all_messages(found);
+  found = problems(protocol_with(R"([
+    {"kind": "ramp", "control": "load", "to": "1 kN", "rate": "10 N/s"},
+    {"kind": "hold", "control": "load", "until": "load >= 500 N", "duration": "10 s"},
+    {"kind": "hold", "control": "strain", "until": "strain <= 1e-3", "duration": "10 s", "name": "s"}])"));
+  EXPECT_TRUE(
+      has_problem(found, "/stages/1/until", "ends at once on load >= 500 N: the load is 1 kN at its start"))
+      << all_messages(found);
+  EXPECT_EQ(found.size(), 1u) << all_messages(found);  // the strain is not known after a load stage
+  // where the start depends on the specimen, the condition is the stage's end as written
+  compile(protocol_with(R"([
+    {"kind": "ramp", "control": "position", "rate": "1 mm/min", "until": "load >= 200 N", "name": "in"},
+    {"kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "load <= 5 N", "name": "out"}])"));
+}
+
 TEST(Compile, AnInnerSweepReusingAnOuterOnesVariableIsToldSo) {
   const auto nested = problems(protocol_with(R"([
     {"sweep": "outer", "for": "v", "values": ["1 s"], "stages": [
@@ -370,8 +411,9 @@ TEST(Compile, AnInnerSweepReusingAnOuterOnesVariableIsToldSo) {
 
 TEST(Compile, UnsignedRateOnlyWithATarget) {
   const auto plan = compile(protocol_with(R"([
+    {"name": "load", "kind": "step", "control": "load", "to": "1 kN", "rate": "1 kN/s", "duration": "2 s"},
     {"name": "back", "kind": "ramp", "control": "position", "rate": "-1 mm/min", "until": "load <= 5 N"}])"));
-  EXPECT_LT(plan.stages[0].segment.rate, 0.0);
+  EXPECT_LT(plan.stages[1].segment.rate, 0.0);
   const auto found = problems(protocol_with(R"([
     {"name": "back", "kind": "ramp", "control": "position", "to": "1 mm", "rate": "-1 mm/min"}])"));
   EXPECT_TRUE(has_problem(found, "/stages/0/rate", "the rate must be positive"));
