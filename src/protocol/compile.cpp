@@ -225,7 +225,7 @@ class Compiler {
     out.mass = positive(reader, "mass", {dims::mass, "the sample mass"}, false).value_or(0.0);
     if (const json* material = reader.raw("material")) {
       FieldReader nested(*sample->file, "/sample/material", *material, scope_, sink_);
-      if (nested.check_object({"name", "density"})) {
+      if (nested.check_object({"name", "density", "comment"})) {
         out.material = nested.text("name").value_or("");
         out.density = positive(nested, "density", {dims::density, "the material density"}, false).value_or(0.0);
       }

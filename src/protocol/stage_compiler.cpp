@@ -534,7 +534,9 @@ class StageBuilder {
 }  // namespace
 
 std::optional<Acquisition> read_acquisition(FieldReader& reader, const Acquisition& defaults) {
-  if (!reader.check_object({"rate", "log"})) return std::nullopt;
+  // (`comment` is allowed in every object that is not a parameter list: the doc says so, and these three
+  // had refused it)
+  if (!reader.check_object({"rate", "log", "comment"})) return std::nullopt;
   const std::size_t errors_before = reader.sink().count();
   Acquisition acquisition = defaults;
   if (reader.has("rate") && reader.has("log")) {
@@ -547,7 +549,7 @@ std::optional<Acquisition> read_acquisition(FieldReader& reader, const Acquisiti
   }
   if (const json* log = reader.raw("log")) {
     FieldReader nested(reader.file(), reader.pointer_of("log"), *log, reader.scope(), reader.sink());
-    if (nested.check_object({"first", "per_decade"})) {
+    if (nested.check_object({"first", "per_decade", "comment"})) {
       acquisition.log_spaced = true;
       acquisition.rate = log_stream_rate;
       if (const auto first = nested.quantity("first", {dims::time, "the first sample time"})) {

@@ -419,6 +419,24 @@ TEST(Compile, UnsignedRateOnlyWithATarget) {
   EXPECT_TRUE(has_problem(found, "/stages/0/rate", "the rate must be positive"));
 }
 
+// The doc allows `comment` in every object that is not a parameter list; the material, the acquisition
+// objects and the log object refused it as an unknown key.
+TEST(Compile, ACommentIsAllowedInEveryObjectButAParameterList) {
+  std::string text = protocol_with(R"([
+    {"kind": "hold", "control": "load", "duration": "1 s", "comment": "c",
+     "acquisition": {"log": {"first": "1 ms", "per_decade": 10, "comment": "c"}, "comment": "c"}},
+    {"sweep": "s", "for": "v", "values": ["1 s"], "comment": "c",
+     "stages": [{"kind": "hold", "control": "load", "duration": "$v", "comment": "c"}]}])",
+                                   R"("acquisition": {"rate": "10 Hz", "comment": "c"}, "comment": "c",)");
+  text.replace(text.find(R"("density": "2500 kg/m3")"), 23, R"("density": "2500 kg/m3", "comment": "c")");
+  text.replace(text.find(R"("max_rate": "60 mm/min")"), 23, R"("max_rate": "60 mm/min", "comment": "c")");
+  text.replace(text.find(R"("height": "7.62 cm")"), 19, R"("height": "7.62 cm", "comment": "c")");
+  const auto plan = compile(text);
+  EXPECT_EQ(plan.stages.size(), 2u);
+  EXPECT_TRUE(plan.stages[0].acquisition.log_spaced);
+  EXPECT_DOUBLE_EQ(plan.stages[1].acquisition.rate, 10.0);
+}
+
 TEST(Compile, AcquisitionDefaultsAndLogSpacing) {
   const auto plan = compile(protocol_with(R"([
     {"kind": "hold", "control": "load", "duration": "1 s"},
