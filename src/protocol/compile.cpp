@@ -136,7 +136,8 @@ class Compiler {
     const json& parameters = loaded.document.at("parameters");
     if (!parameters.is_object()) return;
     std::set<std::string> referenced, declared_by_bases;
-    for (const auto& [key, member] : members_) collect_references(*member.value, referenced);
+    for (const auto& [key, member] : members_)
+      if (!is_free_text(key)) collect_references(*member.value, referenced);
     for (std::size_t i = 1; i < chain_.size(); ++i)
       if (chain_[i].document.is_object() && chain_[i].document.contains("parameters") &&
           chain_[i].document.at("parameters").is_object())

@@ -88,8 +88,17 @@ bool continues_identifier(char c) { return starts_identifier(c) || (c >= '0' && 
 
 }  // namespace
 
+bool is_free_text(const std::string& key) {
+  return key == "comment" || key == "description";
+}
+
 void collect_references(const json& value, std::set<std::string>& names) {
-  if (value.is_structured()) {
+  if (value.is_object()) {
+    for (const auto& [key, item] : value.items())
+      if (!is_free_text(key)) collect_references(item, names);
+    return;
+  }
+  if (value.is_array()) {
     for (const auto& item : value) collect_references(item, names);
     return;
   }

@@ -42,8 +42,11 @@ struct Binding {
 };
 using Scope = std::map<std::string, Binding>;
 
-// Adds to `names` every name a "$name" in `value`'s strings refers to, at any depth.
+// Adds to `names` every name a "$name" in `value`'s strings refers to, at any depth, except in the members
+// that are never substituted (`comment`, `description`): a misspelt parameter mentioned in a comment is
+// still not used.
 void collect_references(const nlohmann::json& value, std::set<std::string>& names);
+bool is_free_text(const std::string& key);  // `comment` or `description`
 
 // What a quantity field means to the operator: "a stress", shown with its SI unit in messages.
 struct Expectation {

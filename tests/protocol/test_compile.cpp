@@ -583,6 +583,19 @@ TEST(Compile, WhatAMessageRepeatsIsQuotedEscapedAndCut) {
   EXPECT_NE(shown.find("/stages/2/\\x1B[31mxxx"), std::string::npos) << shown.substr(0, 300);
 }
 
+// A parameter mentioned only in a comment or the description, where nothing is substituted, had counted as
+// used, and a misspelt override passed the guard against unused parameters.
+TEST(Compile, AParameterMentionedOnlyInACommentOrTheDescriptionIsNotUsed) {
+  for (const std::string& mention : {std::string(R"("description": "at $confning",)"),
+                                     std::string(R"("comment": {"note": ["at $confning"]},)")}) {
+    const auto found = problems(protocol_with(R"([
+      {"kind": "hold", "control": "load", "duration": "1 s", "comment": "hold at $confning"}])",
+                                              R"("parameters": {"confning": "1 MPa"},)" + mention));
+    EXPECT_TRUE(has_problem(found, "/parameters/confning", "parameter \"confning\" is not used"))
+        << all_messages(found);
+  }
+}
+
 // Counts are JSON integers (docs/protocol-format.md): "10" as text is refused; a parameter's text value (from
 // --set) still counts.
 TEST(Compile, ACountWrittenAsTextIsRefused) {
