@@ -35,14 +35,43 @@ std::string without_prefix(std::string_view what, bool parse_error) {
   return std::string(cut == std::string_view::npos ? what : what.substr(cut + 2));
 }
 
-// Where the literal that a message quotes ("number overflow parsing '1e400'") first appears in `text`, or 0:
-// nlohmann reports no offset for a number beyond a double's range.
-std::size_t offset_of_quoted_literal(std::string_view text, std::string_view message) {
+// The first number token of `text` (outside strings, where every digit belongs to a number) for which
+// `wanted(token)` holds, or an empty view.
+template <class Predicate>
+std::string_view find_number(std::string_view text, Predicate wanted) {
+  const auto in_number = [](char c) {
+    return (c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.' || c == 'e' || c == 'E';
+  };
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '-' || (c >= '0' && c <= '9')) {
+      std::size_t end = i;
+      while (end < text.size() && in_number(text[end])) ++end;
+      if (wanted(text.substr(i, end - i))) return text.substr(i, end - i);
+      i = end - 1;
+    }
+  }
+  return {};
+}
+
+// Where the number that a message quotes ("number overflow parsing '1e400'") is in `text`, or 0: nlohmann
+// reports no offset for a number beyond a double's range. The number itself, not the first place its text
+// appears: that was inside a string ("x1e400") as often.
+std::size_t offset_of_quoted_number(std::string_view text, std::string_view message) {
   const auto open = message.find('\'');
   const auto close = open == std::string_view::npos ? open : message.find('\'', open + 1);
   if (close == std::string_view::npos || close == open + 1) return 0;
-  const auto at = text.find(message.substr(open + 1, close - open - 1));
-  return at == std::string_view::npos ? 0 : at;
+  const auto literal = message.substr(open + 1, close - open - 1);
+  const auto found = find_number(text, [&](std::string_view token) { return token == literal; });
+  return found.empty() ? 0 : static_cast<std::size_t>(found.data() - text.data());
 }
 
 constexpr unsigned no_control = 0x110000;
@@ -94,7 +123,7 @@ std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::
                            "JSON syntax error: " + displayable(without_prefix(problem.what(), true))};
   } catch (const nlohmann::json::exception& problem) {  // a number beyond a double's range
     return JsonTextProblem{
-        Kind::out_of_range, offset_of_quoted_literal(text, problem.what()),
+        Kind::out_of_range, offset_of_quoted_number(text, problem.what()),
         "JSON value out of range: " + shortened(without_prefix(problem.what(), false), 100)};
   }
   return std::nullopt;

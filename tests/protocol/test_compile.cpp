@@ -642,6 +642,17 @@ TEST(Compile, DiagnosticsCarryLineAndColumn) {
   EXPECT_EQ(format(found[0]), "test.json:9:53: /stages/0/duration: " + found[0].message);
 }
 
+// A number beyond a double's range was located where its text first appears, which was inside a string as
+// often ("x1e400"); it is located at the number.
+TEST(LoadProtocol, ANumberBeyondRangeIsLocatedAtTheNumberNotInAString) {
+  auto found = problems("{\n \"a\": \"x1e400\", \"v\": 1e400 }");
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(format(found[0]), "test.json:2:22: JSON value out of range: number overflow parsing '1e400'");
+  found = problems("{\"a\": [\"-1e400\", 1, -1e400]}");
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0].column, 21) << format(found[0]);
+}
+
 class TempDir {
  public:
   explicit TempDir(const std::string& name)
