@@ -1,5 +1,6 @@
 #include "protocol/json_text.hpp"
 
+#include <charconv>
 #include <cstdio>
 
 namespace pressrig::protocol {
@@ -74,6 +75,14 @@ std::size_t offset_of_quoted_number(std::string_view text, std::string_view mess
   return found.empty() ? 0 : static_cast<std::size_t>(found.data() - text.data());
 }
 
+// True for a number that is not zero as written but is 0 as a double (1e-400): nlohmann keeps it as 0.0, and
+// a "to": 1e-400 became a target of 0, where the string "1e-400" is refused.
+bool underflows(std::string_view token) {
+  double value = 0.0;
+  const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), value);
+  return error == std::errc::result_out_of_range;  // (the parse has refused every number beyond the range)
+}
+
 constexpr unsigned no_control = 0x110000;
 
 // The code of the control character that starts at text[i] (C0, DEL, or a C1 control U+0080..U+009F, whose
@@ -126,6 +135,10 @@ std::optional<JsonTextProblem> parse_json_text(std::string_view text, nlohmann::
         Kind::out_of_range, offset_of_quoted_number(text, problem.what()),
         "JSON value out of range: " + shortened(without_prefix(problem.what(), false), 100)};
   }
+  if (const auto tiny = find_number(text, underflows); !tiny.empty())
+    return JsonTextProblem{Kind::out_of_range, static_cast<std::size_t>(tiny.data() - text.data()),
+                           "JSON value out of range: '" + shortened(tiny, 60) +
+                               "' is too small for a double (below about 5e-324): it would be 0"};
   return std::nullopt;
 }
 

@@ -653,6 +653,23 @@ TEST(LoadProtocol, ANumberBeyondRangeIsLocatedAtTheNumberNotInAString) {
   EXPECT_EQ(found[0].column, 21) << format(found[0]);
 }
 
+// A bare number below a double's range became 0 without a word ("to": 1e-400 a target of 0), where the
+// string "1e-400" is refused; a subnormal number (1e-320) is a double still.
+TEST(LoadProtocol, ANumberBelowADoublesRangeIsRefusedAtTheNumber) {
+  const auto found = problems(protocol_with(R"([
+    {"kind": "step", "control": "strain", "to": 1e-400, "rate": "1e-3 1/s"}])"));
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(format(found[0]),
+            "test.json:9:49: JSON value out of range: '1e-400' is too small for a double (below about 5e-324): "
+            "it would be 0");
+  EXPECT_EQ(compile(protocol_with(R"([
+    {"kind": "step", "control": "strain", "to": 1e-320, "rate": "1e-3 1/s"}])"))
+                .stages[0]
+                .segment.target,
+            1e-320);
+  compile(protocol_with(R"([{"kind": "step", "control": "strain", "to": 0e-400, "rate": "1e-3 1/s"}])"));
+}
+
 class TempDir {
  public:
   explicit TempDir(const std::string& name)
