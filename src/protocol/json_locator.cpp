@@ -119,7 +119,63 @@ class Scanner {
     return false;
   }
 
-  // Reads a string token; keys need their escapes resolved to build pointers (\uXXXX kept only for ASCII).
+  // Four hex digits of a \u escape, or -1.
+  long hex4() {
+    long code = 0;
+    for (int i = 0; i < 4; ++i, advance()) {
+      const char c = peek();
+      const int digit = c >= '0' && c <= '9'   ? c - '0'
+                        : c >= 'a' && c <= 'f' ? c - 'a' + 10
+                        : c >= 'A' && c <= 'F' ? c - 'A' + 10
+                                               : -1;
+      if (digit < 0) return -1;
+      code = code * 16 + digit;
+    }
+    return code;
+  }
+
+  static void append_utf8(std::string& out, unsigned long code) {
+    if (code < 0x80) {
+      out += static_cast<char>(code);
+    } else if (code < 0x800) {
+      out += static_cast<char>(0xC0 | (code >> 6));
+      out += static_cast<char>(0x80 | (code & 0x3F));
+    } else if (code < 0x10000) {
+      out += static_cast<char>(0xE0 | (code >> 12));
+      out += static_cast<char>(0x80 | ((code >> 6) & 0x3F));
+      out += static_cast<char>(0x80 | (code & 0x3F));
+    } else {
+      out += static_cast<char>(0xF0 | (code >> 18));
+      out += static_cast<char>(0x80 | ((code >> 12) & 0x3F));
+      out += static_cast<char>(0x80 | ((code >> 6) & 0x3F));
+      out += static_cast<char>(0x80 | (code & 0x3F));
+    }
+  }
+
+  // The character of a \u escape whose "\u" has been read, a surrogate pair taken whole, as UTF-8; false for
+  // bad hex. Decoded as the parser decodes it, so that a key's pointer is the one the compiler builds from
+  // the parsed key: every non-ASCII escape had become '?', and "\u00e9" and "\u00e8" were one key twice.
+  bool unicode_escape(std::string& out) {
+    long code = hex4();
+    if (code < 0) return false;
+    if (code >= 0xD800 && code <= 0xDBFF && peek() == '\\' && pos_ + 1 < text_.size() &&
+        text_[pos_ + 1] == 'u') {
+      advance();
+      advance();
+      const long low = hex4();
+      if (low < 0) return false;
+      if (low >= 0xDC00 && low <= 0xDFFF) {
+        code = 0x10000 + ((code - 0xD800) << 10) + (low - 0xDC00);
+      } else {
+        append_utf8(out, 0xFFFD);  // (the parser refuses a lone surrogate; this keeps going if it did not)
+        code = low;
+      }
+    }
+    append_utf8(out, code >= 0xD800 && code <= 0xDFFF ? 0xFFFD : static_cast<unsigned long>(code));
+    return true;
+  }
+
+  // Reads a string token; keys need their escapes resolved to build pointers.
   bool string(std::string& out) {
     advance();  // opening quote
     while (!at_end()) {
@@ -138,16 +194,9 @@ class Scanner {
           case 'r': out += '\r'; break;
           case 'b': out += '\b'; break;
           case 'f': out += '\f'; break;
-          case 'u': {
-            std::string hex;
-            for (int i = 0; i < 4 && !at_end(); ++i) {
-              hex += peek();
-              advance();
-            }
-            const unsigned long code = std::stoul(hex.empty() ? "0" : hex, nullptr, 16);
-            out += code < 0x80 ? static_cast<char>(code) : '?';
+          case 'u':
+            if (!unicode_escape(out)) return false;
             break;
-          }
           default: out += escaped;
         }
         continue;

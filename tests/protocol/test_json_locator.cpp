@@ -66,6 +66,27 @@ TEST(JsonLocator, ReportsDuplicateKeys) {
   EXPECT_EQ(locator.duplicate_keys()[1], "/a");
 }
 
+// Every non-ASCII \u escape had become '?': "\u00e9" and "\u00e8" were one key twice (a duplicate), and the
+// pointer the compiler builds from the parsed key ("/\u00e9" as UTF-8) was not found.
+TEST(JsonLocator, DecodesUnicodeEscapesInKeysAsTheParserDoes) {
+  const auto locator = JsonLocator::scan(
+      R"({"\u00e9": 1, "\u00e8": 2, "\ud83d\udd29": 3, "\u20AC\u0041": 4, "\u00e9x": {"\u00E9": 5}})");
+  EXPECT_TRUE(locator.duplicate_keys().empty());
+  EXPECT_EQ(locator.find("/\xC3\xA9").column, 12);
+  EXPECT_EQ(locator.find("/\xC3\xA8").column, 25);
+  EXPECT_EQ(locator.find("/\xF0\x9F\x94\xA9").column, 44);  // a surrogate pair: one character, U+1F529
+  EXPECT_EQ(locator
+                .find("/\xE2\x82\xAC"
+                      "A")
+                .column,
+            63);
+  EXPECT_EQ(locator.find("/\xC3\xA9x/\xC3\xA9").column, 88);
+  const auto twice = JsonLocator::scan(R"({"\u00e9": 1, "\u00E9": 2, "\ud83d\udd29": 3, "\uD83D\uDD29": 4})");
+  ASSERT_EQ(twice.duplicate_keys().size(), 2u);
+  EXPECT_EQ(twice.duplicate_keys()[0], "/\xC3\xA9");
+  EXPECT_EQ(twice.duplicate_keys()[1], "/\xF0\x9F\x94\xA9");
+}
+
 TEST(JsonLocator, SurvivesTruncatedText) {
   const auto locator = JsonLocator::scan("{\"a\": [1, 2");
   EXPECT_EQ(locator.find("/a/1").column, 11);
