@@ -1,5 +1,8 @@
 #include "protocol/json_locator.hpp"
 
+#include <algorithm>
+#include <charconv>
+#include <iterator>
 #include <set>
 
 namespace pressrig::protocol {
@@ -9,19 +12,36 @@ namespace {
 // what it needs to find value boundaries; the text has already been parsed by a real parser.
 class Scanner {
  public:
-  Scanner(std::string_view text, std::map<std::string, TextLocation>& locations,
-          std::vector<std::string>& duplicates)
-      : text_(text), locations_(locations), duplicates_(duplicates) {}
+  using Node = JsonLocator::Node;
+  using Container = JsonLocator::Container;
 
-  void run() {
+  Scanner(std::string_view text, std::vector<Container>& containers, std::vector<std::string>& duplicates)
+      : text_(text), containers_(containers), duplicates_(duplicates) {}
+
+  void run(Node& root) {
     // Editors on Windows may start a UTF-8 file with a byte-order mark; the JSON parser skips it, and so
     // must the locator, or every location would be the file's first character.
     if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
     skip_whitespace();
-    value("");
+    value(root);
   }
 
  private:
+  // Where the scan is, for the pointer of a duplicate key: a member's key or an element's index.
+  struct Step {
+    const std::string* key;
+    std::size_t index;
+  };
+
+  std::string pointer_here() const {
+    std::string pointer;
+    for (const Step& step : path_) {
+      pointer += '/';  // (appended step by step: GCC 12 warns falsely on "/" + string&&)
+      pointer += step.key ? pointer_token(*step.key) : std::to_string(step.index);
+    }
+    return pointer;
+  }
+
   bool at_end() const { return pos_ >= text_.size(); }
   char peek() const { return at_end() ? '\0' : text_[pos_]; }
 
@@ -41,16 +61,13 @@ class Scanner {
     while (!at_end() && (peek() == ' ' || peek() == '\t' || peek() == '\n' || peek() == '\r')) advance();
   }
 
-  bool value(const std::string& pointer) {
+  bool value(Node& out) {
     if (at_end()) return false;
-    locations_[pointer] = current_location();
+    out.location = current_location();
     switch (peek()) {
-      case '{': return object(pointer);
-      case '[': return array(pointer);
-      case '"': {
-        std::string ignored;
-        return string(ignored);
-      }
+      case '{': return object(out);
+      case '[': return array(out);
+      case '"': return string(nullptr);
       default:
         while (!at_end() && peek() != ',' && peek() != '}' && peek() != ']' && peek() != ' ' &&
                peek() != '\n' && peek() != '\t' && peek() != '\r') {
@@ -62,8 +79,16 @@ class Scanner {
 
   TextLocation current_location() const { return {line_, column_}; }
 
-  bool object(const std::string& pointer) {
+  // (members are appended through the index: the recursion may grow containers_, which moves them)
+  std::uint32_t new_container(bool is_object) {
+    containers_.push_back({});
+    containers_.back().is_object = is_object;
+    return static_cast<std::uint32_t>(containers_.size() - 1);
+  }
+
+  bool object(Node& out) {
     advance();  // {
+    const std::uint32_t index = out.members = new_container(true);
     std::set<std::string> seen;
     skip_whitespace();
     if (peek() == '}') {
@@ -73,14 +98,19 @@ class Scanner {
     while (!at_end()) {
       skip_whitespace();
       std::string key;
-      if (peek() != '"' || !string(key)) return false;
-      const std::string member = pointer + "/" + pointer_token(key);
-      if (!seen.insert(key).second) duplicates_.push_back(member);
+      if (peek() != '"' || !string(&key)) return false;
+      if (!seen.insert(key).second)
+        duplicates_.push_back(pointer_here().append("/").append(pointer_token(key)));
       skip_whitespace();
       if (peek() != ':') return false;
       advance();
       skip_whitespace();
-      if (!value(member)) return false;
+      Node member;
+      path_.push_back({&key, 0});
+      const bool read = value(member);
+      path_.pop_back();
+      containers_[index].members.push_back({std::move(key), member});
+      if (!read) return false;
       skip_whitespace();
       if (peek() == ',') {
         advance();
@@ -88,6 +118,7 @@ class Scanner {
       }
       if (peek() == '}') {
         advance();
+        sort_if_large(containers_[index]);
         return true;
       }
       return false;
@@ -95,16 +126,31 @@ class Scanner {
     return false;
   }
 
-  bool array(const std::string& pointer) {
+  // A large object is looked up by binary search: a diagnostic for each of 100 000 unknown keys would
+  // otherwise search them all each time.
+  static void sort_if_large(Container& object) {
+    if (object.members.size() <= 16) return;
+    std::stable_sort(object.members.begin(), object.members.end(),
+                     [](const auto& a, const auto& b) { return a.key < b.key; });
+    object.sorted = true;
+  }
+
+  bool array(Node& out) {
     advance();  // [
+    const std::uint32_t index = out.members = new_container(false);
     skip_whitespace();
     if (peek() == ']') {
       advance();
       return true;
     }
-    for (int index = 0; !at_end(); ++index) {
+    for (std::size_t position = 0; !at_end(); ++position) {
       skip_whitespace();
-      if (!value(pointer + "/" + std::to_string(index))) return false;
+      Node element;
+      path_.push_back({nullptr, position});
+      const bool read = value(element);
+      path_.pop_back();
+      containers_[index].elements.push_back(element);
+      if (!read) return false;
       skip_whitespace();
       if (peek() == ',') {
         advance();
@@ -176,7 +222,7 @@ class Scanner {
   }
 
   // Reads a string token; keys need their escapes resolved to build pointers.
-  bool string(std::string& out) {
+  bool string(std::string* out) {  // out == nullptr: a value's string, skipped
     advance();  // opening quote
     while (!at_end()) {
       const char c = peek();
@@ -184,32 +230,38 @@ class Scanner {
         advance();
         return true;
       }
+      if (c == '\\' && !out) {  // the escaped character cannot end the string; \uXXXX's digits cannot either
+        advance();
+        advance();
+        continue;
+      }
       if (c == '\\') {
         advance();
         const char escaped = peek();
         advance();
         switch (escaped) {
-          case 'n': out += '\n'; break;
-          case 't': out += '\t'; break;
-          case 'r': out += '\r'; break;
-          case 'b': out += '\b'; break;
-          case 'f': out += '\f'; break;
+          case 'n': *out += '\n'; break;
+          case 't': *out += '\t'; break;
+          case 'r': *out += '\r'; break;
+          case 'b': *out += '\b'; break;
+          case 'f': *out += '\f'; break;
           case 'u':
-            if (!unicode_escape(out)) return false;
+            if (!unicode_escape(*out)) return false;
             break;
-          default: out += escaped;
+          default: *out += escaped;
         }
         continue;
       }
-      out += c;
+      if (out) *out += c;
       advance();
     }
     return false;
   }
 
   std::string_view text_;
-  std::map<std::string, TextLocation>& locations_;
+  std::vector<Container>& containers_;
   std::vector<std::string>& duplicates_;
+  std::vector<Step> path_;
   std::size_t pos_ = 0;
   int line_ = 1;
   int column_ = 1;
@@ -220,20 +272,61 @@ class Scanner {
 JsonLocator JsonLocator::scan(std::string_view text) {
   JsonLocator locator;
   try {
-    Scanner(text, locator.locations_, locator.duplicates_).run();
+    Scanner(text, locator.containers_, locator.duplicates_).run(locator.root_);
   } catch (const std::exception&) {
-    // a malformed \u escape: keep the locations found so far
+    // out of memory for a huge file: keep the locations found so far
   }
   return locator;
 }
 
-TextLocation JsonLocator::find(const std::string& pointer) const {
-  std::string current = pointer;
-  while (true) {
-    if (const auto it = locations_.find(current); it != locations_.end()) return it->second;
-    if (current.empty()) return {};
-    current.erase(current.rfind('/'));
+namespace {
+
+// A pointer token with "~1" and "~0" undone.
+std::string unescaped(std::string_view token) {
+  std::string key;
+  for (std::size_t i = 0; i < token.size(); ++i) {
+    if (token[i] == '~' && i + 1 < token.size() && (token[i + 1] == '0' || token[i + 1] == '1')) {
+      key += token[++i] == '0' ? '~' : '/';
+    } else {
+      key += token[i];
+    }
   }
+  return key;
+}
+
+const JsonLocator::Node* member_of(const JsonLocator::Container& container, std::string_view token) {
+  if (container.is_object) {
+    const std::string key = unescaped(token);
+    const auto& members = container.members;
+    if (container.sorted) {
+      const auto last =
+          std::upper_bound(members.begin(), members.end(), key,
+                           [](const std::string& k, const auto& member) { return k < member.key; });
+      return last != members.begin() && std::prev(last)->key == key ? &std::prev(last)->node : nullptr;
+    }
+    for (auto member = members.rbegin(); member != members.rend(); ++member)  // the last of a duplicate key
+      if (member->key == key) return &member->node;
+    return nullptr;
+  }
+  std::size_t index = 0;
+  const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), index);
+  if (token.empty() || error != std::errc{} || end != token.data() + token.size()) return nullptr;
+  return index < container.elements.size() ? &container.elements[index] : nullptr;
+}
+
+}  // namespace
+
+TextLocation JsonLocator::find(const std::string& pointer) const {
+  const Node* node = &root_;
+  for (std::size_t at = 0; at < pointer.size() && node->members != no_members;) {
+    const std::size_t end = std::min(pointer.find('/', at + 1), pointer.size());
+    const Node* next =
+        member_of(containers_[node->members], std::string_view(pointer).substr(at + 1, end - at - 1));
+    if (!next) break;
+    node = next;
+    at = end;
+  }
+  return node->location;
 }
 
 TextLocation location_of_offset(std::string_view text, std::size_t offset) {

@@ -1,4 +1,4 @@
-// Maps every value of a JSON text to the line and column where it starts, keyed by JSON pointer, so that
+// Maps every value of a JSON text to the line and column where it starts, found by JSON pointer, so that
 // diagnostics about parsed values can point into the file (nlohmann::json keeps no positions).
 //
 // Built once per file on the loading thread, read-only afterwards. Assumes the text is syntactically valid
@@ -6,7 +6,7 @@
 #pragma once
 
 #include <cstddef>
-#include <map>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -27,8 +27,28 @@ class JsonLocator {
   // Pointers of object members whose key appeared more than once (JSON parsers silently keep the last).
   const std::vector<std::string>& duplicate_keys() const { return duplicates_; }
 
+  static constexpr std::uint32_t no_members = 0xFFFFFFFF;
+  // A value's place and, for an object or an array, the index of its members in containers_.
+  struct Node {
+    TextLocation location;
+    std::uint32_t members = no_members;
+  };
+  struct Member {
+    std::string key;
+    Node node;
+  };
+  struct Container {
+    bool is_object = false;
+    bool sorted = false;          // members sorted by key (stably: the last of equal keys is the one kept)
+    std::vector<Member> members;  // an object's
+    std::vector<Node> elements;   // an array's
+  };
+
  private:
-  std::map<std::string, TextLocation> locations_;
+  // A tree of locations, not a map from every value's pointer string: a 16 MB comment of 7.9 million zeros
+  // in nested arrays took 1.94 GB as pointer strings; a pointer is resolved when a diagnostic asks.
+  Node root_;
+  std::vector<Container> containers_;
   std::vector<std::string> duplicates_;
 };
 

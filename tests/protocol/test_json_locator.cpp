@@ -1,4 +1,7 @@
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <string>
 
 #include "protocol/json_locator.hpp"
 
@@ -85,6 +88,35 @@ TEST(JsonLocator, DecodesUnicodeEscapesInKeysAsTheParserDoes) {
   ASSERT_EQ(twice.duplicate_keys().size(), 2u);
   EXPECT_EQ(twice.duplicate_keys()[0], "/\xC3\xA9");
   EXPECT_EQ(twice.duplicate_keys()[1], "/\xF0\x9F\x94\xA9");
+}
+
+// Every value's location was kept under its whole pointer string: a 15.8 MB comment of 7.9 million zeros in
+// 60 nested arrays took 1.94 GB. Locations are a tree now, a few bytes a value.
+TEST(JsonLocator, KeepsLocationsCompactlyAndFindsThemInLargeContainers) {
+  std::string text = "{\"comment\": " + std::string(60, '[');
+  for (int i = 0; i < 2'000'000; ++i) text += i ? ",0" : "0";
+  text += std::string(60, ']') + ", \"keys\": {";
+  for (int i = 0; i < 1000; ++i)
+    text += (i ? ", \"k" : "\"k") + std::to_string(i) + "\": " + std::to_string(i);
+  text += ", \"k7\": \"again\"}}";
+  rusage before{};
+  getrusage(RUSAGE_SELF, &before);
+  const auto locator = JsonLocator::scan(text);
+  rusage after{};
+  getrusage(RUSAGE_SELF, &after);
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 120 * 1024) << "kB more at the peak";  // 500 MB as strings
+
+  std::string deep = "/comment";
+  for (int i = 0; i < 59; ++i) deep += "/0";
+  EXPECT_EQ(locator.find(deep + "/1999999").column, 13 + 60 + 2 * 1999999);  // of the innermost array
+  EXPECT_EQ(locator.find(deep + "/2000000").column, 13 + 59);  // no such element: its array
+  EXPECT_EQ(locator.find(deep + "/x").column, 13 + 59);
+  const std::size_t k500 = text.find("\"k500\": ") + 8;
+  EXPECT_EQ(locator.find("/keys/k500").column, static_cast<int>(k500) + 1);
+  EXPECT_EQ(locator.find("/keys/k7").column, static_cast<int>(text.find("\"again\"")) + 1);  // the last kept
+  ASSERT_EQ(locator.duplicate_keys().size(), 1u);
+  EXPECT_EQ(locator.duplicate_keys()[0], "/keys/k7");
+  EXPECT_EQ(locator.find("/keys/nothing").column, static_cast<int>(text.find("{\"k0")) + 1);
 }
 
 TEST(JsonLocator, SurvivesTruncatedText) {
