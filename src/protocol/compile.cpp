@@ -378,6 +378,7 @@ class Compiler {
     if (name && name->empty()) reader.error("sweep", "the sweep needs a name");
     if (sink_.count() != errors_before || !name || !variable || !values) return;
 
+    const std::size_t sweep_errors = sink_.count();
     for (std::size_t i = 0; i < values->size(); ++i) {
       const std::string value_pointer = reader.pointer_of("values") + "/" + std::to_string(i);
       std::string note;
@@ -390,10 +391,12 @@ class Compiler {
       Scope inner = scope;
       inner[variable->get<std::string>()] = {*value, "value " + std::to_string(i) + " of sweep " + *name,
                                              true};
+      // Every value is compiled, so that each bad one is reported (the first had ended the sweep); what
+      // does not depend on the value is said once.
       const std::size_t before = sink_.count();
       read_stage_list(file, reader.pointer_of("stages"), *reader.raw("stages"), inner,
                       prefix + *name + "[" + std::to_string(i) + "]/");
-      if (sink_.count() != before) return;  // the same mistake would repeat for every value
+      sink_.drop_repeats(sweep_errors, before);
     }
   }
 

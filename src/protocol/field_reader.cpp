@@ -12,6 +12,18 @@ void DiagnosticSink::error(const SourceFile& file, const std::string& pointer, s
   diagnostics_.push_back({file.path, where.line, where.column, pointer, std::move(message)});
 }
 
+void DiagnosticSink::drop_repeats(std::size_t from, std::size_t since) {
+  const auto same = [](const Diagnostic& a, const Diagnostic& b) {
+    return a.file == b.file && a.pointer == b.pointer && a.message == b.message;
+  };
+  const auto earlier_begin = diagnostics_.begin() + static_cast<std::ptrdiff_t>(from);
+  const auto earlier_end = diagnostics_.begin() + static_cast<std::ptrdiff_t>(since);
+  const auto kept = std::remove_if(earlier_end, diagnostics_.end(), [&](const Diagnostic& d) {
+    return std::any_of(earlier_begin, earlier_end, [&](const Diagnostic& e) { return same(d, e); });
+  });
+  diagnostics_.erase(kept, diagnostics_.end());
+}
+
 void DiagnosticSink::error_without_place(std::string file, std::string message) {
   diagnostics_.push_back({std::move(file), 0, 0, "", std::move(message)});
 }

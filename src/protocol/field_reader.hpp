@@ -29,6 +29,9 @@ class DiagnosticSink {
   bool empty() const { return diagnostics_.empty(); }
   std::size_t count() const { return diagnostics_.size(); }
   std::vector<Diagnostic> take() { return std::move(diagnostics_); }
+  // Drops every diagnostic from `since` on that says what one from `from` to `since` says at the same place:
+  // a sweep's stages are compiled once per value, and a mistake that is not the value's would repeat.
+  void drop_repeats(std::size_t from, std::size_t since);
 
  private:
   std::vector<Diagnostic> diagnostics_;

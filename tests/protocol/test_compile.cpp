@@ -261,12 +261,23 @@ TEST(Compile, NestedSweepsComposeNames) {
   EXPECT_DOUBLE_EQ(plan.stages[2].segment.until.at(0).threshold, 10.0);
 }
 
-TEST(Compile, SweepErrorsAreReportedOnce) {
-  const auto found = problems(protocol_with(R"([
+// Every bad value of a sweep is reported (the first had ended the sweep, though every problem is to be
+// reported); a mistake that is not the value's is reported once, not once per value.
+TEST(Compile, SweepErrorsAreReportedForEveryBadValueAndOnceOtherwise) {
+  auto found = problems(protocol_with(R"([
     {"sweep": "s", "for": "x", "values": ["1 s", "2 s", "3 s"], "stages": [
-      {"kind": "hold", "control": "load", "duration": "$x", "until": "load >= $x"}]}])"));
-  EXPECT_EQ(found.size(), 1u) << all_messages(found);
+      {"kind": "hold", "control": "load", "duration": "$x", "until": "load >= $x", "durration": "1 s"}]}])"));
+  EXPECT_EQ(found.size(), 4u) << all_messages(found);
   EXPECT_TRUE(has_problem(found, "/stages/0/stages/0/until", "expected a force (N), got a time (s)"));
+  EXPECT_TRUE(has_problem(found, "/stages/0/stages/0/until", "(from $x = \"3 s\", value 2 of sweep s)"));
+  EXPECT_TRUE(has_problem(found, "/stages/0/stages/0/durration", "unknown key"));
+
+  found = problems(protocol_with(R"([
+    {"sweep": "s", "for": "m", "values": ["1 kN", "1 mm", "3 kN", "400 kN"], "stages": [
+      {"kind": "hold", "control": "load", "duration": "1 s", "until": "load >= $m"}]}])"));
+  EXPECT_EQ(found.size(), 2u) << all_messages(found);
+  EXPECT_TRUE(has_problem(found, "/stages/0/stages/0/until", "got a length (m)"));
+  EXPECT_TRUE(has_problem(found, "/stages/0/stages/0/until", "stage \"s[3]/hold\" waits for 400 kN, above"));
 }
 
 const char* parametrised_stages = R"([
