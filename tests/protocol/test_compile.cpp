@@ -280,6 +280,23 @@ TEST(Compile, SweepErrorsAreReportedForEveryBadValueAndOnceOtherwise) {
   EXPECT_TRUE(has_problem(found, "/stages/0/stages/0/until", "stage \"s[3]/hold\" waits for 400 kN, above"));
 }
 
+// The cap docs/protocol-format.md states: 100 000 stages once sweeps are expanded, the one beyond refused.
+TEST(Compile, APlanHoldsAtMostOneHundredThousandStages) {
+  const auto nested = [](const std::string& extra) {
+    std::string values;
+    for (int i = 0; i < 400; ++i) values += (i ? ", " : "") + std::string("\"1 s\"");
+    std::string inner;
+    for (int i = 0; i < 250; ++i) inner += (i ? ", " : "") + std::string("\"1 s\"");
+    return protocol_with(R"([{"sweep": "a", "for": "x", "values": [)" + values +
+                         R"(], "stages": [{"sweep": "b", "for": "y", "values": [)" + inner +
+                         R"(], "stages": [{"kind": "hold", "control": "load", "duration": "$y"}]}]})" +
+                         extra + "]");
+  };
+  EXPECT_EQ(compile(nested("")).stages.size(), 100000u);
+  const auto found = problems(nested(R"(, {"kind": "hold", "control": "load", "duration": "1 s"})"));
+  EXPECT_TRUE(has_problem(found, "/stages/1", "the plan has more than 100000 stages")) << all_messages(found);
+}
+
 const char* parametrised_stages = R"([
     {"name": "confine", "kind": "ramp", "control": "position", "rate": "0.1 mm/min", "until": "stress >= $p"},
     {"name": "cycle", "kind": "cycle", "control": "stress", "mean": "$p", "amplitude": "$p", "frequency": "1 Hz",
