@@ -123,7 +123,7 @@ class Compiler {
                                                        (known.empty() ? "none" : known) + ")");
         continue;
       }
-      scope_[name] = {json(text), "set on the command line"};
+      scope_[name] = {json(text), "set on the command line", false, true};
     }
   }
 

@@ -1,6 +1,8 @@
 #include "protocol/field_reader.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <cmath>
 
 namespace pressrig::protocol {
@@ -248,19 +250,25 @@ std::optional<std::uint64_t> FieldReader::count(const std::string& key) {
   std::string note;
   auto resolved = substitute(*value, pointer_of(key), note);
   if (!resolved) return std::nullopt;
-  if (resolved->is_string() && value->is_string() && value->get_ref<const std::string&>().starts_with("$")) {
-    // a parameter given as text ("3600" from --set) is still a count; a count written as text is not
-    try {
-      std::size_t used = 0;
-      const auto& text = resolved->get_ref<const std::string&>();
-      const long long parsed = std::stoll(text, &used);
-      if (used == text.size()) resolved = json(parsed);
-    } catch (const std::exception&) {
-      // reported below as not an integer
-    }
+  // Counts are JSON integers. A --set value is text by nature, so one of digits only is a count
+  // (--set cycles=3600); a string in the file is not ("3600", "$n" with "n": "3600"), nor text with a space
+  // or a sign (stoll had taken " 3600" and "+3600").
+  const auto& written = value->is_string() ? value->get_ref<const std::string&>() : std::string();
+  const auto binding = written.starts_with("$") ? scope_.find(written.substr(1)) : scope_.end();
+  const bool set_as_text = binding != scope_.end() && binding->second.from_command_line;
+  if (resolved->is_string() && set_as_text) {
+    const auto& text = resolved->get_ref<const std::string&>();
+    long long parsed = 0;
+    const auto [end, problem] = std::from_chars(text.data(), text.data() + text.size(), parsed);
+    if (!text.empty() && std::isdigit(static_cast<unsigned char>(text.front())) && problem == std::errc{} &&
+        end == text.data() + text.size())
+      resolved = json(parsed);
   }
   if (!resolved->is_number_integer() || resolved->get<long long>() <= 0) {
-    error(key, "expected a positive whole number, got " + quoted(*resolved) + note);
+    const std::string hint = !resolved->is_string() ? ""
+                             : set_as_text          ? "; a count given with --set is digits only"
+                                                    : "; a count is a JSON integer (3600, not \"3600\")";
+    error(key, "expected a positive whole number, got " + quoted(*resolved) + note + hint);
     return std::nullopt;
   }
   return resolved->get<std::uint64_t>();

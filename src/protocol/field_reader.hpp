@@ -42,6 +42,7 @@ struct Binding {
   nlohmann::json value;  // a string (usually a quantity) or a number
   std::string origin;    // for messages: "parameter confining", "--set confining", "sweep ladder"
   bool of_a_sweep = false;  // a sweep's variable, not a parameter
+  bool from_command_line = false;  // a --set value: text by nature
 };
 using Scope = std::map<std::string, Binding>;
 

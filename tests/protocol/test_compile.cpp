@@ -634,6 +634,32 @@ TEST(Compile, ACountWrittenAsTextIsRefused) {
       << all_messages(found);
 }
 
+// A string parameter ("n": "3600") had passed for a count through "$n", and a --set value with a space or a
+// sign (" 3600", "+3600") too: counts are JSON integers. Only a --set value, text by nature, may give one, as
+// digits only.
+TEST(Compile, OnlyASetValueOfDigitsIsACountGivenAsText) {
+  const auto with_count = [](const std::string& parameter) {
+    return protocol_with(R"([
+    {"kind": "cycle", "control": "load", "mean": "1 kN", "amplitude": "0.1 kN", "frequency": "1 Hz",
+     "count": "$n"}])",
+                         R"("parameters": {"n": )" + parameter + "},");
+  };
+  auto found = problems(with_count(R"("3600")"));
+  EXPECT_TRUE(has_problem(found, "/stages/0/count",
+                          "expected a positive whole number, got \"3600\" (from $n = \"3600\", parameter of "
+                          "test.json); a count is a JSON integer (3600, not \"3600\")"))
+      << all_messages(found);
+  LoadOptions options;
+  options.parameters["n"] = "3600";
+  EXPECT_EQ(compile(with_count("10"), options).stages[0].segment.cycles, 3600u);
+  for (const char* set : {" 3600", "3600 ", "+3600", "36 00", "-5", "0x10", ""}) {
+    options.parameters["n"] = set;
+    found = problems(with_count("10"), options);
+    EXPECT_TRUE(has_problem(found, "/stages/0/count", "; a count given with --set is digits only"))
+        << "--set n=\"" << set << "\": " << all_messages(found);
+  }
+}
+
 // A press's segment holds at most 16 end conditions (the wire format's QUEUE): validate refuses more, with
 // the place, where before only the run did, at the press, with no place.
 TEST(Compile, AStageWithMoreEndConditionsThanAPressHoldsIsRefused) {
