@@ -101,7 +101,11 @@ std::string character_at(std::string_view text) {
     return name;
   }
   std::snprintf(name, sizeof name, " (U+%04X)", code);
-  return "'" + std::string(text.substr(0, length)) + "'" + name;
+  std::string shown(1, '\'');  // appended piece by piece: GCC 12 warns falsely (-Wrestrict) on a + chain here
+  shown.append(text.substr(0, length));
+  shown += '\'';
+  shown += name;
+  return shown;
 }
 
 [[noreturn]] void fail(std::string_view text, const std::string& what) {
