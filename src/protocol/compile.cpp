@@ -408,7 +408,10 @@ class Compiler {
   const Scope no_scope_;
   StagePlan plan_;
   Acquisition default_acquisition_;
-  FrameState state_{std::nullopt, 0.0, 0.0};  // the sample starts unloaded, at zero strain
+  // The sample starts unloaded, at zero strain and so at position 0, the zero the stroke limits and the
+  // engine's supervision measure from (a position ramp at -60 mm/min for 20 s under a 10 mm stroke went
+  // unchecked until the supervisor tripped it 10 s in).
+  FrameState state_{0.0, 0.0, 0.0};
   double peak_load_ = 0.0;
   std::set<std::string> stage_names_;
 };

@@ -80,6 +80,10 @@ const MalformedCase malformed_cases[] = {
     // a load ramp that only its duration ends, from a load the plan knows, ran into tension until 2026-12-25
     {"ramp-duration-into-tension", 12, 91, "/stages/2/duration",
      "the setpoint at the end of the ramp -973.2 N is a tensile load"},
+    // the first stage starts at position 0, which the stroke limits measure from: this ramp ran 10 s into the
+    // run before the supervisor tripped it, until 2026-12-25
+    {"ramp-duration-beyond-stroke", 8, 95, "/stages/0/duration",
+     "the setpoint at the end of the ramp -20 mm is beyond the limit max stroke 10 mm"},
     {"condition-tensile-load", 15, 91, "/stages/4/until", "waits for -1 kN, a tensile load"},
     // a misspelt override left the base's step strain in force without a word until 2026-12-25
     {"extends-misspelt-parameter", 4, 59, "/parameters/step_strian",
