@@ -166,8 +166,9 @@ class Compiler {
     const Member* name = member("name");
     if (!name) {
       sink_.error(chain_.front(), "", "missing required key \"name\"");
-    } else if (!name->value->is_string() || name->value->get<std::string>().empty()) {
-      sink_.error(*name->file, "/name", "expected a non-empty string, got " + quoted(*name->value));
+    } else if (!name->value->is_string() ||
+               name->value->get<std::string>().find_first_not_of(" \t") == std::string::npos) {
+      sink_.error(*name->file, "/name", "expected a non-blank string, got " + quoted(*name->value));
     } else if (const std::string bad = control_character_problem(name->value->get<std::string>());
                !bad.empty()) {
       sink_.error(*name->file, "/name", bad);

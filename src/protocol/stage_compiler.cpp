@@ -112,8 +112,9 @@ class StageBuilder {
     const TextLocation where = reader_.file().locator.find(reader_.pointer());
     stage_.source_place = place(reader_.file().path, where.line, where.column);
     const auto own_name = reader_.text("name");
-    if (own_name && (own_name->empty() || own_name->find('/') != std::string::npos)) {
-      reader_.error("name", "a stage name must be non-empty and without '/' (sweeps use it to build names)");
+    if (own_name && (own_name->find_first_not_of(" \t") == std::string::npos ||
+                     own_name->find('/') != std::string::npos)) {
+      reader_.error("name", "a stage name must be non-blank and without '/' (sweeps use it to build names)");
     }
     stage_.name = name_prefix + own_name.value_or(kind_name);
 

@@ -85,6 +85,9 @@ const MalformedCase malformed_cases[] = {
     {"ramp-duration-beyond-stroke", 8, 95, "/stages/0/duration",
      "the setpoint at the end of the ramp -20 mm is beyond the limit max stroke 10 mm"},
     {"condition-tensile-load", 15, 91, "/stages/4/until", "waits for -1 kN, a tensile load"},
+    // a name of spaces was taken until 2026-12-25: a stage that reads as nameless in every message
+    {"stage-name-blank", 8, 14, "/stages/0/name", "a stage name must be non-blank"},
+    {"protocol-name-blank", 3, 11, "/name", "expected a non-blank string, got \"  \""},
     // a misspelt override left the base's step strain in force without a word until 2026-12-25
     {"extends-misspelt-parameter", 4, 59, "/parameters/step_strian",
      "parameter \"step_strian\" is not used: nothing in the protocol refers to $step_strian"},
