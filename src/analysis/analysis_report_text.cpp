@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ostream>
@@ -133,18 +134,25 @@ void write_text_report(std::ostream& out, const RunAnalysis& analysis, const Sam
   out << "  sample: fill height " << value(sample.height * 1e3) << " mm, cup diameter "
       << value(sample.cup_diameter * 1e3) << " mm, mass " << value(sample.mass) << " kg, grain density "
       << value(sample.density) << " kg/m^3\n";
+  const std::size_t headline = std::min(analysis.headline_notes, analysis.notes.size());
+  if (headline > 0) {  // before the figures they qualify, not after them
+    out << "\nRead first\n";
+    for (std::size_t i = 0; i < headline; ++i) out << "  " << analysis.notes[i] << "\n";
+  }
   if (analysis.empty()) {
     // A run cut short can plan such stages and record none of them: the notes name those.
     out << "Nothing to analyse: no relaxation hold (strain hold after a strain step), cycle stage or release "
            "with samples in this run"
-        << (analysis.notes.empty() ? ".\n" : "; see the notes below.\n");
+        << (analysis.notes.size() > headline ? "; see the notes below.\n"
+            : headline > 0                   ? "; see above.\n"
+                                             : ".\n");
   }
   write_relaxations(out, analysis);
   write_compactions(out, analysis);
   write_releases(out, analysis);
-  if (!analysis.notes.empty()) {
+  if (analysis.notes.size() > headline) {
     out << "\nNotes\n";
-    for (const std::string& note : analysis.notes) out << "  " << note << "\n";
+    for (std::size_t i = headline; i < analysis.notes.size(); ++i) out << "  " << analysis.notes[i] << "\n";
   }
 }
 

@@ -159,6 +159,11 @@ CompactionResult analyze_cycles(const RunInput& in, const StageRow& row, const S
   }
   const double origin =
       std::isfinite(row.start_time) && row.start_time <= time.front() ? row.start_time : time.front();
+  if (in.events_lost && !std::isfinite(row.start_time))
+    notes.push_back(stage_label(row) +
+                    ": its stage_start is not among the events the damaged file kept: t = 0 is its first "
+                    "sample's time, " +
+                    four_digits(time.front()) + " s");
   result.duration = time.back() - origin;
   double window = 1.0 / row.frequency;
   if (!(window > 0.0) || !std::isfinite(window)) {
@@ -197,6 +202,22 @@ double mean_height_of_last(const RunInput& in, const SampleRange& range, std::si
   return height_from_strain(sum / static_cast<double>(finite), in.sample.height);
 }
 
+bool boundaries_known(const StageRow& step, const StageRow& hold) {
+  return std::isfinite(step.start_time) && std::isfinite(hold.start_time);
+}
+
+// Fitted from the sample tags alone, the hold of a damaged smoke run read Ds(0) 0.6424 instead of 0.6451 MPa
+// and A 0.9702 instead of 0.966, with nothing to tell the reader which one the file's run had.
+std::string lost_boundary_text(const StageRow& step, const StageRow& hold) {
+  const std::string missing = !std::isfinite(hold.start_time) && !std::isfinite(step.start_time)
+                                  ? "the step's and the hold's stage_start"
+                              : std::isfinite(hold.start_time) ? "the step's stage_start"
+                                                               : "the hold's stage_start";
+  return missing +
+         " (the end of the step, its t = 0 and Ds(0), and the step's duration) are not among the events the "
+         "damaged file kept";
+}
+
 }  // namespace
 
 RelaxationSeries relaxation_series(std::span<const double> time, std::span<const double> stress,
@@ -215,8 +236,8 @@ RunAnalysis analyze_run(const RunInput& in, const AnalysisOptions& options) {
   RunAnalysis analysis;
   const std::size_t n =
       std::min({in.time.size(), in.load.size(), in.stress.size(), in.strain.size(), in.stage.size()});
-  const RunInput input{in.sample,          in.stages,          in.time.first(n), in.load.first(n),
-                       in.stress.first(n), in.strain.first(n), in.stage.first(n)};
+  const RunInput input{in.sample,          in.stages,          in.time.first(n),  in.load.first(n),
+                       in.stress.first(n), in.strain.first(n), in.stage.first(n), in.events_lost};
   const auto ranges = stage_ranges(input.stage, n);
   auto range_of = [&ranges](const StageRow& row) -> const SampleRange* {
     const auto it = ranges.find(row.index);
@@ -230,6 +251,9 @@ RunAnalysis analyze_run(const RunInput& in, const AnalysisOptions& options) {
     const SampleRange* hold = range_of(rows[i]);
     if (step == nullptr || hold == nullptr) {
       analysis.notes.push_back(stage_label(rows[i]) + ": relaxation hold without samples (run ended early?)");
+    } else if (input.events_lost && !boundaries_known(rows[i - 1], rows[i])) {
+      analysis.notes.push_back(stage_label(rows[i]) +
+                               ": not fitted: " + lost_boundary_text(rows[i - 1], rows[i]));
     } else if (step->first == 0) {
       analysis.notes.push_back(stage_label(rows[i]) + ": no sample before the step, so no baseline stress");
     } else {

@@ -12,6 +12,8 @@
 //     when the hold has none there or its start is unknown); the fit starts at t = the step's duration
 //     (start_time to start_time; from the baseline sample when the step's start is unknown).
 //   cycle stage: any "cycle" stage; t = 0 at its start_time (the first sample's time when unknown).
+//   With events_lost, a relaxation hold whose step or hold has no start_time is not fitted (a note says
+//   so): its t = 0, Ds(0) and step duration all come from those boundaries.
 //   release: after a cycle stage (and before the next one), the first "load"/"stress"/"position" stage whose
 //     last sample's |load| is below release_load_fraction of the cycle stage's peak load. Its final height is
 //     taken at the end of the last directly following stage that stays below that load (a settle hold at
@@ -54,6 +56,10 @@ struct RunInput {
   std::vector<StageRow> stages;
   std::span<const double> time, load, stress, strain;
   std::span<const std::uint32_t> stage;
+  // The file lost the end of its /events (a damaged file: rows of zeros): a stage without a start_time may
+  // have had one there, so a figure that needs a stage boundary cannot be told from one taken at the wrong
+  // place.
+  bool events_lost = false;
 };
 
 struct AnalysisOptions {
@@ -114,6 +120,8 @@ struct RunAnalysis {
   std::vector<CompactionResult> compactions;
   std::vector<ReleaseResult> releases;
   std::vector<std::string> notes;  // stages recognised but skipped, and why
+  // How many of the first notes concern the whole file (damage, an early end): read before any figure.
+  std::size_t headline_notes = 0;
   bool empty() const { return relaxations.empty() && compactions.empty() && releases.empty(); }
 };
 

@@ -7,6 +7,8 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "analysis/analysis_report.hpp"
 #include "analysis/run_analysis.hpp"
@@ -105,6 +107,48 @@ std::string early_end_note(const record::RunFile& file) {
          ": that stage's figures cover only what was recorded of it";
 }
 
+// Unwritten rows are normal in a file still being written (or cut by a crash); in a finished one they are
+// damage.
+bool finished(const record::RunFile& file) {
+  return file.attribute("end_status") != record::layout::running_status;
+}
+
+bool events_lost(const record::RunFile& file) {
+  return finished(file) && file.unwritten_events() > 0;
+}
+
+// A finished file whose datasets hold rows past the valid table (one NaN time, a column cut short) was
+// damaged: the figures cover only the rows before them, and until 2026-12-25 nothing here said so.
+std::string damaged_rows_note(const record::RunFile& file) {
+  if (!finished(file) || file.unwritten_rows() == 0) return "";
+  const record::SampleColumns& columns = file.samples();
+  char time[32];
+  std::snprintf(time, sizeof time, "%.6g", columns.time.empty() ? 0.0 : columns.time.back());
+  return "the file is DAMAGED: its sample datasets hold " + std::to_string(file.unwritten_rows()) +
+         " rows after the last valid sample (frame time " + time +
+         " s); the figures below cover only the samples before them (`pressrig inspect`)";
+}
+
+// The stage spans, t = 0 of a relaxation and of a cycle stage, come from the stage_start events: a file
+// extended by `truncate -s` reads its lost events as zeros, and the fits from the sample tags alone differ
+// from the intact file's with no word of it (until 2026-12-25).
+std::string lost_events_note(const record::RunFile& file) {
+  if (!events_lost(file)) return "";
+  return "the file is DAMAGED: /events holds " + std::to_string(file.unwritten_events()) +
+         " rows without a kind after its last event (" + std::to_string(file.events().size()) +
+         " read): the stage boundaries they held are unknown, so a relaxation hold whose step's or hold's "
+         "stage_start is lost is not fitted, and a cycle stage whose stage_start is lost takes t = 0 at its "
+         "first sample (`pressrig inspect`)";
+}
+
+// What a reader must know before any figure, in the order to read it.
+std::vector<std::string> file_notes(const record::RunFile& file) {
+  std::vector<std::string> notes;
+  for (std::string note : {damaged_rows_note(file), lost_events_note(file), early_end_note(file)})
+    if (!note.empty()) notes.push_back(std::move(note));
+  return notes;
+}
+
 }  // namespace
 
 int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
@@ -163,20 +207,12 @@ int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
     input.strain = columns.strain;
     input.stage = columns.stage;
 
+    input.events_lost = events_lost(*file);
+
     analysis::RunAnalysis result = analysis::analyze_run(input);
-    if (const std::string note = early_end_note(*file); !note.empty())
-      result.notes.insert(result.notes.begin(), note);
-    // A finished file whose datasets hold rows past the valid table (one NaN time, a column cut short) was
-    // damaged: the figures cover only the rows before them, and until 2026-12-25 nothing here said so.
-    if (file->attribute("end_status") != record::layout::running_status && file->unwritten_rows() > 0) {
-      char time[32];
-      std::snprintf(time, sizeof time, "%.6g", columns.time.empty() ? 0.0 : columns.time.back());
-      result.notes.insert(
-          result.notes.begin(),
-          "the file is DAMAGED: its sample datasets hold " + std::to_string(file->unwritten_rows()) +
-              " rows after the last valid sample (frame time " + time +
-              " s); the figures below cover only the samples before them (`pressrig inspect`)");
-    }
+    const std::vector<std::string> headline = file_notes(*file);
+    result.notes.insert(result.notes.begin(), headline.begin(), headline.end());
+    result.headline_notes = headline.size();
     if (options.json) {
       out << analysis::to_json(result, input.sample, options.path)
                  .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "analysis/analysis_report.hpp"
 #include "analysis/relaxation_fit.hpp"
@@ -223,6 +224,62 @@ TEST_F(AnalyzeCommand, ADamagedFileSaysItsFiguresCoverOnlyTheRowsBeforeTheDamage
   EXPECT_NE(note.find("the file is DAMAGED: its sample datasets hold 10 rows after the last valid sample"),
             std::string::npos)
       << note;
+}
+
+// Overwrites every row of /events with zero bytes, as a file cut short and extended again by `truncate -s`
+// reads where its events had been.
+void zero_events(const std::string& path) {
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const hid_t events = H5Dopen2(file, "/events", H5P_DEFAULT);
+  ASSERT_GE(events, 0);
+  const hid_t space = H5Dget_space(events);
+  hsize_t rows = 0;
+  H5Sget_simple_extent_dims(space, &rows, nullptr);
+  ASSERT_GT(rows, 0u);
+  const hid_t type = H5Dget_type(events);
+  const std::vector<unsigned char> zeros(rows * H5Tget_size(type), 0);
+  EXPECT_GE(H5Dwrite(events, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, zeros.data()), 0);
+  H5Tclose(type);
+  H5Sclose(space);
+  H5Dclose(events);
+  H5Fclose(file);
+}
+
+// A finished file whose events read as zeros (the recovery `truncate -s` that inspect recommends) had its
+// stage boundaries taken from the sample tags with no word of it: the relaxation's Ds(0) and t = 0 moved, and
+// the fits were shown as if whole. They need those boundaries and are refused; what needs none is kept.
+TEST_F(AnalyzeCommand, AFileThatLostItsEventsRefusesTheFitsThatNeedStageBoundaries) {
+  write_run(path("lost-events.h5"), true);
+  ASSERT_EQ(run({path("lost-events.h5"), "--json"}), exit_ok) << err_.str();
+  ASSERT_EQ(nlohmann::json::parse(out_.str())["relaxations"].size(), 1u);  // intact: fitted
+  zero_events(path("lost-events.h5"));
+
+  ASSERT_EQ(run({path("lost-events.h5"), "--json"}), exit_ok) << err_.str();
+  const nlohmann::json json = nlohmann::json::parse(out_.str());
+  ASSERT_GE(json["notes"].size(), 3u);
+  EXPECT_NE(json["notes"][0].get<std::string>().find(
+                "the file is DAMAGED: /events holds 1 rows without a kind after its last event (0 read): the "
+                "stage boundaries they held are unknown"),
+            std::string::npos)
+      << json["notes"];
+  EXPECT_TRUE(json["relaxations"].empty());
+  const std::string notes = json["notes"].dump();
+  EXPECT_NE(notes.find("stage 4 (relax): not fitted: the step's and the hold's stage_start"),
+            std::string::npos)
+      << notes;
+  ASSERT_EQ(json["compactions"].size(), 1u);
+  EXPECT_NE(notes.find("stage 1 (oscillate): its stage_start is not among the events the damaged file kept: "
+                       "t = 0 is its first sample's time"),
+            std::string::npos)
+      << notes;
+  EXPECT_EQ(json["releases"].size(), 1u);  // from the samples alone
+
+  ASSERT_EQ(run({path("lost-events.h5")}), exit_ok) << err_.str();
+  const std::string text = out_.str();
+  const auto read_first = text.find("Read first\n  the file is DAMAGED: /events");
+  ASSERT_NE(read_first, std::string::npos) << text;
+  EXPECT_LT(read_first, text.find("Cycle stages")) << "before the figures it qualifies:\n" << text;
 }
 
 TEST_F(AnalyzeCommand, NothingToAnalyseIsNotAnError) {
