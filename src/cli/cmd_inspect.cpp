@@ -32,7 +32,8 @@ constexpr const char* usage_text =
     "  --json   print the same as one JSON object\n"
     "  --help   print this help\n"
     "exit codes: 0 summarised (an interrupted run too, said on stderr), 5 not a readable or not a pressrig\n"
-    "run file (damaged, truncated, foreign), 64 bad arguments, 1 internal error\n";
+    "run file (damaged, truncated, foreign; a DAMAGED run file that still opens is summarised all the same,\n"
+    "and said so on stderr), 64 bad arguments, 1 internal error\n";
 
 struct InspectOptions {
   std::string path;
@@ -89,8 +90,8 @@ std::vector<BaseFile> bases_of(const record::RunFile& run) {
 }
 
 // Rows or events past the valid table in a file whose run finished: the file was damaged, or cut and extended
-// again (`truncate -s`), and what the summary below counts is what was before it.
-std::string damage_note(const record::RunFile& run, const record::RunSummary& summary) {
+// again (`truncate -s`), and what the summary below counts is what was before it. "" for an intact file.
+std::string damage_held(const record::RunFile& run, const record::RunSummary& summary) {
   if (summary.interrupted || (run.unwritten_rows() == 0 && run.unwritten_events() == 0)) return "";
   std::string held;
   if (run.unwritten_rows())
@@ -99,6 +100,12 @@ std::string damage_note(const record::RunFile& run, const record::RunSummary& su
   if (run.unwritten_events())
     held += std::string(held.empty() ? "" : ", and ") + "/events holds " +
             std::to_string(run.unwritten_events()) + " rows without a kind after its last event";
+  return held;
+}
+
+std::string damage_note(const record::RunFile& run, const record::RunSummary& summary) {
+  const std::string held = damage_held(run, summary);
+  if (held.empty()) return "";
   // a failed run may have kept, as the evidence of its failure, a sample the frame sent without a valid time
   const std::string cause =
       summary.end_status == "failed"
@@ -271,6 +278,12 @@ int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
       err << "pressrig inspect: '" << options.path << "' is still being recorded\n";
     else if (summary.interrupted)
       err << "pressrig inspect: '" << options.path << "' is an interrupted run\n";
+    // Summarised, but not whole: a script that checks the exit code must not take it for an intact run.
+    if (const std::string held = damage_held(run, summary); !held.empty()) {
+      err << "pressrig inspect: '" << options.path << "' is DAMAGED: " << held
+          << "; the summary is of what comes before them\n";
+      return exit_io_error;
+    }
     return exit_ok;
   } catch (const record::RecorderError& error) {
     err << "pressrig inspect: " << error.what() << "\n";
