@@ -6,6 +6,7 @@
 #include <new>
 #include <optional>
 #include <ostream>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "record/file_layout.hpp"
 #include "record/h5_read.hpp"
 #include "record/run_file.hpp"
+#include "record/run_summary.hpp"
 #include "record/writer_lock.hpp"
 
 namespace pressrig::cli {
@@ -75,23 +77,60 @@ analysis::StageRow stage_row(const record::PlanRow& row) {
           row.mean,  row.amplitude, row.frequency, analysis::not_available};
 }
 
+std::string frame_time(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", seconds);
+  return text;
+}
+
+std::string stage_text(const record::RunFile& file, std::uint32_t stage) {
+  const auto row = std::find_if(file.plan().begin(), file.plan().end(),
+                                [stage](const record::PlanRow& r) { return r.index == stage; });
+  if (row == file.plan().end()) return "";
+  return "stage " + std::to_string(stage) + (row->name.empty() ? "" : " (" + row->name + ")");
+}
+
+// The samples analysed: those up to the event that ended the protocol. A frame that held on its watchdog
+// streamed 10 s of its hold tagged with the cycle stage it held in (1296 samples of a 500-sample stage),
+// and the cycles were averaged and fitted across the hold.
+std::size_t analysed_samples(const record::RunFile& file, const std::optional<record::EventRow>& ending) {
+  const std::vector<double>& time = file.samples().time;
+  if (!ending) return time.size();
+  return static_cast<std::size_t>(std::upper_bound(time.begin(), time.end(), ending->time) - time.begin());
+}
+
+// Where the analysed samples end: the protocol's ending, in the stage it fell in, and what the file holds of
+// the plan's stages after it. "" when the cut leaves out none of them.
+std::string ending_text(const record::RunFile& file, const record::EventRow& ending, std::size_t analysed) {
+  const record::SampleColumns& samples = file.samples();
+  std::size_t left_out = 0;
+  for (std::size_t i = analysed; i < samples.size(); ++i)
+    if (!stage_text(file, samples.stage[i]).empty()) ++left_out;
+  if (left_out == 0 || analysed == 0) return "";
+  const std::uint32_t stage = samples.stage[analysed - 1];
+  const auto first = std::find(samples.stage.begin(), samples.stage.end(), stage) - samples.stage.begin();
+  const std::string message =
+      ending.message == file.attribute("end_message") ? "" : " (" + ending.message + ")";
+  return "its protocol was ended by " + ending.kind + message + " at frame time " + frame_time(ending.time) +
+         " s in " + stage_text(file, stage) + ": that stage's figures cover " +
+         frame_time(samples.time[static_cast<std::size_t>(first)]) + " .. " + frame_time(ending.time) +
+         " s, and the " + std::to_string(left_out) +
+         " samples of the plan's stages recorded after it (before the safe ending began) are left out";
+}
+
 // What a reader of the figures must know first when the run did not complete: the stage it ended in was cut
 // short, and any stage after it has no figures.
-std::string early_end_note(const record::RunFile& file) {
+std::string early_end_note(const record::RunFile& file, const std::optional<record::EventRow>& ending,
+                           std::size_t analysed) {
   const std::string status = file.attribute("end_status");
   if (status == record::to_string(record::EndStatus::completed)) return "";
   const record::SampleColumns& samples = file.samples();
   // The last stage of the plan with samples (those after it may carry the safe ending's tag).
   std::string where = "before its first sample";
   for (std::size_t i = samples.size(); i-- > 0;) {
-    const std::uint32_t stage = samples.stage[i];
-    const auto row = std::find_if(file.plan().begin(), file.plan().end(),
-                                  [stage](const record::PlanRow& r) { return r.index == stage; });
-    if (row == file.plan().end()) continue;
-    char time[32];
-    std::snprintf(time, sizeof time, "%.6g", samples.time[i]);
-    where = "in stage " + std::to_string(stage) + (row->name.empty() ? "" : " (" + row->name + ")") +
-            ", its last sample at frame time " + time + " s";
+    const std::string stage = stage_text(file, samples.stage[i]);
+    if (stage.empty()) continue;
+    where = "in " + stage + ", its last sample at frame time " + frame_time(samples.time[i]) + " s";
     break;
   }
   if (status == record::layout::running_status)
@@ -103,8 +142,10 @@ std::string early_end_note(const record::RunFile& file) {
                       "the file was never finished (INTERRUPTED: the recorder was killed); it ends ")) +
            where + ", so that stage's figures cover only what reached the disk";
   const std::string message = file.attribute("end_message");
-  return "the run ended " + status + (message.empty() ? "" : " (" + message + ")") + " " + where +
-         ": that stage's figures cover only what was recorded of it";
+  const std::string ended = "the run ended " + status + (message.empty() ? "" : " (" + message + ")");
+  if (ending)
+    if (const std::string cut = ending_text(file, *ending, analysed); !cut.empty()) return ended + ": " + cut;
+  return ended + " " + where + ": that stage's figures cover only what was recorded of it";
 }
 
 // Unwritten rows are normal in a file still being written (or cut by a crash); in a finished one they are
@@ -142,9 +183,11 @@ std::string lost_events_note(const record::RunFile& file) {
 }
 
 // What a reader must know before any figure, in the order to read it.
-std::vector<std::string> file_notes(const record::RunFile& file) {
+std::vector<std::string> file_notes(const record::RunFile& file,
+                                    const std::optional<record::EventRow>& ending, std::size_t analysed) {
   std::vector<std::string> notes;
-  for (std::string note : {damaged_rows_note(file), lost_events_note(file), early_end_note(file)})
+  for (std::string note :
+       {damaged_rows_note(file), lost_events_note(file), early_end_note(file, ending, analysed)})
     if (!note.empty()) notes.push_back(std::move(note));
   return notes;
 }
@@ -201,16 +244,18 @@ int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
         if (static_cast<std::int64_t>(row.index) == event.stage) row.start_time = event.time;
       }
     }
-    input.time = columns.time;
-    input.load = columns.load;
-    input.stress = columns.stress;
-    input.strain = columns.strain;
-    input.stage = columns.stage;
+    const std::optional<record::EventRow> ending = record::protocol_ending(*file);
+    const std::size_t analysed = analysed_samples(*file, ending);
+    input.time = std::span(columns.time).first(analysed);
+    input.load = std::span(columns.load).first(analysed);
+    input.stress = std::span(columns.stress).first(analysed);
+    input.strain = std::span(columns.strain).first(analysed);
+    input.stage = std::span(columns.stage).first(analysed);
 
     input.events_lost = events_lost(*file);
 
     analysis::RunAnalysis result = analysis::analyze_run(input);
-    const std::vector<std::string> headline = file_notes(*file);
+    const std::vector<std::string> headline = file_notes(*file, ending, analysed);
     result.notes.insert(result.notes.begin(), headline.begin(), headline.end());
     result.headline_notes = headline.size();
     if (options.json) {

@@ -115,6 +115,15 @@ std::string damage_note(const record::RunFile& run, const record::RunSummary& su
   return "DAMAGED: " + held + ": " + cause + ". What is shown is what comes before them";
 }
 
+// A stage the protocol's end fell in holds samples past it, until the stop reached the frame (a frame that
+// held on its watchdog streamed 10 s of its hold, tagged with the cycle stage it had held in).
+std::string after_ending_text(const record::StageSummary& stage, const record::RunSummary& summary) {
+  if (stage.samples_after_ending == 0 || !summary.ending) return "";
+  return "; ended by " + summary.ending->kind + " at " + number(summary.ending->time, "s") + ": " +
+         std::to_string(stage.samples - stage.samples_after_ending) + " samples to then, " +
+         std::to_string(stage.samples_after_ending) + " after it, before the safe ending began";
+}
+
 void print_text(const record::RunFile& run, const record::RunSummary& summary, bool being_recorded,
                 std::ostream& out) {
   const auto attribute = [&run](const char* name) { return run.attribute(name); };
@@ -177,11 +186,12 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, b
 
   out << "stages          " << run.plan().size() << " planned, " << summary.stages.size() << " with samples\n";
   for (const auto& stage : summary.stages)
-    out << "  [" << stage.stage << "] " << (stage.stage == run.plan().size() ? "(safe ending: the engine's unload)"
-                                                                      : stage.name.empty() ? "(not in plan)"
-                                                                                           : stage.name) << ": "
-        << stage.samples << " samples, " << number(stage.first_time, "s") << " .. " << number(stage.last_time, "s")
-        << "\n";
+    out << "  [" << stage.stage << "] "
+        << (stage.stage == run.plan().size() ? "(safe ending: the engine's unload)"
+            : stage.name.empty()             ? "(not in plan)"
+                                             : stage.name)
+        << ": " << stage.samples << " samples, " << number(stage.first_time, "s") << " .. "
+        << number(stage.last_time, "s") << after_ending_text(stage, summary) << "\n";
 
   out << "events          " << run.events().size() << "\n";
   for (const auto& event : run.events()) {
@@ -237,8 +247,15 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
          {"safe_ending", stage.stage == run.plan().size()},  // the engine's unload, no stage of the plan
          {"samples", stage.samples},
          {"first_time", stage.first_time},
-         {"last_time", stage.last_time}});
+         {"last_time", stage.last_time},
+         {"samples_after_ending", stage.samples_after_ending}});
   report["stages"] = stages;
+  report["protocol_ending"] = nullptr;
+  if (summary.ending)
+    report["protocol_ending"] = {{"time", summary.ending->time},
+                                 {"kind", summary.ending->kind},
+                                 {"stage", summary.ending->stage},
+                                 {"message", summary.ending->message}};
   json events = json::array();
   for (const auto& event : run.events())
     events.push_back({{"time", event.time}, {"kind", event.kind}, {"stage", event.stage}, {"message", event.message}});

@@ -62,7 +62,8 @@ protocol::PlannedStage stage(std::uint32_t index, const char* name, protocol::St
 
 // Cycles at 0.5 MPa, a release to zero, then a 0.18 s strain step and a log-spaced relaxation hold.
 void write_run(const std::string& file, bool with_analysable_stages,
-               record::EndStatus end = record::EndStatus::completed, const std::string& end_message = "") {
+               record::EndStatus end = record::EndStatus::completed, const std::string& end_message = "",
+               const std::vector<record::RunEvent>& more_events = {}) {
   using protocol::StageControl;
   using protocol::StageKind;
   protocol::StagePlan plan;
@@ -119,6 +120,7 @@ void write_run(const std::string& file, bool with_analysable_stages,
       add(4, step_end + t - clock, 0.2e6 * analysis::relaxation_model(t, 0.9, 0.09, 2e-3, 1.4), 0.01176);
     }
   }
+  for (const record::RunEvent& event : more_events) recorder->add_event(event);
   std::string error;
   ASSERT_TRUE(recorder->finish(end, end_message, error)) << error;
 }
@@ -192,6 +194,34 @@ TEST_F(AnalyzeCommand, ARunThatEndedEarlySaysSoFirst) {
       std::string::npos)
       << note;
   EXPECT_EQ(json["relaxations"].size(), 1u);  // what was recorded is still analysed
+}
+
+// A wire frame that held on its watchdog (the host paused) streamed its hold, tagged with the cycle stage it
+// held in, until the stop reached it: the cycles were averaged and fitted across the hold, with a note that
+// they "cover only what was recorded". The analysis of a stage stops at the event that ended the protocol,
+// not at the driver's own notes (a link resumed).
+TEST_F(AnalyzeCommand, AStageIsAnalysedOnlyUpToTheEventThatEndedTheProtocol) {
+  const std::string watchdog = "the frame reported watchdog: no line from the host for 2 s: holding";
+  write_run(path("held.h5"), true, record::EndStatus::failed, watchdog,
+            {{20.0, record::EventKind::press_event, 1, "press: link resumed after 0.05 s"},
+             {55.0, record::EventKind::press_event, 1, watchdog}});
+  ASSERT_EQ(run({path("held.h5"), "--json"}), exit_ok) << err_.str();
+  const nlohmann::json json = nlohmann::json::parse(out_.str());
+  ASSERT_EQ(json["compactions"].size(), 1u);
+  EXPECT_NEAR(json["compactions"][0]["duration_s"].get<double>(), 50.0, 0.03);  // 5 s .. 55 s, not 100 s
+  ASSERT_FALSE(json["notes"].empty());
+  const std::string note = json["notes"][0];
+  EXPECT_NE(note.find("the run ended failed (" + watchdog +
+                      "): its protocol was ended by press_event at frame "
+                      "time 55 s in stage 1 (oscillate): that stage's figures cover 5.02 .. 55 s, and the"),
+            std::string::npos)
+      << note;
+  EXPECT_NE(
+      note.find("samples of the plan's stages recorded after it (before the safe ending began) are left out"),
+      std::string::npos)
+      << note;
+  EXPECT_TRUE(json["relaxations"].empty());  // the hold came after the end: the frame ran on into it
+  EXPECT_TRUE(json["releases"].empty());
 }
 
 // A finished file with rows past its valid table (here one time of the hold made NaN, as a damaged block

@@ -201,6 +201,36 @@ TEST(InspectCommand, ADamagedFileIsSummarisedButExitsWithIoErrorSayingWhy) {
   EXPECT_NE(json.err.find("is DAMAGED"), std::string::npos) << json.err;
 }
 
+// A frame that held on its watchdog streamed its hold tagged with the stage it held in: inspect showed them
+// all as that stage's samples. The stage's line says how many came after the event that ended the protocol
+// (not after a note of the driver's own, a link resumed).
+TEST(InspectCommand, AStageSaysHowManySamplesCameAfterTheEventThatEndedTheProtocol) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("held.h5");
+  const std::string watchdog = "the frame reported watchdog: no line from the host for 2 s: holding";
+  auto recorder =
+      record::RunRecorder::create(path, record::testing::compaction_plan(), record::testing::run_metadata());
+  for (std::uint64_t i = 0; i < 3000; ++i) recorder->append(synthetic_sample(i));
+  recorder->add_event({0.5, record::EventKind::press_event, 0, "press: link resumed after 0.05 s"});
+  recorder->add_event({1.5005, record::EventKind::press_event, 1, watchdog});
+  std::string error;
+  ASSERT_TRUE(recorder->finish(record::EndStatus::failed, watchdog, error)) << error;
+
+  const Outcome text = inspect({path});
+  ASSERT_EQ(text.code, exit_ok) << text.err;
+  EXPECT_NE(text.out.find("[0] approach: 1000 samples, 0 s .. 0.999 s\n"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("[1] ladder[0]/oscillate: 1000 samples, 1 s .. 1.999 s; ended by press_event at "
+                          "1.5005 s: 501 samples to then, 499 after it, before the safe ending began\n"),
+            std::string::npos)
+      << text.out;
+
+  const auto report = nlohmann::json::parse(inspect({"--json", path}).out);
+  EXPECT_EQ(report["stages"][1]["samples_after_ending"], 499);
+  EXPECT_EQ(report["stages"][0]["samples_after_ending"], 0);
+  EXPECT_EQ(report["protocol_ending"]["kind"], "press_event");
+  EXPECT_EQ(report["protocol_ending"]["time"].get<double>(), 1.5005);
+}
+
 TEST(InspectCommand, AFileThatIsNotHdf5IsAnIoError) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("notes.h5");
