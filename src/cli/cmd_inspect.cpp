@@ -124,6 +124,52 @@ std::string after_ending_text(const record::StageSummary& stage, const record::R
          std::to_string(stage.samples_after_ending) + " after it, before the safe ending began";
 }
 
+// The engine tags its unload with the index after the plan's last stage.
+bool is_safe_ending(const record::RunFile& run, const record::StageSummary& stage) {
+  return !stage.in_plan && stage.stage == run.plan().size();
+}
+
+std::string stage_label(const record::RunFile& run, const record::StageSummary& stage) {
+  if (is_safe_ending(run, stage)) return "(safe ending: the engine's unload)";
+  return stage.in_plan ? stage.name : "(not in plan)";
+}
+
+struct StageCounts {
+  std::size_t planned_with_samples = 0;
+  bool safe_ending = false;
+  std::vector<std::uint32_t> stray;  // tags of no stage of the plan, nor the safe ending
+};
+
+StageCounts count_stages(const record::RunFile& run, const record::RunSummary& summary) {
+  StageCounts counts;
+  for (const auto& stage : summary.stages) {
+    if (stage.in_plan)
+      ++counts.planned_with_samples;
+    else if (is_safe_ending(run, stage))
+      counts.safe_ending = true;
+    else
+      counts.stray.push_back(stage.stage);
+  }
+  return counts;
+}
+
+// The safe ending and a stray tag are no stages of the plan: counted with them, a tripped 2-stage run whose
+// second stage never ran read "2 planned, 2 with samples".
+std::string stage_count_text(const record::RunFile& run, const record::RunSummary& summary) {
+  const StageCounts counts = count_stages(run, summary);
+  std::string text = std::to_string(run.plan().size()) + " planned, " +
+                     std::to_string(counts.planned_with_samples) + " with samples";
+  if (counts.safe_ending) text += ", + safe ending";
+  if (!counts.stray.empty()) {
+    text += ", + " + std::to_string(counts.stray.size()) + (counts.stray.size() == 1 ? " tag" : " tags") +
+            " of no stage in the plan (";
+    for (std::size_t i = 0; i < counts.stray.size(); ++i)
+      text += (i ? ", " : "") + std::to_string(counts.stray[i]);
+    text += ")";
+  }
+  return text;
+}
+
 void print_text(const record::RunFile& run, const record::RunSummary& summary, bool being_recorded,
                 std::ostream& out) {
   const auto attribute = [&run](const char* name) { return run.attribute(name); };
@@ -184,14 +230,11 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, b
         << "stress          " << number(summary.min_stress, "Pa") << " .. " << number(summary.max_stress, "Pa");
   out << "\n";
 
-  out << "stages          " << run.plan().size() << " planned, " << summary.stages.size() << " with samples\n";
+  out << "stages          " << stage_count_text(run, summary) << "\n";
   for (const auto& stage : summary.stages)
-    out << "  [" << stage.stage << "] "
-        << (stage.stage == run.plan().size() ? "(safe ending: the engine's unload)"
-            : stage.name.empty()             ? "(not in plan)"
-                                             : stage.name)
-        << ": " << stage.samples << " samples, " << number(stage.first_time, "s") << " .. "
-        << number(stage.last_time, "s") << after_ending_text(stage, summary) << "\n";
+    out << "  [" << stage.stage << "] " << stage_label(run, stage) << ": " << stage.samples << " samples, "
+        << number(stage.first_time, "s") << " .. " << number(stage.last_time, "s")
+        << after_ending_text(stage, summary) << "\n";
 
   out << "events          " << run.events().size() << "\n";
   for (const auto& event : run.events()) {
@@ -239,12 +282,17 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
   report["load"] = {{"min", summary.min_load}, {"max", summary.max_load}, {"units", "N"}};
   report["stress"] = {{"min", summary.min_stress}, {"max", summary.max_stress}, {"units", "Pa"}};
   report["planned_stages"] = run.plan().size();
+  const StageCounts counts = count_stages(run, summary);
+  report["planned_stages_with_samples"] = counts.planned_with_samples;
+  report["safe_ending_has_samples"] = counts.safe_ending;
+  report["stray_stage_tags"] = counts.stray;
   json stages = json::array();
   for (const auto& stage : summary.stages)
     stages.push_back(
         {{"stage", stage.stage},
          {"name", stage.name},
-         {"safe_ending", stage.stage == run.plan().size()},  // the engine's unload, no stage of the plan
+         {"safe_ending", is_safe_ending(run, stage)},  // the engine's unload, no stage of the plan
+         {"in_plan", stage.in_plan},
          {"samples", stage.samples},
          {"first_time", stage.first_time},
          {"last_time", stage.last_time},

@@ -231,6 +231,41 @@ TEST(InspectCommand, AStageSaysHowManySamplesCameAfterTheEventThatEndedTheProtoc
   EXPECT_EQ(report["protocol_ending"]["time"].get<double>(), 1.5005);
 }
 
+// The safe ending (tag 4 of a 4-stage plan) and a tag no stage has were counted as stages with samples: a
+// tripped 2-stage run whose second stage never ran read "2 planned, 2 with samples".
+TEST(InspectCommand, CountsOnlyPlannedStagesAndNamesTheSafeEndingAndAStrayTagApart) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("tripped.h5");
+  auto recorder =
+      record::RunRecorder::create(path, record::testing::compaction_plan(), record::testing::run_metadata());
+  for (std::uint64_t i = 0; i < 30; ++i) {
+    record::RecordedSample sample = synthetic_sample(i);
+    sample.stage = i < 10 ? 0 : i < 20 ? 4 : 9;
+    recorder->append(sample);
+  }
+  std::string error;
+  ASSERT_TRUE(recorder->finish(record::EndStatus::limit_tripped, "software limit", error)) << error;
+
+  const Outcome text = inspect({path});
+  ASSERT_EQ(text.code, exit_ok) << text.err;
+  EXPECT_NE(
+      text.out.find("stages          4 planned, 1 with samples, + safe ending, + 1 tag of no stage in the "
+                    "plan (9)\n"),
+      std::string::npos)
+      << text.out;
+  EXPECT_NE(text.out.find("[4] (safe ending: the engine's unload): 10 samples"), std::string::npos)
+      << text.out;
+  EXPECT_NE(text.out.find("[9] (not in plan): 10 samples"), std::string::npos) << text.out;
+
+  const auto report = nlohmann::json::parse(inspect({"--json", path}).out);
+  EXPECT_EQ(report["planned_stages"], 4);
+  EXPECT_EQ(report["planned_stages_with_samples"], 1);
+  EXPECT_EQ(report["safe_ending_has_samples"], true);
+  EXPECT_EQ(report["stray_stage_tags"], nlohmann::json::array({9}));
+  EXPECT_EQ(report["stages"][1]["safe_ending"], true);
+  EXPECT_EQ(report["stages"][2]["in_plan"], false);
+}
+
 TEST(InspectCommand, AFileThatIsNotHdf5IsAnIoError) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("notes.h5");
