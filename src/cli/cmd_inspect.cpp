@@ -170,6 +170,11 @@ std::string stage_count_text(const record::RunFile& run, const record::RunSummar
   return text;
 }
 
+// A protocol without a mass or density records 0 for it: "mass 0 kg" read as a measurement.
+std::string known(double value, const char* unit) {
+  return value > 0.0 ? number(value, unit) : "unknown";
+}
+
 void print_text(const record::RunFile& run, const record::RunSummary& summary, bool being_recorded,
                 std::ostream& out) {
   const auto attribute = [&run](const char* name) { return run.attribute(name); };
@@ -217,10 +222,10 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, b
   out << "software        " << attribute("software_version") << "\n";
 
   const auto& sample = run.sample();
-  out << "sample          " << sample.material << ": cup diameter " << number(sample.cup_diameter, "m")
-      << ", height " << number(sample.height, "m") << ", grain diameter " << number(sample.grain_diameter, "m")
-      << ", mass " << number(sample.mass, "kg") << ", density " << number(sample.density, "kg/m^3") << ", area "
-      << number(sample.area(), "m^2") << "\n";
+  out << "sample          " << (sample.material.empty() ? "material not recorded" : sample.material)
+      << ": cup diameter " << number(sample.cup_diameter, "m") << ", height " << number(sample.height, "m")
+      << ", grain diameter " << number(sample.grain_diameter, "m") << ", mass " << known(sample.mass, "kg")
+      << ", density " << known(sample.density, "kg/m^3") << ", area " << number(sample.area(), "m^2") << "\n";
 
   out << "samples         " << summary.samples;
   if (summary.samples > 0)
@@ -272,13 +277,25 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
   report["interrupted"] = summary.interrupted && !being_recorded;
   report["being_recorded"] = summary.interrupted && being_recorded;
   const auto& sample = run.sample();
-  report["sample"] = {{"material", sample.material},       {"cup_diameter", sample.cup_diameter},
-                      {"height", sample.height},           {"grain_diameter", sample.grain_diameter},
-                      {"mass", sample.mass},               {"density", sample.density},
-                      {"area", sample.area()}};
+  report["sample"] = {{"material", sample.material},
+                      {"cup_diameter", sample.cup_diameter},
+                      {"height", sample.height},
+                      {"grain_diameter", sample.grain_diameter},
+                      {"mass", sample.mass},
+                      {"density", sample.density},
+                      {"area", sample.area()},
+                      // as load and stress name theirs; 0 for a mass or density the protocol did not give
+                      {"units",
+                       {{"cup_diameter", "m"},
+                        {"height", "m"},
+                        {"grain_diameter", "m"},
+                        {"mass", "kg"},
+                        {"density", "kg/m^3"},
+                        {"area", "m^2"}}}};
   report["samples"] = {{"count", summary.samples},
                        {"first_time", summary.first_time},
-                       {"last_time", summary.last_time}};
+                       {"last_time", summary.last_time},
+                       {"units", "s"}};
   report["load"] = {{"min", summary.min_load}, {"max", summary.max_load}, {"units", "N"}};
   report["stress"] = {{"min", summary.min_stress}, {"max", summary.max_stress}, {"units", "Pa"}};
   report["planned_stages"] = run.plan().size();
@@ -296,17 +313,23 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
          {"samples", stage.samples},
          {"first_time", stage.first_time},
          {"last_time", stage.last_time},
-         {"samples_after_ending", stage.samples_after_ending}});
+         {"samples_after_ending", stage.samples_after_ending},
+         {"units", "s"}});
   report["stages"] = stages;
   report["protocol_ending"] = nullptr;
   if (summary.ending)
     report["protocol_ending"] = {{"time", summary.ending->time},
                                  {"kind", summary.ending->kind},
                                  {"stage", summary.ending->stage},
-                                 {"message", summary.ending->message}};
+                                 {"message", summary.ending->message},
+                                 {"units", "s"}};
   json events = json::array();
   for (const auto& event : run.events())
-    events.push_back({{"time", event.time}, {"kind", event.kind}, {"stage", event.stage}, {"message", event.message}});
+    events.push_back({{"time", event.time},
+                      {"kind", event.kind},
+                      {"stage", event.stage},
+                      {"message", event.message},
+                      {"units", "s"}});
   report["events"] = events;
   return report;
 }

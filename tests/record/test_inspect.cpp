@@ -266,6 +266,39 @@ TEST(InspectCommand, CountsOnlyPlannedStagesAndNamesTheSafeEndingAndAStrayTagApa
   EXPECT_EQ(report["stages"][2]["in_plan"], false);
 }
 
+// --json named the units of load and stress only ("sample": {"area": 0.00203, ...} and every time bare), and
+// the text printed a mass and density the protocol never gave as "mass 0 kg, density 0 kg/m^3", and a sample
+// of no material as "sample          : cup diameter ...".
+TEST(InspectCommand, NamesUnitsInJsonAndSaysWhatIsUnknownInText) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("bare.h5");
+  protocol::StagePlan plan = record::testing::compaction_plan();
+  plan.sample.material.clear();
+  plan.sample.mass = 0.0;
+  plan.sample.density = 0.0;
+  auto recorder = record::RunRecorder::create(path, plan, record::testing::run_metadata());
+  recorder->add_event({0.0, record::EventKind::run_start, -1, "go"});
+  for (std::uint64_t i = 0; i < 10; ++i) recorder->append(synthetic_sample(i));
+  std::string error;
+  ASSERT_TRUE(recorder->finish(record::EndStatus::completed, "done", error)) << error;
+
+  const Outcome text = inspect({path});
+  ASSERT_EQ(text.code, exit_ok) << text.err;
+  EXPECT_NE(text.out.find("sample          material not recorded: cup diameter 0.0508 m"), std::string::npos)
+      << text.out;
+  EXPECT_NE(text.out.find(", mass unknown, density unknown, area "), std::string::npos) << text.out;
+
+  const auto report = nlohmann::json::parse(inspect({"--json", path}).out);
+  EXPECT_EQ(report["sample"]["units"]["area"], "m^2");
+  EXPECT_EQ(report["sample"]["units"]["cup_diameter"], "m");
+  EXPECT_EQ(report["sample"]["units"]["density"], "kg/m^3");
+  EXPECT_EQ(report["sample"]["area"].get<double>(), plan.sample.area());  // the value stays where it was
+  EXPECT_EQ(report["samples"]["units"], "s");
+  EXPECT_EQ(report["stages"][0]["units"], "s");
+  EXPECT_EQ(report["events"][0]["units"], "s");
+  EXPECT_EQ(report["load"]["units"], "N");
+}
+
 TEST(InspectCommand, AFileThatIsNotHdf5IsAnIoError) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("notes.h5");
