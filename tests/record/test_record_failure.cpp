@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <regex>
 #include <sstream>
 #include <thread>
 #include <tuple>
@@ -112,16 +111,22 @@ TEST(RunRecorderFailure, ADiskStillFullAtFinishIsReportedWithTheRepairThatMakesT
   const std::string path = scratch.file("still-full.h5");
   ASSERT_EQ(record_onto_a_full_disk(path, scratch.file("error.txt"), false), finish_reported_failure);
   const std::string error = read_text(scratch.file("error.txt"));
-  std::smatch repair;
-  ASSERT_TRUE(std::regex_search(error, repair, std::regex("truncate -s ([0-9]+)"))) << error;
+  // "truncate -s SIZE": parsed by hand, since std::regex draws GCC 12's false -Wmaybe-uninitialized under the
+  // sanitizers
+  const std::size_t at = error.find("truncate -s ");
+  ASSERT_NE(at, std::string::npos) << error;
+  const std::size_t digits = at + std::string("truncate -s ").size();
+  const std::string size = error.substr(digits, error.find_first_not_of("0123456789", digits) - digits);
+  ASSERT_FALSE(size.empty()) << error;
+  const std::string repair = "truncate -s " + size;
   try {
     RunFile::open(path);
     FAIL() << "opened a truncated file";
   } catch (const RecorderError& failure) {
-    EXPECT_NE(std::string(failure.what()).find(repair[0].str()), std::string::npos) << failure.what();
+    EXPECT_NE(std::string(failure.what()).find(repair), std::string::npos) << failure.what();
   }
 
-  std::filesystem::resize_file(path, std::stoull(repair[1].str()));  // the repair the message asks for
+  std::filesystem::resize_file(path, std::stoull(size));  // the repair the message asks for
   expect_failed_run_with_consistent_prefix(path);
 }
 
