@@ -100,8 +100,6 @@ void FrameSession::receive(std::string_view bytes, double host_now) {
   std::string line;
   bool overflowed = false;
   while (splitter_.next(line, overflowed)) {
-    last_heard_ = host_now;
-    watchdog_tripped_ = false;
     if (overflowed) {
       Reply reply;
       reply.id_known = false;
@@ -209,6 +207,13 @@ Reply FrameSession::execute(const Command& command, double host_now) {
   if (awaiting_hello_ && command.verb != Verb::hello && command.verb != Verb::estop)
     return error(command, ErrorCode::wrong_state,
                  "HELLO first: " + to_string(command.verb) + " before HELLO");
+  // The watchdog watches the host: a command it sent, read whole. A caller before its HELLO (sending HB to a
+  // frame whose host is gone) kept a real-clock frame from ever holding, and so did lines failing their
+  // checksum.
+  if (!awaiting_hello_ || command.verb == Verb::hello) {
+    last_heard_ = host_now;
+    watchdog_tripped_ = false;
+  }
   switch (command.verb) {
     case Verb::hello: return reset_to_hello(command);
     case Verb::ident: {

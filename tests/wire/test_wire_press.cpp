@@ -949,6 +949,33 @@ TEST(FrameSession, AfterAHostLeftTheNextCallerCannotMoveTheFrameBeforeItsHello) 
   EXPECT_GE(samples, 1u);
 }
 
+// The watchdog watches the host: a caller that has not said HELLO, sending HB to a real-clock frame whose
+// host is gone, does not feed it, nor do lines that fail their checksum.
+TEST(FrameSession, OnlyTheHostsLinesFeedTheWatchdog) {
+  HandDriven frame(1.0);
+  for (const char* body : {"1 HELLO version=1", "2 WATCHDOG timeout=0.5", "3 ACTIVATE",
+                           "4 QUEUE kind=hold mode=position dur=nan sr=10 tag=0", "5 START"})
+    frame.say(body);
+  frame.session.step(frame.now += 0.01);
+  frame.heard();
+  frame.session.detach();
+  for (int i = 0; i < 100; ++i) {  // 1 s: a refused HB and a damaged line every 50 ms
+    frame.now += 0.01;
+    if (i % 5 == 0) {
+      frame.say("0 HB");
+      frame.session.receive("0 HB*0000\n", frame.now);
+    }
+    frame.session.step(frame.now);
+  }
+  frame.heard();  // the refusals
+  frame.say("6 HELLO version=1 resume=0");
+  bool held = false;
+  for (const FrameLine& line : frame.heard())
+    held =
+        held || (line.type == FrameLine::Type::event && line.event.kind == frame::FrameEventKind::watchdog);
+  EXPECT_TRUE(held) << "the frame never held with its host gone";
+}
+
 // An e-stop is obeyed before any HELLO: no rule of the protocol stands between it and the drive power.
 TEST(FrameSession, AnEstopBeforeTheHandshakeIsObeyed) {
   HandDriven frame(0.0);
