@@ -398,7 +398,7 @@ class RunEngine::Session {
          outcome_.message);
 
     if (const PressStatus stopped = press_.stop(); !stopped.ok()) {
-      fail("could not stop the frame: " + stopped.message);
+      fail("could not stop the frame: " + stopped.message, false);  // a second STOP waits as long again
       return;
     }
     frame::Segment unload;
@@ -427,7 +427,7 @@ class RunEngine::Session {
     return std::max(5.0, std::isfinite(max_load) && max_load > 0.0 ? 1e-4 * max_load : 0.0);
   }
 
-  void fail(std::string reason) {
+  void fail(std::string reason, bool stop_the_frame = true) {
     if (phase_ == Phase::finished) return;
     // The last sample of a thinned stage goes to the file before the error that ends it, as at a stage's end.
     flush_unkept_tail();
@@ -439,7 +439,7 @@ class RunEngine::Session {
     // Not before an event it follows: the frame may have reported one (a watchdog hold) past its last sample.
     emit(EventKind::error, std::max(outcome_.frame_time, last_event_time_),
          static_cast<std::int32_t>(current_stage_), outcome_.message);
-    press_.stop();
+    if (stop_the_frame) press_.stop();
     phase_ = Phase::finished;
   }
 
@@ -538,7 +538,7 @@ class RunEngine::Session {
     } else {
       emit(EventKind::error, std::max(outcome_.frame_time, last_event_time_),
            static_cast<std::int32_t>(current_stage_),
-           "internal error in an observer during the safe ending: " + what);
+           "internal error in an observer after the run had begun to end: " + what);
     }
   }
 

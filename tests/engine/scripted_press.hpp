@@ -48,6 +48,7 @@ class ScriptedPress : public Press {
   // also reports as self_supervised_silence().
   double stall_after = 0.0;
   std::uint32_t refused_tag = 4294967295u;    // QUEUE of a segment with this tag is refused
+  bool stop_fails = false;                    // STOP gets no answer (a link gone silent)
   std::vector<std::string> commands;          // "activate", "queue ramp 3", "start", "stop", ...
   std::vector<frame::Segment> queued;
   std::vector<frame::LimitDetector> detectors;
@@ -86,6 +87,7 @@ class ScriptedPress : public Press {
   PressStatus resume() override { return {}; }
   PressStatus stop() override {
     commands.push_back("stop");
+    if (stop_fails) return {PressStatusCode::link_lost, "no reply to STOP (scripted)"};
     if (late_stop && !pending_.empty()) {
       stale_ = pending_.size();  // dropped at the next poll, after the events already under way
       return {};

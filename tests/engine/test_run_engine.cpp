@@ -456,6 +456,19 @@ TEST_F(EngineFixture, AnObserverThatThrowsOnTheSafeEndingsEventDoesNotRunItTwice
             observer.events.end());
 }
 
+// A STOP that failed (on a silent link, after waiting out its reply timeout) is not sent again by the failure
+// it causes: that waited as long again before the DEACTIVATE.
+TEST_F(EngineFixture, AStopThatFailedIsNotRepeated) {
+  press.frame_limit_trip_at = 0.7;
+  press.stop_fails = true;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  EXPECT_NE(outcome.message.find("could not stop the frame: no reply to STOP (scripted)"), std::string::npos)
+      << outcome.message;
+  EXPECT_EQ(std::count(press.commands.begin(), press.commands.end(), "stop"), 1);
+  EXPECT_EQ(press.commands.back(), "deactivate");
+}
+
 // The frame stops the last stage on its own and says why only after: not a stage done, and the trip is
 // heeded. (Counted done, the run ended "completed", with no stop and no unload.)
 TEST_F(EngineFixture, AStageTheFrameStopsWithItsCauseAfterIsNoStageDone) {
