@@ -17,6 +17,7 @@
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
 #include "record/run_recorder.hpp"
+#include "tests/support/event_damage.hpp"
 
 namespace pressrig::cli {
 namespace {
@@ -256,26 +257,6 @@ TEST_F(AnalyzeCommand, ADamagedFileSaysItsFiguresCoverOnlyTheRowsBeforeTheDamage
       << note;
 }
 
-// Overwrites every row of /events with zero bytes, as a file cut short and extended again by `truncate -s`
-// reads where its events had been.
-void zero_events(const std::string& path) {
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-  ASSERT_GE(file, 0);
-  const hid_t events = H5Dopen2(file, "/events", H5P_DEFAULT);
-  ASSERT_GE(events, 0);
-  const hid_t space = H5Dget_space(events);
-  hsize_t rows = 0;
-  H5Sget_simple_extent_dims(space, &rows, nullptr);
-  ASSERT_GT(rows, 0u);
-  const hid_t type = H5Dget_type(events);
-  const std::vector<unsigned char> zeros(rows * H5Tget_size(type), 0);
-  EXPECT_GE(H5Dwrite(events, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, zeros.data()), 0);
-  H5Tclose(type);
-  H5Sclose(space);
-  H5Dclose(events);
-  H5Fclose(file);
-}
-
 // A finished file whose events read as zeros (the recovery `truncate -s` that inspect recommends) had its
 // stage boundaries taken from the sample tags with no word of it: the relaxation's Ds(0) and t = 0 moved, and
 // the fits were shown as if whole. They need those boundaries and are refused; what needs none is kept.
@@ -283,7 +264,7 @@ TEST_F(AnalyzeCommand, AFileThatLostItsEventsRefusesTheFitsThatNeedStageBoundari
   write_run(path("lost-events.h5"), true);
   ASSERT_EQ(run({path("lost-events.h5"), "--json"}), exit_ok) << err_.str();
   ASSERT_EQ(nlohmann::json::parse(out_.str())["relaxations"].size(), 1u);  // intact: fitted
-  zero_events(path("lost-events.h5"));
+  test::zero_event_rows(path("lost-events.h5"));
 
   ASSERT_EQ(run({path("lost-events.h5"), "--json"}), exit_ok) << err_.str();
   const nlohmann::json json = nlohmann::json::parse(out_.str());

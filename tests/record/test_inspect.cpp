@@ -10,6 +10,7 @@
 #include "child_writer.hpp"
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "tests/support/event_damage.hpp"
 
 namespace pressrig::cli {
 namespace {
@@ -153,37 +154,13 @@ TEST(InspectCommand, SaysClearlyThatAKilledRunIsInterrupted) {
   EXPECT_EQ(report["samples"]["count"], 2000);
 }
 
-// Overwrites the rows of /events from `from` on with zero bytes, as a file cut short and extended again by
-// `truncate -s` reads where its events had been.
-void zero_events_from(const std::string& path, hsize_t from) {
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-  ASSERT_GE(file, 0);
-  const hid_t events = H5Dopen2(file, "/events", H5P_DEFAULT);
-  ASSERT_GE(events, 0);
-  const hid_t space = H5Dget_space(events);
-  hsize_t rows = 0;
-  H5Sget_simple_extent_dims(space, &rows, nullptr);
-  ASSERT_GT(rows, from);
-  const hsize_t count = rows - from;
-  H5Sselect_hyperslab(space, H5S_SELECT_SET, &from, nullptr, &count, nullptr);
-  const hid_t memory = H5Screate_simple(1, &count, nullptr);
-  const hid_t type = H5Dget_type(events);
-  const std::vector<unsigned char> zeros(count * H5Tget_size(type), 0);
-  EXPECT_GE(H5Dwrite(events, type, memory, space, H5P_DEFAULT, zeros.data()), 0);
-  H5Tclose(type);
-  H5Sclose(memory);
-  H5Sclose(space);
-  H5Dclose(events);
-  H5Fclose(file);
-}
-
 // A file inspect calls DAMAGED exited 0 with nothing on stderr, as an intact one does, while its help
 // promised exit 5 for a damaged file: a script checking the code took it for a whole run. It is still
 // summarised.
 TEST(InspectCommand, ADamagedFileIsSummarisedButExitsWithIoErrorSayingWhy) {
   ScratchDirectory scratch;
   const std::string path = write_completed_run(scratch);
-  zero_events_from(path, 1);
+  test::zero_event_rows(path, 1);
 
   const Outcome text = inspect({path});
   EXPECT_EQ(text.code, exit_io_error);
