@@ -120,7 +120,13 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
   sequence_after_last_mark_ = 0;
   outstanding_credit_ = 0;
   last_frame_time_ = 0.0;
-  if (auto status = simple(Verb::activate); !status.ok()) return status;
+  if (auto status = simple(Verb::activate); !status.ok()) {
+    // Unanswered, the ACTIVATE may have been obeyed (its reply lost or late): the frame may be streaming with
+    // its limits armed, so the DEACTIVATE that follows a failed activation must be sent, as after a failed
+    // QUEUE or START (it was not: the frame was left active).
+    if (status.code == PressStatusCode::link_lost && lost_to_silence_) active_ = true;
+    return status;
+  }
   active_ = true;
   last_stream_line_ = last_mark_heard_ = Clock::now();
   return PressStatus::success();

@@ -557,6 +557,39 @@ TEST(WirePress, SilentStreamIsLinkLostAfterTheStallTimeout) {
   EXPECT_NE(bench.link->written.find("DEACTIVATE", sent_before), std::string::npos) << bench.link->written;
 }
 
+// Every reply ("R id ...") left out of what the frame sends.
+void drop_replies(std::string& bytes) {
+  std::string kept;
+  for (std::size_t at = 0; at < bytes.size();) {
+    const std::size_t end = std::min(bytes.find('\n', at), bytes.size() - 1) + 1;
+    if (bytes.compare(at, 2, "R ") != 0) kept.append(bytes, at, end - at);
+    at = end;
+  }
+  bytes = kept;
+}
+
+// An ACTIVATE whose reply never came may have been obeyed: the DEACTIVATE after the failed activation is
+// sent (it was not, and a frame paused across its ACTIVATE was left active, streaming, its limits armed).
+TEST(WirePress, AnActivateThatGotNoReplyIsFollowedByADeactivate) {
+  sim::SessionOptions options;
+  options.specimen_model = "elastic";
+  auto transport = std::make_unique<LoopbackTransport>(options);
+  LoopbackTransport* link = transport.get();
+  WireOptions wire;
+  wire.io_timeout = std::chrono::milliseconds(200);
+  WirePress press(std::move(transport), wire);
+  press.configure({0.0762, 2.027e-3, 0.0});
+  link->damage = [link](std::string& bytes) {  // from the ACTIVATE on, every reply lost
+    if (link->written.find("ACTIVATE") != std::string::npos) drop_replies(bytes);
+  };
+  const PressStatus activated = press.activate({});
+  EXPECT_NE(activated.message.find("no reply to ACTIVATE"), std::string::npos) << activated.message;
+  EXPECT_EQ(activated.code, PressStatusCode::link_lost) << activated.message;
+  const std::size_t sent_before = link->written.size();
+  press.deactivate();
+  EXPECT_NE(link->written.find("DEACTIVATE", sent_before), std::string::npos) << link->written;
+}
+
 // A frame that stops answering (its replies lost on the way back) is a lost link, but one that may still
 // carry commands: the STOP that timed out is sent again, and the DEACTIVATE, each waiting once for its reply.
 TEST(WirePress, AFrameThatStopsAnsweringIsStillSentTheHaltsAndTheDeactivate) {
@@ -565,15 +598,7 @@ TEST(WirePress, AFrameThatStopsAnsweringIsStillSentTheHaltsAndTheDeactivate) {
   Bench bench({}, wire);
   PressStatus status;
   ASSERT_EQ(bench.poll(2, status).size(), 20u);
-  bench.link->damage = [](std::string& bytes) {  // every reply ("R id ...") left out
-    std::string kept;
-    for (std::size_t at = 0; at < bytes.size();) {
-      const std::size_t end = std::min(bytes.find('\n', at), bytes.size() - 1) + 1;
-      if (bytes.compare(at, 2, "R ") != 0) kept.append(bytes, at, end - at);
-      at = end;
-    }
-    bytes = kept;
-  };
+  bench.link->damage = drop_replies;
   const PressStatus stopped = bench.press->stop();
   EXPECT_EQ(stopped.code, PressStatusCode::link_lost);
   EXPECT_NE(stopped.message.find("no reply to STOP within 0.2 s"), std::string::npos) << stopped.message;
