@@ -18,9 +18,12 @@ namespace pressrig::engine {
 
 namespace {
 
+// (A QUEUE that got no answer is no refusal: the frame paused, or this host, had said nothing either way.)
 std::string refused_stage_text(const protocol::PlannedStage& stage, const PressStatus& refusal) {
-  return "stage " + stage.name + " (" + stage.source_place + ": " + stage.source_pointer +
-         ") was refused by the press: " + refusal.message;
+  return "stage " + stage.name + " (" + stage.source_place + ": " + stage.source_pointer + ") " +
+         (refusal.code == PressStatusCode::rejected ? "was refused by the press: "
+                                                    : "could not be queued: ") +
+         refusal.message;
 }
 
 }  // namespace

@@ -48,6 +48,7 @@ class ScriptedPress : public Press {
   // also reports as self_supervised_silence().
   double stall_after = 0.0;
   std::uint32_t refused_tag = 4294967295u;    // QUEUE of a segment with this tag is refused
+  PressStatusCode refusal = PressStatusCode::rejected;  // ... so (or link_lost: it got no answer)
   bool stop_fails = false;                    // STOP gets no answer (a link gone silent)
   std::vector<std::string> commands;          // "activate", "queue ramp 3", "start", "stop", ...
   std::vector<frame::Segment> queued;
@@ -73,7 +74,7 @@ class ScriptedPress : public Press {
   }
   PressStatus queue(const frame::Segment& segment) override {
     commands.push_back("queue " + frame::to_string(segment.kind) + " " + std::to_string(segment.tag));
-    if (segment.tag == refused_tag) return {PressStatusCode::rejected, "scripted refusal"};
+    if (segment.tag == refused_tag) return {refusal, "scripted refusal"};
     queued.push_back(segment);
     pending_.push_back(segment);
     return {};

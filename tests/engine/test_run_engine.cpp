@@ -510,6 +510,17 @@ TEST_F(EngineFixture, ArmingRefusesAStageThePressRefusesAndARunAfterItQueuesNoth
     }
     EXPECT_EQ(press.commands.back(), "deactivate");
   }
+  {  // a QUEUE that got no answer is not called a refusal
+    press.refusal = PressStatusCode::link_lost;
+    engine::RunEngine engine(plan, press, test_logger(sink), options);
+    try {
+      engine.arm();
+      ADD_FAILURE() << "an unanswered stage armed";
+    } catch (const PressError& e) {
+      EXPECT_NE(std::string(e.what()).find(") could not be queued: scripted refusal"), std::string::npos)
+          << e.what();
+    }
+  }
   press.refused_tag = 4294967295u;
   press.commands.clear();
   engine::RunEngine engine(plan, press, test_logger(sink), options);
