@@ -557,15 +557,19 @@ TEST(WirePress, SilentStreamIsLinkLostAfterTheStallTimeout) {
   EXPECT_NE(bench.link->written.find("DEACTIVATE", sent_before), std::string::npos) << bench.link->written;
 }
 
-// Every reply ("R id ...") left out of what the frame sends.
-void drop_replies(std::string& bytes) {
+// Every line that begins with `kind` ("R " a reply, "C " a clock mark) left out of what the frame sends.
+void drop_lines(std::string& bytes, std::string_view kind) {
   std::string kept;
   for (std::size_t at = 0; at < bytes.size();) {
     const std::size_t end = std::min(bytes.find('\n', at), bytes.size() - 1) + 1;
-    if (bytes.compare(at, 2, "R ") != 0) kept.append(bytes, at, end - at);
+    if (bytes.compare(at, kind.size(), kind) != 0) kept.append(bytes, at, end - at);
     at = end;
   }
   bytes = kept;
+}
+
+void drop_replies(std::string& bytes) {
+  drop_lines(bytes, "R ");
 }
 
 // An ACTIVATE whose reply never came may have been obeyed: the DEACTIVATE after the failed activation is
@@ -638,15 +642,7 @@ TEST(WirePress, SamplesThatNoClockMarkClosesAreAStallAndAreHandedOverWithIt) {
   PressStatus status;
   const std::size_t before = bench.poll(3, status).size();
   ASSERT_TRUE(status.ok()) << status.message;
-  bench.link->damage = [](std::string& bytes) {  // every clock mark ("C t*crc") left out
-    std::string kept;
-    for (std::size_t at = 0; at < bytes.size();) {
-      const std::size_t end = std::min(bytes.find('\n', at), bytes.size() - 1) + 1;
-      if (bytes.compare(at, 2, "C ") != 0) kept.append(bytes, at, end - at);
-      at = end;
-    }
-    bytes = kept;
-  };
+  bench.link->damage = [](std::string& bytes) { drop_lines(bytes, "C "); };  // every clock mark left out
   const auto after = bench.poll(100, status);
   EXPECT_EQ(status.code, PressStatusCode::protocol_error)
       << "the link works: it still carries the DEACTIVATE";
@@ -864,6 +860,13 @@ std::vector<Reply> replies_heard(HandDriven& frame) {
   return replies;
 }
 
+// Whether the frame's lines due now include an event of `kind`.
+bool event_heard(HandDriven& driven, frame::FrameEventKind kind) {
+  for (const FrameLine& line : driven.heard())
+    if (line.type == FrameLine::Type::event && line.event.kind == kind) return true;
+  return false;
+}
+
 void expect_hello_first(const Reply& reply, std::uint32_t id, const std::string& verb) {
   EXPECT_EQ(reply.id, id) << verb;
   EXPECT_EQ(reply.error, ErrorCode::wrong_state) << verb << ": " << reply.message;
@@ -994,11 +997,8 @@ TEST(FrameSession, OnlyTheHostsLinesFeedTheWatchdog) {
   }
   frame.heard();  // the refusals
   frame.say("6 HELLO version=1 resume=0");
-  bool held = false;
-  for (const FrameLine& line : frame.heard())
-    held =
-        held || (line.type == FrameLine::Type::event && line.event.kind == frame::FrameEventKind::watchdog);
-  EXPECT_TRUE(held) << "the frame never held with its host gone";
+  EXPECT_TRUE(event_heard(frame, frame::FrameEventKind::watchdog))
+      << "the frame never held with its host gone";
 }
 
 // An e-stop is obeyed before any HELLO: no rule of the protocol stands between it and the drive power.
@@ -1016,11 +1016,7 @@ TEST(FrameSession, AnEstopBeforeTheHandshakeIsObeyed) {
   frame.say("7 HELLO version=1 resume=0.1");
   frame.say("0 CREDIT n=1");  // events caused by a command go out with the next slice
   frame.session.step(frame.now += 0.01);
-  bool estopped = false;
-  for (const FrameLine& line : frame.heard())
-    estopped =
-        estopped || (line.type == FrameLine::Type::event && line.event.kind == frame::FrameEventKind::estop);
-  EXPECT_TRUE(estopped) << "the resumed stream shows no e-stop";
+  EXPECT_TRUE(event_heard(frame, frame::FrameEventKind::estop)) << "the resumed stream shows no e-stop";
 }
 
 TEST(FrameSession, APacedFrameKeepsTheLastMinuteOfFrameTimeForAResume) {
