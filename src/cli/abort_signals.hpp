@@ -11,7 +11,9 @@ namespace pressrig::cli {
 
 class AbortSignals {
  public:
-  explicit AbortSignals(std::atomic<bool>& flag, const char* notice = "ending the run safely (unloading)",
+  // The default notice names no unload: an interrupt while the press is being armed comes before anything
+  // moved, and the run engine reports the safe ending's unload when it starts one.
+  explicit AbortSignals(std::atomic<bool>& flag, const char* notice = "ending the run safely",
                         const char* again_notice = "still ending safely; the file is kept");
   ~AbortSignals();  // restores the previous handlers
   AbortSignals(const AbortSignals&) = delete;

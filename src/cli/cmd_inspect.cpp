@@ -170,7 +170,7 @@ std::string stage_count_text(const record::RunFile& run, const record::RunSummar
   return text;
 }
 
-// A protocol without a mass or density records 0 for it: "mass 0 kg" read as a measurement.
+// A protocol without a grain diameter, mass or density records 0 for it: "mass 0 kg" read as a measurement.
 std::string known(double value, const char* unit) {
   return value > 0.0 ? number(value, unit) : "unknown";
 }
@@ -224,7 +224,7 @@ void print_text(const record::RunFile& run, const record::RunSummary& summary, b
   const auto& sample = run.sample();
   out << "sample          " << (sample.material.empty() ? "material not recorded" : sample.material)
       << ": cup diameter " << number(sample.cup_diameter, "m") << ", height " << number(sample.height, "m")
-      << ", grain diameter " << number(sample.grain_diameter, "m") << ", mass " << known(sample.mass, "kg")
+      << ", grain diameter " << known(sample.grain_diameter, "m") << ", mass " << known(sample.mass, "kg")
       << ", density " << known(sample.density, "kg/m^3") << ", area " << number(sample.area(), "m^2") << "\n";
 
   out << "samples         " << summary.samples;

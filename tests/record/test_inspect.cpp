@@ -245,7 +245,8 @@ TEST(InspectCommand, CountsOnlyPlannedStagesAndNamesTheSafeEndingAndAStrayTagApa
 
 // --json named the units of load and stress only ("sample": {"area": 0.00203, ...} and every time bare), and
 // the text printed a mass and density the protocol never gave as "mass 0 kg, density 0 kg/m^3", and a sample
-// of no material as "sample          : cup diameter ...".
+// of no material as "sample          : cup diameter ...". A grain diameter the protocol did not give read
+// "grain diameter 0 m".
 TEST(InspectCommand, NamesUnitsInJsonAndSaysWhatIsUnknownInText) {
   ScratchDirectory scratch;
   const std::string path = scratch.file("bare.h5");
@@ -253,6 +254,7 @@ TEST(InspectCommand, NamesUnitsInJsonAndSaysWhatIsUnknownInText) {
   plan.sample.material.clear();
   plan.sample.mass = 0.0;
   plan.sample.density = 0.0;
+  plan.sample.grain_diameter = 0.0;
   auto recorder = record::RunRecorder::create(path, plan, record::testing::run_metadata());
   recorder->add_event({0.0, record::EventKind::run_start, -1, "go"});
   for (std::uint64_t i = 0; i < 10; ++i) recorder->append(synthetic_sample(i));
@@ -263,7 +265,8 @@ TEST(InspectCommand, NamesUnitsInJsonAndSaysWhatIsUnknownInText) {
   ASSERT_EQ(text.code, exit_ok) << text.err;
   EXPECT_NE(text.out.find("sample          material not recorded: cup diameter 0.0508 m"), std::string::npos)
       << text.out;
-  EXPECT_NE(text.out.find(", mass unknown, density unknown, area "), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find(", grain diameter unknown, mass unknown, density unknown, area "), std::string::npos)
+      << text.out;
 
   const auto report = nlohmann::json::parse(inspect({"--json", path}).out);
   EXPECT_EQ(report["sample"]["units"]["area"], "m^2");
