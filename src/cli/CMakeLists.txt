@@ -3,7 +3,7 @@ configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.
 # What the subcommands share: option values, operator interrupts, the version header.
 add_library(pressrig_cli_common STATIC option_parsing.cpp abort_signals.cpp)
 target_include_directories(pressrig_cli_common PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(pressrig_cli_common PUBLIC pressrig_sim)  # the specimen models --specimen names
+target_link_libraries(pressrig_cli_common PUBLIC pressrig_sim pressrig_protocol)  # --specimen's models; displayable()
 
 add_library(pressrig_cmd_run STATIC cmd_run.cpp)
 target_link_libraries(pressrig_cmd_run PUBLIC pressrig_cli_common pressrig_engine pressrig_drivers pressrig_record

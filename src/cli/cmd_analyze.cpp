@@ -18,6 +18,7 @@
 #include "cli/exit_codes.hpp"
 #include "dem_scene/dem_run_file.hpp"
 #include "dem_scene/dem_state_file.hpp"
+#include "protocol/json_text.hpp"
 #include "record/file_layout.hpp"
 #include "record/h5_read.hpp"
 #include "record/run_file.hpp"
@@ -197,7 +198,7 @@ std::vector<std::string> file_notes(const record::RunFile& file,
 int analyze_command(const Args& args, std::ostream& out, std::ostream& err) {
   Options options;
   if (const std::string problem = parse(args, options); !problem.empty()) {
-    err << "pressrig analyze: " << problem << "\n" << usage;
+    err << "pressrig analyze: " << protocol::displayable(problem) << "\n" << usage;
     return exit_usage;
   }
   if (options.help) {

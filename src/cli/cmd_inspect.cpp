@@ -14,6 +14,7 @@
 #include "cli/report_text.hpp"
 #include "dem_scene/dem_run_file.hpp"
 #include "dem_scene/dem_state_file.hpp"
+#include "protocol/json_text.hpp"
 #include "record/h5_read.hpp"
 #include "record/run_file.hpp"
 #include "record/run_summary.hpp"
@@ -339,7 +340,7 @@ nlohmann::json to_json(const record::RunFile& run, const record::RunSummary& sum
 int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
   InspectOptions options;
   if (const std::string problem = parse(args, options); !problem.empty()) {
-    err << "pressrig inspect: " << problem << "\n" << usage_text;
+    err << "pressrig inspect: " << protocol::displayable(problem) << "\n" << usage_text;
     return exit_usage;
   }
   if (options.help) {

@@ -1,11 +1,11 @@
 // `pressrig validate FILE [--set NAME=VALUE]... [--json]`: loads a protocol, reports every problem or prints
 // the dry-run summary. Runs on the main thread; never throws (contract of src/cli/commands.hpp).
-#include <ostream>
-
 #include <nlohmann/json.hpp>
+#include <ostream>
 
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "protocol/json_text.hpp"
 #include "protocol/load_protocol.hpp"
 #include "protocol/plan_summary.hpp"
 
@@ -82,7 +82,7 @@ int validate_command(const Args& args, std::ostream& out, std::ostream& err) {
   try {
     ValidateArgs parsed;
     if (const auto problem = parse_args(args, parsed); !problem.empty()) {
-      err << "pressrig validate: " << problem << "\n" << usage;
+      err << "pressrig validate: " << protocol::displayable(problem) << "\n" << usage;
       return exit_usage;
     }
     if (parsed.help) {

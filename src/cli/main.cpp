@@ -10,6 +10,7 @@
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
 #include "cli/version.hpp"
+#include "protocol/json_text.hpp"
 #include "record/h5_handle.hpp"
 
 namespace {
@@ -75,7 +76,7 @@ int main(int argc, char** argv) {
     std::cerr << "pressrig " << command << ": internal error: " << error.what() << '\n';
     return exit_internal_error;
   }
-  std::cerr << "pressrig: unknown command \"" << command << "\"\n\n";
+  std::cerr << "pressrig: unknown command \"" << pressrig::protocol::displayable(command) << "\"\n\n";
   print_usage(std::cerr);
   return exit_usage;
 }

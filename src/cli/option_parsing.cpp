@@ -7,9 +7,12 @@
 #include <stdexcept>
 #include <vector>
 
+#include "protocol/json_text.hpp"
 #include "sim/specimen/specimen_factory.hpp"
 
 namespace pressrig::cli {
+
+UsageError::UsageError(std::string_view text) : message(protocol::displayable(text)) {}
 
 const std::string& option_value(const Args& args, std::size_t& i) {
   if (i + 1 >= args.size()) throw UsageError{args[i] + " needs a value"};

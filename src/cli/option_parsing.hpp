@@ -7,13 +7,17 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cli/commands.hpp"
 
 namespace pressrig::cli {
 
+// The message is made displayable (protocol::displayable): it quotes what was typed, and a flag or value may
+// hold an escape sequence that would act on the terminal the message is printed on.
 struct UsageError {
+  explicit UsageError(std::string_view text);
   std::string message;
 };
 

@@ -9,7 +9,8 @@ std::string place(const std::string& file, int line, int column) {
 }
 
 std::string format(const Diagnostic& d) {
-  std::string out = place(d.file, d.line, d.column) + ": ";
+  // The place may be a path or a flag as typed ("--set NAME"), as able to hold an escape sequence as a key.
+  std::string out = displayable(place(d.file, d.line, d.column)) + ": ";
   // A pointer holds the keys as written, and a key may hold an escape sequence: on a terminal it would act.
   // (The messages quote what they repeat; displayable() here is for any that does not.)
   if (!d.pointer.empty()) out += displayable(d.pointer) + ": ";

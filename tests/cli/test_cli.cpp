@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
+#include <tuple>
 
 #include "record/run_file.hpp"
 #include "subprocess.hpp"
@@ -84,6 +85,30 @@ TEST_F(CliTest, RunRejectsBadFlagsNamingThem) {
     EXPECT_EQ(result.exit_code, 64) << message;
     EXPECT_NE(result.err.find(message), std::string::npos)
         << "expected \"" << message << "\" in: " << result.err;
+  }
+}
+
+// A message quotes what was typed, and what was typed may hold an escape sequence: `--set` names and flags
+// reached the terminal raw, where "\x1b[2J" cleared the screen the message was on.
+TEST_F(CliTest, WhatWasTypedIsQuotedWithItsControlCharactersWrittenOut) {
+  const std::string smoke = source_dir + "/protocols/smoke.json";
+  const std::vector<std::tuple<std::vector<std::string>, int, std::string>> cases = {
+      {{"run", smoke, "--bogus\x1b[2J"}, 64, "unknown option \"--bogus\\x1B[2J\""},
+      {{"run", smoke, "--speed", "\x1b[2Jx"}, 64, "--speed \"\\x1B[2Jx\""},
+      {{"validate", smoke, "--set", "na\x1b[31mme=3"}, 2, "--set na\\x1B[31mme: no such parameter"},
+      {{"validate", smoke, "--bogus\x07"}, 64, "unknown option \"--bogus\\x07\""},
+      {{"inspect", "--bogus\x1b"}, 64, "--bogus\\x1B"},
+      {{"analyze", "--bogus\x1b"}, 64, "--bogus\\x1B"},
+      {{"dem", "--bogus\x1b"}, 64, "--bogus\\x1B"},
+      {{"sim", "--listen", "tcp://\x1b[2J:1"}, 64, "--listen \"tcp://\\x1B[2J:1\""},
+      {{"frob\x1b[2J"}, 64, "unknown command \"frob\\x1B[2J\""},
+  };
+  for (const auto& [args, code, message] : cases) {
+    const auto result = run_process(exe, args);
+    EXPECT_EQ(result.exit_code, code) << message << ": " << result.err;
+    EXPECT_NE(result.err.find(message), std::string::npos)
+        << "expected \"" << message << "\" in: " << result.err;
+    EXPECT_EQ(result.err.find_first_of("\x1b\x07"), std::string::npos) << message << ": " << result.err;
   }
 }
 
