@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <sstream>
 #include <string>
 
 #include "protocol/load_protocol.hpp"
@@ -609,6 +610,9 @@ TEST(Compile, WhatAMessageRepeatsIsQuotedEscapedAndCut) {
   const std::string shown = all_messages(found);
   EXPECT_EQ(shown.find_first_of("\x1b\x07"), std::string::npos);
   EXPECT_NE(shown.find("/stages/2/\\x1B[31mxxx"), std::string::npos) << shown.substr(0, 300);
+  // The text cuts the long key in its pointer as in its message; the pointer itself stays whole for --json.
+  std::istringstream lines(shown);
+  for (std::string line; std::getline(lines, line);) EXPECT_LT(line.size(), 300u) << line.substr(0, 300);
 }
 
 // A parameter mentioned only in a comment or the description, where nothing is substituted, had counted as
