@@ -113,7 +113,8 @@ void print_plan_summary(const StagePlan& plan, std::ostream& out) {
     out << "peak      no load commanded (the specimen decides it) within the limit ";
   }
   out << show_load(plan.limits.max_load) << " (" << show_stress(plan.limits.max_load / area) << ")\n";
-  out << "limits    stroke " << show_position(plan.limits.max_stroke) << ", speed "
+  // "speed" alone read as the measured-speed trip, which is max_speed: max_rate bounds what may be commanded.
+  out << "limits    stroke " << show_position(plan.limits.max_stroke) << ", commanded rate up to "
       << show_speed(plan.limits.max_rate);
   if (plan.limits.max_speed > 0.0)
     out << ", trips above " << show_speed(plan.limits.max_speed) << " measured";
