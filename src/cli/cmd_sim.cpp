@@ -52,8 +52,9 @@ constexpr const char* sim_usage =
     "  --trip-limit-at T         stop and report a limit trip (the first detector staged) at T\n"
     "  --break-at T              stop and report a specimen break at T\n"
     "\n"
-    "exit codes: 0 stopped, 2 a frame setting refused, 5 cannot listen (port in use...), 64 bad option "
-    "(--specimen and a --listen host that is not a numeric address included)\n";
+    "exit codes: 0 stopped, 2 a frame setting refused, 5 cannot listen (port in use...), 64 bad option\n"
+    "            (--specimen and a --listen host that is not a numeric address included); 1 is an internal\n"
+    "            error (a bug: please report it)\n";
 
 struct SimArgs {
   std::string listen;

@@ -20,7 +20,8 @@ constexpr const char* usage =
     "  --set NAME=VALUE  override a protocol parameter, e.g. --set confining=\"1 MPa\" (repeatable)\n"
     "  --json            print the result as JSON on stdout\n"
     "  --help            print this help\n"
-    "exit codes: 0 valid, 2 invalid protocol, 5 unreadable file, 64 bad arguments\n";
+    "exit codes: 0 valid, 2 invalid protocol, 5 unreadable file, 64 bad arguments; 1 is an internal error\n"
+    "            (a bug: please report it)\n";
 
 struct ValidateArgs {
   std::string path;

@@ -23,7 +23,8 @@ void print_usage(std::ostream& out) {
          "  validate PROTOCOL  check a protocol file and show its stage plan (dry run)\n"
          "  inspect FILE.h5    summarise a recorded run\n"
          "  analyze FILE.h5    fit relaxations and compaction in a recorded run\n"
-         "  sim --listen URI   serve the simulated press over TCP or a pty (hardware-in-the-loop tests)\n"
+         "  sim --listen URI   serve the simulated press over TCP (or a pty: --pty PATH) for hardware-in-the-loop\n"
+         "                     tests\n"
          "  dem SCENE.json     run a DEM scene (grains, walls, box control) into an HDF5 file\n"
          "\n"
          "Each command takes --help. pressrig --version prints the version.\n";
