@@ -77,15 +77,29 @@ void LineSplitter::feed(const char* data, std::size_t size) {
 }
 
 bool LineSplitter::next(std::string& line, bool& overflowed) {
-  const std::size_t lf = buffer_.find('\n', read_ + scanned_);
+  std::size_t lf = buffer_.find('\n', read_ + scanned_);
+  if (discarding_ && lf != std::string::npos) {
+    // The rest of an over-long line, reported already: skip it.
+    discarding_ = false;
+    read_ = lf + 1;
+    scanned_ = 0;
+    lf = buffer_.find('\n', read_);
+  }
   if (lf == std::string::npos) {
     scanned_ = buffer_.size() - read_;
-    if (scanned_ > max_line_length + 1) {
-      // Over-long: forget what we have of it and keep discarding until its LF.
+    if (discarding_ || scanned_ > max_line_length + 1) {
+      // Over-long: forget what we have of it and keep discarding until its LF. It is reported now, not when
+      // its LF comes: a peer streaming bytes with no LF at all had read as a silent link.
+      const bool first = !discarding_;
       discarding_ = true;
       buffer_.clear();
       read_ = 0;
       scanned_ = 0;
+      if (first) {
+        overflowed = true;
+        line.clear();
+        return true;
+      }
     } else if (read_ > 4096) {
       buffer_.erase(0, read_);
       read_ = 0;
@@ -94,8 +108,7 @@ bool LineSplitter::next(std::string& line, bool& overflowed) {
   }
   std::size_t end = lf;
   if (end > read_ && buffer_[end - 1] == '\r') --end;
-  overflowed = discarding_ || end - read_ > max_line_length;
-  discarding_ = false;
+  overflowed = end - read_ > max_line_length;
   if (overflowed)
     line.clear();
   else

@@ -35,7 +35,8 @@ std::string seal(std::string_view body);
 LineStatus unseal(std::string_view line, std::string_view& body);
 
 // Cuts a byte stream into lines. Memory stays bounded whatever arrives: an over-long line is dropped as it
-// streams in and reported once, as too_long, when its LF comes.
+// streams in, and reported once, as too_long, as soon as it is longer than max_line_length (or at its LF,
+// when that comes in the same bytes); what is left of it up to its LF is skipped.
 class LineSplitter {
  public:
   void feed(const char* data, std::size_t size);

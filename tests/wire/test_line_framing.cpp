@@ -65,20 +65,25 @@ TEST(LineSplitter, ReassemblesLinesCutAnywhere) {
   }
 }
 
-TEST(LineSplitter, OverlongLineIsReportedOnceAndMemoryStaysBounded) {
+// Reported as soon as it is too long, not when its LF comes: a peer streaming bytes with no LF at all read
+// as a silent link until the stall timeout.
+TEST(LineSplitter, OverlongLineIsReportedOnceAtOnceAndMemoryStaysBounded) {
   LineSplitter splitter;
   const std::string chunk(4096, 'x');
-  std::string line;
+  std::string line = "left over";
   bool overflowed = false;
-  for (int i = 0; i < 1000; ++i) {  // 4 MB without a LF
-    splitter.feed(chunk);
-    EXPECT_FALSE(splitter.next(line, overflowed));
-    EXPECT_LE(splitter.buffered(), 2 * max_line_length + chunk.size());
-  }
-  splitter.feed(std::string("tail\n") + seal("1 PING"));
+  splitter.feed(chunk);
   ASSERT_TRUE(splitter.next(line, overflowed));
   EXPECT_TRUE(overflowed);
-  ASSERT_TRUE(splitter.next(line, overflowed));
+  EXPECT_TRUE(line.empty());
+  for (int i = 0; i < 1000; ++i) {  // 4 MB more without a LF
+    EXPECT_FALSE(splitter.next(line, overflowed));
+    splitter.feed(chunk);
+    EXPECT_LE(splitter.buffered(), 2 * max_line_length + chunk.size());
+  }
+  EXPECT_FALSE(splitter.next(line, overflowed));
+  splitter.feed(std::string("tail\n") + seal("1 PING"));
+  ASSERT_TRUE(splitter.next(line, overflowed));  // the tail is skipped, not reported again
   EXPECT_FALSE(overflowed);
   std::string_view body;
   EXPECT_EQ(unseal(line, body), LineStatus::ok);
