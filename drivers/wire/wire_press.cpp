@@ -14,6 +14,16 @@ namespace {
 // How long a poll that finds the stream silent past its timeout still reads for what is already in the link.
 constexpr auto stall_drain_wait = std::chrono::milliseconds(50);
 
+// A frame closes a slice with a clock mark at least every 0.1 s of frame time (docs/wire-protocol.md).
+// Samples held for a mark that does not come were kept until the stall timeout in host time, however many
+// came: a fast sender piled up 877 116 of them (197 MB) in 30 s. Samples stamped ten times the promise past
+// the last mark, or this many held (200 s at a 1 kHz servo rate), are a frame that closes no slice. A few
+// such samples are let through: one stamped far ahead (a clock jump) is named by the mark that should close
+// it.
+constexpr double max_frame_time_without_mark = 1.0;
+constexpr std::size_t samples_past_the_mark_allowed = 10;
+constexpr std::size_t max_samples_without_mark = 200000;
+
 std::string seconds(double value) {
   std::ostringstream text;
   text.precision(6);
@@ -386,6 +396,16 @@ void WirePress::on_frame_line(const FrameLine& line, const std::string& raw) {
                        " again or late, after " + before);
         return;
       }
+      if (line.sample.time > last_clock_mark_ + max_frame_time_without_mark) ++samples_past_the_mark_;
+      if (samples_past_the_mark_ > samples_past_the_mark_allowed ||
+          pending_samples_.size() >= max_samples_without_mark) {
+        fail(PressStatusCode::protocol_error,
+             "no clock mark since the one at frame time " + seconds(last_clock_mark_) + ", though " +
+                 std::to_string(pending_samples_.size() + 1) + " samples came after it, up to sample " +
+                 std::to_string(line.sample.sequence) + " at frame time " + seconds(line.sample.time) +
+                 ": the frame must close each slice with a mark at least every 0.1 s");
+        return;
+      }
       ++next_sequence_;
       last_frame_time_ = line.sample.time;
       pending_samples_.push_back(line.sample);
@@ -484,6 +504,7 @@ void WirePress::sort_pending_events() {
 }
 
 void WirePress::clear_pending() {
+  samples_past_the_mark_ = 0;
   pending_samples_.clear();
   pending_events_.clear();
   pending_order_.clear();

@@ -127,6 +127,7 @@ class WirePress : public Press {
   // The order the pending samples and events came in ('s' or 'e' each), so that a failure hands over only
   // what came before the line that caused it.
   std::string pending_order_;
+  std::size_t samples_past_the_mark_ = 0;  // pending samples stamped far past the last clock mark
   std::uint32_t outstanding_credit_ = 0;
   std::uint64_t next_sequence_ = 0;
   double last_frame_time_ = 0.0;

@@ -633,9 +633,10 @@ TEST(WirePress, AHostPausedPastTheStallTimeoutReadsWhatTheFrameSentBeforeCalling
 }
 
 TEST(WirePress, SamplesThatNoClockMarkClosesAreAStallAndAreHandedOverWithIt) {
-  // A frame on its own clock (10x real time) that goes on streaming samples but stops closing its slices.
+  // A frame on its own clock (2x real time) that goes on streaming samples but stops closing its slices;
+  // within the stall timeout it streams less than the second of frame time the next test's refusal needs.
   sim::SessionOptions options;
-  options.speed = 10.0;
+  options.speed = 2.0;
   WireOptions wire;
   wire.stream_timeout = std::chrono::milliseconds(300);
   Bench bench(options, wire);
@@ -648,10 +649,53 @@ TEST(WirePress, SamplesThatNoClockMarkClosesAreAStallAndAreHandedOverWithIt) {
       << "the link works: it still carries the DEACTIVATE";
   EXPECT_NE(status.message.find("stream stalled: no clock mark for"), std::string::npos) << status.message;
   EXPECT_NE(status.message.find("though samples still arrive"), std::string::npos) << status.message;
-  // what arrived after the last mark is kept: about 0.3 s of host time at 10x and 100 Hz
-  EXPECT_GT(after.size(), 100u);
+  // what arrived after the last mark is kept: about 0.3 s of host time at 2x and 100 Hz
+  EXPECT_GT(after.size(), 30u);
   ASSERT_FALSE(after.empty());
   EXPECT_EQ(after.front().sequence, before);
+}
+
+// Samples held for a mark were kept until the stall timeout in host time, however many: a fast frame that
+// closed no slice piled up 877 116 of them (197 MB) in 30 s. A second of frame time past the last mark (ten
+// times the 0.1 s a frame promises) ends it, the samples kept, the link still carrying the DEACTIVATE.
+TEST(WirePress, SamplesASecondOfFrameTimePastTheLastMarkEndTheRunBeforeTheStallTimeout) {
+  sim::SessionOptions options;
+  options.speed = 10.0;
+  WireOptions wire;
+  wire.stream_timeout = std::chrono::milliseconds(60000);
+  Bench bench(options, wire);
+  PressStatus status;
+  const std::size_t before = bench.poll(3, status).size();
+  ASSERT_TRUE(status.ok()) << status.message;
+  bench.link->damage = [](std::string& bytes) { drop_lines(bytes, "C "); };
+  const auto after = bench.poll(1000, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error) << status.message;
+  EXPECT_NE(status.message.find("no clock mark since the one at frame time"), std::string::npos)
+      << status.message;
+  EXPECT_NE(status.message.find("at least every 0.1 s"), std::string::npos) << status.message;
+  // what came in the second after the last mark (100 Hz) and the ten samples let past it, not the one after
+  ASSERT_FALSE(after.empty());
+  EXPECT_EQ(after.front().sequence, before);
+  EXPECT_GE(after.size(), 105u);
+  EXPECT_LE(after.size(), 110u);
+  EXPECT_LE(after.back().time, after.front().time + 1.11);
+  const std::size_t sent_before = bench.link->written.size();
+  EXPECT_TRUE(bench.press->deactivate().ok());
+  EXPECT_NE(bench.link->written.find("DEACTIVATE", sent_before), std::string::npos);
+}
+
+// Bytes with no LF, however many, are one over-long line, and a protocol error as soon as they are more than
+// a line can hold: they had read as silence, and the run waited out the stall timeout as for a lost link.
+TEST(WirePress, BytesWithNoLineEndAreAnOverlongLineAtOnceNotASilentLink) {
+  WireOptions wire;
+  wire.stream_timeout = std::chrono::milliseconds(60000);
+  Bench bench({}, wire);
+  PressStatus status;
+  ASSERT_EQ(bench.poll(3, status).size(), 30u);
+  bench.link->damage = [](std::string& bytes) { bytes.assign(600, 'B'); };
+  bench.poll(1000, status);
+  EXPECT_EQ(status.code, PressStatusCode::protocol_error) << status.message;
+  EXPECT_NE(status.message.find("longer than 1024 bytes"), std::string::npos) << status.message;
 }
 
 // The frame drops the link at 0.3 s of frame time, and the press tries `reconnect` for `within` to resume.
