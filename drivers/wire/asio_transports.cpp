@@ -50,11 +50,18 @@ int open_locked(const std::string& device, const std::string& endpoint) {
     refuse(
         "another process holds this device (an exclusive lock on it: one host per line); nothing was sent");
   termios line{};
-  if (::tcgetattr(fd, &line) != 0) refuse(std::strerror(errno));
+  if (::tcgetattr(fd, &line) != 0) {
+    // ENOTTY's own text, "Inappropriate ioctl for device", did not say that a regular file or /dev/null
+    // was named.
+    refuse(errno == ENOTTY ? "not a terminal or serial device" : std::strerror(errno));
+  }
   ::cfmakeraw(&line);
   line.c_iflag |= IGNPAR;
   line.c_cflag |= CREAD | CLOCAL;
   if (::tcsetattr(fd, TCSANOW, &line) != 0) refuse(std::strerror(errno));
+  // What waits in the line was streamed to a host before this one (a frame goes on streaming into a line
+  // whose host died, and `pressrig sim --pty` holds its end open): not this session's, so it is dropped.
+  ::tcflush(fd, TCIFLUSH);
   return fd;
 }
 
@@ -171,12 +178,20 @@ std::unique_ptr<ByteTransport> open_serial(const std::string& device, const Seri
                         : serial_port_base::flow_control::hardware;
   const auto stop =
       settings.stop_bits == 2 ? serial_port_base::stop_bits::two : serial_port_base::stop_bits::one;
-  port.set_option(serial_port_base::baud_rate(settings.baud), error);
-  if (!error) port.set_option(serial_port_base::parity(parity), error);
-  if (!error) port.set_option(serial_port_base::flow_control(flow), error);
-  if (!error) port.set_option(serial_port_base::character_size(settings.data_bits), error);
-  if (!error) port.set_option(serial_port_base::stop_bits(stop), error);
-  if (error) throw TransportError(endpoint + ": cannot set the line settings: " + error.message());
+  // The setting is named: a device may refuse one (a pty, data=7) and take the others.
+  const char* refused = "";
+  const auto apply = [&](const char* name, const auto& option) {
+    if (error) return;
+    port.set_option(option, error);
+    if (error) refused = name;
+  };
+  apply("baud", serial_port_base::baud_rate(settings.baud));
+  apply("parity", serial_port_base::parity(parity));
+  apply("flow", serial_port_base::flow_control(flow));
+  apply("data", serial_port_base::character_size(settings.data_bits));
+  apply("stop", serial_port_base::stop_bits(stop));
+  if (error)
+    throw TransportError(endpoint + ": cannot set the line settings (" + refused + "): " + error.message());
   return std::make_unique<AsioStreamTransport<asio::serial_port>>(std::move(io), std::move(port), endpoint);
 }
 

@@ -159,11 +159,17 @@ DecodeStatus decode_event(const std::vector<std::string_view>& tokens, frame::Fr
                           std::string& detail) {
   if (tokens.size() != 8) return failed(DecodeStatus::missing_field, detail, "event needs 7 fields");
   e = frame::FrameEvent{};
-  if (!parse_wire_name(tokens[1], e.kind) || !parse_number(tokens[2], e.time) ||
-      !parse_u32(tokens[3], e.tag) || !parse_wire_name(tokens[4], e.segment_end) ||
-      !parse_u32(tokens[5], e.limit_id) || !parse_number(tokens[6], e.value) ||
-      !unescape(tokens[7], e.message))
-    return failed(DecodeStatus::bad_field, detail, "event with an unreadable field");
+  // The field is named: "an unreadable field" left the reader to find an unknown kind in the quoted line.
+  const char* unreadable = !parse_wire_name(tokens[1], e.kind)          ? "kind (not one this host knows)"
+                           : !parse_number(tokens[2], e.time)           ? "time"
+                           : !parse_u32(tokens[3], e.tag)               ? "tag"
+                           : !parse_wire_name(tokens[4], e.segment_end) ? "segment end"
+                           : !parse_u32(tokens[5], e.limit_id)          ? "limit id"
+                           : !parse_number(tokens[6], e.value)          ? "value"
+                           : !unescape(tokens[7], e.message)            ? "text"
+                                                                        : nullptr;
+  if (unreadable != nullptr)
+    return failed(DecodeStatus::bad_field, detail, std::string("event with an unreadable ") + unreadable);
   e.message = printable(e.message);
   return DecodeStatus::ok;
 }

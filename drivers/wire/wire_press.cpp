@@ -58,7 +58,11 @@ std::string WirePress::description() const {
 }
 
 std::string WirePress::when() const {
-  return active_ ? "at frame time " + seconds(last_frame_time_) : "before activation";
+  if (active_) return "at frame time " + seconds(last_frame_time_);
+  // The DEACTIVATE is sent once the host no longer takes the stream; a failure it meets is not "before
+  // activation", as it had been said.
+  if (deactivating_) return "while deactivating, after frame time " + seconds(last_frame_time_);
+  return "before activation";
 }
 
 std::string WirePress::named(std::string what) const {
@@ -77,8 +81,8 @@ PressStatus WirePress::fail(PressStatusCode code, std::string what) {
 void WirePress::configure(const frame::SpecimenGeometry& specimen) {
   if (active_) throw PressError("press " + transport_->endpoint() + ": configure() while active");
   auto require = [&](PressStatus status, const char* step) {
-    if (!status.ok())
-      throw PressError("press " + transport_->endpoint() + ": " + step + ": " + status.message);
+    // named(): the status names the endpoint already, and it was said twice
+    if (!status.ok()) throw PressError("press " + named(step + (": " + status.message)));
   };
   Command hello;
   hello.verb = Verb::hello;
@@ -130,6 +134,7 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
   sequence_after_last_mark_ = 0;
   outstanding_credit_ = 0;
   last_frame_time_ = 0.0;
+  deactivating_ = false;
   if (auto status = simple(Verb::activate); !status.ok()) {
     // Unanswered, the ACTIVATE may have been obeyed (its reply lost or late): the frame may be streaming with
     // its limits armed, so the DEACTIVATE that follows a failed activation must be sent, as after a failed
@@ -145,6 +150,7 @@ PressStatus WirePress::activate(const std::vector<frame::LimitDetector>& limits)
 PressStatus WirePress::deactivate() {
   if (!active_) return failure_ ? *failure_ : PressStatus::success();
   active_ = false;
+  deactivating_ = true;
   // The frame should know the host is done even after a failure; what is returned is this command's result
   // (the failure itself was reported by the call it failed).
   if (failure_) return command_after_failure(Verb::deactivate);

@@ -128,6 +128,7 @@ class WirePress : public Press {
   // what came before the line that caused it.
   std::string pending_order_;
   std::size_t samples_past_the_mark_ = 0;  // pending samples stamped far past the last clock mark
+  bool deactivating_ = false;              // deactivate() was called: for the messages' "when"
   std::uint32_t outstanding_credit_ = 0;
   std::uint64_t next_sequence_ = 0;
   double last_frame_time_ = 0.0;

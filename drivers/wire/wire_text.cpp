@@ -155,7 +155,12 @@ std::string tcp_uri(const std::string& host, std::uint16_t port) {
 }
 
 bool unbracket_host(std::string& host) {
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  } else if (host.find(':') != std::string::npos) {
+    return false;  // an IPv6 address without its brackets: tcp://2001:db8::1 had read as host 2001:db8:, port
+                   // 1
+  }
   return host.find_first_of("[]") == std::string::npos;
 }
 

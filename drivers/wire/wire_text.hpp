@@ -23,7 +23,7 @@ std::string measured_seconds_text(double seconds);
 // back, so that `pressrig sim` prints a URI `pressrig run --press` takes.
 std::string tcp_uri(const std::string& host, std::uint16_t port);
 // The HOST of a tcp://HOST:PORT as written, made the address: an IPv6 one loses its brackets. False when a
-// bracket stands anywhere else.
+// bracket stands anywhere else, or a host without brackets holds a ':' (an IPv6 address not bracketed).
 bool unbracket_host(std::string& host);
 
 bool parse_number(std::string_view text, double& value);

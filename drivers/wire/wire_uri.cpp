@@ -82,13 +82,22 @@ void apply_option(const std::string& uri, WireUri& parsed, const std::string& ke
     else
       bad(uri, "flow: expected none, software or hardware");
   } else if (parsed.kind == WireUri::Kind::serial && key == "data") {
-    if (!parse_unsigned(value, number) || number < 5 || number > 8) bad(uri, "data: expected 5..8 bits");
+    // The protocol's lines are printable ASCII: a 5- or 6-bit line cannot carry them.
+    if (!parse_unsigned(value, number) || number < 7 || number > 8)
+      bad(uri, "data: expected 7 or 8 bits (the protocol's lines are 7-bit ASCII)");
     parsed.serial.data_bits = static_cast<unsigned>(number);
   } else if (parsed.kind == WireUri::Kind::serial && key == "stop") {
     if (value != "1" && value != "2") bad(uri, "stop: expected 1 or 2");
     parsed.serial.stop_bits = value == "2" ? 2 : 1;
   } else {
-    bad(uri, "unknown option \"" + key + "\"");
+    bad(uri,
+        "unknown option \"" + key + "\" (" +
+            (parsed.kind == WireUri::Kind::serial
+                 ? "serial: takes baud, parity, flow, data, stop, timeout, stall, watchdog, window, connect "
+                   "and resume"
+                 : "tcp:// takes timeout, stall, watchdog, window, connect and resume; the line settings "
+                   "are serial:'s") +
+            ")");
   }
 }
 

@@ -298,6 +298,11 @@ TEST(WireMessages, StrictDecoderRefusesWhatItDoesNotKnow) {
   EXPECT_EQ(decode_frame_line("X 1", line, detail), DecodeStatus::unknown_type);
   EXPECT_EQ(decode_frame_line("S 1 2 3", line, detail), DecodeStatus::missing_field);
   EXPECT_EQ(decode_frame_line("S -1 0 0 0 0 0 position 0", line, detail), DecodeStatus::bad_field);
+  // an event's unreadable field is named ("an unreadable field" had left an unknown kind to be found)
+  EXPECT_EQ(decode_frame_line("E frobnicated 1 0 - 0 nan -", line, detail), DecodeStatus::bad_field);
+  EXPECT_EQ(detail, "event with an unreadable kind (not one this host knows)");
+  EXPECT_EQ(decode_frame_line("E segment_done 1 x - 0 nan -", line, detail), DecodeStatus::bad_field);
+  EXPECT_EQ(detail, "event with an unreadable tag");
   EXPECT_EQ(decode_frame_line("R 1 ERR 0 -", line, detail), DecodeStatus::bad_field);
   EXPECT_EQ(decode_frame_line("C", line, detail), DecodeStatus::bad_field);
   EXPECT_FALSE(detail.empty());

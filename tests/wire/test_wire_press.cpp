@@ -1,6 +1,9 @@
 // WirePress on an in-memory link (a ByteTransport that hands bytes straight to a sim::FrameSession, with a
 // hook to damage what comes back), and the press URI parser.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <poll.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -12,6 +15,7 @@
 #include <thread>
 #include <utility>
 
+#include "drivers/wire/asio_transports.hpp"
 #include "drivers/wire/line_framing.hpp"
 #include "drivers/wire/wire_press.hpp"
 #include "drivers/wire/wire_text.hpp"
@@ -592,6 +596,41 @@ TEST(WirePress, AnActivateThatGotNoReplyIsFollowedByADeactivate) {
   const std::size_t sent_before = link->written.size();
   press.deactivate();
   EXPECT_NE(link->written.find("DEACTIVATE", sent_before), std::string::npos) << link->written;
+}
+
+// A frame that never answers the HELLO is named once in the failure ("press loopback: HELLO: loopback: no
+// reply ..." said it twice).
+TEST(WirePress, AConfigureThatFailsNamesTheEndpointOnce) {
+  sim::SessionOptions options;
+  auto transport = std::make_unique<LoopbackTransport>(options);
+  transport->damage = drop_replies;
+  WireOptions wire;
+  wire.io_timeout = std::chrono::milliseconds(100);
+  WirePress press(std::move(transport), wire);
+  try {
+    press.configure({0.0762, 2.027e-3, 0.0});
+    ADD_FAILURE() << "configured without a reply";
+  } catch (const PressError& error) {
+    const std::string message = error.what();
+    EXPECT_EQ(message.rfind("press loopback: HELLO: no reply to HELLO", 0), 0u) << message;
+    EXPECT_EQ(message.find("loopback", message.find("loopback") + 1), std::string::npos) << message;
+  }
+}
+
+// A DEACTIVATE that fails is said to fail while deactivating, not "before activation".
+TEST(WirePress, AFailedDeactivateSaysItWasDeactivating) {
+  WireOptions wire;
+  wire.io_timeout = std::chrono::milliseconds(100);
+  Bench bench({}, wire);
+  PressStatus status;
+  bench.poll(3, status);
+  ASSERT_TRUE(status.ok()) << status.message;
+  bench.link->damage = drop_replies;
+  const PressStatus deactivated = bench.press->deactivate();
+  EXPECT_NE(deactivated.message.find("no reply to DEACTIVATE"), std::string::npos) << deactivated.message;
+  EXPECT_NE(deactivated.message.find("while deactivating, after frame time 0.3 s"), std::string::npos)
+      << deactivated.message;
+  EXPECT_EQ(deactivated.message.find("before activation"), std::string::npos) << deactivated.message;
 }
 
 // A frame that stops answering (its replies lost on the way back) is a lost link, but one that may still
@@ -1231,7 +1270,9 @@ TEST(WireUri, AnIpv6HostIsWrittenInBrackets) {
   EXPECT_EQ(tcp_uri("::1", 5025), "tcp://[::1]:5025");
   EXPECT_EQ(tcp_uri("127.0.0.1", 5025), "tcp://127.0.0.1:5025");
   EXPECT_EQ(parse_wire_uri(tcp_uri("fe80::1", 7)).host, "fe80::1");
-  for (const char* bad : {"tcp://[::1:5025", "tcp://::1]:5025", "tcp://[]x:1"}) {
+  // without brackets, tcp://2001:db8::1 had read as host "2001:db8:" and port 1
+  for (const char* bad :
+       {"tcp://[::1:5025", "tcp://::1]:5025", "tcp://[]x:1", "tcp://2001:db8::1", "tcp://::1:80"}) {
     try {
       parse_wire_uri(bad);
       ADD_FAILURE() << bad << " was accepted";
@@ -1262,6 +1303,12 @@ TEST(WireUri, OptionsNoRunCanWorkWithAreRefusedSayingWhy) {
       {"tcp://h:1?watchdog=0.1", "watchdog=0.1: at least 1 s (or 0: off), twice the host's 0.5 s heartbeat"},
       {"tcp://h:1?timeout=1&timeout=2", "timeout is given twice"},
       {"serial:/dev/x?baud=12345", "baud=12345: expected a serial line rate"},
+      // a 5- or 6-bit line cannot carry the protocol's printable ASCII (data=5 completed a run on a pty)
+      {"serial:/dev/x?data=5", "data: expected 7 or 8 bits"},
+      {"serial:/dev/x?data=6", "data: expected 7 or 8 bits"},
+      // which options the transport takes, not only that this one is unknown
+      {"tcp://h:1?baud=9600", "unknown option \"baud\" (tcp:// takes timeout, stall, watchdog"},
+      {"serial:/dev/x?bogus=1", "unknown option \"bogus\" (serial: takes baud, parity"},
   };
   for (const auto& [uri, expected] : cases) {
     try {
@@ -1277,6 +1324,49 @@ TEST(WireUri, OptionsNoRunCanWorkWithAreRefusedSayingWhy) {
 
 TEST(WireUri, SerialDeviceThatDoesNotExistIsAPressError) {
   EXPECT_THROW(open_wire_press("serial:/nonexistent/tty?baud=115200"), PressError);
+}
+
+// What a frame streamed into a line before this host opened it (to a host that died: the frame goes on
+// streaming, and `pressrig sim --pty` holds its end of the pty open) is not this session's, and is dropped
+// when the line is opened. The next caller had read it, starting mid-line.
+TEST(SerialTransport, OpeningALineDropsWhatWaitedInIt) {
+  const int master = ::posix_openpt(O_RDWR | O_NOCTTY);
+  ASSERT_GE(master, 0);
+  ASSERT_EQ(::grantpt(master), 0);
+  ASSERT_EQ(::unlockpt(master), 0);
+  const std::string device = ::ptsname(master);
+  const int held = ::open(device.c_str(), O_RDWR | O_NOCTTY);  // as the frame server holds it
+  ASSERT_GE(held, 0);
+  const std::string stale = "01.95245742797852 load 1*3A21\n" + seal("C 1.9");
+  ASSERT_EQ(::write(master, stale.data(), stale.size()), static_cast<ssize_t>(stale.size()));
+  pollfd waiting{held, POLLIN, 0};
+  ASSERT_EQ(::poll(&waiting, 1, 5000), 1) << "the stale bytes never reached the line";
+
+  auto line = open_serial(device, SerialSettings{});
+  const std::string fresh = seal("R 1 OK clock=real slice=0.1 version=1");
+  ASSERT_EQ(::write(master, fresh.data(), fresh.size()), static_cast<ssize_t>(fresh.size()));
+  std::string received;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (received.size() < fresh.size() && std::chrono::steady_clock::now() < deadline)
+    line->read_some(received, std::chrono::milliseconds(100));
+  EXPECT_EQ(received, fresh);
+  line->close();
+  ::close(held);
+  ::close(master);
+}
+
+// A regular file or /dev/null named as the line said "Inappropriate ioctl for device".
+TEST(WireUri, ADeviceThatIsNoTerminalIsSaidToBeNone) {
+  for (const char* path : {"/dev/null", "/proc/self/status"}) {
+    try {
+      open_wire_press(std::string("serial:") + path);
+      ADD_FAILURE() << path << " was opened";
+    } catch (const PressError& error) {
+      EXPECT_NE(std::string(error.what()).find("cannot open: not a terminal or serial device"),
+                std::string::npos)
+          << error.what();
+    }
+  }
 }
 
 }  // namespace
