@@ -22,6 +22,7 @@
 #include "drivers/press_factory.hpp"
 #include "drivers/wire/wire_text.hpp"
 #include "drivers/wire/wire_uri.hpp"
+#include "engine/logged_press.hpp"
 #include "engine/run_engine.hpp"
 #include "engine/terminal_progress.hpp"
 #include "protocol/display.hpp"
@@ -54,10 +55,12 @@ constexpr const char* run_usage =
     "                            with -2, -3... added when a run started in the same second has it)\n"
     "  --overwrite               replace FILE.h5 if it exists\n"
     "  --quiet                   no progress display\n"
-    "  --verbose                 log the engine's decisions to stderr\n"
+    "  --verbose                 log to stderr every command the engine gives the press (limit\n"
+    "                            detectors, segments) with its result, and every event the press reports\n"
     "\n"
     "exit codes: 0 completed, 2 invalid protocol, 3 limit tripped, 4 press failure, 5 file error,\n"
-    "            64 bad option, 130 aborted by the operator; 1 is an internal error (a bug: please report it)\n";
+    "            64 bad option, 130 aborted by the operator; 1 is an internal error (a bug: please report "
+    "it)\n";
 
 struct RunArgs {
   std::string protocol;
@@ -229,6 +232,9 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   std::optional<engine::RunEngine> engine;
   try {
     press = open_press(parsed.press, parsed.sim);
+    // --verbose had promised the engine's decisions and logged only its warnings: what the engine tells the
+    // press, and what the press tells it back, is logged on the way.
+    if (parsed.verbose) press = std::make_unique<engine::LoggedPress>(std::move(press), logger);
     engine.emplace(plan, *press, logger);
     // Before any file exists, so a bad specimen or an unreachable press leaves nothing behind.
     engine->configure_press();

@@ -1,6 +1,7 @@
 add_library(pressrig_engine STATIC
   acquisition_filter.cpp
   limit_supervisor.cpp
+  logged_press.cpp
   progress_estimate.cpp
   run_engine.cpp
   terminal_progress.cpp)

@@ -112,6 +112,30 @@ TEST_F(CliTest, WhatWasTypedIsQuotedWithItsControlCharactersWrittenOut) {
   }
 }
 
+// --verbose promised the engine's decisions and logged nothing but a warning a trip repeated: it logs what
+// the engine tells the press, with each answer, and what the press reports back.
+TEST_F(CliTest, VerboseLogsEveryCommandToThePressAndEveryEventItReports) {
+  const std::string file = out("verbose.h5");
+  const auto run =
+      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--verbose", "--quiet", "--out", file});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  for (const std::string expected :
+       {"press: configure: ok", "press: activate with detector 1: load outside [-21000, 21000] N: unload",
+        "press: activate (2 limit detectors): ok",
+        "press: queue ramp position at 0.0005 m/s for 5 s until load >= 200 N, streamed at 100 Hz (tag 0): "
+        "ok",
+        "press: queue sine load 400 +- 200 N at 2 Hz for 10 cycles", "press: start: ok",
+        "press: event segment_done at frame time 7.04 s, tag 2, cycles", "press: deactivate: ok"})
+    EXPECT_NE(run.err.find(expected), std::string::npos) << expected << " not in:\n" << run.err;
+  // the same run as without it
+  const auto plain =
+      run_process(exe, {"run", source_dir + "/protocols/smoke.json", "--quiet", "--out", out("plain.h5")});
+  ASSERT_EQ(plain.exit_code, 0);
+  EXPECT_EQ(plain.err, "");
+  EXPECT_EQ(record::RunFile::open(file).samples().load,
+            record::RunFile::open(out("plain.h5")).samples().load);
+}
+
 TEST_F(CliTest, SmokeRunCompletesAndTheFileSaysSo) {
   const std::string file = out("smoke.h5");
   const auto run =
