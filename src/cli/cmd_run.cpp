@@ -340,6 +340,10 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   } else if (recorder->file_moved()) {
     out << recorder->samples_in_file() << " of " << outcome.samples_kept << " samples in the file that was "
         << parsed.out << " (renamed while it was written; see below)\n";
+  } else if (recorder
+                 ->file_removed()) {  // "0 of 504 (those of its last successful flush)" blamed the flushes
+    out << "none of its " << outcome.samples_kept << " samples kept: " << parsed.out
+        << " was removed while it was written (see below)\n";
   } else {  // what reached the file, not what the engine kept
     out << recorder->samples_in_file() << " of " << outcome.samples_kept << " samples in " << parsed.out
         << " (those of its last successful flush)\n";

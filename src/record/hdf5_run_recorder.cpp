@@ -90,6 +90,7 @@ class Hdf5RunRecorder final : public RunRecorder {
   std::uint64_t samples_written() const override { return written_.load(std::memory_order_relaxed); }
   std::uint64_t samples_in_file() const override { return file_->durable_rows(); }
   bool file_moved() const override { return file_->moved(); }
+  bool file_removed() const override { return file_->removed(); }
 
  private:
   void hand_off_block() {

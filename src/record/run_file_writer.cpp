@@ -336,7 +336,8 @@ bool RunFileWriter::finish(const std::string& end_status, const std::string& end
       !replaced.empty()) {
     error += (error.empty() ? "" : "; ") + replaced;
     moved_ = lock_.file_still_linked();
-    if (!moved_) durable_rows_ = 0;  // removed: no file holds this run's samples any more
+    removed_ = !moved_;
+    if (removed_) durable_rows_ = 0;  // no file holds this run's samples any more
     ok = false;
   }
   return ok && !recording_failed;

@@ -41,6 +41,8 @@ class RunFileWriter {
   std::uint64_t durable_rows() const { return durable_rows_; }  // at the last successful flush
   // After close(): the file was renamed, or moved aside, while it was written; its rows are in it, elsewhere.
   bool moved() const { return moved_; }
+  // After close(): the file was removed while it was written, and its rows with it.
+  bool removed() const { return removed_; }
 
  private:
   explicit RunFileWriter(std::string path) : path_(std::move(path)) {}
@@ -63,6 +65,7 @@ class RunFileWriter {
   std::uint64_t event_rows_ = 0;
   std::uint64_t durable_rows_ = 0;  // rows_ and event_rows_ at the last successful flush
   bool moved_ = false;
+  bool removed_ = false;
   std::uint64_t durable_event_rows_ = 0;
 };
 

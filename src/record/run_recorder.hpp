@@ -112,6 +112,8 @@ class RunRecorder {
   // After finish(): the file was renamed, or moved aside for another at its path, while it was written; it
   // holds samples_in_file() under whatever name it has now, not at the path it was created at.
   virtual bool file_moved() const = 0;
+  // After finish(): the file was removed (rm) while it was written; no file holds its samples.
+  virtual bool file_removed() const = 0;
 };
 
 }  // namespace pressrig::record

@@ -226,6 +226,8 @@ TEST(RunRecorderFailure, AFileRemovedWhileItWasWrittenIsReported) {
       << error;
   EXPECT_EQ(recorder->samples_in_file(), 0u);
   EXPECT_FALSE(recorder->file_moved());
+  // said as such ("0 of 1000 samples (those of its last successful flush)" had blamed the flushes)
+  EXPECT_TRUE(recorder->file_removed());
 }
 
 // Overwrites rows [from, end) of dataset `name` with zero bytes, as a file cut short and extended again by
@@ -313,6 +315,7 @@ TEST(RunRecorderFailure, AFileRenamedWhileItWasWrittenIsSaidToHoldTheRecordUnder
       << error;
   EXPECT_NE(error.find("not at " + path), std::string::npos) << error;
   EXPECT_TRUE(recorder->file_moved());
+  EXPECT_FALSE(recorder->file_removed());
   EXPECT_EQ(recorder->samples_in_file(), 1000u);  // in it, where it is now (the run had said 0)
   const RunFile run = RunFile::open(moved);
   EXPECT_EQ(run.samples().size(), 1000u);
