@@ -90,6 +90,18 @@ std::string sparsely_sampled(const PlannedStage& stage) {
          show_number(min_samples_per_cycle * frequency) + " Hz or more)";
 }
 
+std::string off_the_millisecond_grid(const PlannedStage& stage) {
+  const double rate = stage.segment.stream_rate;
+  if (!(rate > 0.0) || !std::isfinite(rate)) return "";
+  const double period_ms = 1000.0 / rate;
+  if (std::abs(period_ms - std::round(period_ms)) <= 1e-6 * period_ms) return "";
+  return "stage " + std::to_string(stage.index) + " (" + stage.name + ") is streamed at " +
+         show_number(rate) +
+         " Hz, whose period is no whole number of milliseconds: a frame on a 1 kHz servo clock (the embedded "
+         "simulated press among them) refuses it when the run starts; 1000/n Hz streams (10, 20, 25, 40, 50, "
+         "100, 125, 200, 250, 500, 1000 Hz...) are on that clock";
+}
+
 void print_plan_summary(const StagePlan& plan, std::ostream& out) {
   const double area = plan.sample.area();
   out << "protocol  " << plan.name << "\n";
@@ -122,6 +134,8 @@ void print_plan_summary(const StagePlan& plan, std::ostream& out) {
   for (const auto& stage : plan.stages) {
     if (const std::string why = open_ended(stage); !why.empty()) out << "warning   " << why << "\n";
     if (const std::string why = sparsely_sampled(stage); !why.empty()) out << "warning   " << why << "\n";
+    if (const std::string why = off_the_millisecond_grid(stage); !why.empty())
+      out << "warning   " << why << "\n";
   }
 }
 
@@ -144,16 +158,20 @@ nlohmann::json plan_summary_json(const StagePlan& plan) {
                       {"pointer", stage.source_pointer},
                       {"estimated_duration_s", std::isfinite(duration) ? nlohmann::json(duration) : nlohmann::json()}});
   }
-  nlohmann::json open = nlohmann::json::array(), sparse = nlohmann::json::array();
+  nlohmann::json open = nlohmann::json::array(), sparse = nlohmann::json::array(),
+                 off_grid = nlohmann::json::array();
   for (const auto& stage : plan.stages) {
     if (const std::string why = open_ended(stage); !why.empty())
       open.push_back({{"index", stage.index}, {"why", why}});
     if (const std::string why = sparsely_sampled(stage); !why.empty())
       sparse.push_back({{"index", stage.index}, {"why", why}});
+    if (const std::string why = off_the_millisecond_grid(stage); !why.empty())
+      off_grid.push_back({{"index", stage.index}, {"why", why}});
   }
   return {{"name", plan.name},
           {"open_ended_stages", open},
           {"sparsely_sampled_stages", sparse},
+          {"off_millisecond_grid_stages", off_grid},
           {"source", plan.source_path},
           {"sha256", plan.source_sha256},
           {"stages", stages},

@@ -24,6 +24,12 @@ std::string open_ended(const PlannedStage& stage);
 // cycle: the cycle averages `analyze` forms would alias the oscillation), or empty.
 std::string sparsely_sampled(const PlannedStage& stage);
 
+// Why `stage`'s sample stream may be refused when the run starts (a rate whose period is no whole number of
+// milliseconds, which a frame on a 1 kHz servo clock, the embedded simulated press among them, cannot
+// stream), or empty. Not an error: a frame with another servo rate may give it. `validate` said "valid" of 15
+// Hz, and the run then stopped before it started.
+std::string off_the_millisecond_grid(const PlannedStage& stage);
+
 // "" when every stage's length is known from the protocol, else " plus N stage(s) whose length depends on the
 // specimen": what a plan's estimated duration leaves out.
 std::string unknown_length_note(const StagePlan& plan);

@@ -143,6 +143,30 @@ TEST(ValidateCommand, CyclesSampledTooSparselyToAverageAreWarnedOf) {
       << "4 samples per cycle are enough";
 }
 
+// 15 Hz validated with no word, and the run on the embedded press then stopped before it started: its 1 kHz
+// servo clock streams only at 1000/n Hz.
+TEST(ValidateCommand, AStreamRateOffTheMillisecondGridIsWarnedOf) {
+  const std::string path = scratch_protocol(
+      "fifteen_hz", approach_then(R"({"name": "wait", "kind": "hold", "control": "stress", "duration": "10 s",
+                                     "acquisition": {"rate": "15 Hz"}})"));
+  const auto r = run({path});
+  const auto json = run({path, "--json"});
+  std::filesystem::remove(path);
+  EXPECT_EQ(r.code, cli::exit_ok) << r.err;
+  EXPECT_NE(r.out.find("warning   stage 1 (wait) is streamed at 15 Hz, whose period is no whole number of "
+                       "milliseconds: a frame on a 1 kHz servo clock"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(json.out.find("\"off_millisecond_grid_stages\": [\n    {\n      \"index\": 1"), std::string::npos)
+      << json.out;
+  const std::string on_grid = scratch_protocol(
+      "forty_hz", approach_then(R"({"name": "wait", "kind": "hold", "control": "stress", "duration": "10 s",
+                                   "acquisition": {"rate": "40 Hz"}})"));
+  const auto forty = run({on_grid});
+  std::filesystem::remove(on_grid);
+  EXPECT_EQ(forty.out.find("warning"), std::string::npos) << forty.out;
+}
+
 TEST(ValidateCommand, SetOverridesAParameter) {
   const auto r = run({shipped("relaxation-fast.json"), "--set", "confining=1 MPa"});
   EXPECT_EQ(r.code, cli::exit_ok) << r.err;
