@@ -132,8 +132,9 @@ void write_text_report(std::ostream& out, const RunAnalysis& analysis, const Sam
                        const std::string& path) {
   out << "Analysis of " << path << "\n";
   out << "  sample: fill height " << value(sample.height * 1e3) << " mm, cup diameter "
-      << value(sample.cup_diameter * 1e3) << " mm, mass " << value(sample.mass) << " kg, grain density "
-      << value(sample.density) << " kg/m^3\n";
+      << value(sample.cup_diameter * 1e3) << " mm, mass "
+      << (sample.mass > 0.0 ? value(sample.mass) + " kg" : "unknown") << ", grain density "
+      << (sample.density > 0.0 ? value(sample.density) + " kg/m^3" : "unknown") << "\n";
   const std::size_t headline = std::min(analysis.headline_notes, analysis.notes.size());
   if (headline > 0) {  // before the figures they qualify, not after them
     out << "\nRead first\n";

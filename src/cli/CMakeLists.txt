@@ -1,7 +1,7 @@
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.hpp @ONLY)
 
 # What the subcommands share: option values, operator interrupts, the version header.
-add_library(pressrig_cli_common STATIC option_parsing.cpp abort_signals.cpp)
+add_library(pressrig_cli_common STATIC option_parsing.cpp abort_signals.cpp pause_signal.cpp)
 target_include_directories(pressrig_cli_common PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(pressrig_cli_common PUBLIC pressrig_sim pressrig_protocol)  # --specimen's models; displayable()
 

@@ -183,6 +183,28 @@ std::string lost_events_note(const record::RunFile& file) {
          "first sample (`pressrig inspect`)";
 }
 
+// The operator's pauses: the press held the stage, whose figures (a cycle stage's averages, a hold's
+// relaxation) include that time held.
+std::vector<std::string> pause_notes(const record::RunFile& file) {
+  std::vector<std::string> notes;
+  const auto& events = file.events();
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    if (events[i].kind != record::to_string(record::EventKind::pause)) continue;
+    const auto resumed =
+        std::find_if(events.begin() + static_cast<std::ptrdiff_t>(i) + 1, events.end(),
+                     [](const auto& e) { return e.kind == record::to_string(record::EventKind::resume); });
+    const std::string held = resumed != events.end()
+                                 ? "for " + frame_time(resumed->time - events[i].time) + " s"
+                                 : "until the run ended";
+    std::string where =
+        events[i].stage >= 0 ? stage_text(file, static_cast<std::uint32_t>(events[i].stage)) : "";
+    if (where.empty()) where = "the run";
+    notes.push_back(where + " was paused by the operator at frame time " + frame_time(events[i].time) +
+                    " s " + held + ": the press held it, and its figures include that time");
+  }
+  return notes;
+}
+
 // What a reader must know before any figure, in the order to read it.
 std::vector<std::string> file_notes(const record::RunFile& file,
                                     const std::optional<record::EventRow>& ending, std::size_t analysed) {
@@ -190,6 +212,7 @@ std::vector<std::string> file_notes(const record::RunFile& file,
   for (std::string note :
        {damaged_rows_note(file), lost_events_note(file), early_end_note(file, ending, analysed)})
     if (!note.empty()) notes.push_back(std::move(note));
+  for (std::string note : pause_notes(file)) notes.push_back(std::move(note));
   return notes;
 }
 

@@ -17,6 +17,7 @@
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
 #include "cli/option_parsing.hpp"
+#include "cli/pause_signal.hpp"
 #include "cli/recording_observer.hpp"
 #include "cli/version.hpp"
 #include "drivers/press_factory.hpp"
@@ -57,6 +58,10 @@ constexpr const char* run_usage =
     "  --quiet                   no progress display\n"
     "  --verbose                 log to stderr every command the engine gives the press (limit\n"
     "                            detectors, segments) with its result, and every event the press reports\n"
+    "\n"
+    "while it runs: Ctrl-C (or SIGTERM, SIGHUP) ends the run safely: stop, unload, the file kept; Ctrl-Z\n"
+    "(SIGTSTP) pauses it: the press holds the stage where it is, recorded and supervised, and Ctrl-Z\n"
+    "again lets the stage go on (its own clock stood still)\n"
     "\n"
     "exit codes: 0 completed, 2 invalid protocol, 3 limit tripped, 4 press failure, 5 file error,\n"
     "            64 bad option, 130 aborted by the operator; 1 is an internal error (a bug: please report "
@@ -248,6 +253,8 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   // one gone); one that comes now ends the run before it starts, the press deactivated.
   std::atomic<bool> abort_requested{false};
   AbortSignals signals(abort_requested);
+  std::atomic<bool> pause_requested{false};
+  const PauseSignal pause_signal(pause_requested);
   try {
     // Also before the file: a stage the frame refuses (a stream rate it cannot give) recorded a failed run of
     // no samples at the path, and with --overwrite the run that file had held was gone.
@@ -320,7 +327,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   engine::RunOutcome outcome;
   bool internal_error = false;
   try {
-    outcome = engine->run(abort_requested);
+    outcome = engine->run(abort_requested, &pause_requested);
   } catch (const PressError& error) {
     outcome.status = record::EndStatus::failed;
     outcome.message = error.what();

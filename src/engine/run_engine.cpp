@@ -8,11 +8,13 @@
 #include <exception>
 #include <optional>
 #include <sstream>
+#include <thread>
 #include <utility>
 
 #include "engine/acquisition_filter.hpp"
 #include "engine/limit_supervisor.hpp"
 #include "engine/progress_estimate.hpp"
+#include "protocol/display.hpp"
 
 namespace pressrig::engine {
 
@@ -40,12 +42,14 @@ RunEngine::RunEngine(const protocol::StagePlan& plan, Press& press, std::shared_
 // One execution of the plan: the state that lives only while run() runs.
 class RunEngine::Session {
  public:
-  Session(const RunEngine& engine, const std::atomic<bool>& abort_requested)
+  Session(const RunEngine& engine, const std::atomic<bool>& abort_requested,
+          const std::atomic<bool>* pause_requested)
       : engine_(engine),
         plan_(engine.plan_),
         press_(engine.press_),
         log_(*engine.logger_),
         abort_requested_(abort_requested),
+        pause_requested_(pause_requested),
         supervisor_(plan_.limits) {}
 
   RunOutcome run() {
@@ -98,11 +102,15 @@ class RunEngine::Session {
       watch_unload();
       if (phase_ == Phase::running && abort_requested_.load())
         begin_safe_ending(EndStatus::aborted, EventKind::abort, "operator abort: ending safely");
+      follow_pause_request();
       act_on_observer_exception();
       if (phase_ == Phase::running)
         if (const std::string failed = observer_failure(); !failed.empty())
           begin_safe_ending(EndStatus::failed, EventKind::error, failed + "; ending safely");
       publish_progress();
+      // A held virtual-clock press (the simulated one at full speed) would run through hours of holding in
+      // seconds, every one of them recorded: paced, it holds in about real time. A real clock paces itself.
+      if (paused_) std::this_thread::sleep_for(engine_.options_.paused_poll_interval);
     }
     // A thinned or log-spaced last stage ends on the sample of its end's own instant, which came after the
     // stage's end event and so was not yet kept.
@@ -379,6 +387,7 @@ class RunEngine::Session {
     previous_stage_ = current_stage_;
     current_stage_ = tag;
     stage_start_time_ = time;
+    stage_paused_for_ = 0.0;
     protocol::Acquisition acquisition;  // the safe ending keeps every sample
     if (tag < plan_.stages.size()) acquisition = plan_.stages[tag].acquisition;
     filter_.begin_stage(acquisition, time);
@@ -477,9 +486,39 @@ class RunEngine::Session {
     }
   }
 
+  // The operator's pause: the press holds the stage (its clock stops) until the request is withdrawn. Only
+  // while the plan runs: a safe ending is not held, and the press is not resumed into one (an abort or a trip
+  // during a pause stops and unloads from where the press holds).
+  void follow_pause_request() {
+    if (pause_requested_ == nullptr || phase_ != Phase::running) return;
+    const bool wanted = pause_requested_->load();
+    if (wanted == paused_) return;
+    const std::int32_t stage = static_cast<std::int32_t>(current_stage_);
+    const std::string where = current_stage_ < plan_.stages.size() ? stage_label(current_stage_) : "the run";
+    if (const PressStatus status = wanted ? press_.hold() : press_.resume(); !status.ok()) {
+      begin_safe_ending(EndStatus::failed, EventKind::error,
+                        std::string("the press did not ") + (wanted ? "hold" : "resume") + " " + where +
+                            " for the operator: " + status.message + "; ending safely");
+      return;
+    }
+    paused_ = wanted;
+    if (wanted) {
+      paused_at_ = outcome_.frame_time;
+      emit(EventKind::pause, outcome_.frame_time, stage, "operator pause: the press holds " + where);
+    } else {
+      stage_paused_for_ += outcome_.frame_time - paused_at_;
+      emit(EventKind::resume, outcome_.frame_time, stage,
+           "operator resume: " + where + " goes on after " +
+               protocol::show_duration(outcome_.frame_time - paused_at_) + " held");
+    }
+  }
+
   void publish_progress() {
+    // A stage's own clock stood still while it was held: what is left of it is counted from that clock.
+    const double held = stage_paused_for_ + (paused_ ? outcome_.frame_time - paused_at_ : 0.0);
     RunProgress progress =
-        progress_at(plan_, current_stage_, stage_start_time_, outcome_.frame_time, last_sample_);
+        progress_at(plan_, current_stage_, stage_start_time_ + held, outcome_.frame_time, last_sample_);
+    progress.paused = paused_;
     progress.stage_name = stage_label(current_stage_);
     notify([&](RunObserver& o) { o.on_progress(progress); });
   }
@@ -550,6 +589,10 @@ class RunEngine::Session {
   Press& press_;
   spdlog::logger& log_;
   const std::atomic<bool>& abort_requested_;
+  const std::atomic<bool>* pause_requested_;  // nullptr: no pause offered
+  bool paused_ = false;                       // the press holds for the operator
+  double paused_at_ = 0.0;                    // frame s at which it began to
+  double stage_paused_for_ = 0.0;             // frame s the current stage was held for, before that
   LimitSupervisor supervisor_;
   AcquisitionFilter filter_;
   std::optional<double> last_stage_end_;  // frame s at which the protocol's last stage was done
@@ -592,9 +635,10 @@ void RunEngine::arm() {
   armed_ = true;
 }
 
-RunOutcome RunEngine::run(const std::atomic<bool>& abort_requested) {
+RunOutcome RunEngine::run(const std::atomic<bool>& abort_requested,
+                          const std::atomic<bool>* pause_requested) {
   if (!press_configured_) configure_press();
-  Session session(*this, abort_requested);
+  Session session(*this, abort_requested, pause_requested);
   press_.watch_abort(&abort_requested);
   struct Unwatch {
     Press& press;

@@ -50,6 +50,8 @@ struct EngineOptions {
   // s of host time without a sample before the run fails, beyond what the press supervises itself
   // (Press::self_supervised_silence)
   double link_silence_timeout = 10.0;
+  // host time between polls while the operator's pause holds the press
+  std::chrono::milliseconds paused_poll_interval{100};
 };
 
 class RunEngine {
@@ -70,7 +72,13 @@ class RunEngine {
   // run() then starts the armed press.
   void arm();
 
-  RunOutcome run(const std::atomic<bool>& abort_requested);
+  // `abort_requested` ends the run safely once set. `pause_requested`, when given, is the operator's pause:
+  // while it is set the press holds the running stage where it is (Press::hold(); the stage's clock stops,
+  // supervision and recording go on, and polls are paced to the host clock so that a simulated press holds
+  // in about real time), and when it is cleared the stage goes on (Press::resume()). Each is recorded as a
+  // `pause` or `resume` event. Either flag may be set from a signal handler.
+  RunOutcome run(const std::atomic<bool>& abort_requested,
+                 const std::atomic<bool>* pause_requested = nullptr);
 
   // The stage tag the engine gives its safe-ending unload segment: one past the plan's last stage.
   std::uint32_t safe_ending_tag() const { return static_cast<std::uint32_t>(plan_.stages.size()); }

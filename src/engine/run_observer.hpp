@@ -26,6 +26,7 @@ struct RunProgress {
   double stress = 0.0;           // Pa
   double strain = 0.0;           // 1
   double position = 0.0;         // m
+  bool paused = false;           // the press holds the stage for the operator
 };
 
 class RunObserver {

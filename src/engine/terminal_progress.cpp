@@ -42,8 +42,8 @@ std::string TerminalProgress::status_line(const RunProgress& progress) const {
                                ? "unknown"
                                : std::string(progress.remaining_is_lower_bound ? ">" : "") +
                                      protocol::show_duration(progress.remaining);
-  std::snprintf(text, sizeof text, "%s%s  t %s  left %s  load %.4g kN  stress %.4g MPa",
-                progress.stage_name.c_str(), cycles.c_str(),
+  std::snprintf(text, sizeof text, "%s%s%s  t %s  left %s  load %.4g kN  stress %.4g MPa",
+                progress.paused ? "PAUSED  " : "", progress.stage_name.c_str(), cycles.c_str(),
                 protocol::show_duration(progress.elapsed).c_str(), left.c_str(), progress.load * 1e-3,
                 progress.stress * 1e-6);
   return text;

@@ -9,6 +9,8 @@ std::string to_string(EventKind kind) {
     case EventKind::stage_end: return "stage_end";
     case EventKind::limit_trip: return "limit_trip";
     case EventKind::abort: return "abort";
+    case EventKind::pause: return "pause";
+    case EventKind::resume: return "resume";
     case EventKind::press_event: return "press_event";
     case EventKind::error: return "error";
     case EventKind::run_end: return "run_end";

@@ -208,10 +208,11 @@ void RunFileWriter::write_layout(const protocol::StagePlan& plan, const RunMetad
   events_ = h5::create_extendible(file, "events", event_type.get(), layout::event_chunk_rows, nullptr,
                                   events_where);
   h5::write_string_attribute(events_.get(), "time_units", "s", events_where);
-  h5::write_string_attribute(events_.get(), "description",
-                             "run events: kind is run_start, stage_start, stage_end, limit_trip, abort, "
-                             "press_event, error or run_end; stage is -1 when not tied to a stage",
-                             events_where);
+  h5::write_string_attribute(
+      events_.get(), "description",
+      "run events: kind is run_start, stage_start, stage_end, limit_trip, abort, pause, "
+      "resume, press_event, error or run_end; stage is -1 when not tied to a stage",
+      events_where);
 
   check_status(H5Fstart_swmr_write(file), context, "H5Fstart_swmr_write");
 }

@@ -55,6 +55,8 @@ enum class EventKind : std::uint8_t {
   stage_end,
   limit_trip,   // software limit (engine) or a frame limit detector
   abort,        // operator interrupt
+  pause,        // operator pause: the press holds the running stage
+  resume,       // the operator's pause withdrawn: the stage goes on
   press_event,  // anything else the frame reported (specimen break, watchdog...)
   error,
   run_end,

@@ -340,5 +340,17 @@ TEST(AnalysisReport, NothingToAnalysePointsToTheNotesWhenAStageHadNoSamples) {
       << text.str();
 }
 
+// A protocol that gave no mass or density records 0 for them: "mass 0 kg, grain density 0 kg/m^3" read as
+// measurements.
+TEST(AnalysisReport, AMassOrDensityTheProtocolDidNotGiveIsUnknown) {
+  std::ostringstream text;
+  analysis::write_text_report(text, {}, {fill_height, diameter, 0.0, 0.0}, "bare.h5");
+  EXPECT_NE(text.str().find("mm, mass unknown, grain density unknown\n"), std::string::npos) << text.str();
+  std::ostringstream given;
+  analysis::write_text_report(given, {}, {fill_height, diameter, 0.2, 2500.0}, "given.h5");
+  EXPECT_NE(given.str().find("mm, mass 0.2 kg, grain density 2500 kg/m^3\n"), std::string::npos)
+      << given.str();
+}
+
 }  // namespace
 }  // namespace pressrig::cli

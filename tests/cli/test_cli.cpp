@@ -439,6 +439,46 @@ TEST_F(CliTest, InterruptEndsSafelyAndKeepsACompleteFile) {
   EXPECT_EQ(samples.stage.back(), 2u);   // and its samples carry the safe-ending tag
 }
 
+// Ctrl-Z suspended the process, and a frame on its own clock ran its segment with nobody supervising it. It
+// pauses the run instead (the press holds), and a second one lets it go on; both are in the file.
+TEST_F(CliTest, CtrlZPausesTheRunAndASecondLetsItGoOn) {
+  const std::string file = out("paused.h5");
+  const std::string run_out = test::scratch_path(".out"), run_err = test::scratch_path(".err");
+  const pid_t run = test::spawn(
+      exe, {"run", test_protocols + "long-hold.json", "--speed", "20x", "--out", file}, run_out, run_err);
+  const auto wait_for = [&](const std::string& text) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (test::read_text(run_out).find(text) == std::string::npos &&
+           std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return test::read_text(run_out).find(text) != std::string::npos;
+  };
+  EXPECT_TRUE(wait_for("stage 2/2"));
+  ::kill(run, SIGTSTP);
+  EXPECT_TRUE(wait_for("pause: operator pause: the press holds stage 2/2 hold"));
+  ::kill(run, SIGTSTP);
+  EXPECT_TRUE(wait_for("resume: operator resume: stage 2/2 hold goes on"));
+  ::kill(run, SIGINT);
+  EXPECT_EQ(test::wait_bounded(run, std::chrono::milliseconds(60000)), 130) << test::read_text(run_err);
+  EXPECT_NE(test::read_text(run_err).find("pressrig: pause: holding the press"), std::string::npos)
+      << test::read_text(run_err);
+  ::unlink(run_out.c_str());
+  ::unlink(run_err.c_str());
+  const auto runfile = record::RunFile::open(file);
+  std::vector<std::string> kinds;
+  for (const auto& event : runfile.events()) kinds.push_back(event.kind);
+  const auto pause = std::find(kinds.begin(), kinds.end(), "pause");
+  ASSERT_NE(pause, kinds.end());
+  EXPECT_NE(std::find(pause, kinds.end(), "resume"), kinds.end());
+  EXPECT_EQ(runfile.attribute("end_status"), "aborted");
+  // analyze says so before its figures: the press held the stage
+  const auto analysed = run_process(exe, {"analyze", file});
+  EXPECT_NE(analysed.out.find("stage 1 (hold) was paused by the operator at frame time "), std::string::npos)
+      << analysed.out;
+  EXPECT_NE(analysed.out.find(": the press held it, and its figures include that time"), std::string::npos)
+      << analysed.out;
+}
+
 TEST_F(CliTest, OverwritingAFileAnotherRunIsWritingIsRefusedAndLeavesItsSamples) {
   const std::string file = out("shared.h5");
   const std::string first_out = test::scratch_path(".out"), first_err = test::scratch_path(".err");

@@ -50,6 +50,7 @@ class ScriptedPress : public Press {
   std::uint32_t refused_tag = 4294967295u;    // QUEUE of a segment with this tag is refused
   PressStatusCode refusal = PressStatusCode::rejected;  // ... so (or link_lost: it got no answer)
   bool stop_fails = false;                    // STOP gets no answer (a link gone silent)
+  bool hold_refused = false;                  // HOLD is refused (a frame that cannot hold where it is)
   std::vector<std::string> commands;          // "activate", "queue ramp 3", "start", "stop", ...
   std::vector<frame::Segment> queued;
   std::vector<frame::LimitDetector> detectors;
@@ -84,8 +85,16 @@ class ScriptedPress : public Press {
     running_ = true;
     return {};
   }
-  PressStatus hold() override { return {}; }
-  PressStatus resume() override { return {}; }
+  // Recorded only: the scripted segments run on their own clock (the pause tests run on the simulated press).
+  PressStatus hold() override {
+    commands.push_back("hold");
+    if (hold_refused) return {PressStatusCode::rejected, "cannot hold (scripted)"};
+    return {};
+  }
+  PressStatus resume() override {
+    commands.push_back("resume");
+    return {};
+  }
   PressStatus stop() override {
     commands.push_back("stop");
     if (stop_fails) return {PressStatusCode::link_lost, "no reply to STOP (scripted)"};
