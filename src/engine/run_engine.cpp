@@ -451,7 +451,14 @@ class RunEngine::Session {
     // Not before an event it follows: the frame may have reported one (a watchdog hold) past its last sample.
     emit(EventKind::error, std::max(outcome_.frame_time, last_event_time_),
          static_cast<std::int32_t>(current_stage_), outcome_.message);
-    if (stop_the_frame) press_.stop();
+    // A STOP that got no answer is in the file too: whoever reads it must know the frame may not have stopped
+    // (only the DEACTIVATE's failure after it had been recorded).
+    if (stop_the_frame)
+      if (const PressStatus stopped = press_.stop(); !stopped.ok()) {
+        log_.warn("RunEngine: stop failed: {}", stopped.message);
+        emit(EventKind::press_event, std::max(outcome_.frame_time, last_event_time_),
+             static_cast<std::int32_t>(current_stage_), "press: stop failed: " + stopped.message);
+      }
     phase_ = Phase::finished;
   }
 

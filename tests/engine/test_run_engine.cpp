@@ -253,6 +253,21 @@ TEST_F(EngineFixture, APressThatSupervisesItsLinkFailsTheRunItselfBeforeTheEngin
   EXPECT_NE(outcome.message.find("stream stalled (scripted)"), std::string::npos) << outcome.message;
 }
 
+// The STOP sent after the press failed got no answer either: the file says so, since the frame may still
+// move (only the DEACTIVATE's failure after it had been recorded).
+TEST_F(EngineFixture, AStopThatFailsAfterThePressFailedIsRecorded) {
+  press.silent_at = 1.0;
+  press.stall_after = 0.1;
+  press.stop_fails = true;
+  const auto outcome = run(plan_of({hold_stage(0, 5.0)}));
+  EXPECT_EQ(outcome.status, EndStatus::failed);
+  const auto stop_failed = std::find_if(observer.events.begin(), observer.events.end(), [](const auto& e) {
+    return e.kind == EventKind::press_event && e.message == "press: stop failed: no reply to STOP (scripted)";
+  });
+  EXPECT_NE(stop_failed, observer.events.end());
+  EXPECT_EQ(std::count(press.commands.begin(), press.commands.end(), "stop"), 1);
+}
+
 TEST_F(EngineFixture, ThePressWatchesTheAbortFlagWhileTheRunPollsAndNotAfter) {
   // so that a press waiting inside poll() (a lost link's resume window) hears the operator's Ctrl-C
   run(plan_of({hold_stage(0, 1.0)}));
