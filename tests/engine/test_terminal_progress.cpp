@@ -29,6 +29,16 @@ TEST(TerminalProgress, WhatIsLeftIsATimeALowerBoundOrUnknown) {
       << first_status_line(progress);
 }
 
+// A run the operator paused says so first on its line, and only then.
+TEST(TerminalProgress, APausedRunSaysSoFirst) {
+  RunProgress progress;
+  progress.stage_name = "stage 2/2 wait";
+  EXPECT_EQ(first_status_line(progress).find("PAUSED"), std::string::npos) << first_status_line(progress);
+  progress.paused = true;
+  EXPECT_EQ(first_status_line(progress).rfind("PAUSED  stage 2/2 wait  t ", 0), 0u)
+      << first_status_line(progress);
+}
+
 // The cycle running, as an operator counts it: until 2026-12-25 the line showed the cycles completed, "cycle
 // 0/10" during the first and "cycle 9/10" during the last, never 10/10.
 TEST(TerminalProgress, TheCycleShownIsTheOneRunning) {
