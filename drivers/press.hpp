@@ -91,6 +91,12 @@ class Press {
   // the press's failure, with the samples it holds and the cause, comes first. 0 for a press with no link.
   virtual double self_supervised_silence() const { return 0.0; }
 
+  // Whether the press's clock runs only as fast as it is polled (a simulation at full speed, a virtual-clock
+  // frame on the host's credit), with nothing of its own to pace it: while the operator's pause holds such a
+  // press, the run engine paces its polls to the host clock, or the hold would pass hours of frame time in
+  // seconds, every sample recorded. A paced or real-clock press paces itself.
+  virtual bool runs_as_fast_as_polled() const { return false; }
+
   // The operator's abort flag, which a signal handler may set at any time: a press that can wait long inside
   // poll() (a lost link's reconnection window) stops waiting when it is set, and fails. The run engine gives
   // it before its first poll and takes it back (nullptr) when run() ends; the flag outlives that.

@@ -46,6 +46,7 @@ class SimPress : public Press {
   PressStatus start() override;
   PressStatus hold() override;
   PressStatus resume() override;
+  bool runs_as_fast_as_polled() const override { return options_.speed == 0.0; }
   PressStatus stop() override;
   PressStatus estop() override;
   void poll(PollResult& out, std::chrono::milliseconds max_wait) override;

@@ -100,6 +100,14 @@ void WirePress::configure(const frame::SpecimenGeometry& specimen) {
     throw PressError("press " + transport_->endpoint() + ": HELLO reply gives clock=" +
                      (clock.empty() ? std::string("(none)") : clock) + ", neither virtual nor real");
   virtual_clock_ = clock == "virtual";
+  // Marks are expected at least every 0.1 s of frame time: a frame that says its slices are longer would be
+  // failed a second into the run for closing none, as a stream without marks.
+  if (const std::string slice = reply.fields["slice"]; !slice.empty()) {
+    double seconds = 0.0;
+    if (!parse_number(slice, seconds) || !(seconds > 0.0) || seconds > 0.1 * (1.0 + 1e-9))
+      throw PressError("press " + transport_->endpoint() + ": HELLO reply gives slice=" + printable(slice) +
+                       "; this host needs a clock mark at least every 0.1 s of frame time");
+  }
   Command ident;
   ident.verb = Verb::ident;
   require(transact(ident, &reply), "IDENT");

@@ -73,6 +73,7 @@ class WirePress : public Press {
   // PING round trip (for benches and health checks); returns the frame's clock in `frame_time`.
   PressStatus ping(double& frame_time);
   bool virtual_clock() const { return virtual_clock_; }
+  bool runs_as_fast_as_polled() const override { return virtual_clock_; }  // one credit per poll
   // How often a broken link was reconnected and the stream resumed.
   std::uint32_t resumes() const { return resumes_; }
 

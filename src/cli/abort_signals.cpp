@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cerrno>
 #include <csignal>
 #include <cstring>
 
@@ -20,6 +21,7 @@ struct sigaction previous_hangup {};
 
 extern "C" void on_interrupt(int) {
   if (abort_flag == nullptr) return;
+  const int saved_errno = errno;  // write(2) may change it under the code this interrupted
   const bool already = abort_flag->exchange(true);
   // Only async-signal-safe calls here: write(2), not iostreams.
   static const char first[] = "\npressrig: interrupt: ";
@@ -35,6 +37,7 @@ extern "C" void on_interrupt(int) {
     n = ::write(STDERR_FILENO, abort_notice, abort_notice_length);
     n = ::write(STDERR_FILENO, ellipsis, sizeof ellipsis - 1);
   }
+  errno = saved_errno;
 }
 
 }  // namespace

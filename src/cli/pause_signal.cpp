@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cerrno>
 #include <csignal>
 
 namespace pressrig::cli {
@@ -13,17 +14,24 @@ struct sigaction previous_stop {};
 
 extern "C" void on_terminal_stop(int) {
   if (pause_flag == nullptr) return;
-  const bool now_paused = !pause_flag->load();
-  pause_flag->store(now_paused);
-  // Only async-signal-safe calls here: write(2), not iostreams.
+  const int saved_errno = errno;  // write(2) may change it under the code this interrupted
+  // A toggle no other thread's handler can interleave with (SIGTSTP is not blocked in the recorder's thread).
+  bool was = pause_flag->load();
+  while (!pause_flag->compare_exchange_weak(was, !was)) {
+  }
+  const bool now_paused = !was;
+  // Only async-signal-safe calls here: write(2), not iostreams. A request: the engine acts on it at its next
+  // poll while the plan runs (not in a safe ending), and says so with a pause or resume event.
   static const char pausing[] =
-      "\npressrig: pause: holding the press where it is (Ctrl-Z again goes on, Ctrl-C ends the run safely)\n";
-  static const char resuming[] = "\npressrig: resume: the stage goes on\n";
+      "\npressrig: pause requested: the press holds the running stage (Ctrl-Z again resumes, Ctrl-C ends the "
+      "run safely)\n";
+  static const char resuming[] = "\npressrig: resume requested\n";
   if (now_paused) {
     [[maybe_unused]] auto n = ::write(STDERR_FILENO, pausing, sizeof pausing - 1);
   } else {
     [[maybe_unused]] auto n = ::write(STDERR_FILENO, resuming, sizeof resuming - 1);
   }
+  errno = saved_errno;
 }
 
 }  // namespace

@@ -34,6 +34,7 @@ class LoggedPress final : public Press {
   PressStatus estop() override;
   void poll(PollResult& out, std::chrono::milliseconds max_wait) override;
   double self_supervised_silence() const override { return press_->self_supervised_silence(); }
+  bool runs_as_fast_as_polled() const override { return press_->runs_as_fast_as_polled(); }
   void watch_abort(const std::atomic<bool>* requested) override { press_->watch_abort(requested); }
 
  private:

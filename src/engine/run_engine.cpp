@@ -108,9 +108,10 @@ class RunEngine::Session {
         if (const std::string failed = observer_failure(); !failed.empty())
           begin_safe_ending(EndStatus::failed, EventKind::error, failed + "; ending safely");
       publish_progress();
-      // A held virtual-clock press (the simulated one at full speed) would run through hours of holding in
-      // seconds, every one of them recorded: paced, it holds in about real time. A real clock paces itself.
-      if (paused_) std::this_thread::sleep_for(engine_.options_.paused_poll_interval);
+      // A held press that runs as fast as it is polled (the simulated one at full speed) would pass hours of
+      // holding in seconds, every one of them recorded: paced, it holds in about real time.
+      if (paused_ && press_.runs_as_fast_as_polled())
+        std::this_thread::sleep_for(engine_.options_.paused_poll_interval);
     }
     // A thinned or log-spaced last stage ends on the sample of its end's own instant, which came after the
     // stage's end event and so was not yet kept.
@@ -388,6 +389,8 @@ class RunEngine::Session {
     current_stage_ = tag;
     stage_start_time_ = time;
     stage_paused_for_ = 0.0;
+    // A HOLD that reached the frame after it had begun this stage holds this one, from its start.
+    if (paused_) paused_at_ = std::max(paused_at_, time);
     protocol::Acquisition acquisition;  // the safe ending keeps every sample
     if (tag < plan_.stages.size()) acquisition = plan_.stages[tag].acquisition;
     filter_.begin_stage(acquisition, time);
@@ -405,6 +408,9 @@ class RunEngine::Session {
     }
     outcome_.status = status;
     outcome_.message = std::move(reason);
+    // The stop empties the queue the pause held, and the unload is not held: the run is no longer paused
+    // (it had shown PAUSED through the unload, polled at the pause's pace).
+    paused_ = false;
     log_.warn("RunEngine: {}", outcome_.message);
     emit(kind, std::isfinite(when) ? when : outcome_.frame_time, static_cast<std::int32_t>(current_stage_),
          outcome_.message);

@@ -460,7 +460,8 @@ TEST_F(CliTest, CtrlZPausesTheRunAndASecondLetsItGoOn) {
   EXPECT_TRUE(wait_for("resume: operator resume: stage 2/2 hold goes on"));
   ::kill(run, SIGINT);
   EXPECT_EQ(test::wait_bounded(run, std::chrono::milliseconds(60000)), 130) << test::read_text(run_err);
-  EXPECT_NE(test::read_text(run_err).find("pressrig: pause: holding the press"), std::string::npos)
+  EXPECT_NE(test::read_text(run_err).find("pressrig: pause requested: the press holds the running stage"),
+            std::string::npos)
       << test::read_text(run_err);
   ::unlink(run_out.c_str());
   ::unlink(run_err.c_str());

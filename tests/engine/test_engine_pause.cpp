@@ -37,6 +37,10 @@ struct Controls : engine::RunObserver {
     if (at_sample) at_sample(s);
   }
   void on_event(const record::RunEvent& e) override { events.push_back(e); }
+  void on_progress(const engine::RunProgress& p) override {
+    if (p.paused && p.stage_name.find("safe ending") != std::string::npos) paused_in_safe_ending = true;
+  }
+  bool paused_in_safe_ending = false;
   const record::RunEvent* first(EventKind kind) const {
     const auto found =
         std::find_if(events.begin(), events.end(), [&](const auto& e) { return e.kind == kind; });
@@ -110,8 +114,20 @@ TEST(EnginePause, AnAbortDuringAPauseUnloadsFromWhereThePressHolds) {
   EXPECT_EQ(outcome.status, EndStatus::aborted) << outcome.message;
   EXPECT_EQ(controls.count(EventKind::pause), 1u);
   EXPECT_EQ(controls.count(EventKind::resume), 0u);  // the safe ending is not resumed into
+  EXPECT_FALSE(controls.paused_in_safe_ending) << "the unload is not held, nor shown PAUSED";
   EXPECT_LT(controls.samples.back().load, 10.0);     // unloaded
   EXPECT_EQ(controls.samples.back().stage, 1u);      // by the safe ending
+}
+
+// Only a press whose clock runs as fast as it is polled has its polls paced while it holds: a paced one (a
+// speed of 4x) held at about 1x and then ran at 7x to catch up with its own pace.
+TEST(EnginePause, OnlyAPressRunningAsFastAsItIsPolledIsPacedByTheEngine) {
+  SimPressOptions full_speed;
+  EXPECT_TRUE(SimPress(full_speed).runs_as_fast_as_polled());
+  SimPressOptions paced;
+  paced.speed = 4.0;
+  EXPECT_FALSE(SimPress(paced).runs_as_fast_as_polled());
+  EXPECT_FALSE(test::ScriptedPress().runs_as_fast_as_polled());
 }
 
 TEST(EnginePause, APressThatCannotHoldEndsTheRunSafely) {

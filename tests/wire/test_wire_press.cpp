@@ -526,6 +526,31 @@ TEST(WirePress, AHelloWithAClockItDoesNotKnowIsRefused) {
   }
 }
 
+// Marks are judged against 0.1 s slices: a frame that says its slices are 2 s long was failed a second into
+// the run for closing none; it is refused at the handshake.
+TEST(WirePress, AHelloWithSlicesLongerThanATenthOfASecondIsRefused) {
+  for (const std::string slice : {"2", "0.2", "0", "nan"}) {
+    sim::SessionOptions options;
+    options.specimen_model = "elastic";
+    auto transport = std::make_unique<LoopbackTransport>(options);
+    transport->damage = [slice](std::string& bytes) {
+      if (bytes.starts_with("R ") && bytes.find("clock=virtual") != std::string::npos)
+        bytes = seal("R " + bytes.substr(2, bytes.find(' ', 2) - 2) + " OK clock=virtual slice=" + slice +
+                     " version=1");
+    };
+    WirePress press(std::move(transport), {});
+    try {
+      press.configure({0.0762, 2.027e-3, 0.0});
+      ADD_FAILURE() << "a HELLO with slice=" << slice << " was taken";
+    } catch (const PressError& e) {
+      EXPECT_NE(std::string(e.what()).find("HELLO reply gives slice=" + slice +
+                                           "; this host needs a clock mark at least every 0.1 s"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 // A closed link is link_lost; a DEACTIVATE after it is not sent, and says so (it returned the earlier
 // failure, which the engine filed as a false "deactivate failed").
 TEST(WirePress, ClosedLinkIsLinkLost) {
@@ -672,10 +697,10 @@ TEST(WirePress, AHostPausedPastTheStallTimeoutReadsWhatTheFrameSentBeforeCalling
 }
 
 TEST(WirePress, SamplesThatNoClockMarkClosesAreAStallAndAreHandedOverWithIt) {
-  // A frame on its own clock (2x real time) that goes on streaming samples but stops closing its slices;
-  // within the stall timeout it streams less than the second of frame time the next test's refusal needs.
+  // A frame on its own clock (real time) that goes on streaming samples but stops closing its slices; within
+  // the stall timeout it streams much less than the second of frame time the next test's refusal needs.
   sim::SessionOptions options;
-  options.speed = 2.0;
+  options.speed = 1.0;
   WireOptions wire;
   wire.stream_timeout = std::chrono::milliseconds(300);
   Bench bench(options, wire);
@@ -688,8 +713,8 @@ TEST(WirePress, SamplesThatNoClockMarkClosesAreAStallAndAreHandedOverWithIt) {
       << "the link works: it still carries the DEACTIVATE";
   EXPECT_NE(status.message.find("stream stalled: no clock mark for"), std::string::npos) << status.message;
   EXPECT_NE(status.message.find("though samples still arrive"), std::string::npos) << status.message;
-  // what arrived after the last mark is kept: about 0.3 s of host time at 2x and 100 Hz
-  EXPECT_GT(after.size(), 30u);
+  // what arrived after the last mark is kept: about 0.3 s of host time at 1x and 100 Hz
+  EXPECT_GT(after.size(), 15u);
   ASSERT_FALSE(after.empty());
   EXPECT_EQ(after.front().sequence, before);
 }
