@@ -34,8 +34,10 @@ struct DemStateInfo {
 };
 
 void write_dem_state_file(const std::string& path, const dem::DemState& state, const DemStateInfo& info);
-// Why a state could not be written at `path` (its partial file cannot be created beside it, or `path` is a
-// directory), "" when it can: checked before a run, whose state is written only as it ends. Leaves nothing.
+// Why a state could not be written at `path` (its partial file cannot be created beside it, `path` is a
+// directory, or another pressrig run is writing a file there), "" when it can: checked before a run, whose
+// state is written only as it ends. Leaves nothing. write_dem_state_file checks the writer again before it
+// renames its partial file into place.
 std::string dem_state_file_problem(const std::string& path);
 
 struct LoadedDemState {

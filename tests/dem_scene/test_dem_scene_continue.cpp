@@ -9,8 +9,10 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli/exit_codes.hpp"
+#include "dem_scene/dem_run_file.hpp"
 #include "dem_scene/dem_state_file.hpp"
 #include "dem_scene_test_support.hpp"
 
@@ -270,6 +272,30 @@ TEST(DemContinue, TheStateOutIsNeitherTheRunFileNorAnInput) {
   EXPECT_EQ(over_its_state.code, cli::exit_usage);
   EXPECT_NE(over_its_state.err.find("is the state the scene continues from"), std::string::npos)
       << over_its_state.err;
+}
+
+// A --state-out another run is still writing (here a run file open in this process, whose lock is taken as
+// another process's would be) is refused before this run starts, as --out is: the state's rename would have
+// put the state where that run's file was, and that run's rows would have gone with it.
+TEST(DemContinue, AStateOutAnotherRunIsWritingIsRefusedBeforeTheRun) {
+  ScratchDir dir;
+  const std::string busy = dir.file("busy.h5");
+  DemRunFile other(busy, DemRunInfo{"other", "other.json", "{}", "", "test", "2026-12-21T00:00:00Z", 1, 1e-8,
+                                    1e-7, 10, 1, "", "", "", 0});
+  dem::ThermoRow row{};
+  row.step = 7;
+  other.callbacks().thermo(row);
+  const std::string out = dir.file("x.h5");
+  const auto refused = run_dem({dir.write("gas.json", gas_scene(5)), "--out", out, "--state-out", busy});
+  EXPECT_EQ(refused.code, cli::exit_io_error) << refused.err;
+  EXPECT_NE(refused.err.find("cannot save the state to " + busy + ": another pressrig run is writing it"),
+            std::string::npos)
+      << refused.err;
+  EXPECT_FALSE(std::filesystem::exists(out)) << "refused before the run file was created";
+  EXPECT_FALSE(std::filesystem::exists(busy + ".partial"));
+  EXPECT_TRUE(other.still_at_path());
+  other.finish(dem::SceneResult{}, end_completed, "2026-12-21T00:00:01Z");
+  EXPECT_EQ(RunFileReader(busy).uint64s("/thermo/step"), (std::vector<std::uint64_t>{7}));
 }
 
 // A blown-up system is not worth continuing: no state is written.

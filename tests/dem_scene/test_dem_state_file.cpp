@@ -25,6 +25,7 @@
 #include "dem_scene/dem_state_file.hpp"
 #include "dem_scene_test_support.hpp"
 #include "record/run_recorder.hpp"
+#include "record/writer_lock.hpp"
 #include "tests/dem/dem_test_scenes.hpp"
 #include "tests/dem/expect_identical_grains.hpp"
 
@@ -484,6 +485,21 @@ TEST(DemStateFile, AWriteThatFailsThrowsAndLeavesNoFile) {
   EXPECT_NE(written.str().find("File too large"), std::string::npos) << written.str();
   EXPECT_FALSE(exists(full));
   EXPECT_FALSE(exists(full + ".partial"));
+}
+
+// A writer that took the path after the run's check (another run started onto it meanwhile) keeps its file:
+// the state is not renamed over it.
+TEST(DemStateFile, AFileAnotherWriterHoldsIsNotReplaced) {
+  ScratchDir dir;
+  const std::string busy = dir.file("busy.h5");
+  const record::WriterLock other = record::WriterLock::acquire(busy, "the other run");
+  const std::string message = message_of([&] { write_dem_state_file(busy, plate_state(), plate_info()); });
+  EXPECT_EQ(message,
+            "DEM state file " + busy +
+                ": another pressrig run is writing it (write to a new file, or wait until that run has "
+                "ended)");
+  EXPECT_TRUE(other.names_the_file_at(busy));
+  EXPECT_FALSE(exists(busy + ".partial"));
 }
 
 TEST(DemStateFile, InspectSummarisesAStateFile) {
