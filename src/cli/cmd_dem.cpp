@@ -277,6 +277,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
 
   dem::SceneResult result;
   std::string state_failure;  // why --state-out could not be written
+  std::string interrupted;    // said once the file is finished, with what it keeps
   int code = exit_ok;
   std::string status = dem_scene::end_completed;
   const auto start = std::chrono::steady_clock::now();
@@ -322,8 +323,8 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
       result.stability.message = "interrupted (Ctrl-C or SIGTERM) after step " +
                                  std::to_string(result.steps_done) + " of " +
                                  std::to_string(loaded.scene.steps);
-      err << "pressrig dem: interrupted after step " << result.steps_done << " of " << loaded.scene.steps
-          << "; " << parsed.out << " keeps what was recorded until then\n";
+      interrupted = "pressrig dem: interrupted after step " + std::to_string(result.steps_done) + " of " +
+                    std::to_string(loaded.scene.steps);
     } else if (!result.stability.ok()) {
       status = dem_scene::end_blown_up;
       code = exit_press_failure;
@@ -347,13 +348,19 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     err << "pressrig dem: internal error: " << unexpected.what() << '\n';
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // What the file keeps is said once finish() has told: a file removed or replaced under the run keeps
+  // nothing at its path, whatever the run recorded.
   try {
     file->finish(result, status, dem_scene::utc_now_iso8601());
   } catch (const record::RecorderError& unwritable) {
-    err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what()
-        << "\npressrig dem: the file keeps the rows flushed before the failure\n";
+    if (!interrupted.empty()) err << interrupted << '\n';
+    err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what() << '\n';
+    if (file->still_at_path())
+      err << "pressrig dem: " << parsed.out << " keeps the rows flushed before the failure\n";
     return exit_io_error;
   }
+  if (!interrupted.empty())
+    err << interrupted << "; " << parsed.out << " keeps what was recorded until then\n";
   if (code == exit_ok || code == exit_press_failure || code == exit_aborted)
     print_summary(out, loaded, prepared, result, seconds, parsed.out);
   if (!state_failure.empty()) {

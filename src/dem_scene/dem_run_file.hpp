@@ -72,6 +72,9 @@ class DemRunFile {
   void finish(const dem::SceneResult& result, const std::string& end_status, const std::string& end_time);
 
   const std::string& path() const { return path_; }
+  // Whether the file this writes is still the one at path() (not removed, renamed or replaced): only then do
+  // its flushed rows stay there after a failure.
+  bool still_at_path() const { return lock_.names_the_file_at(path_); }
 
  private:
   // One growing dataset of a table: `width` values of `memory_type` (`value_bytes` each) per row, and the

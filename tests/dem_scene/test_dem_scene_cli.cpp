@@ -13,6 +13,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
@@ -341,8 +342,8 @@ TEST(DemCli, PackingThatCannotRunExitsTwoBeforeAnyOutput) {
 }
 
 // `pressrig dem ARGS`, sent SIGINT once its handler is in place (the default one would end this test
-// process) and the run has gone on for 0.3 s.
-testing::CommandResult interrupted_run_dem(const cli::Args& args) {
+// process) and the run has gone on for 0.3 s; `before` is done just before the signal.
+testing::CommandResult interrupted_run_dem(const cli::Args& args, const std::function<void()>& before = {}) {
   std::atomic<bool> done{false};
   std::thread interrupter([&] {
     for (int waited = 0; waited < 6000 && !done; ++waited) {
@@ -350,6 +351,7 @@ testing::CommandResult interrupted_run_dem(const cli::Args& args) {
       sigaction(SIGINT, nullptr, &current);
       if (current.sa_handler != SIG_DFL) {
         std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        if (!done && before) before();
         if (!done) ::kill(::getpid(), SIGINT);
         return;
       }
@@ -388,6 +390,25 @@ TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
   ASSERT_FALSE(steps.empty());
   EXPECT_EQ(steps.size(), steps_done / 100 + 1);  // every 100 steps from step 0: none lost
   EXPECT_EQ(steps.back(), steps_done / 100 * 100);
+}
+
+// A run file replaced under the run (another file renamed onto its path) keeps nothing there: the interrupted
+// run says so once, not that the file keeps what was recorded.
+TEST(DemCli, AnInterruptedRunWhoseFileWasReplacedDoesNotSayTheFileKeepsItsRows) {
+  ScratchDir dir;
+  const std::string scene = dir.write("long.json", long_gas("20000000", R"({ "thermo_every": 100 })"));
+  const std::string out = dir.file("long.h5");
+  const std::string other = dir.write("other.h5", "another file");
+  const auto result =
+      interrupted_run_dem({scene, "--out", out}, [&] { std::filesystem::rename(other, out); });
+  EXPECT_EQ(result.code, cli::exit_io_error) << result.err;
+  EXPECT_NE(result.err.find("pressrig dem: interrupted after step "), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("the file was removed or replaced while it was written"), std::string::npos)
+      << result.err;
+  EXPECT_EQ(result.err.find("keeps"), std::string::npos) << result.err;
+  std::ostringstream text;
+  text << std::ifstream(out).rdbuf();
+  EXPECT_EQ(text.str(), "another file");
 }
 
 // A scene whose records and checks are further apart than its run is as quick to interrupt: the run goes in
