@@ -261,12 +261,22 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
                                    prepared.continued_info.scene_sha256,
                                    prepared.continued_info.written_time,
                                    prepared.packing.continued ? prepared.packing.continued->steps : 0};
+  // From before the outputs are touched to after they are closed: a Ctrl-C or SIGTERM that came while the
+  // file was being created killed the process and left a file no reader could open (and the one that had
+  // been at the path gone); one that comes now ends the run before it starts, or at its first step.
+  std::atomic<bool> stop{false};
+  const AbortSignals signals(stop, "ending the DEM run after the current stretch of steps",
+                             "still ending the DEM run; the file is kept");
   // The state is written when the run ends: a place it cannot go is found now, not after the whole run.
   if (!parsed.state_out.empty())
     if (const std::string problem = dem_scene::dem_state_file_problem(parsed.state_out); !problem.empty()) {
       err << "pressrig dem: cannot save the state to " << parsed.state_out << ": " << problem << '\n';
       return exit_io_error;
     }
+  if (stop.load()) {
+    err << "pressrig dem: interrupted before the run started; " << parsed.out << " was not written\n";
+    return exit_aborted;
+  }
   std::optional<dem_scene::DemRunFile> file;
   try {
     file.emplace(parsed.out, info);
@@ -281,13 +291,11 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   int code = exit_ok;
   std::string status = dem_scene::end_completed;
   const auto start = std::chrono::steady_clock::now();
-  std::atomic<bool> stop{false};
-  // Ctrl-C ends the run between stretches of steps, keeping its records
-  const AbortSignals signals(stop, "ending the DEM run after the current stretch of steps",
-                             "still ending the DEM run; the file is kept");
   try {
     dem::SceneCallbacks callbacks = file->callbacks();
-    // the run also ends once its file cannot be written: steps whose rows would be lost are not worth running
+    // Ctrl-C ends the run between stretches of steps, keeping its records (one that came while the file was
+    // created, after step 0's); so does a file that cannot be written: steps whose rows would be lost are not
+    // worth running
     callbacks.stop_requested = [&stop, &file] {
       return stop.load(std::memory_order_relaxed) || file->failed();
     };

@@ -1,8 +1,10 @@
 // `pressrig dem`: exit codes, the run file's layout and contents, the shipped scenes run for a few steps, and
 // a blow-up recorded with its message.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -390,6 +392,46 @@ TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
   ASSERT_FALSE(steps.empty());
   EXPECT_EQ(steps.size(), steps_done / 100 + 1);  // every 100 steps from step 0: none lost
   EXPECT_EQ(steps.back(), steps_done / 100 * 100);
+}
+
+// An interrupt that comes while the outputs are being made ready is heard, not the default kill that left a
+// file no reader could open (and the one that had been at --out gone). Made to come at a known point without
+// a timer: the --state-out is a FIFO, whose check before the run opens it for reading, which returns only as
+// this test opens it for writing; the run file is created after that check. The run goes on as the signal
+// is sent, so it ends either before the file is created (the old one kept) or at the first step (a readable
+// file, aborted): both with exit 130.
+TEST(DemCli, AnInterruptWhileTheOutputsAreMadeReadyEndsTheRunWithAReadableFile) {
+  ScratchDir dir;
+  const std::string scene = dir.write("gas.json", small_gas);
+  const std::string out = dir.write("old.h5", "an earlier run's file");
+  const std::string fifo = dir.file("state.h5");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  testing::CommandResult result{};
+  std::thread run([&] { result = run_dem({scene, "--out", out, "--state-out", fifo}); });
+  const int writer = ::open(fifo.c_str(), O_WRONLY);  // returns once the run has opened it
+  // A run that went on would open the FIFO again to write its state, and wait for ever
+  ::unlink(fifo.c_str());
+  struct sigaction current {};
+  sigaction(SIGINT, nullptr, &current);
+  const bool handled = current.sa_handler != SIG_DFL && current.sa_handler != SIG_IGN;
+  EXPECT_TRUE(handled) << "no SIGINT handler while the outputs are made ready";
+  if (handled) std::raise(SIGINT);
+  ::close(writer);
+  run.join();
+  ASSERT_GE(writer, 0);
+  EXPECT_EQ(result.code, cli::exit_aborted) << result.err;
+  if (result.err.find("interrupted before the run started; " + out + " was not written") !=
+      std::string::npos) {
+    std::ostringstream kept;
+    kept << std::ifstream(out).rdbuf();
+    EXPECT_TRUE(kept.str() == "an earlier run's file") << out << " was replaced";
+  } else {
+    EXPECT_NE(result.err.find("interrupted after step 0 of 60"), std::string::npos) << result.err;
+    RunFileReader file(out);
+    ASSERT_TRUE(file.valid());
+    EXPECT_EQ(file.root_attributes().at("end_status"), "aborted");
+    EXPECT_EQ(file.uint64s("/thermo/step"), (std::vector<std::uint64_t>{0}));
+  }
 }
 
 // A run file replaced under the run (another file renamed onto its path) keeps nothing there: the interrupted
