@@ -52,6 +52,7 @@ constexpr const char* dem_usage =
     "                  scene to continue from: \"particles\": {\"source\": \"state\", \"path\": "
     "\"STATE.h5\"};\n"
     "                  written when the run completed or was interrupted, not when it blew up or failed\n"
+    "                  (a file already at STATE.h5 is then left as it was, and said to be an earlier run's)\n"
     "  --threads N     OpenMP threads, overriding the scene's `threads`\n"
     "  --steps N       number of steps, overriding the scene's `steps` (0: the grains as built, recorded)\n"
     "  --help          this text\n"
@@ -287,6 +288,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
 
   dem::SceneResult result;
   std::string state_failure;  // why --state-out could not be written
+  bool state_saved = false;
   std::string interrupted;    // said once the file is finished, with what it keeps
   int code = exit_ok;
   std::string status = dem_scene::end_completed;
@@ -315,6 +317,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
             prepared.time_step, result.steps_done};
         try {
           dem_scene::write_dem_state_file(parsed.state_out, system.state(), saved);
+          state_saved = true;
         } catch (const record::RecorderError& unwritable) {
           state_failure = unwritable.what();
         } catch (const std::bad_alloc&) {  // the copy of a large state: the run itself completed
@@ -356,6 +359,19 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     err << "pressrig dem: internal error: " << unexpected.what() << '\n';
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // A scene continued from the --state-out path would start from whatever is there: a run that saved no
+  // state says so where a file is in the way (an earlier run's, which the last chained scene had left), and
+  // whenever it blew up.
+  const auto say_no_state = [&] {
+    if (parsed.state_out.empty() || state_saved) return;
+    std::error_code error;
+    const bool earlier = std::filesystem::exists(parsed.state_out, error);
+    if (!earlier && code != exit_press_failure) return;
+    err << "pressrig dem: no state was saved to " << parsed.state_out;
+    if (code == exit_press_failure) err << " (a blown-up system is not one to continue from)";
+    if (earlier) err << "; the file there is an earlier run's, not where this run ended";
+    err << '\n';
+  };
   // What the file keeps is said once finish() has told: a file removed or replaced under the run keeps
   // nothing at its path, whatever the run recorded.
   try {
@@ -365,6 +381,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what() << '\n';
     if (file->still_at_path())
       err << "pressrig dem: " << parsed.out << " keeps the rows flushed before the failure\n";
+    say_no_state();
     return exit_io_error;
   }
   if (!interrupted.empty())
@@ -373,9 +390,11 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     print_summary(out, loaded, prepared, result, seconds, parsed.out);
   if (!state_failure.empty()) {
     err << "pressrig dem: cannot save the state: " << state_failure << '\n';
+    say_no_state();
     return exit_io_error;
   }
-  if (!parsed.state_out.empty() && (code == exit_ok || code == exit_aborted))
+  say_no_state();
+  if (state_saved)
     out << "saved the state to " << parsed.state_out
         << " (continue with \"particles\": {\"source\": \"state\", "
         << "\"path\": ...})\n";

@@ -307,6 +307,32 @@ TEST(DemContinue, ABlownUpRunSavesNoState) {
   EXPECT_EQ(result.code, cli::exit_press_failure) << result.err;
   EXPECT_FALSE(std::filesystem::exists(state));
   EXPECT_EQ(result.out.find("saved the state"), std::string::npos) << result.out;
+  EXPECT_NE(result.err.find("no state was saved to " + state +
+                            " (a blown-up system is not one to continue "
+                            "from)\n"),
+            std::string::npos)
+      << result.err;
+}
+
+// The state an earlier run left at the path stays, but a chain would continue from it as if it were this
+// run's end: stderr says it is not.
+TEST(DemContinue, ABlownUpRunSaysTheStateAlreadyThereIsAnEarlierRuns) {
+  ScratchDir dir;
+  const std::string state = dir.file("state.h5");
+  ASSERT_EQ(
+      run_dem({dir.write("gas.json", gas_scene(10)), "--out", dir.file("gas.h5"), "--state-out", state}).code,
+      cli::exit_ok);
+  const auto earlier = std::filesystem::last_write_time(state);
+  const auto result = run_dem({dir.write("pair.json", testing::colliding_pair_scene), "--out",
+                               dir.file("pair.h5"), "--state-out", state});
+  EXPECT_EQ(result.code, cli::exit_press_failure) << result.err;
+  EXPECT_NE(result.err.find("no state was saved to " + state +
+                            " (a blown-up system is not one to continue from); the file there is an earlier "
+                            "run's, not where this run ended"),
+            std::string::npos)
+      << result.err;
+  EXPECT_EQ(std::filesystem::last_write_time(state), earlier);
+  EXPECT_EQ(read_dem_state_file(state).info.scene_name, "gas");
 }
 
 // The shipped chain for the paper's step strain (sim/dem/scenes/step_strain/): the 1 MPa packing, the strain
