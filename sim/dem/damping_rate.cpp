@@ -215,6 +215,37 @@ double DampingScreen::bound() const {
   return worst;
 }
 
+DampingReach damping_reach(const DemSystem& system, double overlap) {
+  const auto& p = system.particles();
+  const GlobalDrag::Coefficients drag = system.drag().coefficients();
+  DampingReach reach;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double r = p.radius[i];
+    // a damper's share of its grain's own block, as DampingScreen::add books it
+    auto own = [&](const DampingCoefficients& k) {
+      return std::max(k.normal, k.tangential) * p.inv_mass[i] + k.tangential * r * r * p.inv_inertia[i];
+    };
+    ContactGeometry g{};
+    g.overlap = overlap * r;
+    g.effective_mass = 0.5 * p.mass[i];  // a partner like itself: m* = m / 2, R* = r / 2
+    g.contact_radius = std::sqrt(0.5 * r * g.overlap);
+    // a damper between two grains counts twice (DampingScreen's bound), one on a wall once
+    double contact = 2.0 * own(system.grain_law().damping(g));
+    if (!system.walls().empty()) {
+      g.effective_mass = p.mass[i];
+      g.contact_radius = std::sqrt(r * g.overlap);
+      contact = std::max(contact, own(system.wall_law().damping(g)));
+    }
+    const double own_drag = std::max(drag.translation(r) * p.inv_mass[i], drag.spin(r) * p.inv_inertia[i]);
+    if (own_drag + 12.0 * contact > reach.crowded) {
+      reach.one_contact = own_drag + contact;
+      reach.crowded = own_drag + 12.0 * contact;
+      reach.grain = i;
+    }
+  }
+  return reach;
+}
+
 namespace {
 
 // log p_k(lambda) for lambda above every root of p_k (where p_k > 0), from the three-term recurrence; the

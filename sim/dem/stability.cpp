@@ -20,6 +20,30 @@ std::string after_iterations(int iterations) {
   return "after " + std::to_string(iterations) + (iterations == 1 ? " iteration" : " iterations");
 }
 
+// The cause to give a failure the damping may have made, where the damping check could not see it: a state
+// gone non-finite, or an instability that came and went between two checks. Judged from the damping's reach
+// at the overlap limit (damping_reach): past the time step's limit with one contact, the damping is the
+// likely cause; with a grain's fill of such contacts, it is one beside `otherwise`.
+std::string cause_with_damping(const DemSystem& system, double overlap_fraction,
+                               const std::string& otherwise) {
+  const double dt = system.settings().time_step;
+  const DampingReach reach = damping_reach(system, overlap_fraction);
+  if (!(reach.crowded * dt >= 2.0)) return otherwise;
+  const bool alone = reach.one_contact * dt >= 2.0;
+  const double rate = alone ? reach.one_contact : reach.crowded;
+  std::ostringstream cause;
+  // No time step is suggested: the rate is that of the deepest overlap allowed, which the contacts of most
+  // runs are far from; a check at every step measures the rate itself, and says.
+  cause << "contact damping or drag " << (alone ? "too strong" : "near its limit")
+        << " for this time step: " << (alone ? "one contact" : "12 contacts") << " at the overlap limit ("
+        << 100.0 * overlap_fraction << " % of the radius) would damp grain "
+        << system.particles().id[reach.grain] << " at " << rate << " 1/s (rate x dt = " << rate * dt
+        << "; velocity-Verlet needs it below 2): less damping or a shorter step; a check at every step "
+           "(\"stability\": {\"check_every\": 1}) finds the rate as the instability starts";
+  if (!alone) cause << "; or " << otherwise;
+  return cause.str();
+}
+
 }  // namespace
 
 StabilityMonitor::StabilityMonitor(StabilityLimits limits, double rayleigh_time)
@@ -47,12 +71,16 @@ StabilityReport StabilityMonitor::judge(const DemSystem& system) {
     report.message = m.str();
     return report;
   };
+  auto with_damping = [&](const std::string& otherwise) {
+    return cause_with_damping(system, limits_.max_overlap_fraction, otherwise);
+  };
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!p.position[i].allFinite() || !p.velocity[i].allFinite() || !p.angular_velocity[i].allFinite() ||
         !p.force[i].allFinite())
-      return fail(StabilityStatus::non_finite, "grain " + std::to_string(p.id[i]) + " has a non-finite state",
-                  dt_ratio > 0.3 ? "time step too large for the contact stiffness"
-                                 : "a NaN/Inf parameter or an extreme overlap in the initial packing");
+      return fail(
+          StabilityStatus::non_finite, "grain " + std::to_string(p.id[i]) + " has a non-finite state",
+          with_damping(dt_ratio > 0.3 ? "time step too large for the contact stiffness"
+                                      : "a NaN/Inf parameter or an extreme overlap in the initial packing"));
     // finite, but so fast that its energy (and with it the kinetic stress) overflows
     const double energy = p.mass[i] * (p.velocity[i].squaredNorm() +
                                        p.angular_velocity[i].squaredNorm() * p.radius[i] * p.radius[i]);
@@ -63,7 +91,8 @@ StabilityReport StabilityMonitor::judge(const DemSystem& system) {
            << " rad/s: its kinetic energy is not a finite number";
       return fail(
           StabilityStatus::non_finite, what.str(),
-          "a grain's velocity or spin in the scene is absurdly large, or the time step far too large");
+          with_damping("a grain's velocity or spin in the scene is absurdly large, or the time step far "
+                       "too large"));
     }
   }
   double worst = 0.0;
@@ -85,10 +114,11 @@ StabilityReport StabilityMonitor::judge(const DemSystem& system) {
     std::ostringstream what;
     what << "overlap of " << worst_pair << " reached " << 100.0 * worst << " % of the radius (limit "
          << 100.0 * limits_.max_overlap_fraction << " %)";
-    return fail(StabilityStatus::excessive_overlap, what.str(),
-                dt_ratio > 0.3
-                    ? "time step too large: contacts are crossed in too few steps"
-                    : "loading too fast or too hard for the material (walls/box driven too fast?)");
+    return fail(
+        StabilityStatus::excessive_overlap, what.str(),
+        with_damping(dt_ratio > 0.3
+                         ? "time step too large: contacts are crossed in too few steps"
+                         : "loading too fast or too hard for the material (walls/box driven too fast?)"));
   }
   if (screen && screen->bound() >= 2.0 / system.settings().time_step) {
     // the bound cannot prove the step stable: find the fastest rate itself
@@ -137,9 +167,11 @@ StabilityReport StabilityMonitor::judge(const DemSystem& system) {
         std::ostringstream what;
         what << "energy grew from " << last_energy_ << " J to " << energy << " J with " << work
              << " J of wall work";
-        return fail(StabilityStatus::energy_growth, what.str(),
-                    dt_ratio > 0.3 ? "time step too large: the integrator pumps energy into stiff contacts"
-                                   : "an energy source: check damping signs, wall motion or box deformation");
+        return fail(
+            StabilityStatus::energy_growth, what.str(),
+            with_damping(dt_ratio > 0.3
+                             ? "time step too large: the integrator pumps energy into stiff contacts"
+                             : "an energy source: check damping signs, wall motion or box deformation"));
       }
     } else {
       first_energy_ = energy;

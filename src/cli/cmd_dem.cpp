@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <iomanip>
@@ -289,6 +290,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   dem::SceneResult result;
   std::string state_failure;  // why --state-out could not be written
   bool state_saved = false;
+  std::optional<std::uint64_t> first_non_finite;  // the step of the first thermo row that is not finite
   std::string interrupted;    // said once the file is finished, with what it keeps
   int code = exit_ok;
   std::string status = dem_scene::end_completed;
@@ -300,6 +302,14 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     // worth running
     callbacks.stop_requested = [&stop, &file] {
       return stop.load(std::memory_order_relaxed) || file->failed();
+    };
+    // A blow-up is found at a check, but its rows may have gone non-finite steps before: the first such row
+    // says when it began.
+    callbacks.thermo = [&first_non_finite, recorded = callbacks.thermo](const dem::ThermoRow& row) {
+      if (!first_non_finite && !(std::isfinite(row.kinetic_energy) && std::isfinite(row.elastic_energy) &&
+                                 std::isfinite(row.pressure)))
+        first_non_finite = row.step;
+      recorded(row);
     };
     // the last step recorded, for a run that ends in an exception (no SceneResult comes back); the
     // callback is given the system's step, which a continued scene counts on from its state's
@@ -339,6 +349,10 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     } else if (!result.stability.ok()) {
       status = dem_scene::end_blown_up;
       code = exit_press_failure;
+      if (first_non_finite && *first_non_finite < result.stability.step)
+        result.stability.message += " The thermo rows are not finite from step " +
+                                    std::to_string(*first_non_finite) + " on (checked every " +
+                                    std::to_string(loaded.scene.check_every) + " steps).";
       err << "pressrig dem: " << loaded.path << ": the run blew up: " << result.stability.message << '\n';
     }
   } catch (const std::invalid_argument& invalid) {  // run_scene's own validation, which parse_scene also ran

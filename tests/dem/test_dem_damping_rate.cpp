@@ -129,6 +129,38 @@ TEST(DampingRate, AWallIsRigidAndDragDampsEveryGrain) {
   EXPECT_EQ(damping_rate(bare).fastest, 0.0);
 }
 
+// The reach at an overlap is the rate of one grain's contact at that overlap, as the screen bounds it: no
+// less than what damping_rate finds for a pair that overlaps so (the same when gamma_t = gamma_n, whose slip
+// mode is the fastest), 12 times its contacts' part with a grain's fill of them, and the drag's rate added.
+TEST(DampingRate, TheReachAtAnOverlapBoundsAPairOverlappingSo) {
+  const Material glass;
+  const double m = sphere_mass(kRadius, glass.density);
+  const double fraction = kOverlap / kRadius;
+  for (const double ratio : {0.1, 1.0}) {
+    ParticleSystem g;
+    g.add(Vec3(1e-3, 1e-3, 1e-3), kRadius, glass.density);
+    g.add(Vec3(1e-3 + 2.0 * kRadius - kOverlap, 1e-3, 1e-3), kRadius, glass.density);
+    const ContactLaw law = damped(100.0, ratio * 100.0);
+    const DemSystem pair(std::move(g), open_box(1e-2), {}, law, law, GlobalDrag{}, settings(1e-9));
+    const DampingReach reach = damping_reach(pair, fraction);
+    const double fastest = damping_rate(pair).fastest;
+    EXPECT_GE(reach.one_contact, fastest * (1.0 - 1e-12)) << "gamma_t / gamma_n " << ratio;
+    EXPECT_NEAR(reach.crowded / reach.one_contact, 12.0, 1e-12);
+    if (ratio == 1.0) {
+      EXPECT_NEAR(reach.one_contact / fastest, 1.0, 1e-9);
+    }
+  }
+  ParticleSystem free;
+  free.add(Vec3::Zero(), kRadius, glass.density);
+  GlobalDrag drag;
+  drag.viscosity = 2.0;
+  const ContactLaw undamped = damped(0.0, 0.0);
+  const DemSystem dragged(std::move(free), open_box(1e-2), {}, undamped, undamped, drag, settings(1e-9));
+  const DampingReach reach = damping_reach(dragged, 0.05);
+  EXPECT_NEAR(reach.one_contact / (20.0 * std::numbers::pi * drag.viscosity * kRadius / m), 1.0, 1e-12);
+  EXPECT_EQ(reach.crowded, reach.one_contact);
+}
+
 DemSystem squeezed_fcc(double dt, double gamma_n, int cells = 3, double tangential_ratio = 0.1);
 
 // The monitor keeps nothing of a check's damping for the next: contacts that close elsewhere are judged as

@@ -698,6 +698,52 @@ TEST(DemCli, BlowUpExitsFourWithTheMessageInTheFile) {
 }
 
 // The probe's impact with one grain at 1e5 m/s: it passed through the other and the run said completed.
+// A contact damping that blows a gas up between two checks is named as the cause (it had been put down to
+// the time step's being too large for the stiffness: without the damping the same scene runs), with the step
+// its thermo rows went non-finite; a blow-up without damping keeps its own cause.
+TEST(DemCli, ABlowUpBetweenChecksNamesADampingTooStrongForTheTimeStep) {
+  ScratchDir dir;
+  nlohmann::json scene = {{"name", "damped_gas"},
+                          {"particles",
+                           {{"source", "random_gas"},
+                            {"count", 200},
+                            {"volume_fraction", 0.35},
+                            {"radius", 1e-4},
+                            {"polydispersity", 0.05},
+                            {"speed", 5.0},
+                            {"seed", 7}}},
+                          {"contact", {{"friction", 0.3}, {"gamma_n", 2000}, {"gamma_t", 0}}},
+                          {"time_step_rayleigh", 1.0},
+                          {"steps", 100},
+                          {"record", {{"thermo_every", 10}}}};
+  const auto blown = run_dem({dir.write("damped.json", scene.dump()), "--out", dir.file("damped.h5")});
+  EXPECT_EQ(blown.code, cli::exit_press_failure) << blown.err;
+  EXPECT_NE(blown.err.find("DEM blow-up at step 100"), std::string::npos) << blown.err;
+  EXPECT_NE(blown.err.find("Likely cause: contact damping or drag too strong for this time step"),
+            std::string::npos)
+      << blown.err;
+  EXPECT_EQ(blown.err.find("contact stiffness"), std::string::npos) << blown.err;
+  const auto steps = RunFileReader(dir.file("damped.h5")).uint64s("/thermo/step");
+  const auto energy = RunFileReader(dir.file("damped.h5")).doubles("/thermo/kinetic_energy");
+  ASSERT_EQ(steps.size(), energy.size());
+  const auto first = std::find_if(energy.begin(), energy.end(), [](double e) { return !std::isfinite(e); });
+  ASSERT_NE(first, energy.end());
+  ASSERT_LT(steps[first - energy.begin()], 100u);
+  EXPECT_NE(blown.err.find("The thermo rows are not finite from step " +
+                           std::to_string(steps[first - energy.begin()]) + " on (checked every 100 steps)"),
+            std::string::npos)
+      << blown.err;
+
+  scene["contact"]["gamma_n"] = 0;
+  const auto undamped = run_dem({dir.write("undamped.json", scene.dump()), "--out", dir.file("undamped.h5")});
+  EXPECT_EQ(undamped.code, cli::exit_ok) << undamped.err;
+
+  const auto pair =
+      run_dem({dir.write("pair.json", testing::colliding_pair_scene), "--out", dir.file("p.h5")});
+  EXPECT_EQ(pair.code, cli::exit_press_failure);
+  EXPECT_EQ(pair.err.find("damping"), std::string::npos) << pair.err;
+}
+
 TEST(DemCli, AGrainTooFastForTheTimeStepExitsTwoBeforeAnyOutput) {
   ScratchDir dir;
   std::ifstream shipped(scene_path("impact_glass_spheres.json"));
