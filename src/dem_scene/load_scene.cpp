@@ -200,6 +200,72 @@ std::string initial_velocity_problem(const dem::Scene& s, const dem::Packing& pa
   return "";
 }
 
+std::string drag_problem(const dem::Scene& s, const dem::Packing& packing, double time_step,
+                         std::string& pointer) {
+  // The drag is each grain's own: its rate is known from the grain alone, before any contact, and one past
+  // the limit makes the grain's velocity flip sign and grow at every step whatever else the run does.
+  const dem::ParticleSystem& g = packing.particles;
+  const dem::GlobalDrag::Coefficients drag = s.drag.coefficients();
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const double motion = drag.translation(g.radius[k]) * g.inv_mass[k];
+    const double spin = drag.spin(g.radius[k]) * g.inv_inertia[k];
+    const double rate = std::max(motion, spin);
+    if (!(rate * time_step >= 2.0)) continue;
+    pointer = drag.fixed ? "/drag/fixed_coefficient" : "/drag/viscosity";
+    char text[600];
+    std::snprintf(text, sizeof text,
+                  "the drag damps grain %lld (r = %.4g m) at %.4g 1/s (%s): rate x dt = %.4g with the time "
+                  "step of %.4g s, and velocity-Verlet needs it below 2, or the grain's %s flips sign and "
+                  "grows at every step. Less drag, or a time step below %.4g s",
+                  static_cast<long long>(g.id[k]), g.radius[k], rate,
+                  motion >= spin
+                      ? (drag.fixed ? "fixed_coefficient / m on its motion" : "6 pi eta r / m on its motion")
+                      : "8 pi eta r^3 / I on its spin",
+                  rate * time_step, time_step, motion >= spin ? "velocity" : "spin", 2.0 / rate);
+    return text;
+  }
+  return "";
+}
+
+std::string first_strain_problem(const dem::Scene& s, const dem::Packing& packing, double time_step,
+                                 std::string& pointer) {
+  // A strain-rate axis changes the box as the grains do not matter: its first change is the one
+  // BoxControl::apply makes on the packing's box, at the first multiple of box_control.every the run steps
+  // through. (A stress axis's depends on the stress, and later ones on the run: those the run finds.)
+  const dem::BoxControl& control = s.box_control;
+  if (!control.active() || s.box_control_every == 0) return "";
+  const std::uint64_t first = packing.continued ? packing.continued->steps : 0;
+  const std::uint64_t every = s.box_control_every;
+  const std::uint64_t applied = first % every == 0 ? first : (first / every + 1) * every;
+  if (applied >= first + s.steps) return "";
+  const auto& radii = packing.particles.radius;
+  const double minimum = dem::Box::min_periodic_length(*std::max_element(radii.begin(), radii.end()),
+                                                       dem::scene_settings(s, packing).skin);
+  const dem::Box& box = packing.box;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const dem::AxisControl& axis = control.axes[k];
+    if (axis.mode != dem::AxisMode::strain_rate || !box.periodic[k]) continue;
+    const double dt = static_cast<double>(every) * time_step;
+    const double length = box.hi[k] - box.lo[k];
+    const double grown = length * std::exp(axis.strain_rate * dt);
+    const double centre = 0.5 * (box.lo[k] + box.hi[k]);
+    // the bounds apply() would set, whose difference it judges
+    const double judged = (centre + 0.5 * grown) - (centre - 0.5 * grown);
+    if (std::isfinite(grown) && grown > 0.0 && minimum < judged) continue;
+    pointer = "/box_control/axes/" + std::to_string(k) + "/strain_rate";
+    char text[600];
+    std::snprintf(
+        text, sizeof text,
+        "a strain rate of %.4g 1/s over the box control's %llu step(s) of %.4g s takes periodic axis "
+        "%c from %.4g m to %.4g m at its first change (step %llu), and its neighbour list needs more "
+        "than %.4g m (2 (2 r + skin)). A smaller rate, or a shorter time step",
+        axis.strain_rate, static_cast<unsigned long long>(every), time_step, "xyz"[k], length, grown,
+        static_cast<unsigned long long>(applied), minimum);
+    return text;
+  }
+  return "";
+}
+
 PreparedScene prepare_scene(const LoadedScene& loaded) {
   return prepare_scene(loaded, available_memory_bytes());
 }
@@ -270,6 +336,12 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
   }
   std::string pointer;
   if (const std::string problem = initial_velocity_problem(s, prepared.packing, prepared.time_step, pointer);
+      !problem.empty())
+    throw at(pointer, problem);
+  if (const std::string problem = drag_problem(s, prepared.packing, prepared.time_step, pointer);
+      !problem.empty())
+    throw at(pointer, problem);
+  if (const std::string problem = first_strain_problem(s, prepared.packing, prepared.time_step, pointer);
       !problem.empty())
     throw at(pointer, problem);
   return prepared;

@@ -97,5 +97,13 @@ inline double initial_step_fraction(const dem::StabilityLimits& limits) {
 // scene gives that velocity; "" when they can. prepare_scene refuses the scene with it.
 std::string initial_velocity_problem(const dem::Scene& s, const dem::Packing& packing, double time_step,
                                      std::string& pointer);
+// Why the scene's drag cannot run with `time_step`: the first grain it damps at rate x dt >= 2, the limit
+// the stability monitor would stop the run at in its first check. `pointer` names the drag's key.
+std::string drag_problem(const dem::Scene& s, const dem::Packing& packing, double time_step,
+                         std::string& pointer);
+// Why a strain-rate axis of the box control cannot make its first change: the periodic length it would give
+// is not one the neighbour list can work with (or no length at all). `pointer` names the axis's strain_rate.
+std::string first_strain_problem(const dem::Scene& s, const dem::Packing& packing, double time_step,
+                                 std::string& pointer);
 
 }  // namespace pressrig::dem_scene

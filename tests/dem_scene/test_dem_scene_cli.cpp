@@ -761,6 +761,60 @@ TEST(DemCli, AGrainTooFastForTheTimeStepExitsTwoBeforeAnyOutput) {
 }
 
 // Grains that start beyond the overlap limit are a scene error, not a blow-up at step 0 "loading too fast".
+// What is known before the run to end it at its first step is refused before --out is touched (it was
+// replaced, and the run ended blown up at step 0): a drag whose rate is past the time step's limit, and a
+// strain rate whose first change takes the box below what its neighbour list needs. Just inside each, the
+// scene runs.
+TEST(DemCli, ADragOrAStrainRateTooFastForTheTimeStepExitsTwoBeforeAnyOutput) {
+  ScratchDir dir;
+  const std::string out = dir.write("old.h5", "an earlier run's file");
+  auto expect_refused = [&](const nlohmann::json& scene, const std::string& where) {
+    const auto result = run_dem({dir.write("scene.json", scene.dump(2)), "--out", out});
+    EXPECT_EQ(result.code, cli::exit_invalid_input) << result.err;
+    EXPECT_NE(result.err.find(where), std::string::npos) << result.err;
+    std::ostringstream kept;
+    kept << std::ifstream(out).rdbuf();
+    EXPECT_TRUE(kept.str() == "an earlier run's file") << out << " was replaced";
+  };
+  auto runs = [&](const nlohmann::json& scene) {
+    const auto result = run_dem({dir.write("fine.json", scene.dump(2)), "--out", dir.file("fine.h5")});
+    EXPECT_EQ(result.code, cli::exit_ok) << result.err;
+  };
+
+  // one grain, dt 1e-8 s: Stokes drag on its spin, 20 pi eta r / m, at 2 / dt for eta = 2 / (dt 20 pi r / m)
+  nlohmann::json grain = nlohmann::json::parse(R"({
+    "name": "dragged",
+    "particles": { "source": "list", "box": { "lo": ["-1 mm", "-1 mm", "-1 mm"], "hi": ["1 mm", "1 mm", "1 mm"] },
+                   "grains": [ { "position": [0, 0, 0], "radius": "0.1 mm", "velocity": ["0.1 m/s", 0, 0] } ] },
+    "periodic": [false, false, false],
+    "time_step": "10 ns",
+    "steps": 10
+  })");
+  const double m = 2500.0 * 4.0 / 3.0 * std::numbers::pi * 1e-12;  // the default density, 2500 kg/m^3
+  const double limit = 2.0 / (1e-8 * 20.0 * std::numbers::pi * 1e-4 / m);
+  grain["drag"] = {{"viscosity", 1e12}};
+  expect_refused(grain, "/drag/viscosity: the drag damps grain 1 (r = 0.0001 m) at");
+  grain["drag"] = {{"viscosity", 1.001 * limit}};
+  expect_refused(grain, "(8 pi eta r^3 / I on its spin): rate x dt = 2.002");
+  grain["drag"] = {{"viscosity", 0.999 * limit}};
+  runs(grain);
+  grain["drag"] = {{"fixed_coefficient", "1 kg/s"}};  // 1 / m = 9.5e7 1/s: rate x dt 0.95
+  runs(grain);
+  grain["drag"] = {{"fixed_coefficient", "3 kg/s"}};
+  expect_refused(grain, "/drag/fixed_coefficient: the drag damps grain 1");
+
+  nlohmann::json gas = nlohmann::json::parse(long_gas("10", R"({ "thermo_every": 10 })"));
+  gas["box_control"] = {
+      {"every", 1},
+      {"axes",
+       {{{"mode", "strain_rate"}, {"strain_rate", "-1e9 1/s"}}, {{"mode", "fixed"}}, {{"mode", "fixed"}}}}};
+  expect_refused(gas,
+                 "/box_control/axes/0/strain_rate: a strain rate of -1e+09 1/s over the box control's 1 "
+                 "step(s)");
+  gas["box_control"]["axes"][0]["strain_rate"] = "-1e3 1/s";
+  runs(gas);
+}
+
 TEST(DemCli, GrainsOverlappingAtTheStartExitTwo) {
   ScratchDir dir;
   dir.write("pair.xyzr", "0 0 0 1e-4\n1.8e-4 0 0 1e-4\n");  // 20 % of the radius
