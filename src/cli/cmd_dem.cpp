@@ -63,7 +63,7 @@ constexpr const char* dem_usage =
     "4 the run ended failed: the integration blew up (message and step in the file and on stderr);\n"
     "5 the scene could not be read or the output (the run file or the state) could not be written;\n"
     "64 a bad flag;\n"
-    "130 interrupted (Ctrl-C, SIGTERM): the file keeps what was recorded, end_status aborted.\n";
+    "130 interrupted (Ctrl-C, SIGTERM, SIGHUP): the file keeps what was recorded, end_status aborted.\n";
 
 struct DemArgs {
   std::string scene;
@@ -148,9 +148,13 @@ void print_summary(std::ostream& out, const dem_scene::LoadedScene& loaded,
       << " s = " << result.time_step / prepared.rayleigh_time << " t_R (t_R " << prepared.rayleigh_time
       << " s), " << result.steps_done << " of " << loaded.scene.steps << " steps, " << loaded.scene.threads
       << (loaded.scene.threads == 1 ? " thread\n" : " threads\n");
-  out << "final: pressure " << std::setprecision(6) << last.pressure << std::setprecision(4)
-      << " Pa, coordination " << last.coordination << " (" << last.coordination_without_rattlers
-      << " without rattlers), sliding fraction " << last.sliding_fraction << '\n';
+  if (std::isfinite(last.pressure) && std::isfinite(last.kinetic_energy) &&
+      std::isfinite(last.elastic_energy))
+    out << "final: pressure " << std::setprecision(6) << last.pressure << std::setprecision(4)
+        << " Pa, coordination " << last.coordination << " (" << last.coordination_without_rattlers
+        << " without rattlers), sliding fraction " << last.sliding_fraction << '\n';
+  else  // a blown-up run's last row: "pressure -nan Pa" said nothing
+    out << "final: the state is not finite (its energies or pressure are NaN or infinite)\n";
   // the steps' rate apart from the setup, which a short run of a large system would otherwise be mostly
   const double stepping = std::max(0.0, seconds - result.setup_seconds);
   out << "speed: " << (stepping > 0.0 ? particle_steps / stepping : 0.0) << " particle-steps/s (" << stepping
@@ -177,9 +181,12 @@ void print_summary(std::ostream& out, const dem_scene::LoadedScene& loaded,
           << static_cast<double>(checks.damping_iterations) / static_cast<double>(checks.damping_iterated)
           << " passes each), its damping being too near the time step's limit for the quick bound to prove "
              "it";
-    out << ". To check less often: a larger stability.check_every";
+    // a run of no more steps than check_every is checked at its first and last steps only, whatever it is
+    const bool fewer_would_help = loaded.scene.steps > loaded.scene.check_every;
+    if (fewer_would_help) out << ". To check less often: a larger stability.check_every";
     if (checks.damping_iterated > 0)
-      out << ", or stability.check_damping false once the scene is known to run";
+      out << (fewer_would_help ? ", or " : ". To check less: ")
+          << "stability.check_damping false once the scene is known to run";
     out << '\n';
   }
   out << "wrote " << path << '\n';
@@ -204,7 +211,8 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
          {std::pair{"--out", parsed.out}, std::pair{"--state-out", parsed.state_out}})
       if (!path.empty())
         if (const std::string problem = output_path_problem(path); !problem.empty()) {
-          err << "pressrig dem: " << flag << " " << path << " " << problem << "; name a FILE.h5\n";
+          err << "pressrig dem: " << flag << " " << path << " " << problem << "; name a "
+              << (flag == std::string("--out") ? "FILE.h5" : "STATE.h5") << '\n';
           return path == "-" ? exit_usage : exit_io_error;
         }
   } catch (const std::filesystem::filesystem_error& error) {
@@ -341,7 +349,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
       status = dem_scene::end_aborted;
       code = exit_aborted;
       // the file says why it ended, as a blown-up or failed run's does
-      result.stability.message = "interrupted (Ctrl-C or SIGTERM) after step " +
+      result.stability.message = "interrupted (Ctrl-C, SIGTERM or SIGHUP) after step " +
                                  std::to_string(result.steps_done) + " of " +
                                  std::to_string(loaded.scene.steps);
       interrupted = "pressrig dem: interrupted after step " + std::to_string(result.steps_done) + " of " +

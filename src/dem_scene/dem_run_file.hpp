@@ -54,7 +54,8 @@ struct DemRunInfo {
 inline constexpr const char* end_completed = "completed";
 inline constexpr const char* end_blown_up = "blown_up";
 inline constexpr const char* end_failed = "failed";
-inline constexpr const char* end_aborted = "aborted";  // the operator interrupted it (Ctrl-C, SIGTERM)
+inline constexpr const char* end_aborted =
+    "aborted";  // the operator interrupted it (Ctrl-C, SIGTERM, SIGHUP)
 
 class DemRunFile {
  public:

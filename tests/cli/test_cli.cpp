@@ -696,7 +696,11 @@ TEST_F(CliTest, OutputPathsThatCannotNameANewFileAreRefusedSayingWhy) {
           std::vector<std::string>{"dem", scene, "--out", out("ok.h5"), "--state-out", path}}) {
       const auto result = run_process(exe, args);
       EXPECT_EQ(result.exit_code, path == "-" ? 64 : 5) << args[0] << " " << path << ": " << result.err;
-      EXPECT_NE(result.err.find(said), std::string::npos) << result.err;
+      // a state is not a run file: --state-out asks for a STATE.h5
+      std::string expected = said;
+      if (args.size() > 4 && args[4] == "--state-out" && expected.ends_with("FILE.h5"))
+        expected.replace(expected.size() - 7, 7, "STATE.h5");
+      EXPECT_NE(result.err.find(expected), std::string::npos) << result.err;
     }
   EXPECT_FALSE(!dash_before && fs::exists("-")) << "a file named - was made";
   EXPECT_FALSE(fs::exists(dir / "nowhere.h5"));

@@ -79,6 +79,7 @@ TEST(DemCli, HelpAndBadFlags) {
   const auto help = run_dem({"--help"});
   EXPECT_EQ(help.code, cli::exit_ok);
   EXPECT_NE(help.out.find("the run ended failed"), std::string::npos);
+  EXPECT_NE(help.out.find("130 interrupted (Ctrl-C, SIGTERM, SIGHUP)"), std::string::npos) << help.out;
   EXPECT_EQ(run_dem({}).code, cli::exit_usage);
   EXPECT_EQ(run_dem({scene_path("colliding_gas_dt_sweep.json")}).code, cli::exit_usage);  // no --out
   EXPECT_EQ(run_dem({"a.json", "--out", "a.h5", "--bogus"}).code, cli::exit_usage);
@@ -344,17 +345,19 @@ TEST(DemCli, PackingThatCannotRunExitsTwoBeforeAnyOutput) {
 }
 
 // `pressrig dem ARGS`, sent SIGINT once its handler is in place (the default one would end this test
-// process) and the run has gone on for 0.3 s; `before` is done just before the signal.
-testing::CommandResult interrupted_run_dem(const cli::Args& args, const std::function<void()>& before = {}) {
+// process) and the run has gone on for 0.3 s; `before` is done just before the signal (`signal`, SIGINT
+// unless given).
+testing::CommandResult interrupted_run_dem(const cli::Args& args, const std::function<void()>& before = {},
+                                           int signal = SIGINT) {
   std::atomic<bool> done{false};
   std::thread interrupter([&] {
     for (int waited = 0; waited < 6000 && !done; ++waited) {
       struct sigaction current {};
-      sigaction(SIGINT, nullptr, &current);
+      sigaction(signal, nullptr, &current);
       if (current.sa_handler != SIG_DFL) {
         std::this_thread::sleep_for(std::chrono::milliseconds(300));
         if (!done && before) before();
-        if (!done) ::kill(::getpid(), SIGINT);
+        if (!done) ::kill(::getpid(), signal);
         return;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -385,7 +388,7 @@ TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
   EXPECT_LT(steps_done, 20000000u);
   // the file says why it ended, as a blown-up run's does (it had been empty)
   EXPECT_NE(root.at("blowup_message")
-                .find("interrupted (Ctrl-C or SIGTERM) after step " + std::to_string(steps_done)),
+                .find("interrupted (Ctrl-C, SIGTERM or SIGHUP) after step " + std::to_string(steps_done)),
             std::string::npos)
       << root.at("blowup_message");
   const auto steps = file.uint64s("/thermo/step");
@@ -451,6 +454,23 @@ TEST(DemCli, AnInterruptedRunWhoseFileWasReplacedDoesNotSayTheFileKeepsItsRows) 
   std::ostringstream text;
   text << std::ifstream(out).rdbuf();
   EXPECT_EQ(text.str(), "another file");
+}
+
+// A closed terminal (SIGHUP) ends the run as Ctrl-C does, and the file's message names it among the
+// interrupts (it had said "Ctrl-C or SIGTERM" after a SIGHUP).
+TEST(DemCli, AHangUpEndsTheRunAsAnInterrupt) {
+  ScratchDir dir;
+  const std::string scene = dir.write("long.json", long_gas("20000000", R"({ "thermo_every": 100 })"));
+  const std::string out = dir.file("long.h5");
+  const auto result = interrupted_run_dem({scene, "--out", out}, {}, SIGHUP);
+  EXPECT_EQ(result.code, cli::exit_aborted) << result.err;
+  RunFileReader file(out);
+  ASSERT_TRUE(file.valid());
+  EXPECT_EQ(file.root_attributes().at("end_status"), "aborted");
+  EXPECT_NE(
+      file.root_attributes().at("blowup_message").find("interrupted (Ctrl-C, SIGTERM or SIGHUP) after step"),
+      std::string::npos)
+      << file.root_attributes().at("blowup_message");
 }
 
 // A scene whose records and checks are further apart than its run is as quick to interrupt: the run goes in
@@ -563,7 +583,7 @@ TEST(DemCli, AStateThatCouldNotBeSavedIsFoundBeforeTheRun) {
       {dir.write("gas.json", small_gas), "--out", out, "--state-out", dir.file("no/such/dir/state.h5")});
   EXPECT_EQ(result.code, cli::exit_io_error);
   EXPECT_NE(result.err.find("--state-out " + dir.file("no/such/dir/state.h5") + " is in " +
-                            dir.file("no/such/dir") + ", a directory that does not exist"),
+                            dir.file("no/such/dir") + ", a directory that does not exist; name a STATE.h5\n"),
             std::string::npos)
       << result.err;
   EXPECT_FALSE(std::filesystem::exists(out)) << "found before the run file was created";
@@ -734,6 +754,9 @@ TEST(DemCli, ABlowUpBetweenChecksNamesADampingTooStrongForTheTimeStep) {
             std::string::npos)
       << blown.err;
 
+  EXPECT_NE(blown.out.find("final: the state is not finite"), std::string::npos) << blown.out;
+  EXPECT_EQ(blown.out.find("nan"), std::string::npos) << blown.out;
+
   scene["contact"]["gamma_n"] = 0;
   const auto undamped = run_dem({dir.write("undamped.json", scene.dump()), "--out", dir.file("undamped.h5")});
   EXPECT_EQ(undamped.code, cli::exit_ok) << undamped.err;
@@ -890,6 +913,17 @@ TEST(DemCli, ChecksThatIterateAreReportedWithTheirCost) {
             std::string::npos)
       << near.out;
   EXPECT_NE(near.out.find("stability.check_every"), std::string::npos) << near.out;
+  // a run no longer than check_every is checked at its first and last steps whatever the interval: a larger
+  // one is not the advice
+  const auto short_run = run_dem({dir.write("short.json", damped_packing_scene(2000.0, 0.05)), "--out",
+                                  dir.file("short.h5"), "--steps", "50"});
+  ASSERT_EQ(short_run.code, cli::exit_ok) << short_run.err;
+  EXPECT_NE(short_run.out.find("checks: 2 stability checks, every 100 steps"), std::string::npos)
+      << short_run.out;
+  EXPECT_EQ(short_run.out.find("check_every"), std::string::npos) << short_run.out;
+  EXPECT_NE(short_run.out.find("To check less: stability.check_damping false once the scene is known to run"),
+            std::string::npos)
+      << short_run.out;
   const auto far =
       run_dem({dir.write("far.json", damped_packing_scene(2.0e-3, 0.05)), "--out", dir.file("far.h5")});
   ASSERT_EQ(far.code, cli::exit_ok) << far.err;
