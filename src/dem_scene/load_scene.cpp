@@ -309,7 +309,15 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
     try {
       check(s, packing);
     } catch (const std::invalid_argument& problem) {
-      throw at(where, problem.what());
+      // the diagnostic names the scene file and the key: "Scene NAME: " and "record.tracked_ids: " said them
+      // a second time
+      std::string message = problem.what();
+      if (const std::string named = "Scene " + s.name + ": "; message.starts_with(named))
+        message.erase(0, named.size());
+      std::string dotted = std::string(where).substr(1);
+      std::replace(dotted.begin(), dotted.end(), '/', '.');
+      if (message.starts_with(dotted + ": ")) message.erase(0, dotted.size() + 2);
+      throw at(where, message);
     }
   }
   PreparedScene prepared;

@@ -79,6 +79,19 @@ void read_drag(SceneFields f, dem::GlobalDrag& d) {
 }
 
 // Returns whether the grain's centre was read (a missing or malformed one is reported here, once).
+// A radius the run can work with: far outside [1e-30 m, 1e30 m] a grain's volume and mass leave a double's
+// range (1e150 m overflowed the generator's positions, 1e-110 m gave a box of length 0), and the problem
+// then surfaced as an internal message instead of at the radius.
+void require_grain_radius(const SceneFields& f, double radius) {
+  const bool positive = radius > 0.0 && std::isfinite(radius);
+  f.require("radius", positive, "must be > 0 and finite");
+  if (positive)
+    f.require(
+        "radius", radius >= 1e-30 && radius <= 1e30,
+        "must lie in [1e-30 m, 1e30 m]: beyond, a grain's volume and mass (4/3 pi r^3 rho) leave the range "
+        "of a double");
+}
+
 bool read_listed_grain(SceneFields f, dem::ListedGrain& g) {
   if (!f.check_object({"id", "position", "radius", "velocity", "angular_velocity"})) return false;
   if (auto id = f.integer("id")) {
@@ -92,7 +105,7 @@ bool read_listed_grain(SceneFields f, dem::ListedGrain& g) {
     f.error("position", "missing: the grain's centre [x, y, z]");
   if (!f.has("radius")) f.error("radius", "missing: the grain's radius");
   f.read("radius", g.radius, dims::length);
-  f.require("radius", g.radius > 0.0 && std::isfinite(g.radius), "must be > 0 and finite");
+  require_grain_radius(f, g.radius);
   if (auto v = f.vector("velocity", dims::velocity)) g.velocity = *v;
   if (auto w = f.vector("angular_velocity", dims::angular_velocity)) g.angular_velocity = *w;
   return x.has_value();
@@ -231,7 +244,7 @@ void read_particles(const DiagnosticContext& context, SceneFields f, dem::Partic
                   "at pi / (3 sqrt 2) = 0.7405); a touching or compressed crystal comes from a "
                   "`list` source, or from box control"
                 : "must lie in (0, 0.74) (random_gas jams near 0.38)");
-  f.require("radius", p.radius > 0.0 && std::isfinite(p.radius), "must be > 0 and finite");
+  require_grain_radius(f, p.radius);
   f.require("polydispersity", p.polydispersity >= 0.0 && p.polydispersity < 1.0, "must lie in [0, 1)");
   f.require("speed", p.speed >= 0.0 && std::isfinite(p.speed), "must be >= 0 and finite");
 }

@@ -131,8 +131,7 @@ TEST(DemCli, AGrainBehindAWallExitsTwoNamingTheGrainAndTheWall) {
   const auto result = run_dem({scene, "--out", dir.file("o.h5")});
   EXPECT_EQ(result.code, cli::exit_invalid_input) << result.err;
   EXPECT_NE(result.err.find(scene + ":4:"), std::string::npos) << result.err;
-  EXPECT_NE(result.err.find("/walls: Scene scene: grain 1 (r = 0.001 m) lies behind wall floor"),
-            std::string::npos)
+  EXPECT_NE(result.err.find("/walls: grain 1 (r = 0.001 m) lies behind wall floor"), std::string::npos)
       << result.err;
   EXPECT_FALSE(std::filesystem::exists(dir.file("o.h5")));
 }
@@ -849,10 +848,9 @@ TEST(DemCli, GrainsOverlappingAtTheStartExitTwo) {
   const auto result = run_dem({scene, "--out", dir.file("pair.h5")});
   EXPECT_EQ(result.code, cli::exit_invalid_input) << result.err;
   EXPECT_NE(result.err.find(scene + ":3:"), std::string::npos) << result.err;
-  EXPECT_NE(
-      result.err.find("/particles: Scene overlapping_pair: grains 1 and 2 overlap by 20 % of the smaller "
-                      "radius at the start, beyond the stability limit of 5 %"),
-      std::string::npos)
+  EXPECT_NE(result.err.find("/particles: grains 1 and 2 overlap by 20 % of the smaller "
+                            "radius at the start, beyond the stability limit of 5 %"),
+            std::string::npos)
       << result.err;
   EXPECT_FALSE(std::filesystem::exists(dir.file("pair.h5")));
 }

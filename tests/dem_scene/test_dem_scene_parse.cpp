@@ -176,6 +176,18 @@ TEST(DemSceneParse, NegativeRadius) {
                  "must be > 0", "-1.0e-4");
 }
 
+// Radii whose volumes leave a double's range are refused at the radius: 1e150 m had overflowed the
+// generator's positions ("ParticleSystem::add: non-finite position or velocity") and 1e-110 m given a box of
+// length 0 ("the packing's Box: hi must exceed lo on axis 0"), both at /particles.
+TEST(DemSceneParse, ARadiusBeyondADoublesVolumesIsRefusedAtTheRadius) {
+  for (const char* radius : {"1.0e150", "1.0e-110"})
+    expect_problem(replaced(valid_scene, R"("radius": 1.0e-4)", std::string(R"("radius": )") + radius),
+                   "/particles/radius", "must lie in [1e-30 m, 1e30 m]", radius);
+  const std::string listed = R"({ "name": "one", "particles": { "source": "list",
+      "box": { "lo": [-1, -1, -1], "hi": [1, 1, 1] }, "grains": [ { "position": [0, 0, 0], "radius": 1e40 } ] } })";
+  expect_problem(listed, "/particles/grains/0/radius", "must lie in [1e-30 m, 1e30 m]", "1e40");
+}
+
 TEST(DemSceneParse, PoissonRatioOutOfRange) {
   expect_problem(replaced(valid_scene, R"("poisson_ratio": 0.2)", R"("poisson_ratio": 0.6)"),
                  "/material/poisson_ratio", "(-1, 0.5)", "0.6");
@@ -784,8 +796,9 @@ TEST(DemSceneParse, TrackedIdThatNoGrainHasIsReportedWhenPrepared) {
   const auto problems = preparation_problems_of(text);
   ASSERT_EQ(problems.size(), 1u);
   EXPECT_EQ(problems[0].pointer, "/record/tracked_ids");
-  EXPECT_NE(problems[0].message.find("no grain has id 51"), std::string::npos)
-      << protocol::format(problems[0]);
+  // (the pointer names the key and the file the scene: the message does not say them again, as it had in
+  // "Scene small_gas: record.tracked_ids: no grain has id 51")
+  EXPECT_EQ(problems[0].message.rfind("no grain has id 51", 0), 0u) << protocol::format(problems[0]);
   EXPECT_TRUE(preparation_problems_of(replaced(text, "[3, 51]", "[3, 50]")).empty());
 }
 
@@ -942,12 +955,15 @@ TEST(DemSceneParse, GrainsOverlappingBeyondTheStabilityLimitAreReportedWhenPrepa
 }
 
 TEST(DemSceneParse, GrainTooSmallForItsInertiaIsReportedWhenPrepared) {
-  // m r^2 underflows: the inverse inertia is infinite and the first step would be NaN
-  std::string text = replaced(listed_scene(), R"("radius": 1.0e-4, "angular_velocity")",
-                              R"("radius": 1.0e-80, "angular_velocity")");
+  // m r^2 underflows: the inverse inertia is infinite and the first step would be NaN. (A scene's own radii
+  // are bounded where it gives them, since 2026-12-25; a particle file's are checked as the grains are
+  // built.)
+  ScratchDir dir;
+  const std::string grains = dir.write("tiny.xyzr", "0 0 0 1e-4\n1e-3 0 0 1e-80\n");
+  const std::string text = R"({ "particles": { "source": "xyzr", "path": ")" + grains + R"(" } })";
   const auto problems = preparation_problems_of(text);
   ASSERT_EQ(problems.size(), 1u);
-  EXPECT_NE(problems[0].message.find("grain 7"), std::string::npos) << protocol::format(problems[0]);
+  EXPECT_NE(problems[0].message.find("grain 2"), std::string::npos) << protocol::format(problems[0]);
   EXPECT_NE(problems[0].message.find("moment of inertia"), std::string::npos)
       << protocol::format(problems[0]);
 }
