@@ -11,7 +11,7 @@ enum ExitCode : int {
   exit_press_failure = 4,   // link lost, frame fault, e-stop: the run ended failed
   exit_io_error = 5,        // a file that could not be read or written
   exit_usage = 64,          // a bad command-line flag or argument
-  exit_aborted = 130,       // the operator interrupted the run (Ctrl-C, SIGTERM)
+  exit_aborted = 130,       // the operator interrupted the run (Ctrl-C, SIGTERM, SIGHUP)
 };
 
 }  // namespace pressrig::cli

@@ -77,7 +77,7 @@ std::string input_named_by(const std::string& out, const std::vector<InputFile>&
 std::string output_path_problem(const std::string& out) {
   namespace fs = std::filesystem;
   // "-" would have made a file named "-", where a user meant standard output, which an HDF5 file cannot be.
-  if (out == "-") return "is not a file name: a run file is HDF5 and cannot go to standard output";
+  if (out == "-") return "is not a file name: the file is HDF5 and cannot go to standard output";
   const fs::path path(out);
   if (fs::is_directory(path)) return "is a directory";
   if (out.ends_with('/')) return "ends in /, which names a directory";

@@ -683,7 +683,7 @@ TEST_F(CliTest, OutputPathsThatCannotNameANewFileAreRefusedSayingWhy) {
   fs::create_symlink(dir / "nowhere.h5", dir / "dangling.h5");
   const bool dash_before = fs::exists("-");  // in the working directory, which the children share
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"-", "- is not a file name: a run file is HDF5 and cannot go to standard output; name a FILE.h5"},
+      {"-", "- is not a file name: the file is HDF5 and cannot go to standard output; name a FILE.h5"},
       {out("newdir/"), out("newdir/") + " ends in /, which names a directory; name a FILE.h5"},
       {out("nodir/x.h5"), out("nodir/x.h5") + " is in " + out("nodir") + ", a directory that does not exist"},
       {out("dangling.h5"),
