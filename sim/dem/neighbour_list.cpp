@@ -15,6 +15,10 @@ void wrap_into_box(ParticleSystem& p, const Box& box) {
     for (int k = 0; k < 3; ++k) {
       if (!box.periodic[k]) continue;
       double crossings = std::floor((p.position[i][k] - box.lo[k]) / length[k]);
+      // A grain blown a billion box lengths away (or to NaN) between two stability checks is left where it
+      // is, for the next check to name: its image count would overflow (undefined behaviour, seen by UBSan
+      // in a damping blow-up).
+      if (!(std::abs(p.image[i][k] + crossings) < 1e9)) continue;
       if (crossings != 0.0) {
         p.position[i][k] -= crossings * length[k];
         // Floating-point edge: the shift rounded to hi (a grain within half an ulp below lo, shifted up by
@@ -133,8 +137,11 @@ std::vector<std::uint32_t> NeighbourList::rebuild(ParticleSystem& p, const Box& 
   const std::size_t cell_count = static_cast<std::size_t>(cells[0]) * cells[1] * cells[2];
 
   auto cell_coord = [&](const Vec3& x, int k) {
-    const int c = static_cast<int>(std::floor((x[k] - grid_lo[k]) / grid_length[k] * cells[k]));
-    return std::clamp(c, 0, cells[k] - 1);  // grains outside a bounded axis go to its edge cells
+    // Clamped before the cast (a blown-up grain's coordinate overflows an int, a NaN compares false): grains
+    // outside a bounded axis, or not in the box at all, go to its edge cells.
+    const double c = std::floor((x[k] - grid_lo[k]) / grid_length[k] * cells[k]);
+    if (!(c > 0.0)) return 0;
+    return c >= cells[k] - 1 ? cells[k] - 1 : static_cast<int>(c);
   };
   particle_cell_.resize(n);
   cell_start_.assign(cell_count + 1, 0);

@@ -117,6 +117,22 @@ TEST(History, SurvivesNeighbourListRebuilds) {
   EXPECT_GT(tangential.norm(), 0.05 * std::abs(last.force.z()));
 }
 
+// A grain blown a billion box lengths away between two stability checks is left where it is at a rebuild, for
+// the next check to name: wrapped, its image count overflowed (undefined behaviour, seen by UBSan in a
+// damping blow-up) and its position went to wherever the garbage put it.
+TEST(History, AGrainBlownFarOutOfThePeriodicBoxIsNotWrappedAtARebuild) {
+  const double length = 20 * kRadius;
+  DemSystem system = sheared_pair(Vec3::Constant(length / 2), length, 0.5 * kRadius);
+  system.force_rebuild_every_step(true);
+  ParticleSystem& grains = system.mutable_particles();
+  grains.position[0].x() = 1e300;
+  grains.position[1].y() = std::nan("");
+  system.step();
+  EXPECT_EQ(system.particles().position[0].x(), 1e300);
+  EXPECT_EQ(system.particles().image[0][0], 0);
+  EXPECT_EQ(system.particles().image[1][1], 0);
+}
+
 TEST(History, APairInABoxAKilometreWideLoadsItsSpringAsInASmallBox) {
   // 1 km is 4e6 cells of 2 r + skin on each axis, 6e19 in all: the grid is capped near the grain count (and
   // each axis clamped before its int cast), so the list is built from a handful of cells.
