@@ -757,7 +757,11 @@ TEST(DemCli, ABlowUpBetweenChecksNamesADampingTooStrongForTheTimeStep) {
   else
     EXPECT_EQ(blown.err.find("The thermo rows are not finite"), std::string::npos) << blown.err;
 
-  EXPECT_NE(blown.out.find("final: the state is not finite"), std::string::npos) << blown.out;
+  // The final line says a state that is not finite is not, and never prints "nan" for it.
+  if (!energy.empty() && !std::isfinite(energy.back()))
+    EXPECT_NE(blown.out.find("final: the state is not finite"), std::string::npos) << blown.out;
+  else
+    EXPECT_NE(blown.out.find("final: pressure "), std::string::npos) << blown.out;
   EXPECT_EQ(blown.out.find("nan"), std::string::npos) << blown.out;
 
   scene["contact"]["gamma_n"] = 0;
