@@ -46,6 +46,15 @@ ContactLaw damped(double gamma_n, double gamma_t) {
 }
 
 // The monitor's screen of `system`, fed as the monitor feeds it.
+// One grain in an open box with Stokes drag alone.
+DemSystem one_dragged_grain(const GlobalDrag& drag) {
+  const Material glass;
+  ParticleSystem free;
+  free.add(Vec3::Zero(), kRadius, glass.density);
+  const ContactLaw undamped = damped(0.0, 0.0);
+  return DemSystem(std::move(free), open_box(1e-2), {}, undamped, undamped, drag, settings(1e-9));
+}
+
 double screen_bound(const DemSystem& system) {
   DampingScreen screen(system);
   system.for_each_contact([&](const ContactView& c) { screen.add(c); });
@@ -91,12 +100,9 @@ TEST(DampingRate, AWallIsRigidAndDragDampsEveryGrain) {
   EXPECT_GE(screen_bound(on_wall), damping_rate(on_wall).fastest);
 
   // Stokes drag alone: 6 pi eta r / m on translation, 8 pi eta r^3 / I = 20 pi eta r / m on spin
-  ParticleSystem free;
-  free.add(Vec3::Zero(), kRadius, glass.density);
   GlobalDrag drag;
   drag.viscosity = 2.0;
-  const ContactLaw undamped = damped(0.0, 0.0);
-  const DemSystem dragged(std::move(free), open_box(1e-2), {}, undamped, undamped, drag, settings(1e-9));
+  const DemSystem dragged = one_dragged_grain(drag);
   const DampingRate rate = damping_rate(dragged);
   const double spin_rate = 20.0 * std::numbers::pi * drag.viscosity * kRadius / m;
   EXPECT_NEAR(rate.one_grain / spin_rate, 1.0, 1e-12);
@@ -109,6 +115,7 @@ TEST(DampingRate, AWallIsRigidAndDragDampsEveryGrain) {
   spinning.add(Vec3::Zero(), kRadius, glass.density, Vec3::Zero(), Vec3(0.0, 0.0, 1.0));
   GlobalDrag torque_only = drag;
   torque_only.fixed_coefficient = 0.0;
+  const ContactLaw undamped = damped(0.0, 0.0);
   DemSystem spun(std::move(spinning), open_box(1e-2), {}, undamped, undamped, torque_only,
                  settings(2.2 / spin_rate));
   EXPECT_NEAR(damping_rate(spun).fastest / spin_rate, 1.0, 1e-12);
@@ -150,12 +157,9 @@ TEST(DampingRate, TheReachAtAnOverlapBoundsAPairOverlappingSo) {
       EXPECT_NEAR(reach.one_contact / fastest, 1.0, 1e-9);
     }
   }
-  ParticleSystem free;
-  free.add(Vec3::Zero(), kRadius, glass.density);
   GlobalDrag drag;
   drag.viscosity = 2.0;
-  const ContactLaw undamped = damped(0.0, 0.0);
-  const DemSystem dragged(std::move(free), open_box(1e-2), {}, undamped, undamped, drag, settings(1e-9));
+  const DemSystem dragged = one_dragged_grain(drag);
   const DampingReach reach = damping_reach(dragged, 0.05);
   EXPECT_NEAR(reach.one_contact / (20.0 * std::numbers::pi * drag.viscosity * kRadius / m), 1.0, 1e-12);
   EXPECT_EQ(reach.crowded, reach.one_contact);
