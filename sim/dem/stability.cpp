@@ -21,26 +21,23 @@ std::string after_iterations(int iterations) {
 }
 
 // The cause to give a failure the damping may have made, where the damping check could not see it: a state
-// gone non-finite, or an instability that came and went between two checks. Judged from the damping's reach
-// at the overlap limit (damping_reach): past the time step's limit with one contact, the damping is the
-// likely cause; with a grain's fill of such contacts, it is one beside `otherwise`.
+// gone non-finite, or an instability that came and went between two checks. Named when one contact at the
+// overlap limit (damping_reach) is already past the time step's limit, and then beside `otherwise`, which
+// it does not rule out. (A grain's fill of 12 such contacts, tried first, named the damping of blow-ups that
+// a gamma_n of 12 to 50 did not cause, and that more damping prevented.)
 std::string cause_with_damping(const DemSystem& system, double overlap_fraction,
                                const std::string& otherwise) {
   const double dt = system.settings().time_step;
   const DampingReach reach = damping_reach(system, overlap_fraction);
-  if (!(reach.crowded * dt >= 2.0)) return otherwise;
-  const bool alone = reach.one_contact * dt >= 2.0;
-  const double rate = alone ? reach.one_contact : reach.crowded;
+  if (!(reach.one_contact * dt >= 2.0)) return otherwise;
   std::ostringstream cause;
   // No time step is suggested: the rate is that of the deepest overlap allowed, which the contacts of most
-  // runs are far from; a check at every step measures the rate itself, and says.
-  cause << "contact damping or drag " << (alone ? "too strong" : "near its limit")
-        << " for this time step: " << (alone ? "one contact" : "12 contacts") << " at the overlap limit ("
+  // runs are far from.
+  cause << "contact damping or drag too strong for this time step: one contact at the overlap limit ("
         << 100.0 * overlap_fraction << " % of the radius) would damp grain "
-        << system.particles().id[reach.grain] << " at " << rate << " 1/s (rate x dt = " << rate * dt
-        << "; velocity-Verlet needs it below 2): less damping or a shorter step; a check at every step "
-           "(\"stability\": {\"check_every\": 1}) finds the rate as the instability starts";
-  if (!alone) cause << "; or " << otherwise;
+        << system.particles().id[reach.grain] << " at " << reach.one_contact
+        << " 1/s (rate x dt = " << reach.one_contact * dt
+        << "; velocity-Verlet needs it below 2): less damping or a shorter step; or " << otherwise;
   return cause.str();
 }
 

@@ -768,6 +768,19 @@ TEST(DemCli, ABlowUpBetweenChecksNamesADampingTooStrongForTheTimeStep) {
   const auto undamped = run_dem({dir.write("undamped.json", scene.dump()), "--out", dir.file("undamped.h5")});
   EXPECT_EQ(undamped.code, cli::exit_ok) << undamped.err;
 
+  // A box squeezed too fast for the time step blows the same gas up with a little damping as without it
+  // (more damping prevents it): the damping is not named (it was, from 12 contacts at the overlap limit).
+  scene["contact"]["gamma_n"] = 30;
+  scene["steps"] = 3000;
+  const nlohmann::json squeeze = {{"mode", "strain_rate"}, {"strain_rate", "-3e4 1/s"}};
+  scene["box_control"] = {{"every", 1}, {"axes", {squeeze, squeeze, squeeze}}};
+  const auto squeezed = run_dem({dir.write("squeezed.json", scene.dump()), "--out", dir.file("squeezed.h5")});
+  EXPECT_EQ(squeezed.code, cli::exit_press_failure) << squeezed.err;
+  EXPECT_NE(squeezed.err.find("Likely cause: time step too large: contacts are crossed in too few steps"),
+            std::string::npos)
+      << squeezed.err;
+  EXPECT_EQ(squeezed.err.find("damping"), std::string::npos) << squeezed.err;
+
   const auto pair =
       run_dem({dir.write("pair.json", testing::colliding_pair_scene), "--out", dir.file("p.h5")});
   EXPECT_EQ(pair.code, cli::exit_press_failure);
