@@ -63,7 +63,9 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
 }
 
 bool WriterLock::held_on(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // Not blocking: a FIFO at the path (a --state-out made with mkfifo) held the probe's open for ever, and an
+  // interrupt only restarted it.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) return false;
   struct flock probe {};
   probe.l_type = F_RDLCK;  // would a reader's lock conflict with a writer's?

@@ -480,6 +480,33 @@ TEST_F(CliTest, CtrlZPausesTheRunAndASecondLetsItGoOn) {
       << analysed.out;
 }
 
+// A SIGTERM in the first tens of milliseconds of `pressrig dem` (a scheduler's timeout) killed the process
+// while it created the run file, until the handlers came before the outputs: 14 of 50 such runs left an
+// unreadable file where a readable one had been. Sent at 24 points over the first 70 ms, it leaves the old
+// file as it was (a kill while the scene loads, before anything is touched, or an interrupt before the
+// run), or a readable aborted one.
+TEST_F(CliTest, DemInterruptedAsItStartsLeavesTheOldFileOrAReadableOne) {
+  const std::string scene = out("gas.json");
+  std::ofstream(scene) << R"({"name": "gas", "particles": {"source": "random_gas", "count": 500,
+    "volume_fraction": 0.3, "radius": 1e-4, "speed": 1.0, "seed": 3}, "time_step_rayleigh": 0.1,
+    "steps": 100000000, "record": {"thermo_every": 1000}})";
+  const std::string file = out("gas.h5");
+  ASSERT_EQ(test::run_to_end(exe, {"dem", scene, "--out", file, "--steps", "10"}).exit_code, 0);
+  const std::string earlier = test::read_text(file);
+  const std::string run_out = out("dem.out"), run_err = out("dem.err");
+  for (int i = 0; i < 24; ++i) {
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << earlier;
+    const pid_t run = test::spawn(exe, {"dem", scene, "--out", file}, run_out, run_err);
+    std::this_thread::sleep_for(std::chrono::milliseconds(3 * i));
+    ::kill(run, SIGTERM);
+    const int code = test::wait_bounded(run, std::chrono::milliseconds(60000));
+    if (test::read_text(file) == earlier) continue;  // untouched
+    EXPECT_EQ(code, 130) << "SIGTERM at " << 3 * i << " ms: " << test::read_text(run_err);
+    const auto inspected = test::run_to_end(exe, {"inspect", file});
+    EXPECT_EQ(inspected.exit_code, 0) << "SIGTERM at " << 3 * i << " ms: " << inspected.err;
+  }
+}
+
 TEST_F(CliTest, OverwritingAFileAnotherRunIsWritingIsRefusedAndLeavesItsSamples) {
   const std::string file = out("shared.h5");
   const std::string first_out = test::scratch_path(".out"), first_err = test::scratch_path(".err");

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
@@ -396,44 +397,26 @@ TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
   EXPECT_EQ(steps.back(), steps_done / 100 * 100);
 }
 
-// An interrupt that comes while the outputs are being made ready is heard, not the default kill that left a
-// file no reader could open (and the one that had been at --out gone). Made to come at a known point without
-// a timer: the --state-out is a FIFO, whose check before the run opens it for reading, which returns only as
-// this test opens it for writing; the run file is created after that check. The run goes on as the signal
-// is sent, so it ends either before the file is created (the old one kept) or at the first step (a readable
-// file, aborted): both with exit 130.
-TEST(DemCli, AnInterruptWhileTheOutputsAreMadeReadyEndsTheRunWithAReadableFile) {
+// A FIFO at --state-out (nothing a state can be written to until the run ends) no longer blocks the run
+// before it starts: the check of who writes it opened it blocking, and an interrupt only restarted the open.
+TEST(DemCli, AFifoAtTheStateOutDoesNotHoldTheRunBeforeItStarts) {
   ScratchDir dir;
   const std::string scene = dir.write("gas.json", small_gas);
-  const std::string out = dir.write("old.h5", "an earlier run's file");
   const std::string fifo = dir.file("state.h5");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  testing::CommandResult result{};
-  std::thread run([&] { result = run_dem({scene, "--out", out, "--state-out", fifo}); });
-  const int writer = ::open(fifo.c_str(), O_WRONLY);  // returns once the run has opened it
-  // A run that went on would open the FIFO again to write its state, and wait for ever
-  ::unlink(fifo.c_str());
-  struct sigaction current {};
-  sigaction(SIGINT, nullptr, &current);
-  const bool handled = current.sa_handler != SIG_DFL && current.sa_handler != SIG_IGN;
-  EXPECT_TRUE(handled) << "no SIGINT handler while the outputs are made ready";
-  if (handled) std::raise(SIGINT);
-  ::close(writer);
-  run.join();
-  ASSERT_GE(writer, 0);
-  EXPECT_EQ(result.code, cli::exit_aborted) << result.err;
-  if (result.err.find("interrupted before the run started; " + out + " was not written") !=
-      std::string::npos) {
-    std::ostringstream kept;
-    kept << std::ifstream(out).rdbuf();
-    EXPECT_TRUE(kept.str() == "an earlier run's file") << out << " was replaced";
-  } else {
-    EXPECT_NE(result.err.find("interrupted after step 0 of 60"), std::string::npos) << result.err;
-    RunFileReader file(out);
-    ASSERT_TRUE(file.valid());
-    EXPECT_EQ(file.root_attributes().at("end_status"), "aborted");
-    EXPECT_EQ(file.uint64s("/thermo/step"), (std::vector<std::uint64_t>{0}));
+  auto run = std::async(std::launch::async, [&] {
+    return run_dem({scene, "--out", dir.file("gas.h5"), "--state-out", fifo, "--steps", "5"});
+  });
+  if (run.wait_for(std::chrono::seconds(30)) != std::future_status::ready) {
+    ADD_FAILURE() << "the run is held at the FIFO";
+    // lets each blocked open return (the check before the run, and again before the state's rename)
+    while (run.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready)
+      ::close(::open(fifo.c_str(), O_WRONLY | O_NONBLOCK));
   }
+  const auto result = run.get();
+  EXPECT_EQ(result.code, cli::exit_ok) << result.err;
+  EXPECT_NE(result.out.find("saved the state to"), std::string::npos) << result.out;
+  EXPECT_TRUE(RunFileReader(dir.file("gas.h5")).valid());
 }
 
 // A run file replaced under the run (another file renamed onto its path) keeps nothing there: the interrupted
