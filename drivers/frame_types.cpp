@@ -44,6 +44,25 @@ std::string to_string(SegmentEnd end) {
   return "?";
 }
 
+const char* si_unit(ControlMode mode) {
+  switch (mode) {
+    case ControlMode::position: return "m";
+    case ControlMode::load: return "N";
+    case ControlMode::strain: return "1";
+  }
+  return "?";
+}
+
+const char* si_unit(Channel channel) {
+  switch (channel) {
+    case Channel::time: return "s";
+    case Channel::position: return "m";
+    case Channel::load: return "N";
+    case Channel::strain: return "1";
+  }
+  return "?";
+}
+
 std::string to_string(LimitAction action) {
   switch (action) {
     case LimitAction::indicate: return "indicate";

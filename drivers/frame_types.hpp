@@ -147,4 +147,8 @@ std::string to_string(SegmentEnd);
 std::string to_string(LimitAction);
 std::string to_string(FrameEventKind);
 
+// The SI unit of a mode's setpoint and of a channel's value: "m", "N", "1" (strain), "s" (time).
+const char* si_unit(ControlMode);
+const char* si_unit(Channel);
+
 }  // namespace pressrig::frame

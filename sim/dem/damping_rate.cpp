@@ -237,9 +237,8 @@ DampingReach damping_reach(const DemSystem& system, double overlap) {
       contact = std::max(contact, own(system.wall_law().damping(g)));
     }
     const double own_drag = std::max(drag.translation(r) * p.inv_mass[i], drag.spin(r) * p.inv_inertia[i]);
-    if (own_drag + 12.0 * contact > reach.crowded) {
+    if (own_drag + contact > reach.one_contact) {
       reach.one_contact = own_drag + contact;
-      reach.crowded = own_drag + 12.0 * contact;
       reach.grain = i;
     }
   }

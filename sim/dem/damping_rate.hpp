@@ -109,13 +109,12 @@ class DampingScreen {
 
 // How fast the damping can act, from its laws and the grains alone, for a check that cannot measure it: a
 // system gone non-finite, or one whose instability came and went between two checks (contacts that formed
-// and broke in a gas). Each grain is taken with contacts at `overlap`, as a fraction of its radius (the
-// stability monitor's limit: the deepest a contact may go), each with a partner like itself or a wall, and
+// and broke in a gas). Each grain is taken with one contact at `overlap`, as a fraction of its radius
+// (the stability monitor's limit: the deepest a contact may go), with a partner like itself or a wall, and
 // its rate bounded as DampingScreen bounds it. [1/s]
 struct DampingReach {
   double one_contact = 0.0;  // the largest grain's rate with its drag and one such contact
-  double crowded = 0.0;      // with 12 (the most spheres of its size that can touch one)
-  std::size_t grain = 0;     // the grain that has them (index)
+  std::size_t grain = 0;     // the grain that has it (index)
 };
 DampingReach damping_reach(const DemSystem& system, double overlap);
 

@@ -501,10 +501,6 @@ void read_neighbours(const StateReader& reader, const Rows& grains, dem::Neighbo
   reader.read("/neighbours", reference_position_column(), grains, list.reference_positions);
 }
 
-// The words of WriterLock::acquire's refusal, which `--out` gives for the same case.
-constexpr const char* another_writer =
-    "another pressrig run is writing it (write to a new file, or wait until that run has ended)";
-
 std::string state_context(const std::string& path) {
   return "DEM state file " + path;
 }
@@ -525,7 +521,8 @@ void write_dem_state_file(const std::string& path, const dem::DemState& state, c
     sync_to_disk(partial, context);
     // The probe before the run found no writer, but another run may have started onto this path since: a
     // rename would unlink its file under it (its rows gone, its run told only at its end)
-    if (record::WriterLock::held_on(path)) throw record::RecorderError(context + ": " + another_writer);
+    if (record::WriterLock::held_on(path))
+      throw record::RecorderError(context + ": " + record::WriterLock::another_writer_text);
     if (std::rename(partial.c_str(), path.c_str()) != 0)
       throw record::RecorderError(context + ": cannot rename " + partial +
                                   " onto it: " + std::strerror(errno));
@@ -539,7 +536,7 @@ void write_dem_state_file(const std::string& path, const dem::DemState& state, c
 std::string dem_state_file_problem(const std::string& path) {
   std::error_code error;
   if (std::filesystem::is_directory(path, error)) return "it is a directory";
-  if (record::WriterLock::held_on(path)) return another_writer;
+  if (record::WriterLock::held_on(path)) return record::WriterLock::another_writer_text;
   const std::string partial = path + ".partial";
   // O_EXCL: never truncate or remove a file this probe did not create (another writer's partial file)
   const int fd = ::open(partial.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);

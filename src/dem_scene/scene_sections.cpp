@@ -78,7 +78,6 @@ void read_drag(SceneFields f, dem::GlobalDrag& d) {
         "fix viscous, applies no torque (leave rotational out, or false)");
 }
 
-// Returns whether the grain's centre was read (a missing or malformed one is reported here, once).
 // A radius the run can work with: far outside [1e-30 m, 1e30 m] a grain's volume and mass leave a double's
 // range (1e150 m overflowed the generator's positions, 1e-110 m gave a box of length 0), and the problem
 // then surfaced as an internal message instead of at the radius.
@@ -92,6 +91,7 @@ void require_grain_radius(const SceneFields& f, double radius) {
         "of a double");
 }
 
+// Returns whether the grain's centre was read (a missing or malformed one is reported here, once).
 bool read_listed_grain(SceneFields f, dem::ListedGrain& g) {
   if (!f.check_object({"id", "position", "radius", "velocity", "angular_velocity"})) return false;
   if (auto id = f.integer("id")) {

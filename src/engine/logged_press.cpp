@@ -17,40 +17,10 @@ std::string number(double value) {
   return text.str();
 }
 
-const char* unit_of(frame::ControlMode mode) {
-  switch (mode) {
-    case frame::ControlMode::position: return "m";
-    case frame::ControlMode::load: return "N";
-    case frame::ControlMode::strain: return "1";
-  }
-  return "?";
-}
-
-const char* unit_of(frame::Channel channel) {
-  switch (channel) {
-    case frame::Channel::time: return "s";
-    case frame::Channel::position: return "m";
-    case frame::Channel::load: return "N";
-    case frame::Channel::strain: return "1";
-  }
-  return "?";
-}
-
-const char* to_text(frame::LimitAction action) {
-  switch (action) {
-    case frame::LimitAction::indicate: return "indicate";
-    case frame::LimitAction::hold: return "hold";
-    case frame::LimitAction::unload: return "unload";
-    case frame::LimitAction::stop: return "stop";
-    case frame::LimitAction::estop: return "estop";
-  }
-  return "?";
-}
-
 }  // namespace
 
 std::string describe(const frame::Segment& segment) {
-  const std::string unit = unit_of(segment.mode);
+  const std::string unit = frame::si_unit(segment.mode);
   std::string text = to_string(segment.kind) + " " + to_string(segment.mode);
   if (segment.kind == frame::SegmentKind::sine) {
     text += " " + number(segment.mean) + " +- " + number(segment.amplitude) + " " + unit + " at " +
@@ -66,7 +36,7 @@ std::string describe(const frame::Segment& segment) {
     const frame::ChannelCondition& condition = segment.until[i];
     text += (i == 0 ? " until " : " or ") + to_string(condition.channel) +
             (condition.comparison == frame::Comparison::greater_equal ? " >= " : " <= ") +
-            number(condition.threshold) + " " + unit_of(condition.channel);
+            number(condition.threshold) + " " + frame::si_unit(condition.channel);
   }
   return text + ", streamed at " + number(segment.stream_rate) + " Hz (tag " + std::to_string(segment.tag) +
          ")";
@@ -74,8 +44,8 @@ std::string describe(const frame::Segment& segment) {
 
 std::string describe(const frame::LimitDetector& detector) {
   return "detector " + std::to_string(detector.id) + ": " + to_string(detector.channel) + " outside [" +
-         number(detector.lower) + ", " + number(detector.upper) + "] " + unit_of(detector.channel) + ": " +
-         to_text(detector.action);
+         number(detector.lower) + ", " + number(detector.upper) + "] " + frame::si_unit(detector.channel) +
+         ": " + to_string(detector.action);
 }
 
 LoggedPress::LoggedPress(std::unique_ptr<Press> press, std::shared_ptr<spdlog::logger> logger)

@@ -118,11 +118,8 @@ class RunEngine::Session {
     flush_unkept_tail();
     act_on_observer_exception();
 
-    if (const PressStatus deactivated = press_.deactivate(); !deactivated.ok()) {
-      log_.warn("RunEngine: deactivate failed: {}", deactivated.message);
-      emit(EventKind::press_event, std::max(outcome_.frame_time, last_event_time_), -1,
-           "press: deactivate failed: " + deactivated.message);
-    }
+    if (const PressStatus deactivated = press_.deactivate(); !deactivated.ok())
+      record_press_failure("deactivate", deactivated, -1);
     // Not before the events it closes: a stage's end can come after the last sample handed over.
     emit(EventKind::run_end, std::max(outcome_.frame_time, last_event_time_), -1,
          record::to_string(outcome_.status) + ": " + outcome_.message);
@@ -460,12 +457,17 @@ class RunEngine::Session {
     // A STOP that got no answer is in the file too: whoever reads it must know the frame may not have stopped
     // (only the DEACTIVATE's failure after it had been recorded).
     if (stop_the_frame)
-      if (const PressStatus stopped = press_.stop(); !stopped.ok()) {
-        log_.warn("RunEngine: stop failed: {}", stopped.message);
-        emit(EventKind::press_event, std::max(outcome_.frame_time, last_event_time_),
-             static_cast<std::int32_t>(current_stage_), "press: stop failed: " + stopped.message);
-      }
+      if (const PressStatus stopped = press_.stop(); !stopped.ok())
+        record_press_failure("stop", stopped, static_cast<std::int32_t>(current_stage_));
     phase_ = Phase::finished;
+  }
+
+  // A command that failed once the run was ending, when nothing more can be done about it: logged, and kept
+  // in the file as a press event, since the frame may not have done it.
+  void record_press_failure(const char* command, const PressStatus& status, std::int32_t stage) {
+    log_.warn("RunEngine: {} failed: {}", command, status.message);
+    emit(EventKind::press_event, std::max(outcome_.frame_time, last_event_time_), stage,
+         std::string("press: ") + command + " failed: " + status.message);
   }
 
   void watch_link(const PollResult& polled) {

@@ -56,9 +56,7 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   whole_file.l_whence = SEEK_SET;  // l_start 0, l_len 0: every byte, however long the file grows
   if (::fcntl(lock.fd_, F_OFD_SETLK, &whole_file) == 0) return lock;
   if (errno == EAGAIN || errno == EACCES)
-    throw RecorderError(context +
-                        ": cannot create the file: another pressrig run is writing it (write to a new file, "
-                        "or wait until that run has ended)");
+    throw RecorderError(context + ": cannot create the file: " + another_writer_text);
   return lock;  // no such locks on this file system: unlocked, as HDF5 itself would be
 }
 

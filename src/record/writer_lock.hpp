@@ -43,6 +43,10 @@ class WriterLock {
   // unknown.
   bool file_still_linked() const;
 
+  // The words for a path held_on() finds held, as acquire() refuses it.
+  static constexpr const char* another_writer_text =
+      "another pressrig run is writing it (write to a new file, or wait until that run has ended)";
+
   // Whether a writer (this lock, in another process or open) holds `path` now: a file that says `running`
   // is then still being recorded, not interrupted. False when unknown (no such locks, unreadable).
   static bool held_on(const std::string& path);

@@ -152,7 +152,6 @@ TEST(DampingRate, TheReachAtAnOverlapBoundsAPairOverlappingSo) {
     const DampingReach reach = damping_reach(pair, fraction);
     const double fastest = damping_rate(pair).fastest;
     EXPECT_GE(reach.one_contact, fastest * (1.0 - 1e-12)) << "gamma_t / gamma_n " << ratio;
-    EXPECT_NEAR(reach.crowded / reach.one_contact, 12.0, 1e-12);
     if (ratio == 1.0) {
       EXPECT_NEAR(reach.one_contact / fastest, 1.0, 1e-9);
     }
@@ -162,7 +161,6 @@ TEST(DampingRate, TheReachAtAnOverlapBoundsAPairOverlappingSo) {
   const DemSystem dragged = one_dragged_grain(drag);
   const DampingReach reach = damping_reach(dragged, 0.05);
   EXPECT_NEAR(reach.one_contact / (20.0 * std::numbers::pi * drag.viscosity * kRadius / m), 1.0, 1e-12);
-  EXPECT_EQ(reach.crowded, reach.one_contact);
 }
 
 DemSystem squeezed_fcc(double dt, double gamma_n, int cells = 3, double tangential_ratio = 0.1);
