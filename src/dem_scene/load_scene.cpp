@@ -278,6 +278,16 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
     const protocol::TextLocation where = protocol::JsonLocator::scan(loaded.text).find(pointer);
     return SceneError({{loaded.path, where.line, where.column, pointer, message}});
   };
+  // A sim/dem check's message, located at `where`: the diagnostic names the scene file and the key, so the
+  // check's own "Scene NAME: " and its dotted key ("record.tracked_ids: ") are not said a second time.
+  const auto at_checked = [&](const char* where, std::string message) {
+    if (const std::string named = "Scene " + s.name + ": "; message.starts_with(named))
+      message.erase(0, named.size());
+    std::string dotted = std::string(where).substr(1);
+    std::replace(dotted.begin(), dotted.end(), '/', '.');
+    if (message.starts_with(dotted + ": ")) message.erase(0, dotted.size() + 2);
+    return at(where, message);
+  };
   // A generator's grain count is known before a byte is allocated: refuse a scene this machine cannot hold,
   // rather than meet the allocator's failure (or the kernel's OOM killer) minutes later.
   const std::uint64_t generated =
@@ -296,7 +306,7 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
   } catch (const std::exception& problem) {
     // particle file contents ("packing reader: FILE:LINE: ..."), a generator that could not place grains, or
     // a state file that cannot be read ("DEM state file FILE: ...")
-    throw at("/particles", problem.what());
+    throw at_checked("/particles", problem.what());
   }
   // before the output file exists, each check's problem located where the scene gives what it checks
   using PackingCheck = void (*)(const dem::Scene&, const dem::Packing&);
@@ -309,15 +319,7 @@ PreparedScene prepare_scene(const LoadedScene& loaded, std::uint64_t available_b
     try {
       check(s, packing);
     } catch (const std::invalid_argument& problem) {
-      // the diagnostic names the scene file and the key: "Scene NAME: " and "record.tracked_ids: " said them
-      // a second time
-      std::string message = problem.what();
-      if (const std::string named = "Scene " + s.name + ": "; message.starts_with(named))
-        message.erase(0, named.size());
-      std::string dotted = std::string(where).substr(1);
-      std::replace(dotted.begin(), dotted.end(), '/', '.');
-      if (message.starts_with(dotted + ": ")) message.erase(0, dotted.size() + 2);
-      throw at(where, message);
+      throw at_checked(where, problem.what());
     }
   }
   PreparedScene prepared;

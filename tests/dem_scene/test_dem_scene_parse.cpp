@@ -802,6 +802,17 @@ TEST(DemSceneParse, TrackedIdThatNoGrainHasIsReportedWhenPrepared) {
   EXPECT_TRUE(preparation_problems_of(replaced(text, "[3, 51]", "[3, 50]")).empty());
 }
 
+// A generator that cannot place its grains is located at /particles, and its message does not repeat the
+// scene's name (it had read "/particles: Scene small_gas: random gas: could not place grain ...").
+TEST(DemSceneParse, AGasThatCannotBePlacedIsReportedWithoutTheScenesNameAgain) {
+  const auto problems = preparation_problems_of(
+      replaced(valid_scene, R"("volume_fraction": 0.2)", R"("volume_fraction": 0.5)"));
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].pointer, "/particles");
+  EXPECT_EQ(problems[0].message.rfind("random gas: could not place grain ", 0), 0u)
+      << protocol::format(problems[0]);
+}
+
 // The largest generator the scene format takes (fcc_cells 292: 9.96e7 grains) needs about 100 GB: refused at
 // once, naming the need and what the machine has, where building it had run for 17 s into bad_alloc (or the
 // OOM killer) and then called the scene malformed.
