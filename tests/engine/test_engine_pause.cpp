@@ -51,6 +51,10 @@ struct Controls : engine::RunObserver {
   }
 };
 
+std::shared_ptr<spdlog::logger> quiet_logger() {
+  return std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::null_sink_mt>());
+}
+
 engine::RunOutcome run_on_sim(Controls& controls) {
   const auto plan = protocol::load_protocol_text(ramp_protocol, "pause.json");
   SimPressOptions options;
@@ -58,9 +62,7 @@ engine::RunOutcome run_on_sim(Controls& controls) {
   SimPress press(options);
   engine::EngineOptions engine_options;
   engine_options.paused_poll_interval = std::chrono::milliseconds(1);
-  engine::RunEngine engine(
-      plan, press, std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::null_sink_mt>()),
-      engine_options);
+  engine::RunEngine engine(plan, press, quiet_logger(), engine_options);
   engine.add_observer(controls);
   return engine.run(controls.abort, &controls.pause);
 }
@@ -115,8 +117,8 @@ TEST(EnginePause, AnAbortDuringAPauseUnloadsFromWhereThePressHolds) {
   EXPECT_EQ(controls.count(EventKind::pause), 1u);
   EXPECT_EQ(controls.count(EventKind::resume), 0u);  // the safe ending is not resumed into
   EXPECT_FALSE(controls.paused_in_safe_ending) << "the unload is not held, nor shown PAUSED";
-  EXPECT_LT(controls.samples.back().load, 10.0);     // unloaded
-  EXPECT_EQ(controls.samples.back().stage, 1u);      // by the safe ending
+  EXPECT_LT(controls.samples.back().load, 10.0);  // unloaded
+  EXPECT_EQ(controls.samples.back().stage, 1u);   // by the safe ending
 }
 
 // Only a press whose clock runs as fast as it is polled has its polls paced while it holds: a paced one (a
@@ -149,8 +151,7 @@ TEST(EnginePause, APressThatCannotHoldEndsTheRunSafely) {
   plan.stages = {hold};
   Controls controls;
   controls.pause = true;
-  engine::RunEngine engine(
-      plan, press, std::make_shared<spdlog::logger>("test", std::make_shared<spdlog::sinks::null_sink_mt>()));
+  engine::RunEngine engine(plan, press, quiet_logger());
   engine.add_observer(controls);
   const auto outcome = engine.run(controls.abort, &controls.pause);
   EXPECT_EQ(outcome.status, EndStatus::failed) << outcome.message;
