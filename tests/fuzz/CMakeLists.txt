@@ -1,0 +1,28 @@
+# Fuzz targets, one per way bytes from outside come in: protocol text (read, and run on the in-process
+# simulated press), a host's wire commands to the simulated frame, scene text, particle files. Each target is built twice:
+#  - always, with fuzz_replay_main.cpp, as a ctest test that runs it over corpus/TARGET (the seeds, and every
+#    input a fuzzing run found a defect with, kept so that the defect stays mended);
+#  - with -DPRESSRIG_FUZZ=ON and clang, as a libFuzzer executable fuzz_TARGET (README, "Fuzzing").
+option(PRESSRIG_FUZZ "build the libFuzzer executables (clang only)" OFF)
+
+set(fuzz_targets protocol protocol_run frame_session dem_scene packing)
+set(fuzz_libraries_protocol pressrig_protocol)
+set(fuzz_libraries_protocol_run pressrig_engine pressrig_drivers pressrig_protocol)
+set(fuzz_libraries_frame_session pressrig_sim_server pressrig_wire_codec)
+set(fuzz_libraries_dem_scene pressrig_dem_scene pressrig_dem)
+set(fuzz_libraries_packing pressrig_dem)
+
+foreach(target IN LISTS fuzz_targets)
+  add_executable(fuzz_replay_${target} fuzz_${target}.cpp fuzz_replay_main.cpp)
+  target_link_libraries(fuzz_replay_${target} PRIVATE ${fuzz_libraries_${target}})
+  target_compile_definitions(fuzz_replay_${target} PRIVATE PRESSRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_test(NAME fuzz_corpus.${target}
+           COMMAND fuzz_replay_${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
+  if(PRESSRIG_FUZZ)
+    add_executable(fuzz_${target} fuzz_${target}.cpp)
+    target_link_libraries(fuzz_${target} PRIVATE ${fuzz_libraries_${target}})
+    target_compile_definitions(fuzz_${target} PRIVATE PRESSRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endif()
+endforeach()

@@ -1,0 +1,78 @@
+// Fuzz target: a protocol that compiles, run by the engine on the in-process simulated press for a few
+// seconds of frame time, as `pressrig run` would run it (arm, then run). What the frame refuses while arming
+// is a PressError; once running, nothing throws, the samples are finite and in frame-time order, and a run
+// that did not complete says why. The run is cut by an observer that reports a failure after 40 polls, which
+// takes the engine's safe ending as a full disk would.
+#include <spdlog/sinks/null_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "drivers/press.hpp"
+#include "drivers/sim_press.hpp"
+#include "engine/run_engine.hpp"
+#include "fuzz_support.hpp"
+#include "protocol/load_protocol.hpp"
+
+namespace {
+
+using namespace pressrig;
+
+class CutAfterPolls : public engine::RunObserver {
+ public:
+  void on_sample(const record::RecordedSample& sample) override {
+    fuzz::require(std::isfinite(sample.time) && std::isfinite(sample.position) &&
+                      std::isfinite(sample.load) && std::isfinite(sample.strain),
+                  "recorded samples are finite");
+    fuzz::require(sample.time >= last_time_, "recorded samples are in frame-time order");
+    last_time_ = sample.time;
+  }
+  void on_event(const record::RunEvent&) override {}
+  void on_progress(const engine::RunProgress&) override { ++polls_; }
+  std::string failure() const override { return polls_ > 40 ? "cut by the fuzz target" : ""; }
+
+ private:
+  double last_time_ = -INFINITY;
+  int polls_ = 0;
+};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  protocol::StagePlan plan;
+  try {
+    plan = protocol::load_protocol_text(text, PRESSRIG_SOURCE_DIR "/protocols/fuzz-input.json");
+  } catch (const protocol::ProtocolError&) {
+    return 0;  // fuzz_protocol checks the refusals
+  } catch (const protocol::ProtocolIoError&) {
+    return 0;
+  }
+  SimPressOptions options;
+  options.specimen_model = "elastic";  // the cheaper model: more inputs a second
+  SimPress press(options);
+  static const auto logger =
+      std::make_shared<spdlog::logger>("fuzz", std::make_shared<spdlog::sinks::null_sink_mt>());
+  engine::EngineOptions engine_options;
+  engine_options.unload_timeout = 5.0;  // s of frame time: the safe ending stays short
+  engine::RunEngine engine(plan, press, logger, engine_options);
+  CutAfterPolls observer;
+  engine.add_observer(observer);
+  try {
+    engine.arm();
+  } catch (const PressError& refused) {
+    fuzz::require(refused.what()[0] != '\0', "a refusal while arming says why");
+    return 0;
+  }
+  const std::atomic<bool> no_abort{false};
+  const engine::RunOutcome outcome = engine.run(no_abort);
+  fuzz::require(outcome.status == record::EndStatus::completed || !outcome.message.empty(),
+                "a run that did not complete says why");
+  fuzz::require(std::isfinite(outcome.frame_time), "the run's frame time is finite");
+  return 0;
+}
