@@ -1,5 +1,9 @@
 // Fuzz target: a protocol that compiles, run by the engine on the in-process simulated press for a few
-// seconds of frame time, as `pressrig run` would run it (arm, then run). What the frame refuses while arming
+// seconds of frame time, as `pressrig run` would run it (arm, then run). An input that starts with '{' is
+// the protocol's text. Any other input edits one of the shipped protocols, so that the fuzzer reaches the
+// engine with files that compile but hold strange values: its first byte picks the file, and each further
+// line "N=TEXT" sets the N-th of the file's values (strings and numbers, in order, N modulo their count) to
+// TEXT, as JSON when TEXT is a JSON value and as a string otherwise. What the frame refuses while arming
 // is a PressError; once running, nothing throws, the samples are finite and in frame-time order, and a run
 // that did not complete says why. The run is cut by an observer that reports a failure after 40 polls, which
 // takes the engine's safe ending as a full disk would.
@@ -10,8 +14,13 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <fstream>
+#include <iterator>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "drivers/press.hpp"
 #include "drivers/sim_press.hpp"
@@ -41,10 +50,53 @@ class CutAfterPolls : public engine::RunObserver {
   int polls_ = 0;
 };
 
+const std::vector<nlohmann::json>& shipped_protocols() {
+  static const std::vector<nlohmann::json> files = [] {
+    std::vector<nlohmann::json> parsed;
+    for (const char* name : {"smoke.json", "step-relaxation.json", "compaction-ladder.json",
+                             "relaxation-fast.json", "relaxation-slow.json"}) {
+      std::ifstream in(std::string(PRESSRIG_SOURCE_DIR "/protocols/") + name);
+      const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      parsed.push_back(nlohmann::json::parse(text).flatten());
+    }
+    return parsed;
+  }();
+  return files;
+}
+
+std::string edited_protocol(std::string_view input) {
+  const auto& files = shipped_protocols();
+  nlohmann::json flat = files[static_cast<unsigned char>(input.front()) % files.size()];
+  std::vector<std::string> keys;
+  for (const auto& [key, value] : flat.items())
+    if (value.is_string() || value.is_number()) keys.push_back(key);
+  std::size_t begin = 1;
+  while (begin < input.size() && !keys.empty()) {
+    std::size_t end = input.find('\n', begin);
+    if (end == std::string_view::npos) end = input.size();
+    const std::string_view line = input.substr(begin, end - begin);
+    begin = end + 1;
+    const std::size_t equals = line.find('=');
+    if (equals == std::string_view::npos) continue;
+    std::size_t index = 0;
+    for (const char digit : line.substr(0, equals))
+      if (digit >= '0' && digit <= '9')
+        index = (index * 10 + static_cast<std::size_t>(digit - '0')) % 1000003;
+    const std::string value_text(line.substr(equals + 1));
+    nlohmann::json value = nlohmann::json::parse(value_text, nullptr, false);
+    if (value.is_discarded()) value = value_text;
+    flat[keys[index % keys.size()]] = value;
+  }
+  // Bytes that are not UTF-8 reach the loader through the '{' inputs; here they become U+FFFD.
+  return flat.unflatten().dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string text(reinterpret_cast<const char*>(data), size);
+  if (size == 0) return 0;
+  const std::string_view input(reinterpret_cast<const char*>(data), size);
+  const std::string text = input.front() == '{' ? std::string(input) : edited_protocol(input);
   protocol::StagePlan plan;
   try {
     plan = protocol::load_protocol_text(text, PRESSRIG_SOURCE_DIR "/protocols/fuzz-input.json");
