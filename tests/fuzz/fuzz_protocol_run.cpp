@@ -14,8 +14,6 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <fstream>
-#include <iterator>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -52,43 +50,13 @@ class CutAfterPolls : public engine::RunObserver {
 
 const std::vector<nlohmann::json>& shipped_protocols() {
   static const std::vector<nlohmann::json> files = [] {
-    std::vector<nlohmann::json> parsed;
+    std::vector<nlohmann::json> documents;
     for (const char* name : {"smoke.json", "step-relaxation.json", "compaction-ladder.json",
-                             "relaxation-fast.json", "relaxation-slow.json"}) {
-      std::ifstream in(std::string(PRESSRIG_SOURCE_DIR "/protocols/") + name);
-      const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      parsed.push_back(nlohmann::json::parse(text).flatten());
-    }
-    return parsed;
+                             "relaxation-fast.json", "relaxation-slow.json"})
+      documents.push_back(fuzz::json_file(std::string(PRESSRIG_SOURCE_DIR "/protocols/") + name));
+    return documents;
   }();
   return files;
-}
-
-std::string edited_protocol(std::string_view input) {
-  const auto& files = shipped_protocols();
-  nlohmann::json flat = files[static_cast<unsigned char>(input.front()) % files.size()];
-  std::vector<std::string> keys;
-  for (const auto& [key, value] : flat.items())
-    if (value.is_string() || value.is_number()) keys.push_back(key);
-  std::size_t begin = 1;
-  while (begin < input.size() && !keys.empty()) {
-    std::size_t end = input.find('\n', begin);
-    if (end == std::string_view::npos) end = input.size();
-    const std::string_view line = input.substr(begin, end - begin);
-    begin = end + 1;
-    const std::size_t equals = line.find('=');
-    if (equals == std::string_view::npos) continue;
-    std::size_t index = 0;
-    for (const char digit : line.substr(0, equals))
-      if (digit >= '0' && digit <= '9')
-        index = (index * 10 + static_cast<std::size_t>(digit - '0')) % 1000003;
-    const std::string value_text(line.substr(equals + 1));
-    nlohmann::json value = nlohmann::json::parse(value_text, nullptr, false);
-    if (value.is_discarded()) value = value_text;
-    flat[keys[index % keys.size()]] = value;
-  }
-  // Bytes that are not UTF-8 reach the loader through the '{' inputs; here they become U+FFFD.
-  return flat.unflatten().dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace
@@ -96,7 +64,12 @@ std::string edited_protocol(std::string_view input) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
   const std::string_view input(reinterpret_cast<const char*>(data), size);
-  const std::string text = input.front() == '{' ? std::string(input) : edited_protocol(input);
+  const auto& shipped = shipped_protocols();
+  const std::string text =
+      input.front() == '{'
+          ? std::string(input)
+          : fuzz::edited_json(shipped[static_cast<unsigned char>(input.front()) % shipped.size()],
+                              input.substr(1));
   protocol::StagePlan plan;
   try {
     plan = protocol::load_protocol_text(text, PRESSRIG_SOURCE_DIR "/protocols/fuzz-input.json");
