@@ -137,9 +137,7 @@ Handle create_file(const std::string& path, const std::string& context, WriterLo
       throw RecorderError(context + ": cannot create the file: " + std::strerror(reason));
     case EAGAIN:  // == EWOULDBLOCK on Linux
       H5Eclear2(H5E_DEFAULT);
-      throw RecorderError(context +
-                          ": cannot create the file: another program has it open (HDF5 locks a file " +
-                          "while it is open; close the viewer, or write to a new file)");
+      throw RecorderError(context + ": cannot create the file: " + WriterLock::open_elsewhere_text);
     default:  // file locking unsupported (ENOSYS on some network file systems) and the rest: HDF5's own
               // account
       return checked_file(id, context, "H5Fcreate");

@@ -1,6 +1,7 @@
 #include "record/writer_lock.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/vfs.h>
 #include <unistd.h>
@@ -48,16 +49,27 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   if (lock.fd_ < 0 && errno == EEXIST) lock.fd_ = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
   if (lock.fd_ < 0) throw RecorderError(context + ": cannot create the file: " + std::strerror(errno));
   // On NFS and SMB the kernel emulates flock() with byte-range locks, so this lock would refuse HDF5's own
-  // flock() on the file: there the file is written as before, with HDF5's lock only.
-  if (struct statfs where{}; ::fstatfs(lock.fd_, &where) == 0 && is_network_file_system(where.f_type))
-    return lock;
-  struct flock whole_file {};
-  whole_file.l_type = F_WRLCK;
-  whole_file.l_whence = SEEK_SET;  // l_start 0, l_len 0: every byte, however long the file grows
-  if (::fcntl(lock.fd_, F_OFD_SETLK, &whole_file) == 0) return lock;
-  if (errno == EAGAIN || errno == EACCES)
-    throw RecorderError(context + ": cannot create the file: " + another_writer_text);
-  return lock;  // no such locks on this file system: unlocked, as HDF5 itself would be
+  // flock() on the file: there the file is written as before, with HDF5's lock only. Elsewhere a file system
+  // without such locks is written unlocked, as HDF5 itself would write it.
+  if (struct statfs where{}; ::fstatfs(lock.fd_, &where) != 0 || !is_network_file_system(where.f_type)) {
+    struct flock whole_file {};
+    whole_file.l_type = F_WRLCK;
+    whole_file.l_whence = SEEK_SET;  // l_start 0, l_len 0: every byte, however long the file grows
+    if (::fcntl(lock.fd_, F_OFD_SETLK, &whole_file) != 0 && (errno == EAGAIN || errno == EACCES))
+      throw RecorderError(context + ": cannot create the file: " + another_writer_text);
+  }
+  // A viewer that has the file open (h5py, HDFView) holds HDF5's flock() on it, which H5Fcreate meets only
+  // after its open(O_TRUNC) has emptied the file: the finished run was lost, and the refusal said it was
+  // not. So ask first, and let go at once, since HDF5's own flock() on its descriptor would meet this one.
+  if (!lock.created_) {
+    if (::flock(lock.fd_, LOCK_EX | LOCK_NB) != 0) {
+      if (errno == EWOULDBLOCK)
+        throw RecorderError(context + ": cannot create the file: " + open_elsewhere_text);
+    } else {
+      ::flock(lock.fd_, LOCK_UN);
+    }
+  }
+  return lock;
 }
 
 bool WriterLock::held_on(const std::string& path) {

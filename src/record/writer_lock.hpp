@@ -25,9 +25,10 @@ class WriterLock {
   ~WriterLock();
 
   // Throws RecorderError "<context>: cannot create the file: <reason>" when the path cannot be opened for
-  // writing (the system's reason) or another writer holds it. File systems without such locks (ENOLCK,
-  // EINVAL) are written unlocked, as before.
-  // With ExistingFile::refuse, a file already at `path` throws FileExistsError instead.
+  // writing (the system's reason), another writer holds it, or a file already there is open in another
+  // program with HDF5's lock (so that replacing it cannot empty it first). File systems without such locks
+  // (ENOLCK, EINVAL) are written unlocked, as before. With ExistingFile::refuse, a file already at `path`
+  // throws FileExistsError instead.
   static WriterLock acquire(const std::string& path, const std::string& context,
                             ExistingFile existing = ExistingFile::replace);
 
@@ -46,6 +47,11 @@ class WriterLock {
   // The words for a path held_on() finds held, as acquire() refuses it.
   static constexpr const char* another_writer_text =
       "another pressrig run is writing it (write to a new file, or wait until that run has ended)";
+  // The words for a file that another program has open with HDF5's lock (a viewer), which acquire() refuses
+  // to replace, as H5Fcreate would.
+  static constexpr const char* open_elsewhere_text =
+      "another program has it open (HDF5 locks a file while it is open; close the viewer, or write to a new "
+      "file)";
 
   // Whether a writer (this lock, in another process or open) holds `path` now: a file that says `running`
   // is then still being recorded, not interrupted. False when unknown (no such locks, unreadable).

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -208,6 +210,36 @@ TEST(RunRecorderFailure, CreateToldToRefuseAnExistingFileLeavesIt) {
   std::string error;
   ASSERT_TRUE(replaced->finish(EndStatus::completed, "", error)) << error;
   EXPECT_EQ(RunFile::open(path).samples().size(), 0u);  // ExistingFile::replace, the default: --overwrite
+}
+
+// A viewer (h5py, HDFView) has last run's file open when the operator runs again with --overwrite. HDF5's
+// H5Fcreate meets the viewer's lock only after its open(O_TRUNC): until 2026-12-25 the run was refused, and
+// the finished file it "left" was 0 bytes. The refusal must leave the file whole.
+TEST(RunRecorderFailure, ReplacingAFileAViewerHasOpenIsRefusedAndLeavesItWhole) {
+  ScratchDirectory scratch;
+  const std::string path = scratch.file("viewed.h5");
+  write_completed_run_of_100_samples(path);
+  const auto size_before = std::filesystem::file_size(path);
+  // What HDF5 holds in a viewer's process while the file is open: flock() on its own descriptor. (An
+  // H5Fopen in this process would not do: HDF5 knows its own open files and refuses before opening.)
+  const int viewer = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  ASSERT_GE(viewer, 0);
+  ASSERT_EQ(::flock(viewer, LOCK_SH | LOCK_NB), 0);
+  try {
+    RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+    FAIL() << "replaced a file a viewer has open";
+  } catch (const RecorderError& refused) {
+    EXPECT_NE(std::string(refused.what()).find("another program has it open"), std::string::npos)
+        << refused.what();
+  }
+  ::close(viewer);
+  EXPECT_EQ(std::filesystem::file_size(path), size_before);
+  EXPECT_EQ(RunFile::open(path).samples().size(), 100u);
+  // With the viewer closed, --overwrite replaces it.
+  auto replaced = RunRecorder::create(path, testing::compaction_plan(), testing::run_metadata());
+  std::string error;
+  ASSERT_TRUE(replaced->finish(EndStatus::completed, "", error)) << error;
+  EXPECT_EQ(RunFile::open(path).samples().size(), 0u);
 }
 
 // The file is removed while the run writes it (an operator cleaning a directory): finish() must not report a
