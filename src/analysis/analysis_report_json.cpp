@@ -41,6 +41,8 @@ json relaxation(const RelaxationResult& r) {
         {"early_samples", f.early_samples},
         {"t_first_s", number(f.t_first)},
         {"t_last_s", number(f.t_last)},
+        {"early_C", estimate(f.early_C)},
+        {"late_C", estimate(f.late_C)},
         {"message", f.message}}},
   };
 }

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -118,6 +119,69 @@ std::string number(double value) {
   return text.str();
 }
 
+// The points of `s` with t in [from, to].
+Series points_between(const Series& s, double from, double to) {
+  std::vector<Eigen::Index> kept;
+  for (Eigen::Index i = 0; i < s.t.size(); ++i)
+    if (s.t(i) >= from && s.t(i) <= to) kept.push_back(i);
+  Series part;
+  part.t.resize(static_cast<Eigen::Index>(kept.size()));
+  part.y.resize(static_cast<Eigen::Index>(kept.size()));
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    part.t(static_cast<Eigen::Index>(k)) = s.t(kept[k]);
+    part.y(static_cast<Eigen::Index>(k)) = s.y(kept[k]);
+  }
+  return part;
+}
+
+// C of A - C ln t on `s`, or nothing with fewer than 3 points.
+std::optional<Estimate> log_slope(const Series& s) {
+  if (s.t.size() < 3) return std::nullopt;
+  const Eigen::MatrixXd design = log_design(s.t);
+  const LinearFit linear = linear_least_squares(design, s.y);
+  if (!linear.valid) return std::nullopt;
+  return Estimate{linear.coefficients(1), standard_errors(design, linear.cost)(1)};
+}
+
+// One law has one slope: C on each half (in ln t) of the part of the hold from `from` on, where the log law
+// alone describes the data. A day-long hold on the simulated specimen steepens from C = 2.05e-3 in its
+// first decades to 3.65e-3 in its last (the stress before the step still relaxing), and its fit said "ok"
+// with a C 25 % above the first decades' and a standard error thirty times smaller than that.
+// `halves` gets "C = a from t = .. to .. s, b from there to .. s" when they differ.
+void judge_log_slope(const Series& s, double from, RelaxationFit& fit, std::string& halves) {
+  const Series part = points_between(s, from, fit.t_last);
+  if (part.t.size() < 6) return;
+  const double lo = std::log(part.t.minCoeff()), hi = std::log(part.t.maxCoeff());
+  const double middle = std::exp(0.5 * (lo + hi));
+  const auto early = log_slope(points_between(part, 0.0, middle));
+  const auto late = log_slope(points_between(part, std::nextafter(middle, INFINITY), fit.t_last));
+  if (!early || !late) return;
+  fit.early_C = *early;
+  fit.late_C = *late;
+  constexpr double max_ratio = 1.25;  // as the compaction windows' check
+  const double a = early->value, b = late->value;
+  const bool same_sign = (a > 0.0 && b > 0.0) || (a < 0.0 && b < 0.0);
+  if (same_sign && std::max(a / b, b / a) <= max_ratio) return;
+  // Nor is a difference within the halves' own errors one (a flat hold's slopes are noise of either sign).
+  if (!(std::abs(a - b) > 3.0 * std::hypot(early->standard_error, late->standard_error))) return;
+  halves = "C = " + number(a) + " from t = " + number(std::exp(lo)) + " to " + number(middle) + " s, " +
+           number(b) + " from there to " + number(std::exp(hi)) + " s";
+}
+
+std::string slope_changes(const std::string& halves) {
+  return "the log law's slope changes across the hold (" + halves + "): the fitted C averages over them";
+}
+
+// tau1 of the four-parameter law on `s`, or NaN when it does not converge.
+double fitted_tau(const Series& s, int grid_points) {
+  Eigen::VectorXd start;
+  if (!grid_start(s, grid_points, start)) return not_available;
+  const LmResult lm = levenberg_marquardt(
+      [&s](const Eigen::VectorXd& p, Eigen::VectorXd& r, Eigen::MatrixXd& j) { evaluate_model(s, p, r, j); },
+      start);
+  return lm.converged && std::isfinite(lm.cost) ? std::exp(lm.parameters(3)) : not_available;
+}
+
 }  // namespace
 
 std::string to_string(RelaxationFitStatus status) {
@@ -222,13 +286,35 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
         fit.residual_rms > options.min_exponential_amplitude &&
         fit.residual_rms > options.max_log_rms_over_exponential_rms * exponential_rms) {
       // (the advice only where the hold ended too soon for a decaying fast mode)
-      const bool cut_short = B > 0.0 && fit.t_last < options.min_last_time_over_tau * tau;
+      bool cut_short = B > 0.0 && fit.t_last < options.min_last_time_over_tau * tau;
+      // A fast mode keeps its tau1 in the hold's first half. An exponential that fits a log law's changing
+      // slope is as long as the hold, whatever the hold: a slow step held 24 h gave tau1 = 2.35e4 s, held
+      // 40 h 3.07e4 s, and the advice to hold 5 tau1 chased itself.
+      std::string follows;
+      if (cut_short) {
+        const double half_tau = fitted_tau(points_between(s, 0.0, 0.5 * fit.t_last), options.tau_grid_points);
+        if (half_tau < 0.7 * tau) {
+          cut_short = false;
+          std::string slope;
+          judge_log_slope(s, fit.t_first, fit, slope);
+          follows =
+              "; tau1 follows the hold's length (" + number(half_tau) +
+              " s over its first half), so a longer hold does not resolve it: the exponential fits a log "
+              "law whose slope changes across the hold" +
+              (slope.empty() ? std::string() : " (" + slope + ")");
+        }
+      }
       mark_degenerate(
           fit,
           "no relaxation law resolved: " + why + ", and the log law alone scatters " +
               number(fit.residual_rms / exponential_rms) + " times more than with the exponential (rms " +
               number(fit.residual_rms) + " against " + number(exponential_rms) + ")" +
-              (cut_short ? "; a hold of 5 tau1 or more (tau1 about " + number(tau) + " s) resolves it" : ""));
+              (cut_short ? "; a hold of 5 tau1 or more (tau1 about " + number(tau) + " s) resolves it" : "") +
+              follows);
+    } else if (fit.status == RelaxationFitStatus::log_only) {
+      std::string slope;
+      judge_log_slope(s, fit.t_first, fit, slope);
+      if (!slope.empty()) fit.message += "; " + slope_changes(slope);
     }
     return fit;
   }
@@ -239,6 +325,9 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
   fit.C = {lm.parameters(2), errors(2)};
   fit.tau1 = {tau, tau_error};
   fit.residual_rms = rms(lm.cost, s.t.size());
+  std::string slope;
+  judge_log_slope(s, options.min_last_time_over_tau * tau, fit, slope);  // once the exponential has died
+  if (!slope.empty()) fit.message = slope_changes(slope);
   return fit;
 }
 

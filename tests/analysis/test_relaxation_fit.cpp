@@ -264,5 +264,50 @@ TEST(RelaxationFit, SingleDistinctTimeIsNotAFit) {
   EXPECT_EQ(fit.status, RelaxationFitStatus::too_few_points);
 }
 
+// A day-long hold (to 8.64e4 s) whose log slope steepens with ln t, as the simulated specimen's does, the
+// stress from before the step still relaxing under the hold: an extra -E ln(1 + t/t0)^2.
+Data steepening(double B, double t_first, double E, double t0) {
+  std::mt19937 random(1);
+  std::normal_distribution<double> gauss(0.0, 1e-4);
+  Data d;
+  for (double t = t_first; t <= 8.64e4 * (1 + 1e-9); t *= std::pow(10.0, 1.0 / 20.0)) {
+    const double curve = std::log1p(t / t0);
+    d.t.push_back(t);
+    d.ratio.push_back(relaxation_model(t, true_A, B, true_C, true_tau1) - E * curve * curve + gauss(random));
+  }
+  return d;
+}
+
+// Until 2026-12-25 such a hold's fit said "ok" with C 25 % above its first decades' (a day on the simulated
+// press: 2.5e-3 against 2.05e-3) and an error bar thirty times smaller, and nothing said the law did not
+// hold.
+TEST(RelaxationFit, ALogLawWhoseSlopeChangesAcrossTheHoldIsSaidToBeAnAverage) {
+  const Data drifting = steepening(true_B, 0.2, 1.2e-4, 30.0);
+  const RelaxationFit averaged = fit_relaxation(drifting.t, drifting.ratio);
+  ASSERT_EQ(averaged.status, RelaxationFitStatus::ok) << averaged.message;
+  EXPECT_NE(averaged.message.find("the log law's slope changes across the hold (C = "), std::string::npos)
+      << averaged.message;
+  EXPECT_GT(averaged.late_C.value, 1.25 * averaged.early_C.value);
+  // The same hold without the drift follows one law: one C on both halves, and no message.
+  const Data plain = steepening(true_B, 0.2, 0.0, 30.0);
+  const RelaxationFit steady = fit_relaxation(plain.t, plain.ratio);
+  ASSERT_EQ(steady.status, RelaxationFitStatus::ok) << steady.message;
+  EXPECT_TRUE(steady.message.empty()) << steady.message;
+  EXPECT_NEAR(steady.early_C.value, true_C, 5 * steady.early_C.standard_error);
+  EXPECT_NEAR(steady.late_C.value, true_C, 5 * steady.late_C.standard_error);
+}
+
+// A slow step (B = 0) held for a day: the exponential that fits its steepening slope is as long as the hold
+// (on the simulated press tau1 = 2.35e4 s for 24 h, 3.07e4 s for 40 h), and until 2026-12-25 the advice was
+// to hold 5 tau1, which a longer hold only moved further out.
+TEST(RelaxationFit, AnExponentialAsLongAsTheHoldIsNotAFastModeToWaitFor) {
+  const Data held = steepening(0.0, 22.4, 2e-4, 300.0);
+  const RelaxationFit fit = fit_relaxation(held.t, held.ratio);
+  ASSERT_EQ(fit.status, RelaxationFitStatus::degenerate) << fit.message;
+  EXPECT_NE(fit.message.find("tau1 follows the hold's length"), std::string::npos) << fit.message;
+  EXPECT_NE(fit.message.find("a longer hold does not resolve it"), std::string::npos) << fit.message;
+  EXPECT_EQ(fit.message.find("a hold of 5 tau1 or more"), std::string::npos) << fit.message;
+}
+
 }  // namespace
 }  // namespace pressrig::analysis
