@@ -53,7 +53,7 @@ constexpr const char* run_usage =
     "  --set NAME=VALUE          set a protocol parameter, e.g. --set confining=\"1 MPa\", repeatable\n"
     "  --out FILE.h5             output file (default: PROTOCOL-STEM-<UTC time>.h5 in the current "
     "directory,\n"
-    "                            with -2, -3... added when a run started in the same second has it)\n"
+    "                            with _002, _003... added when a run started in the same second has it)\n"
     "  --overwrite               replace FILE.h5 if it exists\n"
     "  --quiet                   no progress display\n"
     "  --verbose                 log to stderr every command the engine gives the press (limit\n"
@@ -196,8 +196,12 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   const bool named_by_default = parsed.out.empty();
   std::string default_stem;
   int default_suffix = 1;
+  // "_002" and on: after the second's first name in a listing ('.' sorts before '_', and "-2" had come
+  // before it), and in run order up to 999 ("-10" had come before "-2").
+  constexpr int last_default_suffix = 999;
   const auto next_default_name = [&] {
-    return default_stem + "-" + std::to_string(++default_suffix) + ".h5";
+    const std::string number = std::to_string(++default_suffix);
+    return default_stem + "_" + std::string(number.size() < 3 ? 3 - number.size() : 0, '0') + number + ".h5";
   };
   // A path the system cannot even look at (a name too long, a directory without search permission) is a file
   // error, not a bug.
@@ -292,7 +296,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
       recorder = record::RunRecorder::create(parsed.out, plan, meta, existing);
       break;
     } catch (const record::FileExistsError& error) {
-      if (!named_by_default || default_suffix > 1000) {
+      if (!named_by_default || default_suffix >= last_default_suffix) {
         err << "pressrig run: " << error.what() << '\n';
         return exit_io_error;
       }

@@ -283,7 +283,9 @@ TEST_F(CliTest, AStageThePressRefusesIsNamedWithItsPlaceAndTouchesNoFile) {
 }
 
 // Two runs started within one second had one default name: the second was refused with "exists (use
-// --overwrite to replace it)", advice that would have destroyed the first. A default name is never taken.
+// --overwrite to replace it)", advice that would have destroyed the first. A default name is never taken,
+// and the next one lists after it (until 2026-12-25 "-2" listed before the second's first name, and "-10"
+// before "-2").
 TEST_F(CliTest, TheDefaultOutputNameIsNeverOneThatExists) {
   std::vector<std::string> taken;
   const auto now = std::chrono::system_clock::now();
@@ -301,9 +303,11 @@ TEST_F(CliTest, TheDefaultOutputNameIsNeverOneThatExists) {
   for (const auto& path : taken) EXPECT_EQ(test::read_text(path), "an earlier run") << path;
   std::size_t second_names = 0;
   for (const auto& entry : fs::directory_iterator(dir))
-    if (entry.path().filename().string().ends_with("-2.h5")) {
+    if (const std::string name = entry.path().filename().string(); name.ends_with("_002.h5")) {
       ++second_names;
       EXPECT_EQ(record::RunFile::open(entry.path().string()).attribute("end_status"), "completed");
+      const std::string first_name = name.substr(0, name.size() - std::string("_002.h5").size()) + ".h5";
+      EXPECT_LT(first_name, name);  // in a listing, after the name it moved on from
     }
   EXPECT_EQ(second_names, 1u) << run.out;
 }
