@@ -1,14 +1,16 @@
 # Fuzz targets, one per way bytes from outside come in: protocol text (read, and run on the in-process
-# simulated press), a host's wire commands to the simulated frame, scene text, particle files. Each target is built twice:
+# simulated press), a host's wire commands to the simulated frame, the wire codec's message grammar, scene
+# text, particle files. Each target is built twice:
 #  - always, with fuzz_replay_main.cpp, as a ctest test that runs it over corpus/TARGET (the seeds, and every
 #    input a fuzzing run found a defect with, kept so that the defect stays mended);
 #  - with -DPRESSRIG_FUZZ=ON and clang, as a libFuzzer executable fuzz_TARGET (README, "Fuzzing").
 option(PRESSRIG_FUZZ "build the libFuzzer executables (clang only)" OFF)
 
-set(fuzz_targets protocol protocol_run frame_session dem_scene packing)
+set(fuzz_targets protocol protocol_run frame_session wire_codec dem_scene packing)
 set(fuzz_libraries_protocol pressrig_protocol)
 set(fuzz_libraries_protocol_run pressrig_engine pressrig_drivers pressrig_protocol)
 set(fuzz_libraries_frame_session pressrig_sim_server pressrig_wire_codec)
+set(fuzz_libraries_wire_codec pressrig_wire_codec)
 set(fuzz_libraries_dem_scene pressrig_dem_scene pressrig_dem)
 set(fuzz_libraries_packing pressrig_dem)
 
