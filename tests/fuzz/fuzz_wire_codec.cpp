@@ -1,8 +1,8 @@
-// Fuzz target: the wire codec on both sides of the link. Each input line is taken as a message body (so the
-// fuzzer reaches the grammar past the CRC) and decoded as a host's command and as a frame's line; the whole
-// input also goes through the line splitter and unseal as bytes off the wire. Nothing here may throw, and
-// whatever decodes is a message the encoder writes again, reading back as the same message: a decoder that
-// took a line's junk for values fails that.
+// Fuzz target: the wire codec on both sides of the link. Each input line is taken as a message body, so the
+// fuzzer reaches the grammar past the CRC (only printable ones: what unseal passes), and decoded as a host's
+// command and as a frame's line; the whole input also goes through the line splitter and unseal as bytes off
+// the wire. Nothing here may throw, and whatever decodes is a message the encoder writes again, reading back
+// as the same message: a decoder that took a line's junk for values fails that.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -10,6 +10,7 @@
 
 #include "drivers/wire/line_framing.hpp"
 #include "drivers/wire/wire_messages.hpp"
+#include "drivers/wire/wire_text.hpp"
 #include "fuzz_support.hpp"
 
 namespace {
@@ -26,7 +27,20 @@ std::string encoded(const wire::FrameLine& line) {
   return {};
 }
 
+// A frame's free text is decoded into the form it is shown and filed in, with every byte that is not
+// printable, and each backslash, written as \xNN (wire::printable). So a line that reads back decodes to
+// its texts in that form once more, not to themselves: "ERR 31 a\b" reads as "a\x5Cb", then "a\x5Cx5Cb".
+wire::FrameLine shown_once_more(wire::FrameLine line) {
+  line.reply.message = wire::printable(line.reply.message);
+  for (auto& field : line.reply.fields) field.second = wire::printable(field.second);
+  line.event.message = wire::printable(line.event.message);
+  return line;
+}
+
 void decode_body(std::string_view body) {
+  // The decoders see only what unseal() passed: printable ASCII.
+  for (const char c : body)
+    if (c < 0x20 || c > 0x7E) return;
   std::string detail;
   wire::Command command;
   if (wire::decode_command(body, command, detail) == wire::DecodeStatus::ok) {
@@ -44,7 +58,7 @@ void decode_body(std::string_view body) {
     wire::FrameLine reread;
     fuzz::require(wire::decode_frame_line(again, reread, detail) == wire::DecodeStatus::ok,
                   "an encoded frame line decodes");
-    fuzz::require(encoded(reread) == again, "a frame line reads back as itself");
+    fuzz::require(encoded(reread) == encoded(shown_once_more(line)), "a frame line reads back as itself");
   }
 }
 
