@@ -61,9 +61,12 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   // A viewer that has the file open (h5py, HDFView) holds HDF5's flock() on it, which H5Fcreate meets only
   // after its open(O_TRUNC) has emptied the file: the finished run was lost, and the refusal said it was
   // not. So ask first, and let go at once, since HDF5's own flock() on its descriptor would meet this one.
+  // A viewer that opens the file between this and H5Fcreate's flock (microseconds) is not seen; nor is one
+  // run with HDF5_USE_FILE_LOCKING=FALSE. On NFS and SMB the kernel's emulated flock() sees other clients'.
   if (!lock.created_) {
     if (::flock(lock.fd_, LOCK_EX | LOCK_NB) != 0) {
-      if (errno == EWOULDBLOCK)
+      // (EACCES: a conflict as CIFS may report it, as for the fcntl lock above)
+      if (errno == EWOULDBLOCK || errno == EACCES)
         throw RecorderError(context + ": cannot create the file: " + open_elsewhere_text);
     } else {
       ::flock(lock.fd_, LOCK_UN);

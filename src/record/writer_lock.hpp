@@ -3,6 +3,8 @@
 // file under it. A WriterLock is an open-file-description lock (fcntl F_OFD_SETLK) on the whole file, which
 // HDF5's own flock() neither takes nor releases, and which readers never ask for. Not on NFS or SMB, where
 // the kernel emulates flock() with byte-range locks that would collide with it: there HDF5's lock is all.
+// acquire() also refuses a file already there that a viewer holds HDF5's flock() on (on every file system),
+// asking for that lock and letting it go at once, before H5Fcreate's open(O_TRUNC) could empty the file.
 //
 // Lifecycle: acquire() opens (creating if needed) and locks the path, before the file is created; the lock is
 // held until the WriterLock is destroyed, so a writer declares it before its HDF5 file handle. Threading:
