@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
@@ -51,9 +52,8 @@ constexpr const char* run_usage =
     "  --speed max|realtime|Fx   pace of the simulated press: as fast as it computes (default), real time,\n"
     "                            or F times real time (e.g. 10x; at least 0.5x)\n"
     "  --set NAME=VALUE          set a protocol parameter, e.g. --set confining=\"1 MPa\", repeatable\n"
-    "  --out FILE.h5             output file (default: PROTOCOL-STEM-<UTC time>.h5 in the current "
-    "directory,\n"
-    "                            with _002, _003... added when a run started in the same second has it)\n"
+    "  --out FILE.h5             output file (default: PROTOCOL-STEM-<UTC time>_001.h5 in the current\n"
+    "                            directory, or _002, _003... when a run started in the same second has it)\n"
     "  --overwrite               replace FILE.h5 if it exists\n"
     "  --quiet                   no progress display\n"
     "  --verbose                 log to stderr every command the engine gives the press (limit\n"
@@ -195,13 +195,15 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
 
   const bool named_by_default = parsed.out.empty();
   std::string default_stem;
-  int default_suffix = 1;
-  // "_002" and on: after the second's first name in a listing ('.' sorts before '_', and "-2" had come
-  // before it), and in run order up to 999 ("-10" had come before "-2").
+  int default_suffix = 0;
+  // _001, _002... up to _999: the runs of one second list in run order, in byte order and in a desktop
+  // locale alike (which sorts on the letters and digits alone). Until 2026-12-25 the first had no suffix and
+  // the next "-2": "-2" listed before the first in either order, and "-10" before "-2".
   constexpr int last_default_suffix = 999;
   const auto next_default_name = [&] {
-    const std::string number = std::to_string(++default_suffix);
-    return default_stem + "_" + std::string(number.size() < 3 ? 3 - number.size() : 0, '0') + number + ".h5";
+    char suffix[16];
+    std::snprintf(suffix, sizeof suffix, "_%03d.h5", ++default_suffix);
+    return default_stem + suffix;
   };
   // A path the system cannot even look at (a name too long, a directory without search permission) is a file
   // error, not a bug.
@@ -210,8 +212,9 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
       // a name of its own: two runs started within one second must not meet at one file, whose "exists, use
       // --overwrite" would have the second destroy the first
       default_stem = std::filesystem::path(parsed.protocol).stem().string() + "-" + utc_now("%Y%m%dT%H%M%SZ");
-      parsed.out = default_stem + ".h5";
-      while (std::filesystem::exists(parsed.out)) parsed.out = next_default_name();
+      parsed.out = next_default_name();
+      while (std::filesystem::exists(parsed.out) && default_suffix < last_default_suffix)
+        parsed.out = next_default_name();
     }
     if (const std::string problem = output_path_problem(parsed.out); !problem.empty()) {
       err << "pressrig run: --out " << parsed.out << " " << problem << "; name a FILE.h5\n";

@@ -284,8 +284,8 @@ TEST_F(CliTest, AStageThePressRefusesIsNamedWithItsPlaceAndTouchesNoFile) {
 
 // Two runs started within one second had one default name: the second was refused with "exists (use
 // --overwrite to replace it)", advice that would have destroyed the first. A default name is never taken,
-// and the next one lists after it (until 2026-12-25 "-2" listed before the second's first name, and "-10"
-// before "-2").
+// and the next one lists after it (until 2026-12-25 the first had no suffix and the next "-2", which listed
+// before it, and "-10" before "-2").
 TEST_F(CliTest, TheDefaultOutputNameIsNeverOneThatExists) {
   std::vector<std::string> taken;
   const auto now = std::chrono::system_clock::now();
@@ -293,7 +293,7 @@ TEST_F(CliTest, TheDefaultOutputNameIsNeverOneThatExists) {
     const std::time_t t = std::chrono::system_clock::to_time_t(now + std::chrono::seconds(s));
     char stamp[32];
     std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", std::gmtime(&t));
-    taken.push_back(out(std::string("smoke-") + stamp + ".h5"));
+    taken.push_back(out(std::string("smoke-") + stamp + "_001.h5"));
     std::ofstream(taken.back()) << "an earlier run";
   }
   const auto run =
@@ -306,7 +306,7 @@ TEST_F(CliTest, TheDefaultOutputNameIsNeverOneThatExists) {
     if (const std::string name = entry.path().filename().string(); name.ends_with("_002.h5")) {
       ++second_names;
       EXPECT_EQ(record::RunFile::open(entry.path().string()).attribute("end_status"), "completed");
-      const std::string first_name = name.substr(0, name.size() - std::string("_002.h5").size()) + ".h5";
+      const std::string first_name = name.substr(0, name.size() - std::string("_002.h5").size()) + "_001.h5";
       EXPECT_LT(first_name, name);  // in a listing, after the name it moved on from
     }
   EXPECT_EQ(second_names, 1u) << run.out;
