@@ -5,6 +5,9 @@
 #    input a fuzzing run found a defect with, kept so that the defect stays mended);
 #  - with -DPRESSRIG_FUZZ=ON and clang, as a libFuzzer executable fuzz_TARGET (README, "Fuzzing").
 option(PRESSRIG_FUZZ "build the libFuzzer executables (clang only)" OFF)
+if(PRESSRIG_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "PRESSRIG_FUZZ needs clang (libFuzzer): configure with CXX=clang++-14, as .ci/fuzz does")
+endif()
 
 set(fuzz_targets protocol protocol_run frame_session wire_codec dem_scene packing)
 set(fuzz_libraries_protocol pressrig_protocol)

@@ -4,9 +4,10 @@
 // engine with files that compile but hold strange values: its first byte picks the file, and each further
 // line "N=TEXT" sets the N-th of the file's values (strings and numbers, in order, N modulo their count) to
 // TEXT, as JSON when TEXT is a JSON value and as a string otherwise. What the frame refuses while arming
-// is a PressError; once running, nothing throws, the samples are finite and in frame-time order, and a run
-// that did not complete says why. The run is cut by an observer that reports a failure after 40 polls, which
-// takes the engine's safe ending as a full disk would.
+// is a PressError; once running, nothing throws, the samples are in frame-time order, and a run that did not
+// complete says why. The samples are also finite: a claim about the simulated frame (the engine passes a
+// sample that is not on to the observers, as the evidence of why it stopped). The run is cut by an observer
+// that reports a failure after 40 polls, which takes the engine's safe ending as a full disk would.
 #include <spdlog/sinks/null_sink.h>
 #include <spdlog/spdlog.h>
 

@@ -1,8 +1,8 @@
 // Fuzz target: the wire codec on both sides of the link. Each input line is taken as a message body, so the
 // fuzzer reaches the grammar past the CRC (only printable ones: what unseal passes), and decoded as a host's
 // command and as a frame's line; the whole input also goes through the line splitter and unseal as bytes off
-// the wire. Nothing here may throw, and whatever decodes is a message the encoder writes again, reading back
-// as the same message: a decoder that took a line's junk for values fails that.
+// the wire. Nothing here may throw, a refusal says why, and whatever decodes is a message the encoder writes
+// again and that reads back as the same message (its free text in its shown form).
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -53,7 +53,10 @@ void decode_body(std::string_view body) {
     fuzz::require(!detail.empty(), "a refused command says why");
   }
   wire::FrameLine line;
-  if (wire::decode_frame_line(body, line, detail) == wire::DecodeStatus::ok) {
+  detail.clear();
+  if (wire::decode_frame_line(body, line, detail) != wire::DecodeStatus::ok) {
+    fuzz::require(!detail.empty(), "a refused frame line says why");
+  } else {
     const std::string again = encoded(line);
     wire::FrameLine reread;
     fuzz::require(wire::decode_frame_line(again, reread, detail) == wire::DecodeStatus::ok,
