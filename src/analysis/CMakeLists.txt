@@ -3,6 +3,7 @@ add_library(pressrig_analysis STATIC
   levenberg_marquardt.cpp
   log_binning.cpp
   relaxation_fit.cpp
+  log_halves.cpp
   compaction.cpp
   run_analysis.cpp
   sliding_correlation.cpp)

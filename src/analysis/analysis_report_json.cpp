@@ -41,8 +41,9 @@ json relaxation(const RelaxationResult& r) {
         {"early_samples", f.early_samples},
         {"t_first_s", number(f.t_first)},
         {"t_last_s", number(f.t_last)},
-        {"early_C", estimate(f.early_C)},
-        {"late_C", estimate(f.late_C)},
+        {"C_first_half", estimate(f.early_C)},
+        {"C_second_half", estimate(f.late_C)},
+        {"C_halves_split_s", number(f.halves_split)},
         {"message", f.message}}},
   };
 }

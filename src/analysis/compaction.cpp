@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "analysis/levenberg_marquardt.hpp"
+#include "analysis/log_halves.hpp"
 
 namespace pressrig::analysis {
 
@@ -63,59 +64,20 @@ WindowAverages window_averages(std::span<const double> time, std::span<const dou
 
 namespace {
 
-// Least squares of y = c - b x: c and b with their standard errors, and the squared residual.
-struct FallingLine {
-  Estimate intercept, slope;
-  double cost = 0.0;
-};
-FallingLine fit_falling_line(const std::vector<double>& x, const std::vector<double>& y) {
-  const auto m = static_cast<Eigen::Index>(y.size());
-  Eigen::MatrixXd design(m, 2);
-  design.col(0).setOnes();
-  design.col(1) = -Eigen::Map<const Eigen::VectorXd>(x.data(), m);
-  const Eigen::Map<const Eigen::VectorXd> rhs(y.data(), m);
-  const Eigen::Vector2d coefficients = design.colPivHouseholderQr().solve(rhs);
-  const double cost = (design * coefficients - rhs).squaredNorm();
-  const Eigen::VectorXd errors = standard_errors(design, cost);
-  return {{coefficients(0), errors(0)}, {coefficients(1), errors(1)}, cost};
-}
-
-// The same on the points with x in [from, to): b and its standard error, or nothing when fewer than 3 points.
-std::optional<Estimate> slope_between(const std::vector<double>& x, const std::vector<double>& y, double from,
-                                      double to) {
-  std::vector<double> xs, ys;
-  for (std::size_t i = 0; i < x.size(); ++i)
-    if (x[i] >= from && x[i] < to) {
-      xs.push_back(x[i]);
-      ys.push_back(y[i]);
-    }
-  if (xs.size() < 3) return std::nullopt;
-  return fit_falling_line(xs, ys).slope;
-}
-
 // A window's one slope stands for a -ln t law only if the slope does not change across it: on the simulated
 // ladder's higher rungs it doubles inside the window (still rising at the stage's end), which the fit alone
 // reported as "ok".
 void judge_constancy(const std::vector<double>& log_t, const std::vector<double>& y, LogSlope& fit) {
-  const double lo = *std::min_element(log_t.begin(), log_t.end());
-  const double hi = *std::max_element(log_t.begin(), log_t.end());
-  const double middle = 0.5 * (lo + hi);
-  const auto early = slope_between(log_t, y, lo, middle);
-  const auto late = slope_between(log_t, y, middle, std::nextafter(hi, INFINITY));
-  if (!early || !late) return;
-  fit.early_slope = *early;
-  fit.late_slope = *late;
-  constexpr double max_ratio = 1.25;
-  const double a = early->value, b = late->value;
-  const bool same_sign = (a > 0.0 && b > 0.0) || (a < 0.0 && b < 0.0);
-  if (same_sign && std::max(a / b, b / a) <= max_ratio) return;
-  // Nor is a difference within the halves' own errors one (a flat height's slopes are noise of either sign).
-  if (!(std::abs(a - b) > 3.0 * std::hypot(early->standard_error, late->standard_error))) return;
+  const auto halves = compare_log_halves(log_t, y, 3);
+  if (!halves) return;
+  fit.early_slope = halves->early;
+  fit.late_slope = halves->late;
+  if (!halves->differ) return;
   char text[300];
   std::snprintf(text, sizeof text,
                 "the slope changes across the window: b = %.3g from t = %.4g to %.4g s, %.3g from there to "
                 "%.4g s; the height does not follow one logarithm there",
-                a, std::exp(lo), std::exp(middle), b, std::exp(hi));
+                halves->early.value, halves->t_from, halves->t_middle, halves->late.value, halves->t_to);
   fit.message = text;
 }
 

@@ -10,6 +10,7 @@
 
 #include "analysis/levenberg_marquardt.hpp"
 #include "analysis/log_binning.hpp"
+#include "analysis/log_halves.hpp"
 
 namespace pressrig::analysis {
 namespace {
@@ -72,7 +73,8 @@ double rms(double cost, Eigen::Index n) {
 void mark_degenerate(RelaxationFit& fit, std::string why) {
   fit.status = RelaxationFitStatus::degenerate;
   fit.exponential_resolved = false;
-  fit.A = fit.B = fit.C = fit.tau1 = Estimate{};
+  fit.A = fit.B = fit.C = fit.tau1 = fit.early_C = fit.late_C = Estimate{};
+  fit.halves_split = not_available;
   fit.message = std::move(why);
 }
 
@@ -134,52 +136,64 @@ Series points_between(const Series& s, double from, double to) {
   return part;
 }
 
-// C of A - C ln t on `s`, or nothing with fewer than 3 points.
-std::optional<Estimate> log_slope(const Series& s) {
-  if (s.t.size() < 3) return std::nullopt;
-  const Eigen::MatrixXd design = log_design(s.t);
-  const LinearFit linear = linear_least_squares(design, s.y);
-  if (!linear.valid) return std::nullopt;
-  return Estimate{linear.coefficients(1), standard_errors(design, linear.cost)(1)};
-}
-
-// One law has one slope: C on each half (in ln t) of the part of the hold from `from` on, where the log law
-// alone describes the data. A day-long hold on the simulated specimen steepens from C = 2.05e-3 in its
-// first decades to 3.65e-3 in its last (the stress before the step still relaxing), and its fit said "ok"
-// with a C 25 % above the first decades' and a standard error thirty times smaller than that.
-// `halves` gets "C = a from t = .. to .. s, b from there to .. s" when they differ.
-void judge_log_slope(const Series& s, double from, RelaxationFit& fit, std::string& halves) {
-  const Series part = points_between(s, from, fit.t_last);
-  if (part.t.size() < 6) return;
-  const double lo = std::log(part.t.minCoeff()), hi = std::log(part.t.maxCoeff());
-  const double middle = std::exp(0.5 * (lo + hi));
-  const auto early = log_slope(points_between(part, 0.0, middle));
-  const auto late = log_slope(points_between(part, std::nextafter(middle, INFINITY), fit.t_last));
-  if (!early || !late) return;
-  fit.early_C = *early;
-  fit.late_C = *late;
-  constexpr double max_ratio = 1.25;  // as the compaction windows' check
-  const double a = early->value, b = late->value;
-  const bool same_sign = (a > 0.0 && b > 0.0) || (a < 0.0 && b < 0.0);
-  if (same_sign && std::max(a / b, b / a) <= max_ratio) return;
-  // Nor is a difference within the halves' own errors one (a flat hold's slopes are noise of either sign).
-  if (!(std::abs(a - b) > 3.0 * std::hypot(early->standard_error, late->standard_error))) return;
-  halves = "C = " + number(a) + " from t = " + number(std::exp(lo)) + " to " + number(middle) + " s, " +
-           number(b) + " from there to " + number(std::exp(hi)) + " s";
+// One law has one slope: C on each half (in ln t) of the part of the hold from `from` on, with the fitted
+// exponential B exp(-t/tau1) taken out (B = 0 for none; at 5 tau1 its tail still slopes by more than C). A
+// day-long hold on the simulated specimen steepens from C = 2.05e-3 in its first decades to 3.65e-3 in its
+// last (the stress before the step still relaxing), and its fit said "ok" with a C 25 % above the first
+// decades' and a standard error thirty times smaller than that. Returns "C = a from t = .. to .. s, b from
+// there to .. s" when the halves differ, else "".
+std::string judge_log_slope(const Series& s, double from, double B, double tau, RelaxationFit& fit) {
+  std::vector<double> log_t, y;
+  for (Eigen::Index i = 0; i < s.t.size(); ++i)
+    if (s.t(i) >= from) {
+      log_t.push_back(std::log(s.t(i)));
+      y.push_back(s.y(i) - (B != 0.0 ? B * std::exp(-s.t(i) / tau) : 0.0));
+    }
+  // 8 points a half (20 a decade: 0.4 of a decade each): with 3, the halves' errors rest on one degree of
+  // freedom, and a pure log law differed in 2 % of noise seeds.
+  constexpr std::size_t min_points_per_half = 8;
+  const auto halves = compare_log_halves(log_t, y, min_points_per_half, fit.residual_rms);
+  if (!halves) return "";
+  fit.early_C = halves->early;
+  fit.late_C = halves->late;
+  fit.halves_split = halves->t_middle;
+  if (!halves->differ) return "";
+  return "C = " + number(halves->early.value) + " from t = " + number(halves->t_from) + " to " +
+         number(halves->t_middle) + " s, " + number(halves->late.value) + " from there to " +
+         number(halves->t_to) + " s";
 }
 
 std::string slope_changes(const std::string& halves) {
   return "the log law's slope changes across the hold (" + halves + "): the fitted C averages over them";
 }
 
-// tau1 of the four-parameter law on `s`, or NaN when it does not converge.
-double fitted_tau(const Series& s, int grid_points) {
+// The four-parameter law on `s` by Levenberg-Marquardt from the grid's best start; nothing without a start.
+std::optional<LmResult> fit_four_parameters(const Series& s, int grid_points) {
   Eigen::VectorXd start;
-  if (!grid_start(s, grid_points, start)) return not_available;
-  const LmResult lm = levenberg_marquardt(
+  if (!grid_start(s, grid_points, start)) return std::nullopt;
+  return levenberg_marquardt(
       [&s](const Eigen::VectorXd& p, Eigen::VectorXd& r, Eigen::MatrixXd& j) { evaluate_model(s, p, r, j); },
       start);
-  return lm.converged && std::isfinite(lm.cost) ? std::exp(lm.parameters(3)) : not_available;
+}
+
+// Whether the exponential of a fit (tau1 = tau +- tau_error) is as long as the hold rather than a mode: the
+// law fitted on the hold's first half resolves a tau1 of its own, inside that half's times, well below
+// the whole's and beyond their errors. A fast mode the hold cut short keeps its tau1, or resolves nothing
+// in a first half shorter than itself (a 2 s hold at tau1 = 1.4 s: 0.17 s, before the first point; a 3 s
+// hold 0.20 s, at it).
+bool tau_follows_the_hold(const Series& s, double tau, double tau_error, const RelaxationFitOptions& options,
+                          double& half_tau) {
+  const double t_first = s.t.minCoeff(), half_end = 0.5 * s.t.maxCoeff();
+  const Series half = points_between(s, t_first, half_end);
+  if (static_cast<std::size_t>(half.t.size()) < options.min_points_exponential) return false;
+  const auto lm = fit_four_parameters(half, options.tau_grid_points);
+  if (!lm || !lm->converged || !std::isfinite(lm->cost)) return false;
+  half_tau = std::exp(lm->parameters(3));
+  const double half_tau_error = half_tau * standard_errors(lm->jacobian, lm->cost)(3);
+  // Well inside the half's times: a first half shorter than the mode put its "tau1" at its first point.
+  return half_tau >= 2.0 * t_first && half_tau <= 0.5 * half_end &&
+         half_tau_error < options.max_tau_relative_error * half_tau && half_tau < 0.7 * tau &&
+         tau - half_tau > 3.0 * std::hypot(tau_error, half_tau_error);
 }
 
 }  // namespace
@@ -233,19 +247,21 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
       Eigen::Map<const Eigen::VectorXd>(binned.value.data(), static_cast<Eigen::Index>(binned.value.size()));
   fit.t_first = s.t.minCoeff();
   fit.t_last = s.t.maxCoeff();
+  // Where the one-slope check starts: 5 step durations after the step, since the log law's slope after a
+  // ramp of duration T is still the ramp's near T (a pure log law after the slow step's 21.7 s ramp gives
+  // halves 1.16 apart from 22 s on).
+  const double log_law_from = std::max(fit.t_first, 5.0 * options.min_time);
 
   if (fit.points < options.min_points_exponential) {
     fit_log_only(s, fit, "too few points (" + std::to_string(fit.points) + ") for the four-parameter fit");
     return fit;
   }
-  Eigen::VectorXd start;
-  if (!grid_start(s, options.tau_grid_points, start)) {
+  const auto four = fit_four_parameters(s, options.tau_grid_points);
+  if (!four) {
     fit_log_only(s, fit, "no start for the exponential term (the time range is too narrow)");
     return fit;
   }
-  const LmResult lm = levenberg_marquardt(
-      [&s](const Eigen::VectorXd& p, Eigen::VectorXd& r, Eigen::MatrixXd& j) { evaluate_model(s, p, r, j); },
-      start);
+  const LmResult& lm = *four;
   const Eigen::VectorXd errors = standard_errors(lm.jacobian, lm.cost);
   const double B = lm.parameters(1);
   const double tau = std::exp(lm.parameters(3));
@@ -291,18 +307,14 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
       // slope is as long as the hold, whatever the hold: a slow step held 24 h gave tau1 = 2.35e4 s, held
       // 40 h 3.07e4 s, and the advice to hold 5 tau1 chased itself.
       std::string follows;
-      if (cut_short) {
-        const double half_tau = fitted_tau(points_between(s, 0.0, 0.5 * fit.t_last), options.tau_grid_points);
-        if (half_tau < 0.7 * tau) {
-          cut_short = false;
-          std::string slope;
-          judge_log_slope(s, fit.t_first, fit, slope);
-          follows =
-              "; tau1 follows the hold's length (" + number(half_tau) +
-              " s over its first half), so a longer hold does not resolve it: the exponential fits a log "
-              "law whose slope changes across the hold" +
-              (slope.empty() ? std::string() : " (" + slope + ")");
-        }
+      double half_tau = not_available;
+      if (cut_short && tau_follows_the_hold(s, tau, tau_error, options, half_tau)) {
+        cut_short = false;
+        const std::string slope = judge_log_slope(s, log_law_from, 0.0, tau, fit);
+        follows = "; tau1 follows the hold's length (" + number(half_tau) +
+                  " s over its first half), so a longer hold does not resolve it: the exponential fits a log "
+                  "law whose slope changes across the hold" +
+                  (slope.empty() ? std::string() : " (" + slope + ")");
       }
       mark_degenerate(
           fit,
@@ -312,8 +324,7 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
               (cut_short ? "; a hold of 5 tau1 or more (tau1 about " + number(tau) + " s) resolves it" : "") +
               follows);
     } else if (fit.status == RelaxationFitStatus::log_only) {
-      std::string slope;
-      judge_log_slope(s, fit.t_first, fit, slope);
+      const std::string slope = judge_log_slope(s, log_law_from, 0.0, tau, fit);
       if (!slope.empty()) fit.message += "; " + slope_changes(slope);
     }
     return fit;
@@ -325,8 +336,9 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
   fit.C = {lm.parameters(2), errors(2)};
   fit.tau1 = {tau, tau_error};
   fit.residual_rms = rms(lm.cost, s.t.size());
-  std::string slope;
-  judge_log_slope(s, options.min_last_time_over_tau * tau, fit, slope);  // once the exponential has died
+  // From 5 tau1, where the exponential left is small enough to take out, and 5 step durations.
+  const std::string slope =
+      judge_log_slope(s, std::max(log_law_from, options.min_last_time_over_tau * tau), B, tau, fit);
   if (!slope.empty()) fit.message = slope_changes(slope);
   return fit;
 }

@@ -71,10 +71,12 @@ struct RelaxationFit {
   std::size_t early_samples = 0;        // usable samples left out because t < min_time
   double t_first = not_available;       // s, first and last fitted time
   double t_last = not_available;
-  // C on each half (split at the middle in ln t) of the part of the hold the log law alone describes (from
-  // 5 tau1 on when the exponential is resolved), each when it has 3 points or more: a hold that follows the
-  // law has one C, and `message` says when they differ by more than a factor of 1.25.
+  // C on each half (split at the middle in ln t) of the part of the hold the log law alone describes: from 5
+  // step durations on, and from 5 tau1 on with the fitted exponential taken out when it is resolved; each
+  // when it has 8 points or more, and only for a fit that stands. A hold that follows the law has one C, and
+  // `message` says when they differ (analysis/log_halves.hpp).
   Estimate early_C, late_C;
+  double halves_split = not_available;  // s, where the first half ends
   // Why the fallback or failure happened; for a fit that stands (ok, log_only), also that its C is an average
   // over halves whose slopes differ. Empty for an ok fit of a hold that follows the law.
   std::string message;

@@ -309,5 +309,68 @@ TEST(RelaxationFit, AnExponentialAsLongAsTheHoldIsNotAFastModeToWaitFor) {
   EXPECT_EQ(fit.message.find("a hold of 5 tau1 or more"), std::string::npos) << fit.message;
 }
 
+// A fast mode cut short is one to wait for, whatever the noise: fitted on a first half shorter than itself,
+// the law put its "tau1" at the first point (0.17-0.20 s), and a first version of the check above took that
+// for a tau1 that follows the hold, in 41-44 of 50 seeds at 1.5-2.5 s.
+TEST(RelaxationFit, AFastModeCutShortIsStillOneToWaitFor) {
+  for (const double hold : {1.5, 2.0, 2.5, 3.0, 4.0})
+    for (unsigned seed = 1; seed <= 20; ++seed) {
+      Data cut;
+      const Data whole = synthetic(seed, 1e-4, true_B, 0.2);
+      for (std::size_t i = 0; i < whole.t.size() && whole.t[i] <= hold; ++i) {
+        cut.t.push_back(whole.t[i]);
+        cut.ratio.push_back(whole.ratio[i]);
+      }
+      const RelaxationFit fit = fit_relaxation(cut.t, cut.ratio);
+      EXPECT_EQ(fit.message.find("tau1 follows the hold's length"), std::string::npos)
+          << hold << " s, seed " << seed << ": " << fit.message;
+      // (a fit that takes the hold for a rise, B < 0, gets no advice, as before)
+      if (fit.status == RelaxationFitStatus::degenerate &&
+          fit.message.find("rejected") == std::string::npos) {
+        EXPECT_NE(fit.message.find("a hold of 5 tau1 or more"), std::string::npos)
+            << hold << " s, seed " << seed << ": " << fit.message;
+      }
+    }
+}
+
+// The paper's law has one slope: neither the exponential's tail at 5 tau1 (whose slope in ln t is larger
+// than C there), nor the slow step's ramp (a pure log law after a 21.7 s ramp has halves 1.16 apart from
+// 22 s on), nor noise is a slope that changes. A first version of the check said so for 15-50 s holds in a
+// quarter of the seeds, and on the shipped slow step in two of seven.
+TEST(RelaxationFit, TheLawItselfHasOneSlope) {
+  for (const double hold : {15.0, 30.0, 1000.0})
+    for (unsigned seed = 1; seed <= 20; ++seed) {
+      Data held;
+      const Data whole = steepening(true_B, 0.2, 0.0, 30.0);
+      std::mt19937 random(seed);
+      std::normal_distribution<double> gauss(0.0, 1e-4);
+      for (std::size_t i = 0; i < whole.t.size() && whole.t[i] <= hold; ++i) {
+        held.t.push_back(whole.t[i]);
+        held.ratio.push_back(relaxation_model(whole.t[i], true_A, true_B, true_C, true_tau1) + gauss(random));
+      }
+      RelaxationFitOptions options;
+      options.min_time = 0.18;  // the paper's fast step
+      const RelaxationFit fit = fit_relaxation(held.t, held.ratio, options);
+      ASSERT_EQ(fit.status, RelaxationFitStatus::ok) << hold << " s, seed " << seed << ": " << fit.message;
+      EXPECT_TRUE(fit.message.empty()) << hold << " s, seed " << seed << ": " << fit.message;
+    }
+  for (unsigned seed = 1; seed <= 20; ++seed) {  // the slow step: the log law after a ramp of 21.7 s
+    std::mt19937 random(seed);
+    std::normal_distribution<double> gauss(0.0, 1e-4);
+    Data slow;
+    constexpr double T = 21.7;  // s
+    for (double t = 22.4; t <= 1000.0; t *= std::pow(10.0, 1.0 / 20.0)) {
+      // Ds after a uniform ramp of duration T of the law 1 - C ln t, normalised at the ramp's end
+      const auto ramped = [](double s) { return ((s + T) * std::log(s + T) - s * std::log(s)) / T; };
+      slow.t.push_back(t);
+      slow.ratio.push_back(1.0 - true_C * (ramped(t) - ramped(0.0)) + gauss(random));
+    }
+    RelaxationFitOptions options;
+    options.min_time = T;
+    const RelaxationFit fit = fit_relaxation(slow.t, slow.ratio, options);
+    EXPECT_EQ(fit.message.find("slope changes"), std::string::npos) << "seed " << seed << ": " << fit.message;
+  }
+}
+
 }  // namespace
 }  // namespace pressrig::analysis
