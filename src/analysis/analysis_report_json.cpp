@@ -43,6 +43,7 @@ json relaxation(const RelaxationResult& r) {
         {"t_last_s", number(f.t_last)},
         {"C_first_half", estimate(f.early_C)},
         {"C_second_half", estimate(f.late_C)},
+        {"C_halves_from_s", number(f.halves_from)},
         {"C_halves_split_s", number(f.halves_split)},
         {"message", f.message}}},
   };

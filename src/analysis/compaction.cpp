@@ -1,14 +1,11 @@
 #include "analysis/compaction.hpp"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <numbers>
-#include <optional>
 
-#include "analysis/levenberg_marquardt.hpp"
 #include "analysis/log_halves.hpp"
 
 namespace pressrig::analysis {

@@ -22,9 +22,14 @@ FallingLine fit_falling_line(const std::vector<double>& x, const std::vector<dou
 
 namespace {
 
-// b on the points with x in [from, to), or nothing with fewer than `min_points`.
-std::optional<Estimate> slope_between(const std::vector<double>& x, const std::vector<double>& y, double from,
-                                      double to, std::size_t min_points) {
+// The falling line on the points with x in [from, to), with how many there were; nothing with fewer than
+// `min_points` (or 3).
+struct HalfLine {
+  FallingLine line;
+  std::size_t points = 0;
+};
+std::optional<HalfLine> line_between(const std::vector<double>& x, const std::vector<double>& y, double from,
+                                     double to, std::size_t min_points) {
   std::vector<double> xs, ys;
   for (std::size_t i = 0; i < x.size(); ++i)
     if (x[i] >= from && x[i] < to) {
@@ -32,29 +37,32 @@ std::optional<Estimate> slope_between(const std::vector<double>& x, const std::v
       ys.push_back(y[i]);
     }
   if (xs.size() < std::max<std::size_t>(min_points, 3)) return std::nullopt;
-  return fit_falling_line(xs, ys).slope;
+  return HalfLine{fit_falling_line(xs, ys), xs.size()};
 }
 
 }  // namespace
 
 std::optional<LogHalves> compare_log_halves(const std::vector<double>& log_t, const std::vector<double>& y,
-                                            std::size_t min_points_per_half, double scatter) {
+                                            std::size_t min_points_per_half, bool above_scatter) {
   if (log_t.empty() || log_t.size() != y.size()) return std::nullopt;
   const double lo = *std::min_element(log_t.begin(), log_t.end());
   const double hi = *std::max_element(log_t.begin(), log_t.end());
   const double middle = 0.5 * (lo + hi);
-  const auto early = slope_between(log_t, y, lo, middle, min_points_per_half);
-  const auto late = slope_between(log_t, y, middle, std::nextafter(hi, INFINITY), min_points_per_half);
+  const auto early = line_between(log_t, y, lo, middle, min_points_per_half);
+  const auto late = line_between(log_t, y, middle, std::nextafter(hi, INFINITY), min_points_per_half);
   if (!early || !late) return std::nullopt;
-  LogHalves halves{*early, *late, std::exp(lo), std::exp(middle), std::exp(hi), false};
-  const double a = early->value, b = late->value;
+  LogHalves halves{early->line.slope, late->line.slope, std::exp(lo), std::exp(middle), std::exp(hi), false};
+  const double a = halves.early.value, b = halves.late.value;
   const bool same_sign = (a > 0.0 && b > 0.0) || (a < 0.0 && b < 0.0);
   if (same_sign && std::max(a / b, b / a) <= max_slope_ratio_of_halves) return halves;
   // Nor is a difference within the halves' own errors one (a flat height's slopes are noise of either sign),
-  if (!(std::abs(a - b) > 3.0 * std::hypot(early->standard_error, late->standard_error))) return halves;
-  // nor one that moves y across a half by less than its scatter (slopes of 5e-6 against 1e-5 on a hold
-  // that does not relax).
-  if (scatter > 0.0 && !(std::abs(a - b) * 0.5 * (hi - lo) > 3.0 * scatter)) return halves;
+  if (!(std::abs(a - b) > 3.0 * std::hypot(halves.early.standard_error, halves.late.standard_error)))
+    return halves;
+  // nor one that moves y across a half by less than the scatter about the two half-lines, the noise alone
+  // (slopes of 5e-6 against 1e-5 on a hold that does not relax).
+  const double scatter =
+      std::sqrt((early->line.cost + late->line.cost) / static_cast<double>(early->points + late->points));
+  if (above_scatter && !(std::abs(a - b) * 0.5 * (hi - lo) > 3.0 * scatter)) return halves;
   halves.differ = true;
   return halves;
 }

@@ -7,7 +7,6 @@
 
 #include <cstddef>
 #include <optional>
-#include <span>
 #include <vector>
 
 #include "analysis/relaxation_fit.hpp"  // Estimate
@@ -28,13 +27,13 @@ struct LogHalves {
   Estimate early, late;                             // b on [lo, middle) and [middle, hi] of x = ln t
   double t_from = 0.0, t_middle = 0.0, t_to = 0.0;  // s: e^lo, e^middle, e^hi
   bool differ = false;  // by more than max_slope_ratio_of_halves, beyond 3 of their combined errors, and
-                        // (with a scatter given) by more than the scatter can make
+                        // (above_scatter) by more than the noise can make
 };
 
-// Nothing when a half has fewer than `min_points_per_half` points. `scatter` is the rms of y about the
-// whole window's law (0 for none): halves whose slopes move y across a half by less than 3 of it do not
-// differ, whatever their errors say.
+// Nothing when a half has fewer than `min_points_per_half` points (or 3, whichever is more). With
+// `above_scatter`, halves whose slopes move y across a half by less than 3 times the rms about the two
+// half-lines (the noise) do not differ, whatever their errors say. `log_t` and `y` finite, of one length.
 std::optional<LogHalves> compare_log_halves(const std::vector<double>& log_t, const std::vector<double>& y,
-                                            std::size_t min_points_per_half, double scatter = 0.0);
+                                            std::size_t min_points_per_half, bool above_scatter = false);
 
 }  // namespace pressrig::analysis

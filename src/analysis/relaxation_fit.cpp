@@ -74,7 +74,7 @@ void mark_degenerate(RelaxationFit& fit, std::string why) {
   fit.status = RelaxationFitStatus::degenerate;
   fit.exponential_resolved = false;
   fit.A = fit.B = fit.C = fit.tau1 = fit.early_C = fit.late_C = Estimate{};
-  fit.halves_split = not_available;
+  fit.halves_from = fit.halves_split = not_available;
   fit.message = std::move(why);
 }
 
@@ -142,20 +142,23 @@ Series points_between(const Series& s, double from, double to) {
 // last (the stress before the step still relaxing), and its fit said "ok" with a C 25 % above the first
 // decades' and a standard error thirty times smaller than that. Returns "C = a from t = .. to .. s, b from
 // there to .. s" when the halves differ, else "".
-std::string judge_log_slope(const Series& s, double from, double B, double tau, RelaxationFit& fit) {
+std::string judge_log_slope(const Series& s, double from, double B, double tau, int bins_per_decade,
+                            RelaxationFit& fit) {
   std::vector<double> log_t, y;
   for (Eigen::Index i = 0; i < s.t.size(); ++i)
     if (s.t(i) >= from) {
       log_t.push_back(std::log(s.t(i)));
       y.push_back(s.y(i) - (B != 0.0 ? B * std::exp(-s.t(i) / tau) : 0.0));
     }
-  // 8 points a half (20 a decade: 0.4 of a decade each): with 3, the halves' errors rest on one degree of
-  // freedom, and a pure log law differed in 2 % of noise seeds.
-  constexpr std::size_t min_points_per_half = 8;
-  const auto halves = compare_log_halves(log_t, y, min_points_per_half, fit.residual_rms);
+  // 0.4 of a decade a half, 8 points at the default 20 a decade, and never fewer: with 3, the halves' errors
+  // rest on one degree of freedom, and a pure log law differed in 2 % of noise seeds.
+  const auto min_points_per_half =
+      static_cast<std::size_t>(std::max(8.0, std::ceil(0.4 * static_cast<double>(bins_per_decade))));
+  const auto halves = compare_log_halves(log_t, y, min_points_per_half, true);
   if (!halves) return "";
   fit.early_C = halves->early;
   fit.late_C = halves->late;
+  fit.halves_from = halves->t_from;
   fit.halves_split = halves->t_middle;
   if (!halves->differ) return "";
   return "C = " + number(halves->early.value) + " from t = " + number(halves->t_from) + " to " +
@@ -247,9 +250,9 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
       Eigen::Map<const Eigen::VectorXd>(binned.value.data(), static_cast<Eigen::Index>(binned.value.size()));
   fit.t_first = s.t.minCoeff();
   fit.t_last = s.t.maxCoeff();
-  // Where the one-slope check starts: 5 step durations after the step, since the log law's slope after a
-  // ramp of duration T is still the ramp's near T (a pure log law after the slow step's 21.7 s ramp gives
-  // halves 1.16 apart from 22 s on).
+  // Where the one-slope check starts: 5 min_time (analyze_run's step duration) after the step, since the log
+  // law's slope after a ramp of duration T is still the ramp's near T (a pure log law after the slow
+  // step's 21.7 s ramp gives halves 1.16 apart from 22 s on).
   const double log_law_from = std::max(fit.t_first, 5.0 * options.min_time);
 
   if (fit.points < options.min_points_exponential) {
@@ -310,7 +313,7 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
       double half_tau = not_available;
       if (cut_short && tau_follows_the_hold(s, tau, tau_error, options, half_tau)) {
         cut_short = false;
-        const std::string slope = judge_log_slope(s, log_law_from, 0.0, tau, fit);
+        const std::string slope = judge_log_slope(s, log_law_from, 0.0, tau, options.bins_per_decade, fit);
         follows = "; tau1 follows the hold's length (" + number(half_tau) +
                   " s over its first half), so a longer hold does not resolve it: the exponential fits a log "
                   "law whose slope changes across the hold" +
@@ -324,7 +327,7 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
               (cut_short ? "; a hold of 5 tau1 or more (tau1 about " + number(tau) + " s) resolves it" : "") +
               follows);
     } else if (fit.status == RelaxationFitStatus::log_only) {
-      const std::string slope = judge_log_slope(s, log_law_from, 0.0, tau, fit);
+      const std::string slope = judge_log_slope(s, log_law_from, 0.0, tau, options.bins_per_decade, fit);
       if (!slope.empty()) fit.message += "; " + slope_changes(slope);
     }
     return fit;
@@ -337,8 +340,8 @@ RelaxationFit fit_law(std::span<const double> t, std::span<const double> ratio,
   fit.tau1 = {tau, tau_error};
   fit.residual_rms = rms(lm.cost, s.t.size());
   // From 5 tau1, where the exponential left is small enough to take out, and 5 step durations.
-  const std::string slope =
-      judge_log_slope(s, std::max(log_law_from, options.min_last_time_over_tau * tau), B, tau, fit);
+  const std::string slope = judge_log_slope(s, std::max(log_law_from, options.min_last_time_over_tau * tau),
+                                            B, tau, options.bins_per_decade, fit);
   if (!slope.empty()) fit.message = slope_changes(slope);
   return fit;
 }

@@ -72,10 +72,12 @@ struct RelaxationFit {
   double t_first = not_available;       // s, first and last fitted time
   double t_last = not_available;
   // C on each half (split at the middle in ln t) of the part of the hold the log law alone describes: from 5
-  // step durations on, and from 5 tau1 on with the fitted exponential taken out when it is resolved; each
-  // when it has 8 points or more, and only for a fit that stands. A hold that follows the law has one C, and
+  // min_time on (analyze_run's step duration), and from 5 tau1 on with the fitted exponential taken out when
+  // it is resolved; each when it has 0.4 of a decade's bins (8 at the default 20) or more, and only for a fit
+  // that stands. A hold that follows the law has one C, and
   // `message` says when they differ (analysis/log_halves.hpp).
   Estimate early_C, late_C;
+  double halves_from = not_available;   // s, where the first half starts
   double halves_split = not_available;  // s, where the first half ends
   // Why the fallback or failure happened; for a fit that stands (ok, log_only), also that its C is an average
   // over halves whose slopes differ. Empty for an ok fit of a hold that follows the law.

@@ -227,7 +227,11 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
       return exit_usage;
     }
     if (!parsed.overwrite && std::filesystem::exists(parsed.out)) {
-      err << "pressrig run: " << parsed.out << " exists (use --overwrite to replace it)\n";
+      if (named_by_default)  // not "use --overwrite": that would replace a run of this second
+        err << "pressrig run: every default name of this second is taken (" << default_stem
+            << "_001.h5 to _999.h5); name the file with --out\n";
+      else
+        err << "pressrig run: " << parsed.out << " exists (use --overwrite to replace it)\n";
       return exit_io_error;
     }
   } catch (const std::filesystem::filesystem_error& error) {

@@ -338,7 +338,7 @@ TEST(RelaxationFit, AFastModeCutShortIsStillOneToWaitFor) {
 // 22 s on), nor noise is a slope that changes. A first version of the check said so for 15-50 s holds in a
 // quarter of the seeds, and on the shipped slow step in two of seven.
 TEST(RelaxationFit, TheLawItselfHasOneSlope) {
-  for (const double hold : {15.0, 30.0, 1000.0})
+  for (const double hold : {50.0, 100.0, 1000.0})  // (shorter, a half from 5 tau1 on has too few points)
     for (unsigned seed = 1; seed <= 20; ++seed) {
       Data held;
       const Data whole = steepening(true_B, 0.2, 0.0, 30.0);
@@ -353,7 +353,20 @@ TEST(RelaxationFit, TheLawItselfHasOneSlope) {
       const RelaxationFit fit = fit_relaxation(held.t, held.ratio, options);
       ASSERT_EQ(fit.status, RelaxationFitStatus::ok) << hold << " s, seed " << seed << ": " << fit.message;
       EXPECT_TRUE(fit.message.empty()) << hold << " s, seed " << seed << ": " << fit.message;
+      EXPECT_TRUE(std::isfinite(fit.halves_split)) << hold << " s, seed " << seed;  // the halves were judged
     }
+  {  // with the exponential taken out, the first half's C is the law's (2.37e-3 with its tail left in)
+    Data held;
+    std::mt19937 random(1);
+    std::normal_distribution<double> gauss(0.0, 1e-5);
+    for (double t = 0.2; t <= 100.0; t *= std::pow(10.0, 1.0 / 20.0)) {
+      held.t.push_back(t);
+      held.ratio.push_back(relaxation_model(t, true_A, true_B, true_C, true_tau1) + gauss(random));
+    }
+    const RelaxationFit fit = fit_relaxation(held.t, held.ratio);
+    ASSERT_EQ(fit.status, RelaxationFitStatus::ok) << fit.message;
+    EXPECT_NEAR(fit.early_C.value, true_C, 1e-4);
+  }
   for (unsigned seed = 1; seed <= 20; ++seed) {  // the slow step: the log law after a ramp of 21.7 s
     std::mt19937 random(seed);
     std::normal_distribution<double> gauss(0.0, 1e-4);
@@ -361,14 +374,18 @@ TEST(RelaxationFit, TheLawItselfHasOneSlope) {
     constexpr double T = 21.7;  // s
     for (double t = 22.4; t <= 1000.0; t *= std::pow(10.0, 1.0 / 20.0)) {
       // Ds after a uniform ramp of duration T of the law 1 - C ln t, normalised at the ramp's end
-      const auto ramped = [](double s) { return ((s + T) * std::log(s + T) - s * std::log(s)) / T; };
+      const auto x_ln_x = [](double x) { return x > 0.0 ? x * std::log(x) : 0.0; };
+      const auto ramped = [&](double s) { return (x_ln_x(s + T) - x_ln_x(s)) / T; };
       slow.t.push_back(t);
       slow.ratio.push_back(1.0 - true_C * (ramped(t) - ramped(0.0)) + gauss(random));
     }
     RelaxationFitOptions options;
     options.min_time = T;
     const RelaxationFit fit = fit_relaxation(slow.t, slow.ratio, options);
+    EXPECT_EQ(fit.status, RelaxationFitStatus::log_only) << "seed " << seed << ": " << fit.message;
     EXPECT_EQ(fit.message.find("slope changes"), std::string::npos) << "seed " << seed << ": " << fit.message;
+    EXPECT_GT(fit.halves_split, 250.0) << "seed " << seed;  // judged from 5 T = 108 s on, not from 22 s
+    EXPECT_NEAR(fit.halves_from, 5 * T, 0.15 * 5 * T) << "seed " << seed;
   }
 }
 

@@ -312,6 +312,28 @@ TEST_F(CliTest, TheDefaultOutputNameIsNeverOneThatExists) {
   EXPECT_EQ(second_names, 1u) << run.out;
 }
 
+// With every default name of the second taken, the run is refused without the advice to use --overwrite,
+// which would replace one of them.
+TEST_F(CliTest, ARunWhoseDefaultNamesAreAllTakenSaysToNameOne) {
+  const auto now = std::chrono::system_clock::now();
+  for (int s = 0; s <= 10; ++s) {
+    const std::time_t t = std::chrono::system_clock::to_time_t(now + std::chrono::seconds(s));
+    char stamp[32];
+    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", std::gmtime(&t));
+    for (int k = 1; k <= 999; ++k) {
+      char name[64];
+      std::snprintf(name, sizeof name, "smoke-%s_%03d.h5", stamp, k);
+      std::ofstream(out(name)) << "an earlier run";
+    }
+  }
+  const auto run =
+      run_process("/bin/sh", {"-c", "cd '" + dir.string() + "' && exec '" + exe + "' run '" + source_dir +
+                                        "/protocols/smoke.json' --speed max --quiet"});
+  EXPECT_EQ(run.exit_code, 5) << run.out << run.err;
+  EXPECT_NE(run.err.find("every default name of this second is taken"), std::string::npos) << run.err;
+  EXPECT_EQ(run.err.find("--overwrite"), std::string::npos) << run.err;
+}
+
 // A reader of stdout that goes away (`| head`) and a launcher that closed stdout: until 2026-12-25 the first
 // killed the run with SIGPIPE (exit 141, the file unfinished, the specimen loaded over a wire), and the
 // second opened the run file on descriptor 1 and wrote the progress text into it.
