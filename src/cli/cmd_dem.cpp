@@ -25,6 +25,7 @@
 #include "dem_scene/dem_state_file.hpp"
 #include "dem_scene/load_scene.hpp"
 #include "record/run_recorder.hpp"
+#include "record/writer_lock.hpp"
 #include "sim/dem/dem_state.hpp"
 
 namespace pressrig::cli {
@@ -233,6 +234,12 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
             << "; name a new STATE.h5\n";
         return exit_usage;
       }
+    // Before the grains are built (a million take seconds): a viewer holding the file is found now.
+    if (const std::string refusal = record::WriterLock::replace_refusal(parsed.out); !refusal.empty()) {
+      err << "pressrig dem: cannot write " << parsed.out << ": DEM run file " << parsed.out
+          << ": cannot create the file: " << refusal << '\n';
+      return exit_io_error;
+    }
     if (parsed.threads) loaded.scene.threads = *parsed.threads;
     if (parsed.steps) loaded.scene.steps = *parsed.steps;
     prepared = dem_scene::prepare_scene(loaded);

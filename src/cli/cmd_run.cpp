@@ -31,6 +31,7 @@
 #include "protocol/load_protocol.hpp"
 #include "protocol/plan_summary.hpp"
 #include "record/run_recorder.hpp"
+#include "record/writer_lock.hpp"
 #include "sim/specimen/specimen_factory.hpp"
 
 namespace pressrig::cli {
@@ -232,6 +233,12 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
             << "_001.h5 to _999.h5); name the file with --out\n";
       else
         err << "pressrig run: " << parsed.out << " exists (use --overwrite to replace it)\n";
+      return exit_io_error;
+    }
+    // Before the press is configured and armed: a viewer holding last run's file was found only when the
+    // file was created, after the frame had been set up for a run that then did not start.
+    if (const std::string refusal = record::WriterLock::replace_refusal(parsed.out); !refusal.empty()) {
+      err << "pressrig run: run file '" << parsed.out << "': cannot create the file: " << refusal << '\n';
       return exit_io_error;
     }
   } catch (const std::filesystem::filesystem_error& error) {

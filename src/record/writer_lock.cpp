@@ -22,6 +22,28 @@ bool is_network_file_system(long type) {
   return magic == nfs || magic == smb || magic == cifs || magic == smb2;
 }
 
+// Whether another open file description holds a writer's lock on `fd`'s file.
+bool writer_lock_held(int fd) {
+  struct flock probe {};
+  probe.l_type = F_RDLCK;  // would a reader's lock conflict with a writer's?
+  probe.l_whence = SEEK_SET;
+  return ::fcntl(fd, F_OFD_GETLK, &probe) == 0 && probe.l_type != F_UNLCK;
+}
+
+// Whether another program holds HDF5's flock() on `fd`'s file (a viewer has it open). Asks for the lock and
+// lets it go at once: it must not be held when HDF5 takes its own on another descriptor.
+bool hdf5_lock_held(int fd) {
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0)
+    return errno == EWOULDBLOCK || errno == EACCES;  // (EACCES: a conflict as CIFS may report it)
+  ::flock(fd, LOCK_UN);
+  return false;
+}
+
+bool on_network_file_system(int fd) {
+  struct statfs where {};
+  return ::fstatfs(fd, &where) == 0 && is_network_file_system(where.f_type);
+}
+
 }  // namespace
 
 WriterLock::WriterLock(WriterLock&& other) noexcept
@@ -51,7 +73,7 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   // On NFS and SMB the kernel emulates flock() with byte-range locks, so this lock would refuse HDF5's own
   // flock() on the file: there the file is written as before, with HDF5's lock only. Elsewhere a file system
   // without such locks is written unlocked, as HDF5 itself would write it.
-  if (struct statfs where{}; ::fstatfs(lock.fd_, &where) != 0 || !is_network_file_system(where.f_type)) {
+  if (!on_network_file_system(lock.fd_)) {
     struct flock whole_file {};
     whole_file.l_type = F_WRLCK;
     whole_file.l_whence = SEEK_SET;  // l_start 0, l_len 0: every byte, however long the file grows
@@ -63,16 +85,22 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   // not. So ask first, and let go at once, since HDF5's own flock() on its descriptor would meet this one.
   // A viewer that opens the file between this and H5Fcreate's flock (microseconds) is not seen; nor is one
   // run with HDF5_USE_FILE_LOCKING=FALSE. On NFS and SMB the kernel's emulated flock() sees other clients'.
-  if (!lock.created_) {
-    if (::flock(lock.fd_, LOCK_EX | LOCK_NB) != 0) {
-      // (EACCES: a conflict as CIFS may report it, as for the fcntl lock above)
-      if (errno == EWOULDBLOCK || errno == EACCES)
-        throw RecorderError(context + ": cannot create the file: " + open_elsewhere_text);
-    } else {
-      ::flock(lock.fd_, LOCK_UN);
-    }
-  }
+  if (!lock.created_ && hdf5_lock_held(lock.fd_))
+    throw RecorderError(context + ": cannot create the file: " + open_elsewhere_text);
   return lock;
+}
+
+std::string WriterLock::replace_refusal(const std::string& path) {
+  // Not blocking, as held_on(); a path that cannot be opened is left for acquire() to name.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return {};
+  std::string refusal;
+  if (!on_network_file_system(fd) && writer_lock_held(fd))
+    refusal = another_writer_text;
+  else if (hdf5_lock_held(fd))
+    refusal = open_elsewhere_text;
+  ::close(fd);
+  return refusal;
 }
 
 bool WriterLock::held_on(const std::string& path) {
@@ -80,10 +108,7 @@ bool WriterLock::held_on(const std::string& path) {
   // interrupt only restarted it.
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) return false;
-  struct flock probe {};
-  probe.l_type = F_RDLCK;  // would a reader's lock conflict with a writer's?
-  probe.l_whence = SEEK_SET;
-  const bool held = ::fcntl(fd, F_OFD_GETLK, &probe) == 0 && probe.l_type != F_UNLCK;
+  const bool held = writer_lock_held(fd);
   ::close(fd);
   return held;
 }

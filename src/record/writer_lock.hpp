@@ -55,6 +55,12 @@ class WriterLock {
       "another program has it open (HDF5 locks a file while it is open; close the viewer, or write to a new "
       "file)";
 
+  // Why acquire() would now refuse to replace the file at `path` (another_writer_text, open_elsewhere_text),
+  // or empty (no file there, or nothing holds it). Asked before a run reaches for its press or builds its
+  // scene, so that the operator hears of a viewer before the frame is configured and armed. It changes
+  // nothing, and acquire() asks again: either may start or end in between.
+  static std::string replace_refusal(const std::string& path);
+
   // Whether a writer (this lock, in another process or open) holds `path` now: a file that says `running`
   // is then still being recorded, not interrupted. False when unknown (no such locks, unreadable).
   static bool held_on(const std::string& path);

@@ -1,6 +1,9 @@
 // End-to-end: the pressrig executable as an operator runs it, including interrupts and kill -9.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -559,6 +562,42 @@ TEST_F(CliTest, OverwritingAFileAnotherRunIsWritingIsRefusedAndLeavesItsSamples)
   EXPECT_EQ(test::run_to_end(exe, {"run", source_dir + "/protocols/smoke.json", "--out", file, "--overwrite"})
                 .exit_code,
             0);
+}
+
+// A viewer (h5py, HDFView) holds HDF5's lock on last run's file. `run --overwrite` must refuse before it
+// reaches for the press: until 2026-12-25 the frame was configured and armed for a run that then did not
+// start. The press here is a port nobody listens on, so reaching for it would end the run with exit 4 first.
+// `dem` refuses before it builds its grains.
+TEST_F(CliTest, AFileAViewerHasOpenIsRefusedBeforeThePressOrTheGrainsAreReached) {
+  const std::string file = out("viewed.h5");
+  const std::string smoke = source_dir + "/protocols/smoke.json";
+  ASSERT_EQ(run_process(exe, {"run", smoke, "--speed", "max", "--out", file}).exit_code, 0);
+  const std::string before = test::read_text(file);
+  const int viewer = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  ASSERT_GE(viewer, 0);
+  ASSERT_EQ(::flock(viewer, LOCK_SH | LOCK_NB), 0);
+  const auto run =
+      run_process(exe, {"run", smoke, "--press", "tcp://127.0.0.1:9", "--out", file, "--overwrite"});
+  EXPECT_EQ(run.exit_code, 5) << run.out << run.err;
+  EXPECT_NE(run.err.find("run file '" + file + "': cannot create the file: another program has it open"),
+            std::string::npos)
+      << run.err;
+  EXPECT_EQ(run.out.find("recording to"), std::string::npos) << run.out;
+  // A scene whose two grains overlap by their whole radius, which building them would refuse with exit 2.
+  std::string scene = test::read_text(source_dir + "/sim/dem/scenes/impact_glass_spheres.json");
+  for (const std::string x : {"\"-10.01 mm\"", "\"10.01 mm\""}) {
+    const auto at = scene.find(x);
+    ASSERT_NE(at, std::string::npos) << x;
+    scene.replace(at, x.size(), x[1] == '-' ? "\"-5 mm\"" : "\"5 mm\"");
+  }
+  std::ofstream(out("overlapping.json")) << scene;
+  const auto dem = run_process(exe, {"dem", out("overlapping.json"), "--out", file});
+  EXPECT_EQ(dem.exit_code, 5) << dem.out << dem.err;
+  EXPECT_NE(dem.err.find("cannot create the file: another program has it open"), std::string::npos)
+      << dem.err;
+  EXPECT_EQ(test::read_text(file), before);
+  ::close(viewer);
+  EXPECT_EQ(run_process(exe, {"run", smoke, "--speed", "max", "--out", file, "--overwrite"}).exit_code, 0);
 }
 
 // A closed terminal (SIGHUP) and a service manager's stop (SIGTERM) end the run as Ctrl-C does: unloaded, the
