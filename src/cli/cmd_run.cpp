@@ -356,6 +356,15 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
   }
   if (progress) progress->finish();
 
+  // A disk slower than the run holds its end while the queue drains: say so, rather than sit silent after
+  // the Ctrl-C (34 s at 200 ms a write, measured).
+  if (!parsed.quiet)
+    recorder->on_slow_finish(
+        [&err, &path = parsed.out](std::uint64_t samples_left) {
+          err << "pressrig run: the disk is behind the run: " << samples_left
+              << " samples are still on their way to " << path << '\n';
+        },
+        std::chrono::seconds(1));
   std::string finish_error;
   const bool finished = recorder->finish(outcome.status, outcome.message, finish_error);
   out << "pressrig run: " << record::to_string(outcome.status) << ": " << outcome.message << '\n'

@@ -2,6 +2,7 @@
 // HDF5 file between create() and finish().
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <ctime>
 #include <mutex>
 #include <thread>
@@ -32,7 +33,12 @@ class Hdf5RunRecorder final : public RunRecorder {
  public:
   explicit Hdf5RunRecorder(std::unique_ptr<RunFileWriter> file)
       : file_(std::move(file)), handoff_(queue_blocks, layout::sample_chunk_rows), block_(handoff_.acquire()) {
-    writer_ = std::thread([this] { write_loop(); });
+    writer_ = std::thread([this] {
+      write_loop();
+      const std::lock_guard lock(done_mutex_);
+      writer_done_ = true;
+      done_.notify_one();
+    });
   }
 
   ~Hdf5RunRecorder() override {
@@ -44,6 +50,7 @@ class Hdf5RunRecorder final : public RunRecorder {
 
   void append(const RecordedSample& sample) override {
     if (finished_) return;
+    ++appended_;
     block_->push(sample);
     if (block_->full()) hand_off_block();
   }
@@ -61,6 +68,14 @@ class Hdf5RunRecorder final : public RunRecorder {
     finished_ = true;
     handoff_.push(std::move(block_));  // possibly empty: the writer just recycles it
     handoff_.close();
+    if (slow_finish_notice_) {
+      std::unique_lock lock(done_mutex_);
+      if (!done_.wait_for(lock, slow_finish_after_, [this] { return writer_done_; })) {
+        lock.unlock();
+        const std::uint64_t flushed = flushed_.load(std::memory_order_relaxed);
+        slow_finish_notice_(appended_ > flushed ? appended_ - flushed : 0);
+      }
+    }
     writer_.join();
 
     std::string end_status = to_string(status);
@@ -79,6 +94,11 @@ class Hdf5RunRecorder final : public RunRecorder {
     const bool closed = file_->finish(end_status, end_message, utc_now(), !write_error_.empty(), close_error);
     if (!close_error.empty()) error += (error.empty() ? "" : "; ") + close_error;
     return closed && write_error_.empty();
+  }
+
+  void on_slow_finish(std::function<void(std::uint64_t)> notice, std::chrono::milliseconds after) override {
+    slow_finish_notice_ = std::move(notice);
+    slow_finish_after_ = after;
   }
 
   std::string write_failure() const override {
@@ -120,6 +140,7 @@ class Hdf5RunRecorder final : public RunRecorder {
         if (!work.closed && filling != nullptr && filling->serial() == next_serial_)
           write_rows(*filling, filling->published());
         if (write_error_.empty()) file_->flush(write_error_);
+        flushed_.store(file_->durable_rows(), std::memory_order_relaxed);
         next_flush = now + flush_interval;
       }
       publish_failure();
@@ -149,6 +170,7 @@ class Hdf5RunRecorder final : public RunRecorder {
   SampleHandoff handoff_;
   std::unique_ptr<SampleBlock> block_;  // the producer's block being filled
   std::atomic<std::uint64_t> written_{0};
+  std::atomic<std::uint64_t> flushed_{0};  // the file's rows at the writer's last flush
   std::string write_error_;  // writer thread's until it is joined
   std::atomic<bool> write_failed_{false};
   mutable std::mutex failure_mutex_;
@@ -156,6 +178,12 @@ class Hdf5RunRecorder final : public RunRecorder {
   std::uint64_t next_serial_ = 0;  // writer thread: serial of the block whose rows come next
   std::size_t rows_taken_ = 0;     // writer thread: rows of that block already in the file
   bool finished_ = false;
+  std::uint64_t appended_ = 0;  // producer: samples given to append()
+  std::function<void(std::uint64_t)> slow_finish_notice_;
+  std::chrono::milliseconds slow_finish_after_{0};
+  std::mutex done_mutex_;
+  std::condition_variable done_;
+  bool writer_done_ = false;  // under done_mutex_: the writer thread has left its loop
   std::thread writer_;
 };
 

@@ -11,7 +11,9 @@
 // RecorderError naming the file and what failed.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -103,6 +105,14 @@ class RunRecorder {
   virtual void add_event(const RunEvent& event) = 0;
   // Returns false (and says why in `error`) if the file could not be completed; samples written so far stay.
   virtual bool finish(EndStatus status, const std::string& message, std::string& error) = 0;
+
+  // Called once from inside finish(), on the run's thread, when the samples still queued then have not all
+  // reached the file within `after`: a disk slower than the run may hold the end of a run for many seconds
+  // (34 s at 200 ms a write, measured), which the operator should hear of. Its argument is how many samples
+  // the file did not yet hold for sure then (those after its last flush). Set before finish(); none by
+  // default.
+  virtual void on_slow_finish(std::function<void(std::uint64_t samples_left)> notice,
+                              std::chrono::milliseconds after) = 0;
 
   // Empty while the file is being written; once a write has failed (a full disk), what failed. Safe from any
   // thread: the run's thread asks, so that it can end the run instead of running on unrecorded.

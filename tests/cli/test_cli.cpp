@@ -600,6 +600,30 @@ TEST_F(CliTest, AFileAViewerHasOpenIsRefusedBeforeThePressOrTheGrainsAreReached)
   EXPECT_EQ(run_process(exe, {"run", smoke, "--speed", "max", "--out", file, "--overwrite"}).exit_code, 0);
 }
 
+// A disk slower than the run (here every pwrite delayed 40 ms by strace's fault injection) holds the run's
+// end while the queue drains, 34 s at 200 ms a write in the soak probe: the operator is told, where until
+// 2026-12-25 the program sat silent after the run (or the Ctrl-C) ended. A run the disk keeps up with says
+// nothing of it.
+TEST_F(CliTest, ARunThatOutpacesItsDiskSaysItIsStillWriting) {
+  const std::string strace = "/usr/bin/strace";
+  ASSERT_TRUE(fs::exists(strace)) << strace << " is missing: .ci/install-deps installs it";
+  const std::string hold = test_protocols + "long-hold.json";
+  const std::string file = out("slow-disk.h5");
+  const auto slow = run_process(strace, {"-f", "-qq", "--seccomp-bpf", "-e", "trace=pwrite64", "-e",
+                                         "inject=pwrite64:delay_enter=40000", "-o", "/dev/null", exe, "run",
+                                         hold, "--speed", "max", "--out", file});
+  EXPECT_EQ(slow.exit_code, 0) << slow.out << slow.err;
+  EXPECT_NE(slow.err.find("pressrig run: the disk is behind the run: "), std::string::npos) << slow.err;
+  EXPECT_NE(slow.err.find(" samples are still on their way to " + file), std::string::npos) << slow.err;
+  const auto recorded = record::RunFile::open(file);
+  EXPECT_EQ(recorded.attribute("end_status"), "completed");
+  EXPECT_NE(slow.out.find(std::to_string(recorded.samples().size()) + " samples recorded"), std::string::npos)
+      << slow.out;
+  const auto fast = run_process(exe, {"run", hold, "--speed", "max", "--out", out("fast-disk.h5")});
+  EXPECT_EQ(fast.exit_code, 0) << fast.err;
+  EXPECT_EQ(fast.err.find("the disk is behind"), std::string::npos) << fast.err;
+}
+
 // A closed terminal (SIGHUP) and a service manager's stop (SIGTERM) end the run as Ctrl-C does: unloaded, the
 // file finished. SIGHUP was the default kill: exit 129, the frame left loaded, the file still "running".
 TEST_F(CliTest, HangupAndTerminateEndSafelyAsAnInterruptDoes) {
