@@ -198,7 +198,7 @@ FrameStatus SimulatedFrame::stop() {
 }
 
 FrameStatus SimulatedFrame::estop() {
-  if (state_ == FrameState::inactive) return FrameStatus::rejected("frame is not active");
+  if (state_ == FrameState::inactive) return FrameStatus::ok();  // the drive is off: nothing to cut
   if (state_ != FrameState::estopped) enter_estop(pending_events_, "e-stop commanded");
   return FrameStatus::ok();
 }

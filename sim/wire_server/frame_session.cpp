@@ -283,6 +283,9 @@ Reply FrameSession::execute(const Command& command, double host_now) {
 }
 
 Reply FrameSession::frame_command(Verb verb, const Command& command) {
+  // An inactive frame's drive is off already, so an e-stop has nothing to cut: it is answered OK, as one is
+  // at any other time (until 2026-12-25 it was refused, ERR 30 "ESTOP before ACTIVATE").
+  if (!active_ && verb == Verb::estop) return ok(command);
   if (!active_) return error(command, ErrorCode::wrong_state, to_string(verb) + " before ACTIVATE");
   if (frame_->state() == FrameState::estopped && verb != Verb::reset && verb != Verb::estop)
     return error(command, ErrorCode::estopped, "the frame is e-stopped: RESET first");

@@ -981,6 +981,21 @@ void expect_hello_first(const Reply& reply, std::uint32_t id, const std::string&
   EXPECT_NE(reply.message.find("HELLO first: " + verb + " before HELLO"), std::string::npos) << reply.message;
 }
 
+// docs/wire-protocol.md: an e-stop is obeyed from anyone at any time. Until 2026-12-25 one sent to an
+// inactive frame, before HELLO or after it, was refused (ERR 30 "ESTOP before ACTIVATE").
+TEST(FrameSession, AnEstopIsAnsweredOkBeforeTheHandshakeAndWhileInactive) {
+  HandDriven frame(0.0);
+  for (const char* body : {"1 ESTOP", "2 HELLO version=1", "3 ESTOP", "4 ACTIVATE", "5 ESTOP",
+                           "6 QUEUE kind=hold mode=position dur=1 tag=0", "7 RESET"})
+    frame.say(body);
+  const auto replies = replies_heard(frame);
+  ASSERT_EQ(replies.size(), 7u);
+  for (std::size_t i : {0, 1, 2, 3, 4, 6})
+    EXPECT_TRUE(replies[i].ok()) << replies[i].id << ": " << replies[i].message;
+  // The active frame's e-stop is one as before: commands wait for RESET.
+  EXPECT_EQ(replies[5].error, ErrorCode::estopped) << replies[5].message;
+}
+
 TEST(FrameSession, EveryCommandButHelloIsRefusedBeforeTheHandshakeAndChangesNothing) {
   // Until 2026-12-25 a frame executed whatever came before a HELLO: a host that skipped the handshake could
   // activate it and run a segment.
