@@ -41,20 +41,25 @@ unsigned usable_processors() {
 }
 
 constexpr const char* dem_usage =
-    "usage: pressrig dem SCENE.json --out FILE.h5 [--state-out STATE.h5] [--threads N] [--steps N]\n"
+    "usage: pressrig dem SCENE.json --out FILE.h5 [--overwrite] [--state-out STATE.h5] [--threads N]\n"
+    "                    [--steps N]\n"
     "\n"
     "Runs a DEM scene (format in docs/dem.md, examples in sim/dem/scenes/) and writes its thermo table,\n"
     "trajectories of the tracked grains and contact snapshots to FILE.h5 (layout: docs/dem.md, \"Output "
     "file\").\n"
     "\n"
     "options:\n"
-    "  --out FILE.h5   the run file to write (required; replaced if it exists, unless it is an input)\n"
+    "  --out FILE.h5   the run file to write (required); one that exists is refused (exit 5) unless\n"
+    "                  --overwrite is given\n"
+    "  --overwrite     replace FILE.h5 if it exists (never one of the run's inputs: the scene, its particle\n"
+    "                  or state file)\n"
     "  --state-out STATE.h5\n"
     "                  also save the system as the run ends (grains, walls, every contact's history), for a\n"
     "                  scene to continue from: \"particles\": {\"source\": \"state\", \"path\": "
     "\"STATE.h5\"};\n"
-    "                  written when the run completed or was interrupted, not when it blew up or failed\n"
-    "                  (a file already at STATE.h5 is then left as it was, and said to be an earlier run's)\n"
+    "                  written when the run completed or was interrupted, not when it blew up or failed;\n"
+    "                  a file already at STATE.h5 is then replaced, with or without --overwrite (a run\n"
+    "                  that saves no state leaves it as it was, and says it is an earlier run's)\n"
     "  --threads N     OpenMP threads, overriding the scene's `threads`\n"
     "  --steps N       number of steps, overriding the scene's `steps` (0: the grains as built, recorded)\n"
     "  --help          this text\n"
@@ -70,6 +75,7 @@ struct DemArgs {
   std::string scene;
   std::string out;
   std::string state_out;
+  bool overwrite = false;
   std::optional<int> threads;
   std::optional<std::uint64_t> steps;
   bool help = false;
@@ -104,6 +110,8 @@ DemArgs parse_dem_args(const Args& args) {
       parsed.help = true;
     } else if (arg == "--out") {
       parsed.out = value_of(i);
+    } else if (arg == "--overwrite") {
+      parsed.overwrite = true;
     } else if (arg == "--state-out") {
       parsed.state_out = value_of(i);
     } else if (arg == "--threads") {
@@ -234,6 +242,14 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
             << "; name a new STATE.h5\n";
         return exit_usage;
       }
+    // Before the grains are built (a million take seconds), as `run` refuses before its press: a repeated
+    // command line had replaced a finished run's file silently (a 20k-step run was lost so). A path the
+    // system cannot look at was refused above; one that has become so since is left to the creation, which
+    // refuses an existing file too.
+    if (std::error_code unknown; !parsed.overwrite && std::filesystem::exists(parsed.out, unknown)) {
+      err << "pressrig dem: " << parsed.out << " exists (use --overwrite to replace it)\n";
+      return exit_io_error;
+    }
     // Before the grains are built (a million take seconds): a viewer holding the file is found now.
     if (const std::string refusal = record::WriterLock::replace_refusal(parsed.out); !refusal.empty()) {
       err << "pressrig dem: cannot write " << parsed.out << ": DEM run file " << parsed.out
@@ -296,7 +312,13 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
   }
   std::optional<dem_scene::DemRunFile> file;
   try {
-    file.emplace(parsed.out, info);
+    // Created only if none is there: another process may have made one since the check above, while the
+    // grains were built.
+    file.emplace(parsed.out, info,
+                 parsed.overwrite ? record::ExistingFile::replace : record::ExistingFile::refuse);
+  } catch (const record::FileExistsError&) {
+    err << "pressrig dem: " << parsed.out << " exists (use --overwrite to replace it)\n";
+    return exit_io_error;
   } catch (const record::RecorderError& unwritable) {
     err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what() << '\n';
     return exit_io_error;

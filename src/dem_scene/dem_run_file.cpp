@@ -97,10 +97,11 @@ std::string utc_now_iso8601() {
   return buffer;
 }
 
-DemRunFile::DemRunFile(std::string path, const DemRunInfo& info) : path_(std::move(path)) {
+DemRunFile::DemRunFile(std::string path, const DemRunInfo& info, record::ExistingFile existing)
+    : path_(std::move(path)) {
   h5::silence_error_printing();
   const std::string context = "DEM run file " + path_;
-  file_ = h5::create_file(path_, context, lock_);
+  file_ = h5::create_file(path_, context, lock_, existing);
   // A half-written layout (a full disk shows first in H5Fstart_swmr_write) is no file a reader opens.
   try {
     write_layout(info, context);

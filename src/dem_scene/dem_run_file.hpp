@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "record/h5_handle.hpp"
+#include "record/run_recorder.hpp"
 #include "sim/dem/scene.hpp"
 
 namespace pressrig::dem_scene {
@@ -59,7 +60,10 @@ inline constexpr const char* end_aborted =
 
 class DemRunFile {
  public:
-  DemRunFile(std::string path, const DemRunInfo& info);
+  // `existing`: what to do with a file already at `path` (record::ExistingFile); refusing it throws
+  // record::FileExistsError and leaves it as it was.
+  DemRunFile(std::string path, const DemRunInfo& info,
+             record::ExistingFile existing = record::ExistingFile::replace);
   DemRunFile(const DemRunFile&) = delete;
   DemRunFile& operator=(const DemRunFile&) = delete;
 

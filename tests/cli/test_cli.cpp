@@ -525,7 +525,7 @@ TEST_F(CliTest, DemInterruptedAsItStartsLeavesTheOldFileOrAReadableOne) {
   const std::string run_out = out("dem.out"), run_err = out("dem.err");
   for (int i = 0; i < 24; ++i) {
     std::ofstream(file, std::ios::binary | std::ios::trunc) << earlier;
-    const pid_t run = test::spawn(exe, {"dem", scene, "--out", file}, run_out, run_err);
+    const pid_t run = test::spawn(exe, {"dem", scene, "--out", file, "--overwrite"}, run_out, run_err);
     std::this_thread::sleep_for(std::chrono::milliseconds(3 * i));
     ::kill(run, SIGTERM);
     const int code = test::wait_bounded(run, std::chrono::milliseconds(60000));
@@ -591,7 +591,7 @@ TEST_F(CliTest, AFileAViewerHasOpenIsRefusedBeforeThePressOrTheGrainsAreReached)
     scene.replace(at, x.size(), x[1] == '-' ? "\"-5 mm\"" : "\"5 mm\"");
   }
   std::ofstream(out("overlapping.json")) << scene;
-  const auto dem = run_process(exe, {"dem", out("overlapping.json"), "--out", file});
+  const auto dem = run_process(exe, {"dem", out("overlapping.json"), "--out", file, "--overwrite"});
   EXPECT_EQ(dem.exit_code, 5) << dem.out << dem.err;
   EXPECT_NE(dem.err.find("cannot create the file: another program has it open"), std::string::npos)
       << dem.err;
@@ -710,6 +710,49 @@ TEST_F(CliTest, DemOntoAFullDiskExitsFiveWithoutCrashing) {
   EXPECT_EQ(WEXITSTATUS(status), 5) << err;
   EXPECT_NE(err.find("pressrig dem: cannot write " + file), std::string::npos) << err;
   EXPECT_LT(err.size(), 4000u) << "the reason, not HDF5's whole error stack";
+}
+
+// A re-run onto a finished run's file had replaced it silently: a scientist lost a 20 000-step run to a
+// repeated command line. Refused as `run` refuses it, before the grains are built: the scene here has two
+// grains overlapping by their whole radius, which building them refuses with exit 2.
+TEST_F(CliTest, DemOntoAnExistingFileIsRefusedBeforeTheGrainsAreBuilt) {
+  const std::string file = out("finished.h5");
+  const std::string impact = source_dir + "/sim/dem/scenes/impact_glass_spheres.json";
+  ASSERT_EQ(run_process(exe, {"dem", impact, "--out", file, "--steps", "10"}).exit_code, 0);
+  const std::string before = test::read_text(file);
+  std::string scene = test::read_text(impact);
+  for (const std::string x : {"\"-10.01 mm\"", "\"10.01 mm\""}) {
+    const auto at = scene.find(x);
+    ASSERT_NE(at, std::string::npos) << x;
+    scene.replace(at, x.size(), x[1] == '-' ? "\"-5 mm\"" : "\"5 mm\"");
+  }
+  std::ofstream(out("overlapping.json")) << scene;
+  const std::string refusal = "pressrig dem: " + file + " exists (use --overwrite to replace it)\n";
+  for (const std::string& again : {out("overlapping.json"), impact}) {
+    const auto refused = run_process(exe, {"dem", again, "--out", file, "--steps", "10"});
+    EXPECT_EQ(refused.exit_code, 5) << again << ": " << refused.out << refused.err;
+    EXPECT_EQ(refused.err, refusal) << again;
+    EXPECT_EQ(refused.out, "") << again;
+    EXPECT_EQ(test::read_text(file), before) << again;
+  }
+  // what building these grains gives, the file still untouched (they are checked before it is created)
+  const auto built = run_process(exe, {"dem", out("overlapping.json"), "--out", file, "--overwrite"});
+  EXPECT_EQ(built.exit_code, 2) << built.out << built.err;
+  EXPECT_EQ(test::read_text(file), before);
+}
+
+TEST_F(CliTest, DemOverwriteReplacesAnExistingFile) {
+  const std::string file = out("replaced.h5");
+  const std::string impact = source_dir + "/sim/dem/scenes/impact_glass_spheres.json";
+  ASSERT_EQ(run_process(exe, {"dem", impact, "--out", file, "--steps", "10"}).exit_code, 0);
+  const auto replaced = run_process(exe, {"dem", impact, "--out", file, "--steps", "20", "--overwrite"});
+  EXPECT_EQ(replaced.exit_code, 0) << replaced.out << replaced.err;
+  EXPECT_NE(replaced.out.find("wrote " + file), std::string::npos) << replaced.out;
+  const auto inspected = run_process(exe, {"inspect", file, "--json"});
+  ASSERT_EQ(inspected.exit_code, 0) << inspected.err;
+  const auto report = nlohmann::json::parse(inspected.out);
+  EXPECT_EQ(report.at("steps_done"), 20);
+  EXPECT_EQ(report.at("end_status"), "completed");
 }
 
 // Under a shell's file-size limit (ulimit -f: SIGXFSZ at its default, which ends a process that writes past

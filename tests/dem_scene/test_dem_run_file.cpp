@@ -198,5 +198,21 @@ TEST(DemRunFileWriters, ASecondWriterOfTheSameFileIsRefusedAndTheFirstFinishesIn
   EXPECT_TRUE(RunFileReader(path).uint64s("/thermo/step").empty());
 }
 
+// `pressrig dem` without --overwrite checks for the file before it builds the grains, but another process
+// may create one meanwhile: the creation itself refuses it then, and leaves its bytes.
+TEST(DemRunFileWriters, RefusingAnExistingFileThrowsFileExistsAndLeavesIt) {
+  ScratchDir dir;
+  const std::string path = dir.write("earlier.h5", "an earlier run's file");
+  const DemRunInfo info{"new", "new.json", "{}", "", "test", "2026-12-25T00:00:00Z", 1, 1e-8, 1e-7, 10,
+                        1,     "",         "",   "", 0};
+  EXPECT_THROW(DemRunFile(path, info, record::ExistingFile::refuse), record::FileExistsError);
+  std::ostringstream kept;
+  kept << std::ifstream(path).rdbuf();
+  EXPECT_EQ(kept.str(), "an earlier run's file");
+  const std::string fresh = dir.file("fresh.h5");
+  EXPECT_NO_THROW(DemRunFile(fresh, info, record::ExistingFile::refuse));
+  EXPECT_TRUE(RunFileReader(fresh).valid());
+}
+
 }  // namespace
 }  // namespace pressrig::dem_scene

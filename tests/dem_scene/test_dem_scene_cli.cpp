@@ -795,7 +795,7 @@ TEST(DemCli, ADragOrAStrainRateTooFastForTheTimeStepExitsTwoBeforeAnyOutput) {
   ScratchDir dir;
   const std::string out = dir.write("old.h5", "an earlier run's file");
   auto expect_refused = [&](const nlohmann::json& scene, const std::string& where) {
-    const auto result = run_dem({dir.write("scene.json", scene.dump(2)), "--out", out});
+    const auto result = run_dem({dir.write("scene.json", scene.dump(2)), "--out", out, "--overwrite"});
     EXPECT_EQ(result.code, cli::exit_invalid_input) << result.err;
     EXPECT_NE(result.err.find(where), std::string::npos) << result.err;
     std::ostringstream kept;
@@ -803,7 +803,8 @@ TEST(DemCli, ADragOrAStrainRateTooFastForTheTimeStepExitsTwoBeforeAnyOutput) {
     EXPECT_TRUE(kept.str() == "an earlier run's file") << out << " was replaced";
   };
   auto runs = [&](const nlohmann::json& scene) {
-    const auto result = run_dem({dir.write("fine.json", scene.dump(2)), "--out", dir.file("fine.h5")});
+    const auto result =
+        run_dem({dir.write("fine.json", scene.dump(2)), "--out", dir.file("fine.h5"), "--overwrite"});
     EXPECT_EQ(result.code, cli::exit_ok) << result.err;
   };
 

@@ -222,7 +222,8 @@ TEST(DemContinue, ADamagedStateLeavesAnExistingRunFileAlone) {
   write_dem_state_file(damaged, saved.state, saved.info);
   std::ifstream before_in(precious, std::ios::binary);
   const std::string before((std::istreambuf_iterator<char>(before_in)), {});
-  const auto result = run_dem({dir.write("c.json", continued_scene(damaged, 10)), "--out", precious});
+  const auto result =
+      run_dem({dir.write("c.json", continued_scene(damaged, 10)), "--out", precious, "--overwrite"});
   EXPECT_EQ(result.code, cli::exit_invalid_input) << result.err;
   EXPECT_NE(
       result.err.find("/particles: DEM state file " + damaged + ": DemSystem: state has two grains with id"),
