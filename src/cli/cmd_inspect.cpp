@@ -16,6 +16,7 @@
 #include "dem_scene/dem_state_file.hpp"
 #include "protocol/json_text.hpp"
 #include "record/h5_read.hpp"
+#include "record/open_for_write_flag.hpp"
 #include "record/run_file.hpp"
 #include "record/run_summary.hpp"
 #include "record/writer_lock.hpp"
@@ -366,7 +367,7 @@ int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
     if (being_recorded)
       err << "pressrig inspect: '" << options.path << "' is still being recorded\n";
     else if (summary.interrupted)
-      err << "pressrig inspect: '" << options.path << "' is an interrupted run\n";
+      err << interrupted_run_note(options.path, record::marked_open_for_write(options.path).value_or(false));
     // Summarised, but not whole: a script that checks the exit code must not take it for an intact run.
     if (const std::string held = damage_held(run, summary); !held.empty()) {
       err << "pressrig inspect: '" << options.path << "' is DAMAGED: " << held

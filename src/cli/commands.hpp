@@ -18,5 +18,6 @@ int inspect_command(const Args& args, std::ostream& out, std::ostream& err);
 int analyze_command(const Args& args, std::ostream& out, std::ostream& err);
 int sim_command(const Args& args, std::ostream& out, std::ostream& err);
 int dem_command(const Args& args, std::ostream& out, std::ostream& err);
+int recover_command(const Args& args, std::ostream& out, std::ostream& err);
 
 }  // namespace pressrig::cli

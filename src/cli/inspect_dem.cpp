@@ -8,6 +8,7 @@
 #include "cli/exit_codes.hpp"
 #include "cli/report_text.hpp"
 #include "dem_scene/dem_run_reader.hpp"
+#include "record/open_for_write_flag.hpp"
 #include "record/run_recorder.hpp"
 #include "record/writer_lock.hpp"
 
@@ -138,9 +139,10 @@ int inspect_dem_run(const std::string& path, bool json, std::ostream& out, std::
     } else {
       print_text(run, being_recorded, out);
     }
-    if (run.interrupted())
-      err << "pressrig inspect: '" << path << "' is "
-          << (being_recorded ? "still being recorded" : "an interrupted run") << "\n";
+    if (being_recorded)
+      err << "pressrig inspect: '" << path << "' is still being recorded\n";
+    else if (run.interrupted())
+      err << interrupted_run_note(path, record::marked_open_for_write(path).value_or(false));
   });
 }
 

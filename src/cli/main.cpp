@@ -23,9 +23,11 @@ void print_usage(std::ostream& out) {
          "  validate PROTOCOL  check a protocol file and show its stage plan (dry run)\n"
          "  inspect FILE.h5    summarise a recorded run\n"
          "  analyze FILE.h5    fit relaxations and compaction in a recorded run\n"
-         "  sim --listen URI   serve the simulated press over TCP (or a pty: --pty PATH) for hardware-in-the-loop\n"
+         "  sim --listen URI   serve the simulated press over TCP (or a pty: --pty PATH) for "
+         "hardware-in-the-loop\n"
          "                     tests\n"
          "  dem SCENE.json     run a DEM scene (grains, walls, box control) into an HDF5 file\n"
+         "  recover FILE.h5    let every HDF5 reader open the file of a run that was killed or crashed\n"
          "\n"
          "Each command takes --help. pressrig --version prints the version.\n";
 }
@@ -65,6 +67,7 @@ int main(int argc, char** argv) {
     if (command == "analyze") return analyze_command(args, std::cout, std::cerr);
     if (command == "sim") return sim_command(args, std::cout, std::cerr);
     if (command == "dem") return dem_command(args, std::cout, std::cerr);
+    if (command == "recover") return recover_command(args, std::cout, std::cerr);
     if (command == "--help" || command == "-h" || command == "help") {
       print_usage(std::cout);
       return exit_ok;

@@ -30,6 +30,18 @@ inline std::string running_file_status(bool being_recorded, const std::string& h
          held + " below are what reached the disk";
 }
 
+// What stderr says of an interrupted run's file, `marked` when its superblock still says a writer has it open
+// (record::marked_open_for_write), which HDF5 readers other than pressrig's refuse.
+inline std::string interrupted_run_note(const std::string& path, bool marked) {
+  std::string note = "pressrig inspect: '" + path + "' is an interrupted run";
+  if (marked)
+    note +=
+        "; HDF5 readers that open files without SWMR (HDFView, MATLAB's h5read, h5py's default) refuse it "
+        "until `pressrig recover " +
+        path + "` clears the flag its writer left";
+  return note + "\n";
+}
+
 // 0 when `text` is empty or not a number.
 template <typename Integer>
 Integer integer_from_text(const std::string& text) {

@@ -14,6 +14,7 @@ add_library(pressrig_record STATIC
   run_file.cpp
   run_summary.cpp
   superblock.cpp
+  open_for_write_flag.cpp
 )
 target_include_directories(pressrig_record SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(pressrig_record PUBLIC ${HDF5_C_DEFINITIONS})

@@ -26,6 +26,11 @@ unsigned superblock_size_of_lengths(const std::string& path) {
   return read_superblock_header(path, header) ? header[10] : 0;
 }
 
+int superblock_status_flags(const std::string& path) {
+  unsigned char header[12] = {};
+  return read_superblock_header(path, header) ? header[11] : -1;
+}
+
 std::uint64_t superblock_end_of_file(const std::string& path) {
   unsigned char header[36] = {};
   if (!read_superblock_header(path, header) || header[9] != 8) return 0;

@@ -15,4 +15,8 @@ std::uint64_t superblock_end_of_file(const std::string& path);
 // 0 when the file is unreadable or not a version 2/3 superblock.
 unsigned superblock_size_of_lengths(const std::string& path);
 
+// The superblock's file consistency flags (bit 0: open for writing, bit 2: open for SWMR writing); -1 when
+// the file is unreadable or not a version 2/3 superblock.
+int superblock_status_flags(const std::string& path);
+
 }  // namespace pressrig::record
