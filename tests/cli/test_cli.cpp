@@ -9,6 +9,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -609,9 +610,15 @@ TEST_F(CliTest, ARunThatOutpacesItsDiskSaysItIsStillWriting) {
   ASSERT_TRUE(fs::exists(strace)) << strace << " is missing: .ci/install-deps installs it";
   const std::string hold = test_protocols + "long-hold.json";
   const std::string file = out("slow-disk.h5");
+  // LeakSanitizer cannot run under ptrace, and fails the sanitizer build's traced run at its exit: the
+  // other runs of `run` have their leaks checked.
+  const char* const sanitizer_options = std::getenv("ASAN_OPTIONS");
+  const std::string without_leak_check =
+      "ASAN_OPTIONS=" + std::string(sanitizer_options ? sanitizer_options : "") +
+      (sanitizer_options && *sanitizer_options ? ":" : "") + "detect_leaks=0";
   const auto slow = run_process(strace, {"-f", "-qq", "--seccomp-bpf", "-e", "trace=pwrite64", "-e",
-                                         "inject=pwrite64:delay_enter=40000", "-o", "/dev/null", exe, "run",
-                                         hold, "--speed", "max", "--out", file});
+                                         "inject=pwrite64:delay_enter=40000", "-E", without_leak_check, "-o",
+                                         "/dev/null", exe, "run", hold, "--speed", "max", "--out", file});
   EXPECT_EQ(slow.exit_code, 0) << slow.out << slow.err;
   EXPECT_NE(slow.err.find("pressrig run: the disk is behind the run: "), std::string::npos) << slow.err;
   EXPECT_NE(slow.err.find(" samples are still on their way to " + file), std::string::npos) << slow.err;
