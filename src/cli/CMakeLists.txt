@@ -16,7 +16,7 @@ add_library(pressrig_cmd_dem STATIC cmd_dem.cpp)
 target_link_libraries(pressrig_cmd_dem PUBLIC pressrig_cli_common pressrig_dem_scene)
 
 add_library(pressrig_cmd_recover STATIC cmd_recover.cpp)
-target_link_libraries(pressrig_cmd_recover PUBLIC pressrig_cli_common pressrig_record)
+target_link_libraries(pressrig_cmd_recover PUBLIC pressrig_cli_common pressrig_record pressrig_dem_scene)
 
 add_executable(pressrig main.cpp)
 target_link_libraries(pressrig PRIVATE pressrig_cmd_run pressrig_cmd_validate pressrig_cmd_inspect pressrig_cmd_analyze pressrig_cmd_sim

@@ -252,8 +252,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     }
     // Before the grains are built (a million take seconds): a viewer holding the file is found now.
     if (const std::string refusal = record::WriterLock::replace_refusal(parsed.out); !refusal.empty()) {
-      err << "pressrig dem: cannot write " << parsed.out << ": DEM run file " << parsed.out
-          << ": cannot create the file: " << refusal << '\n';
+      err << "pressrig dem: cannot write " << parsed.out << ": " << refusal << '\n';
       return exit_io_error;
     }
     if (parsed.threads) loaded.scene.threads = *parsed.threads;

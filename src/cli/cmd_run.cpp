@@ -362,7 +362,7 @@ int run_command(const Args& args, std::ostream& out, std::ostream& err) {
     recorder->on_slow_finish(
         [&err, &path = parsed.out](std::uint64_t samples_left) {
           err << "pressrig run: the disk is behind the run: " << samples_left
-              << " samples are still on their way to " << path << '\n';
+              << " samples are not yet flushed to " << path << '\n';
         },
         std::chrono::seconds(1));
   std::string finish_error;

@@ -80,6 +80,10 @@ std::string output_path_problem(const std::string& out) {
   if (out == "-") return "is not a file name: the file is HDF5 and cannot go to standard output";
   const fs::path path(out);
   if (fs::is_directory(path)) return "is a directory";
+  // A device, a pipe or a socket (through a link too): an HDF5 file cannot be written there, and a run that
+  // failed to had removed the node it opened (/dev/null, as root).
+  if (std::error_code unknown; fs::exists(path, unknown) && !fs::is_regular_file(path, unknown))
+    return "is not a regular file (a device, a pipe or a socket)";
   if (out.ends_with('/')) return "ends in /, which names a directory";
   // A link to nothing read as existing without --overwrite, and with it as "No such file or directory".
   if (fs::is_symlink(fs::symlink_status(path)) && !fs::exists(path))

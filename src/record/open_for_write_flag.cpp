@@ -16,11 +16,18 @@ constexpr const char* clear_status_flags_property = "clear_status_flags";
 
 }  // namespace
 
-std::optional<bool> marked_open_for_write(const std::string& path) {
+std::optional<WriteMark> write_mark(const std::string& path) {
   const int flags = superblock_status_flags(path);
   if (flags < 0) return std::nullopt;
   constexpr int open_for_write = 0x01, open_for_swmr_write = 0x04;
-  return (flags & (open_for_write | open_for_swmr_write)) != 0;
+  if (flags & open_for_swmr_write) return WriteMark::open_for_swmr_write;
+  return flags & open_for_write ? WriteMark::open_for_write : WriteMark::none;
+}
+
+std::optional<bool> marked_open_for_write(const std::string& path) {
+  const std::optional<WriteMark> mark = write_mark(path);
+  if (!mark) return std::nullopt;
+  return *mark != WriteMark::none;
 }
 
 void clear_open_for_write(const std::string& path, const std::string& context) {
@@ -29,7 +36,9 @@ void clear_open_for_write(const std::string& path, const std::string& context) {
   const h5::Handle access = h5::checked_plist(H5Pcreate(H5P_FILE_ACCESS), context, "H5Pcreate");
   if (H5Pexist(access.get(), clear_status_flags_property) <= 0) {
     h5::take_error_stack();
-    throw RecorderError(cannot + "this HDF5 library has no way to (use HDF5's h5clear -s)");
+    throw RecorderError(cannot +
+                        "this HDF5 library cannot clear it; HDF5's `h5clear -s --increment=0` can "
+                        "(not -s alone, which cuts the file)");
   }
   hbool_t clear = 1;
   h5::check_status(H5Pset(access.get(), clear_status_flags_property, &clear), context, "H5Pset");

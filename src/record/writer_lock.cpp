@@ -68,8 +68,13 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   lock.created_ = lock.fd_ >= 0;
   if (lock.fd_ < 0 && errno == EEXIST && existing == ExistingFile::refuse)
     throw FileExistsError(context + ": exists (use --overwrite to replace it)");
-  if (lock.fd_ < 0 && errno == EEXIST) lock.fd_ = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
+  // O_NONBLOCK and O_NOCTTY: a FIFO or a serial line at the path must neither hold the open nor become this
+  // process's terminal before it is refused below
+  if (lock.fd_ < 0 && errno == EEXIST)
+    lock.fd_ = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
   if (lock.fd_ < 0) throw RecorderError(context + ": cannot create the file: " + std::strerror(errno));
+  if (struct stat opened{}; ::fstat(lock.fd_, &opened) == 0 && !S_ISREG(opened.st_mode))
+    throw RecorderError(context + ": cannot create the file: " + not_regular_text);  // (the fd closes)
   // On NFS and SMB the kernel emulates flock() with byte-range locks, so this lock would refuse HDF5's own
   // flock() on the file: there the file is written as before, with HDF5's lock only. Elsewhere a file system
   // without such locks is written unlocked, as HDF5 itself would write it.
@@ -91,11 +96,15 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
 }
 
 std::string WriterLock::replace_refusal(const std::string& path) {
-  // Not blocking, as held_on(); a path that cannot be opened is left for acquire() to name.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) return {};
+  // Not blocking, as held_on(). Open for writing, as acquire() will: NFS refuses flock(LOCK_EX) on a
+  // read-only descriptor (EBADF), which would pass every viewer. One that cannot be opened so is refused as
+  // acquire() would refuse it, unless there is no file yet.
+  const int fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) return errno == ENOENT ? std::string() : std::string(std::strerror(errno));
   std::string refusal;
-  if (!on_network_file_system(fd) && writer_lock_held(fd))
+  if (struct stat opened{}; ::fstat(fd, &opened) == 0 && !S_ISREG(opened.st_mode))
+    refusal = not_regular_text;
+  else if (!on_network_file_system(fd) && writer_lock_held(fd))
     refusal = another_writer_text;
   else if (hdf5_lock_held(fd))
     refusal = open_elsewhere_text;
@@ -111,6 +120,17 @@ bool WriterLock::held_on(const std::string& path) {
   const bool held = writer_lock_held(fd);
   ::close(fd);
   return held;
+}
+
+bool WriterLock::can_tell_writers_at(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct flock probe {};
+  probe.l_type = F_RDLCK;
+  probe.l_whence = SEEK_SET;
+  const bool can = !on_network_file_system(fd) && ::fcntl(fd, F_OFD_GETLK, &probe) == 0;
+  ::close(fd);
+  return can;
 }
 
 bool WriterLock::file_still_linked() const {

@@ -27,8 +27,9 @@ class WriterLock {
   ~WriterLock();
 
   // Throws RecorderError "<context>: cannot create the file: <reason>" when the path cannot be opened for
-  // writing (the system's reason), another writer holds it, or a file already there is open in another
-  // program with HDF5's lock (so that replacing it cannot empty it first). File systems without such locks
+  // writing (the system's reason), is no regular file (a writer that failed on it would remove the node),
+  // another writer holds it, or a file already there is open in another program with HDF5's lock (so that
+  // replacing it cannot empty it first). File systems without such locks
   // (ENOLCK, EINVAL) are written unlocked, as before. With ExistingFile::refuse, a file already at `path`
   // throws FileExistsError instead.
   static WriterLock acquire(const std::string& path, const std::string& context,
@@ -46,6 +47,8 @@ class WriterLock {
   // unknown.
   bool file_still_linked() const;
 
+  // The words for a path that is a device, a pipe or a socket, which acquire() refuses.
+  static constexpr const char* not_regular_text = "it is not a regular file (a device, a pipe or a socket)";
   // The words for a path held_on() finds held, as acquire() refuses it.
   static constexpr const char* another_writer_text =
       "another pressrig run is writing it (write to a new file, or wait until that run has ended)";
@@ -64,6 +67,9 @@ class WriterLock {
   // Whether a writer (this lock, in another process or open) holds `path` now: a file that says `running`
   // is then still being recorded, not interrupted. False when unknown (no such locks, unreadable).
   static bool held_on(const std::string& path);
+  // Whether held_on() can tell at `path`: not on NFS or SMB, where acquire() takes no lock, nor on a file
+  // system without such locks. False when the file cannot be opened.
+  static bool can_tell_writers_at(const std::string& path);
 
   // "<context>: the file was removed or replaced while it was written; ..." when it was, else empty.
   std::string replaced_file_message(const std::string& path, const std::string& context) const;

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <sys/file.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,6 +12,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -385,6 +388,34 @@ TEST_F(CliTest, InspectTellsARunStillRecordingFromAnInterruptedOne) {
   EXPECT_EQ(record::RunFile::open(file).attribute("end_status"), "aborted");
 }
 
+// An --out that names a device, a pipe or a socket is refused before anything is opened, and the node stays:
+// a run that failed on a device (H5Fstart_swmr_write: Invalid argument) removed the node it had opened, and
+// as root `--out /dev/null --overwrite` removed /dev/null. (The device node needs root to make.)
+TEST_F(CliTest, AnOutputThatIsNoRegularFileIsRefusedAndLeftWhereItIs) {
+  const std::string smoke = source_dir + "/protocols/smoke.json";
+  const std::string scene = source_dir + "/sim/dem/scenes/impact_glass_spheres.json";
+  std::vector<std::string> nodes = {out("pipe.h5")};
+  ASSERT_EQ(::mkfifo(nodes[0].c_str(), 0600), 0);
+  if (::geteuid() == 0) {
+    nodes.push_back(out("null.h5"));
+    ASSERT_EQ(::mknod(nodes[1].c_str(), S_IFCHR | 0666, ::makedev(1, 3)), 0) << std::strerror(errno);
+  }
+  for (const std::string& node : nodes) {
+    for (const std::vector<std::string>& command :
+         {std::vector<std::string>{"run", smoke, "--speed", "max", "--out", node, "--overwrite"},
+          std::vector<std::string>{"dem", scene, "--out", node, "--overwrite", "--steps", "5"}}) {
+      const auto refused = run_process(exe, command);
+      EXPECT_EQ(refused.exit_code, 5) << command[0] << " onto " << node << ": " << refused.err;
+      EXPECT_NE(refused.err.find(node + " is not a regular file (a device, a pipe or a socket)"),
+                std::string::npos)
+          << refused.err;
+      const auto kind = fs::status(node).type();
+      EXPECT_TRUE(kind == fs::file_type::fifo || kind == fs::file_type::character)
+          << command[0] << " removed or replaced " << node;
+    }
+  }
+}
+
 TEST_F(CliTest, MissingProtocolAndUnwritableOutputAreFileErrors) {
   EXPECT_EQ(run_process(exe, {"run", out("nope.json")}).exit_code, 5);
   const auto unwritable =
@@ -594,7 +625,8 @@ TEST_F(CliTest, AFileAViewerHasOpenIsRefusedBeforeThePressOrTheGrainsAreReached)
   std::ofstream(out("overlapping.json")) << scene;
   const auto dem = run_process(exe, {"dem", out("overlapping.json"), "--out", file, "--overwrite"});
   EXPECT_EQ(dem.exit_code, 5) << dem.out << dem.err;
-  EXPECT_NE(dem.err.find("cannot create the file: another program has it open"), std::string::npos)
+  EXPECT_NE(dem.err.find("pressrig dem: cannot write " + file + ": another program has it open"),
+            std::string::npos)
       << dem.err;
   EXPECT_EQ(test::read_text(file), before);
   ::close(viewer);
@@ -608,6 +640,8 @@ TEST_F(CliTest, AFileAViewerHasOpenIsRefusedBeforeThePressOrTheGrainsAreReached)
 TEST_F(CliTest, ARunThatOutpacesItsDiskSaysItIsStillWriting) {
   const std::string strace = "/usr/bin/strace";
   ASSERT_TRUE(fs::exists(strace)) << strace << " is missing: .ci/install-deps installs it";
+  ASSERT_EQ(run_process(strace, {"-qq", "-o", "/dev/null", "/bin/true"}).exit_code, 0)
+      << "strace cannot trace here (ptrace refused): this test needs it to slow the disk";
   const std::string hold = test_protocols + "long-hold.json";
   const std::string file = out("slow-disk.h5");
   // LeakSanitizer cannot run under ptrace, and fails the sanitizer build's traced run at its exit: the
@@ -621,7 +655,7 @@ TEST_F(CliTest, ARunThatOutpacesItsDiskSaysItIsStillWriting) {
                                          "/dev/null", exe, "run", hold, "--speed", "max", "--out", file});
   EXPECT_EQ(slow.exit_code, 0) << slow.out << slow.err;
   EXPECT_NE(slow.err.find("pressrig run: the disk is behind the run: "), std::string::npos) << slow.err;
-  EXPECT_NE(slow.err.find(" samples are still on their way to " + file), std::string::npos) << slow.err;
+  EXPECT_NE(slow.err.find(" samples are not yet flushed to " + file), std::string::npos) << slow.err;
   const auto recorded = record::RunFile::open(file);
   EXPECT_EQ(recorded.attribute("end_status"), "completed");
   EXPECT_NE(slow.out.find(std::to_string(recorded.samples().size()) + " samples recorded"), std::string::npos)

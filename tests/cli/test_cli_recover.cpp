@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <sys/file.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -171,6 +172,49 @@ TEST_F(RecoverTest, ALiveRunAViewedFileAndWhatIsNoRunFileAreRefused) {
   EXPECT_EQ(run_process(exe, {"recover", viewed, live}).exit_code, 64);
   EXPECT_EQ(run_process(exe, {"recover", "--bogus", viewed}).exit_code, 64);
   EXPECT_EQ(run_process(exe, {"recover", "--help"}).exit_code, 0);
+}
+
+// An HDF5 file whose writer died with it open, written by a child process that exits without closing it:
+// in SWMR mode or not. Not a pressrig run's.
+void leave_open_by_a_dead_writer(const std::string& path, bool swmr) {
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_libver_bounds(access, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+    const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
+    const bool written =
+        file >= 0 && (!swmr || H5Fstart_swmr_write(file) >= 0) && H5Fflush(file, H5F_SCOPE_GLOBAL) >= 0;
+    ::_exit(written ? 0 : 1);  // no close: the marks stay, as a killed writer leaves them
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the dead writer could not write " << path;
+}
+
+// recover clears only what a SWMR writer of pressrig's left: another writer's mark may guard a file it left
+// half written (a foreign file cleared so read "internal error" in h5dump), and a foreign SWMR file is not
+// pressrig's to change.
+TEST_F(RecoverTest, AMarkThatIsNotAPressrigSwmrWritersIsLeftAlone) {
+  const std::string plain = out("plain.h5"), foreign = out("foreign.h5");
+  leave_open_by_a_dead_writer(plain, false);
+  leave_open_by_a_dead_writer(foreign, true);
+  const auto not_swmr = run_process(exe, {"recover", plain});
+  EXPECT_EQ(not_swmr.exit_code, 5) << not_swmr.out;
+  EXPECT_NE(not_swmr.err.find("left open by a writer that was not writing in SWMR mode"), std::string::npos)
+      << not_swmr.err;
+  const auto not_ours = run_process(exe, {"recover", foreign});
+  EXPECT_EQ(not_ours.exit_code, 5) << not_ours.out;
+  EXPECT_NE(not_ours.err.find("not the file of a pressrig run (format '')"), std::string::npos)
+      << not_ours.err;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  for (const std::string& path : {plain, foreign}) {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    EXPECT_LT(file, 0) << path << ": its mark was cleared";
+    if (file >= 0) H5Fclose(file);
+  }
+  H5Eclear2(H5E_DEFAULT);
 }
 
 }  // namespace

@@ -397,9 +397,10 @@ TEST(DemCli, InterruptEndsTheRunAndKeepsWhatWasRecorded) {
   EXPECT_EQ(steps.back(), steps_done / 100 * 100);
 }
 
-// A FIFO at --state-out (nothing a state can be written to until the run ends) no longer blocks the run
-// before it starts: the check of who writes it opened it blocking, and an interrupt only restarted the open.
-TEST(DemCli, AFifoAtTheStateOutDoesNotHoldTheRunBeforeItStarts) {
+// A FIFO at --state-out (nothing a state can be written to): it had held the run before it started (the check
+// of who writes it opened it blocking), and later the state's rename replaced it. It is refused at once now,
+// as every path that is no regular file is, and left where it is.
+TEST(DemCli, AFifoAtTheStateOutIsRefusedAtOnceAndLeftAlone) {
   ScratchDir dir;
   const std::string scene = dir.write("gas.json", small_gas);
   const std::string fifo = dir.file("state.h5");
@@ -409,14 +410,16 @@ TEST(DemCli, AFifoAtTheStateOutDoesNotHoldTheRunBeforeItStarts) {
   });
   if (run.wait_for(std::chrono::seconds(30)) != std::future_status::ready) {
     ADD_FAILURE() << "the run is held at the FIFO";
-    // lets each blocked open return (the check before the run, and again before the state's rename)
     while (run.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready)
       ::close(::open(fifo.c_str(), O_WRONLY | O_NONBLOCK));
   }
   const auto result = run.get();
-  EXPECT_EQ(result.code, cli::exit_ok) << result.err;
-  EXPECT_NE(result.out.find("saved the state to"), std::string::npos) << result.out;
-  EXPECT_TRUE(RunFileReader(dir.file("gas.h5")).valid());
+  EXPECT_EQ(result.code, cli::exit_io_error) << result.err;
+  EXPECT_NE(result.err.find("--state-out " + fifo + " is not a regular file (a device, a pipe or a socket)"),
+            std::string::npos)
+      << result.err;
+  EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("gas.h5")));
 }
 
 // A run file replaced under the run (another file renamed onto its path) keeps nothing there: the interrupted
