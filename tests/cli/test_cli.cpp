@@ -21,6 +21,7 @@
 #include <thread>
 #include <tuple>
 
+#include "cli_fixture.hpp"
 #include "record/run_file.hpp"
 #include "subprocess.hpp"
 
@@ -30,21 +31,11 @@ namespace {
 namespace fs = std::filesystem;
 using test::run_process;
 
-const std::string exe = PRESSRIG_EXE;
-const std::string source_dir = PRESSRIG_SOURCE_DIR;
+const std::string& exe = test::pressrig_exe;
+const std::string& source_dir = test::pressrig_source_dir;
 const std::string test_protocols = source_dir + "/tests/cli/protocols/";
 
-struct CliTest : ::testing::Test {
-  fs::path dir;
-  void SetUp() override {
-    dir = fs::temp_directory_path() / ("pressrig-cli-" + std::to_string(::getpid()) + "-" +
-                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
-  std::string out(const std::string& name) const { return (dir / name).string(); }
-};
+using CliTest = test::CliDirectoryTest;
 
 TEST_F(CliTest, TopLevelHelpVersionAndUnknownCommand) {
   EXPECT_EQ(run_process(exe, {"--help"}).exit_code, 0);

@@ -12,6 +12,7 @@
 #include <optional>
 #include <vector>
 
+#include "cli_fixture.hpp"
 #include "record/run_file.hpp"
 #include "subprocess.hpp"
 
@@ -21,21 +22,11 @@ namespace {
 namespace fs = std::filesystem;
 using test::run_process;
 
-const std::string exe = PRESSRIG_EXE;
-const std::string source_dir = PRESSRIG_SOURCE_DIR;
+const std::string& exe = test::pressrig_exe;
+const std::string& source_dir = test::pressrig_source_dir;
 const std::string long_hold = source_dir + "/tests/cli/protocols/long-hold.json";
 
-struct RecoverTest : ::testing::Test {
-  fs::path dir;
-  void SetUp() override {
-    dir = fs::temp_directory_path() / ("pressrig-recover-" + std::to_string(::getpid()) + "-" +
-                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
-  std::string out(const std::string& name) const { return (dir / name).string(); }
-};
+using RecoverTest = test::CliDirectoryTest;
 
 // How HDFView, MATLAB's h5read and h5py's default open a file: read-only, without SWMR. Every value of
 // /data/time is read, not only the dataset's shape (which a file cut short still gives); nullopt when the
