@@ -10,6 +10,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/exit_codes.hpp"
+#include "cli/report_text.hpp"
 #include "dem_scene/dem_run_file.hpp"
 #include "protocol/json_text.hpp"
 #include "record/file_layout.hpp"
@@ -28,8 +29,9 @@ constexpr const char* usage_text =
     "default) can read it; pressrig inspect and analyze read such a file as it is. Nothing else in the file\n"
     "changes: its end_status still says 'running' (pressrig inspect: INTERRUPTED), and it holds the samples\n"
     "that reached the disk. (HDF5's `h5clear -s` alone would cut such a file to where its writing began.)\n"
-    "  --force  on NFS or SMB, where a run still writing the file cannot be told from an interrupted one:\n"
-    "           recover all the same (make sure first that no run is writing it)\n"
+    "A run writing the file is refused. Its lock shows only where it was taken: not for a run writing over\n"
+    "NFS or SMB, nor from another machine; make sure no such run is writing the file.\n"
+    "  --force  where no lock can be seen at all (NFS, SMB, no file locks): recover all the same\n"
     "  --help   print this help\n"
     "exit codes: 0 cleared, or no flag to clear; 5 a file that cannot be read or changed (missing, not a\n"
     "pressrig run file, still being recorded, open in another program); 64 bad arguments\n";
@@ -107,9 +109,11 @@ int recover_command(const Args& args, std::ostream& out, std::ostream& err) {
   }
   if (!force && !record::WriterLock::can_tell_writers_at(path)) {
     err << "pressrig recover: " << shown
-        << " is on a file system (NFS, SMB) where a run still writing it cannot be told from an interrupted "
-           "one; once sure that no run writes it: pressrig recover --force "
-        << shown << '\n';
+        << " is on a file system where a running writer's lock cannot be seen (NFS, SMB, or no file locks), "
+           "so a run still writing it cannot be told from an interrupted one; once sure that no run writes "
+           "it: "
+           "pressrig recover --force "
+        << shell_argument(path) << '\n';
     return exit_io_error;
   }
   try {
@@ -127,7 +131,7 @@ int recover_command(const Args& args, std::ostream& out, std::ostream& err) {
   out << shown
       << ": cleared the open-for-write flag its writer left; HDF5 readers open it without SWMR now. It still "
          "says end_status 'running': the run was interrupted (pressrig inspect "
-      << shown << ")\n";
+      << shell_argument(path) << ")\n";
   return exit_ok;
 }
 

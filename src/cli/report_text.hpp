@@ -30,25 +30,25 @@ inline std::string running_file_status(bool being_recorded, const std::string& h
          held + " below are what reached the disk";
 }
 
+// `path` as a shell takes it back: as it is when plain, else in single quotes, a quote in it as '\''.
+inline std::string shell_argument(const std::string& path) {
+  constexpr const char* plain_characters =
+      "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_./+-=:@%,";
+  if (!path.empty() && path.find_first_not_of(plain_characters) == std::string::npos) return path;
+  std::string quoted = "'";
+  for (const char c : path) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
 // What stderr says of an interrupted run's file, `marked` when its superblock still says a writer has it open
 // (record::marked_open_for_write), which HDF5 readers other than pressrig's refuse.
 inline std::string interrupted_run_note(const std::string& path, bool marked) {
   std::string note = "pressrig inspect: '" + path + "' is an interrupted run";
-  if (marked) {
-    // the path as a shell takes it: in single quotes unless it is plain, a quote in it as '\''
-    constexpr const char* plain_characters =
-        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_./+-=:@%,";
-    std::string argument = path;
-    if (path.empty() || path.find_first_not_of(plain_characters) != std::string::npos) {
-      argument = "'";
-      for (const char c : path) argument += c == '\'' ? std::string("'\\''") : std::string(1, c);
-      argument += "'";
-    }
+  if (marked)
     note +=
         "; HDF5 readers that open files without SWMR (HDFView, MATLAB's h5read, h5py's default) refuse it "
         "until `pressrig recover " +
-        argument + "` clears the flag its writer left";
-  }
+        shell_argument(path) + "` clears the flag its writer left";
   return note + "\n";
 }
 

@@ -39,6 +39,17 @@ bool hdf5_lock_held(int fd) {
   return false;
 }
 
+// Opens a file already at `path` for writing. O_NONBLOCK and O_NOCTTY: a FIFO or a serial line there must
+// neither hold the open nor become this process's terminal before it is refused. A lease (Samba's oplocks,
+// knfsd's delegations) makes a non-blocking open fail with EWOULDBLOCK where a blocking one waits for its
+// holder to give it up, as the open without these flags did: that one is tried then (an O_RDWR open of a FIFO
+// never fails so).
+int open_existing_for_writing(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd >= 0 || errno != EWOULDBLOCK) return fd;
+  return ::open(path.c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
+}
+
 bool on_network_file_system(int fd) {
   struct statfs where {};
   return ::fstatfs(fd, &where) == 0 && is_network_file_system(where.f_type);
@@ -68,10 +79,7 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
   lock.created_ = lock.fd_ >= 0;
   if (lock.fd_ < 0 && errno == EEXIST && existing == ExistingFile::refuse)
     throw FileExistsError(context + ": exists (use --overwrite to replace it)");
-  // O_NONBLOCK and O_NOCTTY: a FIFO or a serial line at the path must neither hold the open nor become this
-  // process's terminal before it is refused below
-  if (lock.fd_ < 0 && errno == EEXIST)
-    lock.fd_ = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (lock.fd_ < 0 && errno == EEXIST) lock.fd_ = open_existing_for_writing(path);
   if (lock.fd_ < 0) throw RecorderError(context + ": cannot create the file: " + std::strerror(errno));
   if (struct stat opened{}; ::fstat(lock.fd_, &opened) == 0 && !S_ISREG(opened.st_mode))
     throw RecorderError(context + ": cannot create the file: " + not_regular_text);  // (the fd closes)
@@ -99,7 +107,7 @@ std::string WriterLock::replace_refusal(const std::string& path) {
   // Not blocking, as held_on(). Open for writing, as acquire() will: NFS refuses flock(LOCK_EX) on a
   // read-only descriptor (EBADF), which would pass every viewer. One that cannot be opened so is refused as
   // acquire() would refuse it, unless there is no file yet.
-  const int fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  const int fd = open_existing_for_writing(path);
   if (fd < 0) return errno == ENOENT ? std::string() : std::string(std::strerror(errno));
   std::string refusal;
   if (struct stat opened{}; ::fstat(fd, &opened) == 0 && !S_ISREG(opened.st_mode))

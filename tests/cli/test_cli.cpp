@@ -381,16 +381,17 @@ TEST_F(CliTest, InspectTellsARunStillRecordingFromAnInterruptedOne) {
 
 // An --out that names a device, a pipe or a socket is refused before anything is opened, and the node stays:
 // a run that failed on a device (H5Fstart_swmr_write: Invalid argument) removed the node it had opened, and
-// as root `--out /dev/null --overwrite` removed /dev/null. (The device node needs root to make.)
+// as root `--out /dev/null --overwrite` removed /dev/null. (The device node needs the right to make one.)
 TEST_F(CliTest, AnOutputThatIsNoRegularFileIsRefusedAndLeftWhereItIs) {
   const std::string smoke = source_dir + "/protocols/smoke.json";
   const std::string scene = source_dir + "/sim/dem/scenes/impact_glass_spheres.json";
   std::vector<std::string> nodes = {out("pipe.h5")};
   ASSERT_EQ(::mkfifo(nodes[0].c_str(), 0600), 0);
-  if (::geteuid() == 0) {
+  // root may still be refused one (in a user namespace): then the pipe alone is tried
+  if (::mknod(out("null.h5").c_str(), S_IFCHR | 0666, ::makedev(1, 3)) == 0)
     nodes.push_back(out("null.h5"));
-    ASSERT_EQ(::mknod(nodes[1].c_str(), S_IFCHR | 0666, ::makedev(1, 3)), 0) << std::strerror(errno);
-  }
+  else
+    ASSERT_TRUE(errno == EPERM || errno == EACCES) << std::strerror(errno);
   for (const std::string& node : nodes) {
     for (const std::vector<std::string>& command :
          {std::vector<std::string>{"run", smoke, "--speed", "max", "--out", node, "--overwrite"},
