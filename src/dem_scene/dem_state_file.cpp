@@ -505,11 +505,21 @@ std::string state_context(const std::string& path) {
   return "DEM state file " + path;
 }
 
+// The file a state at `path` goes to: a symbolic link there is followed, so that the rename replaces what it
+// names, not the link (which had become a regular file holding the new state, its target the old one).
+std::string followed(const std::string& path) {
+  std::error_code error;
+  if (!std::filesystem::is_symlink(std::filesystem::symlink_status(path, error))) return path;
+  const std::filesystem::path target = std::filesystem::weakly_canonical(path, error);
+  return error ? path : target.string();
+}
+
 }  // namespace
 
-void write_dem_state_file(const std::string& path, const dem::DemState& state, const DemStateInfo& info) {
+void write_dem_state_file(const std::string& named, const dem::DemState& state, const DemStateInfo& info) {
   h5::silence_error_printing();
-  const std::string context = state_context(path);
+  const std::string context = state_context(named);
+  const std::string path = followed(named);
   const std::string partial = path + ".partial";
   bool created = false;
   try {
@@ -533,7 +543,8 @@ void write_dem_state_file(const std::string& path, const dem::DemState& state, c
   }
 }
 
-std::string dem_state_file_problem(const std::string& path) {
+std::string dem_state_file_problem(const std::string& named) {
+  const std::string path = followed(named);
   std::error_code error;
   if (std::filesystem::is_directory(path, error)) return "it is a directory";
   if (record::WriterLock::held_on(path)) return record::WriterLock::another_writer_text;

@@ -33,6 +33,7 @@ struct DemStateInfo {
       0;  // the saving run's steps (the state's own `steps` count from its first build)
 };
 
+// A symbolic link at `path` is followed: the state replaces the file it names, and the link stays.
 void write_dem_state_file(const std::string& path, const dem::DemState& state, const DemStateInfo& info);
 // Why a state could not be written at `path` (its partial file cannot be created beside it, `path` is a
 // directory, or another pressrig run is writing a file there), "" when it can: checked before a run, whose

@@ -15,6 +15,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <functional>
 #include <future>
 #include <nlohmann/json.hpp>
@@ -75,6 +76,12 @@ const char* thermo_columns[] = {"step",
                                 "box_length_x",
                                 "box_length_y",
                                 "box_length_z"};
+
+// The bytes of the file at `path`.
+std::string read_file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
 
 TEST(DemCli, HelpAndBadFlags) {
   const auto help = run_dem({"--help"});
@@ -420,6 +427,24 @@ TEST(DemCli, AFifoAtTheStateOutIsRefusedAtOnceAndLeftAlone) {
       << result.err;
   EXPECT_TRUE(std::filesystem::is_fifo(fifo));
   EXPECT_FALSE(std::filesystem::exists(dir.file("gas.h5")));
+}
+
+// A --state-out that is a symbolic link: the state goes to the file it names, and the link stays. The rename
+// of the partial file had replaced the link with the new state, its target keeping the old one.
+TEST(DemCli, AStateOutThatIsALinkReplacesTheFileItNames) {
+  ScratchDir dir;
+  const std::string scene = dir.write("gas.json", small_gas);
+  const std::string target = dir.file("state.h5"), link = dir.file("link.h5");
+  ASSERT_EQ(run_dem({scene, "--out", dir.file("first.h5"), "--state-out", target, "--steps", "5"}).code,
+            cli::exit_ok);
+  std::filesystem::create_symlink(target, link);
+  const std::string first_state = read_file_bytes(target);
+  const auto second = run_dem({scene, "--out", dir.file("second.h5"), "--state-out", link, "--steps", "7"});
+  EXPECT_EQ(second.code, cli::exit_ok) << second.err;
+  EXPECT_TRUE(std::filesystem::is_symlink(link)) << "the link was replaced";
+  EXPECT_NE(read_file_bytes(target), first_state) << "the state did not reach the file the link names";
+  EXPECT_FALSE(std::filesystem::exists(target + ".partial"));
+  EXPECT_FALSE(std::filesystem::exists(link + ".partial"));
 }
 
 // A run file replaced under the run (another file renamed onto its path) keeps nothing there: the interrupted
