@@ -104,9 +104,9 @@ WriterLock WriterLock::acquire(const std::string& path, const std::string& conte
 }
 
 std::string WriterLock::replace_refusal(const std::string& path) {
-  // Not blocking, as held_on(). Open for writing, as acquire() will: NFS refuses flock(LOCK_EX) on a
-  // read-only descriptor (EBADF), which would pass every viewer. One that cannot be opened so is refused as
-  // acquire() would refuse it, unless there is no file yet.
+  // Not held by a FIFO, as held_on() is not. Open for writing, as acquire() will: NFS refuses flock(LOCK_EX)
+  // on a read-only descriptor (EBADF), which would pass every viewer. One that cannot be opened so is refused
+  // as acquire() would refuse it, unless there is no file yet.
   const int fd = open_existing_for_writing(path);
   if (fd < 0) return errno == ENOENT ? std::string() : std::string(std::strerror(errno));
   std::string refusal;
