@@ -201,6 +201,12 @@ void print_summary(std::ostream& out, const dem_scene::LoadedScene& loaded,
   out << "wrote " << path << '\n';
 }
 
+// An --out already there without --overwrite, found before the grains are built or at the file's creation.
+int refuse_existing_out(const std::string& out, std::ostream& err) {
+  err << "pressrig dem: " << out << " exists (use --overwrite to replace it)\n";
+  return exit_io_error;
+}
+
 }  // namespace
 
 int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
@@ -246,10 +252,8 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     // command line had replaced a finished run's file silently (a 20k-step run was lost so). A path the
     // system cannot look at was refused above; one that has become so since is left to the creation, which
     // refuses an existing file too.
-    if (std::error_code unknown; !parsed.overwrite && std::filesystem::exists(parsed.out, unknown)) {
-      err << "pressrig dem: " << parsed.out << " exists (use --overwrite to replace it)\n";
-      return exit_io_error;
-    }
+    if (std::error_code unknown; !parsed.overwrite && std::filesystem::exists(parsed.out, unknown))
+      return refuse_existing_out(parsed.out, err);
     // Before the grains are built (a million take seconds): a viewer holding the file is found now.
     if (const std::string refusal = record::WriterLock::replace_refusal(parsed.out); !refusal.empty()) {
       err << "pressrig dem: cannot write " << parsed.out << ": " << refusal << '\n';
@@ -316,8 +320,7 @@ int dem_command(const Args& args, std::ostream& out, std::ostream& err) {
     file.emplace(parsed.out, info,
                  parsed.overwrite ? record::ExistingFile::replace : record::ExistingFile::refuse);
   } catch (const record::FileExistsError&) {
-    err << "pressrig dem: " << parsed.out << " exists (use --overwrite to replace it)\n";
-    return exit_io_error;
+    return refuse_existing_out(parsed.out, err);
   } catch (const record::RecorderError& unwritable) {
     err << "pressrig dem: cannot write " << parsed.out << ": " << unwritable.what() << '\n';
     return exit_io_error;

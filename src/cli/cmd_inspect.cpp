@@ -367,7 +367,8 @@ int inspect_command(const Args& args, std::ostream& out, std::ostream& err) {
     if (being_recorded)
       err << "pressrig inspect: '" << options.path << "' is still being recorded\n";
     else if (summary.interrupted)
-      err << interrupted_run_note(options.path, record::marked_open_for_write(options.path).value_or(false));
+      err << interrupted_run_note(options.path,
+                                  record::write_mark(options.path) == record::WriteMark::open_for_swmr_write);
     // Summarised, but not whole: a script that checks the exit code must not take it for an intact run.
     if (const std::string held = damage_held(run, summary); !held.empty()) {
       err << "pressrig inspect: '" << options.path << "' is DAMAGED: " << held

@@ -142,7 +142,7 @@ int inspect_dem_run(const std::string& path, bool json, std::ostream& out, std::
     if (being_recorded)
       err << "pressrig inspect: '" << path << "' is still being recorded\n";
     else if (run.interrupted())
-      err << interrupted_run_note(path, record::marked_open_for_write(path).value_or(false));
+      err << interrupted_run_note(path, record::write_mark(path) == record::WriteMark::open_for_swmr_write);
   });
 }
 

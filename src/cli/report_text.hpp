@@ -40,8 +40,9 @@ inline std::string shell_argument(const std::string& path) {
   return quoted + "'";
 }
 
-// What stderr says of an interrupted run's file, `marked` when its superblock still says a writer has it open
-// (record::marked_open_for_write), which HDF5 readers other than pressrig's refuse.
+// What stderr says of an interrupted run's file, `marked` when its superblock still says its SWMR writer has
+// it open (record::write_mark), which HDF5 readers other than pressrig's refuse and `pressrig recover`
+// clears.
 inline std::string interrupted_run_note(const std::string& path, bool marked) {
   std::string note = "pressrig inspect: '" + path + "' is an interrupted run";
   if (marked)

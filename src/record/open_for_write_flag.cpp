@@ -24,12 +24,6 @@ std::optional<WriteMark> write_mark(const std::string& path) {
   return flags & open_for_write ? WriteMark::open_for_write : WriteMark::none;
 }
 
-std::optional<bool> marked_open_for_write(const std::string& path) {
-  const std::optional<WriteMark> mark = write_mark(path);
-  if (!mark) return std::nullopt;
-  return *mark != WriteMark::none;
-}
-
 void clear_open_for_write(const std::string& path, const std::string& context) {
   h5::silence_error_printing();
   const std::string cannot = context + ": cannot clear the open-for-write flag: ";

@@ -21,9 +21,6 @@ enum class WriteMark {
 // 2 or 3 superblock (every file pressrig writes does).
 std::optional<WriteMark> write_mark(const std::string& path);
 
-// Whether the file's superblock is marked open for writing at all; nullopt as for write_mark().
-std::optional<bool> marked_open_for_write(const std::string& path);
-
 // Clears the marks, as HDF5's `h5clear -s --increment=0` does, changing nothing else in the file. The caller
 // makes sure that no writer has the file (WriterLock::held_on, where it can tell): under a live writer this
 // would corrupt it. Throws RecorderError "<context>: cannot clear the open-for-write flag: <reason>", naming

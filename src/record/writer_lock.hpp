@@ -29,9 +29,8 @@ class WriterLock {
   // Throws RecorderError "<context>: cannot create the file: <reason>" when the path cannot be opened for
   // writing (the system's reason), is no regular file (a writer that failed on it would remove the node),
   // another writer holds it, or a file already there is open in another program with HDF5's lock (so that
-  // replacing it cannot empty it first). File systems without such locks
-  // (ENOLCK, EINVAL) are written unlocked, as before. With ExistingFile::refuse, a file already at `path`
-  // throws FileExistsError instead.
+  // replacing it cannot empty it first). File systems without such locks (ENOLCK, EINVAL) are written
+  // unlocked, as before. With ExistingFile::refuse, a file already at `path` throws FileExistsError instead.
   static WriterLock acquire(const std::string& path, const std::string& context,
                             ExistingFile existing = ExistingFile::replace);
 
@@ -58,8 +57,9 @@ class WriterLock {
       "another program has it open (HDF5 locks a file while it is open; close the viewer, or write to a new "
       "file)";
 
-  // Why acquire() would now refuse to replace the file at `path` (another_writer_text, open_elsewhere_text),
-  // or empty (no file there, or nothing holds it). Asked before a run reaches for its press or builds its
+  // Why acquire() would now refuse to replace the file at `path` (not_regular_text, another_writer_text,
+  // open_elsewhere_text, or the system's reason it cannot be opened for writing), or empty (no file there,
+  // or nothing holds it). Asked before a run reaches for its press or builds its
   // scene, so that the operator hears of a viewer before the frame is configured and armed. It changes
   // nothing, and acquire() asks again: either may start or end in between.
   static std::string replace_refusal(const std::string& path);
